@@ -1,0 +1,7 @@
+//! shapemorph: morph one 2D shape into another.
+pub mod error;
+pub mod geometry;
+pub mod pair;
+
+pub use error::{Error, Result};
+pub use pair::{Pair, PairError, Triangle};

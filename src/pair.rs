@@ -1,0 +1,439 @@
+//! The pair model: a source shape, a target shape with the same vertex count, and the
+//! triangulation they share (SPEC §1, §5), validated on construction.
+//!
+//! A [`Pair`] that exists is valid: every later stage (energies, solvers, renderers) relies on
+//! the checks made here and does not repeat them.
+
+use std::collections::HashMap;
+use std::fmt;
+use std::path::Path;
+
+use glam::DVec2;
+use serde::{Deserialize, Serialize};
+
+use crate::error::{Error, Result};
+use crate::geometry::{rms_radius, triangle_area};
+
+/// A triangle as three 0-based vertex indices.
+pub type Triangle = [usize; 3];
+
+/// Coordinates larger than this in magnitude are refused: they are almost surely a unit or
+/// parsing mistake, and squaring them in the energies would lose all precision.
+pub const MAX_COORDINATE: f64 = 1e12;
+
+/// A triangle whose |area| is below this fraction of s² (s = the shape's RMS radius) is
+/// degenerate.
+pub const DEGENERATE_AREA_RATIO: f64 = 1e-12;
+
+/// Which of the two shapes a defect is in.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Side {
+    /// The shape the morph starts from (P).
+    Source,
+    /// The shape the morph ends at (Q).
+    Target,
+}
+
+impl fmt::Display for Side {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        f.write_str(match self {
+            Side::Source => "source",
+            Side::Target => "target",
+        })
+    }
+}
+
+/// What can be wrong with a pair, each naming the vertex or triangle at fault.
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+pub enum PairError {
+    /// The file is not JSON of the pair format.
+    #[error("not a valid pair file: {0}")]
+    Json(String),
+    /// Source and target have different vertex counts.
+    #[error("source has {source_count} vertices but target has {target_count}")]
+    CountMismatch {
+        /// Vertices in the source.
+        source_count: usize,
+        /// Vertices in the target.
+        target_count: usize,
+    },
+    /// The triangle list is empty.
+    #[error("no triangles")]
+    NoTriangles,
+    /// A coordinate is NaN or infinite.
+    #[error("{side} vertex {vertex} has a non-finite coordinate")]
+    NonFinite {
+        /// Source or target.
+        side: Side,
+        /// The vertex index.
+        vertex: usize,
+    },
+    /// A coordinate's magnitude exceeds [`MAX_COORDINATE`].
+    #[error("{side} vertex {vertex} has a coordinate larger than {MAX_COORDINATE:e} in magnitude")]
+    TooLarge {
+        /// Source or target.
+        side: Side,
+        /// The vertex index.
+        vertex: usize,
+    },
+    /// A triangle names a vertex that does not exist.
+    #[error("triangle {triangle} has index {index}, but vertices are numbered 0..{count}")]
+    IndexOutOfRange {
+        /// The triangle's position in the list.
+        triangle: usize,
+        /// The offending index as written.
+        index: i64,
+        /// The number of vertices.
+        count: usize,
+    },
+    /// A triangle names the same vertex twice.
+    #[error("triangle {triangle} repeats vertex {vertex}")]
+    RepeatedVertex {
+        /// The triangle's position in the list.
+        triangle: usize,
+        /// The repeated vertex.
+        vertex: usize,
+    },
+    /// Two triangles have the same three vertices.
+    #[error("triangle {second} repeats triangle {first} (same three vertices)")]
+    DuplicateTriangle {
+        /// The earlier triangle.
+        first: usize,
+        /// The later one.
+        second: usize,
+    },
+    /// A triangle has (near-)zero area in one of the shapes.
+    #[error("triangle {triangle} is degenerate (zero area) in the {side}")]
+    Degenerate {
+        /// Source or target.
+        side: Side,
+        /// The triangle's position in the list.
+        triangle: usize,
+    },
+    /// A vertex belongs to no triangle, so nothing ties it to the mesh.
+    #[error("vertex {vertex} is in no triangle")]
+    UnusedVertex {
+        /// The vertex index.
+        vertex: usize,
+    },
+}
+
+/// A validated morph input: source P, target Q and their shared triangles T.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Pair {
+    name: Option<String>,
+    source: Vec<DVec2>,
+    target: Vec<DVec2>,
+    triangles: Vec<Triangle>,
+}
+
+/// The on-disk pair format of SPEC §5 (before validation).
+#[derive(Serialize, Deserialize)]
+struct PairFile {
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    name: Option<String>,
+    source: Vec<[f64; 2]>,
+    target: Vec<[f64; 2]>,
+    triangles: Vec<[i64; 3]>,
+}
+
+impl Pair {
+    /// Validates and builds a pair.
+    pub fn new(
+        name: Option<String>,
+        source: Vec<DVec2>,
+        target: Vec<DVec2>,
+        triangles: Vec<Triangle>,
+    ) -> Result<Pair, PairError> {
+        let raw = triangles
+            .iter()
+            .map(|t| t.map(|i| i64::try_from(i).unwrap_or(i64::MAX)))
+            .collect::<Vec<_>>();
+        let triangles = check(&source, &target, &raw)?;
+        Ok(Pair {
+            name,
+            source,
+            target,
+            triangles,
+        })
+    }
+
+    /// Parses and validates a pair from the JSON text of a pair file.
+    pub fn from_json(text: &str) -> Result<Pair, PairError> {
+        let file: PairFile =
+            serde_json::from_str(text).map_err(|e| PairError::Json(e.to_string()))?;
+        let source: Vec<DVec2> = file.source.iter().map(|&p| DVec2::from(p)).collect();
+        let target: Vec<DVec2> = file.target.iter().map(|&p| DVec2::from(p)).collect();
+        let triangles = check(&source, &target, &file.triangles)?;
+        Ok(Pair {
+            name: file.name,
+            source,
+            target,
+            triangles,
+        })
+    }
+
+    /// Reads a pair file; errors name the file.
+    pub fn load(path: &Path) -> Result<Pair> {
+        let text = std::fs::read_to_string(path).map_err(|e| Error::Input {
+            path: path.to_owned(),
+            defect: PairError::Json(format!("cannot read the file: {e}")),
+        })?;
+        Pair::from_json(&text).map_err(|defect| Error::Input {
+            path: path.to_owned(),
+            defect,
+        })
+    }
+
+    /// The pair as pair-file JSON (pretty-printed, one vertex per line is not attempted).
+    pub fn to_json(&self) -> String {
+        let file = PairFile {
+            name: self.name.clone(),
+            source: self.source.iter().map(|p| p.to_array()).collect(),
+            target: self.target.iter().map(|p| p.to_array()).collect(),
+            triangles: self.triangles.iter().map(|t| t.map(|i| i as i64)).collect(),
+        };
+        // Serialising plain numbers and strings cannot fail.
+        serde_json::to_string(&file).unwrap_or_default()
+    }
+
+    /// The pair's name, if it has one.
+    pub fn name(&self) -> Option<&str> {
+        self.name.as_deref()
+    }
+
+    /// The name used for output folders: the pair's name, or `fallback`.
+    pub fn name_or<'a>(&'a self, fallback: &'a str) -> &'a str {
+        self.name.as_deref().unwrap_or(fallback)
+    }
+
+    /// The source shape P.
+    pub fn source(&self) -> &[DVec2] {
+        &self.source
+    }
+
+    /// The target shape Q.
+    pub fn target(&self) -> &[DVec2] {
+        &self.target
+    }
+
+    /// The shared triangles T.
+    pub fn triangles(&self) -> &[Triangle] {
+        &self.triangles
+    }
+
+    /// The number of vertices n.
+    pub fn vertex_count(&self) -> usize {
+        self.source.len()
+    }
+
+    /// The same pair with another source (e.g. after alignment); the source is re-validated.
+    pub fn with_source(&self, source: Vec<DVec2>) -> Result<Pair, PairError> {
+        Pair::new(
+            self.name.clone(),
+            source,
+            self.target.clone(),
+            self.triangles.clone(),
+        )
+    }
+}
+
+/// Checks every invariant of SPEC §5 and returns the triangles as indices.
+fn check(
+    source: &[DVec2],
+    target: &[DVec2],
+    triangles: &[[i64; 3]],
+) -> Result<Vec<Triangle>, PairError> {
+    if source.len() != target.len() {
+        return Err(PairError::CountMismatch {
+            source_count: source.len(),
+            target_count: target.len(),
+        });
+    }
+    for (side, points) in [(Side::Source, source), (Side::Target, target)] {
+        for (vertex, p) in points.iter().enumerate() {
+            if !p.is_finite() {
+                return Err(PairError::NonFinite { side, vertex });
+            }
+            if p.abs().max_element() > MAX_COORDINATE {
+                return Err(PairError::TooLarge { side, vertex });
+            }
+        }
+    }
+    if triangles.is_empty() {
+        return Err(PairError::NoTriangles);
+    }
+    let count = source.len();
+    let mut out = Vec::with_capacity(triangles.len());
+    let mut seen: HashMap<[usize; 3], usize> = HashMap::with_capacity(triangles.len());
+    let mut used = vec![false; count];
+    for (k, raw) in triangles.iter().enumerate() {
+        let mut t = [0usize; 3];
+        for (slot, &index) in raw.iter().enumerate() {
+            if index < 0 || index as u64 >= count as u64 {
+                return Err(PairError::IndexOutOfRange {
+                    triangle: k,
+                    index,
+                    count,
+                });
+            }
+            t[slot] = index as usize;
+        }
+        let mut key = t;
+        key.sort_unstable();
+        if key[0] == key[1] || key[1] == key[2] {
+            return Err(PairError::RepeatedVertex {
+                triangle: k,
+                vertex: key[1],
+            });
+        }
+        if let Some(&first) = seen.get(&key) {
+            return Err(PairError::DuplicateTriangle { first, second: k });
+        }
+        seen.insert(key, k);
+        for i in t {
+            used[i] = true;
+        }
+        out.push(t);
+    }
+    if let Some(vertex) = used.iter().position(|u| !u) {
+        return Err(PairError::UnusedVertex { vertex });
+    }
+    for (side, points) in [(Side::Source, source), (Side::Target, target)] {
+        let s = rms_radius(points);
+        let tiny = DEGENERATE_AREA_RATIO * s * s;
+        for (triangle, &t) in out.iter().enumerate() {
+            let a = triangle_area(points, t);
+            // `!(a.abs() > tiny)` also catches s = 0 (all points equal).
+            if !(a.abs() > tiny) {
+                return Err(PairError::Degenerate { side, triangle });
+            }
+        }
+    }
+    Ok(out)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    const SQUARE: &str = r#"{"name": "sq",
+        "source": [[0,0],[1,0],[1,1],[0,1]],
+        "target": [[0,0],[2,0],[2,1],[0,1]],
+        "triangles": [[0,1,2],[0,2,3]]}"#;
+
+    fn defect(text: &str) -> PairError {
+        Pair::from_json(text).expect_err("should be refused")
+    }
+
+    #[test]
+    fn parses_and_round_trips() {
+        let p = Pair::from_json(SQUARE).expect("valid");
+        assert_eq!(p.name(), Some("sq"));
+        assert_eq!(p.vertex_count(), 4);
+        assert_eq!(p.target()[1], DVec2::new(2.0, 0.0));
+        assert_eq!(Pair::from_json(&p.to_json()).expect("round trip"), p);
+    }
+
+    #[test]
+    fn names_each_defect() {
+        assert!(matches!(defect("{"), PairError::Json(_)));
+        assert_eq!(
+            defect(
+                r#"{"source": [[0,0],[1,0],[0,1]], "target": [[0,0],[1,0]], "triangles": [[0,1,2]]}"#
+            ),
+            PairError::CountMismatch {
+                source_count: 3,
+                target_count: 2
+            }
+        );
+        assert_eq!(
+            defect(
+                r#"{"source": [[0,0],[1,0],[0,1]], "target": [[0,0],[1,0],[0,1]], "triangles": []}"#
+            ),
+            PairError::NoTriangles
+        );
+        assert_eq!(
+            defect(
+                r#"{"source": [[0,0],[1,0],[0,1]], "target": [[0,0],[1,0],[0,1]], "triangles": [[0,1,3]]}"#
+            ),
+            PairError::IndexOutOfRange {
+                triangle: 0,
+                index: 3,
+                count: 3
+            }
+        );
+        assert_eq!(
+            defect(
+                r#"{"source": [[0,0],[1,0],[0,1]], "target": [[0,0],[1,0],[0,1]], "triangles": [[0,1,-1]]}"#
+            ),
+            PairError::IndexOutOfRange {
+                triangle: 0,
+                index: -1,
+                count: 3
+            }
+        );
+        assert_eq!(
+            defect(
+                r#"{"source": [[0,0],[1,0],[0,1]], "target": [[0,0],[1,0],[0,1]], "triangles": [[0,1,1]]}"#
+            ),
+            PairError::RepeatedVertex {
+                triangle: 0,
+                vertex: 1
+            }
+        );
+        assert_eq!(
+            defect(
+                r#"{"source": [[0,0],[1,0],[0,1]], "target": [[0,0],[1,0],[0,1]], "triangles": [[0,1,2],[2,0,1]]}"#
+            ),
+            PairError::DuplicateTriangle {
+                first: 0,
+                second: 1
+            }
+        );
+        assert_eq!(
+            defect(
+                r#"{"source": [[0,0],[1,0],[2,0]], "target": [[0,0],[1,0],[0,1]], "triangles": [[0,1,2]]}"#
+            ),
+            PairError::Degenerate {
+                side: Side::Source,
+                triangle: 0
+            }
+        );
+        assert_eq!(
+            defect(
+                r#"{"source": [[0,0],[1,0],[0,1],[5,5]], "target": [[0,0],[1,0],[0,1],[5,5]], "triangles": [[0,1,2]]}"#
+            ),
+            PairError::UnusedVertex { vertex: 3 }
+        );
+        assert_eq!(
+            defect(
+                r#"{"source": [[0,0],[1,0],[0,1]], "target": [[0,0],[1,0],[0,1e13]], "triangles": [[0,1,2]]}"#
+            ),
+            PairError::TooLarge {
+                side: Side::Target,
+                vertex: 2
+            }
+        );
+    }
+
+    #[test]
+    fn non_finite_coordinates_are_refused() {
+        let v = vec![DVec2::ZERO, DVec2::X, DVec2::new(f64::NAN, 1.0)];
+        let w = vec![DVec2::ZERO, DVec2::X, DVec2::Y];
+        assert_eq!(
+            Pair::new(None, v, w, vec![[0, 1, 2]]),
+            Err(PairError::NonFinite {
+                side: Side::Source,
+                vertex: 2
+            })
+        );
+        // JSON has no NaN; an overflowing literal is a parse error, not infinity.
+        assert!(matches!(
+            defect(
+                r#"{"source": [[0,0],[1,0],[0,1e999]], "target": [[0,0],[1,0],[0,1]], "triangles": [[0,1,2]]}"#
+            ),
+            PairError::Json(_) | PairError::NonFinite { .. }
+        ));
+    }
+}
