@@ -1,0 +1,108 @@
+//! Deterministic parallel loops.
+//!
+//! Floating-point sums depend on their order. Every sum here is split into fixed chunks of
+//! [`CHUNK`] items whose partial sums are added in chunk order, so the result has the same bits
+//! whether one thread or many did the work, and whatever the machine's core count.
+
+use std::ops::{Add, Range};
+
+use rayon::prelude::*;
+
+/// Items per chunk. Inputs no longer than this run on the calling thread.
+pub const CHUNK: usize = 4096;
+
+/// `Σ f(range)` over the fixed chunks of `0..len`, partials added in chunk order.
+///
+/// `T::default()` must be the additive zero (not so for glam's matrices, whose default is the
+/// identity: sum those through [`sum_chunks_from`]).
+pub fn sum_chunks<T, F>(len: usize, f: F) -> T
+where
+    T: Send + Default + Add<Output = T>,
+    F: Fn(Range<usize>) -> T + Sync,
+{
+    sum_chunks_from(T::default(), len, f)
+}
+
+/// [`sum_chunks`] with an explicit zero.
+pub fn sum_chunks_from<T, F>(zero: T, len: usize, f: F) -> T
+where
+    T: Send + Add<Output = T>,
+    F: Fn(Range<usize>) -> T + Sync,
+{
+    let chunks = len.div_ceil(CHUNK);
+    let range = |c: usize| c * CHUNK..((c + 1) * CHUNK).min(len);
+    if chunks <= 1 {
+        return (0..chunks).map(range).map(&f).fold(zero, |a, b| a + b);
+    }
+    let partials: Vec<T> = (0..chunks).into_par_iter().map(range).map(&f).collect();
+    partials.into_iter().fold(zero, |a, b| a + b)
+}
+
+/// Calls `f(first_index, chunk)` on the fixed chunks of `out` (of [`CHUNK`] items each),
+/// in parallel when there is more than one chunk.
+pub fn for_chunks_mut<T, F>(out: &mut [T], f: F)
+where
+    T: Send,
+    F: Fn(usize, &mut [T]) + Sync,
+{
+    if out.len() <= CHUNK {
+        f(0, out);
+        return;
+    }
+    out.par_chunks_mut(CHUNK)
+        .enumerate()
+        .for_each(|(c, chunk)| f(c * CHUNK, chunk));
+}
+
+/// Like [`for_chunks_mut`] over elements that each own `per` consecutive slots of `out`
+/// (`out.len() == elements * per`); `f(element_range, slots)` returns a partial sum, and the
+/// partials are added in chunk order.
+pub fn sum_element_chunks<F>(elements: usize, per: usize, out: &mut [glam::DVec2], f: F) -> f64
+where
+    F: Fn(Range<usize>, &mut [glam::DVec2]) -> f64 + Sync,
+{
+    debug_assert_eq!(out.len(), elements * per);
+    if elements <= CHUNK {
+        return 0.0 + f(0..elements, out);
+    }
+    let partials: Vec<f64> = out
+        .par_chunks_mut(CHUNK * per)
+        .enumerate()
+        .map(|(c, slots)| f(c * CHUNK..((c + 1) * CHUNK).min(elements), slots))
+        .collect();
+    partials.into_iter().fold(0.0, |a, b| a + b)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn chunked_sum_matches_sequential_chunk_order() {
+        let len = 3 * CHUNK + 17;
+        let value = |i: usize| 1.0 / (1.0 + i as f64);
+        let got = sum_chunks(len, |r| r.map(value).sum::<f64>());
+        let mut want = 0.0;
+        for c in 0..len.div_ceil(CHUNK) {
+            want += (c * CHUNK..((c + 1) * CHUNK).min(len))
+                .map(value)
+                .sum::<f64>();
+        }
+        assert_eq!(got.to_bits(), want.to_bits());
+    }
+
+    #[test]
+    fn element_chunks_cover_every_slot_once() {
+        let elements = 2 * CHUNK + 5;
+        let mut out = vec![glam::DVec2::ZERO; elements * 2];
+        let total = sum_element_chunks(elements, 2, &mut out, |r, slots| {
+            for (k, e) in r.clone().enumerate() {
+                slots[2 * k] = glam::DVec2::splat(e as f64);
+                slots[2 * k + 1] = glam::DVec2::splat(-(e as f64));
+            }
+            r.len() as f64
+        });
+        assert_eq!(total, elements as f64);
+        assert!((0..elements).all(|e| out[2 * e].x == e as f64 && out[2 * e + 1].x == -(e as f64)));
+    }
+}

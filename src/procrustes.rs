@@ -1,0 +1,133 @@
+//! Shape matching of point sets (Kabsch in 2D) and the Procrustes distance.
+//!
+//! The best rotation taking centred points x̃ onto centred q̃ maximises Σ q̃ᵢ·R x̃ᵢ; in 2D it is
+//! the angle atan2(Σ x̃ᵢ × q̃ᵢ, Σ x̃ᵢ · q̃ᵢ) (a proper rotation, never a reflection).
+
+use glam::DVec2;
+
+use crate::geometry::{centroid, cross};
+use crate::map2::rotation;
+use crate::parallel::sum_chunks;
+
+/// A rigid motion p ↦ R(angle)(p − from) + to.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct RigidMotion {
+    /// The rotation angle in radians.
+    pub angle: f64,
+    /// The point that is rotated about (and moved to `to`).
+    pub from: DVec2,
+    /// Where `from` ends up.
+    pub to: DVec2,
+}
+
+impl RigidMotion {
+    /// Applies the motion to one point.
+    pub fn apply(&self, p: DVec2) -> DVec2 {
+        rotation(self.angle) * (p - self.from) + self.to
+    }
+
+    /// Applies the motion to every point.
+    pub fn apply_all(&self, points: &[DVec2]) -> Vec<DVec2> {
+        let r = rotation(self.angle);
+        points
+            .iter()
+            .map(|&p| r * (p - self.from) + self.to)
+            .collect()
+    }
+}
+
+/// Sums Σ x̃·q̃ and Σ x̃ × q̃ of the centred sets, in a fixed order.
+fn correlation(x: &[DVec2], q: &[DVec2], cx: DVec2, cq: DVec2) -> DVec2 {
+    sum_chunks(x.len(), |r| {
+        r.map(|i| {
+            let (a, b) = (x[i] - cx, q[i] - cq);
+            DVec2::new(a.dot(b), cross(a, b))
+        })
+        .fold(DVec2::ZERO, |s, v| s + v)
+    })
+}
+
+/// The proper rigid motion minimising Σ ‖R(xᵢ − mean x) + mean q − qᵢ‖² (SPEC §3).
+///
+/// `x` and `q` must have the same length. Degenerate inputs (all points equal) give angle 0.
+pub fn fit_rigid(x: &[DVec2], q: &[DVec2]) -> RigidMotion {
+    debug_assert_eq!(x.len(), q.len());
+    let (cx, cq) = (centroid(x), centroid(q));
+    let c = correlation(x, q, cx, cq);
+    RigidMotion {
+        angle: c.y.atan2(c.x),
+        from: cx,
+        to: cq,
+    }
+}
+
+/// The Procrustes distance d(X, Q) = min over proper rotations R and translations u of
+/// sqrt(mean ‖R xᵢ + u − qᵢ‖²) (SPEC §4), computed from the fitted residuals (not from the
+/// cancellation-prone closed form), so it is accurate down to rounding of the coordinates.
+pub fn procrustes_distance(x: &[DVec2], q: &[DVec2]) -> f64 {
+    if x.is_empty() {
+        return 0.0;
+    }
+    let fit = fit_rigid(x, q);
+    let r = rotation(fit.angle);
+    let sum = sum_chunks(x.len(), |range| {
+        range
+            .map(|i| (r * (x[i] - fit.from) + fit.to - q[i]).length_squared())
+            .sum::<f64>()
+    });
+    (sum / x.len() as f64).sqrt()
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use proptest::prelude::*;
+
+    fn shape() -> Vec<DVec2> {
+        (0..7)
+            .map(|i| {
+                let a = i as f64;
+                DVec2::new(a.cos() * (1.0 + 0.3 * a), (1.7 * a).sin())
+            })
+            .collect()
+    }
+
+    #[test]
+    fn recovers_a_known_motion() {
+        let q = shape();
+        let m = RigidMotion {
+            angle: 2.3,
+            from: DVec2::new(0.5, -1.0),
+            to: DVec2::new(10.0, 3.0),
+        };
+        let x = m.apply_all(&q);
+        let back = fit_rigid(&x, &q);
+        let restored = back.apply_all(&x);
+        for (a, b) in restored.iter().zip(&q) {
+            assert!((*a - *b).length() < 1e-12);
+        }
+        assert!(procrustes_distance(&x, &q) < 1e-12);
+    }
+
+    #[test]
+    fn distance_of_a_reflection_is_positive() {
+        let q = shape();
+        let mirrored: Vec<DVec2> = q.iter().map(|p| DVec2::new(-p.x, p.y)).collect();
+        assert!(procrustes_distance(&mirrored, &q) > 0.1);
+    }
+
+    proptest! {
+        /// d(X, Q) is invariant under rotating and translating X.
+        #[test]
+        fn distance_is_rigid_invariant(angle in -7.0f64..7.0, tx in -50.0f64..50.0, ty in -50.0f64..50.0,
+                                       noise in 0.0f64..0.5) {
+            let q = shape();
+            let x: Vec<DVec2> = q.iter().enumerate()
+                .map(|(i, p)| *p + DVec2::new(noise * (i as f64).sin(), noise * (3.0 * i as f64).cos()))
+                .collect();
+            let moved = RigidMotion { angle, from: DVec2::ZERO, to: DVec2::new(tx, ty) }.apply_all(&x);
+            let (d0, d1) = (procrustes_distance(&x, &q), procrustes_distance(&moved, &q));
+            prop_assert!((d0 - d1).abs() < 1e-9, "{} vs {}", d0, d1);
+        }
+    }
+}
