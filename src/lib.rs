@@ -1,11 +1,13 @@
 //! shapemorph: morph one 2D shape into another.
 pub mod energy;
 pub mod error;
+pub mod frames;
 pub mod geometry;
 pub mod map2;
 pub mod pair;
 pub mod parallel;
 pub mod procrustes;
+pub mod stepper;
 
 pub use error::{Error, Result};
 pub use pair::{Pair, PairError, Triangle};

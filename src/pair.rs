@@ -304,8 +304,8 @@ fn check(
         let tiny = DEGENERATE_AREA_RATIO * s * s;
         for (triangle, &t) in out.iter().enumerate() {
             let a = triangle_area(points, t);
-            // `!(a.abs() > tiny)` also catches s = 0 (all points equal).
-            if !(a.abs() > tiny) {
+            // Coordinates are finite here; s = 0 (all points equal) gives tiny = 0 and a = 0.
+            if a.abs() <= tiny {
                 return Err(PairError::Degenerate { side, triangle });
             }
         }

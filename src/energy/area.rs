@@ -2,9 +2,9 @@
 //! areas aₖ and triangles oriented so that aₖ(Q) > 0; a flipped triangle costs more than a
 //! squashed one.
 //!
-//! Gradient: for aₖ = ½ (x_j − x_i) × (x_l − x_i), ∂aₖ/∂x_j = ½ (x_l − x_i)^⊥ᵀ… written out:
-//! with u = x_j − x_i, v = x_l − x_i, ∂a/∂x_j = ½ (v_y, −v_x), ∂a/∂x_l = ½ (−u_y, u_x),
-//! ∂a/∂x_i = −(∂a/∂x_j + ∂a/∂x_l); each scaled by (2/m)(aₖ − aₖ(Q))/aₖ(Q)².
+//! Gradient: for aₖ = ½ u × v with u = x_j − x_i, v = x_l − x_i:
+//! ∂a/∂x_j = ½ (v_y, −v_x), ∂a/∂x_l = ½ (−u_y, u_x), ∂a/∂x_i = −(∂a/∂x_j + ∂a/∂x_l);
+//! each scaled by (2/m)(aₖ − aₖ(Q))/aₖ(Q)².
 
 use glam::DVec2;
 
@@ -75,7 +75,7 @@ impl AreaTerm {
         });
         let scale = 1.0 / tris.len() as f64;
         self.incidence.gather(&self.slots, weight * scale, out);
-        sum * scale
+        sum / self.triangles.len() as f64
     }
 }
 

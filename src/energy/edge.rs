@@ -85,7 +85,7 @@ impl EdgeTerm {
         });
         let scale = 1.0 / edges.len() as f64;
         self.incidence.gather(&self.slots, weight * scale, out);
-        sum * scale
+        sum / self.edges.len() as f64
     }
 }
 

@@ -1,0 +1,214 @@
+//! Steppers: how the simulator moves the state X downhill on the energy (SPEC §4).
+//!
+//! * `gd` — X ← X − δ∇E, the report's algorithm, with a fixed step δ.
+//! * `momentum` — the heavy ball: v ← μv − δ∇E, X ← X + v, a fixed step δ.
+//! * `adaptive` (the default) — gradient descent whose step adapts to the mesh: a step that
+//!   would raise the energy is refused and retried with half the step; every accepted step
+//!   grows the next one by [`Stepper::GROWTH`]. It needs no tuning at any resolution, while a
+//!   fixed δ that is stable on a coarse mesh can diverge on a fine one.
+//!
+//! Every stepper leaves the energy and gradient of the new X behind, so each reports the same
+//! figures.
+
+use std::fmt;
+use std::str::FromStr;
+
+use glam::DVec2;
+use serde::{Deserialize, Serialize};
+
+use crate::energy::{Energy, Terms};
+
+/// Which stepper to use.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "lowercase")]
+pub enum StepperKind {
+    /// Gradient descent with a step that backs off and grows (the default).
+    #[default]
+    Adaptive,
+    /// Fixed-step gradient descent (the report's algorithm).
+    Gd,
+    /// Fixed-step heavy-ball momentum.
+    Momentum,
+}
+
+impl StepperKind {
+    /// Every kind, in the order the CLI lists them.
+    pub const ALL: [StepperKind; 3] = [StepperKind::Adaptive, StepperKind::Gd, StepperKind::Momentum];
+
+    /// The name used on the command line and in files.
+    pub fn name(self) -> &'static str {
+        match self {
+            StepperKind::Adaptive => "adaptive",
+            StepperKind::Gd => "gd",
+            StepperKind::Momentum => "momentum",
+        }
+    }
+}
+
+impl fmt::Display for StepperKind {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        f.write_str(self.name())
+    }
+}
+
+impl FromStr for StepperKind {
+    type Err = String;
+    fn from_str(s: &str) -> Result<Self, String> {
+        StepperKind::ALL
+            .into_iter()
+            .find(|k| k.name() == s)
+            .ok_or_else(|| format!("unknown stepper '{s}' (expected adaptive, gd or momentum)"))
+    }
+}
+
+/// What one call to [`Stepper::advance`] did.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Advance {
+    /// X moved; the energy and gradient are those of the new X.
+    Moved,
+    /// The adaptive stepper found no step that lowers the energy: X is at a (numerical)
+    /// stationary point and did not move.
+    Stuck,
+}
+
+/// A stepper with its state (velocity, current step size, scratch buffers).
+#[derive(Clone, Debug)]
+pub struct Stepper {
+    kind: StepperKind,
+    step: f64,
+    initial_step: f64,
+    momentum: f64,
+    velocity: Vec<DVec2>,
+    trial: Vec<DVec2>,
+    trial_grad: Vec<DVec2>,
+}
+
+impl Stepper {
+    /// Factor by which the adaptive step grows after an accepted step.
+    pub const GROWTH: f64 = 1.2;
+    /// Factor by which the adaptive step shrinks after a refused step.
+    pub const BACKOFF: f64 = 0.5;
+    /// The adaptive stepper gives up when its step falls below this fraction of the initial one.
+    pub const MIN_STEP_RATIO: f64 = 1e-14;
+
+    /// A stepper of `kind` with step δ = `step` (the initial step for `adaptive`) and
+    /// momentum μ = `momentum` (used by `momentum` only), for `n` vertices.
+    pub fn new(kind: StepperKind, step: f64, momentum: f64, n: usize) -> Stepper {
+        let scratch = |used: bool| if used { vec![DVec2::ZERO; n] } else { Vec::new() };
+        Stepper {
+            kind,
+            step,
+            initial_step: step,
+            momentum,
+            velocity: scratch(kind == StepperKind::Momentum),
+            trial: scratch(kind == StepperKind::Adaptive),
+            trial_grad: scratch(kind == StepperKind::Adaptive),
+        }
+    }
+
+    /// The step size the next advance will try.
+    pub fn step_size(&self) -> f64 {
+        self.step
+    }
+
+    /// The kind of this stepper.
+    pub fn kind(&self) -> StepperKind {
+        self.kind
+    }
+
+    /// Moves `x` one iteration downhill. On entry `grad` and `terms` hold ∇E(x) and E(x); on
+    /// return they hold those of the new `x`.
+    pub fn advance(
+        &mut self,
+        energy: &mut Energy,
+        x: &mut Vec<DVec2>,
+        grad: &mut Vec<DVec2>,
+        terms: &mut Terms,
+    ) -> Advance {
+        match self.kind {
+            StepperKind::Gd => {
+                let d = self.step;
+                x.iter_mut().zip(grad.iter()).for_each(|(p, g)| *p -= d * *g);
+                *terms = energy.value_and_gradient(x, grad);
+                Advance::Moved
+            }
+            StepperKind::Momentum => {
+                let (d, mu) = (self.step, self.momentum);
+                for ((p, v), g) in x.iter_mut().zip(self.velocity.iter_mut()).zip(grad.iter()) {
+                    *v = mu * *v - d * *g;
+                    *p += *v;
+                }
+                *terms = energy.value_and_gradient(x, grad);
+                Advance::Moved
+            }
+            StepperKind::Adaptive => loop {
+                let d = self.step;
+                for ((t, p), g) in self.trial.iter_mut().zip(x.iter()).zip(grad.iter()) {
+                    *t = *p - d * *g;
+                }
+                let tried = energy.value_and_gradient(&self.trial, &mut self.trial_grad);
+                if tried.total <= terms.total {
+                    std::mem::swap(x, &mut self.trial);
+                    std::mem::swap(grad, &mut self.trial_grad);
+                    *terms = tried;
+                    self.step *= Self::GROWTH;
+                    return Advance::Moved;
+                }
+                self.step *= Self::BACKOFF;
+                if self.step < Self::MIN_STEP_RATIO * self.initial_step {
+                    return Advance::Stuck;
+                }
+            },
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::energy::{Weights, testing::mesh};
+
+    fn descend(kind: StepperKind, step: f64, iterations: usize) -> Vec<f64> {
+        let (target, x0, triangles) = mesh();
+        let mut energy = Energy::new(&target, &triangles, Weights::default());
+        let mut x = x0;
+        let mut grad = vec![DVec2::ZERO; x.len()];
+        let mut terms = energy.value_and_gradient(&x, &mut grad);
+        let mut stepper = Stepper::new(kind, step, 0.5, x.len());
+        let mut totals = vec![terms.total];
+        for _ in 0..iterations {
+            stepper.advance(&mut energy, &mut x, &mut grad, &mut terms);
+            assert_eq!(terms, energy.value(&x), "terms are those of the new state");
+            totals.push(terms.total);
+        }
+        totals
+    }
+
+    #[test]
+    fn small_gd_steps_never_raise_the_energy() {
+        let totals = descend(StepperKind::Gd, 0.01, 200);
+        assert!(totals.windows(2).all(|w| w[1] <= w[0]), "{totals:?}");
+        assert!(totals[200] < 0.5 * totals[0]);
+    }
+
+    #[test]
+    fn adaptive_never_raises_the_energy_even_from_a_huge_step() {
+        let totals = descend(StepperKind::Adaptive, 1e3, 100);
+        assert!(totals.windows(2).all(|w| w[1] <= w[0]));
+        assert!(totals[100] < 0.1 * totals[0]);
+    }
+
+    #[test]
+    fn momentum_descends() {
+        let totals = descend(StepperKind::Momentum, 0.01, 200);
+        assert!(totals[200] < 0.1 * totals[0]);
+    }
+
+    #[test]
+    fn names_round_trip() {
+        for k in StepperKind::ALL {
+            assert_eq!(k.name().parse::<StepperKind>(), Ok(k));
+        }
+        assert!("newton".parse::<StepperKind>().is_err());
+    }
+}
