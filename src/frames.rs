@@ -108,7 +108,9 @@ impl<T> FrameSelector<T> {
             let hi = n - (f - k);
             let mut best = next.min(hi);
             for i in next..=hi {
-                if (self.candidates[i].key - target).abs() < (self.candidates[best].key - target).abs() {
+                if (self.candidates[i].key - target).abs()
+                    < (self.candidates[best].key - target).abs()
+                {
                     best = i;
                 }
                 if self.candidates[i].key > target {
@@ -164,7 +166,10 @@ mod tests {
         let gap = span / (wanted - 1) as f64;
         for (k, &i) in frames.iter().enumerate() {
             let err = (key(i) - span * k as f64 / (wanted - 1) as f64).abs();
-            assert!(err <= 0.25 * gap + 1e-12, "frame {k}: iteration {i}, error {err} > gap/4");
+            assert!(
+                err <= 0.25 * gap + 1e-12,
+                "frame {k}: iteration {i}, error {err} > gap/4"
+            );
         }
     }
 

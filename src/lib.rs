@@ -1,4 +1,6 @@
 //! shapemorph: morph one 2D shape into another.
+pub mod align;
+pub mod builtin;
 pub mod energy;
 pub mod error;
 pub mod frames;
@@ -8,6 +10,7 @@ pub mod pair;
 pub mod parallel;
 pub mod procrustes;
 pub mod stepper;
+pub mod trajectory;
 
 pub use error::{Error, Result};
 pub use pair::{Pair, PairError, Triangle};

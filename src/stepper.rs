@@ -33,7 +33,11 @@ pub enum StepperKind {
 
 impl StepperKind {
     /// Every kind, in the order the CLI lists them.
-    pub const ALL: [StepperKind; 3] = [StepperKind::Adaptive, StepperKind::Gd, StepperKind::Momentum];
+    pub const ALL: [StepperKind; 3] = [
+        StepperKind::Adaptive,
+        StepperKind::Gd,
+        StepperKind::Momentum,
+    ];
 
     /// The name used on the command line and in files.
     pub fn name(self) -> &'static str {
@@ -94,7 +98,13 @@ impl Stepper {
     /// A stepper of `kind` with step δ = `step` (the initial step for `adaptive`) and
     /// momentum μ = `momentum` (used by `momentum` only), for `n` vertices.
     pub fn new(kind: StepperKind, step: f64, momentum: f64, n: usize) -> Stepper {
-        let scratch = |used: bool| if used { vec![DVec2::ZERO; n] } else { Vec::new() };
+        let scratch = |used: bool| {
+            if used {
+                vec![DVec2::ZERO; n]
+            } else {
+                Vec::new()
+            }
+        };
         Stepper {
             kind,
             step,
@@ -128,7 +138,9 @@ impl Stepper {
         match self.kind {
             StepperKind::Gd => {
                 let d = self.step;
-                x.iter_mut().zip(grad.iter()).for_each(|(p, g)| *p -= d * *g);
+                x.iter_mut()
+                    .zip(grad.iter())
+                    .for_each(|(p, g)| *p -= d * *g);
                 *terms = energy.value_and_gradient(x, grad);
                 Advance::Moved
             }

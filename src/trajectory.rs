@@ -79,7 +79,10 @@ pub fn min_area_ratio<'a>(
     triangles: &[Triangle],
     frames: impl IntoIterator<Item = &'a [DVec2]>,
 ) -> f64 {
-    let base: Vec<f64> = triangles.iter().map(|&t| triangle_area(source, t)).collect();
+    let base: Vec<f64> = triangles
+        .iter()
+        .map(|&t| triangle_area(source, t))
+        .collect();
     frames
         .into_iter()
         .flat_map(|v| {
