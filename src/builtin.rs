@@ -193,7 +193,7 @@ fn bend(p: DVec2, phi: f64) -> DVec2 {
 /// Rings of the disk mesh: ring k (k = 1..=K) has radius k/K and 6k vertices.
 const DISK_RINGS: usize = 8;
 /// The twist at the rim, Θ (radians).
-const TWIST: f64 = 120.0 * PI / 180.0;
+const TWIST: f64 = 90.0 * PI / 180.0;
 /// The squash's axis scales (x, y), applied before its turn.
 const SQUASH_SCALE: DVec2 = DVec2::new(1.6, 0.55);
 /// The squash's turn (radians), applied after its scaling.

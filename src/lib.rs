@@ -9,6 +9,7 @@ pub mod map2;
 pub mod pair;
 pub mod parallel;
 pub mod procrustes;
+pub mod simulate;
 pub mod stepper;
 pub mod trajectory;
 
