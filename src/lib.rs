@@ -2,6 +2,7 @@
 pub mod error;
 pub mod geometry;
 pub mod pair;
+pub mod render;
 
 pub use error::{Error, Result};
 pub use pair::{Pair, PairError, Triangle};
