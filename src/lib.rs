@@ -1,4 +1,5 @@
 //! shapemorph: morph one 2D shape into another.
+pub mod animation;
 pub mod error;
 pub mod geometry;
 pub mod pair;

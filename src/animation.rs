@@ -1,0 +1,503 @@
+//! Fast, deterministic GIF encoding of rendered frames with one global [`Palette`].
+//!
+//! Our frames hold few colours (background, fill, lines and their anti-aliased blends), so one
+//! palette built from a histogram of every frame is usually exact and always cheap; the frames
+//! are then indexed and LZW-compressed in parallel and written in order. (Per-frame NeuQuant,
+//! as `gif::Frame::from_rgba` does, is ~100× slower and flickers between frames.)
+//!
+//! Pixels are read as premultiplied RGBA composited over white: `c + (255 − a)` per channel,
+//! exact in integers and equal to the colour itself for the opaque pixels we render. GIFs
+//! written here carry no transparency.
+
+use std::collections::HashMap;
+use std::hash::{BuildHasherDefault, Hasher};
+
+use gif::{Encoder, Frame, Repeat};
+use rayon::prelude::*;
+use tiny_skia::Pixmap;
+
+/// The most colours a GIF palette holds.
+pub const MAX_COLORS: usize = 256;
+
+/// A cheap multiplicative hasher for the packed-RGB `u32` keys (lookups only: nothing here
+/// depends on a map's iteration order).
+#[derive(Default)]
+struct KeyHasher(u64);
+
+impl Hasher for KeyHasher {
+    fn finish(&self) -> u64 {
+        self.0 ^ (self.0 >> 32)
+    }
+
+    fn write(&mut self, bytes: &[u8]) {
+        for &b in bytes {
+            self.0 = (self.0 ^ u64::from(b)).wrapping_mul(0x0100_0000_01b3);
+        }
+    }
+
+    fn write_u32(&mut self, n: u32) {
+        self.0 = (self.0 ^ u64::from(n)).wrapping_mul(0x9e37_79b9_7f4a_7c15);
+    }
+}
+
+type KeyMap<V> = HashMap<u32, V, BuildHasherDefault<KeyHasher>>;
+
+/// Packs an RGB colour as `0x00RRGGBB`.
+fn pack(rgb: [u8; 3]) -> u32 {
+    u32::from(rgb[0]) << 16 | u32::from(rgb[1]) << 8 | u32::from(rgb[2])
+}
+
+/// Unpacks `0x00RRGGBB`.
+fn unpack(key: u32) -> [u8; 3] {
+    [(key >> 16) as u8, (key >> 8) as u8, key as u8]
+}
+
+/// The packed RGB of a premultiplied RGBA pixel composited over white.
+#[inline]
+fn pixel_key(px: &[u8]) -> u32 {
+    let lift = 255 - px[3];
+    // premultiplied: every channel ≤ alpha, so c + (255 − a) ≤ 255 (saturating guards bad data)
+    pack([
+        px[0].saturating_add(lift),
+        px[1].saturating_add(lift),
+        px[2].saturating_add(lift),
+    ])
+}
+
+/// Pixel counts per distinct colour of one image (runs of equal pixels hash once).
+fn histogram(pixmap: &Pixmap) -> KeyMap<u64> {
+    let mut counts = KeyMap::default();
+    let mut run: Option<(u32, u64)> = None;
+    for px in pixmap.data().chunks_exact(4) {
+        let key = pixel_key(px);
+        match &mut run {
+            Some((k, n)) if *k == key => *n += 1,
+            _ => {
+                if let Some((k, n)) = run {
+                    *counts.entry(k).or_insert(0) += n;
+                }
+                run = Some((key, 1));
+            }
+        }
+    }
+    if let Some((k, n)) = run {
+        *counts.entry(k).or_insert(0) += n;
+    }
+    counts
+}
+
+/// A global colour table of at most 256 colours, with the index of every colour seen in the
+/// frames it was built from.
+#[derive(Clone, Debug)]
+pub struct Palette {
+    /// The palette entries in index order.
+    colors: Vec<[u8; 3]>,
+    /// Palette index of each colour seen when building.
+    lookup: KeyMap<u8>,
+    /// True when every seen colour is itself an entry.
+    exact: bool,
+}
+
+impl Palette {
+    /// Builds the palette of all pixels of all frames: the distinct colours themselves when
+    /// there are at most 256 (lossless), otherwise a weighted median cut to 256.
+    pub fn from_frames(frames: &[Pixmap]) -> Palette {
+        let merged = frames
+            .par_iter()
+            .map(histogram)
+            .reduce(KeyMap::default, |mut a, b| {
+                for (k, n) in b {
+                    *a.entry(k).or_insert(0) += n;
+                }
+                a
+            });
+        // Sorted by colour: everything below is independent of the map's order.
+        let mut counts: Vec<(u32, u64)> = merged.into_iter().collect();
+        counts.sort_unstable();
+        Palette::from_counts(counts)
+    }
+
+    /// Builds the palette from `(packed colour, pixel count)` pairs sorted by colour.
+    fn from_counts(mut counts: Vec<(u32, u64)>) -> Palette {
+        if counts.len() <= MAX_COLORS {
+            let colors = counts.iter().map(|&(k, _)| unpack(k)).collect();
+            let lookup = counts
+                .iter()
+                .enumerate()
+                .map(|(i, &(k, _))| (k, i as u8))
+                .collect();
+            return Palette {
+                colors,
+                lookup,
+                exact: true,
+            };
+        }
+        let keys: Vec<u32> = counts.iter().map(|&(k, _)| k).collect();
+        let colors = median_cut(&mut counts, MAX_COLORS);
+        let mut palette = Palette {
+            colors,
+            lookup: KeyMap::default(),
+            exact: false,
+        };
+        let indices: Vec<u8> = keys
+            .par_iter()
+            .map(|&k| palette.nearest(unpack(k)))
+            .collect();
+        palette.lookup = keys.into_iter().zip(indices).collect();
+        palette
+    }
+
+    /// The entries in index order.
+    pub fn colors(&self) -> &[[u8; 3]] {
+        &self.colors
+    }
+
+    /// True when every colour of the source frames is an entry (indexing is lossless).
+    pub fn is_exact(&self) -> bool {
+        self.exact
+    }
+
+    /// The index of the entry nearest to `rgb` (squared RGB distance, ties to the lowest index).
+    pub fn index_of(&self, rgb: [u8; 3]) -> u8 {
+        match self.lookup.get(&pack(rgb)) {
+            Some(&i) => i,
+            None => self.nearest(rgb),
+        }
+    }
+
+    /// Nearest entry by exhaustive search.
+    fn nearest(&self, rgb: [u8; 3]) -> u8 {
+        let mut best = (u32::MAX, 0u8);
+        for (i, c) in self.colors.iter().enumerate() {
+            let d: u32 = (0..3)
+                .map(|ch| {
+                    let e = i32::from(c[ch]) - i32::from(rgb[ch]);
+                    (e * e) as u32
+                })
+                .sum();
+            if d < best.0 {
+                best = (d, i as u8);
+            }
+        }
+        best.1
+    }
+
+    /// The palette indices of the pixmap's pixels, row by row.
+    pub fn index_pixels(&self, pixmap: &Pixmap) -> Vec<u8> {
+        let mut last: Option<(u32, u8)> = None;
+        pixmap
+            .data()
+            .chunks_exact(4)
+            .map(|px| {
+                let key = pixel_key(px);
+                match last {
+                    Some((k, i)) if k == key => i,
+                    _ => {
+                        let i = match self.lookup.get(&key) {
+                            Some(&i) => i,
+                            None => self.nearest(unpack(key)),
+                        };
+                        last = Some((key, i));
+                        i
+                    }
+                }
+            })
+            .collect()
+    }
+
+    /// The entries as `r, g, b, r, g, b, …` bytes (the GIF colour table).
+    pub fn to_rgb_bytes(&self) -> Vec<u8> {
+        self.colors.iter().flatten().copied().collect()
+    }
+}
+
+/// Channel `ch` (0 = red) of a packed colour.
+fn channel(key: u32, ch: usize) -> u8 {
+    (key >> (16 - 8 * ch)) as u8
+}
+
+/// Median cut of the weighted colours into at most `n` representative colours.
+///
+/// Repeatedly splits the box with the widest channel range (ties: heavier, then earlier box) at
+/// the weighted median of that channel; each box is represented by its weighted mean colour.
+/// Reorders `counts` within boxes, deterministically (sorts break ties by the colour itself).
+fn median_cut(counts: &mut [(u32, u64)], n: usize) -> Vec<[u8; 3]> {
+    // (start, end, widest channel, its range, total weight)
+    type Cell = (usize, usize, usize, u8, u64);
+    let describe = |counts: &[(u32, u64)], start: usize, end: usize| -> Cell {
+        let slice = &counts[start..end];
+        let mut best = (0usize, 0u8);
+        for ch in 0..3 {
+            let lo = slice
+                .iter()
+                .map(|&(k, _)| channel(k, ch))
+                .min()
+                .unwrap_or(0);
+            let hi = slice
+                .iter()
+                .map(|&(k, _)| channel(k, ch))
+                .max()
+                .unwrap_or(0);
+            if hi - lo > best.1 {
+                best = (ch, hi - lo);
+            }
+        }
+        let weight = slice.iter().map(|&(_, w)| w).sum();
+        (start, end, best.0, best.1, weight)
+    };
+    let mut cells: Vec<Cell> = vec![describe(counts, 0, counts.len())];
+    while cells.len() < n {
+        // max_by_key returns the last maximum; iterate reversed so ties go to the earliest cell
+        let Some((pick, _)) = cells
+            .iter()
+            .enumerate()
+            .rev()
+            .filter(|(_, c)| c.3 > 0)
+            .max_by_key(|(_, c)| (c.3, c.4))
+        else {
+            break; // every cell is a single colour
+        };
+        let (start, end, ch, _, weight) = cells[pick];
+        let slice = &mut counts[start..end];
+        slice.sort_unstable_by_key(|&(k, _)| (channel(k, ch), k));
+        // first split point where the left half holds at least half the weight
+        let mut acc = 0u64;
+        let mut at = slice.len();
+        for (i, &(_, w)) in slice.iter().enumerate() {
+            acc += w;
+            if 2 * acc >= weight {
+                at = i + 1;
+                break;
+            }
+        }
+        let at = start + at.clamp(1, slice.len() - 1);
+        cells[pick] = describe(counts, start, at);
+        cells.push(describe(counts, at, end));
+    }
+    cells
+        .iter()
+        .map(|&(start, end, _, _, weight)| {
+            let slice = &counts[start..end];
+            let weight = weight.max(1);
+            let mut rgb = [0u8; 3];
+            for (ch, out) in rgb.iter_mut().enumerate() {
+                let sum: u128 = slice
+                    .iter()
+                    .map(|&(k, w)| u128::from(channel(k, ch)) * u128::from(w))
+                    .sum();
+                let w = u128::from(weight);
+                *out = ((sum + w / 2) / w) as u8;
+            }
+            rgb
+        })
+        .collect()
+}
+
+/// Encodes the frames as a GIF with one global palette, `delay_centiseconds` per frame,
+/// looping forever if `looping`. Errors for no frames, frames of different sizes or a side
+/// over 65535 px. The bytes depend only on the input.
+pub fn encode_gif(
+    frames: &[Pixmap],
+    delay_centiseconds: u16,
+    looping: bool,
+) -> Result<Vec<u8>, String> {
+    let first = frames.first().ok_or("a GIF needs at least one frame")?;
+    let (w, h) = (first.width(), first.height());
+    if let Some((i, f)) = frames
+        .iter()
+        .enumerate()
+        .find(|(_, f)| (f.width(), f.height()) != (w, h))
+    {
+        return Err(format!(
+            "frame {i} is {}×{} but frame 0 is {w}×{h}",
+            f.width(),
+            f.height()
+        ));
+    }
+    let too_big = || format!("a {w}×{h} frame exceeds the GIF limit of 65535 px per side");
+    let width = u16::try_from(w).map_err(|_| too_big())?;
+    let height = u16::try_from(h).map_err(|_| too_big())?;
+
+    let palette = Palette::from_frames(frames);
+    let encoded: Vec<Frame<'static>> = frames
+        .par_iter()
+        .map(|pixmap| {
+            let mut frame =
+                Frame::from_indexed_pixels(width, height, palette.index_pixels(pixmap), None);
+            frame.delay = delay_centiseconds;
+            frame.make_lzw_pre_encoded();
+            frame
+        })
+        .collect();
+
+    let mut encoder = Encoder::new(Vec::new(), width, height, &palette.to_rgb_bytes())
+        .map_err(|e| e.to_string())?;
+    if looping {
+        encoder
+            .set_repeat(Repeat::Infinite)
+            .map_err(|e| e.to_string())?;
+    }
+    for frame in &encoded {
+        encoder
+            .write_lzw_pre_encoded_frame(frame)
+            .map_err(|e| e.to_string())?;
+    }
+    encoder.into_inner().map_err(|e| e.to_string())
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use tiny_skia::Color;
+
+    /// Decoded GIF: (width, height, repeat, RGBA frames).
+    fn decode(bytes: &[u8]) -> (u16, u16, Repeat, Vec<Vec<u8>>) {
+        let mut opts = gif::DecodeOptions::new();
+        opts.set_color_output(gif::ColorOutput::RGBA);
+        let mut dec = opts.read_info(bytes).expect("header");
+        let mut frames = Vec::new();
+        while let Some(f) = dec.read_next_frame().expect("frame") {
+            assert_eq!((f.left, f.top), (0, 0));
+            frames.push(f.buffer.to_vec());
+        }
+        (dec.width(), dec.height(), dec.repeat(), frames)
+    }
+
+    /// The source pixels as straight RGB.
+    fn rgb(p: &Pixmap) -> Vec<[u8; 3]> {
+        p.pixels()
+            .iter()
+            .map(|c| {
+                let c = c.demultiply();
+                [c.red(), c.green(), c.blue()]
+            })
+            .collect()
+    }
+
+    fn solidish(w: u32, h: u32, seed: u8) -> Pixmap {
+        let mut p = Pixmap::new(w, h).expect("size");
+        p.fill(Color::from_rgba8(seed, 255 - seed, 40, 255));
+        // a few stripes of other colours
+        let data = p.data_mut();
+        for y in 0..h {
+            for x in 0..w {
+                if (x + y + u32::from(seed)) % 7 == 0 {
+                    let i = 4 * (y * w + x) as usize;
+                    data[i..i + 4].copy_from_slice(&[seed / 2, 10, 200, 255]);
+                }
+            }
+        }
+        p
+    }
+
+    #[test]
+    fn few_colours_round_trip_exactly() {
+        let frames: Vec<Pixmap> = (0..5).map(|i| solidish(23, 17, 30 * i)).collect();
+        let bytes = encode_gif(&frames, 4, true).expect("encode");
+        let (w, h, repeat, decoded) = decode(&bytes);
+        assert_eq!((w, h), (23, 17));
+        assert_eq!(repeat, Repeat::Infinite);
+        assert_eq!(decoded.len(), 5);
+        for (src, out) in frames.iter().zip(&decoded) {
+            let got: Vec<[u8; 3]> = out.chunks_exact(4).map(|c| [c[0], c[1], c[2]]).collect();
+            assert!(out.chunks_exact(4).all(|c| c[3] == 255));
+            assert_eq!(got, rgb(src));
+        }
+        // without looping there is no repeat extension (gif reports Finite(0))
+        let once = encode_gif(&frames, 4, false).expect("encode");
+        assert_eq!(decode(&once).2, Repeat::Finite(0));
+    }
+
+    #[test]
+    fn delay_is_written() {
+        let frames = vec![solidish(4, 4, 1), solidish(4, 4, 2)];
+        let bytes = encode_gif(&frames, 7, false).expect("encode");
+        let mut dec = gif::DecodeOptions::new()
+            .read_info(&bytes[..])
+            .expect("info");
+        while let Some(f) = dec.read_next_frame().expect("frame") {
+            assert_eq!(f.delay, 7);
+        }
+    }
+
+    #[test]
+    fn gradient_is_quantised_with_small_error() {
+        let (w, h) = (256u32, 64u32);
+        let mut p = Pixmap::new(w, h).expect("size");
+        let data = p.data_mut();
+        for y in 0..h {
+            for x in 0..w {
+                let i = 4 * (y * w + x) as usize;
+                data[i..i + 4].copy_from_slice(&[x as u8, (4 * y) as u8, (x / 2 + y) as u8, 255]);
+            }
+        }
+        let frames = vec![p];
+        let palette = Palette::from_frames(&frames);
+        assert!(!palette.is_exact());
+        assert!(palette.colors().len() <= MAX_COLORS);
+        let bytes = encode_gif(&frames, 10, false).expect("encode");
+        let (_, _, _, decoded) = decode(&bytes);
+        let src = rgb(&frames[0]);
+        let mut err = [0u64; 3];
+        for (s, d) in src.iter().zip(decoded[0].chunks_exact(4)) {
+            for ch in 0..3 {
+                err[ch] += u64::from(s[ch].abs_diff(d[ch]));
+            }
+        }
+        for e in err {
+            let mean = e as f64 / src.len() as f64;
+            assert!(mean < 8.0, "mean abs error {mean}");
+        }
+    }
+
+    #[test]
+    fn nearest_ties_go_to_the_lowest_index() {
+        let counts: Vec<(u32, u64)> = (0..300u32).map(|i| (i * 3, 1)).collect();
+        let palette = Palette::from_counts(counts);
+        // recompute the nearest entry independently, with the tie rule
+        for probe in [[0u8, 0, 0], [0, 1, 200], [7, 7, 7], [255, 255, 255]] {
+            let d = |c: &[u8; 3]| -> u32 {
+                (0..3)
+                    .map(|k| u32::from(c[k].abs_diff(probe[k])).pow(2))
+                    .sum()
+            };
+            let best = palette.colors().iter().map(d).min().expect("entries");
+            let first = palette.colors().iter().position(|c| d(c) == best);
+            assert_eq!(Some(palette.index_of(probe) as usize), first);
+        }
+    }
+
+    #[test]
+    fn encoding_is_deterministic() {
+        let mut frames: Vec<Pixmap> = (0..5).map(|i| solidish(40, 30, 50 * i)).collect();
+        // plus a many-colour frame so the median cut runs too
+        let mut g = Pixmap::new(40, 30).expect("size");
+        for (i, px) in g.data_mut().chunks_exact_mut(4).enumerate() {
+            px.copy_from_slice(&[(i * 7) as u8, (i * 13) as u8, (i * 29) as u8, 255]);
+        }
+        frames.push(g);
+        let a = encode_gif(&frames, 5, true).expect("encode");
+        let b = encode_gif(&frames, 5, true).expect("encode");
+        assert_eq!(a, b);
+    }
+
+    #[test]
+    fn translucent_pixels_are_composited_over_white() {
+        let mut p = Pixmap::new(2, 1).expect("size");
+        // premultiplied: half-transparent black, fully transparent
+        p.data_mut().copy_from_slice(&[0, 0, 0, 128, 0, 0, 0, 0]);
+        let bytes = encode_gif(&[p], 1, false).expect("encode");
+        let (_, _, _, decoded) = decode(&bytes);
+        assert_eq!(decoded[0], vec![127, 127, 127, 255, 255, 255, 255, 255]);
+    }
+
+    #[test]
+    fn bad_inputs_are_errors() {
+        assert!(encode_gif(&[], 1, true).is_err());
+        let frames = vec![solidish(4, 4, 1), solidish(4, 5, 1)];
+        let err = encode_gif(&frames, 1, true).expect_err("sizes differ");
+        assert!(err.contains("frame 1"), "{err}");
+        let wide = Pixmap::new(65536, 1).expect("size");
+        assert!(encode_gif(&[wide], 1, true).is_err());
+    }
+}
