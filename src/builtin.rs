@@ -39,7 +39,7 @@ pub const EXAMPLES: &[Example] = &[
     },
     Example {
         name: "disk-twist",
-        description: "a ring-meshed unit disk twisted by 120°·r about its centre (area-preserving)",
+        description: "a ring-meshed unit disk twisted by 90°·r about its centre (area-preserving)",
     },
     Example {
         name: "disk-squash",
@@ -507,7 +507,7 @@ mod tests {
     #[test]
     fn twist_rotates_each_vertex_by_theta_r() {
         let pair = build("disk-twist");
-        let theta = 120f64.to_radians();
+        let theta = 90f64.to_radians();
         for (p, q) in pair.source().iter().zip(pair.target()) {
             let r = p.length();
             assert!(close(q.length(), r, 1e-12));

@@ -1,5 +1,6 @@
 //! shapemorph: morph one 2D shape into another.
 pub mod align;
+pub mod animation;
 pub mod builtin;
 pub mod energy;
 pub mod error;
@@ -9,6 +10,7 @@ pub mod map2;
 pub mod pair;
 pub mod parallel;
 pub mod procrustes;
+pub mod render;
 pub mod simulate;
 pub mod stepper;
 pub mod trajectory;
