@@ -8,7 +8,8 @@ use criterion::{Criterion, criterion_group, criterion_main};
 use glam::DVec2;
 use shapemorph::Triangle;
 use shapemorph::animation::encode_gif;
-use shapemorph::render::{Overlay, Style, Viewport, boundary_edges, render_frames};
+use shapemorph::render::{Overlay, Style, Viewport, render_frames};
+use shapemorph::topology::boundary_edges;
 
 const FRAMES: usize = 60;
 const SIZE: u32 = 512;

@@ -13,6 +13,7 @@ pub mod procrustes;
 pub mod render;
 pub mod simulate;
 pub mod stepper;
+pub mod topology;
 pub mod trajectory;
 
 pub use error::{Error, Result};

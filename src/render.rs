@@ -16,6 +16,7 @@ use tiny_skia::{
 
 use crate::geometry::Bounds;
 use crate::pair::Triangle;
+use crate::topology::unique_edges;
 
 /// Default background colour: white.
 pub const DEFAULT_BACKGROUND: [u8; 3] = [255, 255, 255];
@@ -207,34 +208,6 @@ impl Viewport {
     pub fn center(&self) -> DVec2 {
         self.center
     }
-}
-
-/// All edges of `triangles` once each, as `[min, max]`, sorted.
-pub fn unique_edges(triangles: &[Triangle]) -> Vec<[usize; 2]> {
-    let mut edges = all_edges(triangles);
-    edges.dedup();
-    edges
-}
-
-/// The edges that belong to exactly one triangle (the mesh boundary), as `[min, max]`, sorted.
-pub fn boundary_edges(triangles: &[Triangle]) -> Vec<[usize; 2]> {
-    let edges = all_edges(triangles);
-    edges
-        .chunk_by(|a, b| a == b)
-        .filter(|run| run.len() == 1)
-        .map(|run| run[0])
-        .collect()
-}
-
-/// Every triangle's three edges as `[min, max]`, sorted, with repeats.
-fn all_edges(triangles: &[Triangle]) -> Vec<[usize; 2]> {
-    let mut edges: Vec<[usize; 2]> = triangles
-        .iter()
-        .flat_map(|t| [[t[0], t[1]], [t[1], t[2]], [t[2], t[0]]])
-        .map(|[a, b]| [a.min(b), a.max(b)])
-        .collect();
-    edges.sort_unstable();
-    edges
 }
 
 /// Lines drawn with the style's outline colour and width under the mesh, e.g. the boundary
@@ -698,16 +671,6 @@ mod tests {
             assert!((0.0..=200.0).contains(&x) && (0.0..=100.0).contains(&y));
         }
         assert_eq!(half.scale(), vp.scale() / 4.0);
-    }
-
-    #[test]
-    fn edges_of_a_split_square() {
-        let (_, tris) = square();
-        assert_eq!(boundary_edges(&tris), vec![[0, 1], [0, 3], [1, 2], [2, 3]]);
-        assert_eq!(
-            unique_edges(&tris),
-            vec![[0, 1], [0, 2], [0, 3], [1, 2], [2, 3]]
-        );
     }
 
     #[test]

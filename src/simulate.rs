@@ -72,23 +72,41 @@ impl SimulateOptions {
             ("--w-centroid", w.centroid),
         ] {
             if !(v.is_finite() && v >= 0.0) {
-                return Err(Error::option(flag, format!("{v} is not a finite weight ≥ 0")));
+                return Err(Error::option(
+                    flag,
+                    format!("{v} is not a finite weight ≥ 0"),
+                ));
             }
         }
         if w.shape + w.edge + w.area + w.centroid == 0.0 {
-            return Err(Error::option("--w-shape", "every weight is 0: there is nothing to minimise"));
+            return Err(Error::option(
+                "--w-shape",
+                "every weight is 0: there is nothing to minimise",
+            ));
         }
         if !(self.step.is_finite() && self.step > 0.0) {
-            return Err(Error::option("--step", format!("{} is not a finite step > 0", self.step)));
+            return Err(Error::option(
+                "--step",
+                format!("{} is not a finite step > 0", self.step),
+            ));
         }
         if !(self.momentum.is_finite() && (0.0..1.0).contains(&self.momentum)) {
-            return Err(Error::option("--momentum", format!("{} is not in [0, 1)", self.momentum)));
+            return Err(Error::option(
+                "--momentum",
+                format!("{} is not in [0, 1)", self.momentum),
+            ));
         }
         if !(self.tol.is_finite() && self.tol >= 0.0) {
-            return Err(Error::option("--tol", format!("{} is not a finite tolerance ≥ 0", self.tol)));
+            return Err(Error::option(
+                "--tol",
+                format!("{} is not a finite tolerance ≥ 0", self.tol),
+            ));
         }
         if self.frames < 2 {
-            return Err(Error::option("--frames", format!("{} frames: a morph needs at least 2", self.frames)));
+            return Err(Error::option(
+                "--frames",
+                format!("{} frames: a morph needs at least 2", self.frames),
+            ));
         }
         if self.log_every == 0 {
             return Err(Error::option("--log-every", "must be at least 1"));
@@ -198,12 +216,18 @@ impl Normalisation {
 
     /// Input units to normalised.
     pub fn forward(&self, points: &[DVec2]) -> Vec<DVec2> {
-        points.iter().map(|p| (*p - self.center) / self.scale).collect()
+        points
+            .iter()
+            .map(|p| (*p - self.center) / self.scale)
+            .collect()
     }
 
     /// Normalised to input units.
     pub fn inverse(&self, points: &[DVec2]) -> Vec<DVec2> {
-        points.iter().map(|p| *p * self.scale + self.center).collect()
+        points
+            .iter()
+            .map(|p| *p * self.scale + self.center)
+            .collect()
     }
 }
 
@@ -229,7 +253,11 @@ impl Simulation {
     /// Starts a run from the pair's source (aligned first if the options say so).
     pub fn new(pair: &Pair, options: &SimulateOptions) -> Result<Simulation> {
         options.validate()?;
-        let pair = if options.align { align(pair) } else { pair.clone() };
+        let pair = if options.align {
+            align(pair)
+        } else {
+            pair.clone()
+        };
         let norm = Normalisation::of(pair.target());
         let target = norm.forward(pair.target());
         let triangles = oriented_on(&target, pair.triangles());
@@ -289,7 +317,12 @@ impl Simulation {
         if self.stop.is_some() {
             return self.stop;
         }
-        let advance = self.stepper.advance(&mut self.energy, &mut self.x, &mut self.grad, &mut self.terms);
+        let advance = self.stepper.advance(
+            &mut self.energy,
+            &mut self.x,
+            &mut self.grad,
+            &mut self.terms,
+        );
         self.iteration += 1;
         self.procrustes = procrustes_distance(&self.x, &self.target);
         self.stop = self.check(advance == Advance::Stuck);
@@ -308,7 +341,10 @@ impl Simulation {
         if self.procrustes < self.tol {
             return Some(Stop::Converged);
         }
-        let flat = self.grad.iter().all(|g| g.abs().max_element() < STALL_GRADIENT);
+        let flat = self
+            .grad
+            .iter()
+            .all(|g| g.abs().max_element() < STALL_GRADIENT);
         if stuck || flat {
             return Some(Stop::Stalled);
         }
@@ -323,7 +359,13 @@ impl Simulation {
 pub fn oriented_on(target: &[DVec2], triangles: &[Triangle]) -> Vec<Triangle> {
     triangles
         .iter()
-        .map(|&t| if triangle_area(target, t) < 0.0 { [t[0], t[2], t[1]] } else { t })
+        .map(|&t| {
+            if triangle_area(target, t) < 0.0 {
+                [t[0], t[2], t[1]]
+            } else {
+                t
+            }
+        })
         .collect()
 }
 
@@ -339,9 +381,17 @@ pub struct Run {
 }
 
 /// Runs a simulation to its end, calling `observe` on every iterate (including the first).
-pub fn simulate(pair: &Pair, options: &SimulateOptions, mut observe: impl FnMut(&Iterate)) -> Result<Run> {
+pub fn simulate(
+    pair: &Pair,
+    options: &SimulateOptions,
+    mut observe: impl FnMut(&Iterate),
+) -> Result<Run> {
     let mut sim = Simulation::new(pair, options)?;
-    let source = if options.align { align(pair) } else { pair.clone() };
+    let source = if options.align {
+        align(pair)
+    } else {
+        pair.clone()
+    };
     let mut selector = FrameSelector::new(options.frames);
     let mut log = Vec::new();
     let mut progress = 0.0;
@@ -372,7 +422,12 @@ pub fn simulate(pair: &Pair, options: &SimulateOptions, mut observe: impl FnMut(
         progress += match options.spacing {
             FrameSpacing::Iterations => 1.0,
             FrameSpacing::Displacement => {
-                let sum: f64 = sim.x.iter().zip(&previous).map(|(a, b)| (*a - *b).length_squared()).sum();
+                let sum: f64 = sim
+                    .x
+                    .iter()
+                    .zip(&previous)
+                    .map(|(a, b)| (*a - *b).length_squared())
+                    .sum();
                 previous.copy_from_slice(&sim.x);
                 (sum / n).sqrt()
             }
@@ -402,5 +457,9 @@ pub fn simulate(pair: &Pair, options: &SimulateOptions, mut observe: impl FnMut(
             stop: stop.name().to_owned(),
         },
     };
-    Ok(Run { trajectory, log, stop })
+    Ok(Run {
+        trajectory,
+        log,
+        stop,
+    })
 }

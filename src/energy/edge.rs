@@ -9,6 +9,7 @@ use glam::DVec2;
 use super::Incidence;
 use crate::pair::Triangle;
 use crate::parallel::sum_element_chunks;
+use crate::topology::unique_edges;
 
 /// E_edge for one target.
 #[derive(Clone, Debug)]
@@ -17,18 +18,6 @@ pub struct EdgeTerm {
     lengths: Vec<f64>,
     incidence: Incidence,
     slots: Vec<DVec2>,
-}
-
-/// The unique edges of the triangles, each as [min, max], sorted.
-pub fn unique_edges(triangles: &[Triangle]) -> Vec<[usize; 2]> {
-    let mut edges: Vec<[usize; 2]> = triangles
-        .iter()
-        .flat_map(|t| [[t[0], t[1]], [t[1], t[2]], [t[2], t[0]]])
-        .map(|[a, b]| [a.min(b), a.max(b)])
-        .collect();
-    edges.sort_unstable();
-    edges.dedup();
-    edges
 }
 
 impl EdgeTerm {
