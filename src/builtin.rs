@@ -161,10 +161,27 @@ const BAR_CELLS: i32 = 20;
 
 /// The straight bar and its bend by `phi` radians, as (source, triangles, target).
 fn bar_bend(phi: f64) -> (Vec<DVec2>, Vec<Triangle>, Vec<DVec2>) {
-    let size = BAR_LENGTH / f64::from(BAR_CELLS);
-    let across = (2.0 * BAR_HALF_WIDTH / size).round() as i32;
+    bar_bend_cells(BAR_CELLS, phi)
+}
+
+/// The bar of the `bar-bend-*` examples at another resolution: `cells` square cells along it
+/// (and `cells / 5` across, at least 1), bent by `degrees` (in (0, 360)). Used to test and
+/// benchmark the methods on finer meshes: 500 cells give 501 × 101 = 50,601 vertices.
+pub fn bent_bar(cells: u32, degrees: f64) -> Option<Pair> {
+    let cells = i32::try_from(cells).ok().filter(|c| *c >= 5)?;
+    if !(degrees > 0.0 && degrees < 360.0) {
+        return None;
+    }
+    let (source, triangles, target) = bar_bend_cells(cells, degrees.to_radians());
+    Pair::new(Some(format!("bar-{cells}-bend-{degrees}")), source, target, triangles).ok()
+}
+
+/// [`bar_bend`] with `cells` cells along the bar.
+fn bar_bend_cells(cells: i32, phi: f64) -> (Vec<DVec2>, Vec<Triangle>, Vec<DVec2>) {
+    let size = BAR_LENGTH / f64::from(cells);
+    let across = ((2.0 * BAR_HALF_WIDTH / size).round() as i32).max(1);
     let m = grid_mesh(
-        0..BAR_CELLS,
+        0..cells,
         0..across,
         DVec2::new(0.0, -BAR_HALF_WIDTH),
         size,

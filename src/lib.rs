@@ -2,11 +2,13 @@
 pub mod align;
 pub mod animation;
 pub mod builtin;
+pub mod demo;
 pub mod energy;
 pub mod error;
 pub mod frames;
 pub mod geometry;
 pub mod map2;
+pub mod output;
 pub mod pair;
 pub mod parallel;
 pub mod procrustes;

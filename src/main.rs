@@ -1,1 +1,366 @@
-fn main() {}
+//! `morph`: the command-line face of shapemorph. It parses arguments and calls the library;
+//! everything it does is available from Rust too.
+
+use std::path::{Path, PathBuf};
+use std::process::ExitCode;
+
+use anyhow::Context;
+use clap::{Args, Parser, Subcommand, ValueEnum};
+use indicatif::{ProgressBar, ProgressStyle};
+
+use shapemorph::energy::Weights;
+use shapemorph::frames::FrameSpacing;
+use shapemorph::output::{RenderOptions, Scene, write_atomic, write_run};
+use shapemorph::render::Style;
+use shapemorph::simulate::{SimulateOptions, Stop, simulate};
+use shapemorph::stepper::StepperKind;
+use shapemorph::{Error, Pair, builtin};
+
+#[derive(Parser)]
+#[command(
+    name = "morph",
+    version,
+    about = "Morph one 2D shape into another and show the result"
+)]
+#[command(
+    after_help = "Examples:\n  morph demo\n  morph simulate --example bar-bend-180\n  morph simulate --input my-pair.json --stepper gd --step 0.02 --w-area 5\n  morph examples --write pairs/"
+)]
+struct Cli {
+    #[command(subcommand)]
+    command: Command,
+}
+
+#[derive(Subcommand)]
+enum Command {
+    /// Figure 1 of the report: the 180° bar simulated with the shape term alone (stalls) and
+    /// with all four terms (reaches the target), written to out/demo/.
+    Demo {
+        /// Output folder.
+        #[arg(long, default_value = "out/demo")]
+        out: PathBuf,
+        #[command(flatten)]
+        render: RenderArgs,
+    },
+    /// Shape-matching + gradient-descent simulation (SPEC §4).
+    #[command(
+        after_help = "Examples:\n  morph simulate --example bar-bend-300\n  morph simulate --example figure-arm --stepper momentum --step 0.01 --momentum 0.9\n  morph simulate --input pair.json --w-shape 1 --w-edge 0 --w-area 0 --w-centroid 0   # the report's top row\n  morph simulate --example disk-squash --no-write   # print the summary only"
+    )]
+    Simulate(SimulateArgs),
+    /// List the built-in pairs, or write them as pair files.
+    Examples {
+        /// Write every built-in pair to DIR/<name>.json.
+        #[arg(long, value_name = "DIR")]
+        write: Option<PathBuf>,
+    },
+}
+
+/// Where the pair comes from.
+#[derive(Args)]
+#[group(required = true, multiple = false)]
+struct InputArgs {
+    /// A pair file (JSON: source, target, triangles).
+    #[arg(long, value_name = "PAIR")]
+    input: Option<PathBuf>,
+    /// A built-in pair (see `morph examples`).
+    #[arg(long, value_name = "NAME")]
+    example: Option<String>,
+}
+
+#[derive(Clone, Copy, ValueEnum)]
+enum StepperArg {
+    /// Gradient descent whose step backs off when the energy rises and grows while it falls.
+    Adaptive,
+    /// Fixed-step gradient descent X ← X − δ∇E (the report's algorithm).
+    Gd,
+    /// Heavy ball: v ← μv − δ∇E, X ← X + v.
+    Momentum,
+}
+
+#[derive(Clone, Copy, ValueEnum)]
+enum SpacingArg {
+    /// Evenly along the cumulative RMS vertex displacement (constant apparent speed).
+    Displacement,
+    /// Evenly spaced iterations.
+    Iterations,
+}
+
+#[derive(Args)]
+struct SimulateArgs {
+    #[command(flatten)]
+    input: InputArgs,
+    /// Step size δ (the initial step of the adaptive stepper).
+    #[arg(long, default_value_t = SimulateOptions::DEFAULT_STEP)]
+    step: f64,
+    /// How X moves downhill.
+    #[arg(long, value_enum, default_value = "adaptive")]
+    stepper: StepperArg,
+    /// Momentum μ in [0, 1) of the momentum stepper.
+    #[arg(long, default_value_t = SimulateOptions::DEFAULT_MOMENTUM)]
+    momentum: f64,
+    /// Weight of the shape-matching term ‖AᵀA − I‖².
+    #[arg(long, default_value_t = Weights::DEFAULT_SHAPE)]
+    w_shape: f64,
+    /// Weight of the relative edge-length term.
+    #[arg(long, default_value_t = Weights::DEFAULT_EDGE)]
+    w_edge: f64,
+    /// Weight of the relative signed-area term.
+    #[arg(long, default_value_t = Weights::DEFAULT_AREA)]
+    w_area: f64,
+    /// Weight of the distance-from-centroid term.
+    #[arg(long, default_value_t = Weights::DEFAULT_CENTROID)]
+    w_centroid: f64,
+    /// Iteration limit.
+    #[arg(long, default_value_t = SimulateOptions::DEFAULT_MAX_ITERS)]
+    max_iters: usize,
+    /// Stop when the Procrustes distance to the target falls below this (normalised units).
+    #[arg(long, default_value_t = SimulateOptions::DEFAULT_TOL)]
+    tol: f64,
+    /// Remove the best rigid motion between source and target first (shape-matching pre-pass).
+    #[arg(long)]
+    align: bool,
+    /// Number of frames to keep.
+    #[arg(long, default_value_t = SimulateOptions::DEFAULT_FRAMES)]
+    frames: usize,
+    /// What the frames are spaced evenly along.
+    #[arg(long, value_enum, default_value = "displacement")]
+    spacing: SpacingArg,
+    /// Write every N-th iteration to energy.csv (the last one always).
+    #[arg(long, default_value_t = 1, value_name = "N")]
+    log_every: usize,
+    #[command(flatten)]
+    output: OutputArgs,
+    #[command(flatten)]
+    render: RenderArgs,
+}
+
+#[derive(Args)]
+struct OutputArgs {
+    /// Output folder [default: out/<name>-<command>].
+    #[arg(long, value_name = "DIR")]
+    out: Option<PathBuf>,
+    /// Write trajectory.json and energy.csv only.
+    #[arg(long)]
+    no_images: bool,
+    /// Compute the whole run and print its summary as JSON; write no file.
+    #[arg(long)]
+    no_write: bool,
+}
+
+#[derive(Args)]
+struct RenderArgs {
+    /// Frame size in pixels.
+    #[arg(long, value_name = "WxH", default_value = "512x512", value_parser = parse_size)]
+    size: (u32, u32),
+    /// GIF frames per second.
+    #[arg(long, default_value_t = RenderOptions::DEFAULT_FPS)]
+    fps: f64,
+    /// Fill the triangles without stroking their edges.
+    #[arg(long)]
+    no_wireframe: bool,
+    /// Do not draw the faint outline of the target.
+    #[arg(long)]
+    no_target_outline: bool,
+    /// Frames shown in strip.png.
+    #[arg(long, default_value_t = RenderOptions::DEFAULT_STRIP_FRAMES, value_name = "N")]
+    strip_frames: usize,
+    /// Height of one strip cell in pixels.
+    #[arg(long, default_value_t = RenderOptions::DEFAULT_STRIP_HEIGHT, value_name = "PX")]
+    strip_height: u32,
+}
+
+/// Parses `WxH`, e.g. `512x384`.
+fn parse_size(s: &str) -> Result<(u32, u32), String> {
+    let (w, h) = s
+        .split_once(['x', 'X'])
+        .ok_or_else(|| format!("'{s}' is not WxH (e.g. 512x512)"))?;
+    let side = |v: &str| {
+        v.trim()
+            .parse::<u32>()
+            .ok()
+            .filter(|v| *v > 0)
+            .ok_or_else(|| format!("'{s}': '{v}' is not a positive whole number"))
+    };
+    Ok((side(w)?, side(h)?))
+}
+
+impl RenderArgs {
+    fn options(&self) -> RenderOptions {
+        RenderOptions {
+            width: self.size.0,
+            height: self.size.1,
+            fps: self.fps,
+            style: Style {
+                wireframe: !self.no_wireframe,
+                ..Style::default()
+            },
+            target_outline: !self.no_target_outline,
+            strip_frames: self.strip_frames,
+            strip_height: self.strip_height,
+        }
+    }
+}
+
+/// The pair and a short description of where it came from (recorded in trajectory.json).
+fn load_input(input: &InputArgs) -> Result<(Pair, String, serde_json::Value), Error> {
+    if let Some(path) = &input.input {
+        let pair = Pair::load(path)?;
+        let stem = path
+            .file_stem()
+            .map(|s| s.to_string_lossy().into_owned())
+            .unwrap_or_else(|| "pair".into());
+        let name = pair.name().map(str::to_owned).unwrap_or(stem);
+        return Ok((pair, name, serde_json::json!({ "file": path })));
+    }
+    let name = input.example.as_deref().unwrap_or_default();
+    let pair = builtin::example(name).ok_or_else(|| {
+        let names: Vec<&str> = builtin::names().collect();
+        Error::option(
+            "--example",
+            format!(
+                "no built-in pair '{name}' (there are: {})",
+                names.join(", ")
+            ),
+        )
+    })?;
+    Ok((
+        pair,
+        name.to_owned(),
+        serde_json::json!({ "example": name }),
+    ))
+}
+
+/// What a command asks the process to exit with.
+enum Outcome {
+    Done,
+    Diverged(String),
+}
+
+fn run_simulate(args: &SimulateArgs) -> anyhow::Result<Outcome> {
+    let options = SimulateOptions {
+        weights: Weights {
+            shape: args.w_shape,
+            edge: args.w_edge,
+            area: args.w_area,
+            centroid: args.w_centroid,
+        },
+        stepper: match args.stepper {
+            StepperArg::Adaptive => StepperKind::Adaptive,
+            StepperArg::Gd => StepperKind::Gd,
+            StepperArg::Momentum => StepperKind::Momentum,
+        },
+        step: args.step,
+        momentum: args.momentum,
+        max_iters: args.max_iters,
+        tol: args.tol,
+        align: args.align,
+        frames: args.frames,
+        spacing: match args.spacing {
+            SpacingArg::Displacement => FrameSpacing::Displacement,
+            SpacingArg::Iterations => FrameSpacing::Iterations,
+        },
+        log_every: args.log_every,
+    };
+    options.validate()?;
+    let render = args.render.options();
+    render.validate()?;
+    let (pair, name, input) = load_input(&args.input)?;
+
+    let bar = ProgressBar::new(options.max_iters as u64);
+    bar.set_style(
+        ProgressStyle::with_template("{spinner} simulate {pos}/{len} it  {msg}  [{elapsed}]")
+            .unwrap_or_else(|_| ProgressStyle::default_bar()),
+    );
+    let mut run = simulate(&pair, &options, |it| {
+        if it.iteration % 64 == 0 {
+            bar.set_position(it.iteration as u64);
+            bar.set_message(format!("E {:.3e}  d {:.3e}", it.terms.total, it.procrustes));
+        }
+    })?;
+    bar.finish_and_clear();
+    if let serde_json::Value::Object(map) = &mut run.trajectory.params {
+        map.insert("input".into(), input);
+    }
+
+    let summary = &run.trajectory.summary;
+    if args.output.no_write {
+        println!("{}", serde_json::to_string_pretty(summary)?);
+    } else {
+        let dir = args
+            .output
+            .out
+            .clone()
+            .unwrap_or_else(|| Path::new("out").join(format!("{name}-simulate")));
+        let scene = Scene::new(&run.trajectory, &render);
+        write_run(&dir, &scene, Some(&run.log), !args.output.no_images)?;
+        println!(
+            "{name}: {} after {} iterations, Procrustes distance {:.3e}, smallest area ratio {:.3}; wrote {}",
+            summary.stop,
+            summary.iterations,
+            summary.procrustes,
+            summary.min_area_ratio,
+            dir.display()
+        );
+    }
+    Ok(match run.stop {
+        Stop::Diverged { iteration, step } => Outcome::Diverged(format!(
+            "the simulation diverged at iteration {iteration} (the energy became non-finite or grew without bound) \
+             with step {step}; try a smaller step, e.g. --step {:.3e}, or --stepper adaptive",
+            step / 4.0
+        )),
+        _ => Outcome::Done,
+    })
+}
+
+fn run_examples(write: Option<&Path>) -> anyhow::Result<Outcome> {
+    for example in builtin::EXAMPLES {
+        let pair = builtin::example(example.name).context("a built-in example failed to build")?;
+        match write {
+            None => println!(
+                "{:<18} {:>4} vertices {:>4} triangles  {}",
+                example.name,
+                pair.vertex_count(),
+                pair.triangles().len(),
+                example.description
+            ),
+            Some(dir) => {
+                std::fs::create_dir_all(dir).map_err(|source| Error::Io {
+                    path: dir.to_owned(),
+                    source,
+                })?;
+                let path = dir.join(format!("{}.json", example.name));
+                write_atomic(&path, pair.to_json().as_bytes())?;
+                println!("wrote {}", path.display());
+            }
+        }
+    }
+    Ok(Outcome::Done)
+}
+
+fn process(cli: Cli) -> anyhow::Result<Outcome> {
+    match cli.command {
+        Command::Demo { out, render } => {
+            let report = shapemorph::demo::demo(&out, &render.options())?;
+            print!("{}", report.table());
+            println!("wrote {}", out.display());
+            Ok(Outcome::Done)
+        }
+        Command::Simulate(args) => run_simulate(&args),
+        Command::Examples { write } => run_examples(write.as_deref()),
+    }
+}
+
+fn main() -> ExitCode {
+    let cli = Cli::parse();
+    match process(cli) {
+        Ok(Outcome::Done) => ExitCode::SUCCESS,
+        Ok(Outcome::Diverged(message)) => {
+            eprintln!("morph: {message}");
+            ExitCode::from(3)
+        }
+        Err(e) => {
+            eprintln!("morph: {e:#}");
+            let bad_input = e.downcast_ref::<Error>().is_some_and(Error::is_bad_input);
+            ExitCode::from(if bad_input { 2 } else { 1 })
+        }
+    }
+}

@@ -17,6 +17,7 @@ use glam::DVec2;
 use serde::{Deserialize, Serialize};
 
 use crate::energy::{Energy, Terms};
+use crate::parallel::sum_chunks;
 
 /// Which stepper to use.
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Serialize, Deserialize)]
@@ -92,6 +93,9 @@ impl Stepper {
     pub const GROWTH: f64 = 1.2;
     /// Factor by which the adaptive step shrinks after a refused step.
     pub const BACKOFF: f64 = 0.5;
+    /// Armijo constant c of the adaptive stepper's sufficient-decrease test
+    /// E(X − δ∇E) ≤ E(X) − c δ ‖∇E‖².
+    pub const ARMIJO: f64 = 0.5;
     /// The adaptive stepper gives up when its step falls below this fraction of the initial one.
     pub const MIN_STEP_RATIO: f64 = 1e-14;
 
@@ -159,7 +163,10 @@ impl Stepper {
                     *t = *p - d * *g;
                 }
                 let tried = energy.value_and_gradient(&self.trial, &mut self.trial_grad);
-                if tried.total <= terms.total {
+                // Armijo's sufficient decrease with c = ½: on a quadratic this accepts only
+                // steps that do not overshoot along −∇E, so the path does not zig-zag.
+                let slope: f64 = sum_chunks(grad.len(), |r| r.map(|i| grad[i].length_squared()).sum::<f64>());
+                if tried.total <= terms.total - Self::ARMIJO * d * slope {
                     std::mem::swap(x, &mut self.trial);
                     std::mem::swap(grad, &mut self.trial_grad);
                     *terms = tried;

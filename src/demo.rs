@@ -1,0 +1,168 @@
+//! The report's figure 1 from a built-in pair: the same morph simulated twice, with the
+//! shape-matching term alone (it stalls short of the target) and with the shape, edge, area
+//! and centroid terms (it reaches the target).
+
+use std::path::{Path, PathBuf};
+
+use tiny_skia::Pixmap;
+
+use crate::builtin;
+use crate::energy::Weights;
+use crate::error::{Error, Result};
+use crate::output::{
+    RenderOptions, STRIP_GAP, Scene, shared_viewport, stacked_strips, strip_indices, write_atomic,
+    write_png, write_run,
+};
+use crate::render::stack;
+use crate::simulate::{Run, SimulateOptions, simulate};
+use crate::trajectory::Summary;
+
+/// The built-in pair the demo morphs.
+pub const DEMO_EXAMPLE: &str = "bar-bend-180";
+
+/// Frames in the demo's side-by-side animation `figure1.gif`.
+pub const FIGURE_GIF_FRAMES: usize = 60;
+
+/// One row of the demo's table.
+#[derive(Clone, Debug)]
+pub struct DemoRow {
+    /// The sub-folder the run was written to (`shape-only`, `all-terms`).
+    pub label: &'static str,
+    /// The terms used, e.g. `shape+edge+area+centroid`.
+    pub terms: String,
+    /// How the run went.
+    pub summary: Summary,
+}
+
+/// What the demo did.
+#[derive(Clone, Debug)]
+pub struct DemoReport {
+    /// One row per run, top row of the figure first.
+    pub rows: Vec<DemoRow>,
+    /// The figure and animation written.
+    pub files: Vec<PathBuf>,
+}
+
+impl DemoReport {
+    /// The table the CLI prints.
+    pub fn table(&self) -> String {
+        let mut s = format!(
+            "{:<10} {:<26} {:<10} {:>10} {:>11} {:>15}\n",
+            "run", "terms", "converged", "iterations", "procrustes", "min area ratio"
+        );
+        for r in &self.rows {
+            s.push_str(&format!(
+                "{:<10} {:<26} {:<10} {:>10} {:>11.3e} {:>15.3}\n",
+                r.label,
+                r.terms,
+                r.summary.converged,
+                r.summary.iterations,
+                r.summary.procrustes,
+                r.summary.min_area_ratio
+            ));
+        }
+        s
+    }
+}
+
+/// Runs both simulations of figure 1 and writes `out/{shape-only,all-terms}/` (each a full
+/// output folder with its own `morph.gif`), `out/figure1.png` (the two strips stacked, top =
+/// shape term only) and `out/figure1.gif` (both rows moving together). All pictures share one
+/// viewport, so the rows compare at the same scale.
+pub fn demo(out: &Path, render: &RenderOptions) -> Result<DemoReport> {
+    render.validate()?;
+    let pair = builtin::example(DEMO_EXAMPLE)
+        .ok_or_else(|| Error::option("demo", "the demo pair is missing"))?;
+    let runs: Vec<(&'static str, Weights)> = vec![
+        ("shape-only", Weights::SHAPE_ONLY),
+        ("all-terms", Weights::default()),
+    ];
+    let results: Vec<(&'static str, Weights, Run)> = runs
+        .into_iter()
+        .map(|(label, weights)| {
+            let options = SimulateOptions {
+                weights,
+                ..SimulateOptions::default()
+            };
+            simulate(&pair, &options, |_| {}).map(|run| (label, weights, run))
+        })
+        .collect::<Result<_>>()?;
+
+    let scenes: Vec<Scene> = results
+        .iter()
+        .map(|(_, _, run)| Scene::new(&run.trajectory, render))
+        .collect();
+    let viewport = shared_viewport(&scenes, render);
+    let scenes: Vec<Scene> = scenes
+        .into_iter()
+        .map(|s| s.with_viewport(viewport))
+        .collect();
+    for ((label, _, run), scene) in results.iter().zip(&scenes) {
+        write_run(&out.join(label), scene, Some(&run.log), true)?;
+    }
+
+    let mut files = Vec::new();
+    let figure = stacked_strips(&scenes).map_err(|message| Error::Encode {
+        path: out.join("figure1.png"),
+        message,
+    })?;
+    let path = out.join("figure1.png");
+    write_png(&path, &figure)?;
+    files.push(path);
+
+    let path = out.join("figure1.gif");
+    let frames = side_by_side_frames(&scenes, render).map_err(|message| Error::Encode {
+        path: path.clone(),
+        message,
+    })?;
+    let gif = crate::animation::encode_gif(&frames, render.delay_centiseconds(), true).map_err(
+        |message| Error::Encode {
+            path: path.clone(),
+            message,
+        },
+    )?;
+    write_atomic(&path, &gif)?;
+    files.push(path);
+
+    let rows = results
+        .iter()
+        .map(|(label, weights, run)| DemoRow {
+            label,
+            terms: weights.describe(),
+            summary: run.trajectory.summary.clone(),
+        })
+        .collect();
+    Ok(DemoReport { rows, files })
+}
+
+/// Frames of an animation in which every scene's row moves at once: each row resampled to
+/// [`FIGURE_GIF_FRAMES`] frames (or all it has), and a shorter row spread over the same
+/// duration, so every row starts and ends together.
+fn side_by_side_frames(scenes: &[Scene], render: &RenderOptions) -> Result<Vec<Pixmap>, String> {
+    let rows: Vec<Vec<Pixmap>> = scenes
+        .iter()
+        .map(|s| {
+            s.frames_at(
+                &strip_indices(s.frame_count(), FIGURE_GIF_FRAMES),
+                render.strip_cell(),
+            )
+        })
+        .collect();
+    let count = rows.iter().map(Vec::len).max().unwrap_or(0);
+    (0..count)
+        .map(|k| {
+            let row_frames: Vec<Pixmap> = rows
+                .iter()
+                .filter_map(|r| {
+                    let i = if r.len() == count {
+                        k
+                    } else {
+                        k * r.len().saturating_sub(1) / count.saturating_sub(1).max(1)
+                    };
+                    r.get(i).cloned()
+                })
+                .collect();
+            stack(&row_frames, STRIP_GAP, render.style.background)
+        })
+        .collect()
+}

@@ -1,0 +1,473 @@
+//! Writing a run's output folder (SPEC §5): `trajectory.json`, `energy.csv`,
+//! `frames/frame_NNNNN.png`, `morph.gif`, `strip.png` and `strip.gif`.
+//!
+//! Every file is written to a temporary name in its folder and renamed into place, so an
+//! interrupted run never leaves half a file. Frames of an earlier run into the same folder that
+//! this run does not overwrite are removed, so `frames/` always holds exactly this run.
+
+use std::fs;
+use std::path::{Path, PathBuf};
+
+use glam::DVec2;
+use rayon::prelude::*;
+use tiny_skia::Pixmap;
+
+use crate::animation::encode_gif;
+use crate::error::{Error, Result};
+use crate::procrustes::fit_rigid;
+use crate::render::{Overlay, Style, Viewport, encode_png, render_frames, stack, strip};
+use crate::simulate::LogRow;
+use crate::topology::boundary_edges;
+use crate::trajectory::Trajectory;
+
+/// How frames, GIFs and strips are drawn.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct RenderOptions {
+    /// Frame width in pixels.
+    pub width: u32,
+    /// Frame height in pixels.
+    pub height: u32,
+    /// GIF frames per second.
+    pub fps: f64,
+    /// Colours, line widths, wireframe on/off, margin.
+    pub style: Style,
+    /// Draw the target's outline faintly under every frame, rigidly fitted onto the last frame
+    /// (the simulator's energies are rigid-invariant, so the run ends at a rigid image of Q).
+    pub target_outline: bool,
+    /// How many evenly chosen frames the strip shows.
+    pub strip_frames: usize,
+    /// Height of one strip cell in pixels (its width follows the frame's aspect).
+    pub strip_height: u32,
+}
+
+impl RenderOptions {
+    /// Default frame width.
+    pub const DEFAULT_WIDTH: u32 = 512;
+    /// Default frame height.
+    pub const DEFAULT_HEIGHT: u32 = 512;
+    /// Default GIF speed.
+    pub const DEFAULT_FPS: f64 = 25.0;
+    /// Default number of strip cells.
+    pub const DEFAULT_STRIP_FRAMES: usize = 8;
+    /// Default strip cell height.
+    pub const DEFAULT_STRIP_HEIGHT: u32 = 160;
+
+    /// Checks the values; errors name the CLI flag.
+    pub fn validate(&self) -> Result<()> {
+        let side = 1..=crate::render::MAX_SIDE;
+        if !side.contains(&self.width) || !side.contains(&self.height) {
+            return Err(Error::option(
+                "--size",
+                format!(
+                    "{}x{} is outside 1..={} px per side",
+                    self.width,
+                    self.height,
+                    crate::render::MAX_SIDE
+                ),
+            ));
+        }
+        if !(self.fps.is_finite() && self.fps > 0.0 && self.fps <= 100.0) {
+            return Err(Error::option(
+                "--fps",
+                format!("{} is not in (0, 100]", self.fps),
+            ));
+        }
+        if self.strip_frames == 0 {
+            return Err(Error::option("--strip-frames", "must be at least 1"));
+        }
+        if !side.contains(&self.strip_height) {
+            return Err(Error::option(
+                "--strip-height",
+                format!(
+                    "{} is outside 1..={}",
+                    self.strip_height,
+                    crate::render::MAX_SIDE
+                ),
+            ));
+        }
+        Ok(())
+    }
+
+    /// The GIF frame delay in centiseconds (at least 2: most viewers slow anything faster).
+    pub fn delay_centiseconds(&self) -> u16 {
+        (100.0 / self.fps).round().clamp(2.0, 65535.0) as u16
+    }
+
+    /// The size of one strip cell: `strip_height` tall, the frame's aspect ratio.
+    pub fn strip_cell(&self) -> (u32, u32) {
+        let h = self.strip_height;
+        let w = (f64::from(self.width) * f64::from(h) / f64::from(self.height))
+            .round()
+            .max(1.0) as u32;
+        (w, h)
+    }
+}
+
+impl Default for RenderOptions {
+    fn default() -> Self {
+        RenderOptions {
+            width: Self::DEFAULT_WIDTH,
+            height: Self::DEFAULT_HEIGHT,
+            fps: Self::DEFAULT_FPS,
+            style: Style::default(),
+            target_outline: true,
+            strip_frames: Self::DEFAULT_STRIP_FRAMES,
+            strip_height: Self::DEFAULT_STRIP_HEIGHT,
+        }
+    }
+}
+
+/// A trajectory drawn: the viewport shared by its frames and the faint target outline.
+#[derive(Clone, Debug)]
+pub struct Scene<'a> {
+    trajectory: &'a Trajectory,
+    outline: Option<(Vec<DVec2>, Vec<[usize; 2]>)>,
+    viewport: Viewport,
+    options: RenderOptions,
+}
+
+impl<'a> Scene<'a> {
+    /// Frames the whole trajectory (and the outline) in one fixed viewport.
+    pub fn new(trajectory: &'a Trajectory, options: &RenderOptions) -> Scene<'a> {
+        let frames = trajectory.frame_vertices();
+        let outline = match (options.target_outline, frames.last()) {
+            (true, Some(last)) if trajectory.target.len() == last.len() => {
+                let placed = fit_rigid(&trajectory.target, last).apply_all(&trajectory.target);
+                Some((placed, boundary_edges(&trajectory.triangles)))
+            }
+            _ => None,
+        };
+        let extra = outline.as_ref().map(|(p, _)| p.as_slice()).unwrap_or(&[]);
+        let viewport = Viewport::for_frames(
+            &frames,
+            extra,
+            options.width,
+            options.height,
+            options.style.margin,
+        );
+        Scene {
+            trajectory,
+            outline,
+            viewport,
+            options: *options,
+        }
+    }
+
+    /// The same scene drawn in another (shared) viewport, e.g. one fitted over several runs.
+    pub fn with_viewport(mut self, viewport: Viewport) -> Scene<'a> {
+        self.viewport = viewport;
+        self
+    }
+
+    /// The viewport every frame is drawn in.
+    pub fn viewport(&self) -> Viewport {
+        self.viewport
+    }
+
+    /// Every point the scene draws (frames and outline), for fitting a shared viewport.
+    pub fn points(&self) -> Vec<DVec2> {
+        let mut all: Vec<DVec2> = self
+            .trajectory
+            .frames
+            .iter()
+            .flat_map(|f| f.vertices.iter().copied())
+            .collect();
+        if let Some((p, _)) = &self.outline {
+            all.extend_from_slice(p);
+        }
+        all
+    }
+
+    fn overlay(&self) -> Option<Overlay<'_>> {
+        self.outline
+            .as_ref()
+            .map(|(vertices, edges)| Overlay { vertices, edges })
+    }
+
+    /// Renders the frames with the given indices, in parallel, at the viewport's size.
+    fn render(&self, indices: &[usize], viewport: &Viewport) -> Vec<Pixmap> {
+        let frames: Vec<&[DVec2]> = indices
+            .iter()
+            .map(|&i| self.trajectory.frames[i].vertices.as_slice())
+            .collect();
+        render_frames(
+            &frames,
+            &self.trajectory.triangles,
+            self.overlay().as_ref(),
+            viewport,
+            &self.options.style,
+        )
+    }
+
+    /// The number of frames in the trajectory.
+    pub fn frame_count(&self) -> usize {
+        self.trajectory.frames.len()
+    }
+
+    /// The frames with the given indices at `size` (width, height), in this scene's viewport.
+    pub fn frames_at(&self, indices: &[usize], size: (u32, u32)) -> Vec<Pixmap> {
+        self.render(indices, &self.viewport.resized(size.0, size.1))
+    }
+
+    /// Every frame at full size.
+    pub fn frames(&self) -> Vec<Pixmap> {
+        let all: Vec<usize> = (0..self.trajectory.frames.len()).collect();
+        self.render(&all, &self.viewport)
+    }
+
+    /// A row of `strip_frames` evenly chosen frames (first and last included).
+    pub fn strip(&self) -> Result<Pixmap, String> {
+        let (w, h) = self.options.strip_cell();
+        let cells = self.render(
+            &strip_indices(self.trajectory.frames.len(), self.options.strip_frames),
+            &self.viewport.resized(w, h),
+        );
+        strip(&cells, STRIP_GAP, self.options.style.background)
+    }
+}
+
+/// Pixels between strip cells and between stacked rows.
+pub const STRIP_GAP: u32 = 4;
+
+/// `count` indices spread evenly over `0..len`, first and last included (all of them when
+/// `len ≤ count`).
+pub fn strip_indices(len: usize, count: usize) -> Vec<usize> {
+    if len == 0 {
+        return Vec::new();
+    }
+    if len <= count || count < 2 {
+        return if count < 2 {
+            vec![len - 1]
+        } else {
+            (0..len).collect()
+        };
+    }
+    (0..count)
+        .map(|k| (k * (len - 1) + (count - 1) / 2) / (count - 1))
+        .collect()
+}
+
+/// Writes `bytes` to `path` through a temporary file in the same folder and a rename.
+pub fn write_atomic(path: &Path, bytes: &[u8]) -> Result<()> {
+    let io = |source| Error::Io {
+        path: path.to_owned(),
+        source,
+    };
+    let name = path
+        .file_name()
+        .map(|n| n.to_string_lossy().into_owned())
+        .unwrap_or_default();
+    let tmp = path.with_file_name(format!(".{name}.tmp-{}", std::process::id()));
+    fs::write(&tmp, bytes).map_err(io)?;
+    fs::rename(&tmp, path).map_err(|e| {
+        let _ = fs::remove_file(&tmp);
+        io(e)
+    })
+}
+
+/// `energy.csv`: `iteration,total,shape,edge,area,centroid,procrustes`, one row per log entry.
+pub fn energy_csv(log: &[LogRow]) -> String {
+    let mut out = String::from("iteration,total,shape,edge,area,centroid,procrustes\n");
+    for r in log {
+        let t = r.terms;
+        out.push_str(&format!(
+            "{},{},{},{},{},{},{}\n",
+            r.iteration, t.total, t.shape, t.edge, t.area, t.centroid, r.procrustes
+        ));
+    }
+    out
+}
+
+/// What [`write_run`] wrote.
+#[derive(Clone, Debug, Default)]
+pub struct Written {
+    /// Every file written, in order.
+    pub files: Vec<PathBuf>,
+}
+
+/// Encodes one GIF of `frames` into `path`.
+fn write_gif(path: &Path, frames: &[Pixmap], delay: u16) -> Result<()> {
+    let bytes = encode_gif(frames, delay, true).map_err(|message| Error::Encode {
+        path: path.to_owned(),
+        message,
+    })?;
+    write_atomic(path, &bytes)
+}
+
+/// Encodes one PNG into `path`.
+pub fn write_png(path: &Path, pixmap: &Pixmap) -> Result<()> {
+    let bytes = encode_png(pixmap).map_err(|message| Error::Encode {
+        path: path.to_owned(),
+        message,
+    })?;
+    write_atomic(path, &bytes)
+}
+
+/// Writes the output folder of SPEC §5 for a finished run: always `trajectory.json` (and
+/// `energy.csv` when a log is given); with `images`, the frames, `morph.gif`, `strip.png` and
+/// `strip.gif`, drawn by `scene` (build it with [`Scene::new`]).
+pub fn write_run(
+    dir: &Path,
+    scene: &Scene,
+    log: Option<&[LogRow]>,
+    images: bool,
+) -> Result<Written> {
+    let mut written = Written::default();
+    let io = |path: &Path| {
+        let path = path.to_owned();
+        move |source| Error::Io { path, source }
+    };
+    fs::create_dir_all(dir).map_err(io(dir))?;
+    let path = dir.join("trajectory.json");
+    write_atomic(&path, scene.trajectory.to_json().as_bytes())?;
+    written.files.push(path);
+    if let Some(log) = log {
+        let path = dir.join("energy.csv");
+        write_atomic(&path, energy_csv(log).as_bytes())?;
+        written.files.push(path);
+    }
+    if !images {
+        return Ok(written);
+    }
+    let frames_dir = dir.join("frames");
+    fs::create_dir_all(&frames_dir).map_err(io(&frames_dir))?;
+    let pixmaps = scene.frames();
+    let names: Vec<PathBuf> = (0..pixmaps.len())
+        .map(|i| frames_dir.join(format!("frame_{i:05}.png")))
+        .collect();
+    pixmaps
+        .par_iter()
+        .zip(&names)
+        .map(|(p, path)| write_png(path, p))
+        .collect::<Result<Vec<()>>>()?;
+    remove_stale_frames(&frames_dir, pixmaps.len())?;
+    written.files.extend(names);
+
+    let path = dir.join("morph.gif");
+    write_gif(&path, &pixmaps, scene.options.delay_centiseconds())?;
+    written.files.push(path);
+
+    let strip_image = scene.strip().map_err(|message| Error::Encode {
+        path: dir.join("strip.png"),
+        message,
+    })?;
+    let path = dir.join("strip.png");
+    write_png(&path, &strip_image)?;
+    written.files.push(path);
+    let path = dir.join("strip.gif");
+    write_gif(
+        &path,
+        std::slice::from_ref(&strip_image),
+        scene.options.delay_centiseconds(),
+    )?;
+    written.files.push(path);
+    Ok(written)
+}
+
+/// Deletes `frame_NNNNN.png` files numbered `count` or more (left by an earlier, longer run).
+fn remove_stale_frames(frames_dir: &Path, count: usize) -> Result<()> {
+    let entries = fs::read_dir(frames_dir).map_err(|source| Error::Io {
+        path: frames_dir.to_owned(),
+        source,
+    })?;
+    for entry in entries.flatten() {
+        let name = entry.file_name().to_string_lossy().into_owned();
+        let number = name
+            .strip_prefix("frame_")
+            .and_then(|s| s.strip_suffix(".png"))
+            .and_then(|s| s.parse::<usize>().ok());
+        if number.is_some_and(|n| n >= count) {
+            fs::remove_file(entry.path()).map_err(|source| Error::Io {
+                path: entry.path(),
+                source,
+            })?;
+        }
+    }
+    Ok(())
+}
+
+/// Stacks strips of several scenes drawn in one shared viewport (the report's figure 1):
+/// row k is `scenes[k]`'s strip.
+pub fn stacked_strips(scenes: &[Scene]) -> Result<Pixmap, String> {
+    let rows = scenes
+        .iter()
+        .map(|s| s.strip())
+        .collect::<Result<Vec<_>, _>>()?;
+    let background = scenes
+        .first()
+        .map(|s| s.options.style.background)
+        .unwrap_or([255; 3]);
+    stack(&rows, STRIP_GAP, background)
+}
+
+/// One viewport fitted over every point of several scenes, at `options`' frame size.
+pub fn shared_viewport(scenes: &[Scene], options: &RenderOptions) -> Viewport {
+    let points: Vec<DVec2> = scenes.iter().flat_map(|s| s.points()).collect();
+    Viewport::for_frames(
+        &[&points],
+        &[],
+        options.width,
+        options.height,
+        options.style.margin,
+    )
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn strip_indices_spread_evenly_with_both_ends() {
+        assert_eq!(strip_indices(60, 8), vec![0, 8, 17, 25, 34, 42, 51, 59]);
+        assert_eq!(strip_indices(3, 8), vec![0, 1, 2]);
+        assert_eq!(strip_indices(10, 1), vec![9]);
+        assert_eq!(strip_indices(0, 4), Vec::<usize>::new());
+        for (len, count) in [(61, 7), (100, 2), (9, 9)] {
+            let s = strip_indices(len, count);
+            assert_eq!((s[0], s[s.len() - 1], s.len()), (0, len - 1, count));
+            assert!(s.windows(2).all(|w| w[0] < w[1]));
+        }
+    }
+
+    #[test]
+    fn csv_has_a_header_and_a_row_per_entry() {
+        let row = LogRow {
+            iteration: 3,
+            terms: crate::energy::Terms {
+                total: 1.5,
+                shape: 1.0,
+                edge: 0.5,
+                area: 0.0,
+                centroid: 0.0,
+            },
+            procrustes: 0.25,
+        };
+        let csv = energy_csv(&[
+            row,
+            LogRow {
+                iteration: 4,
+                ..row
+            },
+        ]);
+        let lines: Vec<&str> = csv.lines().collect();
+        assert_eq!(
+            lines,
+            [
+                "iteration,total,shape,edge,area,centroid,procrustes",
+                "3,1.5,1,0.5,0,0,0.25",
+                "4,1.5,1,0.5,0,0,0.25"
+            ]
+        );
+    }
+
+    #[test]
+    fn delay_follows_fps() {
+        let o = RenderOptions {
+            fps: 25.0,
+            ..RenderOptions::default()
+        };
+        assert_eq!(o.delay_centiseconds(), 4);
+        assert_eq!(RenderOptions { fps: 100.0, ..o }.delay_centiseconds(), 2);
+        assert!(RenderOptions { fps: 0.0, ..o }.validate().is_err());
+    }
+}
