@@ -2,7 +2,7 @@
 //! 50,000 vertices, for each stepper; and the per-vertex cost at several sizes.
 
 use std::hint::black_box;
-use std::time::Duration;
+use std::time::{Duration, Instant};
 
 use criterion::{BenchmarkId, Criterion, Throughput, criterion_group, criterion_main};
 use shapemorph::builtin::bent_bar;
@@ -11,17 +11,37 @@ use shapemorph::stepper::StepperKind;
 
 fn iteration(c: &mut Criterion) {
     let mut group = c.benchmark_group("simulate_iteration");
-    group.sample_size(20).measurement_time(Duration::from_secs(4)).warm_up_time(Duration::from_secs(1));
+    group
+        .sample_size(20)
+        .measurement_time(Duration::from_secs(4))
+        .warm_up_time(Duration::from_secs(1));
     for cells in [100u32, 250, 500] {
         let pair = bent_bar(cells, 180.0).expect("bar");
         let n = pair.vertex_count() as u64;
         group.throughput(Throughput::Elements(n));
         for kind in [StepperKind::Gd, StepperKind::Adaptive] {
             // A fixed step small enough for gd to stay stable at every size benched.
-            let options = SimulateOptions { stepper: kind, step: 1e-3, max_iters: usize::MAX, tol: 0.0, ..Default::default() };
+            let options = SimulateOptions {
+                stepper: kind,
+                step: 1e-3,
+                max_iters: usize::MAX,
+                tol: 0.0,
+                ..Default::default()
+            };
             let mut sim = Simulation::new(&pair, &options).expect("valid options");
+            // Steps run on a pool thread, as `simulate` runs them.
             group.bench_with_input(BenchmarkId::new(kind.name(), n), &n, |b, _| {
-                b.iter(|| black_box(sim.step()));
+                b.iter_custom(|iters| {
+                    let mut elapsed = Duration::ZERO;
+                    rayon::scope(|_| {
+                        let start = Instant::now();
+                        for _ in 0..iters {
+                            black_box(sim.step());
+                        }
+                        elapsed = start.elapsed();
+                    });
+                    elapsed
+                });
             });
         }
     }

@@ -173,7 +173,13 @@ pub fn bent_bar(cells: u32, degrees: f64) -> Option<Pair> {
         return None;
     }
     let (source, triangles, target) = bar_bend_cells(cells, degrees.to_radians());
-    Pair::new(Some(format!("bar-{cells}-bend-{degrees}")), source, target, triangles).ok()
+    Pair::new(
+        Some(format!("bar-{cells}-bend-{degrees}")),
+        source,
+        target,
+        triangles,
+    )
+    .ok()
 }
 
 /// [`bar_bend`] with `cells` cells along the bar.

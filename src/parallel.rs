@@ -54,23 +54,21 @@ where
         .for_each(|(c, chunk)| f(c * CHUNK, chunk));
 }
 
-/// Like [`for_chunks_mut`] over elements that each own `per` consecutive slots of `out`
-/// (`out.len() == elements * per`); `f(element_range, slots)` returns a partial sum, and the
-/// partials are added in chunk order.
-pub fn sum_element_chunks<F>(elements: usize, per: usize, out: &mut [glam::DVec2], f: F) -> f64
+/// Calls `f(first_index, chunk)` on the fixed chunks of `out` (in parallel when there is more
+/// than one) and returns the results in chunk order.
+pub fn chunks_mut_map<T, R, F>(out: &mut [T], f: F) -> Vec<R>
 where
-    F: Fn(Range<usize>, &mut [glam::DVec2]) -> f64 + Sync,
+    T: Send,
+    R: Send,
+    F: Fn(usize, &mut [T]) -> R + Sync,
 {
-    debug_assert_eq!(out.len(), elements * per);
-    if elements <= CHUNK {
-        return 0.0 + f(0..elements, out);
+    if out.len() <= CHUNK {
+        return vec![f(0, out)];
     }
-    let partials: Vec<f64> = out
-        .par_chunks_mut(CHUNK * per)
+    out.par_chunks_mut(CHUNK)
         .enumerate()
-        .map(|(c, slots)| f(c * CHUNK..((c + 1) * CHUNK).min(elements), slots))
-        .collect();
-    partials.into_iter().fold(0.0, |a, b| a + b)
+        .map(|(c, chunk)| f(c * CHUNK, chunk))
+        .collect()
 }
 
 #[cfg(test)]
@@ -89,20 +87,5 @@ mod tests {
                 .sum::<f64>();
         }
         assert_eq!(got.to_bits(), want.to_bits());
-    }
-
-    #[test]
-    fn element_chunks_cover_every_slot_once() {
-        let elements = 2 * CHUNK + 5;
-        let mut out = vec![glam::DVec2::ZERO; elements * 2];
-        let total = sum_element_chunks(elements, 2, &mut out, |r, slots| {
-            for (k, e) in r.clone().enumerate() {
-                slots[2 * k] = glam::DVec2::splat(e as f64);
-                slots[2 * k + 1] = glam::DVec2::splat(-(e as f64));
-            }
-            r.len() as f64
-        });
-        assert_eq!(total, elements as f64);
-        assert!((0..elements).all(|e| out[2 * e].x == e as f64 && out[2 * e + 1].x == -(e as f64)));
     }
 }

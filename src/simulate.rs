@@ -14,7 +14,7 @@ use glam::DVec2;
 use serde::{Deserialize, Serialize};
 
 use crate::align::align;
-use crate::energy::{Energy, Terms, Weights};
+use crate::energy::{Energy, Evaluation, Terms, Weights};
 use crate::error::{Error, Result};
 use crate::frames::{FrameSelector, FrameSpacing};
 use crate::geometry::{centroid, rms_radius, triangle_area};
@@ -170,6 +170,10 @@ pub const DIVERGENCE_FACTOR: f64 = 1e6;
 /// point: the run has stalled.
 pub const STALL_GRADIENT: f64 = 1e-12;
 
+/// Procrustes distances estimated below this (plus twice the tolerance) are recomputed from
+/// the residuals rather than trusted to the closed form.
+pub const ACCURATE_BELOW: f64 = 1e-6;
+
 /// The state of a simulation after some iterations, as handed to observers.
 #[derive(Clone, Copy, Debug)]
 pub struct Iterate<'a> {
@@ -240,8 +244,10 @@ pub struct Simulation {
     target: Vec<DVec2>,
     x: Vec<DVec2>,
     grad: Vec<DVec2>,
-    terms: Terms,
+    eval: Evaluation,
     procrustes: f64,
+    /// Σᵢ ‖Δxᵢ‖² of the last step (normalised units).
+    last_displacement_squared: f64,
     iteration: usize,
     max_iters: usize,
     tol: f64,
@@ -264,18 +270,19 @@ impl Simulation {
         let mut energy = Energy::new(&target, &triangles, options.weights);
         let x = norm.forward(pair.source());
         let mut grad = vec![DVec2::ZERO; x.len()];
-        let terms = energy.value_and_gradient(&x, &mut grad);
+        let eval = energy.evaluate(&x, Some(&mut grad));
         let procrustes = procrustes_distance(&x, &target);
         let mut sim = Simulation {
             stepper: Stepper::new(options.stepper, options.step, options.momentum, x.len()),
             energy,
             norm,
             target,
-            bound: DIVERGENCE_FACTOR * terms.total.max(1.0),
+            bound: DIVERGENCE_FACTOR * eval.terms.total.max(1.0),
             x,
             grad,
-            terms,
+            eval,
             procrustes,
+            last_displacement_squared: 0.0,
             iteration: 0,
             max_iters: options.max_iters,
             tol: options.tol,
@@ -289,7 +296,7 @@ impl Simulation {
     pub fn current(&self) -> Iterate<'_> {
         Iterate {
             iteration: self.iteration,
-            terms: self.terms,
+            terms: self.eval.terms,
             procrustes: self.procrustes,
             step: self.stepper.step_size(),
             normalised: &self.x,
@@ -321,17 +328,30 @@ impl Simulation {
             &mut self.energy,
             &mut self.x,
             &mut self.grad,
-            &mut self.terms,
+            &mut self.eval,
         );
         self.iteration += 1;
-        self.procrustes = procrustes_distance(&self.x, &self.target);
+        self.last_displacement_squared = match advance {
+            Advance::Moved {
+                displacement_squared,
+            } => displacement_squared,
+            Advance::Stuck => 0.0,
+        };
+        // The closed form from the evaluation's moments is accurate to ~1e-8; near the
+        // tolerance (or below what it resolves) the distance is recomputed from residuals.
+        let estimate = self.eval.moments.procrustes_estimate();
+        self.procrustes = if estimate < 2.0 * self.tol + ACCURATE_BELOW {
+            procrustes_distance(&self.x, &self.target)
+        } else {
+            estimate
+        };
         self.stop = self.check(advance == Advance::Stuck);
         self.stop
     }
 
     /// The stopping rules of SPEC §4, in order of precedence.
     fn check(&self, stuck: bool) -> Option<Stop> {
-        let e = self.terms.total;
+        let e = self.eval.terms.total;
         if !e.is_finite() || e > self.bound || !self.procrustes.is_finite() {
             return Some(Stop::Diverged {
                 iteration: self.iteration,
@@ -381,7 +401,21 @@ pub struct Run {
 }
 
 /// Runs a simulation to its end, calling `observe` on every iterate (including the first).
+///
+/// The loop runs on a thread of rayon's pool, so the parallel passes of every iteration start
+/// from inside the pool rather than being handed over to it (a wake-up each).
 pub fn simulate(
+    pair: &Pair,
+    options: &SimulateOptions,
+    observe: impl FnMut(&Iterate) + Send,
+) -> Result<Run> {
+    let mut result = None;
+    rayon::scope(|_| result = Some(run_to_end(pair, options, observe)));
+    result.unwrap_or_else(|| Err(Error::option("simulate", "the run did not start")))
+}
+
+/// The body of [`simulate`].
+fn run_to_end(
     pair: &Pair,
     options: &SimulateOptions,
     mut observe: impl FnMut(&Iterate),
@@ -395,18 +429,17 @@ pub fn simulate(
     let mut selector = FrameSelector::new(options.frames);
     let mut log = Vec::new();
     let mut progress = 0.0;
-    let mut previous = sim.x.clone();
     let n = sim.x.len() as f64;
     let frame = |sim: &Simulation| Frame {
         index: 0,
         t: None,
         iteration: Some(sim.iteration),
-        energy: Some(sim.terms),
+        energy: Some(sim.eval.terms),
         vertices: sim.vertices(),
     };
     let row = |sim: &Simulation| LogRow {
         iteration: sim.iteration,
-        terms: sim.terms,
+        terms: sim.eval.terms,
         procrustes: sim.procrustes,
     };
     let stop = loop {
@@ -421,16 +454,7 @@ pub fn simulate(
         sim.step();
         progress += match options.spacing {
             FrameSpacing::Iterations => 1.0,
-            FrameSpacing::Displacement => {
-                let sum: f64 = sim
-                    .x
-                    .iter()
-                    .zip(&previous)
-                    .map(|(a, b)| (*a - *b).length_squared())
-                    .sum();
-                previous.copy_from_slice(&sim.x);
-                (sum / n).sqrt()
-            }
+            FrameSpacing::Displacement => (sim.last_displacement_squared / n).sqrt(),
         };
     };
     log.push(row(&sim));

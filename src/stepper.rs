@@ -16,8 +16,9 @@ use std::str::FromStr;
 use glam::DVec2;
 use serde::{Deserialize, Serialize};
 
-use crate::energy::{Energy, Terms};
-use crate::parallel::sum_chunks;
+use crate::energy::{Energy, Evaluation};
+use crate::parallel::CHUNK;
+use rayon::prelude::*;
 
 /// Which stepper to use.
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Serialize, Deserialize)]
@@ -67,12 +68,16 @@ impl FromStr for StepperKind {
 }
 
 /// What one call to [`Stepper::advance`] did.
-#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+#[derive(Clone, Copy, Debug, PartialEq)]
 pub enum Advance {
-    /// X moved; the energy and gradient are those of the new X.
-    Moved,
-    /// The adaptive stepper found no step that lowers the energy: X is at a (numerical)
-    /// stationary point and did not move.
+    /// X moved by ΔX with Σᵢ ‖Δxᵢ‖² = `displacement_squared`; the evaluation is that of the
+    /// new X.
+    Moved {
+        /// Σᵢ ‖Δxᵢ‖² of the move.
+        displacement_squared: f64,
+    },
+    /// The adaptive stepper found no step that lowers the energy enough: X is at a
+    /// (numerical) stationary point and did not move.
     Stuck,
 }
 
@@ -130,48 +135,64 @@ impl Stepper {
         self.kind
     }
 
-    /// Moves `x` one iteration downhill. On entry `grad` and `terms` hold ∇E(x) and E(x); on
-    /// return they hold those of the new `x`.
+    /// Moves `x` one iteration downhill. On entry `grad` and `eval` hold ∇E(x) and the
+    /// evaluation of x; on return they hold those of the new `x`.
     pub fn advance(
         &mut self,
         energy: &mut Energy,
         x: &mut Vec<DVec2>,
         grad: &mut Vec<DVec2>,
-        terms: &mut Terms,
+        eval: &mut Evaluation,
     ) -> Advance {
         match self.kind {
             StepperKind::Gd => {
                 let d = self.step;
-                x.iter_mut()
-                    .zip(grad.iter())
-                    .for_each(|(p, g)| *p -= d * *g);
-                *terms = energy.value_and_gradient(x, grad);
-                Advance::Moved
+                let displacement_squared = d * d * eval.gradient_norm_squared;
+                *eval = energy.step_and_evaluate(x, grad, d);
+                Advance::Moved {
+                    displacement_squared,
+                }
             }
             StepperKind::Momentum => {
                 let (d, mu) = (self.step, self.momentum);
-                for ((p, v), g) in x.iter_mut().zip(self.velocity.iter_mut()).zip(grad.iter()) {
-                    *v = mu * *v - d * *g;
-                    *p += *v;
+                let g: &[DVec2] = grad;
+                // v ← μv − δ∇E and X ← X + v in one pass; Σ‖v‖² summed in chunk order.
+                let partials: Vec<f64> = x
+                    .par_chunks_mut(CHUNK)
+                    .zip(self.velocity.par_chunks_mut(CHUNK))
+                    .enumerate()
+                    .map(|(c, (xs, vs))| {
+                        let mut sum = 0.0;
+                        for (k, (p, v)) in xs.iter_mut().zip(vs.iter_mut()).enumerate() {
+                            *v = mu * *v - d * g[c * CHUNK + k];
+                            *p += *v;
+                            sum += v.length_squared();
+                        }
+                        sum
+                    })
+                    .collect();
+                let displacement_squared = partials.iter().fold(0.0, |a, b| a + b);
+                *eval = energy.evaluate(x, Some(grad));
+                Advance::Moved {
+                    displacement_squared,
                 }
-                *terms = energy.value_and_gradient(x, grad);
-                Advance::Moved
             }
             StepperKind::Adaptive => loop {
                 let d = self.step;
-                for ((t, p), g) in self.trial.iter_mut().zip(x.iter()).zip(grad.iter()) {
-                    *t = *p - d * *g;
-                }
-                let tried = energy.value_and_gradient(&self.trial, &mut self.trial_grad);
+                let tried =
+                    energy.evaluate_trial(x, grad, d, &mut self.trial, &mut self.trial_grad);
                 // Armijo's sufficient decrease with c = ½: on a quadratic this accepts only
                 // steps that do not overshoot along −∇E, so the path does not zig-zag.
-                let slope: f64 = sum_chunks(grad.len(), |r| r.map(|i| grad[i].length_squared()).sum::<f64>());
-                if tried.total <= terms.total - Self::ARMIJO * d * slope {
+                let slope = eval.gradient_norm_squared;
+                if tried.terms.total <= eval.terms.total - Self::ARMIJO * d * slope {
                     std::mem::swap(x, &mut self.trial);
                     std::mem::swap(grad, &mut self.trial_grad);
-                    *terms = tried;
+                    let displacement_squared = d * d * slope;
+                    *eval = tried;
                     self.step *= Self::GROWTH;
-                    return Advance::Moved;
+                    return Advance::Moved {
+                        displacement_squared,
+                    };
                 }
                 self.step *= Self::BACKOFF;
                 if self.step < Self::MIN_STEP_RATIO * self.initial_step {
@@ -192,13 +213,30 @@ mod tests {
         let mut energy = Energy::new(&target, &triangles, Weights::default());
         let mut x = x0;
         let mut grad = vec![DVec2::ZERO; x.len()];
-        let mut terms = energy.value_and_gradient(&x, &mut grad);
+        let mut eval = energy.evaluate(&x, Some(&mut grad));
         let mut stepper = Stepper::new(kind, step, 0.5, x.len());
-        let mut totals = vec![terms.total];
+        let mut totals = vec![eval.terms.total];
         for _ in 0..iterations {
-            stepper.advance(&mut energy, &mut x, &mut grad, &mut terms);
-            assert_eq!(terms, energy.value(&x), "terms are those of the new state");
-            totals.push(terms.total);
+            let before = x.clone();
+            let advance = stepper.advance(&mut energy, &mut x, &mut grad, &mut eval);
+            assert_eq!(
+                eval.terms,
+                energy.value(&x),
+                "the evaluation is that of the new state"
+            );
+            let moved: f64 = x
+                .iter()
+                .zip(&before)
+                .map(|(a, b)| (*a - *b).length_squared())
+                .sum();
+            if let Advance::Moved {
+                displacement_squared,
+            } = advance
+            {
+                // x_new − x_old loses digits to cancellation when the step is tiny.
+                assert!((moved.sqrt() - displacement_squared.sqrt()).abs() < 1e-12, "{moved} vs {displacement_squared}");
+            }
+            totals.push(eval.terms.total);
         }
         totals
     }

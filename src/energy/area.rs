@@ -8,74 +8,73 @@
 
 use glam::DVec2;
 
-use super::Incidence;
 use crate::geometry::signed_area;
 use crate::pair::Triangle;
-use crate::parallel::{sum_chunks, sum_element_chunks};
 
 /// E_area for one target.
 #[derive(Clone, Debug)]
 pub struct AreaTerm {
-    triangles: Vec<Triangle>,
-    target_areas: Vec<f64>,
-    incidence: Incidence,
-    slots: Vec<DVec2>,
+    /// The triangles (i, j, l), positively oriented on the target.
+    pub(super) triangles: Vec<[u32; 3]>,
+    /// 1/aₖ(Q).
+    inv_areas: Vec<f64>,
 }
 
 impl AreaTerm {
     /// Records the target's signed areas (expected positive).
     pub fn new(target: &[DVec2], triangles: &[Triangle]) -> AreaTerm {
-        let target_areas = triangles
+        let inv_areas = triangles
             .iter()
-            .map(|t| signed_area(target[t[0]], target[t[1]], target[t[2]]))
+            .map(|t| 1.0 / signed_area(target[t[0]], target[t[1]], target[t[2]]))
             .collect();
-        let owners: Vec<usize> = triangles.iter().flatten().copied().collect();
         AreaTerm {
-            incidence: Incidence::new(target.len(), &owners),
-            slots: vec![DVec2::ZERO; 3 * triangles.len()],
-            triangles: triangles.to_vec(),
-            target_areas,
+            triangles: triangles.iter().map(|t| t.map(|i| i as u32)).collect(),
+            inv_areas,
         }
+    }
+
+    /// The number of triangles m.
+    pub fn len(&self) -> usize {
+        self.triangles.len()
+    }
+
+    /// True when there are no triangles.
+    pub fn is_empty(&self) -> bool {
+        self.triangles.is_empty()
+    }
+
+    /// Triangle `k`'s vertices, its squared relative error and that error²'s gradient with
+    /// respect to each of its three vertices.
+    #[inline(always)]
+    pub fn element(&self, k: usize, x: &[DVec2]) -> ([usize; 3], f64, [DVec2; 3]) {
+        let t = self.triangles[k].map(|i| i as usize);
+        let inv = self.inv_areas[k];
+        let (u, v) = (x[t[1]] - x[t[0]], x[t[2]] - x[t[0]]);
+        let rel = 0.5 * (u.x * v.y - u.y * v.x) * inv - 1.0;
+        // d(rel²)/da = 2 rel / a₀, times da/dx (whose ½ cancels the 2).
+        let c = rel * inv;
+        let gj = DVec2::new(v.y, -v.x) * c;
+        let gl = DVec2::new(-u.y, u.x) * c;
+        (t, rel * rel, [-(gj + gl), gj, gl])
     }
 
     /// E_area(X).
     pub fn value(&self, x: &[DVec2]) -> f64 {
-        let sum = sum_chunks(self.triangles.len(), |r| {
-            r.map(|k| {
-                let [i, j, l] = self.triangles[k];
-                let a0 = self.target_areas[k];
-                let rel = (signed_area(x[i], x[j], x[l]) - a0) / a0;
-                rel * rel
-            })
-            .sum::<f64>()
-        });
-        sum / self.triangles.len() as f64
+        let sum: f64 = (0..self.len()).map(|k| self.element(k, x).1).sum();
+        sum / self.len() as f64
     }
 
-    /// Adds `weight · ∇E_area(X)` to `out` and returns E_area(X).
-    pub fn add_gradient(&mut self, x: &[DVec2], weight: f64, out: &mut [DVec2]) -> f64 {
-        let (tris, areas) = (&self.triangles, &self.target_areas);
-        let sum = sum_element_chunks(tris.len(), 3, &mut self.slots, |range, slots| {
-            let mut sum = 0.0;
-            for (k, t) in range.enumerate() {
-                let [i, j, l] = tris[t];
-                let (u, v) = (x[j] - x[i], x[l] - x[i]);
-                let a0 = areas[t];
-                let rel = (0.5 * (u.x * v.y - u.y * v.x) - a0) / a0;
-                sum += rel * rel;
-                // d(rel²)/da = 2 rel / a0, and da/dx as in the module docs (the ½ folded in).
-                let c = rel / a0;
-                let gj = DVec2::new(v.y, -v.x) * c;
-                let gl = DVec2::new(-u.y, u.x) * c;
-                slots[3 * k] = -(gj + gl);
-                slots[3 * k + 1] = gj;
-                slots[3 * k + 2] = gl;
+    /// ∇E_area(X) (the reference implementation).
+    pub fn gradient(&self, x: &[DVec2]) -> Vec<DVec2> {
+        let mut grad = vec![DVec2::ZERO; x.len()];
+        let scale = 1.0 / self.len() as f64;
+        for k in 0..self.len() {
+            let (t, _, g) = self.element(k, x);
+            for c in 0..3 {
+                grad[t[c]] += g[c] * scale;
             }
-            sum
-        });
-        let scale = 1.0 / tris.len() as f64;
-        self.incidence.gather(&self.slots, weight * scale, out);
-        sum / self.triangles.len() as f64
+        }
+        grad
     }
 }
 
@@ -87,10 +86,8 @@ mod tests {
     #[test]
     fn gradient_matches_finite_differences() {
         let (target, x, triangles) = mesh();
-        let mut term = AreaTerm::new(&target, &triangles);
-        let mut grad = vec![DVec2::ZERO; x.len()];
-        let value = term.add_gradient(&x, 1.0, &mut grad);
-        assert!((value - term.value(&x)).abs() < 1e-15);
+        let term = AreaTerm::new(&target, &triangles);
+        let grad = term.gradient(&x);
         assert!(gradient_error(&x, &grad, |y| term.value(y)) < 1e-6);
     }
 

@@ -3,30 +3,27 @@
 //!
 //! Gradient: with dᵢ = xᵢ − mean(X) and gᵢ = (2/n)(‖dᵢ‖ − rᵢ) dᵢ/‖dᵢ‖ (0 when dᵢ = 0),
 //! ∂E/∂xⱼ = gⱼ − (1/n) Σᵢ gᵢ (the second part from the mean's dependence on every xⱼ).
+//!
+//! A vertex at the centroid (‖dᵢ‖ = 0, e.g. the middle of a straight bar) with rᵢ > 0 sits on
+//! a cone point of the term, where dᵢ/‖dᵢ‖ would be rounding noise: below
+//! [`CentroidTerm::AT_CENTROID`] (normalised units) its direction is taken as 0, a member of
+//! the generalised gradient, so the result is reproducible and the same in every evaluation.
 
 use glam::DVec2;
 
 use crate::geometry::centroid;
-use crate::parallel::{for_chunks_mut, sum_chunks};
 
 /// E_centroid for one target.
 #[derive(Clone, Debug)]
 pub struct CentroidTerm {
-    radii: Vec<f64>,
-}
-
-/// A pair of partial sums (value, Σ gᵢ) that adds componentwise.
-#[derive(Clone, Copy, Default)]
-struct Partial(f64, DVec2);
-
-impl std::ops::Add for Partial {
-    type Output = Partial;
-    fn add(self, o: Partial) -> Partial {
-        Partial(self.0 + o.0, self.1 + o.1)
-    }
+    /// rᵢ.
+    pub(super) radii: Vec<f64>,
 }
 
 impl CentroidTerm {
+    /// Distances from the centroid below this count as at the centroid.
+    pub const AT_CENTROID: f64 = 1e-9;
+
     /// Records rᵢ for the target.
     pub fn new(target: &[DVec2]) -> CentroidTerm {
         let c = centroid(target);
@@ -35,12 +32,13 @@ impl CentroidTerm {
         }
     }
 
-    /// The unscaled per-vertex residual direction (‖d‖ − r) d/‖d‖ and residual².
-    #[inline]
-    fn residual(d: DVec2, r: f64) -> (f64, DVec2) {
+    /// Vertex `i`'s squared residual (‖d‖ − rᵢ)² and its unscaled direction (‖d‖ − rᵢ) d/‖d‖,
+    /// for d = xᵢ − mean(X).
+    #[inline(always)]
+    pub fn element(&self, i: usize, d: DVec2) -> (f64, DVec2) {
         let len = d.length();
-        let res = len - r;
-        let dir = if len > 0.0 {
+        let res = len - self.radii[i];
+        let dir = if len > Self::AT_CENTROID {
             d * (res / len)
         } else {
             DVec2::ZERO
@@ -50,40 +48,27 @@ impl CentroidTerm {
 
     /// E_centroid(X).
     pub fn value(&self, x: &[DVec2]) -> f64 {
-        let c = centroid_fixed(x);
-        let sum = sum_chunks(x.len(), |r| {
-            r.map(|i| Self::residual(x[i] - c, self.radii[i]).0)
-                .sum::<f64>()
-        });
+        let c = centroid(x);
+        let sum: f64 = x
+            .iter()
+            .enumerate()
+            .map(|(i, p)| self.element(i, *p - c).0)
+            .sum();
         sum / x.len() as f64
     }
 
-    /// Adds `weight · ∇E_centroid(X)` to `out` and returns E_centroid(X).
-    pub fn add_gradient(&self, x: &[DVec2], weight: f64, out: &mut [DVec2]) -> f64 {
+    /// ∇E_centroid(X) (the reference implementation).
+    pub fn gradient(&self, x: &[DVec2]) -> Vec<DVec2> {
         let n = x.len() as f64;
-        let c = centroid_fixed(x);
-        let radii = &self.radii;
-        let total = sum_chunks(x.len(), |r| {
-            r.fold(Partial::default(), |p, i| {
-                let (v, g) = Self::residual(x[i] - c, radii[i]);
-                p + Partial(v, g)
-            })
-        });
-        let mean_g = total.1 / n;
-        let scale = 2.0 * weight / n;
-        for_chunks_mut(out, |first, chunk| {
-            for (k, o) in chunk.iter_mut().enumerate() {
-                let i = first + k;
-                *o += (Self::residual(x[i] - c, radii[i]).1 - mean_g) * scale;
-            }
-        });
-        total.0 / n
+        let c = centroid(x);
+        let g: Vec<DVec2> = x
+            .iter()
+            .enumerate()
+            .map(|(i, p)| self.element(i, *p - c).1 * (2.0 / n))
+            .collect();
+        let mean = g.iter().copied().sum::<DVec2>() / n;
+        g.iter().map(|gi| *gi - mean).collect()
     }
-}
-
-/// mean(X) summed in the fixed chunk order.
-fn centroid_fixed(x: &[DVec2]) -> DVec2 {
-    sum_chunks(x.len(), |r| r.fold(DVec2::ZERO, |s, i| s + x[i])) / x.len() as f64
 }
 
 #[cfg(test)]
@@ -95,9 +80,7 @@ mod tests {
     fn gradient_matches_finite_differences() {
         let (target, x, _) = mesh();
         let term = CentroidTerm::new(&target);
-        let mut grad = vec![DVec2::ZERO; x.len()];
-        let value = term.add_gradient(&x, 1.0, &mut grad);
-        assert!((value - term.value(&x)).abs() < 1e-15);
+        let grad = term.gradient(&x);
         assert!(gradient_error(&x, &grad, |y| term.value(y)) < 1e-6);
     }
 

@@ -6,75 +6,75 @@
 
 use glam::DVec2;
 
-use super::Incidence;
 use crate::pair::Triangle;
-use crate::parallel::sum_element_chunks;
 use crate::topology::unique_edges;
 
 /// E_edge for one target.
 #[derive(Clone, Debug)]
 pub struct EdgeTerm {
-    edges: Vec<[usize; 2]>,
-    lengths: Vec<f64>,
-    incidence: Incidence,
-    slots: Vec<DVec2>,
+    /// The unique edges (a, b).
+    pub(super) edges: Vec<[u32; 2]>,
+    /// 1/ℓₑ.
+    inv_lengths: Vec<f64>,
 }
 
 impl EdgeTerm {
     /// Collects the unique edges and their target lengths.
     pub fn new(target: &[DVec2], triangles: &[Triangle]) -> EdgeTerm {
-        let edges = unique_edges(triangles);
-        let lengths = edges
-            .iter()
-            .map(|&[a, b]| (target[a] - target[b]).length())
+        let edges: Vec<[u32; 2]> = unique_edges(triangles)
+            .into_iter()
+            .map(|[a, b]| [a as u32, b as u32])
             .collect();
-        let owners: Vec<usize> = edges.iter().flatten().copied().collect();
-        EdgeTerm {
-            incidence: Incidence::new(target.len(), &owners),
-            slots: vec![DVec2::ZERO; 2 * edges.len()],
-            edges,
-            lengths,
-        }
+        let inv_lengths = edges
+            .iter()
+            .map(|&[a, b]| 1.0 / (target[a as usize] - target[b as usize]).length())
+            .collect();
+        EdgeTerm { edges, inv_lengths }
+    }
+
+    /// The number of edges |𝓔|.
+    pub fn len(&self) -> usize {
+        self.edges.len()
+    }
+
+    /// True when there are no edges.
+    pub fn is_empty(&self) -> bool {
+        self.edges.is_empty()
+    }
+
+    /// Edge `e`'s vertices, its squared relative error and ∂(error²)/∂x_a (x_b gets minus it).
+    #[inline(always)]
+    pub fn element(&self, e: usize, x: &[DVec2]) -> (usize, usize, f64, DVec2) {
+        let [a, b] = self.edges[e];
+        let (a, b) = (a as usize, b as usize);
+        let inv = self.inv_lengths[e];
+        let d = x[a] - x[b];
+        let len = d.length();
+        let rel = len * inv - 1.0;
+        let g = if len > 0.0 {
+            d * (2.0 * rel * inv / len)
+        } else {
+            DVec2::ZERO
+        };
+        (a, b, rel * rel, g)
     }
 
     /// E_edge(X).
     pub fn value(&self, x: &[DVec2]) -> f64 {
-        let sum = crate::parallel::sum_chunks(self.edges.len(), |r| {
-            r.map(|e| {
-                let [a, b] = self.edges[e];
-                let rel = ((x[a] - x[b]).length() - self.lengths[e]) / self.lengths[e];
-                rel * rel
-            })
-            .sum::<f64>()
-        });
-        sum / self.edges.len() as f64
+        let sum: f64 = (0..self.len()).map(|e| self.element(e, x).2).sum();
+        sum / self.len() as f64
     }
 
-    /// Adds `weight · ∇E_edge(X)` to `out` and returns E_edge(X).
-    pub fn add_gradient(&mut self, x: &[DVec2], weight: f64, out: &mut [DVec2]) -> f64 {
-        let (edges, lengths) = (&self.edges, &self.lengths);
-        let sum = sum_element_chunks(edges.len(), 2, &mut self.slots, |range, slots| {
-            let mut sum = 0.0;
-            for (k, e) in range.enumerate() {
-                let [a, b] = edges[e];
-                let d = x[a] - x[b];
-                let len = d.length();
-                let l = lengths[e];
-                let rel = (len - l) / l;
-                sum += rel * rel;
-                let g = if len > 0.0 {
-                    d * (2.0 * rel / (l * len))
-                } else {
-                    DVec2::ZERO
-                };
-                slots[2 * k] = g;
-                slots[2 * k + 1] = -g;
-            }
-            sum
-        });
-        let scale = 1.0 / edges.len() as f64;
-        self.incidence.gather(&self.slots, weight * scale, out);
-        sum / self.edges.len() as f64
+    /// ∇E_edge(X) (the reference implementation).
+    pub fn gradient(&self, x: &[DVec2]) -> Vec<DVec2> {
+        let mut grad = vec![DVec2::ZERO; x.len()];
+        let scale = 1.0 / self.len() as f64;
+        for e in 0..self.len() {
+            let (a, b, _, g) = self.element(e, x);
+            grad[a] += g * scale;
+            grad[b] -= g * scale;
+        }
+        grad
     }
 }
 
@@ -86,10 +86,8 @@ mod tests {
     #[test]
     fn gradient_matches_finite_differences() {
         let (target, x, triangles) = mesh();
-        let mut term = EdgeTerm::new(&target, &triangles);
-        let mut grad = vec![DVec2::ZERO; x.len()];
-        let value = term.add_gradient(&x, 1.0, &mut grad);
-        assert!((value - term.value(&x)).abs() < 1e-15);
+        let term = EdgeTerm::new(&target, &triangles);
+        let grad = term.gradient(&x);
         assert!(gradient_error(&x, &grad, |y| term.value(y)) < 1e-6);
     }
 
@@ -101,6 +99,6 @@ mod tests {
         let x: Vec<DVec2> = target.iter().map(|q| *q * 1.3).collect();
         assert!((term.value(&x) - 0.09).abs() < 1e-12);
         // a 3×4 vertex grid has 3·3 + 2·4 + 6 diagonals = 23 edges
-        assert_eq!(unique_edges(&triangles).len(), 23);
+        assert_eq!(term.len(), 23);
     }
 }

@@ -5,9 +5,8 @@
 //! weights and step sizes mean the same at any input scale. Triangles are expected oriented so
 //! that every target triangle has positive signed area.
 //!
-//! Terms that sum over edges or triangles write each element's gradient into its own slots and
-//! then gather them per vertex in a fixed order ([`Incidence`]): the gradient has the same bits
-//! whatever the thread count.
+//! Every sum runs in an order fixed by the mesh alone (fixed vertex chunks, fixed element
+//! partitions), so the energy and its gradient have the same bits whatever the thread count.
 
 mod area;
 mod centroid;
@@ -22,8 +21,13 @@ pub use shape::ShapeTerm;
 use glam::DVec2;
 use serde::{Deserialize, Serialize};
 
+use std::ops::Range;
+
+use glam::DMat2;
+use rayon::prelude::*;
+
 use crate::pair::Triangle;
-use crate::parallel::for_chunks_mut;
+use crate::parallel::{CHUNK, chunks_mut_map, sum_chunks_from};
 
 /// The weights of the four terms; every weight is ≥ 0.
 #[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
@@ -105,7 +109,68 @@ pub struct Terms {
     pub centroid: f64,
 }
 
+/// Sums over the vertices taken in the fused pass, from which the shape fit, the centroid and
+/// the Procrustes distance follow without another pass. Offsets are taken from x₀ (the first
+/// vertex) so the sums stay small whatever the shape's position.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Moments {
+    /// The number of vertices n.
+    pub n: usize,
+    /// mean(X).
+    pub mean: DVec2,
+    /// Σᵢ (xᵢ − x₀) q̃ᵢᵀ (equal to Σᵢ x̃ᵢ q̃ᵢᵀ, as Σ q̃ᵢ = 0).
+    pub cross: DMat2,
+    /// Σᵢ ‖xᵢ − mean(X)‖².
+    pub spread: f64,
+    /// Σᵢ ‖q̃ᵢ‖² of the target.
+    pub target_spread: f64,
+}
+
+impl Moments {
+    /// The Procrustes distance from the moments, by the closed form
+    /// d² = (Σ‖x̃‖² + Σ‖q̃‖² − 2 sqrt((Σ x̃·q̃)² + (Σ x̃ × q̃)²)) / n. It loses accuracy to
+    /// cancellation below d ≈ 1e-7; use [`crate::procrustes::procrustes_distance`] there.
+    pub fn procrustes_estimate(&self) -> f64 {
+        let c = self.cross;
+        let dot = c.x_axis.x + c.y_axis.y;
+        let cross = c.y_axis.x - c.x_axis.y;
+        let d2 = (self.spread + self.target_spread - 2.0 * dot.hypot(cross)) / self.n as f64;
+        d2.max(0.0).sqrt()
+    }
+}
+
+/// One evaluation of the energy at X.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Evaluation {
+    /// E(X) by term.
+    pub terms: Terms,
+    /// The vertex sums of the pass.
+    pub moments: Moments,
+    /// ‖∇E(X)‖² (0 when the gradient was not asked for).
+    pub gradient_norm_squared: f64,
+    /// The largest |component| of ∇E(X) (0 when the gradient was not asked for).
+    pub gradient_max: f64,
+}
+
+/// A contiguous share of the edges and triangles, with a scatter buffer covering the vertex
+/// window its elements touch. Partitions are fixed by the mesh alone, and each scatters its
+/// elements in order, so the gradient does not depend on how threads are scheduled.
+#[derive(Clone, Debug)]
+struct Partition {
+    edges: Range<usize>,
+    triangles: Range<usize>,
+    /// The first vertex of the window.
+    lo: usize,
+    /// Gradient contributions to vertices lo..lo + buffer.len().
+    buffer: Vec<DVec2>,
+}
+
 /// The whole energy of SPEC §4 for one target.
+///
+/// [`Energy::evaluate`] computes every term and the gradient in a few fused passes (vertex
+/// sums; centroid residuals; edges and triangles scattered per partition; one final
+/// per-vertex pass), because at 50,000 vertices the cost is memory traffic, not arithmetic.
+/// Each term's own file holds its per-element formula and a plain reference implementation.
 #[derive(Clone, Debug)]
 pub struct Energy {
     weights: Weights,
@@ -113,17 +178,125 @@ pub struct Energy {
     edge: EdgeTerm,
     area: AreaTerm,
     centroid: CentroidTerm,
+    target_spread: f64,
+    partitions: Vec<Partition>,
+    /// For each vertex chunk, the partitions whose window meets it, in partition order.
+    chunk_partitions: Vec<Vec<usize>>,
+}
+
+/// The most partitions the edges and triangles are split into.
+const MAX_PARTITIONS: usize = 16;
+
+/// The sums of pass 2: Σ residual² and Σ residual direction.
+#[derive(Clone, Copy, Default)]
+struct ValueAndDirection(f64, DVec2);
+
+impl std::ops::Add for ValueAndDirection {
+    type Output = ValueAndDirection;
+    fn add(self, o: ValueAndDirection) -> ValueAndDirection {
+        ValueAndDirection(self.0 + o.0, self.1 + o.1)
+    }
+}
+
+/// The sums of pass 1.
+#[derive(Clone, Copy)]
+struct VertexSums {
+    offset: DVec2,
+    cross: DMat2,
+    square: f64,
+}
+
+impl VertexSums {
+    const ZERO: VertexSums = VertexSums {
+        offset: DVec2::ZERO,
+        cross: DMat2::ZERO,
+        square: 0.0,
+    };
+
+    /// The sums over one chunk of vertices, offsets taken from `origin`.
+    #[inline(always)]
+    fn over(x: &[DVec2], q: &[DVec2], origin: DVec2) -> VertexSums {
+        let (mut offset, mut square) = (DVec2::ZERO, 0.0);
+        let (mut c0, mut c1) = (DVec2::ZERO, DVec2::ZERO);
+        for (xi, qi) in x.iter().zip(q) {
+            let d = *xi - origin;
+            offset += d;
+            c0 += d * qi.x;
+            c1 += d * qi.y;
+            square += d.length_squared();
+        }
+        VertexSums {
+            offset,
+            cross: DMat2::from_cols(c0, c1),
+            square,
+        }
+    }
+}
+
+impl std::ops::Add for VertexSums {
+    type Output = VertexSums;
+    fn add(self, o: VertexSums) -> VertexSums {
+        VertexSums {
+            offset: self.offset + o.offset,
+            cross: self.cross + o.cross,
+            square: self.square + o.square,
+        }
+    }
 }
 
 impl Energy {
     /// Builds the energy for a normalised target and triangles oriented positively on it.
     pub fn new(target: &[DVec2], triangles: &[Triangle], weights: Weights) -> Energy {
+        let shape = ShapeTerm::new(target);
+        let edge = EdgeTerm::new(target, triangles);
+        let area = AreaTerm::new(target, triangles);
+        let centroid = CentroidTerm::new(target);
+        let target_spread = shape.centred.iter().map(|q| q.length_squared()).sum();
+        let count = edge
+            .len()
+            .max(area.len())
+            .div_ceil(CHUNK)
+            .clamp(1, MAX_PARTITIONS);
+        let share = |len: usize, p: usize| len * p / count..len * (p + 1) / count;
+        let mut partitions: Vec<Partition> = (0..count)
+            .map(|p| {
+                let edges = share(edge.len(), p);
+                let tris = share(area.len(), p);
+                let (lo, hi) = edge.edges[edges.clone()]
+                    .iter()
+                    .flatten()
+                    .chain(area.triangles[tris.clone()].iter().flatten())
+                    .map(|&v| v as usize)
+                    .fold((usize::MAX, 0), |(lo, hi), v| (lo.min(v), hi.max(v + 1)));
+                let lo = lo.min(hi);
+                Partition {
+                    edges,
+                    triangles: tris,
+                    lo,
+                    buffer: vec![DVec2::ZERO; hi - lo],
+                }
+            })
+            .collect();
+        partitions.retain(|p| !p.buffer.is_empty());
+        let chunk_partitions = (0..target.len().div_ceil(CHUNK))
+            .map(|c| {
+                let (a, b) = (c * CHUNK, ((c + 1) * CHUNK).min(target.len()));
+                (0..partitions.len())
+                    .filter(|&p| {
+                        partitions[p].lo < b && a < partitions[p].lo + partitions[p].buffer.len()
+                    })
+                    .collect()
+            })
+            .collect();
         Energy {
             weights,
-            shape: ShapeTerm::new(target),
-            edge: EdgeTerm::new(target, triangles),
-            area: AreaTerm::new(target, triangles),
-            centroid: CentroidTerm::new(target),
+            shape,
+            edge,
+            area,
+            centroid,
+            target_spread,
+            partitions,
+            chunk_partitions,
         }
     }
 
@@ -132,53 +305,242 @@ impl Energy {
         self.weights
     }
 
-    /// E(X) by term, without the gradient. Terms of weight 0 are not evaluated (reported 0).
-    pub fn value(&self, x: &[DVec2]) -> Terms {
-        let w = self.weights;
-        let shape = if w.shape != 0.0 {
-            w.shape * self.shape.value(x)
-        } else {
-            0.0
-        };
-        let edge = if w.edge != 0.0 {
-            w.edge * self.edge.value(x)
-        } else {
-            0.0
-        };
-        let area = if w.area != 0.0 {
-            w.area * self.area.value(x)
-        } else {
-            0.0
-        };
-        let centroid = if w.centroid != 0.0 {
-            w.centroid * self.centroid.value(x)
-        } else {
-            0.0
-        };
-        terms(shape, edge, area, centroid)
+    /// E(X) by term, without the gradient.
+    pub fn value(&mut self, x: &[DVec2]) -> Terms {
+        self.evaluate(x, None).terms
     }
 
     /// E(X) by term, writing ∇E(X) into `grad` (overwritten; same length as `x`).
     pub fn value_and_gradient(&mut self, x: &[DVec2], grad: &mut [DVec2]) -> Terms {
-        grad.fill(DVec2::ZERO);
+        self.evaluate(x, Some(grad)).terms
+    }
+
+    /// The energy at X, its vertex moments and (when `grad` is given) its gradient. Terms of
+    /// weight 0 are skipped and reported as 0.
+    pub fn evaluate(&mut self, x: &[DVec2], grad: Option<&mut [DVec2]>) -> Evaluation {
+        let origin = x.first().copied().unwrap_or(DVec2::ZERO);
+        let q = &self.shape.centred;
+        let sums = sum_chunks_from(VertexSums::ZERO, x.len(), |r| {
+            VertexSums::over(&x[r.clone()], &q[r], origin)
+        });
+        self.finish(x, sums, grad)
+    }
+
+    /// Takes the gradient step X ← X − δ∇E in place and evaluates the energy and gradient at
+    /// the new X, the step fused into the first pass. `grad` holds ∇E(X) on entry and
+    /// ∇E(X − δ∇E) on return; the result has the same bits as stepping, then [`evaluate`].
+    ///
+    /// [`evaluate`]: Energy::evaluate
+    pub fn step_and_evaluate(&mut self, x: &mut [DVec2], grad: &mut [DVec2], delta: f64) -> Evaluation {
+        let origin = match (x.first(), grad.first()) {
+            (Some(p), Some(g)) => *p - delta * *g,
+            _ => DVec2::ZERO,
+        };
+        let q = &self.shape.centred;
+        let g: &[DVec2] = grad;
+        let partials = chunks_mut_map(x, |first, chunk| {
+            for (p, gi) in chunk.iter_mut().zip(&g[first..]) {
+                *p -= delta * *gi;
+            }
+            VertexSums::over(chunk, &q[first..first + chunk.len()], origin)
+        });
+        let sums = partials.into_iter().fold(VertexSums::ZERO, |a, b| a + b);
+        self.finish(x, sums, Some(grad))
+    }
+
+    /// Evaluates the energy and gradient at the trial point `trial` = `base` − δ `grad`
+    /// (written into `trial`), the step fused into the first pass; the same bits as writing the
+    /// trial point, then [`evaluate`](Energy::evaluate).
+    pub fn evaluate_trial(
+        &mut self,
+        base: &[DVec2],
+        grad: &[DVec2],
+        delta: f64,
+        trial: &mut [DVec2],
+        trial_grad: &mut [DVec2],
+    ) -> Evaluation {
+        let origin = match (base.first(), grad.first()) {
+            (Some(p), Some(g)) => *p - delta * *g,
+            _ => DVec2::ZERO,
+        };
+        let q = &self.shape.centred;
+        let partials = chunks_mut_map(trial, |first, chunk| {
+            let end = first + chunk.len();
+            for ((t, p), gi) in chunk.iter_mut().zip(&base[first..end]).zip(&grad[first..end]) {
+                *t = *p - delta * *gi;
+            }
+            VertexSums::over(chunk, &q[first..end], origin)
+        });
+        let sums = partials.into_iter().fold(VertexSums::ZERO, |a, b| a + b);
+        self.finish(trial, sums, Some(trial_grad))
+    }
+
+    /// Passes 2–4 of an evaluation, given the vertex sums of pass 1.
+    fn finish(&mut self, x: &[DVec2], sums: VertexSums, grad: Option<&mut [DVec2]>) -> Evaluation {
+        let n = x.len();
+        let nf = n as f64;
         let w = self.weights;
-        let mut shape = 0.0;
-        let mut edge = 0.0;
-        let mut area = 0.0;
-        let mut centroid = 0.0;
-        if w.shape != 0.0 {
-            shape = w.shape * self.shape.add_gradient(x, w.shape, grad);
+        let q = &self.shape.centred;
+        let origin = x.first().copied().unwrap_or(DVec2::ZERO);
+        let shift = sums.offset / nf;
+        let mean = origin + shift;
+        let moments = Moments {
+            n,
+            mean,
+            cross: sums.cross,
+            spread: (sums.square - nf * shift.length_squared()).max(0.0),
+            target_spread: self.target_spread,
+        };
+        let (shape_value, shape_coefficient) = if w.shape != 0.0 {
+            let (v, c) = self
+                .shape
+                .value_and_coefficient(self.shape.fit_from(sums.cross));
+            (v, c * w.shape)
+        } else {
+            (0.0, DMat2::ZERO)
+        };
+
+        // Pass 2: the centroid residuals and their mean direction.
+        let centroid = &self.centroid;
+        let residuals = || {
+            if w.centroid == 0.0 {
+                return (0.0, DVec2::ZERO);
+            }
+            let s = sum_chunks_from(ValueAndDirection::default(), n, |r| {
+                r.fold(ValueAndDirection::default(), |s, i| {
+                    let (v, g) = centroid.element(i, x[i] - mean);
+                    s + ValueAndDirection(v, g)
+                })
+            });
+            (s.0, s.1 / nf)
+        };
+
+        // Pass 3: edges and triangles, scattered into each partition's window; run beside
+        // pass 2.
+        let want = grad.is_some();
+        let (edge, area) = (&self.edge, &self.area);
+        let edge_scale = if edge.is_empty() {
+            0.0
+        } else {
+            w.edge / edge.len() as f64
+        };
+        let area_scale = if area.is_empty() {
+            0.0
+        } else {
+            w.area / area.len() as f64
+        };
+        let scatter = |part: &mut Partition| -> (f64, f64) {
+            let lo = part.lo;
+            let buf = &mut part.buffer;
+            if want {
+                buf.fill(DVec2::ZERO);
+            }
+            let mut edge_sum = 0.0;
+            if w.edge != 0.0 {
+                for e in part.edges.clone() {
+                    let (a, b, v, g) = edge.element(e, x);
+                    edge_sum += v;
+                    if want {
+                        buf[a - lo] += g * edge_scale;
+                        buf[b - lo] -= g * edge_scale;
+                    }
+                }
+            }
+            let mut area_sum = 0.0;
+            if w.area != 0.0 {
+                for k in part.triangles.clone() {
+                    let (t, v, g) = area.element(k, x);
+                    area_sum += v;
+                    if want {
+                        for c in 0..3 {
+                            buf[t[c] - lo] += g[c] * area_scale;
+                        }
+                    }
+                }
+            }
+            (edge_sum, area_sum)
+        };
+        let partitions = &mut self.partitions;
+        let mut scatter_all = || -> Vec<(f64, f64)> {
+            if partitions.len() > 1 {
+                partitions.par_iter_mut().map(scatter).collect()
+            } else {
+                partitions.iter_mut().map(scatter).collect()
+            }
+        };
+        let ((centroid_sum, mean_dir), partials) = if n > CHUNK {
+            rayon::join(residuals, scatter_all)
+        } else {
+            (residuals(), scatter_all())
+        };
+        let (edge_sum, area_sum) = partials
+            .iter()
+            .fold((0.0, 0.0), |(a, b), (c, d)| (a + c, b + d));
+
+        let terms = terms(
+            w.shape * shape_value,
+            if edge.is_empty() {
+                0.0
+            } else {
+                w.edge * edge_sum / edge.len() as f64
+            },
+            if area.is_empty() {
+                0.0
+            } else {
+                w.area * area_sum / area.len() as f64
+            },
+            w.centroid * centroid_sum / nf,
+        );
+        let Some(grad) = grad else {
+            return Evaluation {
+                terms,
+                moments,
+                gradient_norm_squared: 0.0,
+                gradient_max: 0.0,
+            };
+        };
+
+        // Pass 4: per vertex, shape + centroid + the partitions' scattered contributions.
+        let centroid_scale = 2.0 * w.centroid / nf;
+        let (partitions, chunk_partitions) = (&self.partitions, &self.chunk_partitions);
+        let norms: Vec<(f64, f64)> = chunks_mut_map(grad, |first, chunk| {
+            let qs = &q[first..first + chunk.len()];
+            if w.centroid != 0.0 {
+                let xs = &x[first..first + chunk.len()];
+                for (k, ((out, qi), xi)) in chunk.iter_mut().zip(qs).zip(xs).enumerate() {
+                    let dir = centroid.element(first + k, *xi - mean).1;
+                    *out = shape_coefficient * *qi + (dir - mean_dir) * centroid_scale;
+                }
+            } else {
+                for (out, qi) in chunk.iter_mut().zip(qs) {
+                    *out = shape_coefficient * *qi;
+                }
+            }
+            // Each overlapping partition's window adds one contiguous slice.
+            let end = first + chunk.len();
+            for &p in &chunk_partitions[first / CHUNK] {
+                let part = &partitions[p];
+                let (a, b) = (part.lo.max(first), (part.lo + part.buffer.len()).min(end));
+                if a < b {
+                    let window = &part.buffer[a - part.lo..b - part.lo];
+                    for (out, c) in chunk[a - first..b - first].iter_mut().zip(window) {
+                        *out += *c;
+                    }
+                }
+            }
+            chunk.iter().fold((0.0f64, 0.0f64), |(sq, max), g| {
+                (sq + g.length_squared(), max.max(g.x.abs()).max(g.y.abs()))
+            })
+        });
+        let (gradient_norm_squared, gradient_max) = norms
+            .iter()
+            .fold((0.0, 0.0f64), |(s, m), (a, b)| (s + a, m.max(*b)));
+        Evaluation {
+            terms,
+            moments,
+            gradient_norm_squared,
+            gradient_max,
         }
-        if w.edge != 0.0 {
-            edge = w.edge * self.edge.add_gradient(x, w.edge, grad);
-        }
-        if w.area != 0.0 {
-            area = w.area * self.area.add_gradient(x, w.area, grad);
-        }
-        if w.centroid != 0.0 {
-            centroid = w.centroid * self.centroid.add_gradient(x, w.centroid, grad);
-        }
-        terms(shape, edge, area, centroid)
     }
 }
 
@@ -189,48 +551,6 @@ fn terms(shape: f64, edge: f64, area: f64, centroid: f64) -> Terms {
         edge,
         area,
         centroid,
-    }
-}
-
-/// For each vertex, the slots of a flat per-element gradient buffer that belong to it, in a
-/// fixed order: the gather step of the scatter-free gradient sums.
-#[derive(Clone, Debug)]
-pub(crate) struct Incidence {
-    offsets: Vec<u32>,
-    slots: Vec<u32>,
-}
-
-impl Incidence {
-    /// `owners[s]` is the vertex that slot `s` belongs to.
-    pub(crate) fn new(vertex_count: usize, owners: &[usize]) -> Incidence {
-        let mut offsets = vec![0u32; vertex_count + 1];
-        for &v in owners {
-            offsets[v + 1] += 1;
-        }
-        for v in 0..vertex_count {
-            offsets[v + 1] += offsets[v];
-        }
-        let mut fill = offsets.clone();
-        let mut slots = vec![0u32; owners.len()];
-        for (s, &v) in owners.iter().enumerate() {
-            slots[fill[v] as usize] = s as u32;
-            fill[v] += 1;
-        }
-        Incidence { offsets, slots }
-    }
-
-    /// out[v] += weight · Σ contributions[s] over the slots s of v.
-    pub(crate) fn gather(&self, contributions: &[DVec2], weight: f64, out: &mut [DVec2]) {
-        for_chunks_mut(out, |first, chunk| {
-            for (k, g) in chunk.iter_mut().enumerate() {
-                let v = first + k;
-                let (a, b) = (self.offsets[v] as usize, self.offsets[v + 1] as usize);
-                let sum = self.slots[a..b]
-                    .iter()
-                    .fold(DVec2::ZERO, |s, &slot| s + contributions[slot as usize]);
-                *g += weight * sum;
-            }
-        });
     }
 }
 
@@ -279,7 +599,7 @@ pub(crate) mod testing {
     }
 
     /// Largest relative error between an analytic gradient and central differences of `f`.
-    pub fn gradient_error(x: &[DVec2], grad: &[DVec2], f: impl Fn(&[DVec2]) -> f64) -> f64 {
+    pub fn gradient_error(x: &[DVec2], grad: &[DVec2], mut f: impl FnMut(&[DVec2]) -> f64) -> f64 {
         let h = 1e-6;
         let scale = grad
             .iter()
@@ -345,18 +665,75 @@ mod tests {
     }
 
     #[test]
-    fn incidence_gathers_each_slot_into_its_owner() {
-        let inc = Incidence::new(3, &[2, 0, 2, 1]);
-        let contributions = [DVec2::X, DVec2::Y, DVec2::splat(2.0), DVec2::splat(5.0)];
-        let mut out = vec![DVec2::ZERO; 3];
-        inc.gather(&contributions, 2.0, &mut out);
-        assert_eq!(
-            out,
-            vec![
-                DVec2::new(0.0, 2.0),
-                DVec2::splat(10.0),
-                DVec2::new(6.0, 4.0)
-            ]
+    fn fused_evaluation_matches_the_reference_terms() {
+        let (target, x, triangles) = mesh();
+        let weights = Weights {
+            shape: 0.7,
+            edge: 2.0,
+            area: 1.5,
+            centroid: 0.3,
+        };
+        let mut energy = Energy::new(&target, &triangles, weights);
+        let mut grad = vec![DVec2::ZERO; x.len()];
+        let e = energy.evaluate(&x, Some(&mut grad));
+        let s = ShapeTerm::new(&target);
+        let ed = EdgeTerm::new(&target, &triangles);
+        let a = AreaTerm::new(&target, &triangles);
+        let c = CentroidTerm::new(&target);
+        let close = |u: f64, v: f64| (u - v).abs() <= 1e-13 * v.abs().max(1.0);
+        assert!(close(e.terms.shape, 0.7 * s.value(&x)));
+        assert!(close(e.terms.edge, 2.0 * ed.value(&x)));
+        assert!(close(e.terms.area, 1.5 * a.value(&x)));
+        assert!(close(e.terms.centroid, 0.3 * c.value(&x)));
+        let (gs, ge, ga, gc) = (
+            s.gradient(&x),
+            ed.gradient(&x),
+            a.gradient(&x),
+            c.gradient(&x),
         );
+        for i in 0..x.len() {
+            let want = gs[i] * 0.7 + ge[i] * 2.0 + ga[i] * 1.5 + gc[i] * 0.3;
+            assert!((grad[i] - want).length() < 1e-13, "vertex {i}");
+        }
+        let sq: f64 = grad.iter().map(|g| g.length_squared()).sum();
+        assert!(close(e.gradient_norm_squared, sq));
+        // the moments give the Procrustes distance and the centroid
+        let d = crate::procrustes::procrustes_distance(&x, &target);
+        assert!((e.moments.procrustes_estimate() - d).abs() < 1e-12);
+        assert!((e.moments.mean - crate::geometry::centroid(&x)).length() < 1e-15);
+    }
+
+    #[test]
+    fn large_meshes_split_into_partitions_with_the_same_result() {
+        // A bar of 200 × 40 cells: 24,000+ edges, so several partitions run in parallel.
+        let pair = crate::builtin::bent_bar(200, 180.0).expect("bar");
+        let norm = crate::simulate::Normalisation::of(pair.target());
+        let q = norm.forward(pair.target());
+        let x = norm.forward(pair.source());
+        let tris = crate::simulate::oriented_on(&q, pair.triangles());
+        let mut energy = Energy::new(&q, &tris, Weights::default());
+        assert!(energy.partitions.len() > 1);
+        let mut grad = vec![DVec2::ZERO; x.len()];
+        let e = energy.evaluate(&x, Some(&mut grad));
+        let parts = [
+            ShapeTerm::new(&q).gradient(&x),
+            EdgeTerm::new(&q, &tris).gradient(&x),
+            AreaTerm::new(&q, &tris).gradient(&x),
+            CentroidTerm::new(&q).gradient(&x),
+        ];
+        let scale = grad.iter().map(|g| g.length()).fold(0.0, f64::max);
+        for i in 0..x.len() {
+            let want = parts[0][i] + parts[1][i] + parts[2][i] + parts[3][i];
+            assert!((grad[i] - want).length() <= 1e-12 * scale, "vertex {i}: {} vs {want}", grad[i]);
+        }
+        // The same bits with one thread.
+        let mut again = vec![DVec2::ZERO; x.len()];
+        let pool = rayon::ThreadPoolBuilder::new()
+            .num_threads(1)
+            .build()
+            .expect("pool");
+        let e1 = pool.install(|| energy.evaluate(&x, Some(&mut again)));
+        assert_eq!(e, e1);
+        assert_eq!(grad, again);
     }
 }

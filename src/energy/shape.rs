@@ -3,19 +3,23 @@
 //! E_shape = ‖AᵀA − I‖²_F (= ‖S² − I‖²_F for A = RS).
 //!
 //! Gradient: with G = AᵀA − I (symmetric), ∂E/∂A = 4AG, and since Σ q̃ᵢ = 0,
-//! ∂E/∂xᵢ = 4AG M⁻¹ q̃ᵢ (the centring of X drops out).
+//! ∂E/∂xᵢ = 4AG M⁻¹ q̃ᵢ = C q̃ᵢ (the centring of X drops out).
 
 use glam::{DMat2, DVec2};
-
-use crate::parallel::{for_chunks_mut, sum_chunks_from};
 
 /// E_shape for one target.
 #[derive(Clone, Debug)]
 pub struct ShapeTerm {
     /// q̃ᵢ, the target minus its centroid.
-    centred: Vec<DVec2>,
+    pub(super) centred: Vec<DVec2>,
     /// M⁻¹.
     m_inv: DMat2,
+}
+
+/// x qᵀ as a 2×2 matrix.
+#[inline]
+pub(super) fn outer(x: DVec2, q: DVec2) -> DMat2 {
+    DMat2::from_cols(x * q.x, x * q.y)
 }
 
 impl ShapeTerm {
@@ -23,51 +27,44 @@ impl ShapeTerm {
     pub fn new(target: &[DVec2]) -> ShapeTerm {
         let c = crate::geometry::centroid(target);
         let centred: Vec<DVec2> = target.iter().map(|q| *q - c).collect();
-        let m = centred
-            .iter()
-            .fold(DMat2::ZERO, |m, q| m + DMat2::from_cols(*q * q.x, *q * q.y));
+        let m = centred.iter().fold(DMat2::ZERO, |m, q| m + outer(*q, *q));
         ShapeTerm {
             centred,
             m_inv: m.inverse(),
         }
     }
 
-    /// A(X), the best-fit affine map of Q̃ onto X̃.
-    pub fn fit(&self, x: &[DVec2]) -> DMat2 {
-        let q = &self.centred;
-        let cross = sum_chunks_from(DMat2::ZERO, x.len(), |r| {
-            r.fold(DMat2::ZERO, |m, i| {
-                m + DMat2::from_cols(x[i] * q[i].x, x[i] * q[i].y)
-            })
-        });
+    /// A(X) from the cross-moment Σᵢ xᵢ q̃ᵢᵀ.
+    pub fn fit_from(&self, cross: DMat2) -> DMat2 {
         cross * self.m_inv
+    }
+
+    /// A(X), the best-fit affine map of Q̃ onto X̃ (a plain sequential sum).
+    pub fn fit(&self, x: &[DVec2]) -> DMat2 {
+        let cross = x
+            .iter()
+            .zip(&self.centred)
+            .fold(DMat2::ZERO, |m, (x, q)| m + outer(*x, *q));
+        self.fit_from(cross)
+    }
+
+    /// E_shape for the fitted map A, and the matrix C = 4AG M⁻¹ with ∂E/∂xᵢ = C q̃ᵢ.
+    pub fn value_and_coefficient(&self, a: DMat2) -> (f64, DMat2) {
+        let g = a.transpose() * a - DMat2::IDENTITY;
+        let value = g.to_cols_array().iter().map(|e| e * e).sum();
+        (value, a * g * self.m_inv * 4.0)
     }
 
     /// E_shape(X).
     pub fn value(&self, x: &[DVec2]) -> f64 {
-        let a = self.fit(x);
-        let g = a.transpose() * a - DMat2::IDENTITY;
-        frobenius_squared(g)
+        self.value_and_coefficient(self.fit(x)).0
     }
 
-    /// Adds `weight · ∇E_shape(X)` to `out` and returns E_shape(X).
-    pub fn add_gradient(&self, x: &[DVec2], weight: f64, out: &mut [DVec2]) -> f64 {
-        let a = self.fit(x);
-        let g = a.transpose() * a - DMat2::IDENTITY;
-        let c = (a * g * self.m_inv) * (4.0 * weight);
-        let q = &self.centred;
-        for_chunks_mut(out, |first, chunk| {
-            for (k, o) in chunk.iter_mut().enumerate() {
-                *o += c * q[first + k];
-            }
-        });
-        frobenius_squared(g)
+    /// ∇E_shape(X), one entry per vertex (the reference implementation).
+    pub fn gradient(&self, x: &[DVec2]) -> Vec<DVec2> {
+        let (_, c) = self.value_and_coefficient(self.fit(x));
+        self.centred.iter().map(|q| c * *q).collect()
     }
-}
-
-/// ‖M‖²_F.
-fn frobenius_squared(m: DMat2) -> f64 {
-    m.to_cols_array().iter().map(|e| e * e).sum()
 }
 
 #[cfg(test)]
@@ -79,9 +76,7 @@ mod tests {
     fn gradient_matches_finite_differences() {
         let (target, x, _) = mesh();
         let term = ShapeTerm::new(&target);
-        let mut grad = vec![DVec2::ZERO; x.len()];
-        let value = term.add_gradient(&x, 1.0, &mut grad);
-        assert_eq!(value, term.value(&x));
+        let grad = term.gradient(&x);
         assert!(gradient_error(&x, &grad, |y| term.value(y)) < 1e-6);
     }
 
@@ -99,7 +94,7 @@ mod tests {
         let g = l.transpose() * l - DMat2::IDENTITY;
         let want: f64 = g.to_cols_array().iter().map(|e| e * e).sum();
         assert!((term.value(&x) - want).abs() < 1e-12);
-        // Any rotation, even of a different shape with the same fit, has zero energy.
+        // Any rotation has zero energy.
         let r = crate::map2::rotation(1.0);
         let y: Vec<DVec2> = target.iter().map(|q| r * *q).collect();
         assert!(term.value(&y) < 1e-24);
