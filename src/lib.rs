@@ -1,4 +1,34 @@
-//! shapemorph: morph one 2D shape into another.
+//! # shapemorph
+//!
+//! Morph one 2D shape into another and show the result.
+//!
+//! A morph takes a source shape P and a target shape Q with the same vertices and a shared
+//! triangulation (a [`Pair`]) and produces a [`Trajectory`] of frames from P to (a rigid image
+//! of) Q, which [`output`] renders to PNG frames, a looping GIF and strips.
+//!
+//! The method here is the shape-matching simulator of the project's report (§2.2; Müller et
+//! al. 2005): gradient descent on an energy made of a shape-matching term plus edge-length,
+//! signed-area and centroid-distance terms ([`energy`]). The shape term alone stalls before the
+//! target; with the constraint terms the state reaches Q's shape ([`demo`] reproduces the
+//! report's figure 1). [`align`] is the optional rigid pre-pass.
+//!
+//! Data flows one way: input → validated [`Pair`] → method ([`simulate`]) → [`Trajectory`] →
+//! renderer ([`render`], [`animation`]) and writers ([`output`]).
+//!
+//! ```
+//! use shapemorph::builtin;
+//! use shapemorph::simulate::{SimulateOptions, simulate};
+//!
+//! let pair = builtin::example("bar-bend-90").expect("a built-in pair");
+//! let run = simulate(&pair, &SimulateOptions::default(), |_| {})?;
+//! let summary = &run.trajectory.summary;
+//! assert!(summary.converged && summary.procrustes < 1e-3);
+//! assert!(summary.min_area_ratio > 0.0); // no triangle flipped in any frame
+//! # Ok::<(), shapemorph::Error>(())
+//! ```
+//!
+//! The command-line tool `morph` (`src/main.rs`) only parses arguments and calls this library.
+
 pub mod align;
 pub mod animation;
 pub mod builtin;
@@ -18,5 +48,12 @@ pub mod stepper;
 pub mod topology;
 pub mod trajectory;
 
+pub use energy::{Energy, Terms, Weights};
 pub use error::{Error, Result};
+pub use frames::FrameSpacing;
+pub use output::{RenderOptions, Scene, write_run};
 pub use pair::{Pair, PairError, Triangle};
+pub use render::{Style, Viewport};
+pub use simulate::{Run, SimulateOptions, Simulation, Stop, simulate};
+pub use stepper::StepperKind;
+pub use trajectory::{Frame, Summary, Trajectory};

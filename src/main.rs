@@ -68,7 +68,8 @@ struct InputArgs {
 
 #[derive(Clone, Copy, ValueEnum)]
 enum StepperArg {
-    /// Gradient descent whose step backs off when the energy rises and grows while it falls.
+    /// Accelerated descent that never lets the energy rise: momentum restarts and the step
+    /// backs off when it would, and grows while it falls.
     Adaptive,
     /// Fixed-step gradient descent X ← X − δ∇E (the report's algorithm).
     Gd,

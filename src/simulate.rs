@@ -56,7 +56,7 @@ impl SimulateOptions {
     /// Default momentum μ.
     pub const DEFAULT_MOMENTUM: f64 = 0.9;
     /// Default iteration limit.
-    pub const DEFAULT_MAX_ITERS: usize = 20_000;
+    pub const DEFAULT_MAX_ITERS: usize = 50_000;
     /// Default Procrustes tolerance (SPEC §4).
     pub const DEFAULT_TOL: f64 = 1e-3;
     /// Default number of frames.

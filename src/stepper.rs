@@ -2,10 +2,15 @@
 //!
 //! * `gd` — X ← X − δ∇E, the report's algorithm, with a fixed step δ.
 //! * `momentum` — the heavy ball: v ← μv − δ∇E, X ← X + v, a fixed step δ.
-//! * `adaptive` (the default) — gradient descent whose step adapts to the mesh: a step that
-//!   would raise the energy is refused and retried with half the step; every accepted step
-//!   grows the next one by [`Stepper::GROWTH`]. It needs no tuning at any resolution, while a
-//!   fixed δ that is stable on a coarse mesh can diverge on a fine one.
+//! * `adaptive` (the default) — accelerated gradient descent that needs no tuning at any
+//!   resolution. Each step is X ← X + v', v' = βv − δ∇E with Nesterov's schedule
+//!   β = k/(k + 3) after k accepted steps (capped at [`Stepper::MAX_BETA`]). A step that would
+//!   raise the energy is refused: the momentum is dropped (k = 0) and a plain gradient step
+//!   taken instead, which must pass Armijo's test E(X − δ∇E) ≤ E(X) − ½δ‖∇E‖² or is retried
+//!   with half the step; each accepted plain step grows δ by [`Stepper::GROWTH`]. The energy
+//!   never rises, and the iteration count grows about linearly with the mesh's resolution
+//!   instead of quadratically as for fixed-step descent, whose stable δ also shrinks on finer
+//!   meshes.
 //!
 //! Every stepper leaves the energy and gradient of the new X behind, so each reports the same
 //! figures.
@@ -24,7 +29,7 @@ use rayon::prelude::*;
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Serialize, Deserialize)]
 #[serde(rename_all = "lowercase")]
 pub enum StepperKind {
-    /// Gradient descent with a step that backs off and grows (the default).
+    /// Accelerated descent with restarts and a step that backs off and grows (the default).
     #[default]
     Adaptive,
     /// Fixed-step gradient descent (the report's algorithm).
@@ -91,6 +96,8 @@ pub struct Stepper {
     velocity: Vec<DVec2>,
     trial: Vec<DVec2>,
     trial_grad: Vec<DVec2>,
+    trial_velocity: Vec<DVec2>,
+    since_restart: usize,
 }
 
 impl Stepper {
@@ -98,6 +105,8 @@ impl Stepper {
     pub const GROWTH: f64 = 1.2;
     /// Factor by which the adaptive step shrinks after a refused step.
     pub const BACKOFF: f64 = 0.5;
+    /// The largest momentum factor β of the adaptive stepper.
+    pub const MAX_BETA: f64 = 0.99;
     /// Armijo constant c of the adaptive stepper's sufficient-decrease test
     /// E(X − δ∇E) ≤ E(X) − c δ ‖∇E‖².
     pub const ARMIJO: f64 = 0.5;
@@ -119,9 +128,11 @@ impl Stepper {
             step,
             initial_step: step,
             momentum,
-            velocity: scratch(kind == StepperKind::Momentum),
+            velocity: scratch(kind != StepperKind::Gd),
             trial: scratch(kind == StepperKind::Adaptive),
             trial_grad: scratch(kind == StepperKind::Adaptive),
+            trial_velocity: scratch(kind == StepperKind::Adaptive),
+            since_restart: 0,
         }
     }
 
@@ -133,6 +144,20 @@ impl Stepper {
     /// The kind of this stepper.
     pub fn kind(&self) -> StepperKind {
         self.kind
+    }
+
+    /// trial = x + v', v' = βv − δ∇E (the adaptive stepper's momentum step), in one pass.
+    fn trial_velocity_from(&mut self, x: &[DVec2], grad: &[DVec2], d: f64, beta: f64) {
+        for (((t, tv), v), (p, g)) in self
+            .trial
+            .iter_mut()
+            .zip(self.trial_velocity.iter_mut())
+            .zip(&self.velocity)
+            .zip(x.iter().zip(grad))
+        {
+            *tv = beta * *v - d * *g;
+            *t = *p + *tv;
+        }
     }
 
     /// Moves `x` one iteration downhill. On entry `grad` and `eval` hold ∇E(x) and the
@@ -179,20 +204,49 @@ impl Stepper {
             }
             StepperKind::Adaptive => loop {
                 let d = self.step;
-                let tried =
-                    energy.evaluate_trial(x, grad, d, &mut self.trial, &mut self.trial_grad);
-                // Armijo's sufficient decrease with c = ½: on a quadratic this accepts only
-                // steps that do not overshoot along −∇E, so the path does not zig-zag.
+                // β = k/(k + 3) after k accepted steps since the last restart (Nesterov's
+                // schedule), capped; a restart (or the first step) is a plain gradient step.
+                let k = self.since_restart as f64;
+                let beta = (k / (k + 3.0)).min(Self::MAX_BETA);
+                let tried = if beta > 0.0 {
+                    self.trial_velocity_from(x, grad, d, beta);
+                    energy.evaluate(&self.trial, Some(&mut self.trial_grad))
+                } else {
+                    energy.evaluate_trial(x, grad, d, &mut self.trial, &mut self.trial_grad)
+                };
                 let slope = eval.gradient_norm_squared;
-                if tried.terms.total <= eval.terms.total - Self::ARMIJO * d * slope {
+                // A gradient step must decrease the energy sufficiently (Armijo, c = ½, which on
+                // a quadratic refuses any overshoot along −∇E); a momentum step must decrease it.
+                let accepted = if beta > 0.0 {
+                    tried.terms.total < eval.terms.total
+                } else {
+                    tried.terms.total <= eval.terms.total - Self::ARMIJO * d * slope
+                };
+                if accepted {
+                    let displacement_squared = if beta > 0.0 {
+                        std::mem::swap(&mut self.velocity, &mut self.trial_velocity);
+                        self.velocity.iter().map(|v| v.length_squared()).sum()
+                    } else {
+                        for ((v, t), p) in self.velocity.iter_mut().zip(&self.trial).zip(x.iter()) {
+                            *v = *t - *p;
+                        }
+                        d * d * slope
+                    };
                     std::mem::swap(x, &mut self.trial);
                     std::mem::swap(grad, &mut self.trial_grad);
-                    let displacement_squared = d * d * slope;
                     *eval = tried;
-                    self.step *= Self::GROWTH;
+                    if beta == 0.0 {
+                        self.step *= Self::GROWTH;
+                    }
+                    self.since_restart += 1;
                     return Advance::Moved {
                         displacement_squared,
                     };
+                }
+                if beta > 0.0 {
+                    // The momentum overshot: drop it and retry downhill from here.
+                    self.since_restart = 0;
+                    continue;
                 }
                 self.step *= Self::BACKOFF;
                 if self.step < Self::MIN_STEP_RATIO * self.initial_step {
@@ -234,7 +288,10 @@ mod tests {
             } = advance
             {
                 // x_new − x_old loses digits to cancellation when the step is tiny.
-                assert!((moved.sqrt() - displacement_squared.sqrt()).abs() < 1e-12, "{moved} vs {displacement_squared}");
+                assert!(
+                    (moved.sqrt() - displacement_squared.sqrt()).abs() < 1e-12,
+                    "{moved} vs {displacement_squared}"
+                );
             }
             totals.push(eval.terms.total);
         }

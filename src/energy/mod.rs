@@ -331,7 +331,12 @@ impl Energy {
     /// ∇E(X − δ∇E) on return; the result has the same bits as stepping, then [`evaluate`].
     ///
     /// [`evaluate`]: Energy::evaluate
-    pub fn step_and_evaluate(&mut self, x: &mut [DVec2], grad: &mut [DVec2], delta: f64) -> Evaluation {
+    pub fn step_and_evaluate(
+        &mut self,
+        x: &mut [DVec2],
+        grad: &mut [DVec2],
+        delta: f64,
+    ) -> Evaluation {
         let origin = match (x.first(), grad.first()) {
             (Some(p), Some(g)) => *p - delta * *g,
             _ => DVec2::ZERO,
@@ -366,7 +371,11 @@ impl Energy {
         let q = &self.shape.centred;
         let partials = chunks_mut_map(trial, |first, chunk| {
             let end = first + chunk.len();
-            for ((t, p), gi) in chunk.iter_mut().zip(&base[first..end]).zip(&grad[first..end]) {
+            for ((t, p), gi) in chunk
+                .iter_mut()
+                .zip(&base[first..end])
+                .zip(&grad[first..end])
+            {
                 *t = *p - delta * *gi;
             }
             VertexSums::over(chunk, &q[first..end], origin)
@@ -724,7 +733,11 @@ mod tests {
         let scale = grad.iter().map(|g| g.length()).fold(0.0, f64::max);
         for i in 0..x.len() {
             let want = parts[0][i] + parts[1][i] + parts[2][i] + parts[3][i];
-            assert!((grad[i] - want).length() <= 1e-12 * scale, "vertex {i}: {} vs {want}", grad[i]);
+            assert!(
+                (grad[i] - want).length() <= 1e-12 * scale,
+                "vertex {i}: {} vs {want}",
+                grad[i]
+            );
         }
         // The same bits with one thread.
         let mut again = vec![DVec2::ZERO; x.len()];
