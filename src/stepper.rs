@@ -146,18 +146,29 @@ impl Stepper {
         self.kind
     }
 
-    /// trial = x + v', v' = βv − δ∇E (the adaptive stepper's momentum step), in one pass.
-    fn trial_velocity_from(&mut self, x: &[DVec2], grad: &[DVec2], d: f64, beta: f64) {
-        for (((t, tv), v), (p, g)) in self
+    /// trial = x + v', v' = βv − δ∇E (the adaptive stepper's momentum step), in one pass over
+    /// fixed chunks; returns Σ‖v'‖² summed in chunk order.
+    fn trial_velocity_from(&mut self, x: &[DVec2], grad: &[DVec2], d: f64, beta: f64) -> f64 {
+        let velocity = &self.velocity;
+        let partials: Vec<f64> = self
             .trial
-            .iter_mut()
-            .zip(self.trial_velocity.iter_mut())
-            .zip(&self.velocity)
-            .zip(x.iter().zip(grad))
-        {
-            *tv = beta * *v - d * *g;
-            *t = *p + *tv;
-        }
+            .par_chunks_mut(CHUNK)
+            .zip(self.trial_velocity.par_chunks_mut(CHUNK))
+            .enumerate()
+            .with_min_len(if x.len() > CHUNK { 1 } else { usize::MAX })
+            .map(|(c, (ts, tvs))| {
+                let first = c * CHUNK;
+                let mut sum = 0.0;
+                for (k, (t, tv)) in ts.iter_mut().zip(tvs.iter_mut()).enumerate() {
+                    let i = first + k;
+                    *tv = beta * velocity[i] - d * grad[i];
+                    *t = x[i] + *tv;
+                    sum += tv.length_squared();
+                }
+                sum
+            })
+            .collect();
+        partials.iter().fold(0.0, |a, b| a + b)
     }
 
     /// Moves `x` one iteration downhill. On entry `grad` and `eval` hold ∇E(x) and the
@@ -208,8 +219,9 @@ impl Stepper {
                 // schedule), capped; a restart (or the first step) is a plain gradient step.
                 let k = self.since_restart as f64;
                 let beta = (k / (k + 3.0)).min(Self::MAX_BETA);
+                let mut moved = 0.0;
                 let tried = if beta > 0.0 {
-                    self.trial_velocity_from(x, grad, d, beta);
+                    moved = self.trial_velocity_from(x, grad, d, beta);
                     energy.evaluate(&self.trial, Some(&mut self.trial_grad))
                 } else {
                     energy.evaluate_trial(x, grad, d, &mut self.trial, &mut self.trial_grad)
@@ -225,7 +237,7 @@ impl Stepper {
                 if accepted {
                     let displacement_squared = if beta > 0.0 {
                         std::mem::swap(&mut self.velocity, &mut self.trial_velocity);
-                        self.velocity.iter().map(|v| v.length_squared()).sum()
+                        moved
                     } else {
                         for ((v, t), p) in self.velocity.iter_mut().zip(&self.trial).zip(x.iter()) {
                             *v = *t - *p;

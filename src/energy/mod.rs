@@ -184,6 +184,10 @@ pub struct Energy {
     chunk_partitions: Vec<Vec<usize>>,
 }
 
+/// Elements per partition (at least): fewer would cost more in handing work to threads than
+/// they save.
+const PARTITION_SIZE: usize = 4 * CHUNK;
+
 /// The most partitions the edges and triangles are split into.
 const MAX_PARTITIONS: usize = 16;
 
@@ -255,7 +259,7 @@ impl Energy {
         let count = edge
             .len()
             .max(area.len())
-            .div_ceil(CHUNK)
+            .div_ceil(PARTITION_SIZE)
             .clamp(1, MAX_PARTITIONS);
         let share = |len: usize, p: usize| len * p / count..len * (p + 1) / count;
         let mut partitions: Vec<Partition> = (0..count)
