@@ -52,9 +52,13 @@ impl RenderOptions {
     /// Default strip cell height.
     pub const DEFAULT_STRIP_HEIGHT: u32 = 160;
 
+    /// The largest frame side accepted: every frame of a run is held in memory for the GIF
+    /// (4 bytes a pixel), so 60 frames at this size take about 4 GB.
+    pub const MAX_FRAME_SIDE: u32 = 4096;
+
     /// Checks the values; errors name the CLI flag.
     pub fn validate(&self) -> Result<()> {
-        let side = 1..=crate::render::MAX_SIDE;
+        let side = 1..=Self::MAX_FRAME_SIDE;
         if !side.contains(&self.width) || !side.contains(&self.height) {
             return Err(Error::option(
                 "--size",
@@ -62,7 +66,7 @@ impl RenderOptions {
                     "{}x{} is outside 1..={} px per side",
                     self.width,
                     self.height,
-                    crate::render::MAX_SIDE
+                    Self::MAX_FRAME_SIDE
                 ),
             ));
         }
@@ -81,6 +85,18 @@ impl RenderOptions {
                 format!(
                     "{} is outside 1..={}",
                     self.strip_height,
+                    Self::MAX_FRAME_SIDE
+                ),
+            ));
+        }
+        let (cell, _) = self.strip_cell();
+        let strip_width = (self.strip_frames as u64) * u64::from(cell + STRIP_GAP);
+        if strip_width > u64::from(crate::render::MAX_SIDE) {
+            return Err(Error::option(
+                "--strip-frames",
+                format!(
+                    "{} cells of {cell} px make a strip wider than {} px; use fewer or lower ones",
+                    self.strip_frames,
                     crate::render::MAX_SIDE
                 ),
             ));
