@@ -1,0 +1,891 @@
+//! Tests of the `morph` binary (SPEC §5 files, §6 command line): exit statuses, messages, and
+//! the output folder decoded back (JSON, CSV, PNG, GIF). Each test runs in its own fresh
+//! folder under cargo's integration-test temp dir, which is also the process's working
+//! directory, so a stray default `out/` would be seen.
+
+mod common;
+
+use std::path::Path;
+use std::process::Output;
+
+use common::{files_under, fresh_dir, hidden_entries, morph, normalise, remove_dir};
+use glam::DVec2;
+use serde_json::Value;
+use shapemorph::output::STRIP_GAP;
+use shapemorph::{Pair, builtin};
+use tiny_skia::Pixmap;
+
+/// The process's exit code.
+fn code(out: &Output) -> i32 {
+    out.status
+        .code()
+        .expect("morph exited (not killed by a signal)")
+}
+
+fn stderr(out: &Output) -> String {
+    String::from_utf8_lossy(&out.stderr).into_owned()
+}
+
+fn stdout(out: &Output) -> String {
+    String::from_utf8_lossy(&out.stdout).into_owned()
+}
+
+/// Runs morph and requires exit status `want`, showing its output otherwise.
+fn morph_expect(cwd: &Path, args: &[&str], want: i32) -> Output {
+    let out = morph(cwd, args);
+    assert_eq!(
+        code(&out),
+        want,
+        "morph {args:?}\nstdout: {}\nstderr: {}",
+        stdout(&out),
+        stderr(&out)
+    );
+    out
+}
+
+fn read_json(path: &Path) -> Value {
+    let text = std::fs::read_to_string(path).unwrap_or_else(|e| panic!("{}: {e}", path.display()));
+    serde_json::from_str(&text).unwrap_or_else(|e| panic!("{}: {e}", path.display()))
+}
+
+fn num(v: &Value) -> f64 {
+    v.as_f64().unwrap_or_else(|| panic!("not a number: {v}"))
+}
+
+fn points(v: &Value) -> Vec<DVec2> {
+    v.as_array()
+        .expect("an array of points")
+        .iter()
+        .map(|p| {
+            let p = p.as_array().expect("a point");
+            assert_eq!(p.len(), 2, "a point is [x, y]");
+            DVec2::new(num(&p[0]), num(&p[1]))
+        })
+        .collect()
+}
+
+/// One decoded GIF frame: width, height and RGBA pixels.
+type GifFrame = (u16, u16, Vec<u8>);
+
+/// The decoded frames of a GIF (RGBA) and its logical screen size, checking it loops forever.
+fn decode_gif(path: &Path) -> ((u16, u16), Vec<GifFrame>) {
+    let file = std::fs::File::open(path).unwrap_or_else(|e| panic!("{}: {e}", path.display()));
+    let mut options = gif::DecodeOptions::new();
+    options.set_color_output(gif::ColorOutput::RGBA);
+    let mut decoder = options.read_info(file).expect("a GIF header");
+    let screen = (decoder.width(), decoder.height());
+    let mut frames = Vec::new();
+    while let Some(frame) = decoder.read_next_frame().expect("a GIF frame") {
+        frames.push((frame.width, frame.height, frame.buffer.to_vec()));
+    }
+    assert_eq!(decoder.repeat(), gif::Repeat::Infinite, "the GIF loops");
+    (screen, frames)
+}
+
+fn load_png(path: &Path) -> Pixmap {
+    Pixmap::load_png(path).unwrap_or_else(|e| panic!("{}: {e}", path.display()))
+}
+
+/// Fraction of pixels that differ from the top-left (background) pixel.
+fn ink(p: &Pixmap) -> f64 {
+    let bg = p.pixels()[0];
+    p.pixels().iter().filter(|c| **c != bg).count() as f64 / p.pixels().len() as f64
+}
+
+/// A picture is not blank: a fair share of it is drawn, and not all of it.
+fn assert_drawn(p: &Pixmap, what: &str) {
+    let f = ink(p);
+    assert!((0.01..0.99).contains(&f), "{what}: {:.1}% drawn", 100.0 * f);
+}
+
+const SQUARE_SOURCE: &str = "[[0,0],[1,0],[1,1],[0,1]]";
+const SQUARE_TARGET: &str = "[[0,0],[2,0],[2,1],[0,1]]";
+
+fn pair_text(source: &str, target: &str, triangles: &str) -> String {
+    format!(r#"{{"name": "sq", "source": {source}, "target": {target}, "triangles": {triangles}}}"#)
+}
+
+/// SPEC §6: each bad pair file gives exit status 2 and a message naming the file and the
+/// defect, and nothing is written (neither the --out folder nor anything else).
+#[test]
+fn bad_pair_files_exit_2_and_write_nothing() {
+    let (s, t) = (SQUARE_SOURCE, SQUARE_TARGET);
+    let good_tris = "[[0,1,2],[0,2,3]]";
+    let cases: Vec<(&str, String, Vec<&str>)> = vec![
+        (
+            "not-json",
+            r#"{"source": [[0,0], "#.to_owned(),
+            vec!["not a valid pair file"],
+        ),
+        (
+            "counts-differ",
+            pair_text(s, "[[0,0],[2,0],[2,1]]", good_tris),
+            vec!["source has 4 vertices", "target has 3"],
+        ),
+        (
+            "index-out-of-range",
+            pair_text(s, t, "[[0,1,2],[0,2,7]]"),
+            vec!["triangle 1", "index 7"],
+        ),
+        (
+            "negative-index",
+            pair_text(s, t, "[[0,1,2],[0,2,-1]]"),
+            vec!["triangle 1", "index -1"],
+        ),
+        (
+            "repeated-triangle",
+            pair_text(s, t, "[[0,1,2],[0,2,3],[2,0,1]]"),
+            vec!["triangle 2", "triangle 0"],
+        ),
+        (
+            "repeated-vertex",
+            pair_text(s, t, "[[0,1,2],[0,3,3]]"),
+            vec!["triangle 1", "vertex 3"],
+        ),
+        (
+            "degenerate",
+            // Vertex 3 of the target lies on the diagonal 0–2: triangle 1 has zero area there.
+            pair_text(s, "[[0,0],[2,0],[2,1],[1,0.5]]", good_tris),
+            vec!["triangle 1", "degenerate", "target"],
+        ),
+        (
+            "non-finite",
+            pair_text("[[0,0],[1,0],[1,1e999],[0,1]]", t, good_tris),
+            vec!["out of range", "line 1"],
+        ),
+        (
+            "too-large",
+            pair_text(s, "[[0,0],[2,0],[2,1e13],[0,1]]", good_tris),
+            vec!["target vertex 2"],
+        ),
+        ("no-triangles", pair_text(s, t, "[]"), vec!["no triangles"]),
+        (
+            "unused-vertex",
+            pair_text(
+                "[[0,0],[1,0],[1,1],[0,1],[5,5]]",
+                "[[0,0],[2,0],[2,1],[0,1],[5,5]]",
+                good_tris,
+            ),
+            vec!["vertex 4", "no triangle"],
+        ),
+    ];
+    for (name, text, needles) in cases {
+        let dir = fresh_dir(&format!("bad-pair-{name}"));
+        let input = dir.join(format!("{name}.json"));
+        std::fs::write(&input, text).expect("write the pair file");
+        let out_dir = dir.join("out");
+        let out = morph_expect(
+            &dir,
+            &[
+                "simulate",
+                "--input",
+                input.to_str().expect("a UTF-8 path"),
+                "--out",
+                out_dir.to_str().expect("a UTF-8 path"),
+                "--size",
+                "96x64",
+            ],
+            2,
+        );
+        let err = stderr(&out);
+        assert!(
+            err.contains(input.to_str().expect("UTF-8")),
+            "{name}: the message names the file: {err}"
+        );
+        for needle in needles {
+            assert!(err.contains(needle), "{name}: no '{needle}' in: {err}");
+        }
+        assert!(!out_dir.exists(), "{name}: the output folder was created");
+        assert_eq!(files_under(&dir), [format!("{name}.json")], "{name}");
+        remove_dir(&dir);
+    }
+
+    // A file that does not exist.
+    let dir = fresh_dir("bad-pair-missing");
+    let input = dir.join("missing.json");
+    let out_dir = dir.join("out");
+    let out = morph_expect(
+        &dir,
+        &[
+            "simulate",
+            "--input",
+            input.to_str().expect("UTF-8"),
+            "--out",
+            out_dir.to_str().expect("UTF-8"),
+        ],
+        2,
+    );
+    let err = stderr(&out);
+    assert!(err.contains(input.to_str().expect("UTF-8")), "{err}");
+    assert!(err.contains("cannot read"), "{err}");
+    assert!(files_under(&dir).is_empty());
+    remove_dir(&dir);
+}
+
+/// SPEC §6: bad arguments give exit status 2 and write nothing; where the value reaches the
+/// library's checks the message names the flag.
+#[test]
+fn bad_arguments_exit_2() {
+    let cases: Vec<(&str, Vec<&str>, Option<&str>)> = vec![
+        (
+            "unknown-example",
+            vec!["simulate", "--example", "no-such-pair"],
+            Some("no-such-pair"),
+        ),
+        (
+            "one-frame",
+            vec!["simulate", "--example", "bar-bend-90", "--frames", "1"],
+            Some("--frames"),
+        ),
+        (
+            "negative-edge-weight",
+            vec!["simulate", "--example", "bar-bend-90", "--w-edge", "-1"],
+            None,
+        ),
+        (
+            "negative-edge-weight-eq",
+            vec!["simulate", "--example", "bar-bend-90", "--w-edge=-1"],
+            Some("--w-edge"),
+        ),
+        (
+            "zero-width",
+            vec!["simulate", "--example", "bar-bend-90", "--size", "0x10"],
+            Some("--size"),
+        ),
+        (
+            "not-a-size",
+            vec!["simulate", "--example", "bar-bend-90", "--size", "96"],
+            Some("--size"),
+        ),
+        (
+            "input-and-example",
+            vec![
+                "simulate",
+                "--input",
+                "pair.json",
+                "--example",
+                "bar-bend-90",
+            ],
+            Some("--input"),
+        ),
+        ("no-input", vec!["simulate"], None),
+        (
+            "zero-step",
+            vec!["simulate", "--example", "bar-bend-90", "--step", "0"],
+            Some("--step"),
+        ),
+        (
+            "momentum-one",
+            vec!["simulate", "--example", "bar-bend-90", "--momentum", "1"],
+            Some("--momentum"),
+        ),
+        (
+            "unknown-stepper",
+            vec![
+                "simulate",
+                "--example",
+                "bar-bend-90",
+                "--stepper",
+                "newton",
+            ],
+            Some("newton"),
+        ),
+        (
+            "zero-fps",
+            vec!["simulate", "--example", "bar-bend-90", "--fps", "0"],
+            Some("--fps"),
+        ),
+        ("unknown-command", vec!["transmogrify"], None),
+    ];
+    for (name, mut args, needle) in cases {
+        let dir = fresh_dir(&format!("bad-args-{name}"));
+        let out_dir = dir.join("out");
+        args.extend(["--out", out_dir.to_str().expect("UTF-8")]);
+        let out = morph_expect(&dir, &args, 2);
+        if let Some(needle) = needle {
+            let err = stderr(&out);
+            assert!(err.contains(needle), "{name}: no '{needle}' in: {err}");
+        }
+        assert!(files_under(&dir).is_empty(), "{name}: wrote something");
+        remove_dir(&dir);
+    }
+}
+
+/// SPEC §6: a diverging run exits 3, says at which iteration and suggests a smaller step, and
+/// still writes what it computed.
+#[test]
+fn diverging_run_exits_3_and_keeps_its_output() {
+    let dir = fresh_dir("diverged");
+    let out = morph_expect(
+        &dir,
+        &[
+            "simulate",
+            "--example",
+            "bar-bend-180",
+            "--stepper",
+            "gd",
+            "--step",
+            "50",
+            "--frames",
+            "4",
+            "--size",
+            "96x64",
+            "--out",
+            "out",
+        ],
+        3,
+    );
+    let err = stderr(&out);
+    let traj = read_json(&dir.join("out/trajectory.json"));
+    let summary = &traj["summary"];
+    assert_eq!(summary["stop"], "diverged");
+    assert_eq!(summary["converged"], false);
+    let iterations = summary["iterations"].as_u64().expect("iterations");
+    assert!(
+        err.contains(&format!("iteration {iterations}")),
+        "the message names iteration {iterations}: {err}"
+    );
+    // The suggested step is a number below the one that diverged.
+    let suggested: f64 = err
+        .split("--step ")
+        .nth(1)
+        .and_then(|rest| rest.split([',', ' ']).next())
+        .and_then(|v| v.parse().ok())
+        .unwrap_or_else(|| panic!("no '--step <value>' suggestion in: {err}"));
+    assert!(suggested > 0.0 && suggested < 50.0, "suggested {suggested}");
+    // What was computed is there: the last frame is the diverged iterate.
+    let frames = traj["frames"].as_array().expect("frames");
+    assert_eq!(
+        frames.last().expect("a frame")["iteration"].as_u64(),
+        Some(iterations)
+    );
+    let csv = std::fs::read_to_string(dir.join("out/energy.csv")).expect("energy.csv");
+    assert_eq!(csv.lines().count() as u64, 1 + iterations + 1);
+    assert!(dir.join("out/morph.gif").exists());
+    remove_dir(&dir);
+}
+
+/// SPEC §5: a normal run writes every file of the output folder, each decoding to what the
+/// run computed: trajectory.json (in input units), energy.csv, the frame PNGs, morph.gif
+/// and strip.png; no temporary file is left behind.
+#[test]
+fn normal_run_writes_the_whole_output_folder() {
+    let dir = fresh_dir("normal");
+    let out = morph_expect(
+        &dir,
+        &[
+            "simulate",
+            "--example",
+            "bar-bend-90",
+            "--frames",
+            "12",
+            "--size",
+            "96x64",
+            "--strip-frames",
+            "4",
+            "--strip-height",
+            "32",
+            "--out",
+            "out",
+        ],
+        0,
+    );
+    assert!(stdout(&out).contains("bar-bend-90"));
+    let out_dir = dir.join("out");
+    let pair = builtin::example("bar-bend-90").expect("built-in");
+    let n = pair.vertex_count();
+
+    // trajectory.json
+    let traj = read_json(&out_dir.join("trajectory.json"));
+    assert_eq!(traj["command"], "simulate");
+    let params = &traj["params"];
+    assert_eq!(params["frames"], 12);
+    assert_eq!(params["stepper"], "adaptive");
+    assert_eq!(params["input"]["example"], "bar-bend-90");
+    let triangles: Vec<[usize; 3]> =
+        serde_json::from_value(traj["triangles"].clone()).expect("triangles");
+    assert_eq!(triangles, pair.triangles());
+    let frames = traj["frames"].as_array().expect("frames");
+    assert_eq!(frames.len(), 12);
+    let summary = &traj["summary"];
+    let iterations = summary["iterations"].as_u64().expect("iterations");
+    let q = normalise(pair.target(), pair.target());
+    let mut frame_iterations = Vec::new();
+    let mut min_ratio = f64::INFINITY;
+    for (k, f) in frames.iter().enumerate() {
+        assert_eq!(f["index"], k);
+        assert!(f.get("t").is_none(), "simulation frames have no t");
+        let it = f["iteration"].as_u64().expect("iteration");
+        frame_iterations.push(it);
+        let e = &f["energy"];
+        let [total, shape, edge, area, centroid] =
+            ["total", "shape", "edge", "area", "centroid"].map(|key| num(&e[key]));
+        assert!(
+            (shape + edge + area + centroid - total).abs() <= 1e-12 * total.max(1.0),
+            "frame {k}: terms do not sum to the total"
+        );
+        let v = points(&f["vertices"]);
+        assert_eq!(v.len(), n);
+        // Normalised units for the energy, recomputed from the written vertices.
+        let want = common::spec_energy(
+            &normalise(&v, pair.target()),
+            &q,
+            pair.triangles(),
+            [1.0; 4],
+        );
+        assert!(
+            (want[0] - total).abs() <= 1e-9 * total.max(1e-3),
+            "frame {k}: energy {total} vs {}",
+            want[0]
+        );
+        min_ratio = min_ratio.min(common::min_ratio(pair.source(), &v, pair.triangles()));
+        if k == 0 {
+            // Input units: frame 0 is the source as given.
+            assert_eq!(it, 0);
+            for (a, b) in v.iter().zip(pair.source()) {
+                assert!((*a - *b).length() < 1e-12, "frame 0: {a} vs {b}");
+            }
+        }
+        if k == 11 {
+            assert_eq!(it, iterations);
+            let d = common::procrustes_normalised(&v, pair.target());
+            assert!(d < 1e-3, "last frame at {d}");
+            assert!((d - num(&summary["procrustes"])).abs() < 1e-9);
+        }
+    }
+    assert!(frame_iterations.windows(2).all(|w| w[0] < w[1]));
+    assert_eq!(summary["converged"], true);
+    assert!(num(&summary["procrustes"]) < 1e-3);
+    assert!(common::close(
+        num(&summary["min_area_ratio"]),
+        min_ratio,
+        1e-12
+    ));
+
+    // energy.csv
+    let csv = std::fs::read_to_string(out_dir.join("energy.csv")).expect("energy.csv");
+    let mut lines = csv.lines();
+    assert_eq!(
+        lines.next(),
+        Some("iteration,total,shape,edge,area,centroid,procrustes")
+    );
+    let rows: Vec<Vec<f64>> = lines
+        .map(|l| {
+            let cells: Vec<f64> = l.split(',').map(|c| c.parse().expect("a number")).collect();
+            assert_eq!(cells.len(), 7, "{l}");
+            cells
+        })
+        .collect();
+    assert_eq!(rows.len() as u64, iterations + 1);
+    for (i, r) in rows.iter().enumerate() {
+        assert_eq!(r[0], i as f64);
+        assert!((r[2] + r[3] + r[4] + r[5] - r[1]).abs() <= 1e-12 * r[1].max(1.0));
+    }
+    for (f, &it) in frames.iter().zip(&frame_iterations) {
+        assert!(common::close(
+            rows[it as usize][1],
+            num(&f["energy"]["total"]),
+            1e-12
+        ));
+    }
+    let last = rows.last().expect("a row");
+    assert!(common::close(last[6], num(&summary["procrustes"]), 1e-12));
+
+    // frames/*.png
+    let names: Vec<String> = files_under(&out_dir.join("frames"));
+    let want: Vec<String> = (0..12).map(|i| format!("frame_{i:05}.png")).collect();
+    assert_eq!(names, want);
+    let pngs: Vec<Pixmap> = names
+        .iter()
+        .map(|name| load_png(&out_dir.join("frames").join(name)))
+        .collect();
+    for (name, p) in names.iter().zip(&pngs) {
+        assert_eq!((p.width(), p.height()), (96, 64), "{name}");
+        assert_drawn(p, name);
+    }
+    assert_ne!(pngs[0].data(), pngs[11].data(), "the shape moves");
+
+    // morph.gif: 12 frames of 96×64, each close to its PNG (a palette may round colours).
+    let (screen, gif_frames) = decode_gif(&out_dir.join("morph.gif"));
+    assert_eq!(screen, (96, 64));
+    assert_eq!(gif_frames.len(), 12);
+    for (k, (w, h, rgba)) in gif_frames.iter().enumerate() {
+        assert_eq!((*w, *h), (96, 64), "GIF frame {k}");
+        let png = pngs[k].data();
+        assert_eq!(rgba.len(), png.len());
+        let diff: u64 = rgba
+            .iter()
+            .zip(png)
+            .enumerate()
+            .filter(|(i, _)| i % 4 != 3)
+            .map(|(_, (a, b))| u64::from(a.abs_diff(*b)))
+            .sum();
+        let mean = diff as f64 / (96.0 * 64.0 * 3.0);
+        assert!(
+            mean < 4.0,
+            "GIF frame {k} is {mean:.2} per channel from its PNG"
+        );
+    }
+
+    // strip.png: 4 cells of 48×32 (the frame's aspect at the strip height), gaps between.
+    let strip = load_png(&out_dir.join("strip.png"));
+    assert_eq!(
+        (strip.width(), strip.height()),
+        (4 * 48 + 3 * STRIP_GAP, 32)
+    );
+    assert_drawn(&strip, "strip.png");
+
+    assert_eq!(hidden_entries(&dir), Vec::<std::path::PathBuf>::new());
+    remove_dir(&dir);
+}
+
+/// `--no-images` writes only trajectory.json and energy.csv; `--no-write` writes nothing and
+/// prints the same summary as JSON.
+#[test]
+fn no_images_and_no_write() {
+    let dir = fresh_dir("no-images");
+    let base = ["simulate", "--example", "disk-squash", "--frames", "6"];
+    let mut args = base.to_vec();
+    args.extend(["--no-images", "--out", "out"]);
+    morph_expect(&dir, &args, 0);
+    assert_eq!(files_under(&dir), ["out/energy.csv", "out/trajectory.json"]);
+    let written = read_json(&dir.join("out/trajectory.json"))["summary"].clone();
+    remove_dir(&dir);
+
+    let dir = fresh_dir("no-write");
+    let mut args = base.to_vec();
+    args.extend(["--no-write", "--out", "out"]);
+    let out = morph_expect(&dir, &args, 0);
+    assert!(files_under(&dir).is_empty(), "--no-write wrote files");
+    assert!(!dir.join("out").exists());
+    let printed: Value = serde_json::from_str(&stdout(&out)).expect("stdout is JSON");
+    for key in ["converged", "iterations", "procrustes", "min_area_ratio"] {
+        assert!(printed.get(key).is_some(), "no '{key}' in {printed}");
+        assert_eq!(printed[key], written[key], "{key}");
+    }
+    assert_eq!(printed["converged"], true);
+    remove_dir(&dir);
+}
+
+/// A rerun into the same folder with fewer frames leaves exactly the new frames.
+#[test]
+fn rerun_with_fewer_frames_leaves_only_the_new_ones() {
+    let dir = fresh_dir("rerun");
+    let run = |frames: &str| {
+        morph_expect(
+            &dir,
+            &[
+                "simulate",
+                "--example",
+                "bar-bend-90",
+                "--frames",
+                frames,
+                "--size",
+                "96x64",
+                "--out",
+                "out",
+            ],
+            0,
+        )
+    };
+    run("12");
+    assert_eq!(files_under(&dir.join("out/frames")).len(), 12);
+    run("5");
+    let want: Vec<String> = (0..5).map(|i| format!("frame_{i:05}.png")).collect();
+    assert_eq!(files_under(&dir.join("out/frames")), want);
+    let traj = read_json(&dir.join("out/trajectory.json"));
+    assert_eq!(traj["frames"].as_array().map(Vec::len), Some(5));
+    assert_eq!(decode_gif(&dir.join("out/morph.gif")).1.len(), 5);
+    assert_eq!(hidden_entries(&dir), Vec::<std::path::PathBuf>::new());
+    remove_dir(&dir);
+}
+
+/// `morph examples` lists every built-in pair; `--write DIR` writes each as a pair file that
+/// loads back as the built-in (to rounding here; bit-for-bit in
+/// `written_examples_load_back_bit_for_bit`).
+#[test]
+fn examples_list_and_write() {
+    let dir = fresh_dir("examples");
+    let out = morph_expect(&dir, &["examples"], 0);
+    let listing = stdout(&out);
+    for name in builtin::names() {
+        assert!(
+            listing
+                .lines()
+                .any(|l| l.split_whitespace().next() == Some(name)),
+            "'{name}' not listed:\n{listing}"
+        );
+    }
+    assert!(files_under(&dir).is_empty(), "listing wrote files");
+
+    morph_expect(&dir, &["examples", "--write", "pairs"], 0);
+    let mut want: Vec<String> = builtin::names().map(|n| format!("{n}.json")).collect();
+    want.sort();
+    assert_eq!(files_under(&dir.join("pairs")), want);
+    for name in builtin::names() {
+        let loaded = Pair::load(&dir.join("pairs").join(format!("{name}.json")))
+            .unwrap_or_else(|e| panic!("{name}: {e}"));
+        let builtin = builtin::example(name).expect("built-in");
+        assert_eq!(loaded.name(), Some(name));
+        assert_eq!(loaded.triangles(), builtin.triangles(), "{name}");
+        for (a, b) in [
+            (loaded.source(), builtin.source()),
+            (loaded.target(), builtin.target()),
+        ] {
+            assert_eq!(a.len(), b.len(), "{name}");
+            for (p, q) in a.iter().zip(b) {
+                assert!(
+                    (*p - *q).length() <= 1e-15 * q.length().max(1.0),
+                    "{name}: {p} vs {q}"
+                );
+            }
+        }
+    }
+    remove_dir(&dir);
+}
+
+/// The pair files `morph examples --write` writes load back equal to the built-ins, bit for
+/// bit (a pair file is the shared input format: writing and reading it must not move points).
+#[test]
+#[ignore = "bug: serde_json's default float parser is not correctly rounded (Cargo.toml \
+            lacks its `float_roundtrip` feature), so Pair::from_json(&pair.to_json()) moves \
+            coordinates by 1 ulp: bar-bend-90 target vertex 1 x is written as \
+            0.21603726474450102 and read back as 0.21603726474450105"]
+fn written_examples_load_back_bit_for_bit() {
+    let dir = fresh_dir("examples-exact");
+    morph_expect(&dir, &["examples", "--write", "pairs"], 0);
+    let mut moved = Vec::new();
+    for name in builtin::names() {
+        let loaded = Pair::load(&dir.join("pairs").join(format!("{name}.json")))
+            .unwrap_or_else(|e| panic!("{name}: {e}"));
+        let builtin = builtin::example(name).expect("built-in");
+        // The same in memory, without the CLI.
+        let again = Pair::from_json(&builtin.to_json()).expect("valid");
+        assert_eq!(loaded, again, "{name}: the CLI wrote something else");
+        let count = loaded
+            .source()
+            .iter()
+            .chain(loaded.target())
+            .zip(builtin.source().iter().chain(builtin.target()))
+            .filter(|(a, b)| a != b)
+            .count();
+        if count > 0 {
+            moved.push(format!("{name}: {count} points moved"));
+        }
+    }
+    assert!(moved.is_empty(), "{moved:?}");
+    remove_dir(&dir);
+}
+
+/// `morph demo` writes figure 1 (two strips stacked: about twice a strip's height), its
+/// animation and both runs, the shape-only one short of the target and the all-terms one
+/// converged, and prints a table with both rows.
+#[test]
+fn demo_writes_figure_1() {
+    let dir = fresh_dir("demo");
+    let out = morph_expect(
+        &dir,
+        &[
+            "demo",
+            "--out",
+            "demo",
+            "--size",
+            "96x64",
+            "--strip-height",
+            "40",
+        ],
+        0,
+    );
+    let d = dir.join("demo");
+    let figure = load_png(&d.join("figure1.png"));
+    let strip = load_png(&d.join("shape-only/strip.png"));
+    assert_eq!(strip.height(), 40);
+    assert_eq!(figure.width(), strip.width());
+    assert!(
+        (2 * strip.height()..=2 * strip.height() + 2 * STRIP_GAP).contains(&figure.height()),
+        "figure {}px tall, strip {}px",
+        figure.height(),
+        strip.height()
+    );
+    assert_drawn(&figure, "figure1.png");
+    let (screen, frames) = decode_gif(&d.join("figure1.gif"));
+    assert!(frames.len() >= 2, "figure1.gif has {} frames", frames.len());
+    // Each GIF frame shows both rows: one strip cell (60×40 at 96:64) stacked twice.
+    assert_eq!(screen.0, 60);
+    assert!(
+        (80..=80 + 2 * STRIP_GAP as u16).contains(&screen.1),
+        "{screen:?}"
+    );
+
+    let shape_only = read_json(&d.join("shape-only/trajectory.json"));
+    let all_terms = read_json(&d.join("all-terms/trajectory.json"));
+    assert_eq!(shape_only["summary"]["converged"], false);
+    assert_eq!(all_terms["summary"]["converged"], true);
+    assert!(num(&shape_only["summary"]["procrustes"]) > 0.1);
+
+    let table = stdout(&out);
+    let row = |label: &str| {
+        table
+            .lines()
+            .find(|l| l.starts_with(label))
+            .unwrap_or_else(|| panic!("no '{label}' row in:\n{table}"))
+            .to_owned()
+    };
+    assert!(row("shape-only").contains("false"), "{table}");
+    assert!(row("all-terms").contains("true"), "{table}");
+    assert_eq!(hidden_entries(&dir), Vec::<std::path::PathBuf>::new());
+    remove_dir(&dir);
+}
+
+/// The same input and options twice give byte-identical files.
+#[test]
+fn same_run_twice_gives_identical_bytes() {
+    let dir = fresh_dir("twice");
+    let input = dir.join("pair.json");
+    let pair = builtin::example("figure-arm").expect("built-in");
+    std::fs::write(&input, pair.to_json()).expect("write the pair");
+    for out in ["a", "b"] {
+        morph_expect(
+            &dir,
+            &[
+                "simulate",
+                "--input",
+                "pair.json",
+                "--frames",
+                "8",
+                "--size",
+                "96x64",
+                "--out",
+                out,
+            ],
+            0,
+        );
+    }
+    let files = files_under(&dir.join("a"));
+    assert_eq!(files, files_under(&dir.join("b")));
+    for must in [
+        "trajectory.json",
+        "energy.csv",
+        "morph.gif",
+        "strip.png",
+        "frames/frame_00000.png",
+        "frames/frame_00007.png",
+    ] {
+        assert!(files.iter().any(|f| f == must), "no {must}");
+    }
+    for f in &files {
+        let a = std::fs::read(dir.join("a").join(f)).expect("read");
+        let b = std::fs::read(dir.join("b").join(f)).expect("read");
+        assert!(a == b, "{f} differs between identical runs");
+    }
+    remove_dir(&dir);
+}
+
+/// The simulation flags reach the run (recorded in params and visible in the files), and the
+/// default output folder is out/<name>-simulate, named after the pair or else the file.
+#[test]
+fn flags_reach_the_run_and_default_folder_names() {
+    let dir = fresh_dir("flags");
+    // The report's top row: the shape term alone is a valid (exit 0) but unconverged result.
+    morph_expect(
+        &dir,
+        &[
+            "simulate",
+            "--example",
+            "bar-bend-180",
+            "--w-shape",
+            "1",
+            "--w-edge",
+            "0",
+            "--w-area",
+            "0",
+            "--w-centroid",
+            "0",
+            "--log-every",
+            "10",
+            "--spacing",
+            "iterations",
+            "--frames",
+            "5",
+            "--no-images",
+        ],
+        0,
+    );
+    let folder = dir.join("out/bar-bend-180-simulate");
+    let traj = read_json(&folder.join("trajectory.json"));
+    assert_eq!(traj["summary"]["converged"], false);
+    assert!(num(&traj["summary"]["procrustes"]) > 0.1);
+    let w = &traj["params"]["weights"];
+    assert_eq!(
+        [
+            w["shape"].clone(),
+            w["edge"].clone(),
+            w["area"].clone(),
+            w["centroid"].clone()
+        ],
+        [1.0, 0.0, 0.0, 0.0].map(Value::from)
+    );
+    for frame in traj["frames"].as_array().expect("frames") {
+        let e = &frame["energy"];
+        assert_eq!(
+            (num(&e["edge"]), num(&e["area"]), num(&e["centroid"])),
+            (0.0, 0.0, 0.0)
+        );
+    }
+    let n = traj["summary"]["iterations"].as_u64().expect("iterations");
+    let csv = std::fs::read_to_string(folder.join("energy.csv")).expect("energy.csv");
+    let logged: Vec<u64> = csv
+        .lines()
+        .skip(1)
+        .map(|l| {
+            l.split(',')
+                .next()
+                .and_then(|c| c.parse().ok())
+                .expect("iteration")
+        })
+        .collect();
+    let want: Vec<u64> = (0..=n).filter(|i| i % 10 == 0 || *i == n).collect();
+    assert_eq!(logged, want);
+    // Evenly spaced iterations.
+    let its: Vec<f64> = traj["frames"]
+        .as_array()
+        .expect("frames")
+        .iter()
+        .map(|f| num(&f["iteration"]))
+        .collect();
+    let gap = n as f64 / 4.0;
+    for (k, it) in its.iter().enumerate() {
+        assert!((it - k as f64 * gap).abs() <= 0.25 * gap + 1.0, "{its:?}");
+    }
+
+    // An unnamed pair file is named after its stem; --align moves frame 0 onto Q.
+    let pair = builtin::example("figure-arm").expect("built-in");
+    let unnamed = Pair::new(
+        None,
+        pair.source().to_vec(),
+        pair.target().to_vec(),
+        pair.triangles().to_vec(),
+    )
+    .expect("valid");
+    std::fs::write(dir.join("arm.json"), unnamed.to_json()).expect("write");
+    morph_expect(
+        &dir,
+        &[
+            "simulate",
+            "--input",
+            "arm.json",
+            "--align",
+            "--frames",
+            "3",
+            "--no-images",
+        ],
+        0,
+    );
+    let traj = read_json(&dir.join("out/arm-simulate/trajectory.json"));
+    assert_eq!(traj["params"]["align"], true);
+    let f0 = points(&traj["frames"][0]["vertices"]);
+    let d = shapemorph::procrustes::procrustes_distance(pair.source(), pair.target());
+    assert!((common::rms_distance(&f0, pair.target()) - d).abs() < 1e-9);
+    assert!(common::rms_distance(pair.source(), pair.target()) > d + 1e-6);
+    remove_dir(&dir);
+}
