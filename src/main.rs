@@ -86,6 +86,7 @@ enum SpacingArg {
 }
 
 #[derive(Args)]
+#[command(allow_negative_numbers = true)]
 struct SimulateArgs {
     #[command(flatten)]
     input: InputArgs,

@@ -430,12 +430,17 @@ fn run_to_end(
     let mut log = Vec::new();
     let mut progress = 0.0;
     let n = sim.x.len() as f64;
+    // Iteration 0 is the (aligned) source itself, not its round trip through normalised units.
     let frame = |sim: &Simulation| Frame {
         index: 0,
         t: None,
         iteration: Some(sim.iteration),
         energy: Some(sim.eval.terms),
-        vertices: sim.vertices(),
+        vertices: if sim.iteration == 0 {
+            source.source().to_vec()
+        } else {
+            sim.vertices()
+        },
     };
     let row = |sim: &Simulation| LogRow {
         iteration: sim.iteration,

@@ -647,10 +647,6 @@ fn examples_list_and_write() {
 /// The pair files `morph examples --write` writes load back equal to the built-ins, bit for
 /// bit (a pair file is the shared input format: writing and reading it must not move points).
 #[test]
-#[ignore = "bug: serde_json's default float parser is not correctly rounded (Cargo.toml \
-            lacks its `float_roundtrip` feature), so Pair::from_json(&pair.to_json()) moves \
-            coordinates by 1 ulp: bar-bend-90 target vertex 1 x is written as \
-            0.21603726474450102 and read back as 0.21603726474450105"]
 fn written_examples_load_back_bit_for_bit() {
     let dir = fresh_dir("examples-exact");
     morph_expect(&dir, &["examples", "--write", "pairs"], 0);

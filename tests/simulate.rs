@@ -180,9 +180,6 @@ fn frames_start_at_the_source_and_end_at_the_last_iterate() {
 /// Frame 0 is the source to the bit (SPEC §1: V(0) = P, not ≈ P), also on inputs whose
 /// coordinates do not survive the round trip (p − c) / s · s + c through normalised units.
 #[test]
-#[ignore = "bug: frame 0 is P mapped to normalised units and back (src/simulate.rs, \
-            run_to_end's `frame` closure via Simulation::vertices): up to 1 ulp off P on \
-            disk-twist, disk-squash, figure-arm and square-rotate-150"]
 fn frame_zero_is_the_source_bit_for_bit() {
     for name in builtin::names() {
         let pair = example(name);
