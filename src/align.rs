@@ -27,6 +27,7 @@ pub fn align(pair: &Pair) -> Pair {
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::geometry::rms_distance;
     use crate::procrustes::procrustes_distance;
 
     #[test]
@@ -55,13 +56,7 @@ mod tests {
         // P' is a rigid image of P ...
         assert!(procrustes_distance(&p1, &source) < 1e-12);
         // ... whose plain RMS distance to Q equals the Procrustes distance d(P, Q) (the minimum).
-        let rms = (p1
-            .iter()
-            .zip(&target)
-            .map(|(a, b)| (*a - *b).length_squared())
-            .sum::<f64>()
-            / 4.0)
-            .sqrt();
+        let rms = rms_distance(&p1, &target);
         assert!((rms - procrustes_distance(&source, &target)).abs() < 1e-12);
         // and any other rotation about the centroids does worse
         for da in [-0.1, 0.05, 0.2] {
@@ -70,14 +65,7 @@ mod tests {
                 ..alignment(&pair)
             }
             .apply_all(&source);
-            let r = (other
-                .iter()
-                .zip(&target)
-                .map(|(a, b)| (*a - *b).length_squared())
-                .sum::<f64>()
-                / 4.0)
-                .sqrt();
-            assert!(r > rms);
+            assert!(rms_distance(&other, &target) > rms);
         }
     }
 }

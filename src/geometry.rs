@@ -20,6 +20,19 @@ pub fn rms_radius(points: &[DVec2]) -> f64 {
     (sum / points.len() as f64).sqrt()
 }
 
+/// sqrt(mean ‖aᵢ − bᵢ‖²): the plain RMS distance between two point lists of one length.
+pub fn rms_distance(a: &[DVec2], b: &[DVec2]) -> f64 {
+    if a.is_empty() {
+        return 0.0;
+    }
+    let sum: f64 = a
+        .iter()
+        .zip(b)
+        .map(|(p, q)| (*p - *q).length_squared())
+        .sum();
+    (sum / a.len() as f64).sqrt()
+}
+
 /// The z component of the cross product `a × b`.
 #[inline]
 pub fn cross(a: DVec2, b: DVec2) -> f64 {

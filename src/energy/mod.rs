@@ -642,15 +642,18 @@ mod tests {
     use super::testing::*;
     use super::*;
 
+    /// Weights that tell the terms apart.
+    const UNEVEN: Weights = Weights {
+        shape: 0.7,
+        edge: 2.0,
+        area: 1.5,
+        centroid: 0.3,
+    };
+
     #[test]
     fn total_gradient_matches_finite_differences_and_terms_sum() {
         let (target, x, triangles) = mesh();
-        let weights = Weights {
-            shape: 0.7,
-            edge: 2.0,
-            area: 1.5,
-            centroid: 0.3,
-        };
+        let weights = UNEVEN;
         let mut energy = Energy::new(&target, &triangles, weights);
         let mut grad = vec![DVec2::ZERO; x.len()];
         let t = energy.value_and_gradient(&x, &mut grad);
@@ -680,12 +683,7 @@ mod tests {
     #[test]
     fn fused_evaluation_matches_the_reference_terms() {
         let (target, x, triangles) = mesh();
-        let weights = Weights {
-            shape: 0.7,
-            edge: 2.0,
-            area: 1.5,
-            centroid: 0.3,
-        };
+        let weights = UNEVEN;
         let mut energy = Energy::new(&target, &triangles, weights);
         let mut grad = vec![DVec2::ZERO; x.len()];
         let e = energy.evaluate(&x, Some(&mut grad));
