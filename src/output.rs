@@ -6,6 +6,7 @@
 //! this run does not overwrite are removed, so `frames/` always holds exactly this run.
 
 use std::fs;
+use std::io::{BufWriter, Write};
 use std::path::{Path, PathBuf};
 
 use glam::DVec2;
@@ -265,6 +266,15 @@ pub fn strip_indices(len: usize, count: usize) -> Vec<usize> {
 
 /// Writes `bytes` to `path` through a temporary file in the same folder and a rename.
 pub fn write_atomic(path: &Path, bytes: &[u8]) -> Result<()> {
+    write_atomic_with(path, |w| w.write_all(bytes))
+}
+
+/// Streams a file to `path` through a temporary file in the same folder and a rename: `fill`
+/// writes the contents (buffered); on any failure the temporary file is removed.
+pub fn write_atomic_with(
+    path: &Path,
+    fill: impl FnOnce(&mut dyn Write) -> std::io::Result<()>,
+) -> Result<()> {
     let io = |source| Error::Io {
         path: path.to_owned(),
         source,
@@ -274,11 +284,16 @@ pub fn write_atomic(path: &Path, bytes: &[u8]) -> Result<()> {
         .map(|n| n.to_string_lossy().into_owned())
         .unwrap_or_default();
     let tmp = path.with_file_name(format!(".{name}.tmp-{}", std::process::id()));
-    fs::write(&tmp, bytes).map_err(io)?;
-    fs::rename(&tmp, path).map_err(|e| {
+    let written = fs::File::create(&tmp).and_then(|file| {
+        let mut w = BufWriter::new(file);
+        fill(&mut w)?;
+        w.into_inner().map_err(|e| e.into_error())?.sync_data()
+    });
+    if let Err(e) = written.and_then(|()| fs::rename(&tmp, path)) {
         let _ = fs::remove_file(&tmp);
-        io(e)
-    })
+        return Err(io(e));
+    }
+    Ok(())
 }
 
 /// `energy.csv`: `iteration,total,shape,edge,area,centroid,procrustes`, one row per log entry.
@@ -335,7 +350,10 @@ pub fn write_run(
     };
     fs::create_dir_all(dir).map_err(io(dir))?;
     let path = dir.join("trajectory.json");
-    write_atomic(&path, scene.trajectory.to_json().as_bytes())?;
+    write_atomic_with(&path, |w| {
+        serde_json::to_writer(&mut *w, scene.trajectory)?;
+        w.write_all(b"\n")
+    })?;
     written.files.push(path);
     if let Some(log) = log {
         let path = dir.join("energy.csv");

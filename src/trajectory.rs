@@ -66,10 +66,11 @@ impl Trajectory {
         self.frames.iter().map(|f| f.vertices.as_slice()).collect()
     }
 
-    /// The trajectory as pretty JSON.
+    /// The trajectory as compact JSON, as `trajectory.json` holds it (one line: pretty
+    /// printing would put every coordinate on a line of its own).
     pub fn to_json(&self) -> String {
         // Plain numbers, strings and maps always serialise.
-        serde_json::to_string_pretty(self).unwrap_or_default()
+        serde_json::to_string(self).unwrap_or_default() + "\n"
     }
 }
 
