@@ -43,6 +43,9 @@ pub enum Error {
         /// The underlying failure.
         source: std::io::Error,
     },
+    /// A numerical step failed that valid input should never make fail (worth reporting).
+    #[error("numerical failure: {0}")]
+    Numerical(String),
     /// Encoding an image or animation failed.
     #[error("{}: {message}", path.display())]
     Encode {

@@ -14,7 +14,9 @@ use shapemorph::output::{RenderOptions, Scene, write_atomic, write_run};
 use shapemorph::render::Style;
 use shapemorph::simulate::{SimulateOptions, Stop, simulate};
 use shapemorph::stepper::StepperKind;
-use shapemorph::{Error, Pair, builtin};
+use shapemorph::compare::{Row, write_compare};
+use shapemorph::interpolate::{Constraint, ErrorKind, Interp, InterpolateOptions, interpolate};
+use shapemorph::{Error, Pair, Trajectory, builtin};
 
 #[derive(Parser)]
 #[command(
@@ -46,6 +48,18 @@ enum Command {
         after_help = "Examples:\n  morph simulate --example bar-bend-300\n  morph simulate --example figure-arm --stepper momentum --step 0.01 --momentum 0.9\n  morph simulate --input pair.json --w-shape 1 --w-edge 0 --w-area 0 --w-centroid 0   # the report's top row\n  morph simulate --example disk-squash --no-write   # print the summary only"
     )]
     Simulate(SimulateArgs),
+    /// Affine-map interpolation: per-triangle maps blended linearly, by polar decomposition or
+    /// exponentially, solved globally for every frame (SPEC §2).
+    #[command(
+        after_help = "Examples:\n  morph interpolate --example bar-bend-300 --interp exp\n  morph interpolate --input pair.json --interp polar --error symmetric --pin 0\n  morph interpolate --example square-rotate-150 --turns 1   # go the long way round"
+    )]
+    Interpolate(InterpolateArgs),
+    /// One strip per method stacked in one picture (compare.png), all rows moving together
+    /// (compare.gif), and legend.txt.
+    #[command(
+        after_help = "Examples:\n  morph compare --example bar-bend-300 --methods linear,polar,exp,simulate\n  morph compare --input pair.json --methods polar,exp --error symmetric"
+    )]
+    Compare(CompareArgs),
     /// List the built-in pairs, or write them as pair files.
     Examples {
         /// Write every built-in pair to DIR/<name>.json.
@@ -135,6 +149,116 @@ struct SimulateArgs {
     render: RenderArgs,
 }
 
+#[derive(Clone, Copy, ValueEnum)]
+enum InterpArg {
+    /// (1 − t) I + t A.
+    Linear,
+    /// R(tθ) ((1 − t) I + t S) (Alexa et al. 2000).
+    Polar,
+    /// R(tθ) S^t (Kaji et al. 2012).
+    Exp,
+}
+
+impl From<InterpArg> for Interp {
+    fn from(a: InterpArg) -> Interp {
+        match a {
+            InterpArg::Linear => Interp::Linear,
+            InterpArg::Polar => Interp::Polar,
+            InterpArg::Exp => Interp::Exp,
+        }
+    }
+}
+
+#[derive(Clone, Copy, ValueEnum)]
+enum ErrorArg {
+    /// ‖A − B‖²: quadratic, one factorisation and two back-substitutions per frame.
+    Frobenius,
+    /// ‖S(A) − S(B)‖²: rotation-invariant, iterated from the Frobenius solution.
+    Symmetric,
+}
+
+impl From<ErrorArg> for ErrorKind {
+    fn from(a: ErrorArg) -> ErrorKind {
+        match a {
+            ErrorArg::Frobenius => ErrorKind::Frobenius,
+            ErrorArg::Symmetric => ErrorKind::Symmetric,
+        }
+    }
+}
+
+/// The options every interpolation shares (with `compare`).
+#[derive(Args)]
+struct InterpolationArgs {
+    /// The local error function.
+    #[arg(long, value_enum, default_value = "frobenius")]
+    error: ErrorArg,
+    /// Pin vertex I to its straight path instead of moving the centroid along its path.
+    #[arg(long, value_name = "I")]
+    pin: Option<usize>,
+    /// Weight each triangle by its source area (relative to the mean).
+    #[arg(long)]
+    area_weights: bool,
+    /// Add K full turns to every triangle's rotation.
+    #[arg(long, value_name = "K", default_value_t = 0, allow_negative_numbers = true)]
+    turns: i32,
+    /// Skip the walk that makes rotation angles agree across neighbouring triangles (to see
+    /// what it is for: shapes bent past 180° then turn the short way).
+    #[arg(long)]
+    no_consistency: bool,
+    /// Remove the best rigid motion between source and target first (shape-matching pre-pass).
+    #[arg(long)]
+    align: bool,
+    /// Number of frames, at t = f / (F − 1).
+    #[arg(long, default_value_t = InterpolateOptions::DEFAULT_FRAMES)]
+    frames: usize,
+}
+
+impl InterpolationArgs {
+    fn options(&self, interp: Interp) -> InterpolateOptions {
+        InterpolateOptions {
+            interp,
+            error: self.error.into(),
+            constraint: self.pin.map_or(Constraint::Centroid, Constraint::Pin),
+            area_weights: self.area_weights,
+            turns: self.turns,
+            consistent_rotations: !self.no_consistency,
+            align: self.align,
+            frames: self.frames,
+        }
+    }
+}
+
+#[derive(Args)]
+struct InterpolateArgs {
+    #[command(flatten)]
+    input: InputArgs,
+    /// The local interpolation function.
+    #[arg(long, value_enum, default_value = "polar")]
+    interp: InterpArg,
+    #[command(flatten)]
+    interpolation: InterpolationArgs,
+    #[command(flatten)]
+    output: OutputArgs,
+    #[command(flatten)]
+    render: RenderArgs,
+}
+
+#[derive(Args)]
+struct CompareArgs {
+    #[command(flatten)]
+    input: InputArgs,
+    /// The methods, one row each, in this order: linear, polar, exp, simulate.
+    #[arg(long, value_delimiter = ',', default_value = "linear,polar,exp,simulate")]
+    methods: Vec<String>,
+    #[command(flatten)]
+    interpolation: InterpolationArgs,
+    /// Output folder [default: out/<name>-compare].
+    #[arg(long, value_name = "DIR")]
+    out: Option<PathBuf>,
+    #[command(flatten)]
+    render: RenderArgs,
+}
+
 #[derive(Args)]
 struct OutputArgs {
     /// Output folder [default: out/<name>-<command>].
@@ -202,33 +326,100 @@ impl RenderArgs {
     }
 }
 
-/// The pair and a short description of where it came from (recorded in trajectory.json).
-fn load_input(input: &InputArgs) -> Result<(Pair, String, serde_json::Value), Error> {
-    if let Some(path) = &input.input {
-        let pair = Pair::load(path)?;
-        let stem = path
-            .file_stem()
-            .map(|s| s.to_string_lossy().into_owned())
-            .unwrap_or_else(|| "pair".into());
-        let name = pair.name().map(str::to_owned).unwrap_or(stem);
-        return Ok((pair, name, serde_json::json!({ "file": path })));
+/// The pair and where it came from.
+struct Input {
+    pair: Pair,
+    /// The name for default output folders.
+    name: String,
+    /// Where the pair came from, as recorded in trajectory.json.
+    record: serde_json::Value,
+    /// The pair file, if it came from one.
+    path: Option<PathBuf>,
+}
+
+impl Input {
+    /// Loads the pair named by the arguments.
+    fn load(input: &InputArgs) -> Result<Input, Error> {
+        if let Some(path) = &input.input {
+            let pair = Pair::load(path)?;
+            let stem = path
+                .file_stem()
+                .map(|s| s.to_string_lossy().into_owned())
+                .unwrap_or_else(|| "pair".into());
+            let name = pair.name().map(str::to_owned).unwrap_or(stem);
+            return Ok(Input {
+                pair,
+                name,
+                record: serde_json::json!({ "file": path }),
+                path: Some(path.clone()),
+            });
+        }
+        let name = input.example.as_deref().unwrap_or_default();
+        let pair = builtin::example(name).ok_or_else(|| {
+            let names: Vec<&str> = builtin::names().collect();
+            Error::option(
+                "--example",
+                format!("no built-in pair '{name}' (there are: {})", names.join(", ")),
+            )
+        })?;
+        Ok(Input {
+            pair,
+            name: name.to_owned(),
+            record: serde_json::json!({ "example": name }),
+            path: None,
+        })
     }
-    let name = input.example.as_deref().unwrap_or_default();
-    let pair = builtin::example(name).ok_or_else(|| {
-        let names: Vec<&str> = builtin::names().collect();
-        Error::option(
-            "--example",
-            format!(
-                "no built-in pair '{name}' (there are: {})",
-                names.join(", ")
-            ),
-        )
-    })?;
-    Ok((
-        pair,
-        name.to_owned(),
-        serde_json::json!({ "example": name }),
-    ))
+
+    /// A method's complaint about the pair, naming the pair file when there is one.
+    fn blame(&self, error: Error) -> Error {
+        match (error, &self.path) {
+            (Error::Pair { defect, .. }, Some(path)) => Error::Input {
+                path: path.clone(),
+                defect,
+            },
+            (error, _) => error,
+        }
+    }
+
+    /// Records the input in a trajectory's params.
+    fn record_in(&self, trajectory: &mut Trajectory) {
+        if let serde_json::Value::Object(map) = &mut trajectory.params {
+            map.insert("input".into(), self.record.clone());
+        }
+    }
+}
+
+/// Writes a finished run (or prints its summary with `--no-write`) and says what happened.
+fn finish_run(
+    input: &Input,
+    command: &str,
+    trajectory: &Trajectory,
+    log: Option<&[shapemorph::simulate::LogRow]>,
+    output: &OutputArgs,
+    render: &RenderOptions,
+) -> anyhow::Result<()> {
+    let summary = &trajectory.summary;
+    if output.no_write {
+        println!("{}", serde_json::to_string_pretty(summary)?);
+        return Ok(());
+    }
+    let dir = output
+        .out
+        .clone()
+        .unwrap_or_else(|| Path::new("out").join(format!("{}-{command}", input.name)));
+    let scene = Scene::new(trajectory, render);
+    write_run(&dir, &scene, log, !output.no_images)?;
+    println!(
+        "{}: {} after {} {}, Procrustes distance {:.3e}, smallest area ratio {:.3}; wrote {}",
+        input.name,
+        summary.stop,
+        summary.iterations,
+        if command == "simulate" { "iterations" } else { "frames" },
+        summary.procrustes,
+        summary.min_area_ratio,
+        dir.display()
+    );
+    Ok(())
 }
 
 /// What a command asks the process to exit with.
@@ -265,44 +456,29 @@ fn run_simulate(args: &SimulateArgs) -> anyhow::Result<Outcome> {
     options.validate()?;
     let render = args.render.options();
     render.validate()?;
-    let (pair, name, input) = load_input(&args.input)?;
+    let input = Input::load(&args.input)?;
 
     let bar = ProgressBar::new(options.max_iters as u64);
     bar.set_style(
         ProgressStyle::with_template("{spinner} simulate {pos}/{len} it  {msg}  [{elapsed}]")
             .unwrap_or_else(|_| ProgressStyle::default_bar()),
     );
-    let mut run = simulate(&pair, &options, |it| {
+    let mut run = simulate(&input.pair, &options, |it| {
         if it.iteration % 64 == 0 {
             bar.set_position(it.iteration as u64);
             bar.set_message(format!("E {:.3e}  d {:.3e}", it.terms.total, it.procrustes));
         }
     })?;
     bar.finish_and_clear();
-    if let serde_json::Value::Object(map) = &mut run.trajectory.params {
-        map.insert("input".into(), input);
-    }
-
-    let summary = &run.trajectory.summary;
-    if args.output.no_write {
-        println!("{}", serde_json::to_string_pretty(summary)?);
-    } else {
-        let dir = args
-            .output
-            .out
-            .clone()
-            .unwrap_or_else(|| Path::new("out").join(format!("{name}-simulate")));
-        let scene = Scene::new(&run.trajectory, &render);
-        write_run(&dir, &scene, Some(&run.log), !args.output.no_images)?;
-        println!(
-            "{name}: {} after {} iterations, Procrustes distance {:.3e}, smallest area ratio {:.3}; wrote {}",
-            summary.stop,
-            summary.iterations,
-            summary.procrustes,
-            summary.min_area_ratio,
-            dir.display()
-        );
-    }
+    input.record_in(&mut run.trajectory);
+    finish_run(
+        &input,
+        "simulate",
+        &run.trajectory,
+        Some(&run.log),
+        &args.output,
+        &render,
+    )?;
     Ok(match run.stop {
         Stop::Diverged { iteration, step } => Outcome::Diverged(format!(
             "the simulation diverged at iteration {iteration} (the energy became non-finite or grew without bound) \
@@ -311,6 +487,62 @@ fn run_simulate(args: &SimulateArgs) -> anyhow::Result<Outcome> {
         )),
         _ => Outcome::Done,
     })
+}
+
+fn run_interpolate(args: &InterpolateArgs) -> anyhow::Result<Outcome> {
+    let options = args.interpolation.options(args.interp.into());
+    let render = args.render.options();
+    render.validate()?;
+    let input = Input::load(&args.input)?;
+    let mut run = interpolate(&input.pair, &options).map_err(|e| input.blame(e))?;
+    input.record_in(&mut run.trajectory);
+    finish_run(&input, "interpolate", &run.trajectory, None, &args.output, &render)?;
+    Ok(Outcome::Done)
+}
+
+fn run_compare(args: &CompareArgs) -> anyhow::Result<Outcome> {
+    let render = args.render.options();
+    render.validate()?;
+    let input = Input::load(&args.input)?;
+    let mut trajectories = Vec::with_capacity(args.methods.len());
+    for method in &args.methods {
+        let trajectory = if method == "simulate" {
+            let options = SimulateOptions {
+                frames: args.interpolation.frames,
+                align: args.interpolation.align,
+                ..SimulateOptions::default()
+            };
+            simulate(&input.pair, &options, |_| {})?.trajectory
+        } else {
+            let interp: Interp = method.parse().map_err(|reason: String| {
+                Error::option("--methods", format!("{reason}, or simulate"))
+            })?;
+            interpolate(&input.pair, &args.interpolation.options(interp))
+                .map_err(|e| input.blame(e))?
+                .trajectory
+        };
+        trajectories.push((method.clone(), trajectory));
+    }
+    let rows: Vec<Row> = trajectories
+        .iter()
+        .map(|(label, trajectory)| Row {
+            label: label.clone(),
+            trajectory,
+        })
+        .collect();
+    let dir = args
+        .out
+        .clone()
+        .unwrap_or_else(|| Path::new("out").join(format!("{}-compare", input.name)));
+    write_compare(&dir, &rows, &render)?;
+    for (label, t) in &trajectories {
+        println!(
+            "{label:<10} Procrustes distance {:.3e}, smallest area ratio {:.3}",
+            t.summary.procrustes, t.summary.min_area_ratio
+        );
+    }
+    println!("wrote {}", dir.display());
+    Ok(Outcome::Done)
 }
 
 fn run_examples(write: Option<&Path>) -> anyhow::Result<Outcome> {
@@ -347,6 +579,8 @@ fn process(cli: Cli) -> anyhow::Result<Outcome> {
             Ok(Outcome::Done)
         }
         Command::Simulate(args) => run_simulate(&args),
+        Command::Interpolate(args) => run_interpolate(&args),
+        Command::Compare(args) => run_compare(&args),
         Command::Examples { write } => run_examples(write.as_deref()),
     }
 }

@@ -110,6 +110,20 @@ pub enum PairError {
         /// The triangle's position in the list.
         triangle: usize,
     },
+    /// Target triangles are oriented opposite to their source (det A_k ≤ 0), which a method
+    /// that interpolates rotations cannot follow.
+    #[error(
+        "{} target triangle(s) are oriented opposite to the source (det A ≤ 0), which {method} interpolation cannot follow: triangles {}{}; use --interp linear",
+        triangles.len(),
+        triangles.iter().take(12).map(|k| k.to_string()).collect::<Vec<_>>().join(", "),
+        if triangles.len() > 12 { format!(" and {} more", triangles.len() - 12) } else { String::new() }
+    )]
+    OppositeOrientation {
+        /// The triangles at fault, in order.
+        triangles: Vec<usize>,
+        /// The interpolation function that refuses them.
+        method: String,
+    },
     /// A vertex belongs to no triangle, so nothing ties it to the mesh.
     #[error("vertex {vertex} is in no triangle")]
     UnusedVertex {

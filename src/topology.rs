@@ -1,4 +1,5 @@
-//! Mesh topology: the edges of a triangulation and which of them lie on its boundary.
+//! Mesh topology: the edges of a triangulation, which of them lie on its boundary, which
+//! triangles share an edge, and the mesh's connected components.
 
 use crate::pair::Triangle;
 
@@ -30,6 +31,65 @@ fn all_edges(triangles: &[Triangle]) -> Vec<[usize; 2]> {
     edges
 }
 
+/// For each triangle, the triangles that share an edge with it, in increasing index order.
+pub fn triangle_neighbours(triangles: &[Triangle]) -> Vec<Vec<usize>> {
+    let mut sides: Vec<([usize; 2], usize)> = triangles
+        .iter()
+        .enumerate()
+        .flat_map(|(k, t)| [([t[0], t[1]], k), ([t[1], t[2]], k), ([t[2], t[0]], k)])
+        .map(|([a, b], k)| ([a.min(b), a.max(b)], k))
+        .collect();
+    sides.sort_unstable();
+    let mut neighbours = vec![Vec::new(); triangles.len()];
+    for run in sides.chunk_by(|a, b| a.0 == b.0) {
+        for (i, &(_, a)) in run.iter().enumerate() {
+            for &(_, b) in &run[i + 1..] {
+                neighbours[a].push(b);
+                neighbours[b].push(a);
+            }
+        }
+    }
+    for list in &mut neighbours {
+        list.sort_unstable();
+        list.dedup();
+    }
+    neighbours
+}
+
+/// The connected components of the mesh's vertices (joined through triangles): for each
+/// vertex, the number of its component, components numbered by their lowest vertex.
+pub fn vertex_components(vertex_count: usize, triangles: &[Triangle]) -> Vec<usize> {
+    // Union-find, then renumber in order of first appearance.
+    let mut parent: Vec<usize> = (0..vertex_count).collect();
+    fn root(parent: &mut [usize], mut v: usize) -> usize {
+        while parent[v] != v {
+            parent[v] = parent[parent[v]];
+            v = parent[v];
+        }
+        v
+    }
+    for t in triangles {
+        for &other in &t[1..] {
+            let (a, b) = (root(&mut parent, t[0]), root(&mut parent, other));
+            if a != b {
+                parent[a.max(b)] = a.min(b);
+            }
+        }
+    }
+    let mut number = vec![usize::MAX; vertex_count];
+    let mut next = 0;
+    (0..vertex_count)
+        .map(|v| {
+            let r = root(&mut parent, v);
+            if number[r] == usize::MAX {
+                number[r] = next;
+                next += 1;
+            }
+            number[r]
+        })
+        .collect()
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -42,5 +102,19 @@ mod tests {
             unique_edges(&tris),
             vec![[0, 1], [0, 2], [0, 3], [1, 2], [2, 3]]
         );
+        assert_eq!(triangle_neighbours(&tris), vec![vec![1], vec![0]]);
+    }
+
+    #[test]
+    fn components_and_neighbours_of_two_pieces() {
+        // A strip of three triangles (0-1-2 share edges) and a separate triangle.
+        let tris = [[0, 1, 2], [1, 3, 2], [3, 4, 2], [5, 6, 7]];
+        assert_eq!(
+            triangle_neighbours(&tris),
+            vec![vec![1], vec![0, 2], vec![1], vec![]]
+        );
+        assert_eq!(vertex_components(8, &tris), vec![0, 0, 0, 0, 0, 1, 1, 1]);
+        // Touching at a vertex only still joins the vertices.
+        assert_eq!(vertex_components(5, &[[0, 1, 2], [2, 3, 4]]), vec![0; 5]);
     }
 }
