@@ -32,11 +32,13 @@
 pub mod align;
 pub mod animation;
 pub mod builtin;
+pub mod compare;
 pub mod demo;
 pub mod energy;
 pub mod error;
 pub mod frames;
 pub mod geometry;
+pub mod label;
 pub mod map2;
 pub mod output;
 pub mod pair;
