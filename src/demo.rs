@@ -4,16 +4,11 @@
 
 use std::path::{Path, PathBuf};
 
-use tiny_skia::Pixmap;
-
 use crate::builtin;
+use crate::compare::{Row, compare_frames, compare_image};
 use crate::energy::Weights;
 use crate::error::{Error, Result};
-use crate::output::{
-    RenderOptions, STRIP_GAP, Scene, shared_viewport, stacked_strips, strip_indices, write_atomic,
-    write_png, write_run,
-};
-use crate::render::stack;
+use crate::output::{RenderOptions, Scene, shared_viewport, write_atomic, write_png, write_run};
 use crate::simulate::{Run, SimulateOptions, simulate};
 use crate::trajectory::Summary;
 
@@ -66,9 +61,9 @@ impl DemoReport {
 }
 
 /// Runs both simulations of figure 1 and writes `out/{shape-only,all-terms}/` (each a full
-/// output folder with its own `morph.gif`), `out/figure1.png` (the two strips stacked, top =
-/// shape term only) and `out/figure1.gif` (both rows moving together). All pictures share one
-/// viewport, so the rows compare at the same scale.
+/// output folder with its own `morph.gif`), `out/figure1.png` (the two strips stacked and
+/// labelled, top = shape term only) and `out/figure1.gif` (both rows moving together). All
+/// pictures share one viewport, so the rows compare at the same scale.
 pub fn demo(out: &Path, render: &RenderOptions) -> Result<DemoReport> {
     render.validate()?;
     let pair = builtin::example(DEMO_EXAMPLE)
@@ -101,17 +96,22 @@ pub fn demo(out: &Path, render: &RenderOptions) -> Result<DemoReport> {
         write_run(&out.join(label), scene, Some(&run.log), true)?;
     }
 
+    // The figure and its animation label each row with the terms it used.
+    let rows: Vec<Row> = results
+        .iter()
+        .map(|(label, _, run)| Row::new(*label, &run.trajectory))
+        .collect();
     let mut files = Vec::new();
-    let figure = stacked_strips(&scenes).map_err(|message| Error::Encode {
-        path: out.join("figure1.png"),
+    let path = out.join("figure1.png");
+    let figure = compare_image(&rows, render).map_err(|message| Error::Encode {
+        path: path.clone(),
         message,
     })?;
-    let path = out.join("figure1.png");
     write_png(&path, &figure)?;
     files.push(path);
 
     let path = out.join("figure1.gif");
-    let frames = side_by_side_frames(&scenes, render).map_err(|message| Error::Encode {
+    let frames = compare_frames(&rows, render, FIGURE_GIF_FRAMES).map_err(|message| Error::Encode {
         path: path.clone(),
         message,
     })?;
@@ -133,36 +133,4 @@ pub fn demo(out: &Path, render: &RenderOptions) -> Result<DemoReport> {
         })
         .collect();
     Ok(DemoReport { rows, files })
-}
-
-/// Frames of an animation in which every scene's row moves at once: each row resampled to
-/// [`FIGURE_GIF_FRAMES`] frames (or all it has), and a shorter row spread over the same
-/// duration, so every row starts and ends together.
-fn side_by_side_frames(scenes: &[Scene], render: &RenderOptions) -> Result<Vec<Pixmap>, String> {
-    let rows: Vec<Vec<Pixmap>> = scenes
-        .iter()
-        .map(|s| {
-            s.frames_at(
-                &strip_indices(s.frame_count(), FIGURE_GIF_FRAMES),
-                render.strip_cell(),
-            )
-        })
-        .collect();
-    let count = rows.iter().map(Vec::len).max().unwrap_or(0);
-    (0..count)
-        .map(|k| {
-            let row_frames: Vec<Pixmap> = rows
-                .iter()
-                .filter_map(|r| {
-                    let i = if r.len() == count {
-                        k
-                    } else {
-                        k * r.len().saturating_sub(1) / count.saturating_sub(1).max(1)
-                    };
-                    r.get(i).cloned()
-                })
-                .collect();
-            stack(&row_frames, STRIP_GAP, render.style.background)
-        })
-        .collect()
 }

@@ -12,7 +12,7 @@
 //! target; with the constraint terms the state reaches Q's shape ([`demo`] reproduces the
 //! report's figure 1). [`align`] is the optional rigid pre-pass.
 //!
-//! Data flows one way: input → validated [`Pair`] → method ([`simulate`]) → [`Trajectory`] →
+//! Data flows one way: input → validated [`Pair`] → method ([`simulate()`]) → [`Trajectory`] →
 //! renderer ([`render`], [`animation`]) and writers ([`output`]).
 //!
 //! ```

@@ -16,7 +16,7 @@ use tiny_skia::Pixmap;
 use crate::animation::encode_gif;
 use crate::error::{Error, Result};
 use crate::procrustes::fit_rigid;
-use crate::render::{Overlay, Style, Viewport, encode_png, render_frames, stack, strip};
+use crate::render::{Overlay, Style, Viewport, encode_png, render_frames, strip};
 use crate::simulate::LogRow;
 use crate::topology::boundary_edges;
 use crate::trajectory::Trajectory;
@@ -418,20 +418,6 @@ fn remove_stale_frames(frames_dir: &Path, count: usize) -> Result<()> {
         }
     }
     Ok(())
-}
-
-/// Stacks strips of several scenes drawn in one shared viewport (the report's figure 1):
-/// row k is `scenes[k]`'s strip.
-pub fn stacked_strips(scenes: &[Scene]) -> Result<Pixmap, String> {
-    let rows = scenes
-        .iter()
-        .map(|s| s.strip())
-        .collect::<Result<Vec<_>, _>>()?;
-    let background = scenes
-        .first()
-        .map(|s| s.options.style.background)
-        .unwrap_or([255; 3]);
-    stack(&rows, STRIP_GAP, background)
 }
 
 /// One viewport fitted over every point of several scenes, at `options`' frame size.
