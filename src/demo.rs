@@ -111,10 +111,11 @@ pub fn demo(out: &Path, render: &RenderOptions) -> Result<DemoReport> {
     files.push(path);
 
     let path = out.join("figure1.gif");
-    let frames = compare_frames(&rows, render, FIGURE_GIF_FRAMES).map_err(|message| Error::Encode {
-        path: path.clone(),
-        message,
-    })?;
+    let frames =
+        compare_frames(&rows, render, FIGURE_GIF_FRAMES).map_err(|message| Error::Encode {
+            path: path.clone(),
+            message,
+        })?;
     let gif = crate::animation::encode_gif(&frames, render.delay_centiseconds(), true).map_err(
         |message| Error::Encode {
             path: path.clone(),

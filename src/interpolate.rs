@@ -14,9 +14,11 @@
 //!   K v = b with K = Σ_k w_k G_k G_kᵀ, the same for x and y and for every t. K is factorised
 //!   once ([`SparseCholesky`]) and each frame is two back-substitutions.
 //! * `symmetric` E = ‖S(A) − S(B)‖²_F with S(M) = (MᵀM)^½: minimised by local-global
-//!   iterations from the Frobenius solution (fit each triangle's rotation R to B_k(V) S_k, solve
-//!   again with targets R S_k, until the energy stops decreasing), then turned rigidly onto the
-//!   Frobenius solution of the same t, so that frames do not spin freely.
+//!   iterations from the Frobenius solution (fit each triangle's rotation R, the rotation of
+//!   B_k(V)'s polar decomposition, so that R S_k differs from B_k by exactly S_k − S(B_k);
+//!   solve again with targets R S_k; until the energy stops decreasing, keeping the best),
+//!   then turned rigidly onto the Frobenius solution of the same t, so that frames do not spin
+//!   freely.
 //!
 //! The constraint fixes what the energy leaves free: K is singular along translations of each
 //! connected component. One vertex per component is eliminated from the solve (fixed at 0, or
@@ -34,8 +36,8 @@ use serde::{Deserialize, Serialize};
 
 use crate::align::align;
 use crate::error::{Error, Result};
-use crate::geometry::{centroid, triangle_area};
-use crate::map2::{polar, rotation, stretch, sym_apply, sym_eigen};
+use crate::geometry::triangle_area;
+use crate::map2::{polar, rotation, stretch, sym_eigen};
 use crate::pair::{Pair, PairError, Triangle};
 use crate::procrustes::{fit_rigid, procrustes_distance};
 use crate::simulate::Normalisation;
@@ -149,15 +151,13 @@ impl InterpolateOptions {
                 format!("{} frames: a morph needs at least 2", self.frames),
             ));
         }
-        if let Constraint::Pin(i) = self.constraint {
-            if i >= vertex_count {
-                return Err(Error::option(
-                    "--pin",
-                    format!("vertex {i} does not exist (the pair has {vertex_count})"),
-                ));
-            }
+        match self.constraint {
+            Constraint::Pin(i) if i >= vertex_count => Err(Error::option(
+                "--pin",
+                format!("vertex {i} does not exist (the pair has {vertex_count})"),
+            )),
+            _ => Ok(()),
         }
-        Ok(())
     }
 }
 
@@ -270,8 +270,6 @@ pub struct Interpolator {
     component: Vec<usize>,
     /// mean(P_c) and mean(Q_c) of each component, and its vertex count.
     component_means: Vec<(DVec2, DVec2, usize)>,
-    /// The vertex fixed in each component (its lowest vertex, or the pinned one).
-    anchors: Vec<usize>,
     /// For each vertex, its index among the free unknowns (usize::MAX for an anchor).
     free_index: Vec<usize>,
     /// The columns of K at the pinned vertex, restricted to free vertices: (free index, K_ip).
@@ -284,13 +282,20 @@ impl Interpolator {
     /// Validates the pair for the options and factorises K.
     pub fn new(pair: &Pair, options: &InterpolateOptions) -> Result<Interpolator> {
         options.validate(pair.vertex_count())?;
-        let pair = if options.align { align(pair) } else { pair.clone() };
+        let pair = if options.align {
+            align(pair)
+        } else {
+            pair.clone()
+        };
         let (source, target, triangles) = (pair.source(), pair.target(), pair.triangles());
         let n = source.len();
 
         let mut raw = Vec::with_capacity(triangles.len());
         let mut flipped = Vec::new();
-        let areas: Vec<f64> = triangles.iter().map(|&t| triangle_area(source, t).abs()).collect();
+        let areas: Vec<f64> = triangles
+            .iter()
+            .map(|&t| triangle_area(source, t).abs())
+            .collect();
         let mean_area = areas.iter().sum::<f64>() / areas.len() as f64;
         for (k, t) in triangles.iter().enumerate() {
             let edges = |x: &[DVec2]| DMat2::from_cols(x[t[1]] - x[t[0]], x[t[2]] - x[t[0]]);
@@ -302,7 +307,11 @@ impl Interpolator {
             // The rows of E_P⁻¹ are g_j and g_l.
             let gj = DVec2::new(inv.x_axis.x, inv.y_axis.x);
             let gl = DVec2::new(inv.x_axis.y, inv.y_axis.y);
-            let weight = if options.area_weights { areas[k] / mean_area } else { 1.0 };
+            let weight = if options.area_weights {
+                areas[k] / mean_area
+            } else {
+                1.0
+            };
             raw.push((a, [-(gj + gl), gj, gl], weight));
         }
         if !flipped.is_empty() && options.interp != Interp::Linear {
@@ -318,14 +327,24 @@ impl Interpolator {
         let angles = if options.consistent_rotations {
             consistent_angles(&angles, triangles, options.turns)
         } else {
-            angles.iter().map(|a| a + TAU * f64::from(options.turns)).collect()
+            angles
+                .iter()
+                .map(|a| a + TAU * f64::from(options.turns))
+                .collect()
         };
         let locals: Vec<Local> = raw
             .iter()
             .zip(&angles)
             .map(|(&(a, g, weight), &theta)| {
                 let s = crate::map2::symmetrise(rotation(theta).transpose() * a);
-                Local { g, weight, a, theta, s, s_eigen: sym_eigen(s) }
+                Local {
+                    g,
+                    weight,
+                    a,
+                    theta,
+                    s,
+                    s_eigen: sym_eigen(s),
+                }
             })
             .collect();
 
@@ -381,8 +400,9 @@ impl Interpolator {
         }
         // K restricted to the free vertices is positive definite for any valid pair (one vertex
         // fixed per component); a failure here would be a bug, reported rather than panicked.
-        let factor = SparseCholesky::factor(free, &triplets)
-            .map_err(|e| Error::Numerical(format!("the normal matrix cannot be factorised: {e}")))?;
+        let factor = SparseCholesky::factor(free, &triplets).map_err(|e| {
+            Error::Numerical(format!("the normal matrix cannot be factorised: {e}"))
+        })?;
         Ok(Interpolator {
             options: options.clone(),
             source: source.to_vec(),
@@ -391,7 +411,6 @@ impl Interpolator {
             locals,
             component,
             component_means,
-            anchors,
             free_index,
             pin_column,
             factor,
@@ -434,11 +453,11 @@ impl Interpolator {
             // Rows of A'_k.
             let row0 = DVec2::new(a.x_axis.x, a.y_axis.x);
             let row1 = DVec2::new(a.x_axis.y, a.y_axis.y);
-            for c in 0..3 {
-                let f = self.free_index[tri[c]];
+            for (&vertex, g) in tri.iter().zip(&local.g) {
+                let f = self.free_index[vertex];
                 if f != usize::MAX {
-                    bx[f] += local.weight * local.g[c].dot(row0);
-                    by[f] += local.weight * local.g[c].dot(row1);
+                    bx[f] += local.weight * g.dot(row0);
+                    by[f] += local.weight * g.dot(row1);
                 }
             }
         }
@@ -456,7 +475,13 @@ impl Interpolator {
         let mut v: Vec<DVec2> = self
             .free_index
             .iter()
-            .map(|&f| if f == usize::MAX { DVec2::ZERO } else { DVec2::new(bx[f], by[f]) })
+            .map(|&f| {
+                if f == usize::MAX {
+                    DVec2::ZERO
+                } else {
+                    DVec2::new(bx[f], by[f])
+                }
+            })
             .collect();
         if let Some((i, p)) = pinned {
             v[i] = p;
@@ -510,27 +535,34 @@ impl Interpolator {
     /// turned rigidly onto it at the end.
     fn symmetric(&self, t: f64, frobenius: Vec<DVec2>) -> Vec<DVec2> {
         let interp = self.options.interp;
-        let stretches: Vec<DMat2> = self.locals.iter().map(|l| l.stretch_at(interp, t)).collect();
+        let stretches: Vec<DMat2> = self
+            .locals
+            .iter()
+            .map(|l| l.stretch_at(interp, t))
+            .collect();
         let mut best = frobenius.clone();
         let mut best_energy = self.symmetric_energy(&stretches, &best);
         for _ in 0..InterpolateOptions::MAX_SYMMETRIC_ITERATIONS {
-            // Local step: the rotation R best taking S_k onto B_k (the polar factor of B_k S_k).
+            // Local step: each triangle's current rotation R (B_k = R S(B_k)), so that the
+            // target R S_k is off from B_k by S_k − S(B_k), the term being minimised.
             let targets: Vec<DMat2> = self
                 .triangles
                 .iter()
                 .zip(&self.locals)
                 .zip(&stretches)
-                .map(|((tri, l), s)| rotation(polar(l.b(tri, &best) * *s).0) * *s)
+                .map(|((tri, l), s)| rotation(polar(l.b(tri, &best)).0) * *s)
                 .collect();
             let next = self.solve(&targets, t);
             let energy = self.symmetric_energy(&stretches, &next);
-            if !(energy < best_energy) {
+            // Stop when the energy no longer falls (a NaN never counts as falling).
+            if energy.partial_cmp(&best_energy) != Some(std::cmp::Ordering::Less) {
                 break;
             }
             let gain = best_energy - energy;
             best = next;
             best_energy = energy;
-            if gain <= InterpolateOptions::SYMMETRIC_TOLERANCE * best_energy.max(f64::MIN_POSITIVE) {
+            if gain <= InterpolateOptions::SYMMETRIC_TOLERANCE * best_energy.max(f64::MIN_POSITIVE)
+            {
                 break;
             }
         }
@@ -558,7 +590,11 @@ impl Interpolator {
                         let (a, b) = (*a - o, *b - r);
                         (d + a.dot(b), x + crate::geometry::cross(a, b))
                     });
-                    crate::procrustes::RigidMotion { angle: cross.atan2(dot), from: o, to: o }
+                    crate::procrustes::RigidMotion {
+                        angle: cross.atan2(dot),
+                        from: o,
+                        to: o,
+                    }
                 }
                 None => fit_rigid(&xs, &rs),
             };
@@ -586,11 +622,20 @@ pub fn interpolate(pair: &Pair, options: &InterpolateOptions) -> Result<Interpol
         .into_par_iter()
         .map(|k| {
             let t = k as f64 / (f - 1) as f64;
-            Frame { index: k, t: Some(t), iteration: None, energy: None, vertices: interpolator.frame(t) }
+            Frame {
+                index: k,
+                t: Some(t),
+                iteration: None,
+                energy: None,
+                vertices: interpolator.frame(t),
+            }
         })
         .collect();
     frames.sort_by_key(|fr| fr.index);
-    let last = frames.last().map(|fr| fr.vertices.as_slice()).unwrap_or(&[]);
+    let last = frames
+        .last()
+        .map(|fr| fr.vertices.as_slice())
+        .unwrap_or(&[]);
     let norm = Normalisation::of(pair.target());
     let procrustes = procrustes_distance(&norm.forward(last), &norm.forward(pair.target()));
     let min_ratio = min_area_ratio(
@@ -612,12 +657,16 @@ pub fn interpolate(pair: &Pair, options: &InterpolateOptions) -> Result<Interpol
             stop: "done".to_owned(),
         },
     };
-    Ok(InterpolationRun { trajectory, factorizations: interpolator.factorizations() })
+    Ok(InterpolationRun {
+        trajectory,
+        factorizations: interpolator.factorizations(),
+    })
 }
 
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::map2::sym_apply;
 
     #[test]
     fn consistent_angles_unwrap_along_neighbours() {
@@ -656,9 +705,24 @@ mod tests {
             s_eigen: sym_eigen(s),
         };
         let half = local.s_power(0.5);
-        assert!((half * half - s).to_cols_array().iter().all(|e| e.abs() < 1e-12));
-        assert!((local.s_power(1.0) - s).to_cols_array().iter().all(|e| e.abs() < 1e-12));
+        assert!(
+            (half * half - s)
+                .to_cols_array()
+                .iter()
+                .all(|e| e.abs() < 1e-12)
+        );
+        assert!(
+            (local.s_power(1.0) - s)
+                .to_cols_array()
+                .iter()
+                .all(|e| e.abs() < 1e-12)
+        );
         let root = sym_apply(s, f64::sqrt);
-        assert!((root - half).to_cols_array().iter().all(|e| e.abs() < 1e-12));
+        assert!(
+            (root - half)
+                .to_cols_array()
+                .iter()
+                .all(|e| e.abs() < 1e-12)
+        );
     }
 }

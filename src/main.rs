@@ -8,14 +8,14 @@ use anyhow::Context;
 use clap::{Args, Parser, Subcommand, ValueEnum};
 use indicatif::{ProgressBar, ProgressStyle};
 
+use shapemorph::compare::{Row, write_compare};
 use shapemorph::energy::Weights;
 use shapemorph::frames::FrameSpacing;
+use shapemorph::interpolate::{Constraint, ErrorKind, Interp, InterpolateOptions, interpolate};
 use shapemorph::output::{RenderOptions, Scene, write_atomic, write_run};
 use shapemorph::render::Style;
 use shapemorph::simulate::{SimulateOptions, Stop, simulate};
 use shapemorph::stepper::StepperKind;
-use shapemorph::compare::{Row, write_compare};
-use shapemorph::interpolate::{Constraint, ErrorKind, Interp, InterpolateOptions, interpolate};
 use shapemorph::{Error, Pair, Trajectory, builtin};
 
 #[derive(Parser)]
@@ -199,7 +199,12 @@ struct InterpolationArgs {
     #[arg(long)]
     area_weights: bool,
     /// Add K full turns to every triangle's rotation.
-    #[arg(long, value_name = "K", default_value_t = 0, allow_negative_numbers = true)]
+    #[arg(
+        long,
+        value_name = "K",
+        default_value_t = 0,
+        allow_negative_numbers = true
+    )]
     turns: i32,
     /// Skip the walk that makes rotation angles agree across neighbouring triangles (to see
     /// what it is for: shapes bent past 180° then turn the short way).
@@ -248,7 +253,11 @@ struct CompareArgs {
     #[command(flatten)]
     input: InputArgs,
     /// The methods, one row each, in this order: linear, polar, exp, simulate.
-    #[arg(long, value_delimiter = ',', default_value = "linear,polar,exp,simulate")]
+    #[arg(
+        long,
+        value_delimiter = ',',
+        default_value = "linear,polar,exp,simulate"
+    )]
     methods: Vec<String>,
     #[command(flatten)]
     interpolation: InterpolationArgs,
@@ -359,7 +368,10 @@ impl Input {
             let names: Vec<&str> = builtin::names().collect();
             Error::option(
                 "--example",
-                format!("no built-in pair '{name}' (there are: {})", names.join(", ")),
+                format!(
+                    "no built-in pair '{name}' (there are: {})",
+                    names.join(", ")
+                ),
             )
         })?;
         Ok(Input {
@@ -414,7 +426,11 @@ fn finish_run(
         input.name,
         summary.stop,
         summary.iterations,
-        if command == "simulate" { "iterations" } else { "frames" },
+        if command == "simulate" {
+            "iterations"
+        } else {
+            "frames"
+        },
         summary.procrustes,
         summary.min_area_ratio,
         dir.display()
@@ -496,7 +512,14 @@ fn run_interpolate(args: &InterpolateArgs) -> anyhow::Result<Outcome> {
     let input = Input::load(&args.input)?;
     let mut run = interpolate(&input.pair, &options).map_err(|e| input.blame(e))?;
     input.record_in(&mut run.trajectory);
-    finish_run(&input, "interpolate", &run.trajectory, None, &args.output, &render)?;
+    finish_run(
+        &input,
+        "interpolate",
+        &run.trajectory,
+        None,
+        &args.output,
+        &render,
+    )?;
     Ok(Outcome::Done)
 }
 
