@@ -696,7 +696,14 @@ fn demo_writes_figure_1() {
     let figure = load_png(&d.join("figure1.png"));
     let strip = load_png(&d.join("shape-only/strip.png"));
     assert_eq!(strip.height(), 40);
-    assert_eq!(figure.width(), strip.width());
+    // The rows are the strips behind a label band wide enough for "2. shape-only".
+    let band = shapemorph::label::text_width("2. shape-only", 1);
+    assert!(
+        figure.width() >= strip.width() + band,
+        "figure {} px wide, strip {}",
+        figure.width(),
+        strip.width()
+    );
     assert!(
         (2 * strip.height()..=2 * strip.height() + 2 * STRIP_GAP).contains(&figure.height()),
         "figure {}px tall, strip {}px",
@@ -706,8 +713,9 @@ fn demo_writes_figure_1() {
     assert_drawn(&figure, "figure1.png");
     let (screen, frames) = decode_gif(&d.join("figure1.gif"));
     assert!(frames.len() >= 2, "figure1.gif has {} frames", frames.len());
-    // Each GIF frame shows both rows: one strip cell (60×40 at 96:64) stacked twice.
-    assert_eq!(screen.0, 60);
+    // Each GIF frame shows both rows: a label band and one strip cell (60×40 at 96:64),
+    // stacked twice.
+    assert!(screen.0 >= 60 + band as u16, "{screen:?}");
     assert!(
         (80..=80 + 2 * STRIP_GAP as u16).contains(&screen.1),
         "{screen:?}"
@@ -883,5 +891,171 @@ fn flags_reach_the_run_and_default_folder_names() {
     let d = shapemorph::procrustes::procrustes_distance(pair.source(), pair.target());
     assert!((common::rms_distance(&f0, pair.target()) - d).abs() < 1e-9);
     assert!(common::rms_distance(pair.source(), pair.target()) > d + 1e-6);
+    remove_dir(&dir);
+}
+
+/// `morph interpolate` writes the output folder with a `t` per frame, from V(0) = P to V(1) = Q.
+#[test]
+fn interpolate_writes_frames_from_p_to_q() {
+    let dir = fresh_dir("interpolate-run");
+    let out = dir.join("run");
+    let out_s = out.to_string_lossy().into_owned();
+    for interp in ["linear", "polar", "exp"] {
+        morph_expect(
+            &dir,
+            &[
+                "interpolate",
+                "--example",
+                "bar-bend-180",
+                "--interp",
+                interp,
+                "--frames",
+                "7",
+                "--size",
+                "96x64",
+                "--out",
+                &out_s,
+            ],
+            0,
+        );
+        let json = read_json(&out.join("trajectory.json"));
+        assert_eq!(json["command"], "interpolate");
+        assert_eq!(json["params"]["interp"], interp);
+        let frames = json["frames"].as_array().expect("frames");
+        assert_eq!(frames.len(), 7);
+        for (k, f) in frames.iter().enumerate() {
+            assert!((num(&f["t"]) - k as f64 / 6.0).abs() < 1e-15);
+        }
+        let pair = builtin::example("bar-bend-180").expect("bar");
+        assert!(common::rms_distance(&points(&frames[0]["vertices"]), pair.source()) < 1e-9);
+        assert!(common::rms_distance(&points(&frames[6]["vertices"]), pair.target()) < 1e-9);
+        assert_eq!(common::files_under(&out.join("frames")).len(), 7);
+        assert!(!out.join("energy.csv").exists());
+        let ((w, h), gif) = decode_gif(&out.join("morph.gif"));
+        assert_eq!(((w, h), gif.len()), ((96, 64), 7));
+    }
+    remove_dir(&dir);
+}
+
+/// A target triangle turned over: exit 2 naming the file and the triangles for polar/exp,
+/// fine for linear.
+#[test]
+fn interpolate_refuses_opposite_orientation_for_polar_and_exp() {
+    let dir = fresh_dir("interpolate-flip");
+    // The second triangle's target is mirrored: (0,2,3) goes clockwise.
+    let text = pair_text(
+        SQUARE_SOURCE,
+        "[[0,0],[2,0],[2,1],[3,0.5]]",
+        "[[0,1,2],[0,2,3]]",
+    );
+    let input = dir.join("flip.json");
+    std::fs::write(&input, text).expect("write");
+    let input_s = input.to_string_lossy().into_owned();
+    let out_s = dir.join("out").to_string_lossy().into_owned();
+    for interp in ["polar", "exp"] {
+        let out = morph_expect(
+            &dir,
+            &[
+                "interpolate",
+                "--input",
+                &input_s,
+                "--interp",
+                interp,
+                "--out",
+                &out_s,
+            ],
+            2,
+        );
+        let msg = stderr(&out);
+        assert!(
+            msg.contains("flip.json") && msg.contains("triangles 1") && msg.contains("opposite"),
+            "{msg}"
+        );
+        assert!(!dir.join("out").exists());
+    }
+    morph_expect(
+        &dir,
+        &[
+            "interpolate",
+            "--input",
+            &input_s,
+            "--interp",
+            "linear",
+            "--no-write",
+        ],
+        0,
+    );
+    let out = morph_expect(
+        &dir,
+        &[
+            "interpolate",
+            "--example",
+            "bar-bend-90",
+            "--pin",
+            "100000",
+            "--no-write",
+        ],
+        2,
+    );
+    assert!(stderr(&out).contains("--pin"));
+    remove_dir(&dir);
+}
+
+/// `morph compare` writes compare.png (one labelled row per method), compare.gif and
+/// legend.txt, in the order given.
+#[test]
+fn compare_writes_rows_in_order() {
+    let dir = fresh_dir("compare");
+    let out = dir.join("cmp");
+    let out_s = out.to_string_lossy().into_owned();
+    morph_expect(
+        &dir,
+        &[
+            "compare",
+            "--example",
+            "bar-bend-90",
+            "--methods",
+            "exp,simulate,linear",
+            "--frames",
+            "9",
+            "--size",
+            "96x64",
+            "--strip-frames",
+            "4",
+            "--strip-height",
+            "40",
+            "--out",
+            &out_s,
+        ],
+        0,
+    );
+    let legend = std::fs::read_to_string(out.join("legend.txt")).expect("legend");
+    let labels: Vec<&str> = legend
+        .lines()
+        .map(|l| l.split('"').nth(1).unwrap_or(""))
+        .collect();
+    assert_eq!(labels, ["exp", "simulate", "linear"]);
+    let png = load_png(&out.join("compare.png"));
+    // Three rows of 40 px cells (plus gaps).
+    assert!(
+        png.height() >= 3 * 40 && png.height() < 3 * 40 + 40,
+        "{}",
+        png.height()
+    );
+    assert_drawn(&png, "compare.png");
+    let (_, frames) = decode_gif(&out.join("compare.gif"));
+    assert_eq!(frames.len(), 60);
+    let out = morph_expect(
+        &dir,
+        &[
+            "compare",
+            "--example",
+            "bar-bend-90",
+            "--methods",
+            "polar,cubic",
+        ],
+        2,
+    );
+    assert!(stderr(&out).contains("cubic"));
     remove_dir(&dir);
 }
