@@ -44,6 +44,7 @@ pub mod parallel;
 pub mod procrustes;
 pub mod render;
 pub mod simulate;
+pub mod sparse;
 pub mod stepper;
 pub mod topology;
 pub mod trajectory;
