@@ -16,9 +16,10 @@
 //! Singular matrices (for instance a mesh component in which no vertex is pinned: the Laplacian
 //! then has the constant vector in its null space) are rejected by [`SparseCholesky::factor`]
 //! with [`SparseError::NotPositiveDefinite`]: faer reports a pivot that comes out ≤ 0, and a pivot
-//! that rounding leaves barely positive is caught by a relative threshold
-//! ([`SparseCholesky::factor`] documents it). Callers must make K definite, e.g. by pinning at
-//! least one vertex in every connected component of the mesh.
+//! that rounding leaves barely positive (as often happens) is caught by a threshold
+//! relative to the diagonal that scales with n ([`SparseCholesky::factor`] documents it). Callers
+//! must make K definite, e.g. by pinning at least one vertex in every connected component of the
+//! mesh (removing its unknowns), rather than rely on this check to find a missing pin.
 
 use faer::dyn_stack::{MemBuffer, MemStack};
 use faer::linalg::cholesky::llt::factor::{LltError, LltRegularization};
@@ -34,13 +35,15 @@ use faer::sparse::linalg::cholesky::{
 use faer::sparse::{SparseColMat, Triplet};
 use faer::{Accum, Conj, MatMut, MatRef, Par, Side};
 
-/// Pivots L_jj² below this fraction of the matrix's diagonal entry K_jj mean "numerically singular".
+/// A pivot L_jj² below `PIVOT_NOISE_FACTOR · n · ε · K_jj` counts as zero ("numerically singular").
 ///
-/// For a positive-definite K every pivot L_jj² is at least λ_min(K), so this only rejects matrices
-/// whose smallest eigenvalue is below about 1e-13 · K_jj (a condition number beyond 1e13, where a
-/// solve would be meaningless anyway); the exactly singular Laplacians of the tests leave pivots of
-/// order 1e-16 · K_jj or a negative one.
-const PIVOT_RATIO_MIN: f64 = 1e-13;
+/// Factorising an exactly singular matrix leaves, in place of a zero pivot, a rounding residue
+/// that grows with n: about 0.1 · n · ε · K_jj for the singular grid Laplacians and randomly
+/// coupled Laplacians of the tests (e.g. 7e-12 · K_jj at n = 250,000), sometimes negative (then
+/// faer reports it), often positive. The factor 100 leaves a margin of ~1000 above that residue.
+/// Definite matrices are far above it: a pinned grid Laplacian's smallest ratio is ~0.05, and
+/// for a grid Laplacian + s·I it is about n · s / 4, so s ≳ 1e-13 is accepted at any n.
+const PIVOT_NOISE_FACTOR: f64 = 100.0;
 
 /// Off-diagonal pairs K_ij, K_ji may differ by this fraction of the largest triplet magnitude.
 const SYMMETRY_TOLERANCE: f64 = 1e-10;
@@ -81,8 +84,10 @@ impl SparseCholesky {
     ///
     /// Errors: [`SparseError::Invalid`] for an index ≥ n, a non-finite value, asymmetric full
     /// input (this includes giving only the upper triangle) or a faer failure such as running
-    /// out of memory; [`SparseError::NotPositiveDefinite`] if a pivot comes out ≤ 0, or below
-    /// 1e-13 times its diagonal entry (numerically singular).
+    /// out of memory; [`SparseError::NotPositiveDefinite`] if a pivot L_jj² comes out ≤ 0 (faer's
+    /// check), or below 100 · n · ε · K_jj (numerically singular: the rounding residue an exactly
+    /// singular matrix leaves instead of a zero pivot, which faer alone often misses — in the
+    /// tests, for every supernodal factor). A grid Laplacian + s·I passes for s ≳ 1e-13, any n.
     ///
     /// Runs sequentially and deterministically: the same input gives the same factor, bit for bit.
     pub fn factor(
@@ -144,21 +149,13 @@ impl SparseCholesky {
                 Default::default(),
             )
             // faer's only numeric failure: a pivot ≤ 0 (or NaN).
-            .map_err(|LltError::NonPositivePivot { index }| {
-                eprintln!("DIAG n={n} faer NonPositivePivot at {index}");
-                SparseError::NotPositiveDefinite
-            })?;
+            .map_err(|LltError::NonPositivePivot { .. }| SparseError::NotPositiveDefinite)?;
         let factor = SparseCholesky {
             symbolic,
             values,
             n,
         };
-        eprintln!(
-            "DIAG n={n} min pivot ratio {:e} supernodal {}",
-            factor.min_pivot_ratio(&diag),
-            matches!(factor.symbolic.raw(), SymbolicCholeskyRaw::Supernodal(_))
-        );
-        if factor.min_pivot_ratio(&diag) < PIVOT_RATIO_MIN {
+        if factor.min_pivot_ratio(&diag) < PIVOT_NOISE_FACTOR * n as f64 * f64::EPSILON {
             return Err(SparseError::NotPositiveDefinite);
         }
         Ok(factor)
@@ -301,12 +298,12 @@ impl SparseCholesky {
 
 /// Solves L Lᵀ x = b for each length-`n` column of `x` (already permuted), in place.
 ///
-/// This is faer's supernodal solve with the column loop moved inside the supernode loop: faer's
-/// dense kernels pick different SIMD blockings for 1 and 2 right-hand sides, so solving x and y as
-/// one n×2 block would round differently from solving them one at a time. Here every column goes
-/// through exactly the single-column kernel calls (`Par::Seq`), so `solve2_in_place` equals two
-/// `solve_in_place` calls bit for bit, while each supernode's block of L is still read for both
-/// columns while it is in cache.
+/// This is faer's supernodal solve with the column loop moved inside the supernode loop. faer's own
+/// solve of an n×2 block rounds differently from its solve of each column alone (in the tests,
+/// about two thirds of the entries differed in the last bits: its dense kernels treat 1 and 2
+/// right-hand sides differently). Here every column goes through exactly faer's single-column
+/// kernel calls (`Par::Seq`), so `solve2_in_place` equals two `solve_in_place` calls bit for bit,
+/// while each supernode's block of L is still read for both columns while it is in cache.
 fn supernodal_solve(l: SupernodalLltRef<'_, usize, f64>, x: &mut [f64], n: usize) {
     let par = Par::Seq;
     let supernodes = l.symbolic().n_supernodes();
@@ -637,12 +634,24 @@ mod tests {
 
     #[test]
     fn singular_laplacian_is_not_positive_definite() {
-        // Pure Laplacians (constant null space), on both layouts and at a few sizes.
-        for (w, h) in [(2, 1), (5, 4), (13, 11), (70, 60), (127, 127)] {
+        // Pure Laplacians (constant null space), at a few sizes (all simplicial). faer itself
+        // meets a negative last pivot for 2×1, 13×11 and 30×30; for 5×4 the last pivot comes
+        // out positive (≈ 4e-16 · K_jj) and only the relative threshold catches it.
+        for (w, h) in [(2, 1), (5, 4), (13, 11), (30, 30)] {
             let result = SparseCholesky::factor(w * h, &grid_laplacian(w, h, 0.0));
             assert!(
                 matches!(result, Err(SparseError::NotPositiveDefinite)),
                 "{w}×{h}: {result:?}"
+            );
+        }
+        // Randomly coupled Laplacians without shift (supernodal): positive last pivots of
+        // ≈ 1e-14..3e-14 · K_jj here (≈ 2e-12 for a 300×300 grid, 7e-12 for 500×500).
+        for seed in [1, 2, 3] {
+            let (n, triplets) = spd(70, 60, 0.0, 2000, seed);
+            let result = SparseCholesky::factor(n, &triplets);
+            assert!(
+                matches!(result, Err(SparseError::NotPositiveDefinite)),
+                "{result:?}"
             );
         }
         // Two components, only one of them pinned (shifted): still singular.
@@ -671,16 +680,55 @@ mod tests {
     }
 
     #[test]
+    fn singularity_threshold_sits_between_shifts() {
+        // Laplacian + s·I: the smallest pivot ratio is about n·s/4 against a threshold of
+        // 100·n·ε, so s = 1e-12 passes and s = 1e-14 does not.
+        let (w, h) = (40, 40);
+        assert!(SparseCholesky::factor(w * h, &grid_laplacian(w, h, 1e-12)).is_ok());
+        let result = SparseCholesky::factor(w * h, &grid_laplacian(w, h, 1e-14));
+        assert!(
+            matches!(result, Err(SparseError::NotPositiveDefinite)),
+            "{result:?}"
+        );
+    }
+
+    #[test]
+    fn single_solve_matches_faer_bit_for_bit() {
+        use faer::sparse::linalg::cholesky::LltRef;
+        // The supernodal solve is this module's own loop over faer's dense kernels; the simplicial
+        // one is faer's. Both must agree exactly with faer's single-column solve.
+        for (w, h, supernodal) in [(13, 11, false), (70, 60, true)] {
+            let (n, triplets) = spd(w, h, 1e-3, 2000, 31);
+            let factor = SparseCholesky::factor(n, &triplets).expect("SPD");
+            assert_eq!(factor.is_supernodal(), supernodal);
+            let b = rhs(n, 32);
+            let mut ours = b.clone();
+            factor.solve_in_place(&mut ours);
+            let mut theirs = b.clone();
+            let mut buffer =
+                MemBuffer::new(factor.symbolic.solve_in_place_scratch::<f64>(1, Par::Seq));
+            LltRef::new(&factor.symbolic, &factor.values).solve_in_place_with_conj(
+                Conj::No,
+                MatMut::from_column_major_slice_mut(&mut theirs, n, 1),
+                Par::Seq,
+                MemStack::new(&mut buffer),
+            );
+            assert_same_bits(&ours, &theirs, &format!("{w}×{h}"));
+        }
+    }
+
+    #[test]
     fn small_shift_is_still_definite() {
-        // The bench's shift: pivots stay far above the singularity threshold.
-        let (w, h) = (127, 127);
+        // The bench's shift: pivots stay far above the singularity threshold, and the solve is
+        // still accurate (the condition number is ~8e6).
+        let (w, h) = (60, 60);
         let triplets = grid_laplacian(w, h, 1e-6);
         let factor = SparseCholesky::factor(w * h, &triplets).expect("SPD");
         let b = rhs(w * h, 3);
         let mut x = b.clone();
         factor.solve_in_place(&mut x);
         let residual = relative_residual(w * h, &triplets, &x, &b);
-        assert!(residual < 1e-9, "residual {residual:e}");
+        assert!(residual < 1e-10, "residual {residual:e}");
     }
 
     #[test]
@@ -697,26 +745,6 @@ mod tests {
         assert!(matches!(result, Err(SparseError::Invalid(_))), "{result:?}");
         let result = SparseCholesky::factor(2, &[(0, 0, 2.0), (1, 1, 2.0), (0, 1, -1.0)]);
         assert!(matches!(result, Err(SparseError::Invalid(_))), "{result:?}");
-    }
-
-    #[test]
-    fn diag_probe() {
-        for (w, h, extra) in [
-            (13, 11, 60),
-            (70, 60, 2000),
-            (200, 200, 20000),
-            (300, 300, 40000),
-            (400, 400, 4000),
-        ] {
-            for seed in [1, 2, 3] {
-                let (n, t) = spd(w, h, 0.0, extra, seed);
-                eprintln!(
-                    "singular random {w}x{h} n*eps={:e}",
-                    n as f64 * f64::EPSILON
-                );
-                let _ = SparseCholesky::factor(n, &t);
-            }
-        }
     }
 
     #[test]
@@ -739,7 +767,9 @@ mod tests {
 
     #[test]
     fn concurrent_solves_are_identical() {
-        let (n, triplets) = spd(70, 60, 1e-3, 2000, 21);
+        fn shareable<T: Send + Sync>() {}
+        shareable::<SparseCholesky>();
+        let (n, triplets) = spd(40, 40, 1e-3, 500, 21);
         let factor = SparseCholesky::factor(n, &triplets).expect("SPD");
         let (bx, by) = (rhs(n, 22), rhs(n, 23));
         let (mut x0, mut y0) = (bx.clone(), by.clone());
@@ -748,10 +778,11 @@ mod tests {
             .num_threads(4)
             .build()
             .expect("thread pool");
-        let results: Vec<(Vec<u64>, Vec<u64>)> = pool.install(|| {
-            use rayon::prelude::*;
-            (0..16)
-                .into_par_iter()
+        // All four threads start together (barrier), then each solves a few times.
+        let barrier = std::sync::Barrier::new(4);
+        let results: Vec<Vec<(Vec<u64>, Vec<u64>)>> = pool.broadcast(|_| {
+            barrier.wait();
+            (0..4)
                 .map(|_| {
                     let (mut x, mut y) = (bx.clone(), by.clone());
                     factor.solve2_in_place(&mut x, &mut y);
@@ -759,6 +790,8 @@ mod tests {
                 })
                 .collect()
         });
+        assert_eq!(results.len(), 4);
+        let results: Vec<_> = results.into_iter().flatten().collect();
         for (x, y) in &results {
             assert!(
                 *x == bits(&x0) && *y == bits(&y0),
