@@ -199,20 +199,9 @@ impl SparseCholesky {
         // Permute into one column-major n×k block: x[i] = b[fwd[i]].
         let mut x = vec![0.0; n * k];
         let perm = self.symbolic.perm();
-        match perm {
-            Some(perm) => {
-                let fwd = perm.arrays().0;
-                for (column, block) in columns.iter().zip(x.chunks_exact_mut(n.max(1))) {
-                    for (xi, &f) in block.iter_mut().zip(fwd) {
-                        *xi = column[f];
-                    }
-                }
-            }
-            None => {
-                for (column, block) in columns.iter().zip(x.chunks_exact_mut(n.max(1))) {
-                    block.copy_from_slice(column);
-                }
-            }
+        let fwd = perm.map(|p| p.arrays().0);
+        for (column, block) in columns.iter().zip(x.chunks_exact_mut(n.max(1))) {
+            gather(block, column, fwd);
         }
         if n > 0 {
             match self.symbolic.raw() {
@@ -233,20 +222,9 @@ impl SparseCholesky {
             }
         }
         // Undo the permutation: b[i] = x[inv[i]].
-        match perm {
-            Some(perm) => {
-                let inv = perm.arrays().1;
-                for (column, block) in columns.iter_mut().zip(x.chunks_exact(n.max(1))) {
-                    for (bi, &v) in column.iter_mut().zip(inv) {
-                        *bi = block[v];
-                    }
-                }
-            }
-            None => {
-                for (column, block) in columns.iter_mut().zip(x.chunks_exact(n.max(1))) {
-                    column.copy_from_slice(block);
-                }
-            }
+        let inv = perm.map(|p| p.arrays().1);
+        for (column, block) in columns.iter_mut().zip(x.chunks_exact(n.max(1))) {
+            gather(column, block, inv);
         }
     }
 
@@ -298,6 +276,18 @@ impl SparseCholesky {
 
 /// Solves L Lᵀ x = b for each length-`n` column of `x` (already permuted), in place.
 ///
+/// dst[i] = src[index[i]], or a plain copy without a permutation.
+fn gather(dst: &mut [f64], src: &[f64], index: Option<&[usize]>) {
+    match index {
+        Some(index) => {
+            for (d, &i) in dst.iter_mut().zip(index) {
+                *d = src[i];
+            }
+        }
+        None => dst.copy_from_slice(src),
+    }
+}
+
 /// This is faer's supernodal solve with the column loop moved inside the supernode loop. faer's own
 /// solve of an n×2 block rounds differently from its solve of each column alone (in the tests,
 /// about two thirds of the entries differed in the last bits: its dense kernels treat 1 and 2
