@@ -618,7 +618,8 @@ pub struct InterpolationRun {
 pub fn interpolate(pair: &Pair, options: &InterpolateOptions) -> Result<InterpolationRun> {
     let interpolator = Interpolator::new(pair, options)?;
     let f = options.frames;
-    let mut frames: Vec<Frame> = (0..f)
+    // collect() keeps the frames in index order, whatever thread computed each.
+    let frames: Vec<Frame> = (0..f)
         .into_par_iter()
         .map(|k| {
             let t = k as f64 / (f - 1) as f64;
@@ -631,7 +632,6 @@ pub fn interpolate(pair: &Pair, options: &InterpolateOptions) -> Result<Interpol
             }
         })
         .collect();
-    frames.sort_by_key(|fr| fr.index);
     let last = frames
         .last()
         .map(|fr| fr.vertices.as_slice())
