@@ -50,6 +50,7 @@ pub mod simulate;
 pub mod sparse;
 pub mod stepper;
 pub mod topology;
+pub mod triangulate;
 pub mod trajectory;
 
 pub use energy::{Energy, Terms, Weights};
