@@ -41,6 +41,8 @@ pub mod geometry;
 pub mod interpolate;
 pub mod label;
 pub mod map2;
+pub mod obj;
+pub mod outline;
 pub mod output;
 pub mod pair;
 pub mod parallel;
