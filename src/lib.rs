@@ -33,6 +33,7 @@ pub mod align;
 pub mod animation;
 pub mod builtin;
 pub mod compare;
+pub mod correspond;
 pub mod demo;
 pub mod energy;
 pub mod error;
@@ -49,6 +50,7 @@ pub mod render;
 pub mod simulate;
 pub mod sparse;
 pub mod stepper;
+pub mod svg;
 pub mod topology;
 pub mod trajectory;
 

@@ -1,0 +1,203 @@
+//! Automatic point correspondence between two closed outlines with the same point count.
+//!
+//! Two outlines resampled to n points ([`crate::svg::resample`]) correspond up to where each
+//! starts and which way it runs. [`best_correspondence`] tries every cyclic shift of the target
+//! (and optionally the reversed order) and keeps the one with the smallest Procrustes distance
+//! to the source, i.e. after the optimal rotation and translation
+//! ([`crate::procrustes::procrustes_distance`]); [`apply`] re-indexes the target accordingly.
+//! The search is O(n²): fine for n ≤ 1000.
+//!
+//! Orientation: a morph's pair needs both outlines counter-clockwise with corresponding points.
+//! Reversing the order of a CCW outline makes it clockwise, so for two CCW outlines a reversed
+//! correspondence can never give a CCW target. The sensible use is therefore: orient both with
+//! [`crate::svg::orient_ccw`] and search shifts only (`allow_reverse = false`). Reversal is for
+//! callers whose outlines have unknown or mixed orientation; a reversed result keeps the
+//! target's points but flips its orientation, so such a caller must check the orientations of
+//! both re-indexed outlines (they agree only if the inputs had opposite orientations).
+
+use glam::DVec2;
+
+use crate::procrustes::procrustes_distance;
+
+/// A re-indexing of the target: `target'[i] = target[(shift ± i) mod n]` (− when reversed).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Correspondence {
+    /// Index of the target point that corresponds to source point 0.
+    pub shift: usize,
+    /// Whether the target runs the opposite way (target'[i] = target[(shift − i) mod n]).
+    pub reversed: bool,
+    /// Procrustes distance from the source to the re-indexed target (after rigid fit).
+    pub distance: f64,
+}
+
+/// The re-indexed target: `target'[i] = target[(shift + i) mod n]`, or with `reversed`
+/// `target[(shift − i) mod n]`; point i of the result corresponds to source point i.
+///
+/// A reversed correspondence flips the target's orientation (see the module docs). `shift` is
+/// taken mod n; an empty target gives an empty result.
+pub fn apply(target: &[DVec2], c: &Correspondence) -> Vec<DVec2> {
+    let n = target.len();
+    if n == 0 {
+        return Vec::new();
+    }
+    let s = c.shift % n;
+    (0..n)
+        .map(|i| {
+            if c.reversed {
+                target[(s + n - i) % n]
+            } else {
+                target[(s + i) % n]
+            }
+        })
+        .collect()
+}
+
+/// The cyclic shift (and, with `allow_reverse`, direction) of `target` closest to `source`.
+///
+/// Both slices must have the same length n (a mismatch or n = 0 gives shift 0, not reversed,
+/// distance NaN for a mismatch and 0 for n = 0). Candidates are tried in the order (forward,
+/// shift 0..n) then (reversed, shift 0..n); the first with the strictly smallest distance wins,
+/// so ties go to forward and to the smaller shift, and the result is deterministic.
+pub fn best_correspondence(
+    source: &[DVec2],
+    target: &[DVec2],
+    allow_reverse: bool,
+) -> Correspondence {
+    let n = source.len();
+    if n != target.len() {
+        return Correspondence {
+            shift: 0,
+            reversed: false,
+            distance: f64::NAN,
+        };
+    }
+    let mut best = Correspondence {
+        shift: 0,
+        reversed: false,
+        distance: if n == 0 { 0.0 } else { f64::INFINITY },
+    };
+    let directions: &[bool] = if allow_reverse {
+        &[false, true]
+    } else {
+        &[false]
+    };
+    let mut candidate = Vec::with_capacity(n);
+    for &reversed in directions {
+        for shift in 0..n {
+            let c = Correspondence {
+                shift,
+                reversed,
+                distance: 0.0,
+            };
+            candidate.clear();
+            candidate.extend((0..n).map(|i| {
+                if reversed {
+                    target[(shift + n - i) % n]
+                } else {
+                    target[(shift + i) % n]
+                }
+            }));
+            let d = procrustes_distance(source, &candidate);
+            if d < best.distance {
+                best = Correspondence { distance: d, ..c };
+            }
+        }
+    }
+    best
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::map2::rotation;
+    use crate::svg::{orient_ccw, read_outline, resample, signed_area_polygon};
+
+    /// An asymmetric closed outline of n points (CCW).
+    fn blob(n: usize) -> Vec<DVec2> {
+        (0..n)
+            .map(|i| {
+                let a = std::f64::consts::TAU * i as f64 / n as f64;
+                let r = 1.0 + 0.3 * (2.0 * a).cos() + 0.15 * (3.0 * a + 0.4).sin();
+                DVec2::new(r * a.cos(), r * a.sin())
+            })
+            .collect()
+    }
+
+    fn moved(p: &[DVec2], angle: f64, by: DVec2) -> Vec<DVec2> {
+        p.iter().map(|&q| rotation(angle) * q + by).collect()
+    }
+
+    #[test]
+    fn recovers_a_cyclic_shift() {
+        let n = 50;
+        let source = blob(n);
+        for (k, angle) in [(0, 0.0), (7, 1.234), (49, -2.9), (25, 3.1)] {
+            let m = moved(&source, angle, DVec2::new(3.0, -7.5));
+            // target[j] = M(source[(j − k) mod n]), so target[(i + k) mod n] = M(source[i]).
+            let target: Vec<DVec2> = (0..n).map(|j| m[(j + n - k) % n]).collect();
+            let c = best_correspondence(&source, &target, false);
+            assert_eq!(c.shift, k);
+            assert!(!c.reversed);
+            assert!(c.distance < 1e-12, "{}", c.distance);
+            let applied = apply(&target, &c);
+            assert!(procrustes_distance(&source, &applied) < 1e-12);
+            for i in 0..n {
+                assert_eq!(applied[i], m[i]);
+            }
+        }
+    }
+
+    #[test]
+    fn recovers_a_reversed_shift() {
+        let n = 40;
+        let source = blob(n);
+        for (k, angle) in [(0, 0.5), (13, -1.0), (39, 2.0)] {
+            let m = moved(&source, angle, DVec2::new(-1.0, 2.0));
+            // target[j] = M(source[(k − j) mod n]), so target[(k − i) mod n] = M(source[i]).
+            let target: Vec<DVec2> = (0..n).map(|j| m[(k + n - j) % n]).collect();
+            let c = best_correspondence(&source, &target, true);
+            assert_eq!((c.shift, c.reversed), (k, true));
+            assert!(c.distance < 1e-12, "{}", c.distance);
+            let applied = apply(&target, &c);
+            assert!(procrustes_distance(&source, &applied) < 1e-12);
+            for i in 0..n {
+                assert_eq!(applied[i], m[i]);
+            }
+            // The reversed target is clockwise: it needs allow_reverse to match.
+            assert!(signed_area_polygon(&target) < 0.0);
+            let forward = best_correspondence(&source, &target, false);
+            assert!(!forward.reversed && forward.distance > 1e-3);
+        }
+    }
+
+    #[test]
+    fn ties_and_edge_cases_are_deterministic() {
+        // A square matches itself at shift 0 and 2 (180°) and 1, 3 (90°): the first wins.
+        let sq = vec![
+            DVec2::new(0.0, 0.0),
+            DVec2::new(1.0, 0.0),
+            DVec2::new(1.0, 1.0),
+            DVec2::new(0.0, 1.0),
+        ];
+        let c = best_correspondence(&sq, &sq, true);
+        assert_eq!((c.shift, c.reversed), (0, false));
+        assert_eq!(best_correspondence(&[], &[], true).distance, 0.0);
+        assert!(best_correspondence(&sq, &sq[..3], false).distance.is_nan());
+        assert!(apply(&[], &c).is_empty());
+    }
+
+    #[test]
+    fn matches_resampled_svg_outlines() {
+        let text = include_str!("../examples/svg/hand.svg");
+        let mut a = read_outline(text, None).expect("hand");
+        orient_ccw(&mut a);
+        let n = 64;
+        let source = resample(&a, n);
+        // The same outline started 21 points later, moved rigidly.
+        let m = moved(&source, 0.8, DVec2::new(10.0, 20.0));
+        let target: Vec<DVec2> = (0..n).map(|j| m[(j + n - 21) % n]).collect();
+        let c = best_correspondence(&source, &target, false);
+        assert_eq!(c.shift, 21);
+        assert!(c.distance < 1e-9);
+    }
+}
