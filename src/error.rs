@@ -19,6 +19,14 @@ pub enum Error {
         /// What is wrong with it.
         defect: PairError,
     },
+    /// An input file (an outline, SVG or OBJ file) is unusable.
+    #[error("{}: {message}", path.display())]
+    BadFile {
+        /// The file at fault.
+        path: PathBuf,
+        /// What is wrong with it.
+        message: String,
+    },
     /// A pair given in memory (a built-in example, a library caller's data) is invalid.
     #[error("pair '{name}': {defect}")]
     Pair {
@@ -61,7 +69,7 @@ impl Error {
     pub fn is_bad_input(&self) -> bool {
         matches!(
             self,
-            Error::Input { .. } | Error::Pair { .. } | Error::Option { .. }
+            Error::Input { .. } | Error::BadFile { .. } | Error::Pair { .. } | Error::Option { .. }
         )
     }
 

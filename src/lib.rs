@@ -47,6 +47,7 @@ pub mod outline;
 pub mod output;
 pub mod pair;
 pub mod parallel;
+pub mod prepare;
 pub mod procrustes;
 pub mod render;
 pub mod simulate;
@@ -54,8 +55,8 @@ pub mod sparse;
 pub mod stepper;
 pub mod svg;
 pub mod topology;
-pub mod triangulate;
 pub mod trajectory;
+pub mod triangulate;
 
 pub use energy::{Energy, Terms, Weights};
 pub use error::{Error, Result};

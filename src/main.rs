@@ -13,6 +13,7 @@ use shapemorph::energy::Weights;
 use shapemorph::frames::FrameSpacing;
 use shapemorph::interpolate::{Constraint, ErrorKind, Interp, InterpolateOptions, interpolate};
 use shapemorph::output::{RenderOptions, Scene, write_atomic, write_run};
+use shapemorph::prepare::{self, PrepareOptions, Source};
 use shapemorph::render::Style;
 use shapemorph::simulate::{SimulateOptions, Stop, simulate};
 use shapemorph::stepper::StepperKind;
@@ -60,6 +61,20 @@ enum Command {
         after_help = "Examples:\n  morph compare --example bar-bend-300 --methods linear,polar,exp,simulate\n  morph compare --input pair.json --methods polar,exp --error symmetric"
     )]
     Compare(CompareArgs),
+    /// Build the pair file from outlines, SVG or OBJ files (or any input), and a picture of
+    /// both triangulated shapes side by side: pair.json and prepare.png.
+    #[command(
+        after_help = "Examples:\n  morph prepare --source examples/svg/star.svg --target examples/svg/blob.svg\n  morph prepare --input outlines.json --refine 3 --out pairs/"
+    )]
+    Prepare {
+        #[command(flatten)]
+        input: InputArgs,
+        /// Output folder [default: out/<name>-prepare].
+        #[arg(long, value_name = "DIR")]
+        out: Option<PathBuf>,
+        #[command(flatten)]
+        render: RenderArgs,
+    },
     /// List the built-in pairs, or write them as pair files.
     Examples {
         /// Write every built-in pair to DIR/<name>.json.
@@ -70,14 +85,39 @@ enum Command {
 
 /// Where the pair comes from.
 #[derive(Args)]
-#[group(required = true, multiple = false)]
 struct InputArgs {
-    /// A pair file (JSON: source, target, triangles).
-    #[arg(long, value_name = "PAIR")]
+    /// A pair file (JSON: source, target, triangles) or an outline pair (JSON:
+    /// source_outline, target_outline).
+    #[arg(long, value_name = "FILE", required_unless_present_any = ["example", "source"], conflicts_with_all = ["example", "source"])]
     input: Option<PathBuf>,
     /// A built-in pair (see `morph examples`).
-    #[arg(long, value_name = "NAME")]
+    #[arg(long, value_name = "NAME", conflicts_with = "source")]
     example: Option<String>,
+    /// The source shape: an .svg (its first closed path) or an .obj mesh; with --target.
+    #[arg(long, value_name = "FILE", requires = "target")]
+    source: Option<PathBuf>,
+    /// The target shape, of the same kind as --source.
+    #[arg(long, value_name = "FILE", requires = "source")]
+    target: Option<PathBuf>,
+    /// Points per outline when resampling SVG outlines.
+    #[arg(long, value_name = "N", default_value_t = shapemorph::svg::DEFAULT_POINTS)]
+    points: usize,
+    /// Split every triangle of an outline's compatible triangulation into four, K times.
+    #[arg(long, value_name = "K", default_value_t = PrepareOptions::DEFAULT_REFINE)]
+    refine: u32,
+    /// The id of the SVG path to use (default: the first closed path).
+    #[arg(long, value_name = "ID")]
+    path_id: Option<String>,
+}
+
+impl InputArgs {
+    fn prepare_options(&self) -> PrepareOptions {
+        PrepareOptions {
+            points: self.points,
+            refine: self.refine,
+            path_id: self.path_id.clone(),
+        }
+    }
 }
 
 #[derive(Clone, Copy, ValueEnum)]
@@ -349,8 +389,21 @@ struct Input {
 impl Input {
     /// Loads the pair named by the arguments.
     fn load(input: &InputArgs) -> Result<Input, Error> {
+        if let (Some(a), Some(b)) = (&input.source, &input.target) {
+            let pair = prepare::load(
+                &Source::Files(a.clone(), b.clone()),
+                &input.prepare_options(),
+            )?;
+            let name = pair.name_or("pair").to_owned();
+            return Ok(Input {
+                pair,
+                name,
+                record: serde_json::json!({ "source": a, "target": b, "points": input.points, "refine": input.refine }),
+                path: Some(a.clone()),
+            });
+        }
         if let Some(path) = &input.input {
-            let pair = Pair::load(path)?;
+            let pair = prepare::load(&Source::File(path.clone()), &input.prepare_options())?;
             let stem = path
                 .file_stem()
                 .map(|s| s.to_string_lossy().into_owned())
@@ -568,6 +621,40 @@ fn run_compare(args: &CompareArgs) -> anyhow::Result<Outcome> {
     Ok(Outcome::Done)
 }
 
+fn run_prepare(
+    input: &InputArgs,
+    out: Option<PathBuf>,
+    render: &RenderArgs,
+) -> anyhow::Result<Outcome> {
+    let render = render.options();
+    render.validate()?;
+    let input = Input::load(input)?;
+    let dir = out.unwrap_or_else(|| Path::new("out").join(format!("{}-prepare", input.name)));
+    std::fs::create_dir_all(&dir).map_err(|source| Error::Io {
+        path: dir.clone(),
+        source,
+    })?;
+    write_atomic(&dir.join("pair.json"), input.pair.to_json().as_bytes())?;
+    let picture = prepare::picture(&input.pair, &render).map_err(|message| Error::Encode {
+        path: dir.join("prepare.png"),
+        message,
+    })?;
+    shapemorph::output::write_png(&dir.join("prepare.png"), &picture)?;
+    let angle =
+        shapemorph::triangulate::min_angle(input.pair.source(), input.pair.triangles()).min(
+            shapemorph::triangulate::min_angle(input.pair.target(), input.pair.triangles()),
+        );
+    println!(
+        "{}: {} vertices, {} triangles, smallest angle {:.1}°; wrote {}",
+        input.name,
+        input.pair.vertex_count(),
+        input.pair.triangles().len(),
+        angle.to_degrees(),
+        dir.display()
+    );
+    Ok(Outcome::Done)
+}
+
 fn run_examples(write: Option<&Path>) -> anyhow::Result<Outcome> {
     for example in builtin::EXAMPLES {
         let pair = builtin::example(example.name).context("a built-in example failed to build")?;
@@ -605,6 +692,7 @@ fn process(cli: Cli) -> anyhow::Result<Outcome> {
         Command::Interpolate(args) => run_interpolate(&args),
         Command::Compare(args) => run_compare(&args),
         Command::Examples { write } => run_examples(write.as_deref()),
+        Command::Prepare { input, out, render } => run_prepare(&input, out, &render),
     }
 }
 

@@ -1,0 +1,199 @@
+//! Turning real shapes into pairs: outline pairs, SVG files and OBJ meshes become the pair
+//! format of SPEC §5, which every method then runs on unchanged.
+//!
+//! * an outline pair (two closed polygons with corresponding points) is triangulated
+//!   compatibly — one triangulation positive in both shapes, with the largest smallest angle —
+//!   and optionally refined K times (each triangle into four through its edge midpoints);
+//! * two SVG files give one outline each (the first closed path, or `path_id`), resampled to
+//!   the same number of points by arc length, both counter-clockwise; the target's points are
+//!   then shifted cyclically onto the source's by the least Procrustes distance, and the pair
+//!   is triangulated as an outline pair;
+//! * two OBJ meshes with the same faces give the pair directly (z ignored).
+//!
+//! Errors name the file at fault and what is wrong with it.
+
+use std::path::{Path, PathBuf};
+
+use glam::DVec2;
+use tiny_skia::Pixmap;
+
+use crate::correspond::{apply, best_correspondence};
+use crate::error::{Error, Result};
+use crate::geometry::Bounds;
+use crate::obj::{ObjError, obj_pair};
+use crate::outline::{OutlinePair, is_outline_json};
+use crate::output::RenderOptions;
+use crate::pair::{Pair, Side};
+use crate::render::{Style, Viewport, render_frame, strip};
+use crate::svg::{DEFAULT_POINTS, read_outline, resample};
+use crate::triangulate::{compatible_triangulation, refine};
+
+/// How outlines become a pair.
+#[derive(Clone, Debug, PartialEq)]
+pub struct PrepareOptions {
+    /// Points per outline when resampling SVG outlines.
+    pub points: usize,
+    /// Times each triangle is split into four after the compatible triangulation.
+    pub refine: u32,
+    /// The id of the SVG path to use (default: the first closed path).
+    pub path_id: Option<String>,
+}
+
+impl PrepareOptions {
+    /// Default refinement: twice, so the interior has vertices to bend with.
+    pub const DEFAULT_REFINE: u32 = 2;
+    /// The most refinement steps accepted (each multiplies the triangles by four).
+    pub const MAX_REFINE: u32 = 6;
+
+    /// Checks the values; errors name the CLI flag.
+    pub fn validate(&self) -> Result<()> {
+        if !(3..=100_000).contains(&self.points) {
+            return Err(Error::option(
+                "--points",
+                format!("{} is outside 3..=100000", self.points),
+            ));
+        }
+        if self.refine > Self::MAX_REFINE {
+            return Err(Error::option(
+                "--refine",
+                format!(
+                    "{} is more than {} (each step makes four times the triangles)",
+                    self.refine,
+                    Self::MAX_REFINE
+                ),
+            ));
+        }
+        Ok(())
+    }
+}
+
+impl Default for PrepareOptions {
+    fn default() -> Self {
+        PrepareOptions {
+            points: DEFAULT_POINTS,
+            refine: Self::DEFAULT_REFINE,
+            path_id: None,
+        }
+    }
+}
+
+/// An error about one input file.
+fn bad(path: &Path, message: impl ToString) -> Error {
+    Error::BadFile {
+        path: path.to_owned(),
+        message: message.to_string(),
+    }
+}
+
+/// Reads a file's text; errors name it.
+fn read(path: &Path) -> Result<String> {
+    std::fs::read_to_string(path).map_err(|e| bad(path, format!("cannot read the file: {e}")))
+}
+
+/// The pair of an outline pair: compatible triangulation, then `refine` subdivisions. Errors
+/// are reported against `path`.
+pub fn pair_from_outlines(outlines: &OutlinePair, refine_times: u32, path: &Path) -> Result<Pair> {
+    let triangles =
+        compatible_triangulation(&outlines.source, &outlines.target).map_err(|e| bad(path, e))?;
+    let (source, target, triangles) =
+        refine(&outlines.source, &outlines.target, &triangles, refine_times);
+    Pair::new(outlines.name.clone(), source, target, triangles).map_err(|defect| Error::Input {
+        path: path.to_owned(),
+        defect,
+    })
+}
+
+/// The pair of two SVG outlines (see the module docs).
+pub fn pair_from_svgs(source: &Path, target: &Path, options: &PrepareOptions) -> Result<Pair> {
+    options.validate()?;
+    let outline = |path: &Path| -> Result<Vec<DVec2>> {
+        let text = read(path)?;
+        let points = read_outline(&text, options.path_id.as_deref()).map_err(|e| bad(path, e))?;
+        let mut points = resample(&points, options.points);
+        crate::svg::orient_ccw(&mut points);
+        Ok(points)
+    };
+    let p = outline(source)?;
+    let q = outline(target)?;
+    // Both run counter-clockwise, so only cyclic shifts can match them.
+    let q = apply(&q, &best_correspondence(&p, &q, false));
+    let name = source
+        .file_stem()
+        .zip(target.file_stem())
+        .map(|(a, b)| format!("{}-to-{}", a.to_string_lossy(), b.to_string_lossy()));
+    let outlines = OutlinePair::new(name, p, q).map_err(|e| bad(source, e))?;
+    pair_from_outlines(&outlines, options.refine, source)
+}
+
+/// The pair of two OBJ meshes with the same faces.
+pub fn pair_from_objs(source: &Path, target: &Path) -> Result<Pair> {
+    let (s, t) = (read(source)?, read(target)?);
+    let name = source.file_stem().map(|a| a.to_string_lossy().into_owned());
+    obj_pair(&s, &t, name).map_err(|e| match &e {
+        // A defect of one file names that file; a mismatch between them names the source.
+        ObjError::In {
+            side: Side::Target, ..
+        } => bad(target, e),
+        _ => bad(source, e),
+    })
+}
+
+/// Where a pair comes from.
+#[derive(Clone, Debug, PartialEq)]
+pub enum Source {
+    /// One JSON file: a pair file or an outline pair.
+    File(PathBuf),
+    /// Two shape files (SVG or OBJ, told by their extension).
+    Files(PathBuf, PathBuf),
+}
+
+/// Loads a pair from a pair file, an outline file, two SVG files or two OBJ files.
+pub fn load(source: &Source, options: &PrepareOptions) -> Result<Pair> {
+    match source {
+        Source::File(path) => {
+            let text = read(path)?;
+            if is_outline_json(&text) {
+                options.validate()?;
+                let outlines = OutlinePair::from_json(&text).map_err(|e| bad(path, e))?;
+                pair_from_outlines(&outlines, options.refine, path)
+            } else {
+                Pair::from_json(&text).map_err(|defect| Error::Input {
+                    path: path.clone(),
+                    defect,
+                })
+            }
+        }
+        Source::Files(a, b) => {
+            let ext = |p: &Path| {
+                p.extension()
+                    .map(|e| e.to_string_lossy().to_lowercase())
+                    .unwrap_or_default()
+            };
+            match (ext(a).as_str(), ext(b).as_str()) {
+                ("svg", "svg") => pair_from_svgs(a, b, options),
+                ("obj", "obj") => pair_from_objs(a, b),
+                (x, y) => Err(bad(
+                    a,
+                    format!(
+                        "--source and --target must both be .svg or both be .obj (got .{x} and .{y})"
+                    ),
+                )),
+            }
+        }
+    }
+}
+
+/// A picture of both triangulated shapes side by side (source left, target right), each
+/// framed on its own, for `morph prepare`.
+pub fn picture(pair: &Pair, render: &RenderOptions) -> std::result::Result<Pixmap, String> {
+    let style = Style { ..render.style };
+    let cells: Vec<Pixmap> = [pair.source(), pair.target()]
+        .iter()
+        .map(|shape| {
+            let viewport =
+                Viewport::fit(Bounds::of(shape), render.width, render.height, style.margin);
+            render_frame(shape, pair.triangles(), None, &viewport, &style)
+        })
+        .collect();
+    strip(&cells, crate::output::STRIP_GAP, style.background)
+}

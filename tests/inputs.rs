@@ -1,0 +1,320 @@
+//! Real shapes in (issue 4, through the `morph` binary): outline pairs, SVG and OBJ files,
+//! `morph prepare`, and bad inputs that exit 2 naming the file and write nothing.
+
+mod common;
+
+use std::path::Path;
+
+use common::{fresh_dir, morph, remove_dir};
+use shapemorph::Pair;
+use shapemorph::geometry::triangle_area;
+
+fn code(out: &std::process::Output) -> i32 {
+    out.status.code().expect("exited")
+}
+
+fn stderr(out: &std::process::Output) -> String {
+    String::from_utf8_lossy(&out.stderr).into_owned()
+}
+
+fn example(path: &str) -> String {
+    Path::new(env!("CARGO_MANIFEST_DIR"))
+        .join(path)
+        .to_string_lossy()
+        .into_owned()
+}
+
+/// The pair morph prepare wrote is valid, positively oriented in both shapes (a compatible
+/// triangulation) and has a picture.
+fn check_prepared(dir: &Path) -> Pair {
+    let pair = Pair::load(&dir.join("pair.json")).expect("a valid pair file");
+    for &t in pair.triangles() {
+        assert!(triangle_area(pair.source(), t) > 0.0 && triangle_area(pair.target(), t) > 0.0);
+    }
+    let png = tiny_skia::Pixmap::load_png(dir.join("prepare.png")).expect("prepare.png decodes");
+    assert!(png.width() > png.height(), "two shapes side by side");
+    pair
+}
+
+#[test]
+fn prepare_from_an_outline_pair_and_from_svgs() {
+    let dir = fresh_dir("prepare");
+    let out = dir.join("outline");
+    let run = morph(
+        &dir,
+        &[
+            "prepare",
+            "--input",
+            &example("examples/outlines/blob-to-star.json"),
+            "--refine",
+            "1",
+            "--size",
+            "96x96",
+            "--out",
+            out.to_str().expect("utf-8"),
+        ],
+    );
+    assert_eq!(code(&run), 0, "{}", stderr(&run));
+    let pair = check_prepared(&out);
+    // 24 outline points give 22 triangles and 24 + 21 = 45 edges; one refinement adds a
+    // vertex per edge and makes four triangles of each.
+    assert_eq!(pair.triangles().len(), 4 * 22);
+    assert_eq!(pair.vertex_count(), 24 + 45);
+
+    let svgs = [("star", "blob"), ("blob", "letter"), ("hand", "blob")];
+    for (a, b) in svgs {
+        let out = dir.join(format!("{a}-{b}"));
+        let run = morph(
+            &dir,
+            &[
+                "prepare",
+                "--source",
+                &example(&format!("examples/svg/{a}.svg")),
+                "--target",
+                &example(&format!("examples/svg/{b}.svg")),
+                "--size",
+                "96x96",
+                "--out",
+                out.to_str().expect("utf-8"),
+            ],
+        );
+        assert_eq!(code(&run), 0, "{a} → {b}: {}", stderr(&run));
+        check_prepared(&out);
+    }
+    remove_dir(&dir);
+}
+
+/// The shipped SVG outlines morph under polar with no flipped triangle in any frame.
+#[test]
+fn shipped_svgs_morph_under_polar_without_flips() {
+    let dir = fresh_dir("svg-morph");
+    for (a, b) in [
+        ("star", "blob"),
+        ("blob", "letter"),
+        ("hand", "star"),
+        ("letter", "blob"),
+    ] {
+        let run = morph(
+            &dir,
+            &[
+                "interpolate",
+                "--source",
+                &example(&format!("examples/svg/{a}.svg")),
+                "--target",
+                &example(&format!("examples/svg/{b}.svg")),
+                "--interp",
+                "polar",
+                "--frames",
+                "21",
+                "--no-write",
+            ],
+        );
+        assert_eq!(code(&run), 0, "{a} → {b}: {}", stderr(&run));
+        let summary: serde_json::Value = serde_json::from_slice(&run.stdout).expect("summary JSON");
+        let ratio = summary["min_area_ratio"].as_f64().expect("ratio");
+        assert!(ratio > 0.0, "{a} → {b}: a triangle flips (ratio {ratio})");
+    }
+    remove_dir(&dir);
+}
+
+/// Outlines too different to share a triangulation without extra (Steiner) points: the C-shaped
+/// letter against the hand. The tool says so, suggests what to do, and writes nothing.
+#[test]
+fn no_compatible_triangulation_is_a_clear_error() {
+    let dir = fresh_dir("no-compatible");
+    let out = dir.join("out");
+    let run = morph(
+        &dir,
+        &[
+            "prepare",
+            "--source",
+            &example("examples/svg/letter.svg"),
+            "--target",
+            &example("examples/svg/hand.svg"),
+            "--out",
+            out.to_str().expect("utf-8"),
+        ],
+    );
+    let msg = stderr(&run);
+    assert_eq!(code(&run), 2, "{msg}");
+    assert!(
+        msg.contains("letter.svg")
+            && msg.contains("no triangulation")
+            && msg.contains("more corresponding points"),
+        "{msg}"
+    );
+    assert!(!out.exists());
+    remove_dir(&dir);
+}
+
+/// Every bad input exits 2 with one message naming the file and the defect, and writes nothing.
+#[test]
+fn bad_inputs_exit_2_name_the_file_and_write_nothing() {
+    let dir = fresh_dir("bad-inputs");
+    let write = |name: &str, text: &str| {
+        let p = dir.join(name);
+        std::fs::write(&p, text).expect("write");
+        p.to_string_lossy().into_owned()
+    };
+    let square = "[[0,0],[1,0],[1,1],[0,1]]";
+    let outline = |s: &str, t: &str| format!(r#"{{"source_outline": {s}, "target_outline": {t}}}"#);
+    let svg = |d: &str| {
+        format!(
+            r#"<svg xmlns="http://www.w3.org/2000/svg" viewBox="0 0 10 10"><path d="{d}"/></svg>"#
+        )
+    };
+    let good_svg = write("good.svg", &svg("M1 1 L9 1 L9 9 L1 9 Z"));
+    let obj = "v 0 0 0\nv 1 0 0\nv 1 1 0\nv 0 1 0\nf 1 2 3\nf 1 3 4\n";
+    let good_obj = write("good.obj", obj);
+    let cases: Vec<(Vec<String>, &str, Vec<&str>)> = vec![
+        (
+            vec![
+                "--input".into(),
+                write("lengths.json", &outline(square, "[[0,0],[1,0],[1,1]]")),
+            ],
+            "lengths.json",
+            vec!["length"],
+        ),
+        (
+            vec![
+                "--input".into(),
+                write("few.json", &outline("[[0,0],[1,0]]", "[[0,0],[1,0]]")),
+            ],
+            "few.json",
+            vec!["3"],
+        ),
+        (
+            vec![
+                "--input".into(),
+                write("repeat.json", &outline("[[0,0],[1,0],[1,0],[0,1]]", square)),
+            ],
+            "repeat.json",
+            vec!["repeat"],
+        ),
+        (
+            vec![
+                "--input".into(),
+                write("cross.json", &outline("[[0,0],[1,1],[1,0],[0,1]]", square)),
+            ],
+            "cross.json",
+            vec!["cross"],
+        ),
+        (
+            vec![
+                "--input".into(),
+                write(
+                    "huge.json",
+                    &outline("[[0,0],[1e300,0],[1,1],[0,1]]", square),
+                ),
+            ],
+            "huge.json",
+            vec!["large"],
+        ),
+        (
+            vec![
+                "--input".into(),
+                write("broken.json", r#"{"source_outline": [[0,0],"#),
+            ],
+            "broken.json",
+            vec![],
+        ),
+        (
+            vec![
+                "--source".into(),
+                write("bad.svg", "<svg><path d="),
+                "--target".into(),
+                good_svg.clone(),
+            ],
+            "bad.svg",
+            vec![],
+        ),
+        (
+            vec![
+                "--source".into(),
+                write("open.svg", &svg("M1 1 L9 1 L9 9")),
+                "--target".into(),
+                good_svg.clone(),
+            ],
+            "open.svg",
+            vec!["closed"],
+        ),
+        (
+            vec![
+                "--source".into(),
+                write(
+                    "holes.svg",
+                    &svg("M0 0 L10 0 L10 10 L0 10 Z M3 3 L3 6 L6 6 L6 3 Z"),
+                ),
+                "--target".into(),
+                good_svg.clone(),
+            ],
+            "holes.svg",
+            vec!["subpath"],
+        ),
+        (
+            vec![
+                "--source".into(),
+                write("bad.obj", "v 0 0 0\nf 1 2 99\n"),
+                "--target".into(),
+                good_obj.clone(),
+            ],
+            "bad.obj",
+            vec![],
+        ),
+        (
+            vec![
+                "--source".into(),
+                good_obj.clone(),
+                "--target".into(),
+                write(
+                    "faces.obj",
+                    "v 0 0 0\nv 1 0 0\nv 1 1 0\nv 0 1 0\nf 1 2 4\nf 2 3 4\n",
+                ),
+            ],
+            "good.obj",
+            vec!["face"],
+        ),
+        (
+            vec![
+                "--source".into(),
+                write("noface.obj", "v 0 0 0\nv 1 0 0\n"),
+                "--target".into(),
+                good_obj.clone(),
+            ],
+            "noface.obj",
+            vec!["face"],
+        ),
+        (
+            vec![
+                "--source".into(),
+                good_svg.clone(),
+                "--target".into(),
+                good_obj.clone(),
+            ],
+            "good.svg",
+            vec![".svg"],
+        ),
+    ];
+    for (args, file, words) in cases {
+        let out_dir = dir.join("out");
+        let mut all: Vec<String> = vec!["prepare".into()];
+        all.extend(args.iter().cloned());
+        all.extend(["--out".into(), out_dir.to_string_lossy().into_owned()]);
+        let run = morph(&dir, &all);
+        let msg = stderr(&run);
+        assert_eq!(code(&run), 2, "{args:?}: {msg}");
+        assert!(
+            msg.contains(file),
+            "{args:?}: the message should name {file}: {msg}"
+        );
+        for w in words {
+            assert!(
+                msg.to_lowercase().contains(&w.to_lowercase()),
+                "{args:?}: expected '{w}' in: {msg}"
+            );
+        }
+        assert!(!msg.contains("panicked"), "{msg}");
+        assert!(!out_dir.exists(), "{args:?} wrote {}", out_dir.display());
+    }
+    remove_dir(&dir);
+}
