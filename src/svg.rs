@@ -21,8 +21,10 @@
 use glam::DVec2;
 use usvg::tiny_skia_path::{PathSegment, Point, Transform};
 
-/// Default number of points an outline is resampled to (smooth for the example shapes).
-pub const DEFAULT_POINTS: usize = 96;
+/// Default number of points an outline is resampled to: enough for the example shapes to look
+/// smooth, few enough that their compatible triangulations (which have no interior points
+/// before refinement) keep angles of a few degrees (star → blob: 3.4° at 48 points, 1.2° at 96).
+pub const DEFAULT_POINTS: usize = 48;
 
 /// Flattening tolerance as a fraction of the diagonal of the path's (transformed) control box.
 pub const FLATTEN_TOLERANCE: f64 = 1e-3;
