@@ -109,8 +109,9 @@ pub fn best_correspondence(
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::geometry::polygon_area;
     use crate::map2::rotation;
-    use crate::svg::{orient_ccw, read_outline, resample, signed_area_polygon};
+    use crate::svg::{orient_ccw, read_outline, resample};
 
     /// An asymmetric closed outline of n points (CCW).
     fn blob(n: usize) -> Vec<DVec2> {
@@ -164,7 +165,7 @@ mod tests {
                 assert_eq!(applied[i], m[i]);
             }
             // The reversed target is clockwise: it needs allow_reverse to match.
-            assert!(signed_area_polygon(&target) < 0.0);
+            assert!(polygon_area(&target) < 0.0);
             let forward = best_correspondence(&source, &target, false);
             assert!(!forward.reversed && forward.distance > 1e-3);
         }

@@ -33,6 +33,32 @@ pub fn rms_distance(a: &[DVec2], b: &[DVec2]) -> f64 {
     (sum / a.len() as f64).sqrt()
 }
 
+/// Signed area of a closed polygon (shoelace, relative to its first point for precision far
+/// from the origin): positive when counter-clockwise (y up), 0 for fewer than 3 points.
+pub fn polygon_area(points: &[DVec2]) -> f64 {
+    let n = points.len();
+    if n < 3 {
+        return 0.0;
+    }
+    let o = points[0];
+    let twice: f64 = (1..n - 1)
+        .map(|i| cross(points[i] - o, points[i + 1] - o))
+        .sum();
+    0.5 * twice
+}
+
+/// Distance from point `p` to the segment from `a` to `b`.
+pub fn point_segment_distance(p: DVec2, a: DVec2, b: DVec2) -> f64 {
+    let ab = b - a;
+    let len2 = ab.length_squared();
+    let t = if len2 > 0.0 {
+        ((p - a).dot(ab) / len2).clamp(0.0, 1.0)
+    } else {
+        0.0
+    };
+    (a + t * ab - p).length()
+}
+
 /// The z component of the cross product `a × b`.
 #[inline]
 pub fn cross(a: DVec2, b: DVec2) -> f64 {

@@ -30,7 +30,7 @@ use std::collections::BTreeMap;
 use glam::DVec2;
 use serde::{Deserialize, Serialize};
 
-use crate::geometry::rms_radius;
+use crate::geometry::{point_segment_distance, polygon_area, rms_radius};
 use crate::pair::{DEGENERATE_AREA_RATIO, MAX_COORDINATE, Side};
 
 /// Segments closer than this fraction of the outline's RMS radius are taken to cross.
@@ -190,7 +190,7 @@ impl OutlinePair {
         let mut areas = [0.0; 2];
         for (slot, (side, points)) in sides.into_iter().enumerate() {
             let s = rms_radius(points);
-            let area = shoelace(points);
+            let area = polygon_area(points);
             if area.abs() <= DEGENERATE_AREA_RATIO * s * s {
                 return Err(OutlineError::ZeroArea { side });
             }
@@ -253,21 +253,6 @@ impl OutlinePair {
     }
 }
 
-/// Signed area of a closed polygon (positive when counter-clockwise).
-pub fn shoelace(points: &[DVec2]) -> f64 {
-    let n = points.len();
-    if n < 3 {
-        return 0.0;
-    }
-    // Relative to the first point, to keep precision for outlines far from the origin.
-    let o = points[0];
-    let mut twice = 0.0;
-    for i in 1..n - 1 {
-        twice += (points[i] - o).perp_dot(points[i + 1] - o);
-    }
-    twice / 2.0
-}
-
 /// The first pair of crossing segments (as point-index pairs), or `None` for a simple polygon.
 fn first_crossing(points: &[DVec2]) -> Option<([usize; 2], [usize; 2])> {
     let n = points.len();
@@ -308,18 +293,6 @@ fn segment_distance(a: DVec2, b: DVec2, c: DVec2, d: DVec2) -> f64 {
         .min(point_segment_distance(b, c, d))
 }
 
-/// Distance from p to segment ab.
-fn point_segment_distance(p: DVec2, a: DVec2, b: DVec2) -> f64 {
-    let ab = b - a;
-    let len2 = ab.length_squared();
-    let t = if len2 > 0.0 {
-        ((p - a).dot(ab) / len2).clamp(0.0, 1.0)
-    } else {
-        0.0
-    };
-    (a + ab * t - p).length()
-}
-
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -353,7 +326,7 @@ mod tests {
         let source = pts(&[[0.0, 0.0], [0.0, 1.0], [1.0, 1.0], [1.0, 0.0]]);
         let target = pts(&[[0.0, 0.0], [0.0, 1.0], [3.0, 1.0], [3.0, 0.0]]);
         let p = OutlinePair::new(None, source.clone(), target.clone()).expect("valid");
-        assert!(shoelace(&p.source) > 0.0 && shoelace(&p.target) > 0.0);
+        assert!(polygon_area(&p.source) > 0.0 && polygon_area(&p.target) > 0.0);
         let n = source.len();
         for i in 0..n {
             assert_eq!(p.source[i], source[n - 1 - i]);
@@ -535,8 +508,8 @@ mod tests {
             let source: Vec<DVec2> = points.iter().map(|&(x, y)| DVec2::new(x, y) * scale).collect();
             let target: Vec<DVec2> = points.iter().map(|&(x, y)| DVec2::new(2.0 * x, y)).collect();
             if let Ok(p) = OutlinePair::new(None, source, target) {
-                prop_assert!(shoelace(&p.source) > 0.0);
-                prop_assert!(shoelace(&p.target) > 0.0);
+                prop_assert!(polygon_area(&p.source) > 0.0);
+                prop_assert!(polygon_area(&p.target) > 0.0);
             }
         }
     }

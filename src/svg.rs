@@ -21,6 +21,8 @@
 use glam::DVec2;
 use usvg::tiny_skia_path::{PathSegment, Point, Transform};
 
+use crate::geometry::polygon_area;
+
 /// Default number of points an outline is resampled to: enough for the example shapes to look
 /// smooth, few enough that their compatible triangulations (which have no interior points
 /// before refinement) keep angles of a few degrees (star → blob: 3.4° at 48 points, 1.2° at 96).
@@ -334,22 +336,9 @@ pub fn resample(outline: &[DVec2], count: usize) -> Vec<DVec2> {
     out
 }
 
-/// Signed area of the closed polygon (shoelace): positive when counter-clockwise (y up).
-pub fn signed_area_polygon(outline: &[DVec2]) -> f64 {
-    let n = outline.len();
-    if n < 3 {
-        return 0.0;
-    }
-    let o = outline[0];
-    let twice: f64 = (1..n - 1)
-        .map(|i| crate::geometry::cross(outline[i] - o, outline[i + 1] - o))
-        .sum();
-    0.5 * twice
-}
-
 /// Makes the outline counter-clockwise (y up), keeping `outline[0]` first when it reverses.
 pub fn orient_ccw(outline: &mut [DVec2]) {
-    if signed_area_polygon(outline) < 0.0 && outline.len() > 1 {
+    if polygon_area(outline) < 0.0 && outline.len() > 1 {
         outline[1..].reverse();
     }
 }
@@ -495,7 +484,7 @@ mod tests {
                 let rm = (m - centre).length();
                 assert!((rm - 50.0).abs() < tol + 50.0 * 5e-4, "chord radius {rm}");
             }
-            assert!(signed_area_polygon(&got).abs() > 0.99 * std::f64::consts::PI * 2500.0);
+            assert!(polygon_area(&got).abs() > 0.99 * std::f64::consts::PI * 2500.0);
         }
     }
 
@@ -549,12 +538,12 @@ mod tests {
             DVec2::new(1.0, 1.0),
             DVec2::new(1.0, 0.0),
         ];
-        assert_eq!(signed_area_polygon(&sq), -1.0);
+        assert_eq!(polygon_area(&sq), -1.0);
         orient_ccw(&mut sq);
-        assert_eq!(signed_area_polygon(&sq), 1.0);
+        assert_eq!(polygon_area(&sq), 1.0);
         assert_eq!(sq[0], DVec2::ZERO);
         orient_ccw(&mut sq);
-        assert_eq!(signed_area_polygon(&sq), 1.0);
+        assert_eq!(polygon_area(&sq), 1.0);
     }
 
     /// True when two segments ab and cd intersect (touching counts).
@@ -620,11 +609,11 @@ mod tests {
                 "{name} flattened outline self-intersects"
             );
             orient_ccw(&mut outline);
-            assert!(signed_area_polygon(&outline) > 0.0);
+            assert!(polygon_area(&outline) > 0.0);
             let r = resample(&outline, DEFAULT_POINTS);
             assert_eq!(r.len(), DEFAULT_POINTS);
             assert!(is_simple(&r), "{name} resampled outline self-intersects");
-            assert!(signed_area_polygon(&r) > 0.0, "{name}");
+            assert!(polygon_area(&r) > 0.0, "{name}");
         }
     }
 

@@ -22,7 +22,7 @@ use std::collections::HashMap;
 
 use glam::DVec2;
 
-use crate::geometry::cross;
+use crate::geometry::{cross, point_segment_distance};
 use crate::pair::{Side, Triangle};
 use crate::topology::unique_edges;
 
@@ -298,18 +298,6 @@ fn segments_touch(a: DVec2, b: DVec2, c: DVec2, d: DVec2) -> bool {
         || point_segment_distance(d, a, b) <= LENGTH_EPS
         || point_segment_distance(a, c, d) <= LENGTH_EPS
         || point_segment_distance(b, c, d) <= LENGTH_EPS
-}
-
-/// Distance from point p to segment (a, b).
-fn point_segment_distance(p: DVec2, a: DVec2, b: DVec2) -> f64 {
-    let ab = b - a;
-    let len2 = ab.length_squared();
-    let t = if len2 > 0.0 {
-        ((p - a).dot(ab) / len2).clamp(0.0, 1.0)
-    } else {
-        0.0
-    };
-    (a + t * ab - p).length()
 }
 
 #[cfg(test)]
