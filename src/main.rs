@@ -31,6 +31,45 @@ use shapemorph::{Error, Pair, Trajectory, builtin};
 struct Cli {
     #[command(subcommand)]
     command: Command,
+    /// Print nothing but errors (and no progress bar).
+    #[arg(long, global = true)]
+    quiet: bool,
+    /// Print a machine-readable summary as JSON on stdout instead of the human one.
+    #[arg(long, global = true)]
+    json: bool,
+}
+
+/// What a command prints besides errors: the human lines, JSON, or nothing.
+#[derive(Clone, Copy)]
+struct Voice {
+    quiet: bool,
+    json: bool,
+}
+
+impl Voice {
+    /// Prints a human line unless `--quiet` or `--json`.
+    fn say(&self, line: impl std::fmt::Display) {
+        if !self.quiet && !self.json {
+            println!("{line}");
+        }
+    }
+
+    /// Prints `value` as JSON when `--json` was given.
+    fn report(&self, value: &impl serde::Serialize) -> anyhow::Result<()> {
+        if self.json {
+            println!("{}", serde_json::to_string_pretty(value)?);
+        }
+        Ok(())
+    }
+
+    /// A progress bar of `len` steps, hidden unless stderr is a terminal and the user wants it.
+    fn progress(&self, len: u64) -> ProgressBar {
+        if self.quiet || self.json {
+            ProgressBar::hidden()
+        } else {
+            ProgressBar::new(len)
+        }
+    }
 }
 
 #[derive(Subcommand)]
@@ -462,9 +501,11 @@ fn finish_run(
     log: Option<&[shapemorph::simulate::LogRow]>,
     output: &OutputArgs,
     render: &RenderOptions,
+    voice: Voice,
 ) -> anyhow::Result<()> {
     let summary = &trajectory.summary;
     if output.no_write {
+        // SPEC §6: --no-write prints the summary as JSON, whatever else was asked.
         println!("{}", serde_json::to_string_pretty(summary)?);
         return Ok(());
     }
@@ -474,7 +515,8 @@ fn finish_run(
         .unwrap_or_else(|| Path::new("out").join(format!("{}-{command}", input.name)));
     let scene = Scene::new(trajectory, render);
     write_run(&dir, &scene, log, !output.no_images)?;
-    println!(
+    voice.report(&serde_json::json!({ "summary": summary, "out": dir }))?;
+    voice.say(format_args!(
         "{}: {} after {} {}, Procrustes distance {:.3e}, smallest area ratio {:.3}; wrote {}",
         input.name,
         summary.stop,
@@ -487,7 +529,7 @@ fn finish_run(
         summary.procrustes,
         summary.min_area_ratio,
         dir.display()
-    );
+    ));
     Ok(())
 }
 
@@ -497,7 +539,7 @@ enum Outcome {
     Diverged(String),
 }
 
-fn run_simulate(args: &SimulateArgs) -> anyhow::Result<Outcome> {
+fn run_simulate(args: &SimulateArgs, voice: Voice) -> anyhow::Result<Outcome> {
     let options = SimulateOptions {
         weights: Weights {
             shape: args.w_shape,
@@ -527,7 +569,7 @@ fn run_simulate(args: &SimulateArgs) -> anyhow::Result<Outcome> {
     render.validate()?;
     let input = Input::load(&args.input)?;
 
-    let bar = ProgressBar::new(options.max_iters as u64);
+    let bar = voice.progress(options.max_iters as u64);
     bar.set_style(
         ProgressStyle::with_template("{spinner} simulate {pos}/{len} it  {msg}  [{elapsed}]")
             .unwrap_or_else(|_| ProgressStyle::default_bar()),
@@ -547,6 +589,7 @@ fn run_simulate(args: &SimulateArgs) -> anyhow::Result<Outcome> {
         Some(&run.log),
         &args.output,
         &render,
+        voice,
     )?;
     Ok(match run.stop {
         Stop::Diverged { iteration, step } => Outcome::Diverged(format!(
@@ -558,7 +601,7 @@ fn run_simulate(args: &SimulateArgs) -> anyhow::Result<Outcome> {
     })
 }
 
-fn run_interpolate(args: &InterpolateArgs) -> anyhow::Result<Outcome> {
+fn run_interpolate(args: &InterpolateArgs, voice: Voice) -> anyhow::Result<Outcome> {
     let options = args.interpolation.options(args.interp.into());
     let render = args.render.options();
     render.validate()?;
@@ -572,11 +615,12 @@ fn run_interpolate(args: &InterpolateArgs) -> anyhow::Result<Outcome> {
         None,
         &args.output,
         &render,
+        voice,
     )?;
     Ok(Outcome::Done)
 }
 
-fn run_compare(args: &CompareArgs) -> anyhow::Result<Outcome> {
+fn run_compare(args: &CompareArgs, voice: Voice) -> anyhow::Result<Outcome> {
     let render = args.render.options();
     render.validate()?;
     let input = Input::load(&args.input)?;
@@ -611,13 +655,18 @@ fn run_compare(args: &CompareArgs) -> anyhow::Result<Outcome> {
         .clone()
         .unwrap_or_else(|| Path::new("out").join(format!("{}-compare", input.name)));
     write_compare(&dir, &rows, &render)?;
+    let summaries: Vec<_> = trajectories
+        .iter()
+        .map(|(label, t)| serde_json::json!({ "method": label, "summary": t.summary }))
+        .collect();
+    voice.report(&serde_json::json!({ "rows": summaries, "out": dir }))?;
     for (label, t) in &trajectories {
-        println!(
+        voice.say(format_args!(
             "{label:<10} Procrustes distance {:.3e}, smallest area ratio {:.3}",
             t.summary.procrustes, t.summary.min_area_ratio
-        );
+        ));
     }
-    println!("wrote {}", dir.display());
+    voice.say(format_args!("wrote {}", dir.display()));
     Ok(Outcome::Done)
 }
 
@@ -625,6 +674,7 @@ fn run_prepare(
     input: &InputArgs,
     out: Option<PathBuf>,
     render: &RenderArgs,
+    voice: Voice,
 ) -> anyhow::Result<Outcome> {
     let render = render.options();
     render.validate()?;
@@ -644,28 +694,42 @@ fn run_prepare(
         shapemorph::triangulate::min_angle(input.pair.source(), input.pair.triangles()).min(
             shapemorph::triangulate::min_angle(input.pair.target(), input.pair.triangles()),
         );
-    println!(
+    voice.report(&serde_json::json!({
+        "name": input.name,
+        "vertices": input.pair.vertex_count(),
+        "triangles": input.pair.triangles().len(),
+        "min_angle_degrees": angle.to_degrees(),
+        "out": dir,
+    }))?;
+    voice.say(format_args!(
         "{}: {} vertices, {} triangles, smallest angle {:.1}°; wrote {}",
         input.name,
         input.pair.vertex_count(),
         input.pair.triangles().len(),
         angle.to_degrees(),
         dir.display()
-    );
+    ));
     Ok(Outcome::Done)
 }
 
-fn run_examples(write: Option<&Path>) -> anyhow::Result<Outcome> {
+fn run_examples(write: Option<&Path>, voice: Voice) -> anyhow::Result<Outcome> {
+    let mut listed = Vec::new();
     for example in builtin::EXAMPLES {
         let pair = builtin::example(example.name).context("a built-in example failed to build")?;
+        listed.push(serde_json::json!({
+            "name": example.name,
+            "vertices": pair.vertex_count(),
+            "triangles": pair.triangles().len(),
+            "description": example.description,
+        }));
         match write {
-            None => println!(
+            None => voice.say(format_args!(
                 "{:<18} {:>4} vertices {:>4} triangles  {}",
                 example.name,
                 pair.vertex_count(),
                 pair.triangles().len(),
                 example.description
-            ),
+            )),
             Some(dir) => {
                 std::fs::create_dir_all(dir).map_err(|source| Error::Io {
                     path: dir.to_owned(),
@@ -673,26 +737,37 @@ fn run_examples(write: Option<&Path>) -> anyhow::Result<Outcome> {
                 })?;
                 let path = dir.join(format!("{}.json", example.name));
                 write_atomic(&path, pair.to_json().as_bytes())?;
-                println!("wrote {}", path.display());
+                voice.say(format_args!("wrote {}", path.display()));
             }
         }
     }
+    voice.report(&listed)?;
     Ok(Outcome::Done)
 }
 
 fn process(cli: Cli) -> anyhow::Result<Outcome> {
+    let voice = Voice {
+        quiet: cli.quiet,
+        json: cli.json,
+    };
     match cli.command {
         Command::Demo { out, render } => {
             let report = shapemorph::demo::demo(&out, &render.options())?;
-            print!("{}", report.table());
-            println!("wrote {}", out.display());
+            let rows: Vec<_> = report
+                .rows
+                .iter()
+                .map(|r| serde_json::json!({ "run": r.label, "terms": r.terms, "summary": r.summary }))
+                .collect();
+            voice.report(&serde_json::json!({ "rows": rows, "out": out }))?;
+            voice.say(report.table().trim_end());
+            voice.say(format_args!("wrote {}", out.display()));
             Ok(Outcome::Done)
         }
-        Command::Simulate(args) => run_simulate(&args),
-        Command::Interpolate(args) => run_interpolate(&args),
-        Command::Compare(args) => run_compare(&args),
-        Command::Examples { write } => run_examples(write.as_deref()),
-        Command::Prepare { input, out, render } => run_prepare(&input, out, &render),
+        Command::Simulate(args) => run_simulate(&args, voice),
+        Command::Interpolate(args) => run_interpolate(&args, voice),
+        Command::Compare(args) => run_compare(&args, voice),
+        Command::Examples { write } => run_examples(write.as_deref(), voice),
+        Command::Prepare { input, out, render } => run_prepare(&input, out, &render, voice),
     }
 }
 

@@ -1059,3 +1059,64 @@ fn compare_writes_rows_in_order() {
     assert!(stderr(&out).contains("cubic"));
     remove_dir(&dir);
 }
+
+/// `--quiet` prints nothing on stdout; `--json` prints one JSON document a script can read.
+#[test]
+fn quiet_and_json_on_every_command() {
+    let dir = fresh_dir("quiet-json");
+    let out_s = dir.join("run").to_string_lossy().into_owned();
+    let quiet = morph_expect(
+        &dir,
+        &[
+            "simulate",
+            "--example",
+            "bar-bend-90",
+            "--no-images",
+            "--out",
+            &out_s,
+            "--quiet",
+        ],
+        0,
+    );
+    assert!(quiet.stdout.is_empty(), "{}", stdout(&quiet));
+    let json = morph_expect(
+        &dir,
+        &[
+            "simulate",
+            "--example",
+            "bar-bend-90",
+            "--no-images",
+            "--out",
+            &out_s,
+            "--json",
+        ],
+        0,
+    );
+    let v: Value = serde_json::from_slice(&json.stdout).expect("simulate --json is JSON");
+    assert_eq!(v["summary"]["converged"], true);
+    let json = morph_expect(
+        &dir,
+        &[
+            "--json",
+            "interpolate",
+            "--example",
+            "bar-bend-90",
+            "--no-images",
+            "--out",
+            &out_s,
+        ],
+        0,
+    );
+    let v: Value = serde_json::from_slice(&json.stdout).expect("interpolate --json is JSON");
+    assert!(num(&v["summary"]["procrustes"]) < 1e-9);
+    let json = morph_expect(&dir, &["examples", "--json"], 0);
+    let v: Value = serde_json::from_slice(&json.stdout).expect("examples --json is JSON");
+    let names: Vec<&str> = v
+        .as_array()
+        .expect("a list")
+        .iter()
+        .filter_map(|e| e["name"].as_str())
+        .collect();
+    assert_eq!(names, builtin::names().collect::<Vec<_>>());
+    remove_dir(&dir);
+}
