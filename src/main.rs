@@ -114,6 +114,20 @@ enum Command {
         #[command(flatten)]
         render: RenderArgs,
     },
+    /// Re-render a finished run (frames, morph.gif, strip.png) from its trajectory.json, at
+    /// another size, frame rate or strip length, without recomputing it.
+    #[command(
+        after_help = "Examples:\n  morph render out/bar-bend-180-simulate/trajectory.json --out out/bigger --size 1024x1024\n  morph render run/trajectory.json --out run-strip --strip-frames 12 --no-wireframe"
+    )]
+    Render {
+        /// The trajectory.json of a finished run.
+        trajectory: PathBuf,
+        /// Output folder.
+        #[arg(long, value_name = "DIR")]
+        out: PathBuf,
+        #[command(flatten)]
+        render: RenderArgs,
+    },
     /// List the built-in pairs, or write them as pair files.
     Examples {
         /// Write every built-in pair to DIR/<name>.json.
@@ -712,6 +726,27 @@ fn run_prepare(
     Ok(Outcome::Done)
 }
 
+fn run_render(
+    path: &Path,
+    out: &Path,
+    render: &RenderArgs,
+    voice: Voice,
+) -> anyhow::Result<Outcome> {
+    let render = render.options();
+    render.validate()?;
+    let trajectory = shapemorph::trajectory::load(path)?;
+    let scene = Scene::new(&trajectory, &render);
+    write_run(out, &scene, None, true)?;
+    voice.report(&serde_json::json!({ "frames": trajectory.frames.len(), "out": out }))?;
+    voice.say(format_args!(
+        "rendered {} frames of {}; wrote {}",
+        trajectory.frames.len(),
+        path.display(),
+        out.display()
+    ));
+    Ok(Outcome::Done)
+}
+
 fn run_examples(write: Option<&Path>, voice: Voice) -> anyhow::Result<Outcome> {
     let mut listed = Vec::new();
     for example in builtin::EXAMPLES {
@@ -767,6 +802,11 @@ fn process(cli: Cli) -> anyhow::Result<Outcome> {
         Command::Interpolate(args) => run_interpolate(&args, voice),
         Command::Compare(args) => run_compare(&args, voice),
         Command::Examples { write } => run_examples(write.as_deref(), voice),
+        Command::Render {
+            trajectory,
+            out,
+            render,
+        } => run_render(&trajectory, &out, &render, voice),
         Command::Prepare { input, out, render } => run_prepare(&input, out, &render, voice),
     }
 }

@@ -74,6 +74,46 @@ impl Trajectory {
     }
 }
 
+/// Reads a `trajectory.json` back, checking what rendering relies on: every frame has a vertex
+/// per target vertex, every triangle's indices are in range, every coordinate is finite.
+pub fn load(path: &std::path::Path) -> crate::Result<Trajectory> {
+    let bad = |message: String| crate::Error::BadFile {
+        path: path.to_owned(),
+        message,
+    };
+    let text =
+        std::fs::read_to_string(path).map_err(|e| bad(format!("cannot read the file: {e}")))?;
+    let t: Trajectory =
+        serde_json::from_str(&text).map_err(|e| bad(format!("not a trajectory file: {e}")))?;
+    if t.frames.is_empty() {
+        return Err(bad("the trajectory has no frames".into()));
+    }
+    let n = t.target.len();
+    for f in &t.frames {
+        if f.vertices.len() != n {
+            return Err(bad(format!(
+                "frame {} has {} vertices but the target has {n}",
+                f.index,
+                f.vertices.len()
+            )));
+        }
+        if let Some(v) = f.vertices.iter().position(|p| !p.is_finite()) {
+            return Err(bad(format!("frame {} vertex {v} is not finite", f.index)));
+        }
+    }
+    if let Some((k, _)) = t
+        .triangles
+        .iter()
+        .enumerate()
+        .find(|(_, tri)| tri.iter().any(|&i| i >= n))
+    {
+        return Err(bad(format!(
+            "triangle {k} has an index out of range 0..{n}"
+        )));
+    }
+    Ok(t)
+}
+
 /// min over frames and triangles of aₖ(frame) / aₖ(source) (SPEC §5).
 pub fn min_area_ratio<'a>(
     source: &[DVec2],

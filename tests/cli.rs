@@ -1120,3 +1120,82 @@ fn quiet_and_json_on_every_command() {
     assert_eq!(names, builtin::names().collect::<Vec<_>>());
     remove_dir(&dir);
 }
+
+/// `morph render` of a finished run's trajectory.json reproduces its frames, GIF and strip
+/// byte for byte with the same options, and draws other sizes without recomputing.
+#[test]
+fn render_reproduces_a_run() {
+    let dir = fresh_dir("render");
+    let run = dir.join("run");
+    let again = dir.join("again");
+    let (run_s, again_s) = (
+        run.to_string_lossy().into_owned(),
+        again.to_string_lossy().into_owned(),
+    );
+    morph_expect(
+        &dir,
+        &[
+            "simulate",
+            "--example",
+            "figure-arm",
+            "--frames",
+            "9",
+            "--size",
+            "96x64",
+            "--out",
+            &run_s,
+        ],
+        0,
+    );
+    let traj = run.join("trajectory.json").to_string_lossy().into_owned();
+    morph_expect(
+        &dir,
+        &["render", &traj, "--size", "96x64", "--out", &again_s],
+        0,
+    );
+    for file in [
+        "frames/frame_00000.png",
+        "frames/frame_00008.png",
+        "morph.gif",
+        "strip.png",
+        "trajectory.json",
+    ] {
+        let (a, b) = (
+            std::fs::read(run.join(file)).expect("original"),
+            std::fs::read(again.join(file)).expect("rendered"),
+        );
+        assert!(a == b, "{file} differs after render");
+    }
+    let big = dir.join("big");
+    morph_expect(
+        &dir,
+        &[
+            "render",
+            &traj,
+            "--size",
+            "160x120",
+            "--strip-frames",
+            "3",
+            "--out",
+            &big.to_string_lossy(),
+        ],
+        0,
+    );
+    let frame = load_png(&big.join("frames/frame_00004.png"));
+    assert_eq!((frame.width(), frame.height()), (160, 120));
+    // A broken trajectory file: exit 2 naming it.
+    std::fs::write(dir.join("broken.json"), "{\"frames\": []}").expect("write");
+    let out = morph_expect(
+        &dir,
+        &[
+            "render",
+            &dir.join("broken.json").to_string_lossy(),
+            "--out",
+            &dir.join("x").to_string_lossy(),
+        ],
+        2,
+    );
+    assert!(stderr(&out).contains("broken.json"));
+    assert!(!dir.join("x").exists());
+    remove_dir(&dir);
+}
