@@ -47,6 +47,7 @@ pub mod outline;
 pub mod output;
 pub mod pair;
 pub mod parallel;
+pub mod plot;
 pub mod prepare;
 pub mod procrustes;
 pub mod render;
