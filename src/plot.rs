@@ -123,6 +123,9 @@ const SERIES: [Series; 6] = [
     },
 ];
 
+/// Legend order of the series names.
+const LEGEND_ORDER: [&str; 6] = ["total", "shape", "edge", "area", "centroid", "procrustes"];
+
 /// Whether `v` can be drawn on a log scale.
 fn drawable(v: f64) -> bool {
     v.is_finite() && v > 0.0
@@ -229,7 +232,10 @@ fn legend_rows(
     let (sample, gap, between) = (18 * s, 4 * s, 14 * s);
     let mut out = Vec::new();
     let (mut x, mut row) = (first_row_start, 0);
-    for (i, se) in series.iter().enumerate().rev() {
+    let mut order: Vec<usize> = (0..series.len()).collect();
+    order.sort_by_key(|&i| LEGEND_ORDER.iter().position(|n| *n == series[i].name));
+    for i in order {
+        let se = series[i];
         let w = sample + gap + i64::from(text_width(se.name, scale));
         if x + w > right && x > row_start {
             row += 1;
