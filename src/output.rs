@@ -335,8 +335,9 @@ pub fn write_png(path: &Path, pixmap: &Pixmap) -> Result<()> {
 }
 
 /// Writes the output folder of SPEC §5 for a finished run: always `trajectory.json` (and
-/// `energy.csv` when a log is given); with `images`, the frames, `morph.gif`, `strip.png` and
-/// `strip.gif`, drawn by `scene` (build it with [`Scene::new`]).
+/// `energy.csv` when a log is given); with `images`, the frames, `morph.gif`, `strip.png`,
+/// `strip.gif` and (with a log) `energy.png`, drawn by `scene` (build it with
+/// [`Scene::new`]).
 pub fn write_run(
     dir: &Path,
     scene: &Scene,
@@ -359,6 +360,11 @@ pub fn write_run(
         let path = dir.join("energy.csv");
         write_atomic(&path, energy_csv(log).as_bytes())?;
         written.files.push(path);
+        if images {
+            let path = dir.join("energy.png");
+            crate::plot::write_energy_plot(&path, log)?;
+            written.files.push(path);
+        }
     }
     if !images {
         return Ok(written);

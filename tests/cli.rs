@@ -1199,3 +1199,47 @@ fn render_reproduces_a_run() {
     assert!(!dir.join("x").exists());
     remove_dir(&dir);
 }
+
+/// Every simulate output has energy.png: the energy plot at its default size, not blank.
+#[test]
+fn simulate_writes_an_energy_plot() {
+    let dir = fresh_dir("energy-plot");
+    let out = dir.join("run");
+    morph_expect(
+        &dir,
+        &[
+            "simulate",
+            "--example",
+            "bar-bend-90",
+            "--frames",
+            "5",
+            "--size",
+            "96x64",
+            "--out",
+            &out.to_string_lossy(),
+        ],
+        0,
+    );
+    let plot = load_png(&out.join("energy.png"));
+    assert_eq!(
+        (plot.width(), plot.height()),
+        shapemorph::plot::DEFAULT_SIZE
+    );
+    assert_drawn(&plot, "energy.png");
+    // --no-images writes no pictures at all.
+    let bare = dir.join("bare");
+    morph_expect(
+        &dir,
+        &[
+            "simulate",
+            "--example",
+            "bar-bend-90",
+            "--no-images",
+            "--out",
+            &bare.to_string_lossy(),
+        ],
+        0,
+    );
+    assert!(!bare.join("energy.png").exists());
+    remove_dir(&dir);
+}
