@@ -35,6 +35,7 @@ pub mod builtin;
 pub mod compare;
 pub mod correspond;
 pub mod demo;
+pub mod distortion;
 pub mod energy;
 pub mod error;
 pub mod frames;
