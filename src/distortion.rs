@@ -88,8 +88,8 @@ impl Measure {
     /// A short formula for the colour bar.
     pub fn formula(self) -> &'static str {
         match self {
-            Measure::Stretch => "|S-I|F",
-            Measure::AreaRatio => "|ln a/aQ|",
+            Measure::Stretch => "norm(S-I)",
+            Measure::AreaRatio => "abs ln(a/aQ)",
         }
     }
 }
@@ -817,11 +817,11 @@ mod tests {
             .map(|p| {
                 let a = p.x / 6.0 * std::f64::consts::FRAC_PI_2;
                 let r = 2.0 + p.y * (1.0 + 0.4 * (p.x / 6.0));
-                DVec2::new(r * a.sin(), 3.5 - r * a.cos())
+                DVec2::new(r * a.sin(), r * a.cos() - 1.0)
             })
             .collect();
         let mut frame = frame;
-        frame[idx(6, 1)] += DVec2::new(0.0, 0.9); // fold: flips its neighbours
+        frame[idx(6, 1)] += DVec2::new(0.9, 0.9); // fold: flips some neighbours
         let m = Measure::Stretch;
         let values = distortion(&frame, &target, &tris, m);
         let max = shared_max(&[&frame], &target, &tris, m);
