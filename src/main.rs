@@ -9,6 +9,7 @@ use clap::{Args, Parser, Subcommand, ValueEnum};
 use indicatif::{ProgressBar, ProgressStyle};
 
 use shapemorph::compare::{Row, write_compare};
+use shapemorph::distortion::Measure;
 use shapemorph::energy::Weights;
 use shapemorph::frames::FrameSpacing;
 use shapemorph::interpolate::{Constraint, ErrorKind, Interp, InterpolateOptions, interpolate};
@@ -394,6 +395,10 @@ struct RenderArgs {
     /// Height of one strip cell in pixels.
     #[arg(long, default_value_t = RenderOptions::DEFAULT_STRIP_HEIGHT, value_name = "PX")]
     strip_height: u32,
+    /// Fill each triangle by its distortion against the target: `stretch` (‖S − I‖ of its map
+    /// to the target) or `area` (|ln area ratio|), with a colour bar; flipped triangles magenta.
+    #[arg(long, value_name = "MEASURE")]
+    colour_by: Option<Measure>,
 }
 
 /// Parses `WxH`, e.g. `512x384`.
@@ -424,6 +429,7 @@ impl RenderArgs {
             target_outline: !self.no_target_outline,
             strip_frames: self.strip_frames,
             strip_height: self.strip_height,
+            colour_by: self.colour_by,
         }
     }
 }

@@ -14,6 +14,9 @@ use rayon::prelude::*;
 use tiny_skia::Pixmap;
 
 use crate::animation::encode_gif;
+use crate::distortion::{
+    Measure, colour_bar, distortion, render_distortion_frame, shared_max, with_colour_bar,
+};
 use crate::error::{Error, Result};
 use crate::procrustes::fit_rigid;
 use crate::render::{Overlay, Style, Viewport, encode_png, render_frames, strip};
@@ -39,6 +42,9 @@ pub struct RenderOptions {
     pub strip_frames: usize,
     /// Height of one strip cell in pixels (its width follows the frame's aspect).
     pub strip_height: u32,
+    /// Fill each triangle by its distortion against the target instead of one colour, with a
+    /// colour bar to the right of every frame and of the strip.
+    pub colour_by: Option<Measure>,
 }
 
 impl RenderOptions {
@@ -130,6 +136,7 @@ impl Default for RenderOptions {
             target_outline: true,
             strip_frames: Self::DEFAULT_STRIP_FRAMES,
             strip_height: Self::DEFAULT_STRIP_HEIGHT,
+            colour_by: None,
         }
     }
 }
@@ -141,6 +148,8 @@ pub struct Scene<'a> {
     outline: Option<(Vec<DVec2>, Vec<[usize; 2]>)>,
     viewport: Viewport,
     options: RenderOptions,
+    /// With `colour_by`: the measure and the largest distortion over all frames (one scale).
+    distortion: Option<(Measure, f64)>,
 }
 
 impl<'a> Scene<'a> {
@@ -162,11 +171,16 @@ impl<'a> Scene<'a> {
             options.height,
             options.style.margin,
         );
+        let distortion = options.colour_by.map(|measure| {
+            let max = shared_max(&frames, &trajectory.target, &trajectory.triangles, measure);
+            (measure, max)
+        });
         Scene {
             trajectory,
             outline,
             viewport,
             options: *options,
+            distortion,
         }
     }
 
@@ -207,6 +221,25 @@ impl<'a> Scene<'a> {
             .iter()
             .map(|&i| self.trajectory.frames[i].vertices.as_slice())
             .collect();
+        if let Some((measure, max)) = self.distortion {
+            let (t, triangles) = (self.trajectory, &self.trajectory.triangles);
+            let overlay = self.overlay();
+            return frames
+                .par_iter()
+                .map(|v| {
+                    let values = distortion(v, &t.target, triangles, measure);
+                    render_distortion_frame(
+                        v,
+                        triangles,
+                        &values,
+                        max,
+                        overlay.as_ref(),
+                        viewport,
+                        &self.options.style,
+                    )
+                })
+                .collect();
+        }
         render_frames(
             &frames,
             &self.trajectory.triangles,
@@ -229,7 +262,21 @@ impl<'a> Scene<'a> {
     /// Every frame at full size.
     pub fn frames(&self) -> Vec<Pixmap> {
         let all: Vec<usize> = (0..self.trajectory.frames.len()).collect();
-        self.render(&all, &self.viewport)
+        self.with_bar(self.render(&all, &self.viewport))
+    }
+
+    /// With distortion colouring, each image with the colour bar to its right.
+    fn with_bar(&self, images: Vec<Pixmap>) -> Vec<Pixmap> {
+        let Some((measure, max)) = self.distortion else {
+            return images;
+        };
+        let background = self.options.style.background;
+        images
+            .iter()
+            .map(|image| {
+                with_colour_bar(image, &colour_bar(image.height(), max, measure), background)
+            })
+            .collect()
     }
 
     /// A row of `strip_frames` evenly chosen frames (first and last included).
@@ -239,7 +286,8 @@ impl<'a> Scene<'a> {
             &strip_indices(self.trajectory.frames.len(), self.options.strip_frames),
             &self.viewport.resized(w, h),
         );
-        strip(&cells, STRIP_GAP, self.options.style.background)
+        let row = strip(&cells, STRIP_GAP, self.options.style.background)?;
+        Ok(self.with_bar(vec![row]).remove(0))
     }
 }
 

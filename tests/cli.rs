@@ -1243,3 +1243,97 @@ fn simulate_writes_an_energy_plot() {
     assert!(!bare.join("energy.png").exists());
     remove_dir(&dir);
 }
+
+/// `--colour-by` fills triangles by distortion and puts a colour bar beside every frame and the
+/// strip; a flipped triangle is magenta.
+#[test]
+fn colour_by_distortion_adds_a_bar_and_marks_flips() {
+    let dir = fresh_dir("colour-by");
+    let out = dir.join("run");
+    morph_expect(
+        &dir,
+        &[
+            "interpolate",
+            "--example",
+            "bar-bend-90",
+            "--frames",
+            "5",
+            "--size",
+            "96x64",
+            "--colour-by",
+            "stretch",
+            "--out",
+            &out.to_string_lossy(),
+        ],
+        0,
+    );
+    let frame = load_png(&out.join("frames/frame_00002.png"));
+    assert_eq!(frame.height(), 64);
+    assert_eq!(frame.width(), 96 + shapemorph::distortion::BAR_WIDTH);
+    let ((w, h), gif) = decode_gif(&out.join("morph.gif"));
+    assert_eq!(
+        (u32::from(w), u32::from(h), gif.len()),
+        (96 + shapemorph::distortion::BAR_WIDTH, 64, 5)
+    );
+    // A square whose second triangle is turned over in the target (allowed for linear): in
+    // frame 0 that triangle is opposite to its target, so it is drawn magenta.
+    let input = dir.join("flip.json");
+    std::fs::write(
+        &input,
+        pair_text(
+            SQUARE_SOURCE,
+            "[[0,0],[2,0],[2,1],[3,0.5]]",
+            "[[0,1,2],[0,2,3]]",
+        ),
+    )
+    .expect("write");
+    let out = dir.join("flip");
+    morph_expect(
+        &dir,
+        &[
+            "interpolate",
+            "--input",
+            &input.to_string_lossy(),
+            "--interp",
+            "linear",
+            "--frames",
+            "3",
+            "--size",
+            "128x128",
+            "--colour-by",
+            "area",
+            "--no-target-outline",
+            "--no-wireframe",
+            "--out",
+            &out.to_string_lossy(),
+        ],
+        0,
+    );
+    let first = load_png(&out.join("frames/frame_00000.png"));
+    let magenta = first
+        .pixels()
+        .iter()
+        .enumerate()
+        .filter(|(i, p)| {
+            (*i as u32 % first.width()) < 128 && (p.red(), p.green(), p.blue()) == (255, 0, 255)
+        })
+        .count();
+    assert!(
+        magenta > 500,
+        "the turned-over triangle should be drawn magenta ({magenta} px)"
+    );
+    let out = morph_expect(
+        &dir,
+        &[
+            "interpolate",
+            "--example",
+            "bar-bend-90",
+            "--colour-by",
+            "wobble",
+            "--no-write",
+        ],
+        2,
+    );
+    assert!(stderr(&out).contains("wobble"));
+    remove_dir(&dir);
+}

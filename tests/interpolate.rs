@@ -128,7 +128,7 @@ fn a_rigid_motion_interpolates_as_rigid_frames() {
 }
 
 #[test]
-fn bent_bar_stays_positive_under_polar_and_exp_and_linear_flips() {
+fn bent_bar_stays_positive_under_polar_and_exp_and_linear_collapses() {
     let pair = bar_300_from_zero();
     let source = pair.source();
     for interp in [Interp::Polar, Interp::Exp] {
@@ -157,9 +157,11 @@ fn bent_bar_stays_positive_under_polar_and_exp_and_linear_flips() {
     .expect("run");
     let middle = &linear.trajectory.frames[2];
     assert_eq!(middle.t, Some(0.5));
+    // (I + R(θ))/2 has determinant (1 + cos θ)/2: near θ = 180° linear blending collapses
+    // triangles to (numerically) nothing, while polar and exp keep them at their target size.
     assert!(
-        min_ratio(source, &middle.vertices, &pair) < 0.0,
-        "linear blending should flip triangles at t = 0.5"
+        min_ratio(source, &middle.vertices, &pair) < 1e-3,
+        "linear blending should collapse triangles at t = 0.5"
     );
 }
 
