@@ -28,14 +28,12 @@ use std::fmt;
 use std::str::FromStr;
 
 use glam::{DMat2, DVec2};
-use tiny_skia::{
-    Color, FillRule, LineCap, LineJoin, Paint, Path, PathBuilder, Pixmap, Stroke, Transform,
-};
+use tiny_skia::{FillRule, LineCap, LineJoin, Paint, Path, PathBuilder, Pixmap, Stroke, Transform};
 
 use crate::label::{draw_text, text_height};
 use crate::map2::stretch;
 use crate::pair::Triangle;
-use crate::render::{Overlay, PIXEL_LIMIT, Style, Viewport};
+use crate::render::{Overlay, Style, Viewport, opaque, point, project, stroke_segments};
 use crate::topology::unique_edges;
 
 /// The colour of undefined values: flipped or degenerate triangles, NaN (magenta).
@@ -229,53 +227,6 @@ fn level_colour(level: usize) -> [u8; 3] {
         FLIPPED
     } else {
         ramp(level as f64 / f64::from(LEVELS - 1))
-    }
-}
-
-/// An opaque tiny-skia colour from RGB.
-fn opaque(rgb: [u8; 3]) -> Color {
-    Color::from_rgba8(rgb[0], rgb[1], rgb[2], 255)
-}
-
-/// Pixel positions of the vertices; `None` for those non-finite or beyond [`PIXEL_LIMIT`].
-fn project(vertices: &[DVec2], viewport: &Viewport) -> Vec<Option<(f32, f32)>> {
-    vertices
-        .iter()
-        .map(|&p| {
-            if !p.is_finite() {
-                return None;
-            }
-            let (x, y) = viewport.to_pixel(p);
-            (x.abs() <= PIXEL_LIMIT && y.abs() <= PIXEL_LIMIT).then_some((x, y))
-        })
-        .collect()
-}
-
-/// The projected point `i`, or `None` when out of range or not drawable.
-fn point(points: &[Option<(f32, f32)>], i: usize) -> Option<(f32, f32)> {
-    points.get(i).copied().flatten()
-}
-
-/// Strokes the drawable `edges` with an opaque round-capped line, if the width is positive.
-fn stroke_segments(
-    pixmap: &mut Pixmap,
-    points: &[Option<(f32, f32)>],
-    edges: &[[usize; 2]],
-    rgb: [u8; 3],
-    width: f32,
-) {
-    if !(width > 0.0 && width.is_finite()) {
-        return;
-    }
-    let mut pb = PathBuilder::new();
-    for &[a, b] in edges {
-        if let (Some(a), Some(b)) = (point(points, a), point(points, b)) {
-            pb.move_to(a.0, a.1);
-            pb.line_to(b.0, b.1);
-        }
-    }
-    if let Some(path) = pb.finish() {
-        stroke_path(pixmap, &path, rgb, width);
     }
 }
 

@@ -79,7 +79,7 @@ impl Default for Style {
 }
 
 /// An opaque tiny-skia colour from RGB.
-fn opaque(rgb: [u8; 3]) -> Color {
+pub(crate) fn opaque(rgb: [u8; 3]) -> Color {
     Color::from_rgba8(rgb[0], rgb[1], rgb[2], 255)
 }
 
@@ -222,7 +222,7 @@ pub struct Overlay<'a> {
 
 /// Pixel positions of the vertices; `None` for those that are non-finite or beyond
 /// [`PIXEL_LIMIT`].
-fn project(vertices: &[DVec2], viewport: &Viewport) -> Vec<Option<(f32, f32)>> {
+pub(crate) fn project(vertices: &[DVec2], viewport: &Viewport) -> Vec<Option<(f32, f32)>> {
     vertices
         .iter()
         .map(|&p| {
@@ -236,7 +236,7 @@ fn project(vertices: &[DVec2], viewport: &Viewport) -> Vec<Option<(f32, f32)>> {
 }
 
 /// The projected point `i`, or `None` when out of range or not drawable.
-fn point(points: &[Option<(f32, f32)>], i: usize) -> Option<(f32, f32)> {
+pub(crate) fn point(points: &[Option<(f32, f32)>], i: usize) -> Option<(f32, f32)> {
     points.get(i).copied().flatten()
 }
 
@@ -253,7 +253,7 @@ fn segments_path(points: &[Option<(f32, f32)>], edges: &[[usize; 2]]) -> Option<
 }
 
 /// Strokes `edges` with an opaque round-capped line, if the width is positive.
-fn stroke_segments(
+pub(crate) fn stroke_segments(
     pixmap: &mut Pixmap,
     points: &[Option<(f32, f32)>],
     edges: &[[usize; 2]],
