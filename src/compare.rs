@@ -22,6 +22,7 @@ use crate::label::{draw_text, text_height, text_width};
 use crate::output::{
     RenderOptions, STRIP_GAP, Scene, shared_viewport, strip_indices, write_atomic, write_png,
 };
+use crate::render::canvas;
 use crate::trajectory::Trajectory;
 
 /// Frames in `compare.gif`.
@@ -157,7 +158,11 @@ impl Layout {
         let text_y = (self.cell.1 as i32 - text_height(self.scale) as i32) / 2;
         for (k, text) in self.texts.iter().enumerate() {
             // Drawn into its own band so text taller than a row is clipped to the row.
-            let mut band = blank(self.band_width, self.cell.1, self.background)?;
+            let mut band = canvas(
+                u64::from(self.band_width.max(1)),
+                u64::from(self.cell.1.max(1)),
+                self.background,
+            )?;
             draw_text(&mut band, text, pad, text_y, self.scale, ink);
             blit(&mut pixmap, &band, 0, self.row_y(k) as usize);
         }
@@ -178,15 +183,6 @@ impl Layout {
 /// Blank space left and right of a label, in pixels.
 fn padding(scale: u32) -> u32 {
     4 * scale
-}
-
-/// A `width × height` pixmap of opaque `background`; a zero side gives a 1-pixel-wide one.
-fn blank(width: u32, height: u32, background: [u8; 3]) -> Result<Pixmap, String> {
-    let mut p = Pixmap::new(width.max(1), height.max(1))
-        .ok_or_else(|| format!("a {width}×{height} image is too large"))?;
-    let [r, g, b] = background;
-    p.fill(tiny_skia::Color::from_rgba8(r, g, b, 255));
-    Ok(p)
 }
 
 /// Copies `src` into `dst` with its top-left corner at (`x`, `y`), cut at `dst`'s edges.

@@ -33,7 +33,9 @@ use tiny_skia::{FillRule, LineCap, LineJoin, Paint, Path, PathBuilder, Pixmap, S
 use crate::label::{draw_text, text_height};
 use crate::map2::stretch;
 use crate::pair::Triangle;
-use crate::render::{Overlay, Style, Viewport, opaque, point, project, stroke_segments};
+use crate::render::{
+    Overlay, Style, Viewport, background_and_overlay, opaque, point, project, stroke_segments,
+};
 use crate::topology::unique_edges;
 
 /// The colour of undefined values: flipped or degenerate triangles, NaN (magenta).
@@ -266,14 +268,15 @@ fn push_triangle(pb: &mut PathBuilder, points: &[Option<(f32, f32)>], t: &Triang
     true
 }
 
-/// A blank opaque pixmap of the viewport's size.
+/// A `width × height` pixmap of opaque `background` (1×1 should tiny-skia refuse the size).
 fn blank(width: u32, height: u32, background: [u8; 3]) -> Pixmap {
-    // A Viewport's sides are 1..=MAX_SIDE, always a valid pixmap size; 1×1 is the fallback.
-    let mut pixmap = Pixmap::new(width.max(1), height.max(1))
-        .or_else(|| Pixmap::new(1, 1))
-        .expect("a 1×1 pixmap is always valid");
-    pixmap.fill(opaque(background));
-    pixmap
+    crate::render::canvas(
+        u64::from(width.max(1)),
+        u64::from(height.max(1)),
+        background,
+    )
+    .or_else(|_| crate::render::canvas(1, 1, background))
+    .expect("a 1×1 pixmap is always valid")
 }
 
 /// Renders a frame with triangle k filled in `colour(values[k], max)` (a missing value is
@@ -287,17 +290,7 @@ pub fn render_distortion_frame(
     viewport: &Viewport,
     style: &Style,
 ) -> Pixmap {
-    let mut pixmap = blank(viewport.width(), viewport.height(), style.background);
-    if let Some(overlay) = overlay {
-        let points = project(overlay.vertices, viewport);
-        stroke_segments(
-            &mut pixmap,
-            &points,
-            overlay.edges,
-            style.outline,
-            style.outline_width,
-        );
-    }
+    let mut pixmap = background_and_overlay(overlay, viewport, style);
     let points = project(vertices, viewport);
     let mut buckets: Vec<Option<PathBuilder>> = (0..=LEVELS).map(|_| None).collect();
     for (k, t) in triangles.iter().enumerate() {

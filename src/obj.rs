@@ -278,16 +278,7 @@ mod tests {
         fn mutated_obj_never_panics(
             edits in proptest::collection::vec((0usize..64, any::<char>()), 1..6)
         ) {
-            let mut chars: Vec<char> = SQUARE.chars().collect();
-            for (at, c) in edits {
-                let at = at % (chars.len() + 1);
-                if c.is_ascii_digit() || at.is_multiple_of(2) {
-                    chars.insert(at, c);
-                } else if at < chars.len() {
-                    chars.remove(at);
-                }
-            }
-            let text: String = chars.into_iter().collect();
+            let text = crate::pair::testing::mutate(SQUARE, &edits);
             let _ = obj_pair(&text, SQUARE, None);
             let _ = obj_pair(SQUARE, &text, None);
         }

@@ -486,16 +486,7 @@ mod tests {
         fn mutated_json_never_panics(
             edits in proptest::collection::vec((0usize..200, any::<char>()), 1..6)
         ) {
-            let mut chars: Vec<char> = SQUARE.chars().collect();
-            for (at, c) in edits {
-                let at = at % (chars.len() + 1);
-                if c.is_ascii_digit() || at.is_multiple_of(2) {
-                    chars.insert(at, c);
-                } else if at < chars.len() {
-                    chars.remove(at);
-                }
-            }
-            let text: String = chars.into_iter().collect();
+            let text = crate::pair::testing::mutate(SQUARE, &edits);
             let _ = is_outline_json(&text);
             let _ = OutlinePair::from_json(&text);
         }

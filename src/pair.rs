@@ -327,6 +327,25 @@ fn check(
     Ok(out)
 }
 
+/// Helpers for the parsers' fuzz tests.
+#[cfg(test)]
+pub(crate) mod testing {
+    /// `text` with each edit applied in turn: at position `at` (wrapped), insert `c` when it is
+    /// a digit or `at` is even, otherwise delete the character there.
+    pub fn mutate(text: &str, edits: &[(usize, char)]) -> String {
+        let mut chars: Vec<char> = text.chars().collect();
+        for &(at, c) in edits {
+            let at = at % (chars.len() + 1);
+            if c.is_ascii_digit() || at.is_multiple_of(2) {
+                chars.insert(at, c);
+            } else if at < chars.len() {
+                chars.remove(at);
+            }
+        }
+        chars.into_iter().collect()
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;

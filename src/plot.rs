@@ -536,23 +536,16 @@ fn draw_axes(pixmap: &mut Pixmap, lay: &Layout, r: &Ranges) {
         );
     }
 
-    if let Some(path) = grid.finish() {
-        pixmap.stroke_path(
-            &path,
-            &paint(GRID, false),
-            &hair,
-            Transform::identity(),
-            None,
-        );
-    }
-    if let Some(path) = ticks.finish() {
-        pixmap.stroke_path(
-            &path,
-            &paint(AXIS, false),
-            &hair,
-            Transform::identity(),
-            None,
-        );
+    for (lines, colour) in [(grid, GRID), (ticks, AXIS)] {
+        if let Some(path) = lines.finish() {
+            pixmap.stroke_path(
+                &path,
+                &paint(colour, false),
+                &hair,
+                Transform::identity(),
+                None,
+            );
+        }
     }
     if let Some(rect) = Rect::from_ltrb(crisp(l) - 1.0, crisp(t) - 1.0, crisp(rt), crisp(b)) {
         let path = PathBuilder::from_rect(rect);

@@ -304,10 +304,8 @@ fn fill_path(points: &[Option<(f32, f32)>], triangles: &[Triangle]) -> Option<Pa
 }
 
 /// Renders with precomputed wireframe edges (shared by [`render_frame`] and [`render_frames`]).
-fn render_with_edges(
-    vertices: &[DVec2],
-    triangles: &[Triangle],
-    edges: &[[usize; 2]],
+/// The bottom layers of every frame: the background and, if given, the overlay's lines.
+pub(crate) fn background_and_overlay(
     overlay: Option<&Overlay>,
     viewport: &Viewport,
     style: &Style,
@@ -325,6 +323,18 @@ fn render_with_edges(
             style.outline_width,
         );
     }
+    pixmap
+}
+
+fn render_with_edges(
+    vertices: &[DVec2],
+    triangles: &[Triangle],
+    edges: &[[usize; 2]],
+    overlay: Option<&Overlay>,
+    viewport: &Viewport,
+    style: &Style,
+) -> Pixmap {
+    let mut pixmap = background_and_overlay(overlay, viewport, style);
     let points = project(vertices, viewport);
     if let Some(path) = fill_path(&points, triangles) {
         let mut paint = Paint::default();
@@ -388,7 +398,7 @@ pub fn render_frames(
 }
 
 /// A `width × height` pixmap of opaque `background`, or an error for a size tiny-skia refuses.
-fn canvas(width: u64, height: u64, background: [u8; 3]) -> Result<Pixmap, String> {
+pub(crate) fn canvas(width: u64, height: u64, background: [u8; 3]) -> Result<Pixmap, String> {
     let too_big = || format!("a {width}×{height} image is too large");
     let w = u32::try_from(width).map_err(|_| too_big())?;
     let h = u32::try_from(height).map_err(|_| too_big())?;

@@ -253,6 +253,8 @@ pub struct Simulation {
     tol: f64,
     bound: f64,
     stop: Option<Stop>,
+    /// The run's first frame in input units: P, or P' after alignment.
+    start: Vec<DVec2>,
 }
 
 impl Simulation {
@@ -287,6 +289,7 @@ impl Simulation {
             max_iters: options.max_iters,
             tol: options.tol,
             stop: None,
+            start: pair.source().to_vec(),
         };
         sim.stop = sim.check(false);
         Ok(sim)
@@ -421,11 +424,7 @@ fn run_to_end(
     mut observe: impl FnMut(&Iterate),
 ) -> Result<Run> {
     let mut sim = Simulation::new(pair, options)?;
-    let source = if options.align {
-        align(pair)
-    } else {
-        pair.clone()
-    };
+    let source = sim.start.clone();
     let mut selector = FrameSelector::new(options.frames);
     let mut log = Vec::new();
     let mut progress = 0.0;
@@ -437,7 +436,7 @@ fn run_to_end(
         iteration: Some(sim.iteration),
         energy: Some(sim.eval.terms),
         vertices: if sim.iteration == 0 {
-            source.source().to_vec()
+            source.clone()
         } else {
             sim.vertices()
         },
@@ -468,7 +467,7 @@ fn run_to_end(
         f.index = i;
     }
     let min_ratio = min_area_ratio(
-        source.source(),
+        &source,
         pair.triangles(),
         frames.iter().map(|f| f.vertices.as_slice()),
     );
