@@ -1,17 +1,21 @@
-//! Small geometric helpers on 2D point sets: centroids, spreads, signed areas, bounding boxes.
+//! Small geometric helpers on point sets: centroids and spreads (in any dimension), signed
+//! areas and bounding boxes (in the plane).
 
 use glam::DVec2;
 
+use crate::point::Point;
+
 /// The mean of the points (the origin for an empty slice).
-pub fn centroid(points: &[DVec2]) -> DVec2 {
+pub fn centroid<P: Point>(points: &[P]) -> P {
     if points.is_empty() {
-        return DVec2::ZERO;
+        return P::ZERO;
     }
-    points.iter().copied().sum::<DVec2>() / points.len() as f64
+    let sum = points.iter().fold(P::ZERO, |a, &p| a + p);
+    sum / points.len() as f64
 }
 
 /// Root-mean-square distance of the points from their centroid: the SPEC's scale `s`.
-pub fn rms_radius(points: &[DVec2]) -> f64 {
+pub fn rms_radius<P: Point>(points: &[P]) -> f64 {
     if points.is_empty() {
         return 0.0;
     }

@@ -3,16 +3,22 @@
 //!
 //! A [`Pair`] that exists is valid: every later stage (energies, solvers, renderers) relies on
 //! the checks made here and does not repeat them.
+//!
+//! One model serves both dimensions: `Pair` (= `Pair<DVec2>`) holds plane shapes and
+//! [`Pair3`] (= `Pair<DVec3>`) two poses of a triangle mesh in space; the pair file is the same
+//! with three coordinates per point. In space a face's area is unsigned, so the degenerate-face
+//! test is the same and orientation is checked later, on the tetrahedra, by the methods.
 
 use std::collections::HashMap;
 use std::fmt;
 use std::path::Path;
 
-use glam::DVec2;
+use glam::{DVec2, DVec3};
 use serde::{Deserialize, Serialize};
 
 use crate::error::{Error, Result};
-use crate::geometry::{rms_radius, triangle_area};
+use crate::geometry::rms_radius;
+use crate::point::Point;
 
 /// A triangle as three 0-based vertex indices.
 pub type Triangle = [usize; 3];
@@ -132,33 +138,50 @@ pub enum PairError {
     },
 }
 
-/// A validated morph input: source P, target Q and their shared triangles T.
+/// A validated morph input: source P, target Q and their shared triangles T, in the plane
+/// (`P = DVec2`, the default) or in space (`P = DVec3`, see [`Pair3`]).
 #[derive(Clone, Debug, PartialEq)]
-pub struct Pair {
+pub struct Pair<P = DVec2> {
     name: Option<String>,
-    source: Vec<DVec2>,
-    target: Vec<DVec2>,
+    source: Vec<P>,
+    target: Vec<P>,
     triangles: Vec<Triangle>,
 }
 
+/// Two poses of a triangle mesh in space: the input of the 3D methods.
+pub type Pair3 = Pair<DVec3>;
+
 /// The on-disk pair format of SPEC §5 (before validation).
 #[derive(Serialize, Deserialize)]
-struct PairFile {
+#[serde(bound(deserialize = "P: Point"))]
+struct PairFile<P> {
     #[serde(default, skip_serializing_if = "Option::is_none")]
     name: Option<String>,
-    source: Vec<[f64; 2]>,
-    target: Vec<[f64; 2]>,
+    source: Vec<P>,
+    target: Vec<P>,
     triangles: Vec<[i64; 3]>,
 }
 
-impl Pair {
+/// The number of coordinates of the first source point of a pair file's JSON text (2 or 3),
+/// or `None` when the text is not a pair file with a first point; for choosing between
+/// [`Pair::from_json`] and [`Pair3::from_json`] before parsing.
+pub fn dimension_of(text: &str) -> Option<usize> {
+    #[derive(Deserialize)]
+    struct Head {
+        source: Vec<serde_json::Value>,
+    }
+    let head: Head = serde_json::from_str(text).ok()?;
+    head.source.first()?.as_array().map(Vec::len)
+}
+
+impl<P: Point> Pair<P> {
     /// Validates and builds a pair.
     pub fn new(
         name: Option<String>,
-        source: Vec<DVec2>,
-        target: Vec<DVec2>,
+        source: Vec<P>,
+        target: Vec<P>,
         triangles: Vec<Triangle>,
-    ) -> Result<Pair, PairError> {
+    ) -> Result<Pair<P>, PairError> {
         let raw = triangles
             .iter()
             .map(|t| t.map(|i| i64::try_from(i).unwrap_or(i64::MAX)))
@@ -173,22 +196,20 @@ impl Pair {
     }
 
     /// Parses and validates a pair from the JSON text of a pair file.
-    pub fn from_json(text: &str) -> Result<Pair, PairError> {
-        let file: PairFile =
+    pub fn from_json(text: &str) -> Result<Pair<P>, PairError> {
+        let file: PairFile<P> =
             serde_json::from_str(text).map_err(|e| PairError::Json(e.to_string()))?;
-        let source: Vec<DVec2> = file.source.iter().map(|&p| DVec2::from(p)).collect();
-        let target: Vec<DVec2> = file.target.iter().map(|&p| DVec2::from(p)).collect();
-        let triangles = check(&source, &target, &file.triangles)?;
+        let triangles = check(&file.source, &file.target, &file.triangles)?;
         Ok(Pair {
             name: file.name,
-            source,
-            target,
+            source: file.source,
+            target: file.target,
             triangles,
         })
     }
 
     /// Reads a pair file; errors name the file.
-    pub fn load(path: &Path) -> Result<Pair> {
+    pub fn load(path: &Path) -> Result<Pair<P>> {
         let text = std::fs::read_to_string(path).map_err(|e| Error::Input {
             path: path.to_owned(),
             defect: PairError::Json(format!("cannot read the file: {e}")),
@@ -203,8 +224,8 @@ impl Pair {
     pub fn to_json(&self) -> String {
         let file = PairFile {
             name: self.name.clone(),
-            source: self.source.iter().map(|p| p.to_array()).collect(),
-            target: self.target.iter().map(|p| p.to_array()).collect(),
+            source: self.source.clone(),
+            target: self.target.clone(),
             triangles: self.triangles.iter().map(|t| t.map(|i| i as i64)).collect(),
         };
         // Serialising plain numbers and strings cannot fail.
@@ -222,12 +243,12 @@ impl Pair {
     }
 
     /// The source shape P.
-    pub fn source(&self) -> &[DVec2] {
+    pub fn source(&self) -> &[P] {
         &self.source
     }
 
     /// The target shape Q.
-    pub fn target(&self) -> &[DVec2] {
+    pub fn target(&self) -> &[P] {
         &self.target
     }
 
@@ -242,7 +263,7 @@ impl Pair {
     }
 
     /// The same pair with another source (e.g. after alignment); the source is re-validated.
-    pub fn with_source(&self, source: Vec<DVec2>) -> Result<Pair, PairError> {
+    pub fn with_source(&self, source: Vec<P>) -> Result<Pair<P>, PairError> {
         Pair::new(
             self.name.clone(),
             source,
@@ -253,9 +274,9 @@ impl Pair {
 }
 
 /// Checks every invariant of SPEC §5 and returns the triangles as indices.
-fn check(
-    source: &[DVec2],
-    target: &[DVec2],
+fn check<P: Point>(
+    source: &[P],
+    target: &[P],
     triangles: &[[i64; 3]],
 ) -> Result<Vec<Triangle>, PairError> {
     if source.len() != target.len() {
@@ -269,7 +290,7 @@ fn check(
             if !p.is_finite() {
                 return Err(PairError::NonFinite { side, vertex });
             }
-            if p.abs().max_element() > MAX_COORDINATE {
+            if p.max_abs() > MAX_COORDINATE {
                 return Err(PairError::TooLarge { side, vertex });
             }
         }
@@ -317,7 +338,7 @@ fn check(
         let s = rms_radius(points);
         let tiny = DEGENERATE_AREA_RATIO * s * s;
         for (triangle, &t) in out.iter().enumerate() {
-            let a = triangle_area(points, t);
+            let a = P::triangle_area(points, t);
             // Coordinates are finite here; s = 0 (all points equal) gives tiny = 0 and a = 0.
             if a.abs() <= tiny {
                 return Err(PairError::Degenerate { side, triangle });
@@ -356,12 +377,12 @@ mod tests {
         "triangles": [[0,1,2],[0,2,3]]}"#;
 
     fn defect(text: &str) -> PairError {
-        Pair::from_json(text).expect_err("should be refused")
+        <Pair>::from_json(text).expect_err("should be refused")
     }
 
     #[test]
     fn parses_and_round_trips() {
-        let p = Pair::from_json(SQUARE).expect("valid");
+        let p = <Pair>::from_json(SQUARE).expect("valid");
         assert_eq!(p.name(), Some("sq"));
         assert_eq!(p.vertex_count(), 4);
         assert_eq!(p.target()[1], DVec2::new(2.0, 0.0));
@@ -468,5 +489,28 @@ mod tests {
             ),
             PairError::Json(_) | PairError::NonFinite { .. }
         ));
+    }
+
+    #[test]
+    fn a_mesh_in_space_is_the_same_format_with_three_coordinates() {
+        let text = r#"{"source": [[0,0,0],[1,0,0],[0,1,0],[0,0,1]],
+            "target": [[0,0,0],[2,0,0],[0,2,0],[0,0,2]],
+            "triangles": [[0,2,1],[0,1,3],[0,3,2],[1,2,3]]}"#;
+        assert_eq!(dimension_of(text), Some(3));
+        assert_eq!(dimension_of(SQUARE), Some(2));
+        let p = Pair3::from_json(text).expect("a tetrahedron's surface");
+        assert_eq!(p.target()[3], DVec3::new(0.0, 0.0, 2.0));
+        assert_eq!(Pair3::from_json(&p.to_json()).expect("round trip"), p);
+        assert!(matches!(<Pair>::from_json(text), Err(PairError::Json(_))));
+        // Collinear points make a degenerate face in space too.
+        let flat = r#"{"source": [[0,0,0],[1,1,1],[2,2,2]], "target": [[0,0,0],[1,0,0],[0,1,0]],
+            "triangles": [[0,1,2]]}"#;
+        assert_eq!(
+            Pair3::from_json(flat),
+            Err(PairError::Degenerate {
+                side: Side::Source,
+                triangle: 0
+            })
+        );
     }
 }

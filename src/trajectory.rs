@@ -1,18 +1,21 @@
 //! A finished morph: its frames and summary, as written to `trajectory.json` (SPEC §5).
 //!
 //! Both methods produce a [`Trajectory`]; renderers and writers consume it and never need to
-//! know which method made it.
+//! know which method made it. A 3D morph is a `Trajectory<DVec3>` ([`Trajectory3`]): the same
+//! file with three coordinates per vertex (the mesh's own vertices; tetrisation's ghost
+//! vertices are internal to the methods).
 
-use glam::DVec2;
+use glam::{DVec2, DVec3};
 use serde::{Deserialize, Serialize};
 
 use crate::energy::Terms;
-use crate::geometry::triangle_area;
 use crate::pair::Triangle;
+use crate::point::Point;
 
 /// One frame of a morph.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
-pub struct Frame {
+#[serde(bound(deserialize = "P: Point"))]
+pub struct Frame<P = DVec2> {
     /// Position in the frame sequence, from 0.
     pub index: usize,
     /// Frame time in [0, 1] (interpolation).
@@ -25,7 +28,7 @@ pub struct Frame {
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub energy: Option<Terms>,
     /// Vertex positions in input units.
-    pub vertices: Vec<DVec2>,
+    pub vertices: Vec<P>,
 }
 
 /// The figures that say how a run went.
@@ -45,7 +48,8 @@ pub struct Summary {
 
 /// A whole morph, as `trajectory.json` holds it.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
-pub struct Trajectory {
+#[serde(bound(deserialize = "P: Point"))]
+pub struct Trajectory<P = DVec2> {
     /// The command that made it (`simulate`, `interpolate`).
     pub command: String,
     /// Every parameter the run used.
@@ -53,16 +57,19 @@ pub struct Trajectory {
     /// The shared triangles, as in the input.
     pub triangles: Vec<Triangle>,
     /// The target shape Q in input units (for overlays and re-rendering).
-    pub target: Vec<DVec2>,
+    pub target: Vec<P>,
     /// The frames, first to last.
-    pub frames: Vec<Frame>,
+    pub frames: Vec<Frame<P>>,
     /// How the run went.
     pub summary: Summary,
 }
 
-impl Trajectory {
+/// A morph of a mesh in space.
+pub type Trajectory3 = Trajectory<DVec3>;
+
+impl<P: Point> Trajectory<P> {
     /// The frames' vertex lists, in order.
-    pub fn frame_vertices(&self) -> Vec<&[DVec2]> {
+    pub fn frame_vertices(&self) -> Vec<&[P]> {
         self.frames.iter().map(|f| f.vertices.as_slice()).collect()
     }
 
@@ -76,14 +83,16 @@ impl Trajectory {
 
 /// Reads a `trajectory.json` back, checking what rendering relies on: every frame has a vertex
 /// per target vertex, every triangle's indices are in range, every coordinate is finite.
-pub fn load(path: &std::path::Path) -> crate::Result<Trajectory> {
+///
+/// `P` says the dimension expected; [`dimension`] tells which one a file holds.
+pub fn load<P: Point>(path: &std::path::Path) -> crate::Result<Trajectory<P>> {
     let bad = |message: String| crate::Error::BadFile {
         path: path.to_owned(),
         message,
     };
     let text =
         std::fs::read_to_string(path).map_err(|e| bad(format!("cannot read the file: {e}")))?;
-    let t: Trajectory =
+    let t: Trajectory<P> =
         serde_json::from_str(&text).map_err(|e| bad(format!("not a trajectory file: {e}")))?;
     if t.frames.is_empty() {
         return Err(bad("the trajectory has no frames".into()));
@@ -114,15 +123,39 @@ pub fn load(path: &std::path::Path) -> crate::Result<Trajectory> {
     Ok(t)
 }
 
-/// min over frames and triangles of aₖ(frame) / aₖ(source) (SPEC §5).
-pub fn min_area_ratio<'a>(
-    source: &[DVec2],
+/// The number of coordinates per vertex (2 or 3) of the trajectory file at `path`, read from its
+/// target's first vertex; errors name the file.
+pub fn dimension(path: &std::path::Path) -> crate::Result<usize> {
+    #[derive(Deserialize)]
+    struct Head {
+        target: Vec<Vec<f64>>,
+    }
+    let bad = |message: String| crate::Error::BadFile {
+        path: path.to_owned(),
+        message,
+    };
+    let text =
+        std::fs::read_to_string(path).map_err(|e| bad(format!("cannot read the file: {e}")))?;
+    let head: Head =
+        serde_json::from_str(&text).map_err(|e| bad(format!("not a trajectory file: {e}")))?;
+    match head.target.first().map(Vec::len) {
+        Some(d @ (2 | 3)) => Ok(d),
+        Some(d) => Err(bad(format!("vertices have {d} coordinates, not 2 or 3"))),
+        None => Err(bad("the trajectory's target has no vertices".into())),
+    }
+}
+
+/// min over frames and triangles of aₖ(frame) / aₖ(source) (SPEC §5); in space the areas are
+/// unsigned, so the ratio there cannot see an inversion (the 3D methods report the signed
+/// volumes of their tetrahedra instead).
+pub fn min_area_ratio<'a, P: Point>(
+    source: &[P],
     triangles: &[Triangle],
-    frames: impl IntoIterator<Item = &'a [DVec2]>,
+    frames: impl IntoIterator<Item = &'a [P]>,
 ) -> f64 {
     let base: Vec<f64> = triangles
         .iter()
-        .map(|&t| triangle_area(source, t))
+        .map(|&t| P::triangle_area(source, t))
         .collect();
     frames
         .into_iter()
@@ -130,7 +163,7 @@ pub fn min_area_ratio<'a>(
             triangles
                 .iter()
                 .zip(&base)
-                .map(move |(&t, a0)| triangle_area(v, t) / a0)
+                .map(move |(&t, a0)| P::triangle_area(v, t) / a0)
         })
         .fold(f64::INFINITY, f64::min)
 }

@@ -623,7 +623,7 @@ fn examples_list_and_write() {
     want.sort();
     assert_eq!(files_under(&dir.join("pairs")), want);
     for name in builtin::names() {
-        let loaded = Pair::load(&dir.join("pairs").join(format!("{name}.json")))
+        let loaded = <Pair>::load(&dir.join("pairs").join(format!("{name}.json")))
             .unwrap_or_else(|e| panic!("{name}: {e}"));
         let builtin = builtin::example(name).expect("built-in");
         assert_eq!(loaded.name(), Some(name));
@@ -652,11 +652,11 @@ fn written_examples_load_back_bit_for_bit() {
     morph_expect(&dir, &["examples", "--write", "pairs"], 0);
     let mut moved = Vec::new();
     for name in builtin::names() {
-        let loaded = Pair::load(&dir.join("pairs").join(format!("{name}.json")))
+        let loaded = <Pair>::load(&dir.join("pairs").join(format!("{name}.json")))
             .unwrap_or_else(|e| panic!("{name}: {e}"));
         let builtin = builtin::example(name).expect("built-in");
         // The same in memory, without the CLI.
-        let again = Pair::from_json(&builtin.to_json()).expect("valid");
+        let again = <Pair>::from_json(&builtin.to_json()).expect("valid");
         assert_eq!(loaded, again, "{name}: the CLI wrote something else");
         let count = loaded
             .source()

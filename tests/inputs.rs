@@ -27,7 +27,7 @@ fn example(path: &str) -> String {
 /// The pair morph prepare wrote is valid, positively oriented in both shapes (a compatible
 /// triangulation) and has a picture.
 fn check_prepared(dir: &Path) -> Pair {
-    let pair = Pair::load(&dir.join("pair.json")).expect("a valid pair file");
+    let pair = <Pair>::load(&dir.join("pair.json")).expect("a valid pair file");
     for &t in pair.triangles() {
         assert!(triangle_area(pair.source(), t) > 0.0 && triangle_area(pair.target(), t) > 0.0);
     }
