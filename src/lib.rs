@@ -55,6 +55,7 @@ pub mod point;
 pub mod prepare;
 pub mod procrustes;
 pub mod render;
+pub mod runfile;
 pub mod simulate;
 pub mod sparse;
 pub mod stepper;

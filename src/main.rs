@@ -1,11 +1,12 @@
 //! `morph`: the command-line face of shapemorph. It parses arguments and calls the library;
 //! everything it does is available from Rust too.
 
+use std::ffi::OsString;
 use std::path::{Path, PathBuf};
 use std::process::ExitCode;
 
 use anyhow::Context;
-use clap::{Args, Parser, Subcommand, ValueEnum};
+use clap::{ArgMatches, Args, CommandFactory, FromArgMatches, Parser, Subcommand, ValueEnum};
 use indicatif::{ProgressBar, ProgressStyle};
 
 use shapemorph::compare::{Row, write_compare};
@@ -38,6 +39,10 @@ struct Cli {
     /// Print a machine-readable summary as JSON on stdout instead of the human one.
     #[arg(long, global = true)]
     json: bool,
+    /// Read the command's flags from a TOML run file (keys are the flags' long names, e.g.
+    /// `step = 0.1`); flags given on the command line override it.
+    #[arg(long, global = true, value_name = "FILE")]
+    config: Option<PathBuf>,
 }
 
 /// What a command prints besides errors: the human lines, JSON, or nothing.
@@ -128,6 +133,15 @@ enum Command {
         out: PathBuf,
         #[command(flatten)]
         render: RenderArgs,
+    },
+    /// Print the run file (TOML) of a finished run, from its trajectory.json: every flag the
+    /// run used, so `morph <command> --config FILE` repeats it to the byte.
+    #[command(
+        after_help = "Examples:\n  morph config out/bar-bend-180-simulate/trajectory.json > run.toml\n  morph simulate --config run.toml --out out/again\n  morph simulate --config run.toml --step 0.1 --out out/faster   # flags override the file"
+    )]
+    Config {
+        /// The trajectory.json of a finished run.
+        trajectory: PathBuf,
     },
     /// List the built-in pairs, or write them as pair files.
     Examples {
@@ -505,10 +519,11 @@ impl Input {
         }
     }
 
-    /// Records the input in a trajectory's params.
-    fn record_in(&self, trajectory: &mut Trajectory) {
+    /// Records the input and the flags in effect in a trajectory's params.
+    fn record_in(&self, trajectory: &mut Trajectory, flags: &Flags) {
         if let serde_json::Value::Object(map) = &mut trajectory.params {
             map.insert("input".into(), self.record.clone());
+            map.insert("flags".into(), serde_json::Value::Object(flags.clone()));
         }
     }
 }
@@ -559,7 +574,7 @@ enum Outcome {
     Diverged(String),
 }
 
-fn run_simulate(args: &SimulateArgs, voice: Voice) -> anyhow::Result<Outcome> {
+fn run_simulate(args: &SimulateArgs, voice: Voice, flags: &Flags) -> anyhow::Result<Outcome> {
     let options = SimulateOptions {
         weights: Weights {
             shape: args.w_shape,
@@ -601,7 +616,7 @@ fn run_simulate(args: &SimulateArgs, voice: Voice) -> anyhow::Result<Outcome> {
         }
     })?;
     bar.finish_and_clear();
-    input.record_in(&mut run.trajectory);
+    input.record_in(&mut run.trajectory, flags);
     finish_run(
         &input,
         "simulate",
@@ -621,13 +636,13 @@ fn run_simulate(args: &SimulateArgs, voice: Voice) -> anyhow::Result<Outcome> {
     })
 }
 
-fn run_interpolate(args: &InterpolateArgs, voice: Voice) -> anyhow::Result<Outcome> {
+fn run_interpolate(args: &InterpolateArgs, voice: Voice, flags: &Flags) -> anyhow::Result<Outcome> {
     let options = args.interpolation.options(args.interp.into());
     let render = args.render.options();
     render.validate()?;
     let input = Input::load(&args.input)?;
     let mut run = interpolate(&input.pair, &options).map_err(|e| input.blame(e))?;
-    input.record_in(&mut run.trajectory);
+    input.record_in(&mut run.trajectory, flags);
     finish_run(
         &input,
         "interpolate",
@@ -786,7 +801,20 @@ fn run_examples(write: Option<&Path>, voice: Voice) -> anyhow::Result<Outcome> {
     Ok(Outcome::Done)
 }
 
-fn process(cli: Cli) -> anyhow::Result<Outcome> {
+fn run_config(path: &Path) -> anyhow::Result<Outcome> {
+    let trajectory = shapemorph::trajectory::load::<glam::DVec2>(path)?;
+    let Some(serde_json::Value::Object(flags)) = trajectory.params.get("flags") else {
+        return Err(Error::BadFile {
+            path: path.to_owned(),
+            message: "the trajectory records no flags (it was written before run files existed, or not by morph)".into(),
+        }
+        .into());
+    };
+    print!("{}", shapemorph::runfile::write(&trajectory.command, flags));
+    Ok(Outcome::Done)
+}
+
+fn process(cli: Cli, flags: &Flags) -> anyhow::Result<Outcome> {
     let voice = Voice {
         quiet: cli.quiet,
         json: cli.json,
@@ -804,8 +832,9 @@ fn process(cli: Cli) -> anyhow::Result<Outcome> {
             voice.say(format_args!("wrote {}", out.display()));
             Ok(Outcome::Done)
         }
-        Command::Simulate(args) => run_simulate(&args, voice),
-        Command::Interpolate(args) => run_interpolate(&args, voice),
+        Command::Simulate(args) => run_simulate(&args, voice, flags),
+        Command::Interpolate(args) => run_interpolate(&args, voice, flags),
+        Command::Config { trajectory } => run_config(&trajectory),
         Command::Compare(args) => run_compare(&args, voice),
         Command::Examples { write } => run_examples(write.as_deref(), voice),
         Command::Render {
@@ -817,18 +846,215 @@ fn process(cli: Cli) -> anyhow::Result<Outcome> {
     }
 }
 
+/// The flags a run used, by long name, as their command-line text (`params.flags`).
+type Flags = serde_json::Map<String, serde_json::Value>;
+
+/// Flags that say where or whether to write, not what to compute: left out of a run's record.
+const UNRECORDED: [&str; 7] = [
+    "config",
+    "out",
+    "no-images",
+    "no-write",
+    "quiet",
+    "json",
+    "help",
+];
+
+/// The clap command with every flag allowed to override itself, so that a flag on the command
+/// line wins over the same flag from a run file (whose words come first).
+fn command() -> clap::Command {
+    fn overriding(command: clap::Command) -> clap::Command {
+        let names: Vec<String> = command
+            .get_subcommands()
+            .map(|s| s.get_name().to_owned())
+            .collect();
+        names
+            .iter()
+            .fold(command.args_override_self(true), |c, name| {
+                c.mut_subcommand(name, overriding)
+            })
+    }
+    overriding(Cli::command())
+}
+
+/// The value of `--config` among the words, if given.
+fn config_path(words: &[OsString]) -> Option<PathBuf> {
+    let mut it = words.iter().skip(1).map(|w| w.to_string_lossy());
+    while let Some(word) = it.next() {
+        if word == "--" {
+            return None;
+        }
+        if word == "--config" {
+            return it.next().map(|p| PathBuf::from(p.as_ref()));
+        }
+        if let Some(path) = word.strip_prefix("--config=") {
+            return Some(PathBuf::from(path));
+        }
+    }
+    None
+}
+
+/// The words with a run file's flags inserted after the (sub)command's name, and the
+/// command's name. Flags of the file that the command line gives, or that conflict with one it
+/// gives (`--input` against the file's `example`), are dropped: the command line wins.
+fn with_run_file(words: Vec<OsString>, path: &Path) -> anyhow::Result<Vec<OsString>> {
+    let mut root = command();
+    root.build();
+    // Find the subcommand chain: the first word that is not a flag (or the value of
+    // --config) names the command; a nested one (`sweep merge`) may follow.
+    let mut at = 1;
+    let mut current = &root;
+    let mut name = String::new();
+    while at < words.len() {
+        let word = words[at].to_string_lossy();
+        if word == "--config" {
+            at += 2;
+            continue;
+        }
+        if word.starts_with('-') {
+            at += 1;
+            continue;
+        }
+        match current.find_subcommand(word.as_ref()) {
+            Some(sub) => {
+                name = if name.is_empty() {
+                    word.into_owned()
+                } else {
+                    format!("{name} {word}")
+                };
+                current = sub;
+                at += 1;
+                if current.get_subcommands().next().is_none() {
+                    break;
+                }
+            }
+            None => break,
+        }
+    }
+    if name.is_empty() {
+        // No command: let clap say what is missing.
+        return Ok(words);
+    }
+    let flags: Vec<shapemorph::runfile::Flag> = current
+        .get_arguments()
+        .filter(|a| !a.is_positional())
+        .filter_map(|a| {
+            let long = a.get_long()?;
+            (!UNRECORDED.contains(&long) && long != "version").then(|| shapemorph::runfile::Flag {
+                long: long.to_owned(),
+                takes_value: a.get_action().takes_values(),
+                delimiter: a.get_value_delimiter(),
+            })
+        })
+        .collect();
+    let settings = shapemorph::runfile::read(path, &name, &flags)?;
+    let given: Vec<String> = words[at..]
+        .iter()
+        .filter_map(|w| {
+            let w = w.to_string_lossy();
+            let flag = w.strip_prefix("--")?;
+            Some(flag.split('=').next().unwrap_or(flag).to_owned())
+        })
+        .collect();
+    let by_long = |long: &str| current.get_arguments().find(|a| a.get_long() == Some(long));
+    // Conflicts are declared on one side of a pair only, so look both ways.
+    let conflict = |a: &clap::Arg, b: &clap::Arg| {
+        current
+            .get_arg_conflicts_with(a)
+            .iter()
+            .any(|c| c.get_id() == b.get_id())
+            || current
+                .get_arg_conflicts_with(b)
+                .iter()
+                .any(|c| c.get_id() == a.get_id())
+    };
+    let overridden = |long: &str| {
+        given.iter().any(|g| g == long)
+            || by_long(long).is_some_and(|arg| {
+                given
+                    .iter()
+                    .filter_map(|g| by_long(g))
+                    .any(|g| conflict(arg, g))
+            })
+    };
+    let inserted: Vec<OsString> = settings
+        .into_iter()
+        .filter(|s| !overridden(&s.long))
+        .flat_map(|s| s.words)
+        .map(OsString::from)
+        .collect();
+    let mut out = words[..at].to_vec();
+    out.extend(inserted);
+    out.extend_from_slice(&words[at..]);
+    Ok(out)
+}
+
+/// Every recorded flag of the innermost subcommand, as its command-line text (defaults too, so
+/// the record still holds if a default changes).
+fn recorded_flags(root: &clap::Command, matches: &ArgMatches) -> Flags {
+    let (mut command, mut matches) = (root, matches);
+    while let Some((name, sub)) = matches.subcommand() {
+        match command.find_subcommand(name) {
+            Some(c) => (command, matches) = (c, sub),
+            None => break,
+        }
+    }
+    let mut flags = Flags::new();
+    for arg in command.get_arguments() {
+        let Some(long) = arg.get_long() else { continue };
+        if arg.is_positional() || UNRECORDED.contains(&long) || long == "version" {
+            continue;
+        }
+        let Ok(Some(raw)) = matches.try_get_raw(arg.get_id().as_str()) else {
+            continue;
+        };
+        let texts: Vec<serde_json::Value> = raw
+            .map(|v| serde_json::Value::String(v.to_string_lossy().into_owned()))
+            .collect();
+        let value = match (texts.len(), arg.get_value_delimiter()) {
+            (1, _) => texts.into_iter().next().unwrap_or_default(),
+            (_, Some(_)) => serde_json::Value::Array(texts),
+            _ => serde_json::Value::Array(texts),
+        };
+        flags.insert(long.to_owned(), value);
+    }
+    flags
+}
+
+/// Parses the command line, with the run file of `--config` if one is given.
+fn parse() -> anyhow::Result<(Cli, Flags)> {
+    let mut words: Vec<OsString> = std::env::args_os().collect();
+    if let Some(path) = config_path(&words) {
+        words = with_run_file(words, &path)?;
+    }
+    let mut root = command();
+    let matches = root
+        .try_get_matches_from_mut(words)
+        .unwrap_or_else(|e| e.exit());
+    root.build();
+    let flags = recorded_flags(&root, &matches);
+    let cli = Cli::from_arg_matches(&matches).unwrap_or_else(|e| e.exit());
+    Ok((cli, flags))
+}
+
+/// Prints an error and chooses the exit status: 2 for bad input, 1 otherwise.
+fn fail(e: &anyhow::Error) -> ExitCode {
+    eprintln!("morph: {e:#}");
+    let bad_input = e.downcast_ref::<Error>().is_some_and(Error::is_bad_input);
+    ExitCode::from(if bad_input { 2 } else { 1 })
+}
+
 fn main() -> ExitCode {
-    let cli = Cli::parse();
-    match process(cli) {
+    let (cli, flags) = match parse() {
+        Ok(parsed) => parsed,
+        Err(e) => return fail(&e),
+    };
+    match process(cli, &flags) {
         Ok(Outcome::Done) => ExitCode::SUCCESS,
         Ok(Outcome::Diverged(message)) => {
             eprintln!("morph: {message}");
             ExitCode::from(3)
         }
-        Err(e) => {
-            eprintln!("morph: {e:#}");
-            let bad_input = e.downcast_ref::<Error>().is_some_and(Error::is_bad_input);
-            ExitCode::from(if bad_input { 2 } else { 1 })
-        }
+        Err(e) => fail(&e),
     }
 }
