@@ -15,11 +15,11 @@ use shapemorph::energy::Weights;
 use shapemorph::frames::FrameSpacing;
 use shapemorph::interpolate::{Constraint, ErrorKind, Interp, InterpolateOptions, interpolate};
 use shapemorph::output::{RenderOptions, Scene, write_atomic, write_run};
-use shapemorph::prepare::{self, PrepareOptions, Source};
+use shapemorph::prepare::{self, AnyPair, PrepareOptions, Source};
 use shapemorph::render::Style;
 use shapemorph::simulate::{SimulateOptions, Stop, simulate};
 use shapemorph::stepper::StepperKind;
-use shapemorph::{Error, Pair, Trajectory, builtin};
+use shapemorph::{Error, Pair, Trajectory, builtin, builtin3};
 
 #[derive(Parser)]
 #[command(
@@ -448,9 +448,9 @@ impl RenderArgs {
     }
 }
 
-/// The pair and where it came from.
-struct Input {
-    pair: Pair,
+/// The pair and where it came from; `P` is `DVec2` for plane shapes, `DVec3` for meshes.
+struct Input<P = glam::DVec2> {
+    pair: Pair<P>,
     /// The name for default output folders.
     name: String,
     /// Where the pair came from, as recorded in trajectory.json.
@@ -459,53 +459,87 @@ struct Input {
     path: Option<PathBuf>,
 }
 
-impl Input {
-    /// Loads the pair named by the arguments.
-    fn load(input: &InputArgs) -> Result<Input, Error> {
-        if let (Some(a), Some(b)) = (&input.source, &input.target) {
-            let pair = prepare::load(
+/// An input of either dimension.
+enum AnyInput {
+    Plane(Input),
+    Space(Input<glam::DVec3>),
+}
+
+impl AnyInput {
+    /// Loads the pair named by the arguments, in the plane or in space.
+    fn load(input: &InputArgs) -> Result<AnyInput, Error> {
+        let (pair, name, record, path) = if let (Some(a), Some(b)) = (&input.source, &input.target)
+        {
+            let pair = prepare::load_any(
                 &Source::Files(a.clone(), b.clone()),
                 &input.prepare_options(),
             )?;
-            let name = pair.name_or("pair").to_owned();
-            return Ok(Input {
-                pair,
-                name,
-                record: serde_json::json!({ "source": a, "target": b, "points": input.points, "refine": input.refine }),
-                path: Some(a.clone()),
-            });
-        }
-        if let Some(path) = &input.input {
-            let pair = prepare::load(&Source::File(path.clone()), &input.prepare_options())?;
+            let record = serde_json::json!({ "source": a, "target": b, "points": input.points, "refine": input.refine });
+            (pair, None, record, Some(a.clone()))
+        } else if let Some(path) = &input.input {
+            let pair = prepare::load_any(&Source::File(path.clone()), &input.prepare_options())?;
             let stem = path
                 .file_stem()
                 .map(|s| s.to_string_lossy().into_owned())
                 .unwrap_or_else(|| "pair".into());
-            let name = pair.name().map(str::to_owned).unwrap_or(stem);
-            return Ok(Input {
-                pair,
-                name,
-                record: serde_json::json!({ "file": path }),
-                path: Some(path.clone()),
-            });
-        }
-        let name = input.example.as_deref().unwrap_or_default();
-        let pair = builtin::example(name).ok_or_else(|| {
-            let names: Vec<&str> = builtin::names().collect();
-            Error::option(
-                "--example",
-                format!(
-                    "no built-in pair '{name}' (there are: {})",
-                    names.join(", ")
-                ),
-            )
-        })?;
-        Ok(Input {
-            pair,
-            name: name.to_owned(),
-            record: serde_json::json!({ "example": name }),
-            path: None,
+            (pair, Some(stem), serde_json::json!({ "file": path }), Some(path.clone()))
+        } else {
+            let name = input.example.as_deref().unwrap_or_default();
+            let pair = match (builtin::example(name), builtin3::example3(name)) {
+                (Some(pair), _) => AnyPair::Plane(pair),
+                (None, Some(pair)) => AnyPair::Space(pair),
+                (None, None) => {
+                    let names: Vec<&str> = builtin::names().chain(builtin3::names3()).collect();
+                    return Err(Error::option(
+                        "--example",
+                        format!(
+                            "no built-in pair '{name}' (there are: {})",
+                            names.join(", ")
+                        ),
+                    ));
+                }
+            };
+            (pair, Some(name.to_owned()), serde_json::json!({ "example": name }), None)
+        };
+        Ok(match pair {
+            AnyPair::Plane(pair) => AnyInput::Plane(Input::named(pair, name, record, path)),
+            AnyPair::Space(pair) => AnyInput::Space(Input::named(pair, name, record, path)),
         })
+    }
+}
+
+impl Input {
+    /// Loads a pair in the plane; a mesh in space is refused, for the commands that are 2D only.
+    fn load(input: &InputArgs) -> Result<Input, Error> {
+        match AnyInput::load(input)? {
+            AnyInput::Plane(input) => Ok(input),
+            AnyInput::Space(_) => Err(Error::option(
+                "--input",
+                "this is a 3D pair (a mesh in space), and this command works on 2D pairs only",
+            )),
+        }
+    }
+}
+
+impl<P: shapemorph::Point> Input<P> {
+    /// The input of `pair`: named by the pair's own name, else `fallback`, else "pair".
+    fn named(
+        pair: Pair<P>,
+        fallback: Option<String>,
+        record: serde_json::Value,
+        path: Option<PathBuf>,
+    ) -> Input<P> {
+        let name = pair
+            .name()
+            .map(str::to_owned)
+            .or(fallback)
+            .unwrap_or_else(|| "pair".into());
+        Input {
+            pair,
+            name,
+            record,
+            path,
+        }
     }
 
     /// A method's complaint about the pair, naming the pair file when there is one.
@@ -520,7 +554,7 @@ impl Input {
     }
 
     /// Records the input and the flags in effect in a trajectory's params.
-    fn record_in(&self, trajectory: &mut Trajectory, flags: &Flags) {
+    fn record_in(&self, trajectory: &mut Trajectory<P>, flags: &Flags) {
         if let serde_json::Value::Object(map) = &mut trajectory.params {
             map.insert("input".into(), self.record.clone());
             map.insert("flags".into(), serde_json::Value::Object(flags.clone()));
@@ -769,22 +803,32 @@ fn run_render(
 }
 
 fn run_examples(write: Option<&Path>, voice: Voice) -> anyhow::Result<Outcome> {
-    let mut listed = Vec::new();
+    // (example, dimension, vertices, triangles, pair file text) for the 2D then the 3D ones.
+    let mut all = Vec::new();
     for example in builtin::EXAMPLES {
         let pair = builtin::example(example.name).context("a built-in example failed to build")?;
+        let counts = (pair.vertex_count(), pair.triangles().len());
+        all.push((example, 2, counts, pair.to_json()));
+    }
+    for example in builtin3::EXAMPLES3 {
+        let pair =
+            builtin3::example3(example.name).context("a built-in example failed to build")?;
+        let counts = (pair.vertex_count(), pair.triangles().len());
+        all.push((example, 3, counts, pair.to_json()));
+    }
+    let mut listed = Vec::new();
+    for (example, dimension, (vertices, triangles), json) in all {
         listed.push(serde_json::json!({
             "name": example.name,
-            "vertices": pair.vertex_count(),
-            "triangles": pair.triangles().len(),
+            "dimension": dimension,
+            "vertices": vertices,
+            "triangles": triangles,
             "description": example.description,
         }));
         match write {
             None => voice.say(format_args!(
-                "{:<18} {:>4} vertices {:>4} triangles  {}",
-                example.name,
-                pair.vertex_count(),
-                pair.triangles().len(),
-                example.description
+                "{:<18} {dimension}D {vertices:>5} vertices {triangles:>5} triangles  {}",
+                example.name, example.description
             )),
             Some(dir) => {
                 std::fs::create_dir_all(dir).map_err(|source| Error::Io {
@@ -792,7 +836,7 @@ fn run_examples(write: Option<&Path>, voice: Voice) -> anyhow::Result<Outcome> {
                     source,
                 })?;
                 let path = dir.join(format!("{}.json", example.name));
-                write_atomic(&path, pair.to_json().as_bytes())?;
+                write_atomic(&path, json.as_bytes())?;
                 voice.say(format_args!("wrote {}", path.display()));
             }
         }
@@ -802,15 +846,23 @@ fn run_examples(write: Option<&Path>, voice: Voice) -> anyhow::Result<Outcome> {
 }
 
 fn run_config(path: &Path) -> anyhow::Result<Outcome> {
-    let trajectory = shapemorph::trajectory::load::<glam::DVec2>(path)?;
-    let Some(serde_json::Value::Object(flags)) = trajectory.params.get("flags") else {
+    let bad = |message: String| Error::BadFile {
+        path: path.to_owned(),
+        message,
+    };
+    let text =
+        std::fs::read_to_string(path).map_err(|e| bad(format!("cannot read the file: {e}")))?;
+    let trajectory: serde_json::Value =
+        serde_json::from_str(&text).map_err(|e| bad(format!("not a trajectory file: {e}")))?;
+    let command = trajectory["command"].as_str().unwrap_or_default();
+    let Some(serde_json::Value::Object(flags)) = trajectory["params"].get("flags") else {
         return Err(Error::BadFile {
             path: path.to_owned(),
             message: "the trajectory records no flags (it was written before run files existed, or not by morph)".into(),
         }
         .into());
     };
-    print!("{}", shapemorph::runfile::write(&trajectory.command, flags));
+    print!("{}", shapemorph::runfile::write(command, flags));
     Ok(Outcome::Done)
 }
 

@@ -23,7 +23,7 @@ use crate::geometry::Bounds;
 use crate::obj::{ObjError, obj_pair};
 use crate::outline::{OutlinePair, is_outline_json};
 use crate::output::RenderOptions;
-use crate::pair::{Pair, Side};
+use crate::pair::{Pair, Pair3, Side, dimension_of};
 use crate::render::{Style, Viewport, render_frame, strip};
 use crate::svg::{DEFAULT_POINTS, read_outline, resample};
 use crate::triangulate::{compatible_triangulation, refine};
@@ -181,6 +181,32 @@ pub fn load(source: &Source, options: &PrepareOptions) -> Result<Pair> {
             }
         }
     }
+}
+
+/// A validated pair in the plane or in space, as an input file turned out to hold.
+#[derive(Clone, Debug, PartialEq)]
+pub enum AnyPair {
+    /// Two plane shapes.
+    Plane(Pair),
+    /// Two poses of a triangle mesh in space.
+    Space(Pair3),
+}
+
+/// Loads a pair of either dimension: a pair file with three coordinates per point gives a
+/// [`AnyPair::Space`]; everything else loads as [`load`] does.
+pub fn load_any(source: &Source, options: &PrepareOptions) -> Result<AnyPair> {
+    if let Source::File(path) = source {
+        let text = read(path)?;
+        if !is_outline_json(&text) && dimension_of(&text) == Some(3) {
+            return Pair3::from_json(&text)
+                .map(AnyPair::Space)
+                .map_err(|defect| Error::Input {
+                    path: path.clone(),
+                    defect,
+                });
+        }
+    }
+    load(source, options).map(AnyPair::Plane)
 }
 
 /// A picture of both triangulated shapes side by side (source left, target right), each
