@@ -482,7 +482,12 @@ impl AnyInput {
                 .file_stem()
                 .map(|s| s.to_string_lossy().into_owned())
                 .unwrap_or_else(|| "pair".into());
-            (pair, Some(stem), serde_json::json!({ "file": path }), Some(path.clone()))
+            (
+                pair,
+                Some(stem),
+                serde_json::json!({ "file": path }),
+                Some(path.clone()),
+            )
         } else {
             let name = input.example.as_deref().unwrap_or_default();
             let pair = match (builtin::example(name), builtin3::example3(name)) {
@@ -499,7 +504,12 @@ impl AnyInput {
                     ));
                 }
             };
-            (pair, Some(name.to_owned()), serde_json::json!({ "example": name }), None)
+            (
+                pair,
+                Some(name.to_owned()),
+                serde_json::json!({ "example": name }),
+                None,
+            )
         };
         Ok(match pair {
             AnyPair::Plane(pair) => AnyInput::Plane(Input::named(pair, name, record, path)),

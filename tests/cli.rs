@@ -12,7 +12,7 @@ use common::{files_under, fresh_dir, hidden_entries, morph, normalise, remove_di
 use glam::DVec2;
 use serde_json::Value;
 use shapemorph::output::STRIP_GAP;
-use shapemorph::{Pair, builtin};
+use shapemorph::{Pair, Pair3, builtin, builtin3};
 use tiny_skia::Pixmap;
 
 /// The process's exit code.
@@ -608,7 +608,7 @@ fn examples_list_and_write() {
     let dir = fresh_dir("examples");
     let out = morph_expect(&dir, &["examples"], 0);
     let listing = stdout(&out);
-    for name in builtin::names() {
+    for name in builtin::names().chain(builtin3::names3()) {
         assert!(
             listing
                 .lines()
@@ -619,9 +619,17 @@ fn examples_list_and_write() {
     assert!(files_under(&dir).is_empty(), "listing wrote files");
 
     morph_expect(&dir, &["examples", "--write", "pairs"], 0);
-    let mut want: Vec<String> = builtin::names().map(|n| format!("{n}.json")).collect();
+    let mut want: Vec<String> = builtin::names()
+        .chain(builtin3::names3())
+        .map(|n| format!("{n}.json"))
+        .collect();
     want.sort();
     assert_eq!(files_under(&dir.join("pairs")), want);
+    for name in builtin3::names3() {
+        let loaded = Pair3::load(&dir.join("pairs").join(format!("{name}.json")))
+            .unwrap_or_else(|e| panic!("{name}: {e}"));
+        assert_eq!(Some(loaded), builtin3::example3(name), "{name}");
+    }
     for name in builtin::names() {
         let loaded = <Pair>::load(&dir.join("pairs").join(format!("{name}.json")))
             .unwrap_or_else(|e| panic!("{name}: {e}"));
@@ -1117,7 +1125,12 @@ fn quiet_and_json_on_every_command() {
         .iter()
         .filter_map(|e| e["name"].as_str())
         .collect();
-    assert_eq!(names, builtin::names().collect::<Vec<_>>());
+    assert_eq!(
+        names,
+        builtin::names()
+            .chain(builtin3::names3())
+            .collect::<Vec<_>>()
+    );
     remove_dir(&dir);
 }
 
