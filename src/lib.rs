@@ -57,6 +57,7 @@ pub mod simulate;
 pub mod sparse;
 pub mod stepper;
 pub mod svg;
+pub mod sweep;
 pub mod topology;
 pub mod trajectory;
 pub mod triangulate;
