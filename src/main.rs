@@ -135,6 +135,12 @@ enum Command {
         #[arg(long, value_name = "DIR")]
         write: Option<PathBuf>,
     },
+    /// Parameter sweep of the simulator: every combination of the value lists, runs in
+    /// parallel; writes sweep.csv, sweep.json, sweep.md (best first) and sweep.png.
+    #[command(
+        after_help = "Lists: 0.02,0.05,0.1   ranges: a:b:N (N values from a to b)   a:b:logN (geometric)\nRuns are numbered with the stepper slowest and --w-centroid fastest; --shard I/N (I from 1)\nruns those with run mod N = I - 1.\n\nExamples:\n  morph sweep --example bar-bend-180 --step 0.01:0.2:log5 --w-area 0,1,10\n  morph sweep --example figure-arm --stepper gd,momentum --step 0.005,0.01 --max-iters 5000\n  morph sweep --input pair.json --step 0.02,0.05 --shard $SLURM_ARRAY_TASK_ID/8 --out run/shard-$SLURM_ARRAY_TASK_ID\n  morph sweep merge run/shard-* --out run/all"
+    )]
+    Sweep(SweepArgs),
 }
 
 /// Where the pair comes from.
@@ -786,6 +792,218 @@ fn run_examples(write: Option<&Path>, voice: Voice) -> anyhow::Result<Outcome> {
     Ok(Outcome::Done)
 }
 
+/// `morph sweep`: the grid's flags, or the `merge` subcommand.
+#[derive(Args)]
+#[command(
+    args_conflicts_with_subcommands = true,
+    subcommand_negates_reqs = true,
+    allow_negative_numbers = true
+)]
+struct SweepArgs {
+    #[command(subcommand)]
+    merge: Option<SweepCommand>,
+    #[command(flatten)]
+    run: SweepRunArgs,
+}
+
+#[derive(Subcommand)]
+enum SweepCommand {
+    /// Join the shards' sweep.json files into the four files of the whole sweep (the same as
+    /// an unsharded sweep apart from wall times).
+    #[command(
+        after_help = "Example:\n  morph sweep merge run/shard-1 run/shard-2 run/shard-3 --out run/all"
+    )]
+    Merge(SweepMergeArgs),
+}
+
+#[derive(Args)]
+struct SweepMergeArgs {
+    /// The shards' output folders (or their sweep.json files).
+    #[arg(required = true, value_name = "SHARD_DIR")]
+    shards: Vec<PathBuf>,
+    /// Output folder.
+    #[arg(long, value_name = "DIR")]
+    out: PathBuf,
+    /// Size of one sweep.png cell [default: the shards'].
+    #[arg(long, value_name = "WxH", value_parser = parse_size)]
+    size: Option<(u32, u32)>,
+}
+
+#[derive(Args)]
+struct SweepRunArgs {
+    #[command(flatten)]
+    input: InputArgs,
+    /// Steppers, e.g. gd,momentum,adaptive.
+    #[arg(long, value_name = "LIST", default_value = "adaptive")]
+    stepper: String,
+    /// Step sizes δ: a list, a:b:N or a:b:logN.
+    #[arg(long, value_name = "LIST", default_value_t = SimulateOptions::DEFAULT_STEP.to_string())]
+    step: String,
+    /// Momenta μ in [0, 1) (used by the momentum stepper only).
+    #[arg(long, value_name = "LIST", default_value_t = SimulateOptions::DEFAULT_MOMENTUM.to_string())]
+    momentum: String,
+    /// Weights of the shape-matching term.
+    #[arg(long, value_name = "LIST", default_value_t = Weights::DEFAULT_SHAPE.to_string())]
+    w_shape: String,
+    /// Weights of the relative edge-length term.
+    #[arg(long, value_name = "LIST", default_value_t = Weights::DEFAULT_EDGE.to_string())]
+    w_edge: String,
+    /// Weights of the relative signed-area term.
+    #[arg(long, value_name = "LIST", default_value_t = Weights::DEFAULT_AREA.to_string())]
+    w_area: String,
+    /// Weights of the distance-from-centroid term.
+    #[arg(long, value_name = "LIST", default_value_t = Weights::DEFAULT_CENTROID.to_string())]
+    w_centroid: String,
+    /// Iteration limit of every run.
+    #[arg(long, default_value_t = SimulateOptions::DEFAULT_MAX_ITERS)]
+    max_iters: usize,
+    /// Procrustes tolerance of every run (normalised units).
+    #[arg(long, default_value_t = SimulateOptions::DEFAULT_TOL)]
+    tol: f64,
+    /// Remove the best rigid motion between source and target first.
+    #[arg(long)]
+    align: bool,
+    /// Frames kept per run (the smallest area ratio is taken over them, as in simulate).
+    #[arg(long, default_value_t = SimulateOptions::DEFAULT_FRAMES)]
+    frames: usize,
+    /// What the frames are spaced evenly along.
+    #[arg(long, value_enum, default_value = "displacement")]
+    spacing: SpacingArg,
+    /// Run only shard I of N: the runs whose number mod N is I - 1 (I counts from 1).
+    #[arg(long, value_name = "I/N")]
+    shard: Option<String>,
+    /// Output folder [default: out/<name>-sweep].
+    #[arg(long, value_name = "DIR")]
+    out: Option<PathBuf>,
+    /// Size of one sweep.png cell.
+    #[arg(long, value_name = "WxH", default_value = "160x160", value_parser = parse_size)]
+    size: (u32, u32),
+    /// Runs at a time [default: the number of cores].
+    #[arg(long, value_name = "N")]
+    jobs: Option<usize>,
+}
+
+fn run_sweep(args: &SweepArgs, voice: Voice) -> anyhow::Result<Outcome> {
+    use shapemorph::sweep::{self, Axes, Grid, Param, Shard, Shared, SweepFile};
+    if let Some(SweepCommand::Merge(merge)) = &args.merge {
+        let files = merge
+            .shards
+            .iter()
+            .map(|path| Ok((path.clone(), SweepFile::load(path)?)))
+            .collect::<Result<Vec<_>, Error>>()?;
+        let mut file = sweep::merge(&files)?;
+        if let Some((w, h)) = merge.size {
+            file.cell = [w, h];
+        }
+        sweep::write_sweep(&merge.out, &file)?;
+        return report_sweep(&file, &merge.out, voice);
+    }
+    let a = &args.run;
+    let mut axes = Axes {
+        stepper: sweep::parse_steppers(&a.stepper)?,
+        ..Axes::default()
+    };
+    for (param, text) in [
+        (Param::Step, &a.step),
+        (Param::Momentum, &a.momentum),
+        (Param::WShape, &a.w_shape),
+        (Param::WEdge, &a.w_edge),
+        (Param::WArea, &a.w_area),
+        (Param::WCentroid, &a.w_centroid),
+    ] {
+        *axes.values_mut(param) = param.parse(text)?;
+    }
+    let shared = Shared {
+        max_iters: a.max_iters,
+        tol: a.tol,
+        align: a.align,
+        frames: a.frames,
+        spacing: match a.spacing {
+            SpacingArg::Displacement => FrameSpacing::Displacement,
+            SpacingArg::Iterations => FrameSpacing::Iterations,
+        },
+    };
+    let grid = Grid::new(axes, shared)?;
+    let shard = a.shard.as_deref().map(Shard::parse).transpose()?;
+    let shard = shard.unwrap_or(Shard::WHOLE);
+    sweep::picture_cells(&grid, a.size).map_err(|reason| Error::option("--size", reason))?;
+    let jobs = a
+        .jobs
+        .unwrap_or_else(|| std::thread::available_parallelism().map_or(1, |n| n.get()));
+    if jobs == 0 {
+        return Err(Error::option("--jobs", "'0': at least 1 run must go at a time").into());
+    }
+    let input = Input::load(&a.input)?;
+
+    let bar = voice.progress(shard.runs(grid.len()).count() as u64);
+    bar.set_style(
+        ProgressStyle::with_template("{bar:30} sweep {pos}/{len} runs  [{elapsed} < {eta}]")
+            .unwrap_or_else(|_| ProgressStyle::default_bar()),
+    );
+    let rows = sweep::run_grid(&input.pair, &grid, shard, jobs, &|_, _| bar.inc(1))
+        .map_err(|e| input.blame(e))?;
+    bar.finish_and_clear();
+    let file = SweepFile::new(
+        &input.name,
+        input.record.clone(),
+        &input.pair,
+        grid,
+        shard,
+        a.size,
+        rows,
+    );
+    let dir = a
+        .out
+        .clone()
+        .unwrap_or_else(|| Path::new("out").join(format!("{}-sweep", input.name)));
+    sweep::write_sweep(&dir, &file)?;
+    report_sweep(&file, &dir, voice)
+}
+
+/// Says how a sweep went: the JSON summary (rows, best run, out dir) or one human line.
+fn report_sweep(
+    file: &shapemorph::sweep::SweepFile,
+    dir: &Path,
+    voice: Voice,
+) -> anyhow::Result<Outcome> {
+    let best = file.ranked().first().copied();
+    let clean = file.rows.iter().filter(|r| r.clean()).count();
+    voice.report(&serde_json::json!({
+        "rows": file.rows.len(),
+        "runs": file.runs,
+        "shard": file.shard.map(|s| s.to_string()),
+        "clean": clean,
+        "best": best.map(|b| serde_json::json!({
+            "run": b.run,
+            "params": b.params,
+            "stop": b.stop,
+            "converged": b.converged,
+            "iterations": b.iterations,
+            "procrustes": b.procrustes,
+            "min_area_ratio": b.min_area_ratio,
+        })),
+        "out": dir,
+    }))?;
+    let shard = file
+        .shard
+        .map(|s| format!(" (shard {s})"))
+        .unwrap_or_default();
+    voice.say(format_args!(
+        "{}: {} of {} runs{shard}, {clean} converged without flips",
+        file.name,
+        file.rows.len(),
+        file.runs
+    ));
+    if let Some(b) = best {
+        voice.say(format_args!(
+            "best: run {} ({}): {} after {} iterations, Procrustes distance {:.3e}, smallest area ratio {:.3}",
+            b.run, b.params, b.stop, b.iterations, b.procrustes, b.min_area_ratio
+        ));
+    }
+    voice.say(format_args!("wrote {}", dir.display()));
+    Ok(Outcome::Done)
+}
+
 fn process(cli: Cli) -> anyhow::Result<Outcome> {
     let voice = Voice {
         quiet: cli.quiet,
@@ -814,6 +1032,7 @@ fn process(cli: Cli) -> anyhow::Result<Outcome> {
             render,
         } => run_render(&trajectory, &out, &render, voice),
         Command::Prepare { input, out, render } => run_prepare(&input, out, &render, voice),
+        Command::Sweep(args) => run_sweep(&args, voice),
     }
 }
 
