@@ -429,9 +429,11 @@ mod tests {
 
     fn sweep(shard: Shard) -> SweepFile {
         let pair = builtin::example("square-rotate-150").unwrap();
-        let mut axes = Axes::default();
-        axes.w_area = Param::WArea.parse("0,1,10").unwrap();
-        axes.stepper = crate::sweep::values::parse_steppers("gd,adaptive").unwrap();
+        let axes = Axes {
+            w_area: Param::WArea.parse("0,1,10").unwrap(),
+            stepper: crate::sweep::values::parse_steppers("gd,adaptive").unwrap(),
+            ..Axes::default()
+        };
         let grid = Grid::new(
             axes,
             Shared {

@@ -352,10 +352,12 @@ mod tests {
     use super::*;
 
     fn grid(step: &str, w_area: &str, stepper: &str) -> Grid {
-        let mut axes = Axes::default();
-        axes.step = Param::Step.parse(step).unwrap();
-        axes.w_area = Param::WArea.parse(w_area).unwrap();
-        axes.stepper = super::super::values::parse_steppers(stepper).unwrap();
+        let axes = Axes {
+            step: Param::Step.parse(step).unwrap(),
+            w_area: Param::WArea.parse(w_area).unwrap(),
+            stepper: super::super::values::parse_steppers(stepper).unwrap(),
+            ..Axes::default()
+        };
         Grid::new(axes, Shared::default()).unwrap()
     }
 

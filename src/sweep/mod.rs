@@ -30,9 +30,11 @@
 //! use shapemorph::sweep::{Axes, Grid, Param, Shard, Shared, run_grid};
 //!
 //! let pair = builtin::example("bar-bend-90").expect("a built-in pair");
-//! let mut axes = Axes::default();
-//! axes.step = Param::Step.parse("0.02,0.05")?;
-//! axes.w_area = Param::WArea.parse("0:10:3")?; // 0, 5, 10
+//! let axes = Axes {
+//!     step: Param::Step.parse("0.02,0.05")?,
+//!     w_area: Param::WArea.parse("0:10:3")?, // 0, 5, 10
+//!     ..Axes::default()
+//! };
 //! let grid = Grid::new(axes, Shared { max_iters: 100, ..Shared::default() })?;
 //! let rows = run_grid(&pair, &grid, Shard::WHOLE, 2, &|_done, _total| {})?;
 //! assert_eq!(rows.len(), 6);

@@ -199,7 +199,7 @@ pub fn sweep_picture(file: &SweepFile, cell: (u32, u32), style: &Style) -> Resul
     let (cols, rows) = picture_cells(&file.grid, cell)?;
     let total = file.runs.max(1);
     let (width, height) = (cols as u32 * cell.0, rows as u32 * cell.1);
-    let mut picture = Pixmap::new(width as u32, height as u32)
+    let mut picture = Pixmap::new(width, height)
         .ok_or_else(|| format!("a {width}×{height} image is too large"))?;
     let [r, g, b] = style.background;
     picture.fill(tiny_skia::Color::from_rgba8(r, g, b, 255));

@@ -231,9 +231,11 @@ mod tests {
     use crate::sweep::values::Param;
 
     fn small_grid() -> Grid {
-        let mut axes = Axes::default();
-        axes.step = Param::Step.parse("0.02,0.05").unwrap();
-        axes.w_area = Param::WArea.parse("0,1").unwrap();
+        let axes = Axes {
+            step: Param::Step.parse("0.02,0.05").unwrap(),
+            w_area: Param::WArea.parse("0,1").unwrap(),
+            ..Axes::default()
+        };
         let shared = Shared {
             max_iters: 150,
             ..Shared::default()
@@ -296,7 +298,7 @@ mod tests {
             wall_seconds: run as f64, // must not matter
             ..base.clone()
         };
-        let mut rows = vec![
+        let mut rows = [
             row(0, false, 0.5, 10, 0.5),
             row(1, true, 1e-4, 10, -0.1), // converged but flipped
             row(2, true, 5e-4, 30, 0.5),

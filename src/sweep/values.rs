@@ -129,7 +129,7 @@ impl Param {
             let expanded = if item.contains(':') {
                 expand_range(item).map_err(|r| bad(format!("range '{item}': {r}")))?
             } else {
-                vec![number(item).map_err(|r| bad(r))?]
+                vec![number(item).map_err(&bad)?]
             };
             values.extend(expanded);
             if values.len() > MAX_VALUES {
@@ -293,13 +293,9 @@ mod tests {
         let v = Param::Step.parse("0.01:0.2:log5").unwrap();
         assert_eq!((v[0], v[4], v.len()), (0.01, 0.2, 5));
         let ratio = 20f64.powf(0.25);
-        for k in 1..4 {
+        for (k, &got) in v.iter().enumerate().take(4).skip(1) {
             let want = 0.01 * ratio.powi(k as i32);
-            assert!(
-                (v[k] - want).abs() < 1e-15 * want,
-                "{k}: {} vs {want}",
-                v[k]
-            );
+            assert!((got - want).abs() < 1e-15 * want, "{k}: {got} vs {want}");
         }
         // A list may mix values and ranges.
         assert_eq!(
