@@ -319,6 +319,15 @@ fn three_shards_merge_into_the_unsharded_sweep() {
     );
     let png = |d: &str| std::fs::read(dir.join(d).join("sweep.png")).unwrap();
     assert_eq!(png("merged"), png("all"), "the pictures hold no wall time");
+    let size = |d: &str| {
+        let p = Pixmap::load_png(dir.join(d).join("sweep.png")).expect("a PNG");
+        (p.width(), p.height())
+    };
+    assert_eq!(
+        size("shard-2"),
+        size("all"),
+        "a shard pictures the whole grid"
+    );
     let md_rows = |d: &str| -> Vec<String> {
         let md = std::fs::read_to_string(dir.join(d).join("sweep.md")).unwrap();
         md.lines()

@@ -12,7 +12,8 @@
 //! red, diverged or a triangle flipped; grey, the rest (iteration limit, stalled). The label
 //! (run number, stop, iterations, then the varied parameters with short names `s`, `m`,
 //! `ws`, `we`, `wa`, `wc`) is drawn above the frame with [`crate::label`]. The viewport is
-//! fitted over the final frames (and fitted outlines) of every run that did not diverge.
+//! fitted over the final frames (and fitted outlines) of every run that did not diverge (of
+//! every run when all diverged), so one blown-up run does not shrink the others.
 
 use glam::DVec2;
 use rayon::prelude::*;
@@ -215,14 +216,19 @@ pub fn sweep_picture(file: &SweepFile, cell: (u32, u32), style: &Style) -> Resul
                 .map(|v| fit_rigid(&file.target, v).apply_all(&file.target))
         })
         .collect();
-    let fitted: Vec<&[DVec2]> = file
-        .rows
-        .iter()
-        .zip(&outlines)
-        .filter(|(row, _)| row.stop != "diverged")
-        .filter_map(|(row, o)| Some([row.vertices.as_deref()?, o.as_deref()?]))
-        .flatten()
-        .collect();
+    let shapes = |all: bool| -> Vec<&[DVec2]> {
+        file.rows
+            .iter()
+            .zip(&outlines)
+            .filter(|(row, _)| all || row.stop != "diverged")
+            .filter_map(|(row, o)| Some([row.vertices.as_deref()?, o.as_deref()?]))
+            .flatten()
+            .collect()
+    };
+    let mut fitted = shapes(false);
+    if fitted.is_empty() {
+        fitted = shapes(true); // every run diverged: show them all the same
+    }
     let viewport = Viewport::for_frames(&fitted, &[], layout.frame.0, layout.frame.1, style.margin);
 
     // Render in batches, so that only a batch of cells is held besides the picture.
