@@ -60,6 +60,7 @@ pub mod simulate;
 pub mod sparse;
 pub mod stepper;
 pub mod svg;
+pub mod sweep;
 pub mod tetrise;
 pub mod topology;
 pub mod trajectory;

@@ -254,3 +254,62 @@ fn bad_run_files_exit_2_naming_the_file_and_the_defect() {
     assert!(!dir.join("out").exists(), "nothing was written");
     remove_dir(&dir);
 }
+
+#[test]
+fn a_sweep_takes_its_lists_and_ranges_from_a_run_file() {
+    let dir = fresh_dir("runfile-sweep");
+    std::fs::write(
+        dir.join("sweep.toml"),
+        "command = \"sweep\"\nexample = \"bar-bend-90\"\nstep = [0.03, 0.05]\nw-area = \"0.5:2:log3\"\nmax-iters = 200\n",
+    )
+    .expect("write");
+    run(
+        &dir,
+        &[
+            "sweep",
+            "--config",
+            "sweep.toml",
+            "--out",
+            "file",
+            "--quiet",
+        ],
+        0,
+    );
+    run(
+        &dir,
+        &[
+            "sweep",
+            "--example",
+            "bar-bend-90",
+            "--step",
+            "0.03,0.05",
+            "--w-area",
+            "0.5,1,2",
+            "--max-iters",
+            "200",
+            "--out",
+            "flags",
+            "--quiet",
+        ],
+        0,
+    );
+    // The same six runs, the same figures: only the wall-time column may differ.
+    let rows = |name: &str| -> Vec<String> {
+        let text = String::from_utf8(read(&dir.join(name).join("sweep.csv"))).expect("UTF-8");
+        let header: Vec<&str> = text.lines().next().expect("a header").split(',').collect();
+        let wall = header
+            .iter()
+            .position(|c| c.starts_with("wall"))
+            .expect("a wall-time column");
+        text.lines()
+            .map(|l| {
+                let mut cells: Vec<&str> = l.split(',').collect();
+                cells.remove(wall);
+                cells.join(",")
+            })
+            .collect()
+    };
+    assert_eq!(rows("file").len(), 7, "a header and 2 × 3 runs");
+    assert_eq!(rows("file"), rows("flags"));
+    remove_dir(&dir);
+}
