@@ -53,6 +53,7 @@ pub mod point;
 pub mod prepare;
 pub mod procrustes;
 pub mod render;
+pub mod render3;
 pub mod simulate;
 pub mod sparse;
 pub mod stepper;
