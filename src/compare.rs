@@ -6,6 +6,10 @@
 //! (`compare.gif`), and [`write_compare`] writes both with a `legend.txt` of each row's
 //! summary. The trajectories are computed elsewhere; this module only draws them.
 //!
+//! Rows of meshes in space ([`Row3`]) are compared the same way by [`compare_image3`],
+//! [`compare_frames3`] and [`write_compare3`], all rows seen through one camera and one view
+//! fitted over every row ([`crate::output::shared_view`]).
+//!
 //! Every row shows the same fractions of its run at the same time: a row with at least as
 //! many frames as asked for is sampled evenly (first and last included, as
 //! [`strip_indices`]); a shorter row has its frames spread over the same duration, each held
@@ -14,15 +18,18 @@
 use std::fs;
 use std::path::{Path, PathBuf};
 
+use glam::{DVec2, DVec3};
 use tiny_skia::Pixmap;
 
 use crate::animation::encode_gif;
 use crate::error::{Error, Result};
 use crate::label::{draw_text, text_height, text_width};
 use crate::output::{
-    RenderOptions, STRIP_GAP, Scene, shared_viewport, strip_indices, write_atomic, write_png,
+    Film, RenderOptions, STRIP_GAP, Scene, Scene3, shared_view, shared_viewport, strip_indices,
+    write_atomic, write_png,
 };
 use crate::render::canvas;
+use crate::render3::Camera;
 use crate::trajectory::Trajectory;
 
 /// Frames in `compare.gif`.
@@ -34,16 +41,19 @@ pub const MAX_LABEL_CHARS: usize = 40;
 
 /// One row of a comparison: a trajectory and the label drawn beside it.
 #[derive(Clone, Debug)]
-pub struct Row<'a> {
+pub struct Row<'a, P = DVec2> {
     /// A short name for the row, e.g. the method that made the trajectory.
     pub label: String,
     /// The morph the row shows.
-    pub trajectory: &'a Trajectory,
+    pub trajectory: &'a Trajectory<P>,
 }
 
-impl<'a> Row<'a> {
+/// One row of a comparison of meshes in space.
+pub type Row3<'a> = Row<'a, DVec3>;
+
+impl<'a, P> Row<'a, P> {
     /// A row labelled `label` showing `trajectory`.
-    pub fn new(label: impl Into<String>, trajectory: &'a Trajectory) -> Row<'a> {
+    pub fn new(label: impl Into<String>, trajectory: &'a Trajectory<P>) -> Row<'a, P> {
         Row {
             label: label.into(),
             trajectory,
@@ -102,7 +112,7 @@ struct Layout {
 
 impl Layout {
     /// The layout of `rows` with `columns` cells of the render's strip-cell size.
-    fn new(rows: &[Row], render: &RenderOptions, columns: usize) -> Layout {
+    fn new<P>(rows: &[Row<P>], render: &RenderOptions, columns: usize) -> Layout {
         let cell = render.strip_cell();
         // 2 px font pixels on the default 160 px cells; 1..=4 otherwise.
         let scale = (cell.1 / 64).clamp(1, 4);
@@ -203,9 +213,8 @@ fn blit(dst: &mut Pixmap, src: &Pixmap, x: usize, y: usize) {
     }
 }
 
-/// Scenes of every row in one viewport fitted over all rows' points (and target outlines),
-/// after checking the options and that every row has frames.
-fn shared_scenes<'a>(rows: &[Row<'a>], render: &RenderOptions) -> Result<Vec<Scene<'a>>, String> {
+/// Checks the options and that there are rows and every row has frames.
+fn check_rows<P>(rows: &[Row<P>], render: &RenderOptions) -> Result<(), String> {
     render.validate().map_err(|e| e.to_string())?;
     if rows.is_empty() {
         return Err("a comparison needs at least one row".to_string());
@@ -217,6 +226,13 @@ fn shared_scenes<'a>(rows: &[Row<'a>], render: &RenderOptions) -> Result<Vec<Sce
     {
         return Err(format!("row {} ({:?}) has no frames", k + 1, row.label));
     }
+    Ok(())
+}
+
+/// Scenes of every row in one viewport fitted over all rows' points (and target outlines),
+/// after [`check_rows`].
+fn shared_scenes<'a>(rows: &[Row<'a>], render: &RenderOptions) -> Result<Vec<Scene<'a>>, String> {
+    check_rows(rows, render)?;
     let scenes: Vec<Scene<'a>> = rows
         .iter()
         .map(|r| Scene::new(r.trajectory, render))
@@ -228,9 +244,26 @@ fn shared_scenes<'a>(rows: &[Row<'a>], render: &RenderOptions) -> Result<Vec<Sce
         .collect())
 }
 
+/// Scenes of every row of meshes in space through one view of `camera` fitted over all rows'
+/// points (and placed targets), after [`check_rows`] and [`Camera::validate`].
+fn shared_scenes3<'a>(
+    rows: &[Row3<'a>],
+    render: &RenderOptions,
+    camera: &Camera,
+) -> Result<Vec<Scene3<'a>>, String> {
+    check_rows(rows, render)?;
+    camera.validate().map_err(|e| e.to_string())?;
+    let scenes: Vec<Scene3<'a>> = rows
+        .iter()
+        .map(|r| Scene3::new(r.trajectory, render, camera))
+        .collect();
+    let view = shared_view(&scenes, render, camera);
+    Ok(scenes.into_iter().map(|s| s.with_view(view)).collect())
+}
+
 /// Each scene's frames resampled to `count` ([`resample`]), at `cell` size; a frame shown
 /// several times is rendered once and cloned.
-fn resampled_cells(scenes: &[Scene], count: usize, cell: (u32, u32)) -> Vec<Vec<Pixmap>> {
+fn resampled_cells<F: Film>(scenes: &[F], count: usize, cell: (u32, u32)) -> Vec<Vec<Pixmap>> {
     scenes
         .iter()
         .map(|s| {
@@ -258,10 +291,27 @@ fn resampled_cells(scenes: &[Scene], count: usize, cell: (u32, u32)) -> Vec<Vec<
 /// share one viewport. Errors for no rows, a row without frames, invalid options or a figure
 /// too large.
 pub fn compare_image(rows: &[Row], render: &RenderOptions) -> Result<Pixmap, String> {
-    let scenes = shared_scenes(rows, render)?;
+    figure(rows, &shared_scenes(rows, render)?, render)
+}
+
+/// [`compare_image`] for meshes in space, every row seen through `camera` in one shared view.
+pub fn compare_image3(
+    rows: &[Row3],
+    render: &RenderOptions,
+    camera: &Camera,
+) -> Result<Pixmap, String> {
+    figure(rows, &shared_scenes3(rows, render, camera)?, render)
+}
+
+/// The figure of [`compare_image`] from the rows' scenes (one per row, in a shared view).
+fn figure<P, F: Film>(
+    rows: &[Row<P>],
+    scenes: &[F],
+    render: &RenderOptions,
+) -> Result<Pixmap, String> {
     let layout = Layout::new(rows, render, render.strip_frames);
     let mut figure = layout.canvas()?;
-    let cells = resampled_cells(&scenes, render.strip_frames, layout.cell);
+    let cells = resampled_cells(scenes, render.strip_frames, layout.cell);
     for (r, row_cells) in cells.iter().enumerate() {
         for (c, cell) in row_cells.iter().enumerate() {
             layout.place(&mut figure, cell, r, c);
@@ -282,10 +332,32 @@ pub fn compare_frames(
     if frames == 0 {
         return Err("an animation needs at least one frame".to_string());
     }
-    let scenes = shared_scenes(rows, render)?;
+    animation(rows, &shared_scenes(rows, render)?, render, frames)
+}
+
+/// [`compare_frames`] for meshes in space, every row seen through `camera` in one shared view.
+pub fn compare_frames3(
+    rows: &[Row3],
+    render: &RenderOptions,
+    camera: &Camera,
+    frames: usize,
+) -> Result<Vec<Pixmap>, String> {
+    if frames == 0 {
+        return Err("an animation needs at least one frame".to_string());
+    }
+    animation(rows, &shared_scenes3(rows, render, camera)?, render, frames)
+}
+
+/// The animation of [`compare_frames`] from the rows' scenes (one per row, in a shared view).
+fn animation<P, F: Film>(
+    rows: &[Row<P>],
+    scenes: &[F],
+    render: &RenderOptions,
+    frames: usize,
+) -> Result<Vec<Pixmap>, String> {
     let layout = Layout::new(rows, render, 1);
     let template = layout.canvas()?;
-    let cells = resampled_cells(&scenes, frames, layout.cell);
+    let cells = resampled_cells(scenes, frames, layout.cell);
     Ok((0..frames)
         .map(|k| {
             let mut frame = template.clone();
@@ -299,7 +371,7 @@ pub fn compare_frames(
 
 /// `legend.txt`: one line per row, `<number> <label as a quoted string> converged=<bool>
 /// iterations=<n> procrustes=<x> min_area_ratio=<x> stop=<reason>`, numbers in full precision.
-pub fn legend(rows: &[Row]) -> String {
+pub fn legend<P>(rows: &[Row<P>]) -> String {
     rows.iter()
         .enumerate()
         .map(|(k, r)| {
@@ -323,6 +395,42 @@ pub fn legend(rows: &[Row]) -> String {
 /// creating `dir`; returns the paths written, in that order.
 pub fn write_compare(dir: &Path, rows: &[Row], render: &RenderOptions) -> Result<Vec<PathBuf>> {
     render.validate()?;
+    write_pictures(
+        dir,
+        render,
+        || compare_image(rows, render),
+        || compare_frames(rows, render, COMPARE_GIF_FRAMES),
+        &legend(rows),
+    )
+}
+
+/// [`write_compare`] for meshes in space, every row seen through `camera` in one shared view.
+pub fn write_compare3(
+    dir: &Path,
+    rows: &[Row3],
+    render: &RenderOptions,
+    camera: &Camera,
+) -> Result<Vec<PathBuf>> {
+    render.validate()?;
+    camera.validate()?;
+    write_pictures(
+        dir,
+        render,
+        || compare_image3(rows, render, camera),
+        || compare_frames3(rows, render, camera, COMPARE_GIF_FRAMES),
+        &legend(rows),
+    )
+}
+
+/// Writes `compare.png`, `compare.gif` and `legend.txt` into `dir` from the figure, the
+/// animation frames and the legend text.
+fn write_pictures(
+    dir: &Path,
+    render: &RenderOptions,
+    figure: impl FnOnce() -> Result<Pixmap, String>,
+    animation: impl FnOnce() -> Result<Vec<Pixmap>, String>,
+    legend: &str,
+) -> Result<Vec<PathBuf>> {
     fs::create_dir_all(dir).map_err(|source| Error::Io {
         path: dir.to_owned(),
         source,
@@ -333,16 +441,16 @@ pub fn write_compare(dir: &Path, rows: &[Row], render: &RenderOptions) -> Result
     };
 
     let png = dir.join("compare.png");
-    let figure = compare_image(rows, render).map_err(encode(&png))?;
+    let figure = figure().map_err(encode(&png))?;
     write_png(&png, &figure)?;
 
     let gif = dir.join("compare.gif");
-    let frames = compare_frames(rows, render, COMPARE_GIF_FRAMES).map_err(encode(&gif))?;
+    let frames = animation().map_err(encode(&gif))?;
     let bytes = encode_gif(&frames, render.delay_centiseconds(), true).map_err(encode(&gif))?;
     write_atomic(&gif, &bytes)?;
 
     let txt = dir.join("legend.txt");
-    write_atomic(&txt, legend(rows).as_bytes())?;
+    write_atomic(&txt, legend.as_bytes())?;
     Ok(vec![png, gif, txt])
 }
 

@@ -1,6 +1,10 @@
 //! Writing a run's output folder (SPEC §5): `trajectory.json`, `energy.csv`,
 //! `frames/frame_NNNNN.png`, `morph.gif`, `strip.png` and `strip.gif`.
 //!
+//! A run in the plane is drawn by a [`Scene`], a mesh in space by a [`Scene3`]; both are a
+//! [`Film`], which is all [`write_run`] and [`crate::compare`] need, so the files of a 3D run
+//! are written by the same code and in the same way as those of a 2D run.
+//!
 //! Every file is written to a temporary name in its folder and renamed into place, so an
 //! interrupted run never leaves half a file. Frames of an earlier run into the same folder that
 //! this run does not overwrite are removed, so `frames/` always holds exactly this run.
@@ -9,20 +13,25 @@ use std::fs;
 use std::io::{BufWriter, Write};
 use std::path::{Path, PathBuf};
 
-use glam::DVec2;
+use glam::{DVec2, DVec3};
 use rayon::prelude::*;
 use tiny_skia::Pixmap;
 
 use crate::animation::encode_gif;
 use crate::distortion::{
-    Measure, colour_bar, distortion, render_distortion_frame, shared_max, with_colour_bar,
+    Measure, colour, colour_bar, distortion, render_distortion_frame, shared_max, with_colour_bar,
 };
 use crate::error::{Error, Result};
+use crate::point::Point;
 use crate::procrustes::fit_rigid;
 use crate::render::{Overlay, Style, Viewport, encode_png, render_frames, strip};
+use crate::render3::{
+    Camera, Shading, View3, distortion3, fit_rigid3, plane_points, render_frame3, shared_max3,
+    silhouette_edges,
+};
 use crate::simulate::LogRow;
 use crate::topology::boundary_edges;
-use crate::trajectory::Trajectory;
+use crate::trajectory::{Trajectory, Trajectory3};
 
 /// How frames, GIFs and strips are drawn.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -141,6 +150,68 @@ impl Default for RenderOptions {
     }
 }
 
+/// A run ready to draw: what [`write_run`] and [`crate::compare`] need from a scene, so the 2D
+/// [`Scene`] and the 3D [`Scene3`] share the writer, the strip and the colour-bar code.
+///
+/// Implementors draw every frame in one fixed view (chosen when the scene is built), so
+/// frames, strips and GIFs of one run line up.
+pub trait Film: Sync {
+    /// The trajectory's vertex type (`DVec2` or `DVec3`).
+    type Point: Point;
+
+    /// The trajectory drawn.
+    fn trajectory(&self) -> &Trajectory<Self::Point>;
+
+    /// How it is drawn.
+    fn options(&self) -> &RenderOptions;
+
+    /// The size (width, height) of a full frame, without a colour bar.
+    fn size(&self) -> (u32, u32);
+
+    /// With `colour_by`: the measure and the largest distortion over all frames (one scale).
+    fn distortion_scale(&self) -> Option<(Measure, f64)>;
+
+    /// The frames with the given indices at `size` (width, height), in the scene's fixed view,
+    /// rendered in parallel, without colour bars.
+    fn frames_at(&self, indices: &[usize], size: (u32, u32)) -> Vec<Pixmap>;
+
+    /// The number of frames in the trajectory.
+    fn frame_count(&self) -> usize {
+        self.trajectory().frames.len()
+    }
+
+    /// Every frame at full size (with the colour bar when colouring by distortion).
+    fn frames(&self) -> Vec<Pixmap> {
+        let all: Vec<usize> = (0..self.frame_count()).collect();
+        self.with_bar(self.frames_at(&all, self.size()))
+    }
+
+    /// With distortion colouring, each image with the colour bar to its right.
+    fn with_bar(&self, images: Vec<Pixmap>) -> Vec<Pixmap> {
+        let Some((measure, max)) = self.distortion_scale() else {
+            return images;
+        };
+        let background = self.options().style.background;
+        images
+            .iter()
+            .map(|image| {
+                with_colour_bar(image, &colour_bar(image.height(), max, measure), background)
+            })
+            .collect()
+    }
+
+    /// A row of `strip_frames` evenly chosen frames (first and last included).
+    fn strip(&self) -> Result<Pixmap, String> {
+        let options = self.options();
+        let cells = self.frames_at(
+            &strip_indices(self.frame_count(), options.strip_frames),
+            options.strip_cell(),
+        );
+        let row = strip(&cells, STRIP_GAP, options.style.background)?;
+        Ok(self.with_bar(vec![row]).remove(0))
+    }
+}
+
 /// A trajectory drawn: the viewport shared by its frames and the faint target outline.
 #[derive(Clone, Debug)]
 pub struct Scene<'a> {
@@ -214,9 +285,29 @@ impl<'a> Scene<'a> {
             .as_ref()
             .map(|(vertices, edges)| Overlay { vertices, edges })
     }
+}
 
-    /// Renders the frames with the given indices, in parallel, at the viewport's size.
-    fn render(&self, indices: &[usize], viewport: &Viewport) -> Vec<Pixmap> {
+impl Film for Scene<'_> {
+    type Point = DVec2;
+
+    fn trajectory(&self) -> &Trajectory {
+        self.trajectory
+    }
+
+    fn options(&self) -> &RenderOptions {
+        &self.options
+    }
+
+    fn size(&self) -> (u32, u32) {
+        (self.viewport.width(), self.viewport.height())
+    }
+
+    fn distortion_scale(&self) -> Option<(Measure, f64)> {
+        self.distortion
+    }
+
+    fn frames_at(&self, indices: &[usize], size: (u32, u32)) -> Vec<Pixmap> {
+        let viewport = self.viewport.resized(size.0, size.1);
         let frames: Vec<&[DVec2]> = indices
             .iter()
             .map(|&i| self.trajectory.frames[i].vertices.as_slice())
@@ -234,7 +325,7 @@ impl<'a> Scene<'a> {
                         &values,
                         max,
                         overlay.as_ref(),
-                        viewport,
+                        &viewport,
                         &self.options.style,
                     )
                 })
@@ -244,51 +335,186 @@ impl<'a> Scene<'a> {
             &frames,
             &self.trajectory.triangles,
             self.overlay().as_ref(),
-            viewport,
+            &viewport,
             &self.options.style,
         )
     }
+}
 
-    /// The number of frames in the trajectory.
-    pub fn frame_count(&self) -> usize {
-        self.trajectory.frames.len()
-    }
+/// A trajectory of a mesh in space drawn ([`crate::render3`]): the camera, the [`View3`]
+/// fitted once over every frame and the placed target, and the target's faint silhouette.
+///
+/// With `target_outline`, the target is placed rigidly onto the last frame (as in 2D: the
+/// simulator ends at a rigid image of Q) and its silhouette edges as seen by the camera
+/// ([`silhouette_edges`], boundary edges included) are drawn under the mesh, so they show
+/// only where the target sticks out of the current frame. With `colour_by`, each face is
+/// filled by its in-plane distortion against the target ([`distortion3`]), shaded like the
+/// plain fill, with the colour bar of the 2D renderer.
+#[derive(Clone, Debug)]
+pub struct Scene3<'a> {
+    trajectory: &'a Trajectory3,
+    camera: Camera,
+    shading: Shading,
+    view: View3,
+    /// The target placed onto the last frame (with `target_outline`).
+    placed_target: Option<Vec<DVec3>>,
+    /// The placed target's silhouette in picture-plane coordinates, for `view`.
+    ghost: Option<(Vec<DVec2>, Vec<[usize; 2]>)>,
+    options: RenderOptions,
+    distortion: Option<(Measure, f64)>,
+}
 
-    /// The frames with the given indices at `size` (width, height), in this scene's viewport.
-    pub fn frames_at(&self, indices: &[usize], size: (u32, u32)) -> Vec<Pixmap> {
-        self.render(indices, &self.viewport.resized(size.0, size.1))
-    }
-
-    /// Every frame at full size.
-    pub fn frames(&self) -> Vec<Pixmap> {
-        let all: Vec<usize> = (0..self.trajectory.frames.len()).collect();
-        self.with_bar(self.render(&all, &self.viewport))
-    }
-
-    /// With distortion colouring, each image with the colour bar to its right.
-    fn with_bar(&self, images: Vec<Pixmap>) -> Vec<Pixmap> {
-        let Some((measure, max)) = self.distortion else {
-            return images;
+impl<'a> Scene3<'a> {
+    /// Frames the whole trajectory (and the placed target) in one fixed view of `camera`
+    /// (check it first with [`Camera::validate`]).
+    pub fn new(
+        trajectory: &'a Trajectory3,
+        options: &RenderOptions,
+        camera: &Camera,
+    ) -> Scene3<'a> {
+        let frames = trajectory.frame_vertices();
+        let placed_target = match (options.target_outline, frames.last()) {
+            (true, Some(last)) if trajectory.target.len() == last.len() => {
+                let (r, from, to) = fit_rigid3(&trajectory.target, last);
+                Some(
+                    trajectory
+                        .target
+                        .iter()
+                        .map(|&p| r * (p - from) + to)
+                        .collect(),
+                )
+            }
+            _ => None,
         };
-        let background = self.options.style.background;
-        images
+        let view = View3::fit(
+            camera,
+            &frames,
+            placed_target.as_deref().unwrap_or(&[]),
+            options.width,
+            options.height,
+            options.style.margin,
+        );
+        let distortion = options.colour_by.map(|measure| {
+            let max = shared_max3(&frames, &trajectory.target, &trajectory.triangles, measure);
+            (measure, max)
+        });
+        Scene3 {
+            trajectory,
+            camera: *camera,
+            shading: Shading::default(),
+            view,
+            placed_target,
+            ghost: None,
+            options: *options,
+            distortion,
+        }
+        .with_view(view)
+    }
+
+    /// The same scene seen through another (shared) view, e.g. one fitted over several runs.
+    pub fn with_view(mut self, view: View3) -> Scene3<'a> {
+        self.view = view;
+        self.ghost = self.placed_target.as_ref().map(|target| {
+            let edges = silhouette_edges(target, &self.trajectory.triangles, &view);
+            (plane_points(target, &view), edges)
+        });
+        self
+    }
+
+    /// The same scene with other lighting and back-face tint.
+    pub fn with_shading(mut self, shading: Shading) -> Scene3<'a> {
+        self.shading = shading;
+        self
+    }
+
+    /// The view every frame is drawn through.
+    pub fn view(&self) -> View3 {
+        self.view
+    }
+
+    /// The camera the view was fitted for.
+    pub fn camera(&self) -> Camera {
+        self.camera
+    }
+
+    /// Every point the scene draws (frames and the placed target), for fitting a shared view.
+    pub fn points(&self) -> Vec<DVec3> {
+        let mut all: Vec<DVec3> = self
+            .trajectory
+            .frames
             .iter()
-            .map(|image| {
-                with_colour_bar(image, &colour_bar(image.height(), max, measure), background)
+            .flat_map(|f| f.vertices.iter().copied())
+            .collect();
+        if let Some(p) = &self.placed_target {
+            all.extend_from_slice(p);
+        }
+        all
+    }
+}
+
+impl Film for Scene3<'_> {
+    type Point = DVec3;
+
+    fn trajectory(&self) -> &Trajectory3 {
+        self.trajectory
+    }
+
+    fn options(&self) -> &RenderOptions {
+        &self.options
+    }
+
+    fn size(&self) -> (u32, u32) {
+        let vp = self.view.viewport();
+        (vp.width(), vp.height())
+    }
+
+    fn distortion_scale(&self) -> Option<(Measure, f64)> {
+        self.distortion
+    }
+
+    fn frames_at(&self, indices: &[usize], size: (u32, u32)) -> Vec<Pixmap> {
+        let view = self.view.resized(size.0, size.1);
+        let t = self.trajectory;
+        let overlay = self
+            .ghost
+            .as_ref()
+            .map(|(vertices, edges)| Overlay { vertices, edges });
+        indices
+            .par_iter()
+            .map(|&i| {
+                let v = &t.frames[i].vertices;
+                let colours: Option<Vec<[u8; 3]>> = self.distortion.map(|(measure, max)| {
+                    distortion3(v, &t.target, &t.triangles, measure)
+                        .into_iter()
+                        .map(|d| colour(d, max))
+                        .collect()
+                });
+                render_frame3(
+                    v,
+                    &t.triangles,
+                    colours.as_deref(),
+                    overlay.as_ref(),
+                    &view,
+                    &self.options.style,
+                    &self.shading,
+                )
             })
             .collect()
     }
+}
 
-    /// A row of `strip_frames` evenly chosen frames (first and last included).
-    pub fn strip(&self) -> Result<Pixmap, String> {
-        let (w, h) = self.options.strip_cell();
-        let cells = self.render(
-            &strip_indices(self.trajectory.frames.len(), self.options.strip_frames),
-            &self.viewport.resized(w, h),
-        );
-        let row = strip(&cells, STRIP_GAP, self.options.style.background)?;
-        Ok(self.with_bar(vec![row]).remove(0))
-    }
+/// One view of `camera` fitted over every point of several 3D scenes, at `options`' frame
+/// size (the 3D [`shared_viewport`]).
+pub fn shared_view(scenes: &[Scene3], options: &RenderOptions, camera: &Camera) -> View3 {
+    let points: Vec<DVec3> = scenes.iter().flat_map(|s| s.points()).collect();
+    View3::fit(
+        camera,
+        &[&points],
+        &[],
+        options.width,
+        options.height,
+        options.style.margin,
+    )
 }
 
 /// Pixels between strip cells and between stacked rows.
@@ -385,10 +611,10 @@ pub fn write_png(path: &Path, pixmap: &Pixmap) -> Result<()> {
 /// Writes the output folder of SPEC §5 for a finished run: always `trajectory.json` (and
 /// `energy.csv` when a log is given); with `images`, the frames, `morph.gif`, `strip.png`,
 /// `strip.gif` and (with a log) `energy.png`, drawn by `scene` (build it with
-/// [`Scene::new`]).
-pub fn write_run(
+/// [`Scene::new`] for a run in the plane, [`Scene3::new`] for a mesh in space).
+pub fn write_run<F: Film>(
     dir: &Path,
-    scene: &Scene,
+    scene: &F,
     log: Option<&[LogRow]>,
     images: bool,
 ) -> Result<Written> {
@@ -400,7 +626,7 @@ pub fn write_run(
     fs::create_dir_all(dir).map_err(io(dir))?;
     let path = dir.join("trajectory.json");
     write_atomic_with(&path, |w| {
-        serde_json::to_writer(&mut *w, scene.trajectory)?;
+        serde_json::to_writer(&mut *w, scene.trajectory())?;
         w.write_all(b"\n")
     })?;
     written.files.push(path);
@@ -432,7 +658,7 @@ pub fn write_run(
     written.files.extend(names);
 
     let path = dir.join("morph.gif");
-    write_gif(&path, &pixmaps, scene.options.delay_centiseconds())?;
+    write_gif(&path, &pixmaps, scene.options().delay_centiseconds())?;
     written.files.push(path);
 
     let strip_image = scene.strip().map_err(|message| Error::Encode {
@@ -446,7 +672,7 @@ pub fn write_run(
     write_gif(
         &path,
         std::slice::from_ref(&strip_image),
-        scene.options.delay_centiseconds(),
+        scene.options().delay_centiseconds(),
     )?;
     written.files.push(path);
     Ok(written)

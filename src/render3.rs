@@ -330,7 +330,7 @@ impl View3 {
             None => c.truncate(),
             Some(d) => {
                 let ahead = d - c.z;
-                if !(ahead > 1e-9 * d) {
+                if ahead.partial_cmp(&(1e-9 * d)) != Some(std::cmp::Ordering::Greater) {
                     return None;
                 }
                 c.truncate() * (d / ahead)
@@ -537,7 +537,7 @@ fn in_plane(p: [DVec3; 3]) -> [DVec2; 3] {
     let (e1, e2) = (p[1] - p[0], p[2] - p[0]);
     let n = e1.cross(e2);
     let len = e1.length();
-    if !(n.length_squared() > 0.0 && len > 0.0) || !n.is_finite() {
+    if !(n.length_squared() > 0.0 && len > 0.0 && n.is_finite()) {
         return [DVec2::NAN; 3];
     }
     let x = e1 / len;
@@ -646,13 +646,13 @@ pub fn fit_rigid3(x: &[DVec3], q: &[DVec3]) -> (DQuat, DVec3, DVec3) {
                 let t = if theta == 0.0 { 1.0 } else { t };
                 let c = 1.0 / (t * t + 1.0).sqrt();
                 let sn = t * c;
-                for k in 0..4 {
-                    let (a, b) = (n[k][p], n[k][r]);
-                    n[k][p] = c * a - sn * b;
-                    n[k][r] = sn * a + c * b;
+                for row in n.iter_mut() {
+                    let (a, b) = (row[p], row[r]);
+                    row[p] = c * a - sn * b;
+                    row[r] = sn * a + c * b;
                 }
-                for k in 0..4 {
-                    let (a, b) = (n[p][k], n[r][k]);
+                let (rp, rr) = (n[p], n[r]);
+                for (k, (a, b)) in rp.into_iter().zip(rr).enumerate() {
                     n[p][k] = c * a - sn * b;
                     n[r][k] = sn * a + c * b;
                 }
