@@ -1,11 +1,12 @@
 //! `morph`: the command-line face of shapemorph. It parses arguments and calls the library;
 //! everything it does is available from Rust too.
 
+use std::ffi::OsString;
 use std::path::{Path, PathBuf};
 use std::process::ExitCode;
 
 use anyhow::Context;
-use clap::{Args, Parser, Subcommand, ValueEnum};
+use clap::{ArgMatches, Args, CommandFactory, FromArgMatches, Parser, Subcommand, ValueEnum};
 use indicatif::{ProgressBar, ProgressStyle};
 
 use shapemorph::compare::{Row, write_compare};
@@ -14,11 +15,11 @@ use shapemorph::energy::Weights;
 use shapemorph::frames::FrameSpacing;
 use shapemorph::interpolate::{Constraint, ErrorKind, Interp, InterpolateOptions, interpolate};
 use shapemorph::output::{RenderOptions, Scene, write_atomic, write_run};
-use shapemorph::prepare::{self, PrepareOptions, Source};
+use shapemorph::prepare::{self, AnyPair, PrepareOptions, Source};
 use shapemorph::render::Style;
 use shapemorph::simulate::{SimulateOptions, Stop, simulate};
 use shapemorph::stepper::StepperKind;
-use shapemorph::{Error, Pair, Trajectory, builtin};
+use shapemorph::{Error, Pair, Trajectory, builtin, builtin3};
 
 #[derive(Parser)]
 #[command(
@@ -38,6 +39,10 @@ struct Cli {
     /// Print a machine-readable summary as JSON on stdout instead of the human one.
     #[arg(long, global = true)]
     json: bool,
+    /// Read the command's flags from a TOML run file (keys are the flags' long names, e.g.
+    /// `step = 0.1`); flags given on the command line override it.
+    #[arg(long, global = true, value_name = "FILE")]
+    config: Option<PathBuf>,
 }
 
 /// What a command prints besides errors: the human lines, JSON, or nothing.
@@ -128,6 +133,15 @@ enum Command {
         out: PathBuf,
         #[command(flatten)]
         render: RenderArgs,
+    },
+    /// Print the run file (TOML) of a finished run, from its trajectory.json: every flag the
+    /// run used, so `morph <command> --config FILE` repeats it to the byte.
+    #[command(
+        after_help = "Examples:\n  morph config out/bar-bend-180-simulate/trajectory.json > run.toml\n  morph simulate --config run.toml --out out/again\n  morph simulate --config run.toml --step 0.1 --out out/faster   # flags override the file"
+    )]
+    Config {
+        /// The trajectory.json of a finished run.
+        trajectory: PathBuf,
     },
     /// List the built-in pairs, or write them as pair files.
     Examples {
@@ -434,9 +448,9 @@ impl RenderArgs {
     }
 }
 
-/// The pair and where it came from.
-struct Input {
-    pair: Pair,
+/// The pair and where it came from; `P` is `DVec2` for plane shapes, `DVec3` for meshes.
+struct Input<P = glam::DVec2> {
+    pair: Pair<P>,
     /// The name for default output folders.
     name: String,
     /// Where the pair came from, as recorded in trajectory.json.
@@ -445,53 +459,97 @@ struct Input {
     path: Option<PathBuf>,
 }
 
-impl Input {
-    /// Loads the pair named by the arguments.
-    fn load(input: &InputArgs) -> Result<Input, Error> {
-        if let (Some(a), Some(b)) = (&input.source, &input.target) {
-            let pair = prepare::load(
+/// An input of either dimension.
+enum AnyInput {
+    Plane(Input),
+    Space(Input<glam::DVec3>),
+}
+
+impl AnyInput {
+    /// Loads the pair named by the arguments, in the plane or in space.
+    fn load(input: &InputArgs) -> Result<AnyInput, Error> {
+        let (pair, name, record, path) = if let (Some(a), Some(b)) = (&input.source, &input.target)
+        {
+            let pair = prepare::load_any(
                 &Source::Files(a.clone(), b.clone()),
                 &input.prepare_options(),
             )?;
-            let name = pair.name_or("pair").to_owned();
-            return Ok(Input {
-                pair,
-                name,
-                record: serde_json::json!({ "source": a, "target": b, "points": input.points, "refine": input.refine }),
-                path: Some(a.clone()),
-            });
-        }
-        if let Some(path) = &input.input {
-            let pair = prepare::load(&Source::File(path.clone()), &input.prepare_options())?;
+            let record = serde_json::json!({ "source": a, "target": b, "points": input.points, "refine": input.refine });
+            (pair, None, record, Some(a.clone()))
+        } else if let Some(path) = &input.input {
+            let pair = prepare::load_any(&Source::File(path.clone()), &input.prepare_options())?;
             let stem = path
                 .file_stem()
                 .map(|s| s.to_string_lossy().into_owned())
                 .unwrap_or_else(|| "pair".into());
-            let name = pair.name().map(str::to_owned).unwrap_or(stem);
-            return Ok(Input {
+            (
                 pair,
-                name,
-                record: serde_json::json!({ "file": path }),
-                path: Some(path.clone()),
-            });
-        }
-        let name = input.example.as_deref().unwrap_or_default();
-        let pair = builtin::example(name).ok_or_else(|| {
-            let names: Vec<&str> = builtin::names().collect();
-            Error::option(
-                "--example",
-                format!(
-                    "no built-in pair '{name}' (there are: {})",
-                    names.join(", ")
-                ),
+                Some(stem),
+                serde_json::json!({ "file": path }),
+                Some(path.clone()),
             )
-        })?;
-        Ok(Input {
-            pair,
-            name: name.to_owned(),
-            record: serde_json::json!({ "example": name }),
-            path: None,
+        } else {
+            let name = input.example.as_deref().unwrap_or_default();
+            let pair = match (builtin::example(name), builtin3::example3(name)) {
+                (Some(pair), _) => AnyPair::Plane(pair),
+                (None, Some(pair)) => AnyPair::Space(pair),
+                (None, None) => {
+                    let names: Vec<&str> = builtin::names().chain(builtin3::names3()).collect();
+                    return Err(Error::option(
+                        "--example",
+                        format!(
+                            "no built-in pair '{name}' (there are: {})",
+                            names.join(", ")
+                        ),
+                    ));
+                }
+            };
+            (
+                pair,
+                Some(name.to_owned()),
+                serde_json::json!({ "example": name }),
+                None,
+            )
+        };
+        Ok(match pair {
+            AnyPair::Plane(pair) => AnyInput::Plane(Input::named(pair, name, record, path)),
+            AnyPair::Space(pair) => AnyInput::Space(Input::named(pair, name, record, path)),
         })
+    }
+}
+
+impl Input {
+    /// Loads a pair in the plane; a mesh in space is refused, for the commands that are 2D only.
+    fn load(input: &InputArgs) -> Result<Input, Error> {
+        match AnyInput::load(input)? {
+            AnyInput::Plane(input) => Ok(input),
+            AnyInput::Space(_) => Err(Error::option(
+                "--input",
+                "this is a 3D pair (a mesh in space), and this command works on 2D pairs only",
+            )),
+        }
+    }
+}
+
+impl<P: shapemorph::Point> Input<P> {
+    /// The input of `pair`: named by the pair's own name, else `fallback`, else "pair".
+    fn named(
+        pair: Pair<P>,
+        fallback: Option<String>,
+        record: serde_json::Value,
+        path: Option<PathBuf>,
+    ) -> Input<P> {
+        let name = pair
+            .name()
+            .map(str::to_owned)
+            .or(fallback)
+            .unwrap_or_else(|| "pair".into());
+        Input {
+            pair,
+            name,
+            record,
+            path,
+        }
     }
 
     /// A method's complaint about the pair, naming the pair file when there is one.
@@ -505,10 +563,11 @@ impl Input {
         }
     }
 
-    /// Records the input in a trajectory's params.
-    fn record_in(&self, trajectory: &mut Trajectory) {
+    /// Records the input and the flags in effect in a trajectory's params.
+    fn record_in(&self, trajectory: &mut Trajectory<P>, flags: &Flags) {
         if let serde_json::Value::Object(map) = &mut trajectory.params {
             map.insert("input".into(), self.record.clone());
+            map.insert("flags".into(), serde_json::Value::Object(flags.clone()));
         }
     }
 }
@@ -559,7 +618,7 @@ enum Outcome {
     Diverged(String),
 }
 
-fn run_simulate(args: &SimulateArgs, voice: Voice) -> anyhow::Result<Outcome> {
+fn run_simulate(args: &SimulateArgs, voice: Voice, flags: &Flags) -> anyhow::Result<Outcome> {
     let options = SimulateOptions {
         weights: Weights {
             shape: args.w_shape,
@@ -601,7 +660,7 @@ fn run_simulate(args: &SimulateArgs, voice: Voice) -> anyhow::Result<Outcome> {
         }
     })?;
     bar.finish_and_clear();
-    input.record_in(&mut run.trajectory);
+    input.record_in(&mut run.trajectory, flags);
     finish_run(
         &input,
         "simulate",
@@ -621,13 +680,13 @@ fn run_simulate(args: &SimulateArgs, voice: Voice) -> anyhow::Result<Outcome> {
     })
 }
 
-fn run_interpolate(args: &InterpolateArgs, voice: Voice) -> anyhow::Result<Outcome> {
+fn run_interpolate(args: &InterpolateArgs, voice: Voice, flags: &Flags) -> anyhow::Result<Outcome> {
     let options = args.interpolation.options(args.interp.into());
     let render = args.render.options();
     render.validate()?;
     let input = Input::load(&args.input)?;
     let mut run = interpolate(&input.pair, &options).map_err(|e| input.blame(e))?;
-    input.record_in(&mut run.trajectory);
+    input.record_in(&mut run.trajectory, flags);
     finish_run(
         &input,
         "interpolate",
@@ -754,22 +813,32 @@ fn run_render(
 }
 
 fn run_examples(write: Option<&Path>, voice: Voice) -> anyhow::Result<Outcome> {
-    let mut listed = Vec::new();
+    // (example, dimension, vertices, triangles, pair file text) for the 2D then the 3D ones.
+    let mut all = Vec::new();
     for example in builtin::EXAMPLES {
         let pair = builtin::example(example.name).context("a built-in example failed to build")?;
+        let counts = (pair.vertex_count(), pair.triangles().len());
+        all.push((example, 2, counts, pair.to_json()));
+    }
+    for example in builtin3::EXAMPLES3 {
+        let pair =
+            builtin3::example3(example.name).context("a built-in example failed to build")?;
+        let counts = (pair.vertex_count(), pair.triangles().len());
+        all.push((example, 3, counts, pair.to_json()));
+    }
+    let mut listed = Vec::new();
+    for (example, dimension, (vertices, triangles), json) in all {
         listed.push(serde_json::json!({
             "name": example.name,
-            "vertices": pair.vertex_count(),
-            "triangles": pair.triangles().len(),
+            "dimension": dimension,
+            "vertices": vertices,
+            "triangles": triangles,
             "description": example.description,
         }));
         match write {
             None => voice.say(format_args!(
-                "{:<18} {:>4} vertices {:>4} triangles  {}",
-                example.name,
-                pair.vertex_count(),
-                pair.triangles().len(),
-                example.description
+                "{:<18} {dimension}D {vertices:>5} vertices {triangles:>5} triangles  {}",
+                example.name, example.description
             )),
             Some(dir) => {
                 std::fs::create_dir_all(dir).map_err(|source| Error::Io {
@@ -777,7 +846,7 @@ fn run_examples(write: Option<&Path>, voice: Voice) -> anyhow::Result<Outcome> {
                     source,
                 })?;
                 let path = dir.join(format!("{}.json", example.name));
-                write_atomic(&path, pair.to_json().as_bytes())?;
+                write_atomic(&path, json.as_bytes())?;
                 voice.say(format_args!("wrote {}", path.display()));
             }
         }
@@ -786,7 +855,28 @@ fn run_examples(write: Option<&Path>, voice: Voice) -> anyhow::Result<Outcome> {
     Ok(Outcome::Done)
 }
 
-fn process(cli: Cli) -> anyhow::Result<Outcome> {
+fn run_config(path: &Path) -> anyhow::Result<Outcome> {
+    let bad = |message: String| Error::BadFile {
+        path: path.to_owned(),
+        message,
+    };
+    let text =
+        std::fs::read_to_string(path).map_err(|e| bad(format!("cannot read the file: {e}")))?;
+    let trajectory: serde_json::Value =
+        serde_json::from_str(&text).map_err(|e| bad(format!("not a trajectory file: {e}")))?;
+    let command = trajectory["command"].as_str().unwrap_or_default();
+    let Some(serde_json::Value::Object(flags)) = trajectory["params"].get("flags") else {
+        return Err(Error::BadFile {
+            path: path.to_owned(),
+            message: "the trajectory records no flags (it was written before run files existed, or not by morph)".into(),
+        }
+        .into());
+    };
+    print!("{}", shapemorph::runfile::write(command, flags));
+    Ok(Outcome::Done)
+}
+
+fn process(cli: Cli, flags: &Flags) -> anyhow::Result<Outcome> {
     let voice = Voice {
         quiet: cli.quiet,
         json: cli.json,
@@ -804,8 +894,9 @@ fn process(cli: Cli) -> anyhow::Result<Outcome> {
             voice.say(format_args!("wrote {}", out.display()));
             Ok(Outcome::Done)
         }
-        Command::Simulate(args) => run_simulate(&args, voice),
-        Command::Interpolate(args) => run_interpolate(&args, voice),
+        Command::Simulate(args) => run_simulate(&args, voice, flags),
+        Command::Interpolate(args) => run_interpolate(&args, voice, flags),
+        Command::Config { trajectory } => run_config(&trajectory),
         Command::Compare(args) => run_compare(&args, voice),
         Command::Examples { write } => run_examples(write.as_deref(), voice),
         Command::Render {
@@ -817,18 +908,215 @@ fn process(cli: Cli) -> anyhow::Result<Outcome> {
     }
 }
 
+/// The flags a run used, by long name, as their command-line text (`params.flags`).
+type Flags = serde_json::Map<String, serde_json::Value>;
+
+/// Flags that say where or whether to write, not what to compute: left out of a run's record.
+const UNRECORDED: [&str; 7] = [
+    "config",
+    "out",
+    "no-images",
+    "no-write",
+    "quiet",
+    "json",
+    "help",
+];
+
+/// The clap command with every flag allowed to override itself, so that a flag on the command
+/// line wins over the same flag from a run file (whose words come first).
+fn command() -> clap::Command {
+    fn overriding(command: clap::Command) -> clap::Command {
+        let names: Vec<String> = command
+            .get_subcommands()
+            .map(|s| s.get_name().to_owned())
+            .collect();
+        names
+            .iter()
+            .fold(command.args_override_self(true), |c, name| {
+                c.mut_subcommand(name, overriding)
+            })
+    }
+    overriding(Cli::command())
+}
+
+/// The value of `--config` among the words, if given.
+fn config_path(words: &[OsString]) -> Option<PathBuf> {
+    let mut it = words.iter().skip(1).map(|w| w.to_string_lossy());
+    while let Some(word) = it.next() {
+        if word == "--" {
+            return None;
+        }
+        if word == "--config" {
+            return it.next().map(|p| PathBuf::from(p.as_ref()));
+        }
+        if let Some(path) = word.strip_prefix("--config=") {
+            return Some(PathBuf::from(path));
+        }
+    }
+    None
+}
+
+/// The words with a run file's flags inserted after the (sub)command's name, and the
+/// command's name. Flags of the file that the command line gives, or that conflict with one it
+/// gives (`--input` against the file's `example`), are dropped: the command line wins.
+fn with_run_file(words: Vec<OsString>, path: &Path) -> anyhow::Result<Vec<OsString>> {
+    let mut root = command();
+    root.build();
+    // Find the subcommand chain: the first word that is not a flag (or the value of
+    // --config) names the command; a nested one (`sweep merge`) may follow.
+    let mut at = 1;
+    let mut current = &root;
+    let mut name = String::new();
+    while at < words.len() {
+        let word = words[at].to_string_lossy();
+        if word == "--config" {
+            at += 2;
+            continue;
+        }
+        if word.starts_with('-') {
+            at += 1;
+            continue;
+        }
+        match current.find_subcommand(word.as_ref()) {
+            Some(sub) => {
+                name = if name.is_empty() {
+                    word.into_owned()
+                } else {
+                    format!("{name} {word}")
+                };
+                current = sub;
+                at += 1;
+                if current.get_subcommands().next().is_none() {
+                    break;
+                }
+            }
+            None => break,
+        }
+    }
+    if name.is_empty() {
+        // No command: let clap say what is missing.
+        return Ok(words);
+    }
+    let flags: Vec<shapemorph::runfile::Flag> = current
+        .get_arguments()
+        .filter(|a| !a.is_positional())
+        .filter_map(|a| {
+            let long = a.get_long()?;
+            (!UNRECORDED.contains(&long) && long != "version").then(|| shapemorph::runfile::Flag {
+                long: long.to_owned(),
+                takes_value: a.get_action().takes_values(),
+                delimiter: a.get_value_delimiter(),
+            })
+        })
+        .collect();
+    let settings = shapemorph::runfile::read(path, &name, &flags)?;
+    let given: Vec<String> = words[at..]
+        .iter()
+        .filter_map(|w| {
+            let w = w.to_string_lossy();
+            let flag = w.strip_prefix("--")?;
+            Some(flag.split('=').next().unwrap_or(flag).to_owned())
+        })
+        .collect();
+    let by_long = |long: &str| current.get_arguments().find(|a| a.get_long() == Some(long));
+    // Conflicts are declared on one side of a pair only, so look both ways.
+    let conflict = |a: &clap::Arg, b: &clap::Arg| {
+        current
+            .get_arg_conflicts_with(a)
+            .iter()
+            .any(|c| c.get_id() == b.get_id())
+            || current
+                .get_arg_conflicts_with(b)
+                .iter()
+                .any(|c| c.get_id() == a.get_id())
+    };
+    let overridden = |long: &str| {
+        given.iter().any(|g| g == long)
+            || by_long(long).is_some_and(|arg| {
+                given
+                    .iter()
+                    .filter_map(|g| by_long(g))
+                    .any(|g| conflict(arg, g))
+            })
+    };
+    let inserted: Vec<OsString> = settings
+        .into_iter()
+        .filter(|s| !overridden(&s.long))
+        .flat_map(|s| s.words)
+        .map(OsString::from)
+        .collect();
+    let mut out = words[..at].to_vec();
+    out.extend(inserted);
+    out.extend_from_slice(&words[at..]);
+    Ok(out)
+}
+
+/// Every recorded flag of the innermost subcommand, as its command-line text (defaults too, so
+/// the record still holds if a default changes).
+fn recorded_flags(root: &clap::Command, matches: &ArgMatches) -> Flags {
+    let (mut command, mut matches) = (root, matches);
+    while let Some((name, sub)) = matches.subcommand() {
+        match command.find_subcommand(name) {
+            Some(c) => (command, matches) = (c, sub),
+            None => break,
+        }
+    }
+    let mut flags = Flags::new();
+    for arg in command.get_arguments() {
+        let Some(long) = arg.get_long() else { continue };
+        if arg.is_positional() || UNRECORDED.contains(&long) || long == "version" {
+            continue;
+        }
+        let Ok(Some(raw)) = matches.try_get_raw(arg.get_id().as_str()) else {
+            continue;
+        };
+        let texts: Vec<serde_json::Value> = raw
+            .map(|v| serde_json::Value::String(v.to_string_lossy().into_owned()))
+            .collect();
+        let value = match (texts.len(), arg.get_value_delimiter()) {
+            (1, _) => texts.into_iter().next().unwrap_or_default(),
+            (_, Some(_)) => serde_json::Value::Array(texts),
+            _ => serde_json::Value::Array(texts),
+        };
+        flags.insert(long.to_owned(), value);
+    }
+    flags
+}
+
+/// Parses the command line, with the run file of `--config` if one is given.
+fn parse() -> anyhow::Result<(Cli, Flags)> {
+    let mut words: Vec<OsString> = std::env::args_os().collect();
+    if let Some(path) = config_path(&words) {
+        words = with_run_file(words, &path)?;
+    }
+    let mut root = command();
+    let matches = root
+        .try_get_matches_from_mut(words)
+        .unwrap_or_else(|e| e.exit());
+    root.build();
+    let flags = recorded_flags(&root, &matches);
+    let cli = Cli::from_arg_matches(&matches).unwrap_or_else(|e| e.exit());
+    Ok((cli, flags))
+}
+
+/// Prints an error and chooses the exit status: 2 for bad input, 1 otherwise.
+fn fail(e: &anyhow::Error) -> ExitCode {
+    eprintln!("morph: {e:#}");
+    let bad_input = e.downcast_ref::<Error>().is_some_and(Error::is_bad_input);
+    ExitCode::from(if bad_input { 2 } else { 1 })
+}
+
 fn main() -> ExitCode {
-    let cli = Cli::parse();
-    match process(cli) {
+    let (cli, flags) = match parse() {
+        Ok(parsed) => parsed,
+        Err(e) => return fail(&e),
+    };
+    match process(cli, &flags) {
         Ok(Outcome::Done) => ExitCode::SUCCESS,
         Ok(Outcome::Diverged(message)) => {
             eprintln!("morph: {message}");
             ExitCode::from(3)
         }
-        Err(e) => {
-            eprintln!("morph: {e:#}");
-            let bad_input = e.downcast_ref::<Error>().is_some_and(Error::is_bad_input);
-            ExitCode::from(if bad_input { 2 } else { 1 })
-        }
+        Err(e) => fail(&e),
     }
 }
