@@ -20,9 +20,10 @@
 //!
 //! **Drawing.** Faces are sorted back to front by the depth of their centroid (camera z for
 //! orthographic, distance from the eye for perspective), ties broken by face index, and
-//! filled in that order, each anti-aliased and then stroked 1 px wide in its own colour (which
-//! covers the anti-aliasing seams between faces; the silhouette grows by half a pixel), then,
-//! with `style.wireframe`, stroked with the wireframe, so hidden edges stay hidden. A face is
+//! filled in that order, each anti-aliased and grown by half a pixel on every side (mitred),
+//! which covers the anti-aliasing seams between faces as a 1 px stroke in the face's own
+//! colour would, in one fill (the silhouette grows by half a pixel), then, with
+//! `style.wireframe`, stroked with the wireframe, so hidden edges stay hidden. A face is
 //! *front-facing* when its corners run counter-clockwise in the picture plane (its normal
 //! (p₁ − p₀) × (p₂ − p₀) points at the viewer). Faces are filled with flat Lambert shading
 //! from a light fixed relative to the camera: colour = base · (a + (1 − a) · max(0, n·l)),
@@ -61,8 +62,12 @@ pub const DEFAULT_AMBIENT: f64 = 0.35;
 /// viewer): from above left, in front. Normalised when used.
 pub const DEFAULT_LIGHT: [f64; 3] = [-0.35, 0.55, 1.0];
 
-/// Width of the same-colour stroke that closes seams between faces, in pixels.
-const SEAM_STROKE: f32 = 1.0;
+/// How far each face is grown outward on screen, in pixels, to close the anti-aliasing seams
+/// between faces (the same cover as a 1 px stroke in the face's own colour, in one fill).
+const SEAM_GROWTH: f32 = 0.5;
+/// The most a corner moves when a face is grown, in multiples of [`SEAM_GROWTH`] (sharp
+/// corners are moved less than their miter would ask).
+const MAX_MITER: f32 = 4.0;
 
 /// How points in space are flattened onto the picture plane.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -406,6 +411,30 @@ pub fn plane_points(vertices: &[DVec3], view: &View3) -> Vec<DVec2> {
         .collect()
 }
 
+/// The triangle's corners moved outward so that each edge moves `by` pixels along its normal
+/// (a mitred offset; a corner moves at most [`MAX_MITER`] · `by`).
+fn grown(corners: [(f32, f32); 3], by: f32) -> [(f32, f32); 3] {
+    let p = corners.map(|(x, y)| DVec2::new(f64::from(x), f64::from(y)));
+    let centre = (p[0] + p[1] + p[2]) / 3.0;
+    // outward unit normal of edge i (from p[i] to p[i + 1])
+    let normal = |i: usize| {
+        let n = (p[(i + 1) % 3] - p[i]).perp().normalize_or_zero();
+        if n.dot(p[i] - centre) < 0.0 { -n } else { n }
+    };
+    let n = [normal(0), normal(1), normal(2)];
+    let by = f64::from(by);
+    let limit = f64::from(MAX_MITER) * by;
+    std::array::from_fn(|i| {
+        let (a, b) = (n[(i + 2) % 3], n[i]); // the edges into and out of corner i
+        let mut shift = (a + b) * (by / (1.0 + a.dot(b)).max(1e-6));
+        if !(shift.length() <= limit) {
+            shift = shift.normalize_or_zero() * limit;
+        }
+        let q = p[i] + shift;
+        (q.x as f32, q.y as f32)
+    })
+}
+
 /// One mesh face ready to draw: its corners in pixels and its colour.
 struct Face {
     corners: [(f32, f32); 3],
@@ -473,39 +502,37 @@ pub fn render_frame3(
 ) -> Pixmap {
     let mut pixmap = background_and_overlay(overlay, &view.viewport, style);
     let faces = shaded_faces(vertices, triangles, face_colours, view, style, shading);
-    let seam = Stroke {
-        width: SEAM_STROKE,
-        line_cap: LineCap::Round,
-        line_join: LineJoin::Round,
-        ..Stroke::default()
-    };
     let wire_width = style.stroke_width;
     let wire = (style.wireframe && wire_width > 0.0 && wire_width.is_finite()).then(|| Stroke {
         width: wire_width,
-        ..seam.clone()
+        line_cap: LineCap::Round,
+        line_join: LineJoin::Round,
+        ..Stroke::default()
     });
     let mut wire_paint = Paint::default();
     wire_paint.set_color(opaque(style.stroke));
     let mut paint = Paint::default();
-    let mut pb = PathBuilder::with_capacity(4, 3);
-    for face in &faces {
-        let [a, b, c] = face.corners;
+    let mut pb = PathBuilder::new();
+    let id = Transform::identity();
+    let triangle = |pb: &mut PathBuilder, [a, b, c]: [(f32, f32); 3]| {
         pb.move_to(a.0, a.1);
         pb.line_to(b.0, b.1);
         pb.line_to(c.0, c.1);
         pb.close();
-        let Some(path) = pb.finish() else {
-            pb = PathBuilder::with_capacity(4, 3);
-            continue;
-        };
-        paint.set_color(opaque(face.rgb));
-        let id = Transform::identity();
-        pixmap.fill_path(&path, &paint, FillRule::Winding, id, None);
-        pixmap.stroke_path(&path, &paint, &seam, id, None);
-        if let Some(wire) = &wire {
-            pixmap.stroke_path(&path, &wire_paint, wire, id, None);
+        std::mem::take(pb).finish()
+    };
+    for face in &faces {
+        if let Some(path) = triangle(&mut pb, grown(face.corners, SEAM_GROWTH)) {
+            paint.set_color(opaque(face.rgb));
+            pixmap.fill_path(&path, &paint, FillRule::Winding, id, None);
+            pb = path.clear();
         }
-        pb = path.clear();
+        if let Some(wire) = &wire
+            && let Some(path) = triangle(&mut pb, face.corners)
+        {
+            pixmap.stroke_path(&path, &wire_paint, wire, id, None);
+            pb = path.clear();
+        }
     }
     pixmap
 }

@@ -417,18 +417,3 @@ fn comparison_of_3d_rows_shares_one_camera() {
     assert!(!dir.join("bad").exists());
     common::remove_dir(&dir);
 }
-
-#[test]
-#[ignore]
-fn dump_pictures() {
-    let run = twist_run(3);
-    let render = RenderOptions {
-        width: 256,
-        height: 192,
-        ..small()
-    };
-    let s = Scene3::new(&run, &render, &Camera::default());
-    for (i, f) in s.frames().iter().enumerate() {
-        f.save_png(format!("/tmp/r3/f{i}.png")).unwrap();
-    }
-}
