@@ -427,7 +427,7 @@ fn grown(corners: [(f32, f32); 3], by: f32) -> [(f32, f32); 3] {
     std::array::from_fn(|i| {
         let (a, b) = (n[(i + 2) % 3], n[i]); // the edges into and out of corner i
         let mut shift = (a + b) * (by / (1.0 + a.dot(b)).max(1e-6));
-        if !(shift.length() <= limit) {
+        if shift.length().is_nan() || shift.length() > limit {
             shift = shift.normalize_or_zero() * limit;
         }
         let q = p[i] + shift;
