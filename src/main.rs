@@ -14,7 +14,8 @@ use shapemorph::distortion::Measure;
 use shapemorph::energy::Weights;
 use shapemorph::frames::FrameSpacing;
 use shapemorph::interpolate::{Constraint, ErrorKind, Interp, InterpolateOptions, interpolate};
-use shapemorph::output::{RenderOptions, Scene, write_atomic, write_run};
+use shapemorph::output::{RenderOptions, Scene, Scene3, write_atomic, write_run};
+use shapemorph::render3::Camera;
 use shapemorph::prepare::{self, AnyPair, PrepareOptions, Source};
 use shapemorph::render::Style;
 use shapemorph::simulate::{SimulateOptions, Stop, simulate};
@@ -419,6 +420,15 @@ struct RenderArgs {
     /// to the target) or `area` (|ln area ratio|), with a colour bar; flipped triangles magenta.
     #[arg(long, value_name = "MEASURE")]
     colour_by: Option<Measure>,
+    /// 3D: the camera's azimuth and elevation in degrees (0,0 looks down −z, x right, y up).
+    #[arg(long, value_name = "AZ,EL", default_value = "30,20", value_parser = shapemorph::render3::parse_view, allow_hyphen_values = true)]
+    view: (f64, f64),
+    /// 3D: a perspective camera instead of the orthographic one.
+    #[arg(long)]
+    perspective: bool,
+    /// 3D: the perspective camera's field of view in degrees.
+    #[arg(long, value_name = "DEGREES", default_value_t = shapemorph::render3::DEFAULT_FOV)]
+    fov: f64,
 }
 
 /// Parses `WxH`, e.g. `512x384`.
@@ -437,6 +447,18 @@ fn parse_size(s: &str) -> Result<(u32, u32), String> {
 }
 
 impl RenderArgs {
+    /// The 3D camera, checked (bad values exit 2 before any work).
+    fn camera(&self) -> Result<Camera, Error> {
+        let camera = Camera::new(self.view.0, self.view.1);
+        let camera = if self.perspective {
+            camera.perspective(self.fov)
+        } else {
+            camera
+        };
+        camera.validate()?;
+        Ok(camera)
+    }
+
     fn options(&self) -> RenderOptions {
         RenderOptions {
             width: self.size.0,
@@ -803,15 +825,22 @@ fn run_render(
     render: &RenderArgs,
     voice: Voice,
 ) -> anyhow::Result<Outcome> {
+    let camera = render.camera()?;
     let render = render.options();
     render.validate()?;
-    let trajectory = shapemorph::trajectory::load(path)?;
-    let scene = Scene::new(&trajectory, &render);
-    write_run(out, &scene, None, true)?;
-    voice.report(&serde_json::json!({ "frames": trajectory.frames.len(), "out": out }))?;
+    let frames = if shapemorph::trajectory::dimension(path)? == 3 {
+        let trajectory = shapemorph::trajectory::load::<glam::DVec3>(path)?;
+        write_run(out, &Scene3::new(&trajectory, &render, &camera), None, true)?;
+        trajectory.frames.len()
+    } else {
+        let trajectory = shapemorph::trajectory::load(path)?;
+        write_run(out, &Scene::new(&trajectory, &render), None, true)?;
+        trajectory.frames.len()
+    };
+    voice.report(&serde_json::json!({ "frames": frames, "out": out }))?;
     voice.say(format_args!(
         "rendered {} frames of {}; wrote {}",
-        trajectory.frames.len(),
+        frames,
         path.display(),
         out.display()
     ));
