@@ -42,6 +42,7 @@ pub mod error;
 pub mod frames;
 pub mod geometry;
 pub mod interpolate;
+pub mod interpolate3;
 pub mod label;
 pub mod map2;
 pub mod map3;

@@ -184,6 +184,18 @@ impl SparseCholesky {
         self.solve_columns(&mut [bx, by]);
     }
 
+    /// Solves k right-hand sides at once (e.g. the x, y and z columns of a 3D frame), each
+    /// overwritten by its solution.
+    ///
+    /// The results are bit-identical to one [`solve_in_place`](Self::solve_in_place) call per
+    /// column, whatever k (so 2D and 3D solves round alike).
+    ///
+    /// # Panics
+    /// If a column's length differs from `self.dim()`.
+    pub fn solve_many_in_place(&self, columns: &mut [&mut [f64]]) {
+        self.solve_columns(columns);
+    }
+
     /// Solves K X = B for the columns of B, each overwritten by its solution.
     fn solve_columns(&self, columns: &mut [&mut [f64]]) {
         let n = self.n;
@@ -588,6 +600,27 @@ mod tests {
             factor.solve2_in_place(&mut x2, &mut y2);
             assert_same_bits(&x1, &x2, &format!("{w}×{h} x"));
             assert_same_bits(&y1, &y2, &format!("{w}×{h} y"));
+        }
+    }
+
+    #[test]
+    fn solve_many_equals_single_solves_bit_for_bit() {
+        // Both layouts, k = 0..4 right-hand sides.
+        for (w, h, supernodal) in [(13, 11, false), (70, 60, true)] {
+            let (n, triplets) = spd(w, h, 1e-3, 500, 12);
+            let factor = SparseCholesky::factor(n, &triplets).expect("SPD");
+            assert_eq!(factor.is_supernodal(), supernodal);
+            for k in 0..5 {
+                let rhs: Vec<Vec<f64>> = (0..k).map(|c| rhs(n, 40 + c as u64)).collect();
+                let mut many = rhs.clone();
+                let mut views: Vec<&mut [f64]> = many.iter_mut().map(Vec::as_mut_slice).collect();
+                factor.solve_many_in_place(&mut views);
+                for (c, (b, x)) in rhs.iter().zip(&many).enumerate() {
+                    let mut one = b.clone();
+                    factor.solve_in_place(&mut one);
+                    assert_same_bits(x, &one, &format!("column {c} of {k} ({w}×{h})"));
+                }
+            }
         }
     }
 
