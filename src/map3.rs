@@ -235,21 +235,14 @@ pub fn sym_eigen(m: DMat3) -> (DVec3, DMat3) {
             let c = 1.0 / (1.0 + t * t).sqrt();
             let s = t * c;
             // A ← Jᵀ A J, V ← V J with J = identity but J_pp = J_qq = c, J_pq = s, J_qp = −s.
-            for k in 0..3 {
-                let (akp, akq) = (a[p][k], a[q][k]);
-                a[p][k] = c * akp - s * akq;
-                a[q][k] = s * akp + c * akq;
+            // (Arrays are column-major: m[j][i] is row i of column j.)
+            rotate_columns(&mut a, p, q, c, s);
+            for column in &mut a {
+                let (x, y) = (column[p], column[q]);
+                column[p] = c * x - s * y;
+                column[q] = s * x + c * y;
             }
-            for k in 0..3 {
-                let (apk, aqk) = (a[k][p], a[k][q]);
-                a[k][p] = c * apk - s * aqk;
-                a[k][q] = s * apk + c * aqk;
-            }
-            for k in 0..3 {
-                let (vkp, vkq) = (v[p][k], v[q][k]);
-                v[p][k] = c * vkp - s * vkq;
-                v[q][k] = s * vkp + c * vkq;
-            }
+            rotate_columns(&mut v, p, q, c, s);
         }
     }
     let v = DMat3::from_cols_array_2d(&v);
@@ -264,6 +257,13 @@ pub fn sym_eigen(m: DMat3) -> (DVec3, DMat3) {
         DVec3::new(lambda[order[0]], lambda[order[1]], lambda[order[2]]),
         vectors,
     )
+}
+
+/// M ← M J for the Jacobi rotation J in the (p, q) plane: columns p and q mixed.
+fn rotate_columns(m: &mut [[f64; 3]; 3], p: usize, q: usize, c: f64, s: f64) {
+    let (mp, mq) = (m[p], m[q]);
+    m[p] = std::array::from_fn(|k| c * mp[k] - s * mq[k]);
+    m[q] = std::array::from_fn(|k| s * mp[k] + c * mq[k]);
 }
 
 /// The most Jacobi sweeps [`sym_eigen`] makes (it converges quadratically: 5–6 suffice).

@@ -36,7 +36,7 @@ fn relative_gap(a: &[DVec3], b: &[DVec3]) -> f64 {
 
 /// A regular octahedron's surface, faces oriented outward.
 fn octahedron() -> (Vec<DVec3>, Vec<Triangle>) {
-    let points = vec![
+    let points = [
         DVec3::X,
         -DVec3::X,
         DVec3::Y,
