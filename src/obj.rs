@@ -1,11 +1,15 @@
-//! Pairs from two Wavefront OBJ meshes with the same faces (z is ignored).
+//! Pairs from two Wavefront OBJ meshes with the same faces: in the plane ([`obj_pair`], z is
+//! ignored) or in space ([`obj_pair3`], x, y, z: two poses of a 3D mesh).
 //!
 //! The source and target are two OBJ files with the same faces in the same order; vertex `i`
 //! of one corresponds to vertex `i` of the other. [`tobj`] parses and triangulates them
 //! (quads and polygons become triangle fans; points and lines are ignored; materials are not
-//! loaded), [`obj_pair`] compares the two face lists, refuses edges shared by more than two
-//! faces and then builds the [`Pair`] with [`Pair::new`], which checks indices, degenerate
-//! faces, unused vertices and non-finite coordinates.
+//! loaded), [`obj_pair`] / [`obj_pair3`] compare the two face lists and then build the
+//! [`Pair`] / [`Pair3`] with [`Pair::new`], which checks indices, degenerate faces, unused
+//! vertices and non-finite coordinates. In the plane an edge shared by more than two faces
+//! (a folded, overlapping triangulation) is refused; in space it is allowed — open and
+//! non-manifold meshes are valid surfaces, and tetrisation gives a face shared along such an
+//! edge its own face tetrahedron instead of an edge ghost ([`crate::tetrise`]).
 //!
 //! Numbering: tobj numbers vertices in order of first use by the faces (and a `v` line no
 //! face uses is dropped), so vertex and face numbers in messages are 0-based in that order,
@@ -19,9 +23,10 @@
 
 use std::io::BufReader;
 
-use glam::DVec2;
+use glam::{DVec2, DVec3};
 
-use crate::pair::{Pair, PairError, Side, Triangle};
+use crate::pair::{Pair, Pair3, PairError, Side, Triangle};
+use crate::point::Point;
 
 /// What can be wrong with an OBJ pair.
 #[derive(Debug, Clone, PartialEq, thiserror::Error)]
@@ -89,6 +94,19 @@ pub enum ObjError {
 
 /// Reads an OBJ mesh: the positions' x, y and the triangulated faces (0-based).
 pub fn read_obj(text: &str) -> Result<(Vec<DVec2>, Vec<Triangle>), ObjError> {
+    read_mesh(text, |p| DVec2::new(p[0], p[1]))
+}
+
+/// Reads an OBJ mesh in space: the positions' x, y, z and the triangulated faces (0-based).
+pub fn read_obj3(text: &str) -> Result<(Vec<DVec3>, Vec<Triangle>), ObjError> {
+    read_mesh(text, DVec3::from_array)
+}
+
+/// Reads an OBJ mesh, each position (x, y, z, widened to f64) made a point by `point`.
+fn read_mesh<P>(
+    text: &str,
+    point: impl Fn([f64; 3]) -> P,
+) -> Result<(Vec<P>, Vec<Triangle>), ObjError> {
     // The update keeps this compiling if tobj's optional `merging`/`reordering` fields appear.
     #[allow(clippy::needless_update)]
     let options = tobj::LoadOptions {
@@ -115,7 +133,7 @@ pub fn read_obj(text: &str) -> Result<(Vec<DVec2>, Vec<Triangle>), ObjError> {
     let points = mesh
         .positions
         .chunks_exact(3)
-        .map(|p| DVec2::new(f64::from(p[0]), f64::from(p[1])))
+        .map(|p| point([p[0], p[1], p[2]].map(f64::from)))
         .collect();
     let faces = mesh
         .indices
@@ -131,6 +149,29 @@ pub fn obj_pair(
     target_text: &str,
     name: Option<String>,
 ) -> Result<Pair, ObjError> {
+    let (source, target, faces) = compare(source_text, target_text, read_obj)?;
+    check_manifold(&faces)?;
+    Ok(Pair::new(name, source, target, faces)?)
+}
+
+/// Builds a 3D pair (two poses of a mesh) from source and target OBJ texts with identical
+/// faces; edges shared by more than two faces are allowed (see the module docs).
+pub fn obj_pair3(
+    source_text: &str,
+    target_text: &str,
+    name: Option<String>,
+) -> Result<Pair3, ObjError> {
+    let (source, target, faces) = compare(source_text, target_text, read_obj3)?;
+    Ok(Pair3::new(name, source, target, faces)?)
+}
+
+/// The two meshes' points and their common faces, or the first difference between them.
+#[allow(clippy::type_complexity)]
+fn compare<P: Point>(
+    source_text: &str,
+    target_text: &str,
+    read_obj: fn(&str) -> Result<(Vec<P>, Vec<Triangle>), ObjError>,
+) -> Result<(Vec<P>, Vec<P>, Vec<Triangle>), ObjError> {
     let read = |side: Side, text: &str| {
         read_obj(text).map_err(|defect| ObjError::In {
             side,
@@ -158,8 +199,7 @@ pub fn obj_pair(
             target_count: target.len(),
         });
     }
-    check_manifold(&source_faces)?;
-    Ok(Pair::new(name, source, target, source_faces)?)
+    Ok((source, target, source_faces))
 }
 
 /// Refuses an edge shared by more than two faces (the smallest such edge).
@@ -195,6 +235,71 @@ mod tests {
         assert_eq!(pair.triangles(), &[[0, 1, 2], [0, 2, 3]]);
         assert_eq!(pair.source()[2], DVec2::new(1.0, 1.0));
         assert_eq!(pair.target()[1], DVec2::new(2.0, 0.0));
+    }
+
+    #[test]
+    fn two_poses_in_space_keep_z() {
+        let pair = obj_pair3(SQUARE, WIDE, Some("sq".into())).expect("valid");
+        assert_eq!(pair.triangles(), &[[0, 1, 2], [0, 2, 3]]);
+        assert_eq!(pair.source()[2], DVec3::new(1.0, 1.0, 0.0));
+        assert_eq!(pair.target()[1], DVec3::new(2.0, 0.0, 5.0));
+        // The 2D reader of the same files drops z.
+        assert_eq!(
+            obj_pair(SQUARE, WIDE, None).expect("valid").target()[1],
+            DVec2::new(2.0, 0.0)
+        );
+    }
+
+    #[test]
+    fn a_tetrahedron_surface_reads_as_a_closed_mesh() {
+        let tet = "v 0 0 0\nv 1 0 0\nv 0 1 0\nv 0 0 1\nf 1 3 2\nf 1 2 4\nf 1 4 3\nf 2 3 4\n";
+        let moved = "v 0 0 1\nv 1 0 1\nv 0 1 1\nv 0 0 3\nf 1 3 2\nf 1 2 4\nf 1 4 3\nf 2 3 4\n";
+        let pair = obj_pair3(tet, moved, None).expect("valid");
+        assert_eq!(pair.vertex_count(), 4);
+        assert_eq!(pair.target()[3], DVec3::new(0.0, 0.0, 3.0));
+        assert_eq!(pair.triangles().len(), 4);
+    }
+
+    #[test]
+    fn space_pairs_name_the_same_defects() {
+        let other = "v 0 0 0\nv 1 0 0\nv 1 1 0\nv 0 1 0\nf 1 2 3\nf 1 4 3\n";
+        assert_eq!(
+            obj_pair3(SQUARE, other, None),
+            Err(ObjError::DifferentFaces {
+                face: 1,
+                source_face: [0, 2, 3],
+                target_face: [0, 3, 2]
+            })
+        );
+        assert_eq!(
+            obj_pair3(SQUARE, "v 0 0 0\nv 1 0 0\n", None),
+            Err(ObjError::In {
+                side: Side::Target,
+                defect: Box::new(ObjError::NoFaces)
+            })
+        );
+        // Collinear in space: degenerate. A face standing upright (zero area in the plane
+        // only) is fine in space.
+        let line = "v 0 0 0\nv 1 1 1\nv 2 2 2\nf 1 2 3\n";
+        let upright = "v 0 0 0\nv 1 0 0\nv 0 0 1\nf 1 2 3\n";
+        assert_eq!(
+            obj_pair3(line, upright, None),
+            Err(ObjError::Pair(PairError::Degenerate {
+                side: Side::Source,
+                triangle: 0
+            }))
+        );
+        assert!(obj_pair3(upright, upright, None).is_ok());
+        assert!(obj_pair(upright, upright, None).is_err());
+        let nan = "v 0 0 nan\nv 1 0 0\nv 0 1 0\nf 1 2 3\n";
+        assert!(obj_pair3(nan, upright, None).is_err());
+        // Three faces on one edge: refused in the plane, a valid surface in space.
+        let fan = "v 0 0 0\nv 1 0 0\nv 0 1 0\nv 0 0 1\nv 0 -1 0\nf 1 2 3\nf 2 1 4\nf 1 2 5\n";
+        assert!(matches!(
+            obj_pair(fan, fan, None),
+            Err(ObjError::NonManifoldEdge { .. })
+        ));
+        assert!(obj_pair3(fan, fan, None).is_ok());
     }
 
     #[test]
@@ -272,6 +377,7 @@ mod tests {
         fn random_text_never_panics(text in "[vfog0-9 ./#\\-\n]{0,200}") {
             let _ = read_obj(&text);
             let _ = obj_pair(&text, SQUARE, None);
+            let _ = obj_pair3(&text, SQUARE, None);
         }
 
         #[test]
@@ -281,6 +387,7 @@ mod tests {
             let text = crate::pair::testing::mutate(SQUARE, &edits);
             let _ = obj_pair(&text, SQUARE, None);
             let _ = obj_pair(SQUARE, &text, None);
+            let _ = obj_pair3(&text, SQUARE, None);
         }
     }
 }
