@@ -105,7 +105,7 @@ pub fn stretch(m: DMat3) -> DMat3 {
 /// vector: its axis, computed from entries of size sin θ, is then rounding noise.
 pub const IDENTITY_ANGLE: f64 = 1e-10;
 
-/// The cross-product matrix [ω]×, with [ω]× x = ω × x.
+/// The cross-product matrix \[ω\]×, with \[ω\]× x = ω × x.
 pub fn cross_matrix(w: DVec3) -> DMat3 {
     DMat3::from_cols(
         DVec3::new(0.0, w.z, -w.y),
@@ -114,8 +114,8 @@ pub fn cross_matrix(w: DVec3) -> DMat3 {
     )
 }
 
-/// exp([ω]×): the rotation by θ = ‖ω‖ about ω / θ (Rodrigues:
-/// I + (sin θ / θ)[ω]× + ((1 − cos θ) / θ²)[ω]×²), exact to rounding at any θ, including
+/// exp(\[ω\]×): the rotation by θ = ‖ω‖ about ω / θ (Rodrigues:
+/// I + (sin θ / θ)\[ω\]× + ((1 − cos θ) / θ²)\[ω\]×²), exact to rounding at any θ, including
 /// θ ≈ 0 (Taylor coefficients) and θ ≥ 2π.
 pub fn rotation_exp(w: DVec3) -> DMat3 {
     let theta2 = w.length_squared();
