@@ -373,3 +373,21 @@ fn runs_are_deterministic_and_independent_of_the_thread_count() {
         assert_eq!(a.params["error"], error.name());
     }
 }
+
+#[test]
+fn alignment_removes_a_rigid_motion_entirely() {
+    // Aligned, a rigidly moved mesh morphs from P' = Q to Q: every frame is the target.
+    let pair = rigid_pair(200.0);
+    for tets in MODES {
+        let opts = InterpolateOptions3 {
+            align: true,
+            ..options(Interp::Exp, ErrorKind::Frobenius, tets)
+        };
+        let run = interpolate3(&pair, &opts).expect("interpolates");
+        for frame in &run.trajectory.frames {
+            let gap = relative_gap(&frame.vertices, pair.target());
+            assert!(gap < 1e-9, "{tets} t = {:?}: {gap:e}", frame.t);
+        }
+        assert_eq!(run.trajectory.params["align"], true);
+    }
+}
