@@ -9,17 +9,21 @@ use anyhow::Context;
 use clap::{ArgMatches, Args, CommandFactory, FromArgMatches, Parser, Subcommand, ValueEnum};
 use indicatif::{ProgressBar, ProgressStyle};
 
+use shapemorph::Point;
 use shapemorph::compare::{Row, write_compare};
 use shapemorph::distortion::Measure;
 use shapemorph::energy::Weights;
 use shapemorph::frames::FrameSpacing;
 use shapemorph::interpolate::{Constraint, ErrorKind, Interp, InterpolateOptions, interpolate};
+use shapemorph::interpolate3::{InterpolateOptions3, interpolate3};
+use shapemorph::output::Film;
 use shapemorph::output::{RenderOptions, Scene, Scene3, write_atomic, write_run};
-use shapemorph::render3::Camera;
 use shapemorph::prepare::{self, AnyPair, PrepareOptions, Source};
 use shapemorph::render::Style;
+use shapemorph::render3::Camera;
 use shapemorph::simulate::{SimulateOptions, Stop, simulate};
 use shapemorph::stepper::StepperKind;
+use shapemorph::tetrise::TetMode;
 use shapemorph::{Error, Pair, Trajectory, builtin, builtin3};
 
 #[derive(Parser)]
@@ -331,9 +335,33 @@ struct InterpolationArgs {
     /// Number of frames, at t = f / (F − 1).
     #[arg(long, default_value_t = InterpolateOptions::DEFAULT_FRAMES)]
     frames: usize,
+    /// 3D: the tetrisation's ghost vertices, one per face or one per interior edge.
+    #[arg(long, value_name = "face|edge", default_value = "face", value_parser = parse_tets)]
+    tets: TetMode,
+}
+
+/// Parses `--tets`.
+fn parse_tets(s: &str) -> Result<TetMode, String> {
+    s.parse()
 }
 
 impl InterpolationArgs {
+    /// The options of a 3D interpolation: the same, plus the tetrisation.
+    fn options3(&self, interp: Interp) -> InterpolateOptions3 {
+        let o = self.options(interp);
+        InterpolateOptions3 {
+            interp: o.interp,
+            error: o.error,
+            constraint: o.constraint,
+            area_weights: o.area_weights,
+            turns: o.turns,
+            consistent_rotations: o.consistent_rotations,
+            align: o.align,
+            frames: o.frames,
+            tets: self.tets,
+        }
+    }
+
     fn options(&self, interp: Interp) -> InterpolateOptions {
         InterpolateOptions {
             interp,
@@ -601,16 +629,15 @@ impl<P: shapemorph::Point> Input<P> {
 }
 
 /// Writes a finished run (or prints its summary with `--no-write`) and says what happened.
-fn finish_run(
-    input: &Input,
+fn finish_run<F: Film>(
+    name: &str,
     command: &str,
-    trajectory: &Trajectory,
+    scene: &F,
     log: Option<&[shapemorph::simulate::LogRow]>,
     output: &OutputArgs,
-    render: &RenderOptions,
     voice: Voice,
 ) -> anyhow::Result<()> {
-    let summary = &trajectory.summary;
+    let summary = &scene.trajectory().summary;
     if output.no_write {
         // SPEC §6: --no-write prints the summary as JSON, whatever else was asked.
         println!("{}", serde_json::to_string_pretty(summary)?);
@@ -619,13 +646,11 @@ fn finish_run(
     let dir = output
         .out
         .clone()
-        .unwrap_or_else(|| Path::new("out").join(format!("{}-{command}", input.name)));
-    let scene = Scene::new(trajectory, render);
-    write_run(&dir, &scene, log, !output.no_images)?;
+        .unwrap_or_else(|| Path::new("out").join(format!("{name}-{command}")));
+    write_run(&dir, scene, log, !output.no_images)?;
     voice.report(&serde_json::json!({ "summary": summary, "out": dir }))?;
     voice.say(format_args!(
-        "{}: {} after {} {}, Procrustes distance {:.3e}, smallest area ratio {:.3}; wrote {}",
-        input.name,
+        "{name}: {} after {} {}, Procrustes distance {:.3e}, smallest {} ratio {:.3}; wrote {}",
         summary.stop,
         summary.iterations,
         if command == "simulate" {
@@ -634,6 +659,7 @@ fn finish_run(
             "frames"
         },
         summary.procrustes,
+        if F::Point::DIM == 3 { "volume" } else { "area" },
         summary.min_area_ratio,
         dir.display()
     ));
@@ -689,13 +715,13 @@ fn run_simulate(args: &SimulateArgs, voice: Voice, flags: &Flags) -> anyhow::Res
     })?;
     bar.finish_and_clear();
     input.record_in(&mut run.trajectory, flags);
+    let scene = Scene::new(&run.trajectory, &render);
     finish_run(
-        &input,
+        &input.name,
         "simulate",
-        &run.trajectory,
+        &scene,
         Some(&run.log),
         &args.output,
-        &render,
         voice,
     )?;
     Ok(match run.stop {
@@ -710,20 +736,38 @@ fn run_simulate(args: &SimulateArgs, voice: Voice, flags: &Flags) -> anyhow::Res
 
 fn run_interpolate(args: &InterpolateArgs, voice: Voice, flags: &Flags) -> anyhow::Result<Outcome> {
     let options = args.interpolation.options(args.interp.into());
+    let camera = args.render.camera()?;
     let render = args.render.options();
     render.validate()?;
-    let input = Input::load(&args.input)?;
-    let mut run = interpolate(&input.pair, &options).map_err(|e| input.blame(e))?;
-    input.record_in(&mut run.trajectory, flags);
-    finish_run(
-        &input,
-        "interpolate",
-        &run.trajectory,
-        None,
-        &args.output,
-        &render,
-        voice,
-    )?;
+    match AnyInput::load(&args.input)? {
+        AnyInput::Plane(input) => {
+            let mut run = interpolate(&input.pair, &options).map_err(|e| input.blame(e))?;
+            input.record_in(&mut run.trajectory, flags);
+            let scene = Scene::new(&run.trajectory, &render);
+            finish_run(
+                &input.name,
+                "interpolate",
+                &scene,
+                None,
+                &args.output,
+                voice,
+            )?;
+        }
+        AnyInput::Space(input) => {
+            let options = args.interpolation.options3(args.interp.into());
+            let mut run = interpolate3(&input.pair, &options).map_err(|e| input.blame(e))?;
+            input.record_in(&mut run.trajectory, flags);
+            let scene = Scene3::new(&run.trajectory, &render, &camera);
+            finish_run(
+                &input.name,
+                "interpolate",
+                &scene,
+                None,
+                &args.output,
+                voice,
+            )?;
+        }
+    }
     Ok(Outcome::Done)
 }
 

@@ -8,7 +8,8 @@
 //!   the same number of points by arc length, both counter-clockwise; the target's points are
 //!   then shifted cyclically onto the source's by the least Procrustes distance, and the pair
 //!   is triangulated as an outline pair;
-//! * two OBJ meshes with the same faces give the pair directly (z ignored).
+//! * two OBJ meshes with the same faces give the pair directly: a plane pair (z ignored) when
+//!   every vertex of both files has one z, else a pair in space ([`load_any`]).
 //!
 //! Errors name the file at fault and what is wrong with it.
 
@@ -20,7 +21,7 @@ use tiny_skia::Pixmap;
 use crate::correspond::{apply, best_correspondence};
 use crate::error::{Error, Result};
 use crate::geometry::Bounds;
-use crate::obj::{ObjError, obj_pair};
+use crate::obj::{ObjError, obj_pair, obj_pair3, read_obj3};
 use crate::outline::{OutlinePair, is_outline_json};
 use crate::output::RenderOptions;
 use crate::pair::{Pair, Pair3, Side, dimension_of};
@@ -125,17 +126,39 @@ pub fn pair_from_svgs(source: &Path, target: &Path, options: &PrepareOptions) ->
     pair_from_outlines(&outlines, options.refine, source)
 }
 
-/// The pair of two OBJ meshes with the same faces.
+/// The pair of two OBJ meshes with the same faces, in the plane (z ignored).
 pub fn pair_from_objs(source: &Path, target: &Path) -> Result<Pair> {
     let (s, t) = (read(source)?, read(target)?);
     let name = source.file_stem().map(|a| a.to_string_lossy().into_owned());
-    obj_pair(&s, &t, name).map_err(|e| match &e {
-        // A defect of one file names that file; a mismatch between them names the source.
+    obj_pair(&s, &t, name).map_err(|e| blame_obj(source, target, e))
+}
+
+/// An OBJ pair's error against the file at fault: a defect of one file names that file; a
+/// mismatch between them names the source.
+fn blame_obj(source: &Path, target: &Path, e: ObjError) -> Error {
+    match &e {
         ObjError::In {
             side: Side::Target, ..
         } => bad(target, e),
         _ => bad(source, e),
+    }
+}
+
+/// True when every position of an OBJ text has the same z (a plane mesh), or the text does not
+/// parse (the plane reader then reports why).
+fn is_flat(text: &str) -> bool {
+    read_obj3(text).map_or(true, |(points, _)| {
+        points
+            .first()
+            .is_none_or(|p| points.iter().all(|q| q.z == p.z))
     })
+}
+
+/// A file name's extension in lower case.
+fn extension(path: &Path) -> String {
+    path.extension()
+        .map(|e| e.to_string_lossy().to_lowercase())
+        .unwrap_or_default()
 }
 
 /// Where a pair comes from.
@@ -163,23 +186,16 @@ pub fn load(source: &Source, options: &PrepareOptions) -> Result<Pair> {
                 })
             }
         }
-        Source::Files(a, b) => {
-            let ext = |p: &Path| {
-                p.extension()
-                    .map(|e| e.to_string_lossy().to_lowercase())
-                    .unwrap_or_default()
-            };
-            match (ext(a).as_str(), ext(b).as_str()) {
-                ("svg", "svg") => pair_from_svgs(a, b, options),
-                ("obj", "obj") => pair_from_objs(a, b),
-                (x, y) => Err(bad(
-                    a,
-                    format!(
-                        "--source and --target must both be .svg or both be .obj (got .{x} and .{y})"
-                    ),
-                )),
-            }
-        }
+        Source::Files(a, b) => match (extension(a).as_str(), extension(b).as_str()) {
+            ("svg", "svg") => pair_from_svgs(a, b, options),
+            ("obj", "obj") => pair_from_objs(a, b),
+            (x, y) => Err(bad(
+                a,
+                format!(
+                    "--source and --target must both be .svg or both be .obj (got .{x} and .{y})"
+                ),
+            )),
+        },
     }
 }
 
@@ -195,6 +211,17 @@ pub enum AnyPair {
 /// Loads a pair of either dimension: a pair file with three coordinates per point gives a
 /// [`AnyPair::Space`]; everything else loads as [`load`] does.
 pub fn load_any(source: &Source, options: &PrepareOptions) -> Result<AnyPair> {
+    if let Source::Files(a, b) = source
+        && [a, b].iter().all(|p| extension(p) == "obj")
+    {
+        let (s, t) = (read(a)?, read(b)?);
+        if !is_flat(&s) || !is_flat(&t) {
+            let name = a.file_stem().map(|a| a.to_string_lossy().into_owned());
+            return obj_pair3(&s, &t, name)
+                .map(AnyPair::Space)
+                .map_err(|e| blame_obj(a, b, e));
+        }
+    }
     if let Source::File(path) = source {
         let text = read(path)?;
         if !is_outline_json(&text) && dimension_of(&text) == Some(3) {

@@ -15,8 +15,8 @@
 //! the tetrahedra are positively oriented in the source and in the target by construction (det [p₁−p₀, p₂−p₀, c−p₀] =
 //! ‖n‖^{3/2} > 0 for a face ghost; n_f · (h_e − p₀) = ‖e‖ ‖n_f‖ √((1 + n̂_f·n̂_g)/2) > 0 for
 //! an edge ghost unless the two faces fold flat onto each other, where n̂_f alone is used).
-//! On a mesh whose faces disagree in orientation an edge tetrahedron may be negative, but it is
-//! negative in both poses alike, so its map still has det > 0.
+//! The sign of an edge tetrahedron is that of 1 + n̂_f·n̂_g ≥ 0 whatever the faces' winding, so
+//! it is non-negative even on a mesh whose faces disagree in orientation.
 //! Ghost vertices are numbered after the mesh's own n vertices, face ghosts and edge ghosts in
 //! the order of their faces and edges; the methods treat them as unknowns like real vertices.
 
