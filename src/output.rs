@@ -344,15 +344,37 @@ pub fn write_atomic_with(
     Ok(())
 }
 
-/// `energy.csv`: `iteration,total,shape,edge,area,centroid,procrustes`, one row per log entry.
+/// `energy.csv`: `iteration,total,shape,edge,area,centroid,procrustes`, one row per log entry;
+/// a 3D log (whose terms have a `volume`) gets a `volume` column after `area`:
+/// `iteration,total,shape,edge,area,volume,centroid,procrustes`.
 pub fn energy_csv(log: &[LogRow]) -> String {
-    let mut out = String::from("iteration,total,shape,edge,area,centroid,procrustes\n");
+    let volume = log.iter().any(|r| r.terms.volume.is_some());
+    let mut out = String::from(if volume {
+        "iteration,total,shape,edge,area,volume,centroid,procrustes\n"
+    } else {
+        "iteration,total,shape,edge,area,centroid,procrustes\n"
+    });
     for r in log {
         let t = r.terms;
-        out.push_str(&format!(
-            "{},{},{},{},{},{},{}\n",
-            r.iteration, t.total, t.shape, t.edge, t.area, t.centroid, r.procrustes
-        ));
+        let line = if volume {
+            format!(
+                "{},{},{},{},{},{},{},{}\n",
+                r.iteration,
+                t.total,
+                t.shape,
+                t.edge,
+                t.area,
+                t.volume.unwrap_or(0.0),
+                t.centroid,
+                r.procrustes
+            )
+        } else {
+            format!(
+                "{},{},{},{},{},{},{}\n",
+                r.iteration, t.total, t.shape, t.edge, t.area, t.centroid, r.procrustes
+            )
+        };
+        out.push_str(&line);
     }
     out
 }
@@ -513,6 +535,7 @@ mod tests {
                 edge: 0.5,
                 area: 0.0,
                 centroid: 0.0,
+                volume: None,
             },
             procrustes: 0.25,
         };
@@ -530,6 +553,23 @@ mod tests {
                 "iteration,total,shape,edge,area,centroid,procrustes",
                 "3,1.5,1,0.5,0,0,0.25",
                 "4,1.5,1,0.5,0,0,0.25"
+            ]
+        );
+        // A 3D log has a volume column.
+        let row3 = LogRow {
+            terms: crate::energy::Terms {
+                volume: Some(0.125),
+                ..row.terms
+            },
+            ..row
+        };
+        let csv = energy_csv(&[row3]);
+        let lines: Vec<&str> = csv.lines().collect();
+        assert_eq!(
+            lines,
+            [
+                "iteration,total,shape,edge,area,volume,centroid,procrustes",
+                "3,1.5,1,0.5,0,0.125,0,0.25"
             ]
         );
     }

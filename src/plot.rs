@@ -1,5 +1,6 @@
 //! The energy plot (`energy.png`): every weighted energy term, the total and the Procrustes
-//! distance of a simulation log against iteration, on a base-10 log scale.
+//! distance of a simulation log against iteration, on a base-10 log scale. A 3D log (terms
+//! with a `volume`) also gets its volume term's line.
 //!
 //! Lines are anti-aliased tiny-skia strokes clipped to the plot area, one colour per series
 //! (the total thicker, the Procrustes distance dashed); values ≤ 0 or non-finite leave a gap,
@@ -50,6 +51,8 @@ pub const SHAPE_COLOUR: [u8; 3] = [31, 119, 180];
 pub const EDGE_COLOUR: [u8; 3] = [255, 127, 14];
 /// Colour of the area term.
 pub const AREA_COLOUR: [u8; 3] = [44, 160, 44];
+/// Colour of the (3D) volume term.
+pub const VOLUME_COLOUR: [u8; 3] = [140, 86, 75];
 /// Colour of the centroid term.
 pub const CENTROID_COLOUR: [u8; 3] = [214, 39, 40];
 /// Colour of the Procrustes distance.
@@ -72,7 +75,7 @@ struct Series {
 }
 
 /// Every series in drawing order (the total last, on top), legend order follows.
-const SERIES: [Series; 6] = [
+const SERIES: [Series; 7] = [
     Series {
         name: "shape",
         colour: SHAPE_COLOUR,
@@ -96,6 +99,14 @@ const SERIES: [Series; 6] = [
         dashed: false,
         always: false,
         value: |r| r.terms.area,
+    },
+    Series {
+        name: "volume",
+        colour: VOLUME_COLOUR,
+        width: 1.5,
+        dashed: false,
+        always: false,
+        value: |r| r.terms.volume.unwrap_or(0.0),
     },
     Series {
         name: "centroid",
@@ -124,7 +135,15 @@ const SERIES: [Series; 6] = [
 ];
 
 /// Legend order of the series names.
-const LEGEND_ORDER: [&str; 6] = ["total", "shape", "edge", "area", "centroid", "procrustes"];
+const LEGEND_ORDER: [&str; 7] = [
+    "total",
+    "shape",
+    "edge",
+    "area",
+    "volume",
+    "centroid",
+    "procrustes",
+];
 
 /// Whether `v` can be drawn on a log scale.
 fn drawable(v: f64) -> bool {
@@ -590,6 +609,7 @@ mod tests {
                 edge,
                 area,
                 centroid,
+                volume: None,
             },
             procrustes: total.sqrt() * 0.5,
         }
@@ -666,6 +686,25 @@ mod tests {
     }
 
     #[test]
+    fn a_volume_term_is_drawn_only_when_present() {
+        let (w, h) = DEFAULT_SIZE;
+        let plain = energy_plot(&decay(true), w, h).expect("plot");
+        assert!(pixels_of(&plain, VOLUME_COLOUR).is_empty());
+        let with: Vec<LogRow> = decay(true)
+            .into_iter()
+            .map(|r| LogRow {
+                terms: Terms {
+                    volume: Some(0.3 * 0.985f64.powf(r.iteration as f64)),
+                    ..r.terms
+                },
+                ..r
+            })
+            .collect();
+        let p = energy_plot(&with, w, h).expect("plot");
+        assert!(pixels_of(&p, VOLUME_COLOUR).len() > 50);
+    }
+
+    #[test]
     fn a_higher_total_is_drawn_higher() {
         // total 1e-1 in the first half, 1e-5 in the second; procrustes in between.
         let log: Vec<LogRow> = (0..200)
@@ -679,7 +718,7 @@ mod tests {
             .collect();
         let (w, h) = DEFAULT_SIZE;
         let p = energy_plot(&log, w, h).expect("plot");
-        let ranges = Ranges::of(&log, &[&SERIES[4], &SERIES[5]]);
+        let ranges = Ranges::of(&log, &[&SERIES[5], &SERIES[6]]);
         assert_eq!((ranges.y_lo, ranges.y_hi), (-5, -1));
         let total = pixels_of(&p, TOTAL_COLOUR);
         // The plot columns a quarter and three quarters of the way along.

@@ -1,13 +1,15 @@
-//! Shape matching of point sets (Kabsch in 2D) and the Procrustes distance.
+//! Shape matching of point sets (Kabsch in the plane and in space) and the Procrustes distance.
 //!
 //! The best rotation taking centred points x̃ onto centred q̃ maximises Σ q̃ᵢ·R x̃ᵢ; in 2D it is
-//! the angle atan2(Σ x̃ᵢ × q̃ᵢ, Σ x̃ᵢ · q̃ᵢ) (a proper rotation, never a reflection).
+//! the angle atan2(Σ x̃ᵢ × q̃ᵢ, Σ x̃ᵢ · q̃ᵢ) (a proper rotation, never a reflection); in 3D it is
+//! the rotation factor of the polar decomposition of H = Σ q̃ᵢ x̃ᵢᵀ (signed SVD, so det R = +1).
 
-use glam::DVec2;
+use glam::{DMat3, DVec2, DVec3};
 
 use crate::geometry::{centroid, cross};
 use crate::map2::rotation;
-use crate::parallel::sum_chunks;
+use crate::map3::outer;
+use crate::parallel::{sum_chunks, sum_chunks_from};
 
 /// A rigid motion p ↦ R(angle)(p − from) + to.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -78,6 +80,58 @@ pub fn procrustes_distance(x: &[DVec2], q: &[DVec2]) -> f64 {
     (sum / x.len() as f64).sqrt()
 }
 
+/// A rigid motion of space p ↦ R(p − from) + to, R a proper rotation.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct RigidMotion3 {
+    /// The rotation R (det R = +1).
+    pub rotation: DMat3,
+    /// The point that is rotated about (and moved to `to`).
+    pub from: DVec3,
+    /// Where `from` ends up.
+    pub to: DVec3,
+}
+
+impl RigidMotion3 {
+    /// Applies the motion to one point.
+    pub fn apply(&self, p: DVec3) -> DVec3 {
+        self.rotation * (p - self.from) + self.to
+    }
+
+    /// Applies the motion to every point.
+    pub fn apply_all(&self, points: &[DVec3]) -> Vec<DVec3> {
+        points.iter().map(|&p| self.apply(p)).collect()
+    }
+}
+
+/// The proper rigid motion of space minimising Σ ‖R(xᵢ − mean x) + mean q − qᵢ‖² (3D Kabsch:
+/// R is the rotation of the polar decomposition of H = Σ q̃ᵢ x̃ᵢᵀ, [`crate::map3::rotation`]),
+/// with H summed in a fixed order. `x` and `q` must have the same length.
+pub fn fit_rigid3(x: &[DVec3], q: &[DVec3]) -> RigidMotion3 {
+    debug_assert_eq!(x.len(), q.len());
+    let (cx, cq) = (centroid(x), centroid(q));
+    let h = sum_chunks_from(DMat3::ZERO, x.len(), |r| {
+        r.fold(DMat3::ZERO, |h, i| h + outer(q[i] - cq, x[i] - cx))
+    });
+    RigidMotion3 {
+        rotation: crate::map3::rotation(h),
+        from: cx,
+        to: cq,
+    }
+}
+
+/// The Procrustes distance of point sets in space: min over proper rotations R and translations
+/// u of sqrt(mean ‖R xᵢ + u − qᵢ‖²), from the fitted residuals (accurate to rounding).
+pub fn procrustes_distance3(x: &[DVec3], q: &[DVec3]) -> f64 {
+    if x.is_empty() {
+        return 0.0;
+    }
+    let fit = fit_rigid3(x, q);
+    let sum = sum_chunks(x.len(), |range| {
+        range.fold(0.0, |s, i| s + (fit.apply(x[i]) - q[i]).length_squared())
+    });
+    (sum / x.len() as f64).sqrt()
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -114,6 +168,59 @@ mod tests {
         let q = shape();
         let mirrored: Vec<DVec2> = q.iter().map(|p| DVec2::new(-p.x, p.y)).collect();
         assert!(procrustes_distance(&mirrored, &q) > 0.1);
+    }
+
+    fn shape3() -> Vec<DVec3> {
+        (0..9)
+            .map(|i| {
+                let a = i as f64;
+                DVec3::new(
+                    a.cos() * (1.0 + 0.3 * a),
+                    (1.7 * a).sin(),
+                    (0.6 * a).cos() - 0.2 * a,
+                )
+            })
+            .collect()
+    }
+
+    #[test]
+    fn kabsch_in_space_recovers_a_known_motion() {
+        let q = shape3();
+        let m = RigidMotion3 {
+            rotation: DMat3::from_axis_angle(DVec3::new(1.0, -2.0, 0.7).normalize(), 2.9),
+            from: DVec3::new(0.5, -1.0, 2.0),
+            to: DVec3::new(10.0, 3.0, -4.0),
+        };
+        let x = m.apply_all(&q);
+        let back = fit_rigid3(&x, &q);
+        for (a, b) in back.apply_all(&x).iter().zip(&q) {
+            assert!((*a - *b).length() < 1e-12);
+        }
+        assert!((back.rotation.determinant() - 1.0).abs() < 1e-12);
+        assert!(procrustes_distance3(&x, &q) < 1e-12);
+    }
+
+    #[test]
+    fn distance_in_space_of_a_reflection_is_positive_and_matches_a_search() {
+        let q = shape3();
+        let mirrored: Vec<DVec3> = q.iter().map(|p| DVec3::new(-p.x, p.y, p.z)).collect();
+        let d = procrustes_distance3(&mirrored, &q);
+        assert!(d > 0.1);
+        // No rotation about the centroids found by a coarse search does better.
+        let (cx, cq) = (centroid(&mirrored), centroid(&q));
+        for k in 0..200 {
+            let t = k as f64;
+            let axis = DVec3::new(t.sin(), (1.3 * t).cos(), 0.5).normalize();
+            let r = DMat3::from_axis_angle(axis, 0.1 * t);
+            let rms = (mirrored
+                .iter()
+                .zip(&q)
+                .map(|(x, y)| (r * (*x - cx) + cq - *y).length_squared())
+                .sum::<f64>()
+                / q.len() as f64)
+                .sqrt();
+            assert!(rms >= d - 1e-12);
+        }
     }
 
     proptest! {

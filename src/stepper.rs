@@ -14,6 +14,10 @@
 //!
 //! Every stepper leaves the energy and gradient of the new X behind, so each reports the same
 //! figures.
+//!
+//! The steppers are written once for the plane and for space: [`Stepper`] is generic over the
+//! point type ([`Point`]) and descends any [`Objective`], the 2D [`crate::energy::Energy`] or
+//! the 3D [`crate::energy3::Energy3`].
 
 use std::fmt;
 use std::str::FromStr;
@@ -21,9 +25,43 @@ use std::str::FromStr;
 use glam::DVec2;
 use serde::{Deserialize, Serialize};
 
-use crate::energy::{Energy, Evaluation};
 use crate::parallel::CHUNK;
+use crate::point::Point;
 use rayon::prelude::*;
+
+/// What a stepper descends: an energy of the state X (a list of points) with its gradient, whose
+/// evaluation can be fused with the step that leads to the new state.
+///
+/// Every method that takes a gradient buffer overwrites it with ∇E at the state it evaluates;
+/// the fused calls must give the same bits as taking the step, then evaluating.
+pub trait Objective<P: Point> {
+    /// One evaluation: the energy's value, its gradient's norm and whatever else the energy
+    /// reports.
+    type Evaluation: Copy;
+
+    /// E(X) of an evaluation.
+    fn total(eval: &Self::Evaluation) -> f64;
+
+    /// ‖∇E(X)‖² of an evaluation.
+    fn gradient_norm_squared(eval: &Self::Evaluation) -> f64;
+
+    /// Evaluates at `x`, writing ∇E(x) into `grad`.
+    fn evaluate_with_gradient(&mut self, x: &[P], grad: &mut [P]) -> Self::Evaluation;
+
+    /// X ← X − δ∇E in place (`grad` holds ∇E(X) on entry), then evaluates at the new X,
+    /// writing its gradient into `grad`.
+    fn step_and_evaluate(&mut self, x: &mut [P], grad: &mut [P], delta: f64) -> Self::Evaluation;
+
+    /// Writes `trial` = `base` − δ `grad` and evaluates there, its gradient into `trial_grad`.
+    fn evaluate_trial(
+        &mut self,
+        base: &[P],
+        grad: &[P],
+        delta: f64,
+        trial: &mut [P],
+        trial_grad: &mut [P],
+    ) -> Self::Evaluation;
+}
 
 /// Which stepper to use.
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Serialize, Deserialize)]
@@ -86,21 +124,22 @@ pub enum Advance {
     Stuck,
 }
 
-/// A stepper with its state (velocity, current step size, scratch buffers).
+/// A stepper with its state (velocity, current step size, scratch buffers), for states of
+/// points `P` (`DVec2` by default, `DVec3` in space).
 #[derive(Clone, Debug)]
-pub struct Stepper {
+pub struct Stepper<P: Point = DVec2> {
     kind: StepperKind,
     step: f64,
     initial_step: f64,
     momentum: f64,
-    velocity: Vec<DVec2>,
-    trial: Vec<DVec2>,
-    trial_grad: Vec<DVec2>,
-    trial_velocity: Vec<DVec2>,
+    velocity: Vec<P>,
+    trial: Vec<P>,
+    trial_grad: Vec<P>,
+    trial_velocity: Vec<P>,
     since_restart: usize,
 }
 
-impl Stepper {
+impl<P: Point> Stepper<P> {
     /// Factor by which the adaptive step grows after an accepted step.
     pub const GROWTH: f64 = 1.2;
     /// Factor by which the adaptive step shrinks after a refused step.
@@ -114,14 +153,10 @@ impl Stepper {
     pub const MIN_STEP_RATIO: f64 = 1e-14;
 
     /// A stepper of `kind` with step δ = `step` (the initial step for `adaptive`) and
-    /// momentum μ = `momentum` (used by `momentum` only), for `n` vertices.
-    pub fn new(kind: StepperKind, step: f64, momentum: f64, n: usize) -> Stepper {
+    /// momentum μ = `momentum` (used by `momentum` only), for `n` points.
+    pub fn new(kind: StepperKind, step: f64, momentum: f64, n: usize) -> Stepper<P> {
         let scratch = |used: bool| {
-            if used {
-                vec![DVec2::ZERO; n]
-            } else {
-                Vec::new()
-            }
+            if used { vec![P::ZERO; n] } else { Vec::new() }
         };
         Stepper {
             kind,
@@ -148,7 +183,7 @@ impl Stepper {
 
     /// trial = x + v', v' = βv − δ∇E (the adaptive stepper's momentum step), in one pass over
     /// fixed chunks; returns Σ‖v'‖² summed in chunk order.
-    fn trial_velocity_from(&mut self, x: &[DVec2], grad: &[DVec2], d: f64, beta: f64) -> f64 {
+    fn trial_velocity_from(&mut self, x: &[P], grad: &[P], d: f64, beta: f64) -> f64 {
         let velocity = &self.velocity;
         let partials: Vec<f64> = self
             .trial
@@ -161,7 +196,7 @@ impl Stepper {
                 let mut sum = 0.0;
                 for (k, (t, tv)) in ts.iter_mut().zip(tvs.iter_mut()).enumerate() {
                     let i = first + k;
-                    *tv = beta * velocity[i] - d * grad[i];
+                    *tv = velocity[i] * beta - grad[i] * d;
                     *t = x[i] + *tv;
                     sum += tv.length_squared();
                 }
@@ -173,17 +208,17 @@ impl Stepper {
 
     /// Moves `x` one iteration downhill. On entry `grad` and `eval` hold ∇E(x) and the
     /// evaluation of x; on return they hold those of the new `x`.
-    pub fn advance(
+    pub fn advance<O: Objective<P>>(
         &mut self,
-        energy: &mut Energy,
-        x: &mut Vec<DVec2>,
-        grad: &mut Vec<DVec2>,
-        eval: &mut Evaluation,
+        energy: &mut O,
+        x: &mut Vec<P>,
+        grad: &mut Vec<P>,
+        eval: &mut O::Evaluation,
     ) -> Advance {
         match self.kind {
             StepperKind::Gd => {
                 let d = self.step;
-                let displacement_squared = d * d * eval.gradient_norm_squared;
+                let displacement_squared = d * d * O::gradient_norm_squared(eval);
                 *eval = energy.step_and_evaluate(x, grad, d);
                 Advance::Moved {
                     displacement_squared,
@@ -191,7 +226,7 @@ impl Stepper {
             }
             StepperKind::Momentum => {
                 let (d, mu) = (self.step, self.momentum);
-                let g: &[DVec2] = grad;
+                let g: &[P] = grad;
                 // v ← μv − δ∇E and X ← X + v in one pass; Σ‖v‖² summed in chunk order.
                 let partials: Vec<f64> = x
                     .par_chunks_mut(CHUNK)
@@ -200,7 +235,7 @@ impl Stepper {
                     .map(|(c, (xs, vs))| {
                         let mut sum = 0.0;
                         for (k, (p, v)) in xs.iter_mut().zip(vs.iter_mut()).enumerate() {
-                            *v = mu * *v - d * g[c * CHUNK + k];
+                            *v = *v * mu - g[c * CHUNK + k] * d;
                             *p += *v;
                             sum += v.length_squared();
                         }
@@ -208,7 +243,7 @@ impl Stepper {
                     })
                     .collect();
                 let displacement_squared = partials.iter().fold(0.0, |a, b| a + b);
-                *eval = energy.evaluate(x, Some(grad));
+                *eval = energy.evaluate_with_gradient(x, grad);
                 Advance::Moved {
                     displacement_squared,
                 }
@@ -222,17 +257,18 @@ impl Stepper {
                 let mut moved = 0.0;
                 let tried = if beta > 0.0 {
                     moved = self.trial_velocity_from(x, grad, d, beta);
-                    energy.evaluate(&self.trial, Some(&mut self.trial_grad))
+                    energy.evaluate_with_gradient(&self.trial, &mut self.trial_grad)
                 } else {
                     energy.evaluate_trial(x, grad, d, &mut self.trial, &mut self.trial_grad)
                 };
-                let slope = eval.gradient_norm_squared;
+                let slope = O::gradient_norm_squared(eval);
                 // A gradient step must decrease the energy sufficiently (Armijo, c = ½, which on
                 // a quadratic refuses any overshoot along −∇E); a momentum step must decrease it.
+                let (now, then) = (O::total(&tried), O::total(eval));
                 let accepted = if beta > 0.0 {
-                    tried.terms.total < eval.terms.total
+                    now < then
                 } else {
-                    tried.terms.total <= eval.terms.total - Self::ARMIJO * d * slope
+                    now <= then - Self::ARMIJO * d * slope
                 };
                 if accepted {
                     let displacement_squared = if beta > 0.0 {
@@ -272,7 +308,7 @@ impl Stepper {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::energy::{Weights, testing::mesh};
+    use crate::energy::{Energy, Weights, testing::mesh};
 
     fn descend(kind: StepperKind, step: f64, iterations: usize) -> Vec<f64> {
         let (target, x0, triangles) = mesh();
@@ -328,6 +364,30 @@ mod tests {
     fn momentum_descends() {
         let totals = descend(StepperKind::Momentum, 0.01, 200);
         assert!(totals[200] < 0.1 * totals[0]);
+    }
+
+    #[test]
+    fn the_same_steppers_descend_the_3d_energy() {
+        use crate::energy3::{Energy3, Weights3, testing::mesh};
+        use glam::DVec3;
+        let m = mesh();
+        for kind in StepperKind::ALL {
+            let mut energy = Energy3::new(&m.target, &m.faces, &m.tetrisation, Weights3::default());
+            let mut x = m.x.clone();
+            let mut grad = vec![DVec3::ZERO; x.len()];
+            let mut eval = energy.evaluate(&x, Some(&mut grad));
+            let start = eval.terms.total;
+            let mut stepper = Stepper::new(kind, 0.005, 0.5, x.len());
+            for _ in 0..200 {
+                stepper.advance(&mut energy, &mut x, &mut grad, &mut eval);
+                assert_eq!(eval.terms, energy.value(&x), "{kind}");
+            }
+            assert!(
+                eval.terms.total < 0.5 * start,
+                "{kind}: {} vs {start}",
+                eval.terms.total
+            );
+        }
     }
 
     #[test]

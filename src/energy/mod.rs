@@ -28,6 +28,7 @@ use rayon::prelude::*;
 
 use crate::pair::Triangle;
 use crate::parallel::{CHUNK, chunks_mut_map, sum_chunks_from};
+use crate::stepper::Objective;
 
 /// The weights of the four terms; every weight is ≥ 0.
 #[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
@@ -107,6 +108,11 @@ pub struct Terms {
     pub area: f64,
     /// w_centroid E_centroid.
     pub centroid: f64,
+    /// w_volume E_volume, the signed tetrahedron-volume term of the 3D energy
+    /// ([`crate::energy3`]); `None` in 2D, and then left out of files, so 2D outputs are
+    /// unchanged.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub volume: Option<f64>,
 }
 
 /// Sums over the vertices taken in the fused pass, from which the shape fit, the centroid and
@@ -564,6 +570,38 @@ fn terms(shape: f64, edge: f64, area: f64, centroid: f64) -> Terms {
         edge,
         area,
         centroid,
+        volume: None,
+    }
+}
+
+impl Objective<DVec2> for Energy {
+    type Evaluation = Evaluation;
+
+    fn total(eval: &Evaluation) -> f64 {
+        eval.terms.total
+    }
+
+    fn gradient_norm_squared(eval: &Evaluation) -> f64 {
+        eval.gradient_norm_squared
+    }
+
+    fn evaluate_with_gradient(&mut self, x: &[DVec2], grad: &mut [DVec2]) -> Evaluation {
+        self.evaluate(x, Some(grad))
+    }
+
+    fn step_and_evaluate(&mut self, x: &mut [DVec2], grad: &mut [DVec2], delta: f64) -> Evaluation {
+        Energy::step_and_evaluate(self, x, grad, delta)
+    }
+
+    fn evaluate_trial(
+        &mut self,
+        base: &[DVec2],
+        grad: &[DVec2],
+        delta: f64,
+        trial: &mut [DVec2],
+        trial_grad: &mut [DVec2],
+    ) -> Evaluation {
+        Energy::evaluate_trial(self, base, grad, delta, trial, trial_grad)
     }
 }
 

@@ -1,0 +1,323 @@
+//! The 3D simulator end to end: the bent tubes reach their target with every term and stall
+//! with the shape term alone (the 3D version of the report's figure 1), every stepper reports
+//! the same figures, runs are deterministic and independent of scale and position.
+
+use glam::DVec3;
+use nalgebra::{Matrix3, Vector3};
+use shapemorph::builtin3::{bent_tube, example3};
+use shapemorph::energy3::Weights3;
+use shapemorph::output::energy_csv;
+use shapemorph::pair::Pair3;
+use shapemorph::simulate::Stop;
+use shapemorph::simulate3::{Run3, SimulateOptions3, simulate3};
+use shapemorph::stepper::StepperKind;
+use shapemorph::tetrise::TetMode;
+
+fn run(pair: &Pair3, options: &SimulateOptions3) -> Run3 {
+    simulate3(pair, options, |_| {}).expect("valid options")
+}
+
+fn last(run: &Run3) -> &[DVec3] {
+    &run.trajectory.frames.last().expect("frames").vertices
+}
+
+fn mean(v: &[DVec3]) -> DVec3 {
+    v.iter().fold(DVec3::ZERO, |s, p| s + *p) / v.len() as f64
+}
+
+/// The Procrustes distance in SPEC §4's normalised units (divided by the RMS radius of `q`),
+/// written out here with nalgebra's SVD: R = V diag(1, 1, ±1) Uᵀ for H = Σ x̃ q̃ᵀ = U Σ Vᵀ.
+fn procrustes(x: &[DVec3], q: &[DVec3]) -> f64 {
+    let (cx, cq) = (mean(x), mean(q));
+    let s = (q.iter().map(|p| (*p - cq).length_squared()).sum::<f64>() / q.len() as f64).sqrt();
+    let v3 = |p: DVec3| Vector3::new(p.x, p.y, p.z);
+    let h: Matrix3<f64> = x
+        .iter()
+        .zip(q)
+        .map(|(a, b)| v3(*a - cx) * v3(*b - cq).transpose())
+        .sum();
+    let svd = h.svd(true, true);
+    let (u, v) = (svd.u.expect("u"), svd.v_t.expect("v").transpose());
+    let d = (v * u.transpose()).determinant().signum();
+    let r = v * Matrix3::from_diagonal(&Vector3::new(1.0, 1.0, d)) * u.transpose();
+    let sum: f64 = x
+        .iter()
+        .zip(q)
+        .map(|(a, b)| (r * v3(*a - cx) - v3(*b - cq)).norm_squared())
+        .sum();
+    (sum / x.len() as f64).sqrt() / s
+}
+
+#[test]
+fn tube_reaches_the_target_with_all_terms_and_stalls_with_the_shape_term_alone() {
+    let pair = example3("tube-bend-90").expect("built-in");
+    let all = run(&pair, &SimulateOptions3::default());
+    let s = &all.trajectory.summary;
+    assert!(s.converged, "{s:?}");
+    let d = procrustes(last(&all), pair.target());
+    assert!(
+        d < 1e-3 && (d - s.procrustes).abs() < 1e-9,
+        "{d} vs {}",
+        s.procrustes
+    );
+    assert!(s.min_area_ratio > 0.0, "a tetrahedron inverted: {s:?}");
+
+    let alone = run(
+        &pair,
+        &SimulateOptions3 {
+            weights: Weights3::SHAPE_ONLY,
+            max_iters: 3000,
+            ..Default::default()
+        },
+    );
+    let s = &alone.trajectory.summary;
+    assert!(!s.converged);
+    assert!(matches!(alone.stop, Stop::Stalled | Stop::IterationLimit));
+    // The shape term only ever moves X by an affine map of Q̃: the straight tube stays far.
+    let d_alone = procrustes(last(&alone), pair.target());
+    let d_start = procrustes(pair.source(), pair.target());
+    assert!(
+        d_alone > 0.5 * d_start && d_alone > 0.1,
+        "{d_alone} vs start {d_start}"
+    );
+}
+
+#[test]
+fn the_270_degree_tube_reaches_its_target_without_inverting() {
+    let pair = example3("tube-bend-270").expect("built-in");
+    let r = run(&pair, &SimulateOptions3::default());
+    let s = &r.trajectory.summary;
+    assert!(s.converged, "{s:?}");
+    assert!(procrustes(last(&r), pair.target()) < 1e-3);
+    assert!(s.min_area_ratio > 0.0, "{s:?}");
+}
+
+#[test]
+fn edge_tetrisation_reaches_the_target_too() {
+    let pair = bent_tube(9, 8, 120.0).expect("tube");
+    let r = run(
+        &pair,
+        &SimulateOptions3 {
+            tets: TetMode::Edge,
+            ..Default::default()
+        },
+    );
+    assert!(r.trajectory.summary.converged, "{:?}", r.trajectory.summary);
+    assert!(procrustes(last(&r), pair.target()) < 1e-3);
+    assert_eq!(r.trajectory.params["tets"], "edge");
+}
+
+#[test]
+fn every_stepper_reports_the_same_figures() {
+    // Fixed-step descent is slow on a tube (its stable step is small): the fixed-step runs stop
+    // at the iteration limit, short of the target but well on the way, and report alike.
+    let pair = bent_tube(9, 8, 90.0).expect("tube");
+    let start = procrustes(pair.source(), pair.target());
+    for (stepper, step) in [
+        (StepperKind::Adaptive, SimulateOptions3::DEFAULT_STEP),
+        (StepperKind::Gd, 0.1),
+        (StepperKind::Momentum, 0.01),
+    ] {
+        let options = SimulateOptions3 {
+            stepper,
+            step,
+            max_iters: 3000,
+            frames: 12,
+            ..Default::default()
+        };
+        let r = run(&pair, &options);
+        let t = &r.trajectory;
+        let s = &t.summary;
+        if stepper == StepperKind::Adaptive {
+            assert!(s.converged, "{s:?}");
+        } else {
+            assert_eq!(
+                (r.stop, s.iterations),
+                (Stop::IterationLimit, 3000),
+                "{stepper}"
+            );
+            assert!(s.procrustes < 0.5 * start, "{stepper}: {s:?} from {start}");
+        }
+        assert!(s.min_area_ratio > 0.0, "{stepper}: {s:?}");
+        assert_eq!(t.frames.len(), 12, "{stepper}");
+        // Frame 0 is the source bit for bit, the last frame the last iterate.
+        assert_eq!(t.frames[0].vertices, pair.source());
+        assert_eq!(t.frames[0].iteration, Some(0));
+        assert_eq!(t.frames[11].iteration, Some(s.iterations));
+        assert!(t.frames.windows(2).all(|w| w[0].iteration < w[1].iteration));
+        for f in &t.frames {
+            assert_eq!(
+                f.vertices.len(),
+                pair.vertex_count(),
+                "ghosts are not in frames"
+            );
+            let e = f.energy.expect("energy");
+            let v = e.volume.expect("3D frames have a volume term");
+            assert!(
+                (e.shape + e.edge + e.area + v + e.centroid - e.total).abs() <= 1e-12 * e.total
+            );
+        }
+        let d = procrustes(last(&r), pair.target());
+        assert!(
+            (d - s.procrustes).abs() < 1e-9,
+            "{stepper}: {d} vs {}",
+            s.procrustes
+        );
+        // One log row per iteration, the last one the summary's.
+        assert_eq!(r.log.len(), s.iterations + 1);
+        let end = r.log.last().expect("rows");
+        assert_eq!(
+            (end.iteration, end.procrustes),
+            (s.iterations, s.procrustes)
+        );
+        // energy.csv has the volume column.
+        let csv = energy_csv(&r.log);
+        let mut lines = csv.lines();
+        assert_eq!(
+            lines.next(),
+            Some("iteration,total,shape,edge,area,volume,centroid,procrustes")
+        );
+        let first: Vec<f64> = lines
+            .next()
+            .expect("a row")
+            .split(',')
+            .map(|c| c.parse().expect("a number"))
+            .collect();
+        let terms = r.log[0].terms;
+        assert_eq!(first[5], terms.volume.expect("volume"));
+        assert!((first[2] + first[3] + first[4] + first[5] + first[6] - first[1]).abs() < 1e-12);
+    }
+}
+
+#[test]
+fn runs_are_deterministic() {
+    let pair = bent_tube(9, 8, 150.0).expect("tube");
+    let options = SimulateOptions3::default();
+    let (a, b) = (run(&pair, &options), run(&pair, &options));
+    assert_eq!(a.trajectory.to_json(), b.trajectory.to_json());
+    assert_eq!(a.log, b.log);
+}
+
+#[test]
+fn input_scale_and_position_do_not_matter() {
+    let pair = bent_tube(9, 8, 90.0).expect("tube");
+    let base = run(&pair, &SimulateOptions3::default());
+    let moved = |p: &[DVec3]| -> Vec<DVec3> {
+        p.iter()
+            .map(|v| *v * 25.0 + DVec3::new(100.0, -40.0, 7.0))
+            .collect()
+    };
+    let big = Pair3::new(
+        None,
+        moved(pair.source()),
+        moved(pair.target()),
+        pair.triangles().to_vec(),
+    )
+    .expect("valid");
+    let scaled = run(&big, &SimulateOptions3::default());
+    let (a, b) = (&base.trajectory.summary, &scaled.trajectory.summary);
+    assert!(a.converged && b.converged);
+    assert!((a.iterations as i64 - b.iterations as i64).abs() <= a.iterations as i64 / 20 + 2);
+    assert!(procrustes(last(&scaled), big.target()) < 1e-3);
+}
+
+#[test]
+fn alignment_starts_from_the_best_rigid_image() {
+    let pair = bent_tube(9, 8, 90.0).expect("tube");
+    let r = glam::DMat3::from_axis_angle(DVec3::new(0.3, -1.0, 0.6).normalize(), 2.4);
+    let turned: Vec<DVec3> = pair
+        .source()
+        .iter()
+        .map(|p| r * *p + DVec3::new(5.0, 1.0, -3.0))
+        .collect();
+    let pair = pair.with_source(turned).expect("valid");
+    let aligned = run(
+        &pair,
+        &SimulateOptions3 {
+            align: true,
+            ..Default::default()
+        },
+    );
+    let f0 = &aligned.trajectory.frames[0].vertices;
+    // Frame 0 is a rigid image of the source ...
+    assert!(procrustes(f0, pair.source()) < 1e-9);
+    // ... whose plain RMS distance to Q is the Procrustes distance d(P, Q) (the minimum).
+    let rms = (f0
+        .iter()
+        .zip(pair.target())
+        .map(|(a, b)| (*a - *b).length_squared())
+        .sum::<f64>()
+        / f0.len() as f64)
+        .sqrt();
+    let s = (pair
+        .target()
+        .iter()
+        .map(|p| (*p - mean(pair.target())).length_squared())
+        .sum::<f64>()
+        / f0.len() as f64)
+        .sqrt();
+    assert!((rms / s - procrustes(pair.source(), pair.target())).abs() < 1e-9);
+    assert!(aligned.trajectory.summary.converged);
+}
+
+#[test]
+fn bad_options_name_their_flag() {
+    let pair = bent_tube(4, 5, 90.0).expect("tube");
+    let cases = [
+        (
+            SimulateOptions3 {
+                weights: Weights3 {
+                    volume: -1.0,
+                    ..Default::default()
+                },
+                ..Default::default()
+            },
+            "--w-volume",
+        ),
+        (
+            SimulateOptions3 {
+                weights: Weights3 {
+                    shape: 0.0,
+                    edge: 0.0,
+                    area: 0.0,
+                    volume: 0.0,
+                    centroid: 0.0,
+                },
+                ..Default::default()
+            },
+            "--w-shape",
+        ),
+        (
+            SimulateOptions3 {
+                step: f64::NAN,
+                ..Default::default()
+            },
+            "--step",
+        ),
+        (
+            SimulateOptions3 {
+                frames: 1,
+                ..Default::default()
+            },
+            "--frames",
+        ),
+    ];
+    for (options, flag) in cases {
+        let err = simulate3(&pair, &options, |_| {}).expect_err("bad options");
+        assert!(err.is_bad_input(), "{err}");
+        assert!(err.to_string().contains(flag), "{err} should name {flag}");
+    }
+    // The volume term alone is a valid (if odd) energy.
+    let only_volume = SimulateOptions3 {
+        weights: Weights3 {
+            shape: 0.0,
+            edge: 0.0,
+            area: 0.0,
+            volume: 1.0,
+            centroid: 0.0,
+        },
+        max_iters: 5,
+        ..Default::default()
+    };
+    assert!(simulate3(&pair, &only_volume, |_| {}).is_ok());
+}
