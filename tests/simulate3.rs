@@ -199,6 +199,24 @@ fn runs_are_deterministic() {
 }
 
 #[test]
+fn thread_count_does_not_change_the_result() {
+    // Big enough (2,220 vertices and 4,320 ghosts) that the passes split into parallel chunks.
+    let pair = bent_tube(37, 60, 90.0).expect("tube");
+    let options = SimulateOptions3 {
+        max_iters: 40,
+        ..Default::default()
+    };
+    let many = run(&pair, &options);
+    let pool = rayon::ThreadPoolBuilder::new()
+        .num_threads(1)
+        .build()
+        .expect("pool");
+    let one = pool.install(|| run(&pair, &options));
+    assert_eq!(many.trajectory.to_json(), one.trajectory.to_json());
+    assert_eq!(many.log, one.log);
+}
+
+#[test]
 fn input_scale_and_position_do_not_matter() {
     let pair = bent_tube(9, 8, 90.0).expect("tube");
     let base = run(&pair, &SimulateOptions3::default());
