@@ -149,6 +149,7 @@ fn a_3d_run_writes_every_file_and_each_decodes() {
                 edge: 0.5 / (1.0 + i as f64),
                 area: 0.0,
                 centroid: 0.0,
+                volume: Some(0.25 / (1.0 + i as f64)),
             },
             procrustes: 0.1 / (1.0 + i as f64),
         })

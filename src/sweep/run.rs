@@ -172,6 +172,7 @@ pub fn run_one(pair: &Pair, grid: &Grid, r: usize) -> Result<RunRow> {
         edge: f64::NAN,
         area: f64::NAN,
         centroid: f64::NAN,
+        volume: None,
     });
     Ok(RunRow {
         run: r,
