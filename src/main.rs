@@ -10,9 +10,10 @@ use clap::{ArgMatches, Args, CommandFactory, FromArgMatches, Parser, Subcommand,
 use indicatif::{ProgressBar, ProgressStyle};
 
 use shapemorph::Point;
-use shapemorph::compare::{Row, write_compare};
+use shapemorph::compare::{Row, Row3, write_compare, write_compare3};
 use shapemorph::distortion::Measure;
 use shapemorph::energy::Weights;
+use shapemorph::energy3::Weights3;
 use shapemorph::frames::FrameSpacing;
 use shapemorph::interpolate::{Constraint, ErrorKind, Interp, InterpolateOptions, interpolate};
 use shapemorph::interpolate3::{InterpolateOptions3, interpolate3};
@@ -22,9 +23,10 @@ use shapemorph::prepare::{self, AnyPair, PrepareOptions, Source};
 use shapemorph::render::Style;
 use shapemorph::render3::Camera;
 use shapemorph::simulate::{SimulateOptions, Stop, simulate};
+use shapemorph::simulate3::{SimulateOptions3, simulate3};
 use shapemorph::stepper::StepperKind;
 use shapemorph::tetrise::TetMode;
-use shapemorph::{Error, Pair, Trajectory, builtin, builtin3};
+use shapemorph::{Error, Pair, Summary, Trajectory, builtin, builtin3};
 
 #[derive(Parser)]
 #[command(
@@ -244,6 +246,13 @@ struct SimulateArgs {
     /// Weight of the distance-from-centroid term.
     #[arg(long, default_value_t = Weights::DEFAULT_CENTROID)]
     w_centroid: f64,
+    /// 3D: weight of the relative signed-volume term of the tetrahedra (keeps the surface from
+    /// turning inside out).
+    #[arg(long, default_value_t = Weights3::DEFAULT_VOLUME)]
+    w_volume: f64,
+    /// 3D: the tetrisation's ghost vertices, one per face or one per interior edge.
+    #[arg(long, value_name = "face|edge", default_value = "face", value_parser = parse_tets)]
+    tets: TetMode,
     /// Iteration limit.
     #[arg(long, default_value_t = SimulateOptions::DEFAULT_MAX_ITERS)]
     max_iters: usize,
@@ -672,59 +681,125 @@ enum Outcome {
     Diverged(String),
 }
 
-fn run_simulate(args: &SimulateArgs, voice: Voice, flags: &Flags) -> anyhow::Result<Outcome> {
-    let options = SimulateOptions {
-        weights: Weights {
-            shape: args.w_shape,
-            edge: args.w_edge,
-            area: args.w_area,
-            centroid: args.w_centroid,
-        },
-        stepper: match args.stepper {
-            StepperArg::Adaptive => StepperKind::Adaptive,
-            StepperArg::Gd => StepperKind::Gd,
-            StepperArg::Momentum => StepperKind::Momentum,
-        },
-        step: args.step,
-        momentum: args.momentum,
-        max_iters: args.max_iters,
-        tol: args.tol,
-        align: args.align,
-        frames: args.frames,
-        spacing: match args.spacing {
-            SpacingArg::Displacement => FrameSpacing::Displacement,
-            SpacingArg::Iterations => FrameSpacing::Iterations,
-        },
-        log_every: args.log_every,
-    };
-    options.validate()?;
-    let render = args.render.options();
-    render.validate()?;
-    let input = Input::load(&args.input)?;
+impl SimulateArgs {
+    /// The 2D simulator's options.
+    fn options(&self) -> SimulateOptions {
+        SimulateOptions {
+            weights: Weights {
+                shape: self.w_shape,
+                edge: self.w_edge,
+                area: self.w_area,
+                centroid: self.w_centroid,
+            },
+            stepper: match self.stepper {
+                StepperArg::Adaptive => StepperKind::Adaptive,
+                StepperArg::Gd => StepperKind::Gd,
+                StepperArg::Momentum => StepperKind::Momentum,
+            },
+            step: self.step,
+            momentum: self.momentum,
+            max_iters: self.max_iters,
+            tol: self.tol,
+            align: self.align,
+            frames: self.frames,
+            spacing: match self.spacing {
+                SpacingArg::Displacement => FrameSpacing::Displacement,
+                SpacingArg::Iterations => FrameSpacing::Iterations,
+            },
+            log_every: self.log_every,
+        }
+    }
 
-    let bar = voice.progress(options.max_iters as u64);
+    /// The 3D simulator's options: the same, plus the volume weight and the tetrisation.
+    fn options3(&self) -> SimulateOptions3 {
+        let o = self.options();
+        SimulateOptions3 {
+            weights: Weights3 {
+                shape: o.weights.shape,
+                edge: o.weights.edge,
+                area: o.weights.area,
+                volume: self.w_volume,
+                centroid: o.weights.centroid,
+            },
+            tets: self.tets,
+            stepper: o.stepper,
+            step: o.step,
+            momentum: o.momentum,
+            max_iters: o.max_iters,
+            tol: o.tol,
+            align: o.align,
+            frames: o.frames,
+            spacing: o.spacing,
+            log_every: o.log_every,
+        }
+    }
+}
+
+/// A progress bar for a simulation of at most `len` iterations.
+fn simulation_bar(voice: Voice, len: usize) -> ProgressBar {
+    let bar = voice.progress(len as u64);
     bar.set_style(
         ProgressStyle::with_template("{spinner} simulate {pos}/{len} it  {msg}  [{elapsed}]")
             .unwrap_or_else(|_| ProgressStyle::default_bar()),
     );
-    let mut run = simulate(&input.pair, &options, |it| {
-        if it.iteration % 64 == 0 {
-            bar.set_position(it.iteration as u64);
-            bar.set_message(format!("E {:.3e}  d {:.3e}", it.terms.total, it.procrustes));
+    bar
+}
+
+/// Shows an iterate on the bar (every 64th, to keep drawing cheap).
+fn show_iterate(bar: &ProgressBar, iteration: usize, total: f64, procrustes: f64) {
+    if iteration.is_multiple_of(64) {
+        bar.set_position(iteration as u64);
+        bar.set_message(format!("E {total:.3e}  d {procrustes:.3e}"));
+    }
+}
+
+fn run_simulate(args: &SimulateArgs, voice: Voice, flags: &Flags) -> anyhow::Result<Outcome> {
+    let options = args.options();
+    options.validate()?;
+    let camera = args.render.camera()?;
+    let render = args.render.options();
+    render.validate()?;
+    let bar = simulation_bar(voice, options.max_iters);
+    let stop = match AnyInput::load(&args.input)? {
+        AnyInput::Plane(input) => {
+            let mut run = simulate(&input.pair, &options, |it| {
+                show_iterate(&bar, it.iteration, it.terms.total, it.procrustes)
+            })?;
+            bar.finish_and_clear();
+            input.record_in(&mut run.trajectory, flags);
+            let scene = Scene::new(&run.trajectory, &render);
+            finish_run(
+                &input.name,
+                "simulate",
+                &scene,
+                Some(&run.log),
+                &args.output,
+                voice,
+            )?;
+            run.stop
         }
-    })?;
-    bar.finish_and_clear();
-    input.record_in(&mut run.trajectory, flags);
-    let scene = Scene::new(&run.trajectory, &render);
-    finish_run(
-        &input.name,
-        "simulate",
-        &scene,
-        Some(&run.log),
-        &args.output,
-        voice,
-    )?;
-    Ok(match run.stop {
+        AnyInput::Space(input) => {
+            let options = args.options3();
+            options.validate()?;
+            let mut run = simulate3(&input.pair, &options, |it| {
+                show_iterate(&bar, it.iteration, it.terms.total, it.procrustes)
+            })
+            .map_err(|e| input.blame(e))?;
+            bar.finish_and_clear();
+            input.record_in(&mut run.trajectory, flags);
+            let scene = Scene3::new(&run.trajectory, &render, &camera);
+            finish_run(
+                &input.name,
+                "simulate",
+                &scene,
+                Some(&run.log),
+                &args.output,
+                voice,
+            )?;
+            run.stop
+        }
+    };
+    Ok(match stop {
         Stop::Diverged { iteration, step } => Outcome::Diverged(format!(
             "the simulation diverged at iteration {iteration} (the energy became non-finite or grew without bound) \
              with step {step}; try a smaller step, e.g. --step {:.3e}, or --stepper adaptive",
@@ -771,54 +846,109 @@ fn run_interpolate(args: &InterpolateArgs, voice: Voice, flags: &Flags) -> anyho
     Ok(Outcome::Done)
 }
 
+/// The method of a `--methods` entry: an interpolation function, or `None` for `simulate`.
+fn compare_method(method: &str) -> Result<Option<Interp>, Error> {
+    if method == "simulate" {
+        return Ok(None);
+    }
+    method
+        .parse()
+        .map(Some)
+        .map_err(|reason: String| Error::option("--methods", format!("{reason}, or simulate")))
+}
+
 fn run_compare(args: &CompareArgs, voice: Voice) -> anyhow::Result<Outcome> {
+    let camera = args.render.camera()?;
     let render = args.render.options();
     render.validate()?;
-    let input = Input::load(&args.input)?;
-    let mut trajectories = Vec::with_capacity(args.methods.len());
-    for method in &args.methods {
-        let trajectory = if method == "simulate" {
-            let options = SimulateOptions {
-                frames: args.interpolation.frames,
-                align: args.interpolation.align,
-                ..SimulateOptions::default()
-            };
-            simulate(&input.pair, &options, |_| {})?.trajectory
-        } else {
-            let interp: Interp = method.parse().map_err(|reason: String| {
-                Error::option("--methods", format!("{reason}, or simulate"))
-            })?;
-            interpolate(&input.pair, &args.interpolation.options(interp))
-                .map_err(|e| input.blame(e))?
-                .trajectory
-        };
-        trajectories.push((method.clone(), trajectory));
-    }
-    let rows: Vec<Row> = trajectories
+    let methods = args
+        .methods
         .iter()
-        .map(|(label, trajectory)| Row {
-            label: label.clone(),
-            trajectory,
-        })
-        .collect();
-    let dir = args
-        .out
-        .clone()
-        .unwrap_or_else(|| Path::new("out").join(format!("{}-compare", input.name)));
-    write_compare(&dir, &rows, &render)?;
-    let summaries: Vec<_> = trajectories
+        .map(|m| Ok((m.clone(), compare_method(m)?)))
+        .collect::<Result<Vec<_>, Error>>()?;
+    let (name, summaries, dir, ratio) = match AnyInput::load(&args.input)? {
+        AnyInput::Plane(input) => {
+            let mut trajectories = Vec::with_capacity(methods.len());
+            for (label, method) in &methods {
+                let trajectory = match method {
+                    None => {
+                        let options = SimulateOptions {
+                            frames: args.interpolation.frames,
+                            align: args.interpolation.align,
+                            ..SimulateOptions::default()
+                        };
+                        simulate(&input.pair, &options, |_| {})?.trajectory
+                    }
+                    Some(interp) => {
+                        interpolate(&input.pair, &args.interpolation.options(*interp))
+                            .map_err(|e| input.blame(e))?
+                            .trajectory
+                    }
+                };
+                trajectories.push((label.clone(), trajectory));
+            }
+            let rows: Vec<Row> = trajectories.iter().map(|(l, t)| Row::new(l, t)).collect();
+            let dir = compare_dir(args, &input.name);
+            write_compare(&dir, &rows, &render)?;
+            (input.name, summaries_of(&trajectories), dir, "area")
+        }
+        AnyInput::Space(input) => {
+            let mut trajectories = Vec::with_capacity(methods.len());
+            for (label, method) in &methods {
+                let trajectory = match method {
+                    None => {
+                        let options = SimulateOptions3 {
+                            frames: args.interpolation.frames,
+                            align: args.interpolation.align,
+                            tets: args.interpolation.tets,
+                            ..SimulateOptions3::default()
+                        };
+                        simulate3(&input.pair, &options, |_| {})
+                            .map_err(|e| input.blame(e))?
+                            .trajectory
+                    }
+                    Some(interp) => {
+                        interpolate3(&input.pair, &args.interpolation.options3(*interp))
+                            .map_err(|e| input.blame(e))?
+                            .trajectory
+                    }
+                };
+                trajectories.push((label.clone(), trajectory));
+            }
+            let rows: Vec<Row3> = trajectories.iter().map(|(l, t)| Row::new(l, t)).collect();
+            let dir = compare_dir(args, &input.name);
+            write_compare3(&dir, &rows, &render, &camera)?;
+            (input.name, summaries_of(&trajectories), dir, "volume")
+        }
+    };
+    let rows: Vec<_> = summaries
         .iter()
-        .map(|(label, t)| serde_json::json!({ "method": label, "summary": t.summary }))
+        .map(|(label, summary)| serde_json::json!({ "method": label, "summary": summary }))
         .collect();
-    voice.report(&serde_json::json!({ "rows": summaries, "out": dir }))?;
-    for (label, t) in &trajectories {
+    voice.report(&serde_json::json!({ "rows": rows, "out": dir }))?;
+    for (label, summary) in &summaries {
         voice.say(format_args!(
-            "{label:<10} Procrustes distance {:.3e}, smallest area ratio {:.3}",
-            t.summary.procrustes, t.summary.min_area_ratio
+            "{label:<10} Procrustes distance {:.3e}, smallest {ratio} ratio {:.3}",
+            summary.procrustes, summary.min_area_ratio
         ));
     }
-    voice.say(format_args!("wrote {}", dir.display()));
+    voice.say(format_args!("wrote {} ({name})", dir.display()));
     Ok(Outcome::Done)
+}
+
+/// Where `compare` writes: `--out`, or `out/<name>-compare`.
+fn compare_dir(args: &CompareArgs, name: &str) -> PathBuf {
+    args.out
+        .clone()
+        .unwrap_or_else(|| Path::new("out").join(format!("{name}-compare")))
+}
+
+/// Each row's label and summary.
+fn summaries_of<P>(trajectories: &[(String, Trajectory<P>)]) -> Vec<(String, Summary)> {
+    trajectories
+        .iter()
+        .map(|(label, t)| (label.clone(), t.summary.clone()))
+        .collect()
 }
 
 fn run_prepare(
