@@ -24,7 +24,7 @@ use crate::geometry::Bounds;
 use crate::obj::{ObjError, obj_pair, obj_pair3, read_obj3};
 use crate::outline::{OutlinePair, is_outline_json};
 use crate::output::RenderOptions;
-use crate::pair::{Pair, Pair3, Side, dimension_of};
+use crate::pair::{Pair, Pair3, PairError, Side, dimension_of};
 use crate::render::{Style, Viewport, render_frame, strip};
 use crate::svg::{DEFAULT_POINTS, read_outline, resample};
 use crate::triangulate::{compatible_triangulation, refine};
@@ -136,12 +136,14 @@ pub fn pair_from_objs(source: &Path, target: &Path) -> Result<Pair> {
 /// An OBJ pair's error against the file at fault: a defect of one file names that file; a
 /// mismatch between them names the source.
 fn blame_obj(source: &Path, target: &Path, e: ObjError) -> Error {
-    match &e {
-        ObjError::In {
-            side: Side::Target, ..
-        } => bad(target, e),
-        _ => bad(source, e),
-    }
+    let side = match &e {
+        ObjError::In { side, .. }
+        | ObjError::Pair(PairError::NonFinite { side, .. })
+        | ObjError::Pair(PairError::TooLarge { side, .. })
+        | ObjError::Pair(PairError::Degenerate { side, .. }) => *side,
+        _ => Side::Source,
+    };
+    bad(if side == Side::Target { target } else { source }, e)
 }
 
 /// True when every position of an OBJ text has the same z (a plane mesh), or the text does not
