@@ -3,8 +3,8 @@
 
 use glam::DVec2;
 
-use crate::pair::Pair;
-use crate::procrustes::{RigidMotion, fit_rigid};
+use crate::pair::{Pair, Pair3};
+use crate::procrustes::{RigidMotion, fit_rigid, fit_rigid3};
 
 /// The proper rigid motion R(· − mean P) + mean Q that best matches P onto Q (Kabsch).
 pub fn alignment(pair: &Pair) -> RigidMotion {
@@ -22,6 +22,14 @@ pub fn align(pair: &Pair) -> Pair {
     // back to the unaligned pair rather than panic should rounding ever disagree.
     pair.with_source(aligned_source(pair))
         .unwrap_or_else(|_| pair.clone())
+}
+
+/// The mesh pair with its source replaced by P' = R(P − mean P) + mean Q, R the best proper
+/// rotation of the mesh's vertices onto the target's (3D Kabsch): SPEC §3 in space.
+pub fn align3(pair: &Pair3) -> Pair3 {
+    let aligned = fit_rigid3(pair.source(), pair.target()).apply_all(pair.source());
+    // A proper rigid motion keeps every face valid; keep the pair should rounding disagree.
+    pair.with_source(aligned).unwrap_or_else(|_| pair.clone())
 }
 
 #[cfg(test)]

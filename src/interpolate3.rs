@@ -59,6 +59,7 @@ use glam::{DMat3, DVec3};
 use rayon::prelude::*;
 use serde::{Deserialize, Serialize};
 
+use crate::align::align3;
 use crate::error::{Error, Result};
 use crate::geometry::{centroid, rms_radius};
 use crate::interpolate::{Constraint, ErrorKind, Interp, InterpolateOptions};
@@ -67,6 +68,7 @@ use crate::map3::{
     rotation_exp, rotation_log, stretch, sym_apply_eigen, sym_eigen,
 };
 use crate::pair::{Pair3, PairError, Side, Triangle};
+use crate::procrustes::procrustes_distance3;
 use crate::sparse::SparseCholesky;
 use crate::tetrise::{Ghost, Tet, TetMode, Tetrisation, edge_matrix, signed_volume};
 use crate::topology::vertex_components;
@@ -297,33 +299,6 @@ fn face_of(tetrisation: &Tetrisation, triangles: &[Triangle], tet: &Tet) -> usiz
             }
         }
     }
-}
-
-/// The pair moved rigidly onto its target (SPEC §3 in 3D): P' = R(P − mean P) + mean Q with
-/// the Kabsch rotation R.
-pub fn align3(pair: &Pair3) -> Pair3 {
-    let (p, q) = (pair.source(), pair.target());
-    let (cp, cq) = (centroid(p), centroid(q));
-    let r = kabsch(p, q, cp, cq);
-    // A proper rigid motion keeps every face valid; fall back rather than panic.
-    pair.with_source(p.iter().map(|&x| r * (x - cp) + cq).collect())
-        .unwrap_or_else(|_| pair.clone())
-}
-
-/// The Procrustes distance min over proper R, u of sqrt(mean ‖R xᵢ + u − qᵢ‖²), from the
-/// fitted residuals.
-fn procrustes3(x: &[DVec3], q: &[DVec3]) -> f64 {
-    if x.is_empty() {
-        return 0.0;
-    }
-    let (cx, cq) = (centroid(x), centroid(q));
-    let r = kabsch(x, q, cx, cq);
-    let sum: f64 = x
-        .iter()
-        .zip(q)
-        .map(|(&a, &b)| (r * (a - cx) + cq - b).length_squared())
-        .sum();
-    (sum / x.len() as f64).sqrt()
 }
 
 /// A mesh pair prepared for 3D interpolation: tetrahedra, local maps, rotation vectors and
@@ -794,7 +769,7 @@ pub fn interpolate3(pair: &Pair3, options: &InterpolateOptions3) -> Result<Inter
     let (centre, scale) = (centroid(pair.target()), rms_radius(pair.target()));
     let normalise =
         |x: &[DVec3]| -> Vec<DVec3> { x.iter().map(|p| (*p - centre) / scale).collect() };
-    let procrustes = procrustes3(&normalise(last), &normalise(pair.target()));
+    let procrustes = procrustes_distance3(&normalise(last), &normalise(pair.target()));
     let trajectory = Trajectory3 {
         command: "interpolate".to_owned(),
         params: serde_json::to_value(options).unwrap_or_default(),

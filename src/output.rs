@@ -23,11 +23,10 @@ use crate::distortion::{
 };
 use crate::error::{Error, Result};
 use crate::point::Point;
-use crate::procrustes::fit_rigid;
+use crate::procrustes::{fit_rigid, fit_rigid3};
 use crate::render::{Overlay, Style, Viewport, encode_png, render_frames, strip};
 use crate::render3::{
-    Camera, Shading, View3, distortion3, fit_rigid3, plane_points, render_frame3, shared_max3,
-    silhouette_edges,
+    Camera, Shading, View3, distortion3, plane_points, render_frame3, shared_max3, silhouette_edges,
 };
 use crate::simulate::LogRow;
 use crate::topology::boundary_edges;
@@ -375,14 +374,7 @@ impl<'a> Scene3<'a> {
         let frames = trajectory.frame_vertices();
         let placed_target = match (options.target_outline, frames.last()) {
             (true, Some(last)) if trajectory.target.len() == last.len() => {
-                let (r, from, to) = fit_rigid3(&trajectory.target, last);
-                Some(
-                    trajectory
-                        .target
-                        .iter()
-                        .map(|&p| r * (p - from) + to)
-                        .collect(),
-                )
+                Some(fit_rigid3(&trajectory.target, last).apply_all(&trajectory.target))
             }
             _ => None,
         };

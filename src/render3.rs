@@ -35,13 +35,12 @@
 
 use std::fmt;
 
-use glam::{DQuat, DVec2, DVec3};
+use glam::{DVec2, DVec3};
 use rayon::prelude::*;
 use tiny_skia::{FillRule, LineCap, LineJoin, Paint, PathBuilder, Pixmap, Stroke, Transform};
 
 use crate::distortion::{MIN_MAX, Measure, distortion};
 use crate::error::{Error, Result};
-use crate::geometry::centroid;
 use crate::pair::Triangle;
 use crate::render::{Overlay, Style, Viewport, background_and_overlay, opaque, project};
 
@@ -624,88 +623,10 @@ pub fn shared_max3(
         .reduce(|| MIN_MAX, f64::max)
 }
 
-/// The proper rigid motion p ↦ R(p − mean x) + mean q minimising Σ ‖R(xᵢ − mean x) + mean q −
-/// qᵢ‖², returned as (R, mean x, mean q); Horn's quaternion method (the unit quaternion is the
-/// top eigenvector of a symmetric 4×4 matrix, found by cyclic Jacobi rotations). Degenerate
-/// inputs give some proper rotation that is optimal; empty or unequal lists the identity.
-pub fn fit_rigid3(x: &[DVec3], q: &[DVec3]) -> (DQuat, DVec3, DVec3) {
-    if x.is_empty() || x.len() != q.len() {
-        return (DQuat::IDENTITY, DVec3::ZERO, DVec3::ZERO);
-    }
-    let (cx, cq) = (centroid(x), centroid(q));
-    // s[a][b] = Σ (x − cx)_a (q − cq)_b
-    let mut s = [[0.0f64; 3]; 3];
-    for (a, b) in x.iter().zip(q) {
-        let (a, b) = ((*a - cx).to_array(), (*b - cq).to_array());
-        for (i, row) in s.iter_mut().enumerate() {
-            for (j, e) in row.iter_mut().enumerate() {
-                *e += a[i] * b[j];
-            }
-        }
-    }
-    let [[sxx, sxy, sxz], [syx, syy, syz], [szx, szy, szz]] = s;
-    let mut n = [
-        [sxx + syy + szz, syz - szy, szx - sxz, sxy - syx],
-        [syz - szy, sxx - syy - szz, sxy + syx, szx + sxz],
-        [szx - sxz, sxy + syx, -sxx + syy - szz, syz + szy],
-        [sxy - syx, szx + sxz, syz + szy, -sxx - syy + szz],
-    ];
-    let mut v = [[0.0f64; 4]; 4];
-    for (i, row) in v.iter_mut().enumerate() {
-        row[i] = 1.0;
-    }
-    for _sweep in 0..50 {
-        let off: f64 = (0..4)
-            .flat_map(|i| (0..4).filter(move |&j| j != i).map(move |j| (i, j)))
-            .map(|(i, j)| n[i][j] * n[i][j])
-            .sum();
-        let scale: f64 = (0..4).map(|i| n[i][i] * n[i][i]).sum::<f64>() + off;
-        if off <= 1e-30 * scale.max(f64::MIN_POSITIVE) {
-            break;
-        }
-        for p in 0..3 {
-            for r in p + 1..4 {
-                if n[p][r] == 0.0 {
-                    continue;
-                }
-                let theta = (n[r][r] - n[p][p]) / (2.0 * n[p][r]);
-                let t = theta.signum() / (theta.abs() + (theta * theta + 1.0).sqrt());
-                let t = if theta == 0.0 { 1.0 } else { t };
-                let c = 1.0 / (t * t + 1.0).sqrt();
-                let sn = t * c;
-                for row in n.iter_mut() {
-                    let (a, b) = (row[p], row[r]);
-                    row[p] = c * a - sn * b;
-                    row[r] = sn * a + c * b;
-                }
-                let (rp, rr) = (n[p], n[r]);
-                for (k, (a, b)) in rp.into_iter().zip(rr).enumerate() {
-                    n[p][k] = c * a - sn * b;
-                    n[r][k] = sn * a + c * b;
-                }
-                for row in v.iter_mut() {
-                    let (a, b) = (row[p], row[r]);
-                    row[p] = c * a - sn * b;
-                    row[r] = sn * a + c * b;
-                }
-            }
-        }
-    }
-    // the eigenvector of the largest eigenvalue (first on ties)
-    let best = (0..4).fold(0, |b, i| if n[i][i] > n[b][b] { i } else { b });
-    let [w, qx, qy, qz] = [v[0][best], v[1][best], v[2][best], v[3][best]];
-    let rot = DQuat::from_xyzw(qx, qy, qz, w);
-    let rot = if rot.is_finite() && rot.length_squared() > 0.0 {
-        rot.normalize()
-    } else {
-        DQuat::IDENTITY
-    };
-    (rot, cx, cq)
-}
-
 #[cfg(test)]
 mod tests {
     use super::*;
+    use glam::DQuat;
 
     fn rgb_at(p: &Pixmap, x: u32, y: u32) -> [u8; 3] {
         let c = p.pixel(x, y).expect("inside").demultiply();
@@ -953,26 +874,6 @@ mod tests {
             distortion3(&flat, &target, &tris, Measure::Stretch)[0],
             f64::INFINITY
         );
-    }
-
-    #[test]
-    fn rigid_fit_recovers_a_rotation() {
-        let x: Vec<DVec3> = (0..20)
-            .map(|i| {
-                let f = f64::from(i);
-                DVec3::new((f * 0.7).sin() * 3.0, (f * 1.3).cos(), f * 0.1 - 1.0)
-            })
-            .collect();
-        for angle in [0.3, 2.0, 3.1, std::f64::consts::PI] {
-            let r = DQuat::from_axis_angle(DVec3::new(-1.0, 0.5, 2.0).normalize(), angle);
-            let shift = DVec3::new(5.0, -2.0, 1.0);
-            let q: Vec<DVec3> = x.iter().map(|&p| r * p + shift).collect();
-            let (fit, cx, cq) = fit_rigid3(&x, &q);
-            for (p, target) in x.iter().zip(&q) {
-                assert!((fit * (*p - cx) + cq - *target).length() < 1e-9, "{angle}");
-            }
-        }
-        assert_eq!(fit_rigid3(&[], &[]).0, DQuat::IDENTITY);
     }
 
     #[test]

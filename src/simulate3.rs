@@ -26,13 +26,14 @@
 use glam::DVec3;
 use serde::{Deserialize, Serialize};
 
+use crate::align::align3;
 use crate::energy::Terms;
 use crate::energy3::{Energy3, Evaluation3, Weights3};
 use crate::error::{Error, Result};
 use crate::frames::{FrameSelector, FrameSpacing};
 use crate::geometry::{centroid, rms_radius};
 use crate::pair::Pair3;
-use crate::procrustes::{fit_rigid3, procrustes_distance3};
+use crate::procrustes::procrustes_distance3;
 use crate::simulate::{
     ACCURATE_BELOW, DIVERGENCE_FACTOR, LogRow, STALL_GRADIENT, SimulateOptions, Stop,
 };
@@ -189,14 +190,6 @@ impl Normalisation3 {
             .map(|p| *p * self.scale + self.center)
             .collect()
     }
-}
-
-/// The pair with its source replaced by P' = R(P − mean P) + mean Q, R the best proper
-/// rotation of the mesh vertices onto the target's (3D Kabsch, SPEC §3).
-pub fn align3(pair: &Pair3) -> Pair3 {
-    let aligned = fit_rigid3(pair.source(), pair.target()).apply_all(pair.source());
-    // A proper rigid motion keeps every face valid; keep the pair should rounding disagree.
-    pair.with_source(aligned).unwrap_or_else(|_| pair.clone())
 }
 
 /// A running 3D simulation: call [`step`](Simulation3::step) until it returns a [`Stop`].
