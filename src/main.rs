@@ -250,8 +250,9 @@ struct SimulateArgs {
     /// turning inside out).
     #[arg(long, default_value_t = Weights3::DEFAULT_VOLUME)]
     w_volume: f64,
-    /// 3D: the tetrisation's ghost vertices, one per face or one per interior edge.
-    #[arg(long, value_name = "face|edge", default_value = "face", value_parser = parse_tets)]
+    /// 3D: the tetrisation's ghost vertices, one per face or one per interior edge (edge
+    /// ghosts couple neighbouring faces, which the descent needs to bend a mesh far).
+    #[arg(long, value_name = "face|edge", default_value = "edge", value_parser = parse_tets)]
     tets: TetMode,
     /// Iteration limit.
     #[arg(long, default_value_t = SimulateOptions::DEFAULT_MAX_ITERS)]
@@ -344,9 +345,10 @@ struct InterpolationArgs {
     /// Number of frames, at t = f / (F − 1).
     #[arg(long, default_value_t = InterpolateOptions::DEFAULT_FRAMES)]
     frames: usize,
-    /// 3D: the tetrisation's ghost vertices, one per face or one per interior edge.
-    #[arg(long, value_name = "face|edge", default_value = "face", value_parser = parse_tets)]
-    tets: TetMode,
+    /// 3D: the tetrisation's ghost vertices, one per face or one per interior edge [default:
+    /// face for the interpolations, edge for the simulator].
+    #[arg(long, value_name = "face|edge", value_parser = parse_tets)]
+    tets: Option<TetMode>,
 }
 
 /// Parses `--tets`.
@@ -367,7 +369,7 @@ impl InterpolationArgs {
             consistent_rotations: o.consistent_rotations,
             align: o.align,
             frames: o.frames,
-            tets: self.tets,
+            tets: self.tets.unwrap_or(InterpolateOptions3::default().tets),
         }
     }
 
@@ -900,7 +902,10 @@ fn run_compare(args: &CompareArgs, voice: Voice) -> anyhow::Result<Outcome> {
                         let options = SimulateOptions3 {
                             frames: args.interpolation.frames,
                             align: args.interpolation.align,
-                            tets: args.interpolation.tets,
+                            tets: args
+                                .interpolation
+                                .tets
+                                .unwrap_or(SimulateOptions3::DEFAULT_TETS),
                             ..SimulateOptions3::default()
                         };
                         simulate3(&input.pair, &options, |_| {})

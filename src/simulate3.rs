@@ -81,8 +81,11 @@ impl SimulateOptions3 {
     pub const DEFAULT_TOL: f64 = SimulateOptions::DEFAULT_TOL;
     /// Default number of frames (as in 2D).
     pub const DEFAULT_FRAMES: usize = SimulateOptions::DEFAULT_FRAMES;
-    /// Default tetrisation: one ghost per face.
-    pub const DEFAULT_TETS: TetMode = TetMode::Face;
+    /// Default tetrisation: one ghost per interior edge. Coupling neighbouring faces through
+    /// their shared ghost is what lets the descent bend a mesh far: with face ghosts
+    /// `arm-raise-90` does not reach the tolerance in 50,000 iterations, with edge ghosts it
+    /// converges in 2,206 (and the 270° tube in 2,403 instead of 9,385).
+    pub const DEFAULT_TETS: TetMode = TetMode::Edge;
 
     /// Checks every value; the error names the CLI flag.
     pub fn validate(&self) -> Result<()> {

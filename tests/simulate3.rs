@@ -93,18 +93,34 @@ fn the_270_degree_tube_reaches_its_target_without_inverting() {
 }
 
 #[test]
-fn edge_tetrisation_reaches_the_target_too() {
+fn face_tetrisation_reaches_the_target_too() {
     let pair = bent_tube(9, 8, 120.0).expect("tube");
     let r = run(
         &pair,
         &SimulateOptions3 {
-            tets: TetMode::Edge,
+            tets: TetMode::Face,
             ..Default::default()
         },
     );
     assert!(r.trajectory.summary.converged, "{:?}", r.trajectory.summary);
     assert!(procrustes(last(&r), pair.target()) < 1e-3);
-    assert_eq!(r.trajectory.params["tets"], "edge");
+    assert_eq!(r.trajectory.params["tets"], "face");
+}
+
+/// SPEC §6: the defaults reach the target on every built-in example, the 3D ones too.
+#[test]
+fn defaults_reach_the_target_on_every_built_in_3d_example() {
+    for name in shapemorph::builtin3::names3() {
+        let pair = shapemorph::builtin3::example3(name).expect("built in");
+        let r = run(&pair, &SimulateOptions3::default());
+        let summary = &r.trajectory.summary;
+        assert!(summary.converged, "{name}: {summary:?}");
+        assert!(
+            summary.min_area_ratio > 0.0,
+            "{name}: a tetrahedron inverted"
+        );
+        assert!(procrustes(last(&r), pair.target()) < 1e-3, "{name}");
+    }
 }
 
 #[test]
