@@ -143,29 +143,7 @@ impl Default for InterpolateOptions3 {
 /// For each tetrahedron, the tetrahedra sharing at least two of its vertices (an edge), in
 /// increasing index order.
 pub fn tet_neighbours(tets: &[Tet]) -> Vec<Vec<usize>> {
-    let mut sides: Vec<([usize; 2], usize)> = tets
-        .iter()
-        .enumerate()
-        .flat_map(|(k, t)| {
-            [(0, 1), (0, 2), (0, 3), (1, 2), (1, 3), (2, 3)]
-                .map(|(a, b)| ([t[a].min(t[b]), t[a].max(t[b])], k))
-        })
-        .collect();
-    sides.sort_unstable();
-    let mut neighbours = vec![Vec::new(); tets.len()];
-    for run in sides.chunk_by(|a, b| a.0 == b.0) {
-        for (i, &(_, a)) in run.iter().enumerate() {
-            for &(_, b) in &run[i + 1..] {
-                neighbours[a].push(b);
-                neighbours[b].push(a);
-            }
-        }
-    }
-    for list in &mut neighbours {
-        list.sort_unstable();
-        list.dedup();
-    }
-    neighbours
+    crate::topology::edge_neighbours(tets)
 }
 
 /// Rotation vectors made consistent (the walk of the module docs): breadth-first over

@@ -33,14 +33,21 @@ fn all_edges(triangles: &[Triangle]) -> Vec<[usize; 2]> {
 
 /// For each triangle, the triangles that share an edge with it, in increasing index order.
 pub fn triangle_neighbours(triangles: &[Triangle]) -> Vec<Vec<usize>> {
-    let mut sides: Vec<([usize; 2], usize)> = triangles
+    edge_neighbours(triangles)
+}
+
+/// For each element (a triangle, a tetrahedron: N vertex indices), the elements sharing at
+/// least one edge (two vertices) with it, in increasing index order.
+pub fn edge_neighbours<const N: usize>(elements: &[[usize; N]]) -> Vec<Vec<usize>> {
+    let mut sides: Vec<([usize; 2], usize)> = elements
         .iter()
         .enumerate()
-        .flat_map(|(k, t)| [([t[0], t[1]], k), ([t[1], t[2]], k), ([t[2], t[0]], k)])
-        .map(|([a, b], k)| ([a.min(b), a.max(b)], k))
+        .flat_map(|(k, e)| {
+            (0..N).flat_map(move |a| (a + 1..N).map(move |b| ([e[a].min(e[b]), e[a].max(e[b])], k)))
+        })
         .collect();
     sides.sort_unstable();
-    let mut neighbours = vec![Vec::new(); triangles.len()];
+    let mut neighbours = vec![Vec::new(); elements.len()];
     for run in sides.chunk_by(|a, b| a.0 == b.0) {
         for (i, &(_, a)) in run.iter().enumerate() {
             for &(_, b) in &run[i + 1..] {
