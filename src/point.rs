@@ -5,7 +5,7 @@
 //! its own modules. `DVec2` and `DVec3` implement it.
 
 use std::fmt::Debug;
-use std::ops::{Add, AddAssign, Div, Mul, Neg, Sub, SubAssign};
+use std::ops::{Add, AddAssign, Div, Index, IndexMut, Mul, Neg, Sub, SubAssign};
 
 use glam::{DVec2, DVec3};
 use serde::Serialize;
@@ -29,6 +29,8 @@ pub trait Point:
     + Neg<Output = Self>
     + AddAssign
     + SubAssign
+    + Index<usize, Output = f64>
+    + IndexMut<usize>
     + 'static
 {
     /// The number of coordinates: 2 or 3.

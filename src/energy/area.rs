@@ -60,21 +60,15 @@ impl AreaTerm {
 
     /// E_area(X).
     pub fn value(&self, x: &[DVec2]) -> f64 {
-        let sum: f64 = (0..self.len()).map(|k| self.element(k, x).1).sum();
-        sum / self.len() as f64
+        crate::energy::element_mean(self.len(), |k| self.element(k, x).1)
     }
 
     /// ∇E_area(X) (the reference implementation).
     pub fn gradient(&self, x: &[DVec2]) -> Vec<DVec2> {
-        let mut grad = vec![DVec2::ZERO; x.len()];
-        let scale = 1.0 / self.len() as f64;
-        for k in 0..self.len() {
+        crate::energy::element_mean_gradient(x.len(), self.len(), |k| {
             let (t, _, g) = self.element(k, x);
-            for c in 0..3 {
-                grad[t[c]] += g[c] * scale;
-            }
-        }
-        grad
+            (t, g)
+        })
     }
 }
 

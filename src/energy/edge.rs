@@ -61,20 +61,15 @@ impl EdgeTerm {
 
     /// E_edge(X).
     pub fn value(&self, x: &[DVec2]) -> f64 {
-        let sum: f64 = (0..self.len()).map(|e| self.element(e, x).2).sum();
-        sum / self.len() as f64
+        crate::energy::element_mean(self.len(), |e| self.element(e, x).2)
     }
 
     /// ∇E_edge(X) (the reference implementation).
     pub fn gradient(&self, x: &[DVec2]) -> Vec<DVec2> {
-        let mut grad = vec![DVec2::ZERO; x.len()];
-        let scale = 1.0 / self.len() as f64;
-        for e in 0..self.len() {
+        crate::energy::element_mean_gradient(x.len(), self.len(), |e| {
             let (a, b, _, g) = self.element(e, x);
-            grad[a] += g * scale;
-            grad[b] -= g * scale;
-        }
-        grad
+            ([a, b], [g, -g])
+        })
     }
 }
 

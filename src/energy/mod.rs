@@ -28,6 +28,7 @@ use rayon::prelude::*;
 
 use crate::pair::Triangle;
 use crate::parallel::{CHUNK, chunks_mut_map, sum_chunks_from};
+use crate::point::Point;
 use crate::stepper::Objective;
 
 /// The weights of the four terms; every weight is ≥ 0.
@@ -605,9 +606,35 @@ impl Objective<DVec2> for Energy {
     }
 }
 
+/// The reference value of a term that is the mean of its elements' values:
+/// (1/len) Σₖ valueₖ, summed in element order.
+pub fn element_mean(len: usize, value: impl Fn(usize) -> f64) -> f64 {
+    let sum: f64 = (0..len).map(value).sum();
+    sum / len as f64
+}
+
+/// The reference gradient of such a term: each element's gradient at its N vertices, scaled by
+/// 1/len and added onto those vertices in element order (`n` vertices in all).
+pub fn element_mean_gradient<P: Point, const N: usize>(
+    n: usize,
+    len: usize,
+    element: impl Fn(usize) -> ([usize; N], [P; N]),
+) -> Vec<P> {
+    let mut grad = vec![P::ZERO; n];
+    let scale = 1.0 / len as f64;
+    for k in 0..len {
+        let (vertices, g) = element(k);
+        for c in 0..N {
+            grad[vertices[c]] += g[c] * scale;
+        }
+    }
+    grad
+}
+
 /// Test helpers shared by the terms' gradient checks.
 #[cfg(test)]
 pub(crate) mod testing {
+    use super::Point;
     use glam::DVec2;
 
     use crate::pair::Triangle;
@@ -649,18 +676,19 @@ pub(crate) mod testing {
         (target, x, triangles)
     }
 
-    /// Largest relative error between an analytic gradient and central differences of `f`.
-    pub fn gradient_error(x: &[DVec2], grad: &[DVec2], mut f: impl FnMut(&[DVec2]) -> f64) -> f64 {
+    /// Largest error between an analytic gradient and central differences of `f`, relative to
+    /// the gradient's largest component (in the plane or in space).
+    pub fn gradient_error<P: Point>(x: &[P], grad: &[P], mut f: impl FnMut(&[P]) -> f64) -> f64 {
         let h = 1e-6;
         let scale = grad
             .iter()
-            .map(|g| g.abs().max_element())
+            .map(|g| g.max_abs())
             .fold(0.0, f64::max)
             .max(1e-12);
         let mut worst: f64 = 0.0;
         let mut y = x.to_vec();
         for i in 0..x.len() {
-            for axis in 0..2 {
+            for axis in 0..P::DIM {
                 let orig = y[i][axis];
                 y[i][axis] = orig + h;
                 let plus = f(&y);

@@ -64,21 +64,15 @@ impl AreaTerm3 {
 
     /// E_area(X).
     pub fn value(&self, x: &[DVec3]) -> f64 {
-        let sum = (0..self.len()).fold(0.0, |s, k| s + self.element(k, x).1);
-        sum / self.len() as f64
+        crate::energy::element_mean(self.len(), |k| self.element(k, x).1)
     }
 
     /// ∇E_area(X) (the reference implementation).
     pub fn gradient(&self, x: &[DVec3]) -> Vec<DVec3> {
-        let mut grad = vec![DVec3::ZERO; x.len()];
-        let scale = 1.0 / self.len() as f64;
-        for k in 0..self.len() {
+        crate::energy::element_mean_gradient(x.len(), self.len(), |k| {
             let (t, _, g) = self.element(k, x);
-            for c in 0..3 {
-                grad[t[c]] += g[c] * scale;
-            }
-        }
-        grad
+            (t, g)
+        })
     }
 }
 

@@ -58,20 +58,15 @@ impl EdgeTerm3 {
 
     /// E_edge(X).
     pub fn value(&self, x: &[DVec3]) -> f64 {
-        let sum = (0..self.len()).fold(0.0, |s, e| s + self.element(e, x).1);
-        sum / self.len() as f64
+        crate::energy::element_mean(self.len(), |e| self.element(e, x).1)
     }
 
     /// ∇E_edge(X) (the reference implementation).
     pub fn gradient(&self, x: &[DVec3]) -> Vec<DVec3> {
-        let mut grad = vec![DVec3::ZERO; x.len()];
-        let scale = 1.0 / self.len() as f64;
-        for e in 0..self.len() {
-            let ([a, b], _, g) = self.element(e, x);
-            grad[a] += g * scale;
-            grad[b] -= g * scale;
-        }
-        grad
+        crate::energy::element_mean_gradient(x.len(), self.len(), |e| {
+            let (ab, _, g) = self.element(e, x);
+            (ab, [g, -g])
+        })
     }
 }
 

@@ -675,6 +675,7 @@ impl Objective<DVec3> for Energy3 {
 /// Test helpers shared by the 3D terms' gradient checks.
 #[cfg(test)]
 pub(crate) mod testing {
+    pub use crate::energy::testing::gradient_error;
     use glam::DVec3;
 
     use crate::pair::Triangle;
@@ -736,32 +737,6 @@ pub(crate) mod testing {
     /// [`mesh_with`] the default (face) tetrisation.
     pub fn mesh() -> Mesh3 {
         mesh_with(TetMode::Face)
-    }
-
-    /// Largest error between an analytic gradient and central differences of `f`, relative to
-    /// the gradient's largest component.
-    pub fn gradient_error(x: &[DVec3], grad: &[DVec3], mut f: impl FnMut(&[DVec3]) -> f64) -> f64 {
-        let h = 1e-6;
-        let scale = grad
-            .iter()
-            .map(|g| g.abs().max_element())
-            .fold(0.0, f64::max)
-            .max(1e-12);
-        let mut worst: f64 = 0.0;
-        let mut y = x.to_vec();
-        for i in 0..x.len() {
-            for axis in 0..3 {
-                let orig = y[i][axis];
-                y[i][axis] = orig + h;
-                let plus = f(&y);
-                y[i][axis] = orig - h;
-                let minus = f(&y);
-                y[i][axis] = orig;
-                let fd = (plus - minus) / (2.0 * h);
-                worst = worst.max((fd - grad[i][axis]).abs() / scale);
-            }
-        }
-        worst
     }
 }
 

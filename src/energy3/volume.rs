@@ -60,21 +60,15 @@ impl VolumeTerm {
 
     /// E_volume(X).
     pub fn value(&self, x: &[DVec3]) -> f64 {
-        let sum = (0..self.len()).fold(0.0, |s, t| s + self.element(t, x).1);
-        sum / self.len() as f64
+        crate::energy::element_mean(self.len(), |t| self.element(t, x).1)
     }
 
     /// ∇E_volume(X) (the reference implementation).
     pub fn gradient(&self, x: &[DVec3]) -> Vec<DVec3> {
-        let mut grad = vec![DVec3::ZERO; x.len()];
-        let scale = 1.0 / self.len() as f64;
-        for t in 0..self.len() {
+        crate::energy::element_mean_gradient(x.len(), self.len(), |t| {
             let (v, _, g) = self.element(t, x);
-            for c in 0..4 {
-                grad[v[c]] += g[c] * scale;
-            }
-        }
-        grad
+            (v, g)
+        })
     }
 }
 
