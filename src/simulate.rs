@@ -19,6 +19,7 @@ use crate::error::{Error, Result};
 use crate::frames::{FrameSelector, FrameSpacing};
 use crate::geometry::{centroid, rms_radius, triangle_area};
 use crate::pair::{Pair, Triangle};
+use crate::point::Point;
 use crate::procrustes::procrustes_distance;
 use crate::stepper::{Advance, Stepper, StepperKind};
 use crate::trajectory::{Frame, Summary, Trajectory, min_area_ratio};
@@ -200,18 +201,19 @@ pub struct LogRow {
     pub procrustes: f64,
 }
 
-/// The map between input units and normalised units: X̂ = (X − center) / scale.
+/// The map between input units and normalised units: X̂ = (X − center) / scale, in the plane
+/// or in space.
 #[derive(Clone, Copy, Debug, PartialEq)]
-pub struct Normalisation {
+pub struct Normalisation<P = DVec2> {
     /// mean(Q).
-    pub center: DVec2,
+    pub center: P,
     /// s, the RMS radius of Q.
     pub scale: f64,
 }
 
-impl Normalisation {
+impl<P: Point> Normalisation<P> {
     /// The normalisation of SPEC §4 for target `q`.
-    pub fn of(q: &[DVec2]) -> Normalisation {
+    pub fn of(q: &[P]) -> Normalisation<P> {
         Normalisation {
             center: centroid(q),
             scale: rms_radius(q),
@@ -219,7 +221,7 @@ impl Normalisation {
     }
 
     /// Input units to normalised.
-    pub fn forward(&self, points: &[DVec2]) -> Vec<DVec2> {
+    pub fn forward(&self, points: &[P]) -> Vec<P> {
         points
             .iter()
             .map(|p| (*p - self.center) / self.scale)
@@ -227,7 +229,7 @@ impl Normalisation {
     }
 
     /// Normalised to input units.
-    pub fn inverse(&self, points: &[DVec2]) -> Vec<DVec2> {
+    pub fn inverse(&self, points: &[P]) -> Vec<P> {
         points
             .iter()
             .map(|p| *p * self.scale + self.center)
@@ -354,24 +356,56 @@ impl Simulation {
 
     /// The stopping rules of SPEC §4, in order of precedence.
     fn check(&self, stuck: bool) -> Option<Stop> {
-        let e = self.eval.terms.total;
-        if !e.is_finite() || e > self.bound || !self.procrustes.is_finite() {
-            return Some(Stop::Diverged {
-                iteration: self.iteration,
-                step: self.stepper.step_size(),
-            });
+        StopRule {
+            bound: self.bound,
+            tol: self.tol,
+            max_iters: self.max_iters,
         }
-        if self.procrustes < self.tol {
+        .check(
+            self.iteration,
+            self.eval.terms.total,
+            self.procrustes,
+            &self.grad,
+            stuck,
+            self.stepper.step_size(),
+        )
+    }
+}
+
+/// The stopping rules of SPEC §4, shared by the 2D and 3D simulators.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct StopRule {
+    /// The energy above which the run has diverged ([`DIVERGENCE_FACTOR`] × the first).
+    pub bound: f64,
+    /// The Procrustes tolerance.
+    pub tol: f64,
+    /// The iteration limit.
+    pub max_iters: usize,
+}
+
+impl StopRule {
+    /// Why the run ends after `iteration` with energy `total`, Procrustes distance `procrustes`
+    /// and gradient `grad` (`stuck`: the stepper could not move; `step`: its step size), or
+    /// `None` to go on. Diverged before converged before stalled before the iteration limit.
+    pub fn check<P: Point>(
+        &self,
+        iteration: usize,
+        total: f64,
+        procrustes: f64,
+        grad: &[P],
+        stuck: bool,
+        step: f64,
+    ) -> Option<Stop> {
+        if !total.is_finite() || total > self.bound || !procrustes.is_finite() {
+            return Some(Stop::Diverged { iteration, step });
+        }
+        if procrustes < self.tol {
             return Some(Stop::Converged);
         }
-        let flat = self
-            .grad
-            .iter()
-            .all(|g| g.abs().max_element() < STALL_GRADIENT);
-        if stuck || flat {
+        if stuck || grad.iter().all(|g| g.max_abs() < STALL_GRADIENT) {
             return Some(Stop::Stalled);
         }
-        if self.iteration >= self.max_iters {
+        if iteration >= self.max_iters {
             return Some(Stop::IterationLimit);
         }
         None

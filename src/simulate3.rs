@@ -31,11 +31,10 @@ use crate::energy::Terms;
 use crate::energy3::{Energy3, Evaluation3, Weights3};
 use crate::error::{Error, Result};
 use crate::frames::{FrameSelector, FrameSpacing};
-use crate::geometry::{centroid, rms_radius};
 use crate::pair::Pair3;
 use crate::procrustes::procrustes_distance3;
 use crate::simulate::{
-    ACCURATE_BELOW, DIVERGENCE_FACTOR, LogRow, STALL_GRADIENT, SimulateOptions, Stop,
+    ACCURATE_BELOW, DIVERGENCE_FACTOR, LogRow, Normalisation, SimulateOptions, Stop, StopRule,
 };
 use crate::stepper::{Advance, Stepper, StepperKind};
 use crate::tetrise::{TetMode, Tetrisation, signed_volume};
@@ -160,40 +159,9 @@ pub struct Iterate3<'a> {
     pub normalised: &'a [DVec3],
 }
 
-/// The map between input units and normalised units: X̂ = (X − center) / scale.
-#[derive(Clone, Copy, Debug, PartialEq)]
-pub struct Normalisation3 {
-    /// mean(Q) over the mesh vertices.
-    pub center: DVec3,
-    /// s, the RMS radius of Q's mesh vertices.
-    pub scale: f64,
-}
-
-impl Normalisation3 {
-    /// The normalisation of SPEC §4 for the target mesh vertices `q`.
-    pub fn of(q: &[DVec3]) -> Normalisation3 {
-        Normalisation3 {
-            center: centroid(q),
-            scale: rms_radius(q),
-        }
-    }
-
-    /// Input units to normalised.
-    pub fn forward(&self, points: &[DVec3]) -> Vec<DVec3> {
-        points
-            .iter()
-            .map(|p| (*p - self.center) / self.scale)
-            .collect()
-    }
-
-    /// Normalised to input units.
-    pub fn inverse(&self, points: &[DVec3]) -> Vec<DVec3> {
-        points
-            .iter()
-            .map(|p| *p * self.scale + self.center)
-            .collect()
-    }
-}
+/// The map between input units and normalised units for meshes: the centre and scale of Q's
+/// mesh vertices (ghosts not included).
+pub type Normalisation3 = Normalisation<DVec3>;
 
 /// A running 3D simulation: call [`step`](Simulation3::step) until it returns a [`Stop`].
 #[derive(Clone, Debug)]
@@ -336,27 +304,19 @@ impl Simulation3 {
 
     /// The stopping rules of SPEC §4, in order of precedence (as in 2D).
     fn check(&self, stuck: bool) -> Option<Stop> {
-        let e = self.eval.terms.total;
-        if !e.is_finite() || e > self.bound || !self.procrustes.is_finite() {
-            return Some(Stop::Diverged {
-                iteration: self.iteration,
-                step: self.stepper.step_size(),
-            });
+        StopRule {
+            bound: self.bound,
+            tol: self.tol,
+            max_iters: self.max_iters,
         }
-        if self.procrustes < self.tol {
-            return Some(Stop::Converged);
-        }
-        let flat = self
-            .grad
-            .iter()
-            .all(|g| g.abs().max_element() < STALL_GRADIENT);
-        if stuck || flat {
-            return Some(Stop::Stalled);
-        }
-        if self.iteration >= self.max_iters {
-            return Some(Stop::IterationLimit);
-        }
-        None
+        .check(
+            self.iteration,
+            self.eval.terms.total,
+            self.procrustes,
+            &self.grad,
+            stuck,
+            self.stepper.step_size(),
+        )
     }
 }
 
@@ -489,6 +449,7 @@ fn run_to_end(
 mod tests {
     use super::*;
     use crate::builtin3::bent_tube;
+    use crate::geometry::{centroid, rms_radius};
 
     #[test]
     fn volume_ratio_is_one_at_the_source_and_minus_one_mirrored() {
