@@ -51,6 +51,8 @@
 //! The command-line tool `morph` (`src/main.rs`) only parses arguments and calls this library;
 //! [`runfile`] gives it TOML run files.
 
+#![warn(missing_docs)]
+
 pub mod align;
 pub mod animation;
 pub mod builtin;
