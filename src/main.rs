@@ -590,10 +590,19 @@ impl Input {
     fn load(input: &InputArgs) -> Result<Input, Error> {
         match AnyInput::load(input)? {
             AnyInput::Plane(input) => Ok(input),
-            AnyInput::Space(_) => Err(Error::option(
-                "--input",
-                "this is a 3D pair (a mesh in space), and this command works on 2D pairs only",
-            )),
+            AnyInput::Space(_) => {
+                let flag = if input.example.is_some() {
+                    "--example"
+                } else if input.source.is_some() {
+                    "--source"
+                } else {
+                    "--input"
+                };
+                Err(Error::option(
+                    flag,
+                    "this is a 3D pair (a mesh in space), and this command works on 2D pairs only",
+                ))
+            }
         }
     }
 }

@@ -386,6 +386,13 @@ fn bad_meshes_exit_2_naming_the_defect() {
         2,
     );
     assert!(stderr(&out).contains("--fov"));
+    // Sweeps are of the 2D simulator: a mesh is refused, naming the flag that gave it.
+    let out = run(
+        &dir,
+        &["sweep", "--example", "tube-bend-90", "--out", "o"],
+        2,
+    );
+    assert!(stderr(&out).contains("--example") && stderr(&out).contains("2D pairs only"));
     assert!(!dir.join("o").exists(), "nothing was written");
     remove_dir(&dir);
 }
