@@ -540,32 +540,22 @@ impl Interpolator {
             .iter()
             .map(|l| l.stretch_at(interp, t))
             .collect();
-        let mut best = frobenius.clone();
-        let mut best_energy = self.symmetric_energy(&stretches, &best);
-        for _ in 0..InterpolateOptions::MAX_SYMMETRIC_ITERATIONS {
-            // Local step: each triangle's current rotation R (B_k = R S(B_k)), so that the
-            // target R S_k is off from B_k by S_k − S(B_k), the term being minimised.
-            let targets: Vec<DMat2> = self
-                .triangles
-                .iter()
-                .zip(&self.locals)
-                .zip(&stretches)
-                .map(|((tri, l), s)| rotation(polar(l.b(tri, &best)).0) * *s)
-                .collect();
-            let next = self.solve(&targets, t);
-            let energy = self.symmetric_energy(&stretches, &next);
-            // Stop when the energy no longer falls (a NaN never counts as falling).
-            if energy.partial_cmp(&best_energy) != Some(std::cmp::Ordering::Less) {
-                break;
-            }
-            let gain = best_energy - energy;
-            best = next;
-            best_energy = energy;
-            if gain <= InterpolateOptions::SYMMETRIC_TOLERANCE * best_energy.max(f64::MIN_POSITIVE)
-            {
-                break;
-            }
-        }
+        let mut best = descend_while_falling(
+            frobenius.clone(),
+            |v| self.symmetric_energy(&stretches, v),
+            |v| {
+                // Local step: each triangle's current rotation R (B_k = R S(B_k)), so that the
+                // target R S_k is off from B_k by S_k − S(B_k), the term being minimised.
+                let targets: Vec<DMat2> = self
+                    .triangles
+                    .iter()
+                    .zip(&self.locals)
+                    .zip(&stretches)
+                    .map(|((tri, l), s)| rotation(polar(l.b(tri, v)).0) * *s)
+                    .collect();
+                self.solve(&targets, t)
+            },
+        );
         self.turn_onto(&mut best, &frobenius);
         best
     }
@@ -603,6 +593,34 @@ impl Interpolator {
             }
         }
     }
+}
+
+/// The iterations of the symmetric error's local–global minimisation, shared by 2D and 3D:
+/// from `start`, take `next` while it lowers `energy` (a NaN never counts as lower), at most
+/// [`InterpolateOptions::MAX_SYMMETRIC_ITERATIONS`] times, stopping early once an iteration
+/// gains less than [`InterpolateOptions::SYMMETRIC_TOLERANCE`] of the energy; the best
+/// iterate is returned.
+pub(crate) fn descend_while_falling<T>(
+    start: T,
+    energy: impl Fn(&T) -> f64,
+    next: impl Fn(&T) -> T,
+) -> T {
+    let mut best = start;
+    let mut best_energy = energy(&best);
+    for _ in 0..InterpolateOptions::MAX_SYMMETRIC_ITERATIONS {
+        let candidate = next(&best);
+        let candidate_energy = energy(&candidate);
+        if candidate_energy.partial_cmp(&best_energy) != Some(std::cmp::Ordering::Less) {
+            break;
+        }
+        let gain = best_energy - candidate_energy;
+        best = candidate;
+        best_energy = candidate_energy;
+        if gain <= InterpolateOptions::SYMMETRIC_TOLERANCE * best_energy.max(f64::MIN_POSITIVE) {
+            break;
+        }
+    }
+    best
 }
 
 /// A finished interpolation: the trajectory and how many factorisations it took.

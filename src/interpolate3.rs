@@ -62,7 +62,9 @@ use serde::{Deserialize, Serialize};
 use crate::align::align3;
 use crate::error::{Error, Result};
 use crate::geometry::{centroid, rms_radius};
-use crate::interpolate::{Constraint, ErrorKind, Interp, InterpolateOptions};
+use crate::interpolate::{
+    Constraint, ErrorKind, Interp, InterpolateOptions, descend_while_falling,
+};
 use crate::map3::{
     self, frobenius_squared, kabsch, nearest_rotation_vector, oriented_axis, outer, polar,
     rotation_exp, rotation_log, stretch, sym_apply_eigen, sym_eigen,
@@ -647,31 +649,21 @@ impl Interpolator3 {
             .iter()
             .map(|l| l.stretch_at(interp, t))
             .collect();
-        let mut best = frobenius.clone();
-        let mut best_energy = self.symmetric_energy(&stretches, &best);
-        for _ in 0..InterpolateOptions3::MAX_SYMMETRIC_ITERATIONS {
-            // Local step: each tetrahedron's current rotation (B_k = R S(B_k)), so that the
-            // target R S_k is off from B_k by S_k − S(B_k), the term being minimised.
-            let targets: Vec<DMat3> = tets
-                .iter()
-                .zip(&self.locals)
-                .zip(&stretches)
-                .map(|((tet, l), s)| map3::rotation(l.b(tet, &best)) * *s)
-                .collect();
-            let next = self.solve(&targets, t);
-            let energy = self.symmetric_energy(&stretches, &next);
-            // Stop when the energy no longer falls (a NaN never counts as falling).
-            if energy.partial_cmp(&best_energy) != Some(std::cmp::Ordering::Less) {
-                break;
-            }
-            let gain = best_energy - energy;
-            best = next;
-            best_energy = energy;
-            if gain <= InterpolateOptions3::SYMMETRIC_TOLERANCE * best_energy.max(f64::MIN_POSITIVE)
-            {
-                break;
-            }
-        }
+        let mut best = descend_while_falling(
+            frobenius.clone(),
+            |v| self.symmetric_energy(&stretches, v),
+            |v| {
+                // Local step: each tetrahedron's current rotation (B_k = R S(B_k)), so that the
+                // target R S_k is off from B_k by S_k − S(B_k), the term being minimised.
+                let targets: Vec<DMat3> = tets
+                    .iter()
+                    .zip(&self.locals)
+                    .zip(&stretches)
+                    .map(|((tet, l), s)| map3::rotation(l.b(tet, v)) * *s)
+                    .collect();
+                self.solve(&targets, t)
+            },
+        );
         self.turn_onto(&mut best, &frobenius);
         best
     }
