@@ -39,6 +39,7 @@ use crate::error::{Error, Result};
 use crate::geometry::triangle_area;
 use crate::map2::{polar, rotation, stretch, sym_eigen};
 use crate::pair::{Pair, PairError, Triangle};
+use crate::point::Point;
 use crate::procrustes::{fit_rigid, procrustes_distance};
 use crate::simulate::Normalisation;
 use crate::sparse::SparseCholesky;
@@ -492,30 +493,12 @@ impl Interpolator {
 
     /// Translates every component without a pinned vertex so its centroid is on its path.
     fn place_components(&self, v: &mut [DVec2], t: f64) {
-        let pinned_component = match self.options.constraint {
+        let pinned = match self.options.constraint {
             Constraint::Pin(i) => Some(self.component[i]),
             Constraint::Centroid => None,
         };
-        let mut sums = vec![DVec2::ZERO; self.component_means.len()];
-        for (p, &c) in v.iter().zip(&self.component) {
-            sums[c] += *p;
-        }
-        let shifts: Vec<DVec2> = self
-            .component_means
-            .iter()
-            .zip(&sums)
-            .enumerate()
-            .map(|(c, (&(mp, mq, count), sum))| {
-                if Some(c) == pinned_component {
-                    DVec2::ZERO
-                } else {
-                    mp * (1.0 - t) + mq * t - *sum / count as f64
-                }
-            })
-            .collect();
-        for (p, &c) in v.iter_mut().zip(&self.component) {
-            *p += shifts[c];
-        }
+        let n = v.len();
+        follow_centroid_paths(v, n, &self.component, &self.component_means, pinned, t);
     }
 
     /// E_R(V) = Σ w_k ‖S_k − S(B_k(V))‖² for the stretches S_k.
@@ -592,6 +575,39 @@ impl Interpolator {
                 v[i] = motion.apply(*x);
             }
         }
+    }
+}
+
+/// The centroid constraint, shared by 2D and 3D: translates every connected component but the
+/// `pinned` one so that the mean of its first `real` vertices (the mesh's own, ghosts after
+/// them) is at (1 − t) mean(P_c) + t mean(Q_c). `component[i]` is vertex i's component and
+/// `means[c]` = (mean(P_c), mean(Q_c), real vertices in c).
+pub(crate) fn follow_centroid_paths<P: Point>(
+    v: &mut [P],
+    real: usize,
+    component: &[usize],
+    means: &[(P, P, usize)],
+    pinned: Option<usize>,
+    t: f64,
+) {
+    let mut sums = vec![P::ZERO; means.len()];
+    for (p, &c) in v[..real].iter().zip(component) {
+        sums[c] += *p;
+    }
+    let shifts: Vec<P> = means
+        .iter()
+        .zip(&sums)
+        .enumerate()
+        .map(|(c, (&(mp, mq, count), &sum))| {
+            if Some(c) == pinned {
+                P::ZERO
+            } else {
+                mp * (1.0 - t) + mq * t - sum / count as f64
+            }
+        })
+        .collect();
+    for (p, &c) in v.iter_mut().zip(component) {
+        *p += shifts[c];
     }
 }
 

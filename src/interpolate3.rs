@@ -63,7 +63,7 @@ use crate::align::align3;
 use crate::error::{Error, Result};
 use crate::geometry::{centroid, rms_radius};
 use crate::interpolate::{
-    Constraint, ErrorKind, Interp, InterpolateOptions, descend_while_falling,
+    Constraint, ErrorKind, Interp, InterpolateOptions, descend_while_falling, follow_centroid_paths,
 };
 use crate::map3::{
     self, frobenius_squared, kabsch, nearest_rotation_vector, oriented_axis, outer, polar,
@@ -605,27 +605,8 @@ impl Interpolator3 {
     /// vertices is on its path.
     fn place_components(&self, v: &mut [DVec3], t: f64) {
         let n = self.tetrisation.vertex_count();
-        let mut sums = vec![DVec3::ZERO; self.component_means.len()];
-        for (p, &c) in v[..n].iter().zip(&self.component) {
-            sums[c] += *p;
-        }
         let pinned = self.pinned_component();
-        let shifts: Vec<DVec3> = self
-            .component_means
-            .iter()
-            .zip(&sums)
-            .enumerate()
-            .map(|(c, (&(mp, mq, count), sum))| {
-                if Some(c) == pinned {
-                    DVec3::ZERO
-                } else {
-                    mp * (1.0 - t) + mq * t - *sum / count as f64
-                }
-            })
-            .collect();
-        for (p, &c) in v.iter_mut().zip(&self.component) {
-            *p += shifts[c];
-        }
+        follow_centroid_paths(v, n, &self.component, &self.component_means, pinned, t);
     }
 
     /// E_R(V) = Σ w_k ‖S_k − S(B_k(V))‖² for the stretches S_k.
