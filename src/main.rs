@@ -1440,7 +1440,8 @@ fn with_run_file(words: Vec<OsString>, path: &Path) -> anyhow::Result<Vec<OsStri
         .filter(|a| !a.is_positional())
         .filter_map(|a| {
             let long = a.get_long()?;
-            (!UNRECORDED.contains(&long) && long != "version").then(|| shapemorph::runfile::Flag {
+            // A run file may hold any flag but the run file itself (and help and version).
+            (!["config", "help", "version"].contains(&long)).then(|| shapemorph::runfile::Flag {
                 long: long.to_owned(),
                 takes_value: a.get_action().takes_values(),
                 delimiter: a.get_value_delimiter(),

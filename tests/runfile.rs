@@ -313,3 +313,58 @@ fn a_sweep_takes_its_lists_and_ranges_from_a_run_file() {
     assert_eq!(rows("file"), rows("flags"));
     remove_dir(&dir);
 }
+
+#[test]
+fn a_run_file_may_say_where_to_write_and_configures_sweep_merge() {
+    let dir = fresh_dir("runfile-out");
+    std::fs::write(
+        dir.join("run.toml"),
+        "command = \"simulate\"\nexample = \"bar-bend-90\"\nmax-iters = 30\nout = \"from-file\"\nno-images = true\n",
+    )
+    .expect("write");
+    run(&dir, &["simulate", "--config", "run.toml", "--quiet"], 0);
+    assert!(dir.join("from-file/trajectory.json").exists());
+    assert!(
+        !dir.join("from-file/morph.gif").exists(),
+        "no-images from the file"
+    );
+    for i in 1..=2 {
+        let shard = format!("{i}/2");
+        let out = format!("shard-{i}");
+        run(
+            &dir,
+            &[
+                "sweep",
+                "--example",
+                "bar-bend-90",
+                "--step",
+                "0.03,0.05",
+                "--max-iters",
+                "50",
+                "--shard",
+                &shard,
+                "--out",
+                &out,
+                "--quiet",
+            ],
+            0,
+        );
+    }
+    std::fs::write(dir.join("merge.toml"), "out = \"merged\"\nquiet = true\n").expect("write");
+    let out = run(
+        &dir,
+        &[
+            "sweep",
+            "merge",
+            "shard-1",
+            "shard-2",
+            "--config",
+            "merge.toml",
+        ],
+        0,
+    );
+    assert!(out.stdout.is_empty(), "quiet from the file");
+    let csv = String::from_utf8(read(&dir.join("merged/sweep.csv"))).expect("UTF-8");
+    assert_eq!(csv.lines().count(), 3, "a header and both runs");
+    remove_dir(&dir);
+}
