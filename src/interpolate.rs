@@ -352,57 +352,14 @@ impl Interpolator {
         // Components, anchors and the free unknowns.
         let component = vertex_components(n, triangles);
         let count = component.iter().copied().max().map_or(0, |m| m + 1);
-        let mut component_means = vec![(DVec2::ZERO, DVec2::ZERO, 0usize); count];
-        for v in 0..n {
-            let m = &mut component_means[component[v]];
-            m.0 += source[v];
-            m.1 += target[v];
-            m.2 += 1;
-        }
-        for m in &mut component_means {
-            m.0 /= m.2 as f64;
-            m.1 /= m.2 as f64;
-        }
-        let mut anchors = vec![usize::MAX; count];
-        for v in (0..n).rev() {
-            anchors[component[v]] = v;
-        }
-        if let Constraint::Pin(i) = options.constraint {
-            anchors[component[i]] = i;
-        }
-        let mut free_index = vec![usize::MAX; n];
-        let mut free = 0;
-        for v in 0..n {
-            if anchors[component[v]] != v {
-                free_index[v] = free;
-                free += 1;
-            }
-        }
-
-        // K = Σ_k w_k G_k G_kᵀ over the free vertices, and the pinned vertex's column.
-        let mut triplets = Vec::with_capacity(9 * triangles.len());
-        let mut pin_column = Vec::new();
         let pin = match options.constraint {
             Constraint::Pin(i) => Some(i),
             Constraint::Centroid => None,
         };
-        for (t, local) in triangles.iter().zip(&locals) {
-            for a in 0..3 {
-                for b in 0..3 {
-                    let value = local.weight * local.g[a].dot(local.g[b]);
-                    let (fa, fb) = (free_index[t[a]], free_index[t[b]]);
-                    if fa != usize::MAX && fb != usize::MAX {
-                        triplets.push((fa, fb, value));
-                    } else if fa != usize::MAX && Some(t[b]) == pin {
-                        pin_column.push((fa, value));
-                    }
-                }
-            }
-        }
-        // K restricted to the free vertices is positive definite for any valid pair (one vertex
-        // fixed per component); a failure here would be a bug, reported rather than panicked.
-        let factor = SparseCholesky::factor(free, &triplets).map_err(|e| {
-            Error::Numerical(format!("the normal matrix cannot be factorised: {e}"))
+        let component_means = component_means(source, target, &component, count);
+        let free_index = free_unknowns(n, n, &component, count, pin);
+        let (factor, pin_column) = normal_matrix(triangles, &free_index, pin, |k| {
+            (locals[k].weight, locals[k].g)
         })?;
         Ok(Interpolator {
             options: options.clone(),
@@ -576,6 +533,90 @@ impl Interpolator {
             }
         }
     }
+}
+
+/// Per connected component c: (mean(P_c), mean(Q_c), its vertex count), over the first
+/// `source.len()` vertices (the mesh's own; ghosts are not counted). Shared by 2D and 3D.
+pub(crate) fn component_means<P: Point>(
+    source: &[P],
+    target: &[P],
+    component: &[usize],
+    count: usize,
+) -> Vec<(P, P, usize)> {
+    let mut means = vec![(P::ZERO, P::ZERO, 0usize); count];
+    for v in 0..source.len() {
+        let m = &mut means[component[v]];
+        m.0 += source[v];
+        m.1 += target[v];
+        m.2 += 1;
+    }
+    for m in &mut means {
+        m.0 = m.0 / m.2 as f64;
+        m.1 = m.1 / m.2 as f64;
+    }
+    means
+}
+
+/// The numbering of the free unknowns among `total` vertices (the first `real` the mesh's own):
+/// one anchor per component — its lowest real vertex, or the `pin`ned one — is fixed and gets
+/// `usize::MAX`; the others are numbered in vertex order. Shared by 2D and 3D.
+pub(crate) fn free_unknowns(
+    total: usize,
+    real: usize,
+    component: &[usize],
+    count: usize,
+    pin: Option<usize>,
+) -> Vec<usize> {
+    let mut anchors = vec![usize::MAX; count];
+    for v in (0..real).rev() {
+        anchors[component[v]] = v;
+    }
+    if let Some(i) = pin {
+        anchors[component[i]] = i;
+    }
+    let mut free_index = vec![usize::MAX; total];
+    let mut free = 0;
+    for v in 0..total {
+        if anchors[component[v]] != v {
+            free_index[v] = free;
+            free += 1;
+        }
+    }
+    free_index
+}
+
+/// K = Σ_k w_k G_k G_kᵀ over the free unknowns, factorised, and K's column at the pinned
+/// vertex restricted to the free ones: (free index, K_ip). `local(k)` gives element k's weight
+/// and the gradients G_k of B_k with respect to its N vertices. Shared by 2D (triangles) and 3D
+/// (tetrahedra).
+pub(crate) fn normal_matrix<P: Point, const N: usize>(
+    elements: &[[usize; N]],
+    free_index: &[usize],
+    pin: Option<usize>,
+    local: impl Fn(usize) -> (f64, [P; N]),
+) -> Result<(SparseCholesky, Vec<(usize, f64)>)> {
+    let free = free_index.iter().filter(|&&f| f != usize::MAX).count();
+    let mut triplets = Vec::with_capacity(N * N * elements.len());
+    let mut pin_column = Vec::new();
+    for (k, t) in elements.iter().enumerate() {
+        let (weight, g) = local(k);
+        for a in 0..N {
+            for b in 0..N {
+                let value = weight * g[a].dot(g[b]);
+                let (fa, fb) = (free_index[t[a]], free_index[t[b]]);
+                if fa != usize::MAX && fb != usize::MAX {
+                    triplets.push((fa, fb, value));
+                } else if fa != usize::MAX && Some(t[b]) == pin {
+                    pin_column.push((fa, value));
+                }
+            }
+        }
+    }
+    // K restricted to the free unknowns is positive definite for any valid pair (one vertex
+    // fixed per component); a failure here would be a bug, reported rather than panicked.
+    let factor = SparseCholesky::factor(free, &triplets)
+        .map_err(|e| Error::Numerical(format!("the normal matrix cannot be factorised: {e}")))?;
+    Ok((factor, pin_column))
 }
 
 /// The centroid constraint, shared by 2D and 3D: translates every connected component but the

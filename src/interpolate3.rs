@@ -63,7 +63,8 @@ use crate::align::align3;
 use crate::error::{Error, Result};
 use crate::geometry::{centroid, rms_radius};
 use crate::interpolate::{
-    Constraint, ErrorKind, Interp, InterpolateOptions, descend_while_falling, follow_centroid_paths,
+    Constraint, ErrorKind, Interp, InterpolateOptions, component_means, descend_while_falling,
+    follow_centroid_paths, free_unknowns, normal_matrix,
 };
 use crate::map3::{
     self, frobenius_squared, kabsch, nearest_rotation_vector, oriented_axis, outer, polar,
@@ -417,58 +418,15 @@ impl Interpolator3 {
         for (v, &c) in component.iter().enumerate() {
             members[c].push(v);
         }
-        let mut component_means = vec![(DVec3::ZERO, DVec3::ZERO, 0usize); count];
-        for v in 0..n {
-            let m = &mut component_means[component[v]];
-            m.0 += source[v];
-            m.1 += target[v];
-            m.2 += 1;
-        }
-        for m in &mut component_means {
-            m.0 /= m.2 as f64;
-            m.1 /= m.2 as f64;
-        }
-        // One anchor per component: its lowest real vertex, or the pinned one.
-        let mut anchors = vec![usize::MAX; count];
-        for v in (0..n).rev() {
-            anchors[component[v]] = v;
-        }
         let pin = match options.constraint {
             Constraint::Pin(i) => Some(i),
             Constraint::Centroid => None,
         };
-        if let Some(i) = pin {
-            anchors[component[i]] = i;
-        }
-        let mut free_index = vec![usize::MAX; total];
-        let mut free = 0;
-        for v in 0..total {
-            if anchors[component[v]] != v {
-                free_index[v] = free;
-                free += 1;
-            }
-        }
-
-        // K = Σ_k w_k G_k G_kᵀ over the free unknowns, and the pinned vertex's column.
-        let mut triplets = Vec::with_capacity(16 * tets.len());
-        let mut pin_column = Vec::new();
-        for (t, local) in tets.iter().zip(&locals) {
-            for a in 0..4 {
-                for b in 0..4 {
-                    let value = local.weight * local.g[a].dot(local.g[b]);
-                    let (fa, fb) = (free_index[t[a]], free_index[t[b]]);
-                    if fa != usize::MAX && fb != usize::MAX {
-                        triplets.push((fa, fb, value));
-                    } else if fa != usize::MAX && Some(t[b]) == pin {
-                        pin_column.push((fa, value));
-                    }
-                }
-            }
-        }
-        // Definite for any valid pair (one vertex fixed per component): a failure is a bug.
-        let factor = SparseCholesky::factor(free, &triplets).map_err(|e| {
-            Error::Numerical(format!("the normal matrix cannot be factorised: {e}"))
-        })?;
+        let component_means = component_means(&source[..n], &target[..n], &component, count);
+        // One anchor per component: its lowest real vertex, or the pinned one.
+        let free_index = free_unknowns(total, n, &component, count, pin);
+        let (factor, pin_column) =
+            normal_matrix(tets, &free_index, pin, |k| (locals[k].weight, locals[k].g))?;
         Ok(Interpolator3 {
             options: options.clone(),
             tetrisation,
