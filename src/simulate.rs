@@ -426,6 +426,111 @@ pub fn oriented_on(target: &[DVec2], triangles: &[Triangle]) -> Vec<Triangle> {
         .collect()
 }
 
+/// What the shared run loop needs of a simulation, in the plane ([`Simulation`]) or in space
+/// ([`crate::simulate3::Simulation3`]).
+pub(crate) trait Stepping {
+    /// The vertex type of its frames.
+    type Point: Point;
+    /// What an observer is shown of each iterate.
+    type Iterate<'a>
+    where
+        Self: 'a;
+    /// The current iterate, for observers.
+    fn current(&self) -> Self::Iterate<'_>;
+    /// Why the run ended, once it has.
+    fn stop(&self) -> Option<Stop>;
+    /// Advances one iteration.
+    fn step(&mut self) -> Option<Stop>;
+    /// The energy log's row of the current iterate.
+    fn row(&self) -> LogRow;
+    /// The current iteration's frame (its vertices in input units: the start itself at
+    /// iteration 0, not its round trip through normalised units), numbered later.
+    fn frame(&self) -> Frame<Self::Point>;
+    /// sqrt(mean ‖Δx‖²) of the last step over every unknown: the displacement spacing's key.
+    fn rms_displacement(&self) -> f64;
+}
+
+/// Runs `sim` to its end, choosing `frames` frames along `spacing` as it goes (in bounded
+/// memory) and logging every `log_every`-th iteration and the last: the loop both simulators
+/// share. Returns the numbered frames, the log and why the run stopped.
+pub(crate) fn run_loop<S: Stepping>(
+    sim: &mut S,
+    frames: usize,
+    log_every: usize,
+    spacing: FrameSpacing,
+    mut observe: impl FnMut(&S::Iterate<'_>),
+) -> (Vec<Frame<S::Point>>, Vec<LogRow>, Stop) {
+    let mut selector = FrameSelector::new(frames);
+    let mut log = Vec::new();
+    let mut progress = 0.0;
+    let stop = loop {
+        observe(&sim.current());
+        if let Some(stop) = sim.stop() {
+            break stop;
+        }
+        let row = sim.row();
+        if row.iteration % log_every == 0 {
+            log.push(row);
+        }
+        selector.offer(progress, || sim.frame());
+        sim.step();
+        progress += match spacing {
+            FrameSpacing::Iterations => 1.0,
+            FrameSpacing::Displacement => sim.rms_displacement(),
+        };
+    };
+    log.push(sim.row());
+    let last = sim.frame();
+    let mut frames = selector.finish(progress, last);
+    for (i, f) in frames.iter_mut().enumerate() {
+        f.index = i;
+    }
+    (frames, log, stop)
+}
+
+impl Stepping for Simulation {
+    type Point = DVec2;
+    type Iterate<'a> = Iterate<'a>;
+
+    fn current(&self) -> Iterate<'_> {
+        Simulation::current(self)
+    }
+
+    fn stop(&self) -> Option<Stop> {
+        self.stop
+    }
+
+    fn step(&mut self) -> Option<Stop> {
+        Simulation::step(self)
+    }
+
+    fn row(&self) -> LogRow {
+        LogRow {
+            iteration: self.iteration,
+            terms: self.eval.terms,
+            procrustes: self.procrustes,
+        }
+    }
+
+    fn frame(&self) -> Frame {
+        Frame {
+            index: 0,
+            t: None,
+            iteration: Some(self.iteration),
+            energy: Some(self.eval.terms),
+            vertices: if self.iteration == 0 {
+                self.start.clone()
+            } else {
+                self.vertices()
+            },
+        }
+    }
+
+    fn rms_displacement(&self) -> f64 {
+        (self.last_displacement_squared / self.x.len() as f64).sqrt()
+    }
+}
+
 /// A finished simulation: the trajectory, the energy log and why it stopped.
 #[derive(Clone, Debug)]
 pub struct Run {
@@ -455,51 +560,17 @@ pub fn simulate(
 fn run_to_end(
     pair: &Pair,
     options: &SimulateOptions,
-    mut observe: impl FnMut(&Iterate),
+    observe: impl FnMut(&Iterate),
 ) -> Result<Run> {
     let mut sim = Simulation::new(pair, options)?;
     let source = sim.start.clone();
-    let mut selector = FrameSelector::new(options.frames);
-    let mut log = Vec::new();
-    let mut progress = 0.0;
-    let n = sim.x.len() as f64;
-    // Iteration 0 is the (aligned) source itself, not its round trip through normalised units.
-    let frame = |sim: &Simulation| Frame {
-        index: 0,
-        t: None,
-        iteration: Some(sim.iteration),
-        energy: Some(sim.eval.terms),
-        vertices: if sim.iteration == 0 {
-            source.clone()
-        } else {
-            sim.vertices()
-        },
-    };
-    let row = |sim: &Simulation| LogRow {
-        iteration: sim.iteration,
-        terms: sim.eval.terms,
-        procrustes: sim.procrustes,
-    };
-    let stop = loop {
-        observe(&sim.current());
-        if let Some(stop) = sim.stop() {
-            break stop;
-        }
-        if sim.iteration % options.log_every == 0 {
-            log.push(row(&sim));
-        }
-        selector.offer(progress, || frame(&sim));
-        sim.step();
-        progress += match options.spacing {
-            FrameSpacing::Iterations => 1.0,
-            FrameSpacing::Displacement => (sim.last_displacement_squared / n).sqrt(),
-        };
-    };
-    log.push(row(&sim));
-    let mut frames = selector.finish(progress, frame(&sim));
-    for (i, f) in frames.iter_mut().enumerate() {
-        f.index = i;
-    }
+    let (frames, log, stop) = run_loop(
+        &mut sim,
+        options.frames,
+        options.log_every,
+        options.spacing,
+        observe,
+    );
     let min_ratio = min_area_ratio(
         &source,
         pair.triangles(),

@@ -30,11 +30,12 @@ use crate::align::align3;
 use crate::energy::Terms;
 use crate::energy3::{Energy3, Evaluation3, Weights3};
 use crate::error::{Error, Result};
-use crate::frames::{FrameSelector, FrameSpacing};
+use crate::frames::FrameSpacing;
 use crate::pair::Pair3;
 use crate::procrustes::procrustes_distance3;
 use crate::simulate::{
-    ACCURATE_BELOW, DIVERGENCE_FACTOR, LogRow, Normalisation, SimulateOptions, Stop, StopRule,
+    ACCURATE_BELOW, DIVERGENCE_FACTOR, LogRow, Normalisation, SimulateOptions, Stepping, Stop,
+    StopRule, run_loop,
 };
 use crate::stepper::{Advance, Stepper, StepperKind};
 use crate::tetrise::{TetMode, Tetrisation, signed_volume};
@@ -320,6 +321,51 @@ impl Simulation3 {
     }
 }
 
+impl Stepping for Simulation3 {
+    type Point = DVec3;
+    type Iterate<'a> = Iterate3<'a>;
+
+    fn current(&self) -> Iterate3<'_> {
+        Simulation3::current(self)
+    }
+
+    fn stop(&self) -> Option<Stop> {
+        self.stop
+    }
+
+    fn step(&mut self) -> Option<Stop> {
+        Simulation3::step(self)
+    }
+
+    fn row(&self) -> LogRow {
+        LogRow {
+            iteration: self.iteration,
+            terms: self.eval.terms,
+            procrustes: self.procrustes,
+        }
+    }
+
+    /// With the ghosts (the volume ratios need them; the run drops them afterwards).
+    fn frame(&self) -> Frame<DVec3> {
+        Frame {
+            index: 0,
+            t: None,
+            iteration: Some(self.iteration),
+            energy: Some(self.eval.terms),
+            vertices: if self.iteration == 0 {
+                self.start.clone()
+            } else {
+                self.extended_vertices()
+            },
+        }
+    }
+
+    /// Over every unknown, ghosts included (they move with the mesh).
+    fn rms_displacement(&self) -> f64 {
+        (self.last_displacement_squared / self.x.len() as f64).sqrt()
+    }
+}
+
 /// A finished 3D simulation: the trajectory, the energy log and why it stopped.
 #[derive(Clone, Debug)]
 pub struct Run3 {
@@ -371,57 +417,24 @@ pub fn simulate3(
 fn run_to_end(
     pair: &Pair3,
     options: &SimulateOptions3,
-    mut observe: impl FnMut(&Iterate3),
+    observe: impl FnMut(&Iterate3),
 ) -> Result<Run3> {
     let mut sim = Simulation3::new(pair, options)?;
     let n = sim.vertex_count();
-    let mut selector = FrameSelector::new(options.frames);
-    let mut log = Vec::new();
-    let mut progress = 0.0;
-    // The RMS displacement is over every unknown, ghosts included (they move with the mesh).
-    let count = sim.x.len() as f64;
-    // Frames carry the ghosts until the volume ratios are taken; iteration 0 is the (aligned)
-    // source itself, not its round trip through normalised units.
-    let frame = |sim: &Simulation3| Frame {
-        index: 0,
-        t: None,
-        iteration: Some(sim.iteration),
-        energy: Some(sim.eval.terms),
-        vertices: if sim.iteration == 0 {
-            sim.start.clone()
-        } else {
-            sim.extended_vertices()
-        },
-    };
-    let row = |sim: &Simulation3| LogRow {
-        iteration: sim.iteration,
-        terms: sim.eval.terms,
-        procrustes: sim.procrustes,
-    };
-    let stop = loop {
-        observe(&sim.current());
-        if let Some(stop) = sim.stop() {
-            break stop;
-        }
-        if sim.iteration % options.log_every == 0 {
-            log.push(row(&sim));
-        }
-        selector.offer(progress, || frame(&sim));
-        sim.step();
-        progress += match options.spacing {
-            FrameSpacing::Iterations => 1.0,
-            FrameSpacing::Displacement => (sim.last_displacement_squared / count).sqrt(),
-        };
-    };
-    log.push(row(&sim));
-    let mut frames = selector.finish(progress, frame(&sim));
+    // Frames carry the ghosts until the volume ratios are taken.
+    let (mut frames, log, stop) = run_loop(
+        &mut sim,
+        options.frames,
+        options.log_every,
+        options.spacing,
+        observe,
+    );
     let min_ratio = min_volume_ratio(
         &sim.start,
         &sim.tetrisation,
         frames.iter().map(|f| f.vertices.as_slice()),
     );
-    for (i, f) in frames.iter_mut().enumerate() {
-        f.index = i;
+    for f in &mut frames {
         f.vertices.truncate(n);
     }
     let trajectory = Trajectory3 {
