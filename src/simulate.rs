@@ -469,7 +469,7 @@ pub(crate) fn run_loop<S: Stepping>(
             break stop;
         }
         let row = sim.row();
-        if row.iteration % log_every == 0 {
+        if row.iteration.is_multiple_of(log_every) {
             log.push(row);
         }
         selector.offer(progress, || sim.frame());
