@@ -71,6 +71,7 @@ pub mod interpolate3;
 pub mod label;
 pub mod map2;
 pub mod map3;
+pub mod mesh;
 pub mod obj;
 pub mod outline;
 pub mod output;

@@ -1,0 +1,336 @@
+//! Triangulating one polygon on its own, using only its boundary points: ear clipping
+//! (Meisters 1975) followed by Lawson's (1977) edge flips towards the constrained Delaunay
+//! triangulation, which gives fatter triangles and so fewer, thicker overlay cells later.
+//!
+//! The polygon is a cycle of vertex indices into a point array. It may be *weakly* simple:
+//! a hole cut open by a bridge visits the bridge's points twice, at equal positions. Ear tests
+//! therefore ignore points that coincide with a corner of the candidate ear.
+
+use std::collections::HashMap;
+
+use glam::DVec2;
+
+use crate::mesh::error::MeshError;
+use crate::mesh::geom::{clearly_positive, orient, quality};
+use crate::mesh::overlay::FastHash;
+
+/// Relative tolerance of the first ear-clipping pass (near-touching points block an ear).
+const EAR_SIN: f64 = 1e-9;
+
+/// Whether `p` lies in the closed triangle `abc` (counter-clockwise), or within a relative
+/// `tol` of it (so that points on or near the closing side always block an ear).
+#[inline]
+fn in_triangle(a: DVec2, b: DVec2, c: DVec2, p: DVec2, tol: f64) -> bool {
+    let side = |u: DVec2, v: DVec2| orient(u, v, p) >= -tol * (v - u).length() * (p - u).length();
+    side(a, b) && side(b, c) && side(c, a)
+}
+
+/// Triangulates the polygon `poly` (indices into `pts`, counter-clockwise, weakly simple) by
+/// ear clipping. Triangles are counter-clockwise index triples.
+pub(crate) fn ear_clip(pts: &[DVec2], poly: &[u32]) -> Result<Vec<[u32; 3]>, MeshError> {
+    let n = poly.len();
+    let mut out = Vec::with_capacity(n.saturating_sub(2));
+    if n < 3 {
+        return Ok(out);
+    }
+    let mut prev: Vec<usize> = (0..n).map(|i| (i + n - 1) % n).collect();
+    let mut next: Vec<usize> = (0..n).map(|i| (i + 1) % n).collect();
+    let p = |i: usize| pts[poly[i] as usize];
+    // First pass: ears must be clearly positive and nothing may be near them; the second
+    // pass (only if the first gets stuck) accepts any positive ear with exact tests.
+    let convex = |a: DVec2, b: DVec2, c: DVec2, sin: f64| {
+        if sin > 0.0 {
+            clearly_positive(a, b, c)
+        } else {
+            orient(a, b, c) > 0.0
+        }
+    };
+    let mut reflex: Vec<bool> = (0..n)
+        .map(|i| !convex(p(prev[i]), p(i), p(next[i]), EAR_SIN))
+        .collect();
+    let mut alive = vec![true; n];
+    // Reflex vertices in a uniform grid (a vertex never turns reflex once convex, so the grid
+    // is built once; entries that died or turned convex are skipped).
+    let (mut lo, mut hi) = (DVec2::splat(f64::INFINITY), DVec2::splat(f64::NEG_INFINITY));
+    for &v in poly {
+        lo = lo.min(pts[v as usize]);
+        hi = hi.max(pts[v as usize]);
+    }
+    let g = ((n as f64).sqrt() as usize / 2).clamp(1, 256);
+    let ext = (hi - lo).max(DVec2::splat(f64::MIN_POSITIVE));
+    let cell = |p: DVec2| -> (usize, usize) {
+        let t = (p - lo) / ext * g as f64;
+        (
+            (t.x.max(0.0) as usize).min(g - 1),
+            (t.y.max(0.0) as usize).min(g - 1),
+        )
+    };
+    let mut grid: Vec<Vec<u32>> = vec![Vec::new(); g * g];
+    for (k, _) in reflex.iter().enumerate().filter(|x| *x.1) {
+        let (x, y) = cell(p(k));
+        grid[y * g + x].push(k as u32);
+    }
+    let mut remaining = n;
+    let mut sin = EAR_SIN;
+    let mut ear = 0usize;
+    let mut stop = ear;
+    while remaining > 3 {
+        let (ia, ic) = (prev[ear], next[ear]);
+        let (a, b, c) = (p(ia), p(ear), p(ic));
+        let mut is_ear = convex(a, b, c, sin);
+        if is_ear {
+            let margin = DVec2::splat(1e-6 * ext.max_element());
+            let (c0, c1) = (
+                cell(a.min(b).min(c) - margin),
+                cell(a.max(b).max(c) + margin),
+            );
+            'cells: for y in c0.1..=c1.1 {
+                for x in c0.0..=c1.0 {
+                    for &k in &grid[y * g + x] {
+                        let k = k as usize;
+                        if !alive[k] || !reflex[k] || k == ia || k == ear || k == ic {
+                            continue;
+                        }
+                        let x = p(k);
+                        if x != a && x != b && x != c && in_triangle(a, b, c, x, sin) {
+                            is_ear = false;
+                            break 'cells;
+                        }
+                    }
+                }
+            }
+        }
+        if is_ear {
+            out.push([poly[ia], poly[ear], poly[ic]]);
+            alive[ear] = false;
+            next[ia] = ic;
+            prev[ic] = ia;
+            remaining -= 1;
+            reflex[ia] = !convex(p(prev[ia]), p(ia), p(ic), EAR_SIN);
+            reflex[ic] = !convex(p(ia), p(ic), p(next[ic]), EAR_SIN);
+            ear = next[ic];
+            stop = ear;
+            continue;
+        }
+        ear = next[ear];
+        if ear == stop {
+            if sin > 0.0 {
+                sin = 0.0;
+                continue;
+            }
+            return Err(MeshError::Degenerate {
+                what: format!("ear clipping found no ear among {remaining} remaining vertices"),
+            });
+        }
+    }
+    let i = (0..n).find(|&i| alive[i]).unwrap_or(0);
+    let (a, b, c) = (prev[i], i, next[i]);
+    if orient(p(a), p(b), p(c)) <= 0.0 {
+        return Err(MeshError::Degenerate {
+            what: "last ear is flat".into(),
+        });
+    }
+    out.push([poly[a], poly[b], poly[c]]);
+    Ok(out)
+}
+
+/// Incircle test with a relative tolerance: positive when `d` is clearly inside the
+/// circumcircle of counter-clockwise `abc`.
+fn incircle_clear(a: DVec2, b: DVec2, c: DVec2, d: DVec2) -> bool {
+    let (ad, bd, cd) = (a - d, b - d, c - d);
+    let (al, bl, cl) = (
+        ad.length_squared(),
+        bd.length_squared(),
+        cd.length_squared(),
+    );
+    let t1 = al * bd.perp_dot(cd);
+    let t2 = bl * cd.perp_dot(ad);
+    let t3 = cl * ad.perp_dot(bd);
+    let det = t1 + t2 + t3;
+    det > 1e-9 * (t1.abs() + t2.abs() + t3.abs())
+}
+
+/// Lawson flips towards the (constrained) Delaunay triangulation of `tris` in the geometry
+/// `pts`. Boundary edges (one triangle) never flip, nor edge `(u, v)` into `(a, b)` unless
+/// `allow(u, v, a, b)`. A flip is made only when both new triangles are clearly positive.
+pub(crate) fn delaunay_flips(
+    pts: &[DVec2],
+    tris: &mut [[u32; 3]],
+    mut allow: impl FnMut(u32, u32, u32, u32) -> bool,
+) {
+    let mut edge: HashMap<(u32, u32), u32, FastHash> =
+        HashMap::with_capacity_and_hasher(tris.len() * 3, FastHash);
+    for (t, tri) in tris.iter().enumerate() {
+        for k in 0..3 {
+            edge.insert((tri[k], tri[(k + 1) % 3]), t as u32);
+        }
+    }
+    let mut stack: Vec<(u32, u32)> = Vec::with_capacity(tris.len() * 3);
+    for tri in tris.iter() {
+        for k in 0..3 {
+            let (u, v) = (tri[k], tri[(k + 1) % 3]);
+            if u < v {
+                stack.push((u, v));
+            }
+        }
+    }
+    let third = |tri: &[u32; 3], u: u32, v: u32| -> u32 {
+        tri.iter().copied().find(|&w| w != u && w != v).unwrap_or(u)
+    };
+    let mut budget = 50 * tris.len() + 100;
+    while let Some((u, v)) = stack.pop() {
+        let (Some(&t1), Some(&t2)) = (edge.get(&(u, v)), edge.get(&(v, u))) else {
+            continue;
+        };
+        let a = third(&tris[t1 as usize], u, v);
+        let b = third(&tris[t2 as usize], u, v);
+        let (pu, pv, pa, pb) = (
+            pts[u as usize],
+            pts[v as usize],
+            pts[a as usize],
+            pts[b as usize],
+        );
+        if !incircle_clear(pu, pv, pa, pb) {
+            continue;
+        }
+        // New triangles (u, b, a) and (v, a, b); flip only if it does not worsen the worse one
+        // by orientation (both must be clearly positive).
+        if quality(pu, pb, pa) <= 1e-9 || quality(pv, pa, pb) <= 1e-9 {
+            continue;
+        }
+        if budget == 0 {
+            break;
+        }
+        if !allow(u, v, a, b) {
+            continue;
+        }
+        budget -= 1;
+        tris[t1 as usize] = [u, b, a];
+        tris[t2 as usize] = [v, a, b];
+        edge.remove(&(u, v));
+        edge.remove(&(v, u));
+        for (x, y, t) in [
+            (u, b, t1),
+            (b, a, t1),
+            (a, u, t1),
+            (v, a, t2),
+            (a, b, t2),
+            (b, v, t2),
+        ] {
+            edge.insert((x, y), t);
+        }
+        for (x, y) in [(u, b), (b, v), (v, a), (a, u)] {
+            stack.push((x.min(y), x.max(y)));
+        }
+    }
+}
+
+/// Triangulates one simple polygon (counter-clockwise, no holes) using only its points:
+/// ear clipping, then Delaunay flips. Returns counter-clockwise index triples.
+pub fn triangulate_polygon(ring: &[DVec2]) -> Result<Vec<[usize; 3]>, MeshError> {
+    let poly: Vec<u32> = (0..ring.len() as u32).collect();
+    let mut tris = ear_clip(ring, &poly)?;
+    delaunay_flips(ring, &mut tris, |_, _, _, _| true);
+    Ok(tris
+        .iter()
+        .map(|t| [t[0] as usize, t[1] as usize, t[2] as usize])
+        .collect())
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use glam::dvec2;
+
+    fn check(ring: &[DVec2], tris: &[[usize; 3]]) {
+        let n = ring.len();
+        assert_eq!(tris.len(), n - 2);
+        let mut area = 0.0;
+        let mut edges: HashMap<(usize, usize), usize> = HashMap::new();
+        for t in tris {
+            let o = orient(ring[t[0]], ring[t[1]], ring[t[2]]);
+            assert!(o > 0.0, "triangle {t:?} not positive: {o}");
+            area += o;
+            for k in 0..3 {
+                *edges.entry((t[k], t[(k + 1) % 3])).or_default() += 1;
+            }
+        }
+        let want: f64 = crate::mesh::geom::ring_area2(ring);
+        assert!((area - want).abs() <= 1e-9 * want.abs());
+        for i in 0..n {
+            assert_eq!(edges.get(&(i, (i + 1) % n)), Some(&1), "boundary edge {i}");
+            assert_eq!(edges.get(&((i + 1) % n, i)), None);
+        }
+        for (&(u, v), &c) in &edges {
+            assert_eq!(c, 1);
+            let boundary = (u + 1) % n == v;
+            assert!(
+                boundary || edges.contains_key(&(v, u)),
+                "edge {u}-{v} unmatched"
+            );
+        }
+    }
+
+    #[test]
+    fn comb_and_spiral_triangulate() {
+        // A comb with 6 teeth.
+        let mut comb = vec![dvec2(0.0, 0.0), dvec2(12.0, 0.0)];
+        for k in (0..6).rev() {
+            let x = 2.0 * k as f64;
+            comb.extend([
+                dvec2(x + 2.0, 5.0),
+                dvec2(x + 1.5, 5.0),
+                dvec2(x + 1.5, 1.0),
+                dvec2(x + 1.0, 1.0),
+            ]);
+        }
+        comb.pop();
+        comb.pop();
+        comb.push(dvec2(0.0, 5.0));
+        assert!(crate::mesh::geom::ring_area2(&comb) > 0.0);
+        check(&comb, &triangulate_polygon(&comb).unwrap());
+        let spiral = crate::mesh::testkit::spiral(40, 2.5);
+        check(&spiral, &triangulate_polygon(&spiral).unwrap());
+    }
+
+    #[test]
+    fn collinear_points_are_never_ear_tips() {
+        // A square with many collinear points on every side.
+        let mut ring = Vec::new();
+        for k in 0..10 {
+            ring.push(dvec2(k as f64 / 10.0, 0.0));
+        }
+        for k in 0..10 {
+            ring.push(dvec2(1.0, k as f64 / 10.0));
+        }
+        for k in 0..10 {
+            ring.push(dvec2(1.0 - k as f64 / 10.0, 1.0));
+        }
+        for k in 0..10 {
+            ring.push(dvec2(0.0, 1.0 - k as f64 / 10.0));
+        }
+        check(&ring, &triangulate_polygon(&ring).unwrap());
+    }
+
+    #[test]
+    fn flips_make_a_convex_polygon_delaunay() {
+        // Points on an ellipse: after flips no interior edge is illegal.
+        let ring: Vec<DVec2> = (0..30)
+            .map(|k| {
+                let a = k as f64 / 30.0 * std::f64::consts::TAU;
+                dvec2(3.0 * a.cos(), a.sin())
+            })
+            .collect();
+        let tris = triangulate_polygon(&ring).unwrap();
+        check(&ring, &tris);
+        for t in &tris {
+            for s in &tris {
+                for &d in s {
+                    if !t.contains(&d) {
+                        assert!(!incircle_clear(ring[t[0]], ring[t[1]], ring[t[2]], ring[d]));
+                    }
+                }
+            }
+        }
+    }
+}
