@@ -18,7 +18,9 @@ use shapemorph::frames::FrameSpacing;
 use shapemorph::interpolate::{Constraint, ErrorKind, Interp, InterpolateOptions, interpolate};
 use shapemorph::interpolate3::{InterpolateOptions3, interpolate3};
 use shapemorph::output::Film;
-use shapemorph::output::{RenderOptions, Scene, Scene3, write_atomic, write_run};
+use shapemorph::output::{
+    ObjFrames, RenderOptions, Scene, Scene3, write_atomic, write_run, write_run_with,
+};
 use shapemorph::prepare::{self, AnyPair, PrepareOptions, Source};
 use shapemorph::render::Style;
 use shapemorph::render3::Camera;
@@ -433,6 +435,11 @@ struct OutputArgs {
     /// Compute the whole run and print its summary as JSON; write no file.
     #[arg(long)]
     no_write: bool,
+    /// Also write every frame as frames/frame_NNNNN.obj: for OBJ input, the source file with
+    /// only its v lines' coordinates replaced (vt, vn, f, groups, materials kept, so the morph
+    /// goes back into a 3D tool); for other inputs a minimal OBJ (v and f lines).
+    #[arg(long)]
+    obj: bool,
 }
 
 #[derive(Args)]
@@ -524,6 +531,8 @@ struct Input<P = glam::DVec2> {
     record: serde_json::Value,
     /// The pair file, if it came from one.
     path: Option<PathBuf>,
+    /// The source OBJ file, parsed, when the pair came from two OBJ files (for `--obj`).
+    obj: Option<shapemorph::obj::ObjTemplate>,
 }
 
 /// An input of either dimension.
@@ -535,9 +544,11 @@ enum AnyInput {
 impl AnyInput {
     /// Loads the pair named by the arguments, in the plane or in space.
     fn load(input: &InputArgs) -> Result<AnyInput, Error> {
+        let mut obj = None;
         let (pair, name, record, path) = if let (Some(a), Some(b)) = (&input.source, &input.target)
         {
-            let pair = prepare::load_any(
+            let pair;
+            (pair, obj) = prepare::load_with_obj(
                 &Source::Files(a.clone(), b.clone()),
                 &input.prepare_options(),
             )?;
@@ -579,8 +590,14 @@ impl AnyInput {
             )
         };
         Ok(match pair {
-            AnyPair::Plane(pair) => AnyInput::Plane(Input::named(pair, name, record, path)),
-            AnyPair::Space(pair) => AnyInput::Space(Input::named(pair, name, record, path)),
+            AnyPair::Plane(pair) => AnyInput::Plane(Input {
+                obj,
+                ..Input::named(pair, name, record, path)
+            }),
+            AnyPair::Space(pair) => AnyInput::Space(Input {
+                obj,
+                ..Input::named(pair, name, record, path)
+            }),
         })
     }
 }
@@ -625,6 +642,7 @@ impl<P: shapemorph::Point> Input<P> {
             name,
             record,
             path,
+            obj: None,
         }
     }
 
@@ -655,6 +673,7 @@ fn finish_run<F: Film>(
     scene: &F,
     log: Option<&[shapemorph::simulate::LogRow]>,
     output: &OutputArgs,
+    obj: Option<&shapemorph::obj::ObjTemplate>,
     voice: Voice,
 ) -> anyhow::Result<()> {
     let summary = &scene.trajectory().summary;
@@ -667,7 +686,8 @@ fn finish_run<F: Film>(
         .out
         .clone()
         .unwrap_or_else(|| Path::new("out").join(format!("{name}-{command}")));
-    write_run(&dir, scene, log, !output.no_images)?;
+    let obj = ObjFrames::new(output.obj, obj);
+    write_run_with(&dir, scene, log, !output.no_images, obj)?;
     voice.report(&serde_json::json!({ "summary": summary, "out": dir }))?;
     voice.say(format_args!(
         "{name}: {} after {} {}, Procrustes distance {:.3e}, smallest {} ratio {:.3}; wrote {}",
@@ -785,6 +805,7 @@ fn run_simulate(args: &SimulateArgs, voice: Voice, flags: &Flags) -> anyhow::Res
                 &scene,
                 Some(&run.log),
                 &args.output,
+                input.obj.as_ref(),
                 voice,
             )?;
             run.stop
@@ -805,6 +826,7 @@ fn run_simulate(args: &SimulateArgs, voice: Voice, flags: &Flags) -> anyhow::Res
                 &scene,
                 Some(&run.log),
                 &args.output,
+                input.obj.as_ref(),
                 voice,
             )?;
             run.stop
@@ -836,6 +858,7 @@ fn run_interpolate(args: &InterpolateArgs, voice: Voice, flags: &Flags) -> anyho
                 &scene,
                 None,
                 &args.output,
+                input.obj.as_ref(),
                 voice,
             )?;
         }
@@ -850,6 +873,7 @@ fn run_interpolate(args: &InterpolateArgs, voice: Voice, flags: &Flags) -> anyho
                 &scene,
                 None,
                 &args.output,
+                input.obj.as_ref(),
                 voice,
             )?;
         }
@@ -1348,11 +1372,12 @@ fn process(cli: Cli, flags: &Flags) -> anyhow::Result<Outcome> {
 type Flags = serde_json::Map<String, serde_json::Value>;
 
 /// Flags that say where or whether to write, not what to compute: left out of a run's record.
-const UNRECORDED: [&str; 7] = [
+const UNRECORDED: [&str; 8] = [
     "config",
     "out",
     "no-images",
     "no-write",
+    "obj",
     "quiet",
     "json",
     "help",

@@ -1,5 +1,6 @@
 //! Writing a run's output folder (SPEC §5): `trajectory.json`, `energy.csv`,
-//! `frames/frame_NNNNN.png`, `morph.gif`, `strip.png` and `strip.gif`.
+//! `frames/frame_NNNNN.png`, `morph.gif`, `strip.png` and `strip.gif`, and on request
+//! `frames/frame_NNNNN.obj` ([`ObjFrames`]): each frame as an OBJ file like the input's.
 //!
 //! A run in the plane is drawn by a [`Scene`], a mesh in space by a [`Scene3`]; both are a
 //! [`Film`], which is all [`write_run`] and [`crate::compare`] need, so the files of a 3D run
@@ -22,6 +23,7 @@ use crate::distortion::{
     Measure, colour, colour_bar, distortion, render_distortion_frame, shared_max, with_colour_bar,
 };
 use crate::error::{Error, Result};
+use crate::obj::{ObjTemplate, write_minimal_obj};
 use crate::point::Point;
 use crate::procrustes::{fit_rigid, fit_rigid3};
 use crate::render::{Overlay, Style, Viewport, encode_png, render_frames, strip};
@@ -622,6 +624,63 @@ pub fn write_png(path: &Path, pixmap: &Pixmap) -> Result<()> {
     write_atomic(path, &bytes)
 }
 
+/// Whether and how a run's frames are also written as OBJ files, `frames/frame_NNNNN.obj`.
+#[derive(Clone, Copy, Debug, Default)]
+pub enum ObjFrames<'a> {
+    /// No OBJ frames (any left in `frames/` by an earlier run are removed with the images).
+    #[default]
+    Off,
+    /// Each frame as a minimal OBJ: its `v` lines, then the run's triangles as `f` lines.
+    Minimal,
+    /// Each frame as the input OBJ file with only its `v` lines' coordinates replaced
+    /// ([`ObjTemplate::write_frame`]), so UVs, normals, groups and materials survive.
+    Like(&'a ObjTemplate),
+}
+
+impl<'a> ObjFrames<'a> {
+    /// Off unless `on`; like `template` when there is one, else minimal.
+    pub fn new(on: bool, template: Option<&'a ObjTemplate>) -> ObjFrames<'a> {
+        match (on, template) {
+            (false, _) => ObjFrames::Off,
+            (true, None) => ObjFrames::Minimal,
+            (true, Some(t)) => ObjFrames::Like(t),
+        }
+    }
+}
+
+/// Writes every frame of `trajectory` as `frames_dir/frame_NNNNN.obj` (atomically, in
+/// parallel) and removes `.obj` frames numbered past them; nothing when `obj` is
+/// [`ObjFrames::Off`]. Returns the files written.
+pub fn write_obj_frames<P: Point>(
+    frames_dir: &Path,
+    trajectory: &Trajectory<P>,
+    obj: ObjFrames,
+) -> Result<Vec<PathBuf>> {
+    if matches!(obj, ObjFrames::Off) {
+        return Ok(Vec::new());
+    }
+    fs::create_dir_all(frames_dir).map_err(|source| Error::Io {
+        path: frames_dir.to_owned(),
+        source,
+    })?;
+    let names: Vec<PathBuf> = (0..trajectory.frames.len())
+        .map(|i| frames_dir.join(format!("frame_{i:05}.obj")))
+        .collect();
+    trajectory
+        .frames
+        .par_iter()
+        .zip(&names)
+        .map(|(frame, path)| {
+            write_atomic_with(path, |w| match obj {
+                ObjFrames::Like(template) => template.write_frame(w, &frame.vertices),
+                _ => write_minimal_obj(w, &frame.vertices, &trajectory.triangles),
+            })
+        })
+        .collect::<Result<Vec<()>>>()?;
+    remove_stale(frames_dir, "obj", names.len())?;
+    Ok(names)
+}
+
 /// Writes the output folder of SPEC §5 for a finished run: always `trajectory.json` (and
 /// `energy.csv` when a log is given); with `images`, the frames, `morph.gif`, `strip.png`,
 /// `strip.gif` and (with a log) `energy.png`, drawn by `scene` (build it with
@@ -631,6 +690,18 @@ pub fn write_run<F: Film>(
     scene: &F,
     log: Option<&[LogRow]>,
     images: bool,
+) -> Result<Written> {
+    write_run_with(dir, scene, log, images, ObjFrames::Off)
+}
+
+/// [`write_run`], and with `obj` the frames as OBJ files too ([`write_obj_frames`]; written
+/// with or without `images`).
+pub fn write_run_with<F: Film>(
+    dir: &Path,
+    scene: &F,
+    log: Option<&[LogRow]>,
+    images: bool,
+    obj: ObjFrames,
 ) -> Result<Written> {
     let mut written = Written::default();
     let io = |path: &Path| {
@@ -654,11 +725,16 @@ pub fn write_run<F: Film>(
             written.files.push(path);
         }
     }
+    let frames_dir = dir.join("frames");
+    let objs = write_obj_frames(&frames_dir, scene.trajectory(), obj)?;
+    written.files.extend(objs);
     if !images {
         return Ok(written);
     }
-    let frames_dir = dir.join("frames");
     fs::create_dir_all(&frames_dir).map_err(io(&frames_dir))?;
+    if matches!(obj, ObjFrames::Off) {
+        remove_stale(&frames_dir, "obj", 0)?;
+    }
     let pixmaps = scene.frames();
     let names: Vec<PathBuf> = (0..pixmaps.len())
         .map(|i| frames_dir.join(format!("frame_{i:05}.png")))
@@ -668,7 +744,7 @@ pub fn write_run<F: Film>(
         .zip(&names)
         .map(|(p, path)| write_png(path, p))
         .collect::<Result<Vec<()>>>()?;
-    remove_stale_frames(&frames_dir, pixmaps.len())?;
+    remove_stale(&frames_dir, "png", pixmaps.len())?;
     written.files.extend(names);
 
     let path = dir.join("morph.gif");
@@ -692,8 +768,9 @@ pub fn write_run<F: Film>(
     Ok(written)
 }
 
-/// Deletes `frame_NNNNN.png` files numbered `count` or more (left by an earlier, longer run).
-fn remove_stale_frames(frames_dir: &Path, count: usize) -> Result<()> {
+/// Deletes `frame_NNNNN.<extension>` files numbered `count` or more (left by an earlier,
+/// longer run).
+fn remove_stale(frames_dir: &Path, extension: &str, count: usize) -> Result<()> {
     let entries = fs::read_dir(frames_dir).map_err(|source| Error::Io {
         path: frames_dir.to_owned(),
         source,
@@ -702,7 +779,8 @@ fn remove_stale_frames(frames_dir: &Path, count: usize) -> Result<()> {
         let name = entry.file_name().to_string_lossy().into_owned();
         let number = name
             .strip_prefix("frame_")
-            .and_then(|s| s.strip_suffix(".png"))
+            .and_then(|s| s.strip_suffix(extension))
+            .and_then(|s| s.strip_suffix('.'))
             .and_then(|s| s.parse::<usize>().ok());
         if number.is_some_and(|n| n >= count) {
             fs::remove_file(entry.path()).map_err(|source| Error::Io {

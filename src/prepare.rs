@@ -21,7 +21,7 @@ use tiny_skia::Pixmap;
 use crate::correspond::{apply, best_correspondence};
 use crate::error::{Error, Result};
 use crate::geometry::Bounds;
-use crate::obj::{ObjError, obj_pair, obj_pair3, read_obj3};
+use crate::obj::{ObjError, ObjTemplate, obj_pair, parse_pair, space_pair};
 use crate::outline::{OutlinePair, is_outline_json};
 use crate::output::RenderOptions;
 use crate::pair::{Pair, Pair3, PairError, Side, dimension_of};
@@ -146,16 +146,6 @@ fn blame_obj(source: &Path, target: &Path, e: ObjError) -> Error {
     bad(if side == Side::Target { target } else { source }, e)
 }
 
-/// True when every position of an OBJ text has the same z (a plane mesh), or the text does not
-/// parse (the plane reader then reports why).
-fn is_flat(text: &str) -> bool {
-    read_obj3(text).map_or(true, |(points, _)| {
-        points
-            .first()
-            .is_none_or(|p| points.iter().all(|q| q.z == p.z))
-    })
-}
-
 /// A file name's extension in lower case.
 fn extension(path: &Path) -> String {
     path.extension()
@@ -213,29 +203,41 @@ pub enum AnyPair {
 /// Loads a pair of either dimension: a pair file with three coordinates per point gives a
 /// [`AnyPair::Space`]; everything else loads as [`load`] does.
 pub fn load_any(source: &Source, options: &PrepareOptions) -> Result<AnyPair> {
+    load_with_obj(source, options).map(|(pair, _)| pair)
+}
+
+/// [`load_any`], and for two OBJ files the source file parsed ([`ObjTemplate`]), so a run's
+/// frames can be written as OBJ files like it. Each file is read and parsed once.
+pub fn load_with_obj(
+    source: &Source,
+    options: &PrepareOptions,
+) -> Result<(AnyPair, Option<ObjTemplate>)> {
     if let Source::Files(a, b) = source
         && [a, b].iter().all(|p| extension(p) == "obj")
     {
         let (s, t) = (read(a)?, read(b)?);
-        if !is_flat(&s) || !is_flat(&t) {
-            let name = a.file_stem().map(|a| a.to_string_lossy().into_owned());
-            return obj_pair3(&s, &t, name)
-                .map(AnyPair::Space)
-                .map_err(|e| blame_obj(a, b, e));
-        }
+        let (s, t) = parse_pair(&s, &t).map_err(|e| blame_obj(a, b, e))?;
+        let name = a.file_stem().map(|a| a.to_string_lossy().into_owned());
+        // A plane pair when every vertex of both files has one z, else a pair in space.
+        let pair = if s.is_flat() && t.is_flat() {
+            crate::obj::plane_pair(&s, &t, name).map(AnyPair::Plane)
+        } else {
+            space_pair(&s, &t, name).map(AnyPair::Space)
+        };
+        return pair.map(|p| (p, Some(s))).map_err(|e| blame_obj(a, b, e));
     }
     if let Source::File(path) = source {
         let text = read(path)?;
         if !is_outline_json(&text) && dimension_of(&text) == Some(3) {
             return Pair3::from_json(&text)
-                .map(AnyPair::Space)
+                .map(|p| (AnyPair::Space(p), None))
                 .map_err(|defect| Error::Input {
                     path: path.clone(),
                     defect,
                 });
         }
     }
-    load(source, options).map(AnyPair::Plane)
+    load(source, options).map(|p| (AnyPair::Plane(p), None))
 }
 
 /// A picture of both triangulated shapes side by side (source left, target right), each

@@ -396,3 +396,184 @@ fn bad_meshes_exit_2_naming_the_defect() {
     assert!(!dir.join("o").exists(), "nothing was written");
     remove_dir(&dir);
 }
+
+/// The spot control mesh (Keenan Crane, public domain): 188 `v` lines, quads and pentagons
+/// with texture coordinates whose UV islands split its vertices along seams.
+fn spot() -> String {
+    let path = concat!(
+        env!("CARGO_MANIFEST_DIR"),
+        "/tests/fixtures/obj/spot_control_mesh_texture.obj"
+    );
+    String::from_utf8(read(Path::new(path))).expect("UTF-8")
+}
+
+/// `text` with every `v` line's position mapped by `f` (written in shortest round-trip form).
+fn moved(text: &str, f: impl Fn(DVec3) -> DVec3) -> String {
+    text.split_inclusive('\n')
+        .map(|l| match l.strip_prefix("v ") {
+            Some(rest) => {
+                let c: Vec<f64> = rest
+                    .split_whitespace()
+                    .map(|t| t.parse().expect("a number"))
+                    .collect();
+                let p = f(DVec3::new(c[0], c[1], c[2]));
+                format!("v {} {} {}\n", p.x, p.y, p.z)
+            }
+            None => l.to_owned(),
+        })
+        .collect()
+}
+
+/// A seamed closed mesh runs as one closed surface (no edge is a boundary: not torn along its
+/// UV seams), and `--obj` writes each frame as the input file with only the v lines changed.
+#[test]
+fn a_seamed_obj_runs_whole_and_comes_back_as_obj_frames() {
+    let dir = fresh_dir("cli3d-obj-frames");
+    let source = spot();
+    let bent = moved(&source, |p| {
+        let a = 0.4 * p.z;
+        DVec3::new(
+            p.x,
+            p.y * a.cos() - p.z * a.sin(),
+            p.y * a.sin() + p.z * a.cos(),
+        )
+    });
+    std::fs::write(dir.join("spot.obj"), &source).expect("write");
+    std::fs::write(dir.join("bent.obj"), &bent).expect("write");
+    let args = |out: &'static str, frames: &'static str| {
+        [
+            "interpolate",
+            "--source",
+            "spot.obj",
+            "--target",
+            "bent.obj",
+            "--frames",
+            frames,
+            "--size",
+            "64x64",
+            "--obj",
+            "--out",
+            out,
+            "--quiet",
+        ]
+    };
+    run(&dir, &args("o", "5"), 0);
+    let trajectory = json(&dir.join("o").join("trajectory.json"));
+    let triangles: Vec<[usize; 3]> =
+        serde_json::from_value(trajectory["triangles"].clone()).expect("triangles");
+    assert_eq!(triangles.len(), 4 + 2 * 160 + 3 * 16);
+    assert!(
+        shapemorph::topology::boundary_edges(&triangles).is_empty(),
+        "the run's mesh is torn"
+    );
+    let frames = trajectory["frames"].as_array().expect("frames");
+    assert_eq!(frames.len(), 5);
+    let source_lines: Vec<&str> = source.lines().collect();
+    for (k, frame) in frames.iter().enumerate() {
+        let vertices = points(&frame["vertices"]);
+        assert_eq!(vertices.len(), 188, "one vertex per v line");
+        let path = dir
+            .join("o")
+            .join("frames")
+            .join(format!("frame_{k:05}.obj"));
+        let text = String::from_utf8(read(&path)).expect("UTF-8");
+        let back = shapemorph::obj::ObjTemplate::parse(&text).expect("an OBJ file");
+        let bits = |p: &[DVec3]| -> Vec<[u64; 3]> {
+            p.iter().map(|p| p.to_array().map(f64::to_bits)).collect()
+        };
+        assert_eq!(bits(&back.positions()), bits(&vertices), "frame {k}");
+        let lines: Vec<&str> = text.lines().collect();
+        assert_eq!(lines.len(), source_lines.len());
+        for (a, b) in source_lines.iter().zip(&lines) {
+            assert_eq!(a.starts_with("v "), b.starts_with("v "));
+            if !a.starts_with("v ") {
+                assert_eq!(a, b, "frame {k}: a line other than v changed");
+            }
+        }
+    }
+    // The last frame is the target: vertex i is still the file's i-th v line.
+    let last = points(&frames[4]["vertices"]);
+    let target = shapemorph::obj::ObjTemplate::parse(&bent)
+        .expect("valid")
+        .positions();
+    assert!(max_distance(&last, &target) < 1e-9);
+    // A shorter run into the same folder leaves no stale OBJ frames; without --obj, none.
+    run(&dir, &args("o", "3"), 0);
+    let objs = |out: &str| {
+        let mut names: Vec<String> = std::fs::read_dir(dir.join(out).join("frames"))
+            .expect("frames")
+            .map(|e| e.expect("entry").file_name().to_string_lossy().into_owned())
+            .filter(|n| n.ends_with(".obj"))
+            .collect();
+        names.sort();
+        names
+    };
+    assert_eq!(
+        objs("o"),
+        ["frame_00000.obj", "frame_00001.obj", "frame_00002.obj"]
+    );
+    run(
+        &dir,
+        &[
+            "interpolate",
+            "--source",
+            "spot.obj",
+            "--target",
+            "bent.obj",
+            "--frames",
+            "3",
+            "--size",
+            "64x64",
+            "--out",
+            "o",
+            "--quiet",
+        ],
+        0,
+    );
+    assert!(objs("o").is_empty());
+    remove_dir(&dir);
+}
+
+/// `--obj` for an input that is not an OBJ file writes a minimal OBJ: v lines, then the
+/// run's triangles as 1-based f lines.
+#[test]
+fn obj_frames_of_a_built_in_mesh_are_minimal_obj_files() {
+    let dir = fresh_dir("cli3d-obj-minimal");
+    run(
+        &dir,
+        &[
+            "interpolate",
+            "--example",
+            "box-twist-90",
+            "--frames",
+            "3",
+            "--no-images",
+            "--obj",
+            "--out",
+            "o",
+            "--quiet",
+        ],
+        0,
+    );
+    let trajectory = json(&dir.join("o").join("trajectory.json"));
+    let triangles: Vec<[usize; 3]> =
+        serde_json::from_value(trajectory["triangles"].clone()).expect("triangles");
+    let last = points(&trajectory["frames"][2]["vertices"]);
+    let text = String::from_utf8(read(&dir.join("o").join("frames").join("frame_00002.obj")))
+        .expect("UTF-8");
+    let (back, faces) = shapemorph::obj::read_obj3(&text).expect("an OBJ file");
+    assert_eq!(faces, triangles);
+    assert_eq!(back, last);
+    assert!(
+        text.lines()
+            .all(|l| l.starts_with("v ") || l.starts_with("f "))
+    );
+    assert!(
+        !dir.join("o")
+            .join("frames")
+            .join("frame_00000.png")
+            .exists(),
+        "--no-images draws nothing"
+    );
+    remove_dir(&dir);
+}

@@ -259,7 +259,33 @@ fn bad_inputs_exit_2_name_the_file_and_write_nothing() {
                 good_obj.clone(),
             ],
             "bad.obj",
-            vec![],
+            vec!["line 2: face refers to vertex 2 but the file has 1 v lines"],
+        ),
+        (
+            vec![
+                "--source".into(),
+                good_obj.clone(),
+                "--target".into(),
+                write(
+                    "unused.obj",
+                    "v 0 0 0\nv 1 0 0\nv 1 1 0\nv 0 1 0\nv 9 9 0\nf 1 2 3\nf 1 3 4\n",
+                ),
+            ],
+            "unused.obj",
+            vec!["target mesh: line 5: vertex 5 (this v line) is used by no face"],
+        ),
+        (
+            vec![
+                "--source".into(),
+                write(
+                    "word.obj",
+                    "v 0 0 0\nv 1 0 0\nv 1 1 0\n# then\nv 0 one 0\nf 1 2 3\nf 1 3 4\n",
+                ),
+                "--target".into(),
+                good_obj.clone(),
+            ],
+            "word.obj",
+            vec!["line 5: not a number 'one'"],
         ),
         (
             vec![
@@ -272,7 +298,11 @@ fn bad_inputs_exit_2_name_the_file_and_write_nothing() {
                 ),
             ],
             "good.obj",
-            vec!["face"],
+            vec![
+                "face 1 differs",
+                "line 5 of the source",
+                "line 5 of the target",
+            ],
         ),
         (
             vec![
@@ -315,6 +345,99 @@ fn bad_inputs_exit_2_name_the_file_and_write_nothing() {
         }
         assert!(!msg.contains("panicked"), "{msg}");
         assert!(!out_dir.exists(), "{args:?} wrote {}", out_dir.display());
+    }
+    remove_dir(&dir);
+}
+
+/// A plane mesh from OBJ files keeps the file's vertex order and precision, UV seams do not
+/// split it, and `--obj` writes each frame as the source file with x and y replaced and z (and
+/// every other line) kept.
+#[test]
+fn plane_obj_files_keep_their_numbering_and_come_back_as_obj_frames() {
+    let dir = fresh_dir("obj-plane");
+    // A 3 × 1 strip of quads with texture coordinates split at a seam between the quads, used
+    // by faces in another order than the v lines, in two groups, z = 7 everywhere.
+    let source = "\
+# a strip
+o strip
+v 0.3 0 7
+v 1 0 7
+v 2 0 7
+v 3 0 7
+v 0 1 7
+v 1 1 7
+v 2 1 7
+v 3 1 7
+vt 0 0
+vt 1 0
+vt 1 1
+vt 0 1
+g right
+f 3/1 4/2 8/3 7/4
+g left
+f 1/1 2/2 6/3 5/4
+f 2/1 3/2 7/3 6/4
+";
+    let target = source.replace("v 3 1 7", "v 3.5 1.25 7");
+    std::fs::write(dir.join("a.obj"), source).expect("write");
+    std::fs::write(dir.join("b.obj"), &target).expect("write");
+    let run = morph(
+        &dir,
+        &[
+            "prepare", "--source", "a.obj", "--target", "b.obj", "--out", "p",
+        ],
+    );
+    assert_eq!(code(&run), 0, "{}", stderr(&run));
+    let pair = check_prepared(&dir.join("p"));
+    assert_eq!(pair.vertex_count(), 8, "one vertex per v line");
+    assert_eq!(pair.source()[0].x, 0.3, "full precision");
+    assert_eq!(pair.target()[7], glam::DVec2::new(3.5, 1.25), "file order");
+    assert_eq!(pair.triangles()[0], [2, 3, 7], "the faces' own numbering");
+
+    let run = morph(
+        &dir,
+        &[
+            "interpolate",
+            "--source",
+            "a.obj",
+            "--target",
+            "b.obj",
+            "--frames",
+            "3",
+            "--obj",
+            "--size",
+            "64x64",
+            "--out",
+            "o",
+        ],
+    );
+    assert_eq!(code(&run), 0, "{}", stderr(&run));
+    let trajectory: serde_json::Value = serde_json::from_slice(
+        &std::fs::read(dir.join("o").join("trajectory.json")).expect("trajectory"),
+    )
+    .expect("JSON");
+    for k in 0..3 {
+        let vertices: Vec<[f64; 2]> =
+            serde_json::from_value(trajectory["frames"][k]["vertices"].clone()).expect("points");
+        let path = dir
+            .join("o")
+            .join("frames")
+            .join(format!("frame_{k:05}.obj"));
+        let text = std::fs::read_to_string(path).expect("an OBJ frame");
+        let back = shapemorph::obj::ObjTemplate::parse(&text).expect("parses");
+        for (p, v) in back.positions().iter().zip(&vertices) {
+            assert_eq!([p.x.to_bits(), p.y.to_bits()], v.map(f64::to_bits));
+            assert_eq!(p.z, 7.0, "z is the input's");
+        }
+        let kept = |t: &str| -> Vec<String> {
+            t.lines()
+                .map(|l| match l.strip_prefix("v ") {
+                    Some(rest) => rest.split(' ').nth(2).unwrap_or_default().to_owned(),
+                    None => l.to_owned(),
+                })
+                .collect()
+        };
+        assert_eq!(kept(&text), kept(source), "frame {k}");
     }
     remove_dir(&dir);
 }
