@@ -17,7 +17,9 @@
 //! the xy plane for a plane pair — so concave faces are split correctly and every triangle is
 //! oriented like its face. Source and target must get the same triangles, so an ear is cut
 //! only where it is an ear of the face in both files; for convex faces this gives the fan from
-//! the first corner.
+//! the first corner. In the plane a face with no such ear is refused. In space a twisted
+//! (non-planar) face can cross itself in its Newell plane and have no ear; it is then cut at
+//! its most convex corner, which still gives a surface that follows the face's corner order.
 //!
 //! Every defect of a file names its line (1-based): a number that is not one, a face referring
 //! to a vertex that does not exist, a degenerate face, a `v` line no face uses, two faces that
