@@ -375,11 +375,13 @@ fn corner(token: &str, line: usize, before: usize) -> Result<usize, ObjError> {
     }
 }
 
-/// The Newell normal of a polygon (twice its vector area).
+/// The Newell normal of a polygon (twice its vector area), computed about its first corner so
+/// that a mesh far from the origin loses no precision.
 fn newell(points: &[DVec3]) -> DVec3 {
+    let o = points.first().copied().unwrap_or(DVec3::ZERO);
     let mut n = DVec3::ZERO;
     for (i, &p) in points.iter().enumerate() {
-        let q = points[(i + 1) % points.len()];
+        let (p, q) = (p - o, points[(i + 1) % points.len()] - o);
         n += DVec3::new(
             (p.y - q.y) * (p.z + q.z),
             (p.z - q.z) * (p.x + q.x),
@@ -659,8 +661,9 @@ struct Flat {
 impl Flat {
     fn new(points: Vec<DVec2>) -> Option<Flat> {
         let n = points.len();
+        let o = points.first().copied().unwrap_or(DVec2::ZERO);
         let twice_area: f64 = (0..n)
-            .map(|i| points[i].perp_dot(points[(i + 1) % n]))
+            .map(|i| (points[i] - o).perp_dot(points[(i + 1) % n] - o))
             .sum();
         let tiny = DEGENERATE_AREA_RATIO * diagonal_squared(&points);
         (twice_area.abs() > 2.0 * tiny).then_some(Flat {
@@ -700,9 +703,10 @@ fn flatten<P: Point>(points: &[DVec3]) -> Vec<DVec2> {
     let helper = if n.x.abs() < 0.9 { DVec3::X } else { DVec3::Y };
     let u = n.cross(helper).normalize_or_zero();
     let v = n.cross(u);
+    let o = points.first().copied().unwrap_or(DVec3::ZERO);
     points
         .iter()
-        .map(|&p| DVec2::new(p.dot(u), p.dot(v)))
+        .map(|&p| DVec2::new((p - o).dot(u), (p - o).dot(v)))
         .collect()
 }
 
@@ -1078,6 +1082,19 @@ p 3
             + "\n"
     }
 
+    /// `text` with every v line moved by `d`.
+    fn moved_by(text: &str, d: DVec3) -> String {
+        text.lines()
+            .map(|l| match l.strip_prefix("v ") {
+                Some(rest) => {
+                    let c: Vec<f64> = rest.split(' ').map(|t| t.parse().expect("n")).collect();
+                    format!("v {} {} {}\n", c[0] + d.x, c[1] + d.y, c[2] + d.z)
+                }
+                None => format!("{l}\n"),
+            })
+            .collect()
+    }
+
     fn fixture() -> String {
         let path = concat!(
             env!("CARGO_MANIFEST_DIR"),
@@ -1250,6 +1267,15 @@ p 3
         let sum: DVec3 = t3.iter().map(|&t| vector_area(&p3, t)).sum();
         assert!((sum - face_area).length() < 1e-12);
         assert!(t3.iter().all(|&t| vector_area(&p3, t).dot(face_area) > 0.0));
+        // Far from the origin (centred sums): the same triangles.
+        let far = moved_by(text, DVec3::new(1e9, -3e8, 5e8));
+        assert_eq!(read_obj3(&far).expect("valid").1, triangles);
+        assert_eq!(
+            read_obj(&moved_by(text, DVec3::new(1e9, -3e8, 0.0)))
+                .expect("valid")
+                .1,
+            triangles
+        );
         // A convex quad gives the fan from its first corner.
         let (_, quad) = read_obj("v 0 0 0\nv 1 0 0\nv 1 1 0\nv 0 1 0\nf 1 2 3 4\n").expect("valid");
         assert_eq!(quad, vec![[0, 1, 2], [0, 2, 3]]);

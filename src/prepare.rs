@@ -21,7 +21,7 @@ use tiny_skia::Pixmap;
 use crate::correspond::{apply, best_correspondence};
 use crate::error::{Error, Result};
 use crate::geometry::Bounds;
-use crate::obj::{ObjError, ObjTemplate, obj_pair, parse_pair, space_pair};
+use crate::obj::{ObjError, ObjTemplate, obj_pair, parse_pair, plane_pair, space_pair};
 use crate::outline::{OutlinePair, is_outline_json};
 use crate::output::RenderOptions;
 use crate::pair::{Pair, Pair3, PairError, Side, dimension_of};
@@ -133,11 +133,12 @@ pub fn pair_from_objs(source: &Path, target: &Path) -> Result<Pair> {
     obj_pair(&s, &t, name).map_err(|e| blame_obj(source, target, e))
 }
 
-/// An OBJ pair's error against the file at fault: a defect of one file names that file; a
-/// mismatch between them names the source.
+/// An OBJ pair's error against the file at fault: a defect of one file names that file, extra
+/// faces name the file that has them; another mismatch between them names the source.
 fn blame_obj(source: &Path, target: &Path, e: ObjError) -> Error {
     let side = match &e {
         ObjError::In { side, .. }
+        | ObjError::FaceCountMismatch { side, .. }
         | ObjError::Pair(PairError::NonFinite { side, .. })
         | ObjError::Pair(PairError::TooLarge { side, .. })
         | ObjError::Pair(PairError::Degenerate { side, .. }) => *side,
@@ -220,7 +221,7 @@ pub fn load_with_obj(
         let name = a.file_stem().map(|a| a.to_string_lossy().into_owned());
         // A plane pair when every vertex of both files has one z, else a pair in space.
         let pair = if s.is_flat() && t.is_flat() {
-            crate::obj::plane_pair(&s, &t, name).map(AnyPair::Plane)
+            plane_pair(&s, &t, name).map(AnyPair::Plane)
         } else {
             space_pair(&s, &t, name).map(AnyPair::Space)
         };
