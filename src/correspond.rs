@@ -14,10 +14,113 @@
 //! callers whose outlines have unknown or mixed orientation; a reversed result keeps the
 //! target's points but flips its orientation, so such a caller must check the orientations of
 //! both re-indexed outlines (they agree only if the inputs had opposite orientations).
+//!
+//! Shapes as placed ([`MatchMode::Placed`], the default for SVG files): icons and glyphs are
+//! drawn upright, and a rotation-invariant match turns them (a cloud onto a heart upside down).
+//! [`placed_shift`] compares the points as placed, each whole shape normalised by its own
+//! centroid and RMS radius (translation and uniform scale allowed, rotation not), and keeps the
+//! shift with the least sum of squared distances. [`assign`] matches parts and holes of two
+//! shapes by normalised position and size: exhaustively for up to [`EXHAUSTIVE_ASSIGN`] items,
+//! greedily (cheapest pair first) beyond.
 
 use glam::DVec2;
 
 use crate::procrustes::procrustes_distance;
+
+/// How the cyclic correspondence of two rings is chosen.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Default)]
+pub enum MatchMode {
+    /// As placed: translation and uniform scale allowed, rotation not ([`placed_shift`]).
+    #[default]
+    Placed,
+    /// Rotation-invariant: least Procrustes distance ([`best_correspondence`]).
+    Rotation,
+}
+
+/// Most items [`assign`] matches by trying every permutation (8! = 40320 orders).
+pub const EXHAUSTIVE_ASSIGN: usize = 8;
+
+/// A shape's normalisation: `(p − centre) / scale`.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Placement {
+    /// The centre subtracted.
+    pub centre: DVec2,
+    /// The scale divided by (positive).
+    pub scale: f64,
+}
+
+impl Placement {
+    /// The normalised point.
+    pub fn apply(&self, p: DVec2) -> DVec2 {
+        (p - self.centre) / self.scale
+    }
+}
+
+/// The shift k minimising Σᵢ ‖a(source[i]) − b(target[(i + k) mod n])‖², with each side
+/// normalised by its placement; ties go to the smaller shift. Lengths must agree (else 0).
+pub fn placed_shift(source: &[DVec2], target: &[DVec2], a: &Placement, b: &Placement) -> usize {
+    let n = source.len();
+    if n == 0 || n != target.len() {
+        return 0;
+    }
+    let p: Vec<DVec2> = source.iter().map(|&q| a.apply(q)).collect();
+    let q: Vec<DVec2> = target.iter().map(|&x| b.apply(x)).collect();
+    let mut best = (f64::INFINITY, 0);
+    for k in 0..n {
+        let d: f64 = (0..n).map(|i| (p[i] - q[(i + k) % n]).length_squared()).sum();
+        if d < best.0 {
+            best = (d, k);
+        }
+    }
+    best.1
+}
+
+/// A one-to-one assignment of `source` items to `target` items (same count) minimising the sum
+/// of `cost[i][j]`: `result[i]` is the target item of source item i. Exhaustive for at most
+/// [`EXHAUSTIVE_ASSIGN`] items (ties to the lexicographically first order), greedy beyond
+/// (cheapest remaining pair first, ties by index).
+pub fn assign(cost: &[Vec<f64>]) -> Vec<usize> {
+    let n = cost.len();
+    if n <= EXHAUSTIVE_ASSIGN {
+        let mut order: Vec<usize> = (0..n).collect();
+        let mut best = (f64::INFINITY, order.clone());
+        permute(&mut order, 0, cost, &mut best);
+        return best.1;
+    }
+    let mut pairs: Vec<(f64, usize, usize)> = (0..n)
+        .flat_map(|i| (0..n).map(move |j| (i, j)))
+        .map(|(i, j)| (cost[i].get(j).copied().unwrap_or(f64::INFINITY), i, j))
+        .collect();
+    pairs.sort_by(|x, y| x.0.total_cmp(&y.0).then((x.1, x.2).cmp(&(y.1, y.2))));
+    let mut result = vec![usize::MAX; n];
+    let mut used = vec![false; n];
+    for (_, i, j) in pairs {
+        if result[i] == usize::MAX && !used[j] {
+            result[i] = j;
+            used[j] = true;
+        }
+    }
+    result
+}
+
+/// Tries every order of `order[k..]` (Heap-free lexicographic recursion), keeping the cheapest.
+fn permute(order: &mut [usize], k: usize, cost: &[Vec<f64>], best: &mut (f64, Vec<usize>)) {
+    let n = order.len();
+    if k == n {
+        let c: f64 = (0..n)
+            .map(|i| cost[i].get(order[i]).copied().unwrap_or(f64::INFINITY))
+            .sum();
+        if c < best.0 {
+            *best = (c, order.to_vec());
+        }
+        return;
+    }
+    for i in k..n {
+        order[k..=i].rotate_right(1);
+        permute(order, k + 1, cost, best);
+        order[k..=i].rotate_left(1);
+    }
+}
 
 /// A re-indexing of the target: `target'[i] = target[(shift ± i) mod n]` (− when reversed).
 #[derive(Clone, Copy, Debug, PartialEq)]

@@ -174,19 +174,35 @@ struct InputArgs {
     /// A built-in pair (see `morph examples`).
     #[arg(long, value_name = "NAME", conflicts_with = "source")]
     example: Option<String>,
-    /// The source shape: an .svg (its first closed path) or an .obj mesh; with --target.
+    /// The source shape: an .svg (every filled element, holes by the fill rule) or an .obj
+    /// mesh; with --target.
     #[arg(long, value_name = "FILE", requires = "target")]
     source: Option<PathBuf>,
     /// The target shape, of the same kind as --source.
     #[arg(long, value_name = "FILE", requires = "source")]
     target: Option<PathBuf>,
-    /// Points per outline when resampling SVG outlines.
-    #[arg(long, value_name = "N", default_value_t = shapemorph::svg::DEFAULT_POINTS)]
-    points: usize,
+    /// Exactly N samples on every SVG ring (outer rings and holes alike); default: as many as
+    /// --tolerance needs, corners always included.
+    #[arg(long, value_name = "N")]
+    points: Option<usize>,
+    /// Largest distance of a sampled SVG outline from the true curve, as a fraction of the
+    /// shape's bounding-box diagonal.
+    #[arg(long, value_name = "F", default_value_t = shapemorph::sample::DEFAULT_TOLERANCE)]
+    tolerance: f64,
+    /// How SVG outlines are put in correspondence: `placed` compares them as drawn (no
+    /// rotation, so upright shapes stay upright); `rotation` allows any rotation (least
+    /// Procrustes distance).
+    #[arg(long = "match", value_name = "MODE", value_enum, default_value_t = MatchArg::Placed)]
+    match_mode: MatchArg,
+    /// Source path node I corresponds to target path node J (0-based, in drawing order of the
+    /// first outline of each SVG; a node is a segment end point, node 0 the subpath start).
+    #[arg(long, value_name = "I,J", value_parser = parse_start)]
+    start: Option<(usize, usize)>,
     /// Split every triangle of an outline's compatible triangulation into four, K times.
     #[arg(long, value_name = "K", default_value_t = PrepareOptions::DEFAULT_REFINE)]
     refine: u32,
-    /// The id of the SVG path to use (default: the first closed path).
+    /// Read only the SVG element with this id, with all of its subpaths (default: every filled
+    /// element).
     #[arg(long, value_name = "ID")]
     path_id: Option<String>,
 }
@@ -195,10 +211,38 @@ impl InputArgs {
     fn prepare_options(&self) -> PrepareOptions {
         PrepareOptions {
             points: self.points,
+            tolerance: self.tolerance,
+            match_mode: match self.match_mode {
+                MatchArg::Placed => shapemorph::correspond::MatchMode::Placed,
+                MatchArg::Rotation => shapemorph::correspond::MatchMode::Rotation,
+            },
+            start: self.start,
             refine: self.refine,
             path_id: self.path_id.clone(),
         }
     }
+}
+
+/// How SVG outlines are put in correspondence.
+#[derive(Clone, Copy, ValueEnum)]
+enum MatchArg {
+    /// As placed: translation and scale allowed, rotation not.
+    Placed,
+    /// Any rotation: least Procrustes distance.
+    Rotation,
+}
+
+/// Parses `--start I,J`.
+fn parse_start(text: &str) -> std::result::Result<(usize, usize), String> {
+    let (i, j) = text
+        .split_once(',')
+        .ok_or_else(|| format!("expected I,J (two node numbers), got '{text}'"))?;
+    let num = |s: &str| {
+        s.trim()
+            .parse::<usize>()
+            .map_err(|_| format!("'{s}' is not a node number (0, 1, 2, ...)"))
+    };
+    Ok((num(i)?, num(j)?))
 }
 
 #[derive(Clone, Copy, ValueEnum)]

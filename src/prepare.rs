@@ -4,10 +4,9 @@
 //! * an outline pair (two closed polygons with corresponding points) is triangulated
 //!   compatibly — one triangulation positive in both shapes, with the largest smallest angle —
 //!   and optionally refined K times (each triangle into four through its edge midpoints);
-//! * two SVG files give one outline each (the first closed path, or `path_id`), resampled to
-//!   the same number of points by arc length, both counter-clockwise; the target's points are
-//!   then shifted cyclically onto the source's by the least Procrustes distance, and the pair
-//!   is triangulated as an outline pair;
+//! * two SVG files are read whole and sampled jointly into matched regions
+//!   ([`crate::sample::region_pairs`]); a pair of one region without holes is triangulated as
+//!   an outline pair (regions with holes or several parts need the Steiner mesher);
 //! * two OBJ meshes with the same faces give the pair directly: a plane pair (z ignored) when
 //!   every vertex of both files has one z, else a pair in space ([`load_any`]).
 //!
@@ -15,10 +14,9 @@
 
 use std::path::{Path, PathBuf};
 
-use glam::DVec2;
 use tiny_skia::Pixmap;
 
-use crate::correspond::{apply, best_correspondence};
+use crate::correspond::MatchMode;
 use crate::error::{Error, Result};
 use crate::geometry::Bounds;
 use crate::obj::{ObjError, obj_pair, obj_pair3, read_obj3};
@@ -26,14 +24,20 @@ use crate::outline::{OutlinePair, is_outline_json};
 use crate::output::RenderOptions;
 use crate::pair::{Pair, Pair3, PairError, Side, dimension_of};
 use crate::render::{Style, Viewport, render_frame, strip};
-use crate::svg::{DEFAULT_POINTS, read_outline, resample};
+use crate::sample::{SampleOptions, region_pairs};
 use crate::triangulate::{compatible_triangulation, refine};
 
 /// How outlines become a pair.
 #[derive(Clone, Debug, PartialEq)]
 pub struct PrepareOptions {
-    /// Points per outline when resampling SVG outlines.
-    pub points: usize,
+    /// Points per SVG ring (`None`: as many as the tolerance needs).
+    pub points: Option<usize>,
+    /// SVG sampling tolerance, a fraction of the shape's bounding-box diagonal.
+    pub tolerance: f64,
+    /// How SVG rings are put in correspondence.
+    pub match_mode: MatchMode,
+    /// Source path node I ↔ target path node J (SVG only).
+    pub start: Option<(usize, usize)>,
     /// Times each triangle is split into four after the compatible triangulation.
     pub refine: u32,
     /// The id of the SVG path to use (default: the first closed path).
@@ -48,11 +52,10 @@ impl PrepareOptions {
 
     /// Checks the values; errors name the CLI flag.
     pub fn validate(&self) -> Result<()> {
-        if !(3..=100_000).contains(&self.points) {
-            return Err(Error::option(
-                "--points",
-                format!("{} is outside 3..=100000", self.points),
-            ));
+        if let Err(crate::sample::ShapeError::Option { flag, message }) =
+            self.sample_options().validate()
+        {
+            return Err(Error::option(flag, message));
         }
         if self.refine > Self::MAX_REFINE {
             return Err(Error::option(
@@ -68,10 +71,27 @@ impl PrepareOptions {
     }
 }
 
+impl PrepareOptions {
+    /// The SVG sampling options these stand for.
+    pub fn sample_options(&self) -> SampleOptions {
+        SampleOptions {
+            tolerance: self.tolerance,
+            match_mode: self.match_mode,
+            start: self.start,
+            points: self.points,
+            path_id: self.path_id.clone(),
+            ..SampleOptions::default()
+        }
+    }
+}
+
 impl Default for PrepareOptions {
     fn default() -> Self {
         PrepareOptions {
-            points: DEFAULT_POINTS,
+            points: crate::sample::DEFAULT_POINTS,
+            tolerance: crate::sample::DEFAULT_TOLERANCE,
+            match_mode: crate::sample::DEFAULT_MATCH,
+            start: crate::sample::DEFAULT_START,
             refine: Self::DEFAULT_REFINE,
             path_id: None,
         }
@@ -104,25 +124,27 @@ pub fn pair_from_outlines(outlines: &OutlinePair, refine_times: u32, path: &Path
     })
 }
 
-/// The pair of two SVG outlines (see the module docs).
+/// The pair of two SVG files (see the module docs). Until the Steiner mesher is wired in, only
+/// shapes of one part without holes are triangulated (Steiner-free, as outline pairs).
 pub fn pair_from_svgs(source: &Path, target: &Path, options: &PrepareOptions) -> Result<Pair> {
     options.validate()?;
-    let outline = |path: &Path| -> Result<Vec<DVec2>> {
-        let text = read(path)?;
-        let points = read_outline(&text, options.path_id.as_deref()).map_err(|e| bad(path, e))?;
-        let mut points = resample(&points, options.points);
-        crate::svg::orient_ccw(&mut points);
-        Ok(points)
-    };
-    let p = outline(source)?;
-    let q = outline(target)?;
-    // Both run counter-clockwise, so only cyclic shifts can match them.
-    let q = apply(&q, &best_correspondence(&p, &q, false));
+    let (a, b) = (read(source)?, read(target)?);
+    let mut pairs = region_pairs(&a, &b, &options.sample_options()).map_err(|e| {
+        let path = if e.side() == Some(Side::Target) { target } else { source };
+        bad(path, e)
+    })?;
+    if pairs.len() != 1 || pairs.iter().any(|(p, q)| !p.holes.is_empty() || !q.holes.is_empty()) {
+        return Err(bad(
+            source,
+            "shapes with holes or several parts need the compatible mesher with Steiner points, which is not wired in yet",
+        ));
+    }
+    let (p, q) = pairs.remove(0);
     let name = source
         .file_stem()
         .zip(target.file_stem())
         .map(|(a, b)| format!("{}-to-{}", a.to_string_lossy(), b.to_string_lossy()));
-    let outlines = OutlinePair::new(name, p, q).map_err(|e| bad(source, e))?;
+    let outlines = OutlinePair::new(name, p.outer, q.outer).map_err(|e| bad(source, e))?;
     pair_from_outlines(&outlines, options.refine, source)
 }
 

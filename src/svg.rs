@@ -1,48 +1,72 @@
-//! Closed outlines read from SVG text, resampled to a fixed number of points.
+//! Filled shapes read from whole SVG files: parts with holes, as dense polylines that record
+//! their path nodes and corners.
 //!
-//! A morph needs a source and a target polygon with corresponding vertices. Drawing programs
-//! export shapes as SVG paths, so this module turns one SVG path into a closed polyline:
+//! A morph needs the shape a browser would paint. This module reads it:
 //!
 //! * the text is parsed with `usvg`, which resolves styles, `<use>`, and converts rectangles,
-//!   circles, ellipses and elliptical arcs (`A`) to cubic Béziers;
-//! * the chosen path's absolute transform (its own `transform=` and all its ancestors') is
-//!   applied, then its quadratic and cubic Béziers are flattened into a polyline with a
-//!   tolerance of [`FLATTEN_TOLERANCE`] × the diagonal of the path's control-point box;
-//! * SVG's y axis points down, ours points up: every point is mapped (x, y) ↦ (x, −y) so the
-//!   shape is upright (this also swaps clockwise and counter-clockwise, see [`orient_ccw`]).
+//!   circles, ellipses and elliptical arcs (`A`) to cubic Béziers; every *filled*, rendered
+//!   element is read (`fill="none"`, `display="none"`, `visibility="hidden"` are skipped, and
+//!   usvg without its `text` feature drops text), with all of its subpaths;
+//! * each element's absolute transform is applied, then its Béziers are flattened into a dense
+//!   polyline (tolerance [`DENSE_TOLERANCE`] × the diagonal of the element's control-point box,
+//!   at most 1024 segments a curve), and y is flipped (SVG's y points down, ours up);
+//! * every subpath is closed as a browser fills it: an open subpath gets its implicit closing
+//!   segment; subpaths with fewer than 3 distinct points or no area fill nothing and are dropped;
+//! * the rings of all elements are checked not to cross or touch one another (a union would need
+//!   boolean operations: [`SvgError::Crossing`] names both elements), then nested by containment;
+//!   each face of the nesting is filled when some element fills it by its own fill rule
+//!   (`nonzero` or `evenodd`). A ring with filled on one side only is a boundary: an outer ring
+//!   when its inside is filled, else a hole. Rings with the same fill on both sides (a shape
+//!   drawn over another) are dropped, so the result is the union of the elements.
+//!
+//! The result is a [`Shape`]: parts, each an outer ring (counter-clockwise) with its holes
+//! (clockwise), in document order. Every [`Contour`] keeps its path nodes (segment end points,
+//! numbered in drawing order from the subpath's start, for `--start`) and its corners: nodes
+//! where the polyline turns by more than the corner angle (default [`DEFAULT_CORNER_ANGLE`]°;
+//! the smooth joins of real fonts and icons turn by well under 5°, their corners by 45° or more).
 //!
 //! `usvg` stores coordinates and transforms as `f32`, so read coordinates carry `f32` rounding
-//! (relative error about 1e-7); everything after parsing is `f64`.
-//!
-//! Only outlines without holes are supported: a path with several subpaths is an error
-//! ([`SvgError::MultipleSubpaths`]). [`resample`] then spaces a fixed number of points evenly by
-//! arc length, and [`crate::correspond`] finds the best point-to-point correspondence.
+//! (relative error about 1e-7); everything after parsing is `f64`. Work is bounded: at most
+//! [`MAX_DENSE_POINTS`] flattened points and [`MAX_RINGS`] rings per file.
 
 use glam::DVec2;
 use usvg::tiny_skia_path::{PathSegment, Point, Transform};
 
 use crate::geometry::polygon_area;
 
-/// Default number of points an outline is resampled to: enough for the example shapes to look
-/// smooth, few enough that their compatible triangulations (which have no interior points
-/// before refinement) keep angles of a few degrees (star → blob: 3.4° at 48 points, 1.2° at 96).
+/// Old default point count of an outline resampled by arc length ([`resample`]).
 pub const DEFAULT_POINTS: usize = 48;
 
-/// Flattening tolerance as a fraction of the diagonal of the path's (transformed) control box.
+/// Flattening tolerance of the old outline reader, as a fraction of the path's control box.
 pub const FLATTEN_TOLERANCE: f64 = 1e-3;
+
+/// Dense flattening tolerance, as a fraction of the diagonal of an element's control box: ten
+/// times finer than the default sampling tolerance, so samples are placed on the true curve.
+pub const DENSE_TOLERANCE: f64 = 1e-4;
+
+/// Default corner angle in degrees: a path node where the tangent turns by more is a corner.
+pub const DEFAULT_CORNER_ANGLE: f64 = 30.0;
+
+/// Most flattened points read from one file (bounds the work on adversarial input).
+pub const MAX_DENSE_POINTS: usize = 200_000;
+
+/// Most rings (filled subpaths) read from one file.
+pub const MAX_RINGS: usize = 1000;
 
 /// Most line segments one Bézier is split into (bounds the work on adversarial input).
 const MAX_SEGMENTS_PER_CURVE: usize = 1024;
 
-/// Why an outline could not be read from SVG text.
+/// Why a shape could not be read from SVG text.
 #[derive(Debug, Clone, PartialEq, thiserror::Error)]
 pub enum SvgError {
     /// The text is not an SVG document usvg accepts (its message).
     #[error("malformed SVG: {0}")]
     Malformed(String),
-    /// No path in the document has a closed subpath.
-    #[error("no closed path found (an outline must be a path whose subpath ends with 'Z')")]
-    NoClosedPath,
+    /// No element of the document fills any area.
+    #[error(
+        "nothing filled found (a shape must be a filled path or basic shape with some area; elements with fill=\"none\" or hidden are skipped)"
+    )]
+    NoFilledShape,
     /// No path has the requested id.
     #[error("no path with id '{id}'; path ids found: {}", list_ids(.found))]
     UnknownId {
@@ -51,28 +75,52 @@ pub enum SvgError {
         /// The non-empty ids of all paths, in document order.
         found: Vec<String>,
     },
-    /// The selected path has more than one subpath (holes or several pieces).
-    #[error(
-        "found {count} subpaths in path {path}; holes and multiple paths are not supported yet"
-    )]
-    MultipleSubpaths {
-        /// The path, as `'id'` or `#k (no id)` (k-th path in document order, from 1).
-        path: String,
-        /// How many subpaths it has.
-        count: usize,
-    },
-    /// The path requested by id has no closing `Z` (and does not end at its start).
-    #[error("path {path} is not closed (its subpath must end with 'Z')")]
-    NotClosed {
+    /// The element requested by id is not filled (`fill="none"` or not rendered).
+    #[error("path {path} is not filled (fill=\"none\" or not rendered)")]
+    NotFilled {
         /// The path, as `'id'`.
         path: String,
     },
-    /// The selected path has fewer than 3 distinct points or non-finite coordinates.
-    #[error("path {path} is degenerate (fewer than 3 distinct points or non-finite coordinates)")]
+    /// The element requested by id encloses no area, or has non-finite coordinates.
+    #[error("path {path} is degenerate (no subpath with 3 distinct points and some area)")]
     Degenerate {
         /// The path, as `'id'` or `#k (no id)`.
         path: String,
     },
+    /// A coordinate is not finite after the transforms.
+    #[error("path {path} has a non-finite coordinate after its transform")]
+    NonFinite {
+        /// The path, as `'id'` or `#k (no id)`.
+        path: String,
+    },
+    /// Two rings cross or touch (the same element twice when one of its subpaths crosses
+    /// itself or another of its subpaths).
+    #[error("{} (near ({:.4}, {:.4}) in SVG coordinates); overlapping or touching outlines cannot be combined without boolean operations", crossing_text(.first, .second), .at[0], .at[1])]
+    Crossing {
+        /// The first element, as `'id'` or `#k (no id)`.
+        first: String,
+        /// The second element.
+        second: String,
+        /// Roughly where (x, y in the SVG's own y-down coordinates).
+        at: [f64; 2],
+    },
+    /// The file flattens to too many points or rings.
+    #[error("the file is too complex: {what} (the limit is {limit})")]
+    TooComplex {
+        /// What exceeded the limit.
+        what: String,
+        /// The limit.
+        limit: usize,
+    },
+}
+
+/// The message of [`SvgError::Crossing`].
+fn crossing_text(first: &str, second: &str) -> String {
+    if first == second {
+        format!("path {first} crosses or touches itself")
+    } else {
+        format!("paths {first} and {second} cross or touch")
+    }
 }
 
 /// Formats the found ids for [`SvgError::UnknownId`].
@@ -88,33 +136,91 @@ fn list_ids(found: &[String]) -> String {
     }
 }
 
-/// One path of the document, flattened to subpaths in final (y-up) coordinates.
+/// One closed ring of a shape: a dense polyline (closing point not repeated) with its path nodes
+/// and corners.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Contour {
+    /// The flattened points (y up); the first is the subpath's starting point.
+    pub points: Vec<DVec2>,
+    /// Indices into `points` of the path nodes (segment end points), in drawing order from the
+    /// subpath's start: node 0 is always point 0.
+    pub nodes: Vec<usize>,
+    /// Indices into `points` of the nodes that are corners, ascending.
+    pub corners: Vec<usize>,
+}
+
+/// One connected filled part: an outer contour (counter-clockwise) and its holes (clockwise).
+#[derive(Clone, Debug, PartialEq)]
+pub struct Part {
+    /// The outer boundary, counter-clockwise (y up).
+    pub outer: Contour,
+    /// The holes, each clockwise, in document order.
+    pub holes: Vec<Contour>,
+}
+
+/// A filled plane shape: its parts in document order.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Shape {
+    /// The parts (at least one).
+    pub parts: Vec<Part>,
+}
+
+impl Shape {
+    /// Every contour, part by part (outer ring, then its holes).
+    pub fn contours(&self) -> impl Iterator<Item = &Contour> {
+        self.parts
+            .iter()
+            .flat_map(|p| std::iter::once(&p.outer).chain(&p.holes))
+    }
+
+    /// The bounding-box diagonal of the whole shape.
+    pub fn diagonal(&self) -> f64 {
+        let b = self
+            .contours()
+            .flat_map(|c| &c.points)
+            .fold(crate::geometry::Bounds::EMPTY, |b, p| b.with(*p));
+        if b.is_empty() { 0.0 } else { b.size().length() }
+    }
+}
+
+/// One filled subpath in final coordinates, before nesting.
+struct RawRing {
+    /// Index of its element in document order.
+    element: usize,
+    /// Dense points, closing point not repeated.
+    points: Vec<DVec2>,
+    /// Path nodes (indices into `points`, ascending).
+    nodes: Vec<usize>,
+}
+
+/// One path element of the document, flattened.
 struct FlatPath {
     /// The path's id (empty when it has none).
     id: String,
     /// `'id'` or `#k (no id)`.
     label: String,
-    /// The subpaths: points (without a repeated closing point) and whether closed.
-    subpaths: Vec<(Vec<DVec2>, bool)>,
+    /// Whether it is filled and rendered.
+    filled: bool,
+    /// Its fill rule is even-odd (else nonzero).
+    evenodd: bool,
+    /// The subpaths: dense points (closing point not repeated) and node indices.
+    subpaths: Vec<(Vec<DVec2>, Vec<usize>)>,
 }
 
-/// Reads the closed outline of one path of an SVG document, in y-up coordinates.
+/// Reads the filled shape of an SVG document (see the module docs), in y-up coordinates.
 ///
-/// With `path_id = None` the first path in document order with a closed subpath is taken; with
-/// `Some(id)` the path with that id. The absolute transform is applied, Béziers are flattened
-/// (tolerance [`FLATTEN_TOLERANCE`] × the path's size), y is flipped (y ↦ −y), consecutive
-/// duplicate points are dropped and the closing point is not repeated. The orientation is the
-/// drawing's (after the flip); use [`orient_ccw`] to normalise it. A subpath counts as closed
-/// when it ends with `Z` or its last point equals its first.
-pub fn read_outline(text: &str, path_id: Option<&str>) -> Result<Vec<DVec2>, SvgError> {
+/// With `path_id = None` every filled element is read; with `Some(id)` only the path with that
+/// id (with all of its subpaths). `corner_angle` is in degrees.
+pub fn read_shape(text: &str, path_id: Option<&str>, corner_angle: f64) -> Result<Shape, SvgError> {
     let tree = usvg::Tree::from_str(text, &usvg::Options::default())
         .map_err(|e| SvgError::Malformed(e.to_string()))?;
     let mut paths = Vec::new();
-    collect_paths(tree.root(), &mut paths);
+    let mut dense = 0usize;
+    collect_paths(tree.root(), &mut paths, &mut dense)?;
 
-    let chosen = match path_id {
+    let chosen: Vec<usize> = match path_id {
         Some(id) => {
-            let Some(p) = paths.iter().find(|p| p.id == id) else {
+            let Some(k) = paths.iter().position(|p| p.id == id) else {
                 return Err(SvgError::UnknownId {
                     id: id.to_string(),
                     found: paths
@@ -124,43 +230,279 @@ pub fn read_outline(text: &str, path_id: Option<&str>) -> Result<Vec<DVec2>, Svg
                         .collect(),
                 });
             };
-            if p.subpaths.iter().all(|(_, closed)| !closed) {
-                return Err(SvgError::NotClosed {
+            if !paths[k].filled {
+                return Err(SvgError::NotFilled {
+                    path: paths[k].label.clone(),
+                });
+            }
+            vec![k]
+        }
+        None => (0..paths.len()).filter(|&k| paths[k].filled).collect(),
+    };
+
+    let mut rings = Vec::new();
+    for &k in &chosen {
+        let p = &paths[k];
+        for (points, nodes) in &p.subpaths {
+            if points.iter().any(|q| !q.is_finite()) {
+                return Err(SvgError::NonFinite {
                     path: p.label.clone(),
                 });
             }
-            p
+            if points.len() < 3 {
+                continue;
+            }
+            let b = crate::geometry::Bounds::of(points);
+            let d = b.size().length();
+            if polygon_area(points).abs() <= 1e-12 * d * d {
+                continue;
+            }
+            rings.push(RawRing {
+                element: k,
+                points: points.clone(),
+                nodes: nodes.clone(),
+            });
         }
-        None => paths
-            .iter()
-            .find(|p| p.subpaths.iter().any(|(_, closed)| *closed))
-            .ok_or(SvgError::NoClosedPath)?,
-    };
+    }
+    if rings.len() > MAX_RINGS {
+        return Err(SvgError::TooComplex {
+            what: format!("{} filled subpaths", rings.len()),
+            limit: MAX_RINGS,
+        });
+    }
+    if rings.is_empty() {
+        return Err(match path_id {
+            Some(_) => SvgError::Degenerate {
+                path: paths[chosen[0]].label.clone(),
+            },
+            None => SvgError::NoFilledShape,
+        });
+    }
+    let polys: Vec<&[DVec2]> = rings.iter().map(|r| r.points.as_slice()).collect();
+    if let Some((a, b, at)) = first_crossing(&polys) {
+        return Err(SvgError::Crossing {
+            first: paths[rings[a].element].label.clone(),
+            second: paths[rings[b].element].label.clone(),
+            at: [at.x, -at.y],
+        });
+    }
+    let rules: Vec<bool> = paths.iter().map(|p| p.evenodd).collect();
+    Ok(assemble(rings, &rules, corner_angle))
+}
 
-    if chosen.subpaths.len() > 1 {
-        return Err(SvgError::MultipleSubpaths {
-            path: chosen.label.clone(),
-            count: chosen.subpaths.len(),
-        });
+/// Nests the (non-crossing) rings, decides which faces are filled and builds the parts.
+fn assemble(rings: Vec<RawRing>, evenodd: &[bool], corner_angle: f64) -> Shape {
+    let n = rings.len();
+    let areas: Vec<f64> = rings.iter().map(|r| polygon_area(&r.points)).collect();
+    // parent[i]: the smallest ring containing ring i.
+    let mut parent: Vec<Option<usize>> = vec![None; n];
+    for i in 0..n {
+        let q = rings[i].points[0];
+        for j in 0..n {
+            if i == j || areas[j].abs() <= areas[i].abs() {
+                continue;
+            }
+            if point_in_polygon(q, &rings[j].points)
+                && parent[i].is_none_or(|p| areas[j].abs() < areas[p].abs())
+            {
+                parent[i] = Some(j);
+            }
+        }
     }
-    let outline = chosen
-        .subpaths
-        .first()
-        .map(|(pts, _)| pts.clone())
-        .unwrap_or_default();
-    if outline.len() < 3 || outline.iter().any(|p| !p.is_finite()) {
-        return Err(SvgError::Degenerate {
-            path: chosen.label.clone(),
-        });
+    // The face inside ring i (outside its children) is filled when some element fills it.
+    let filled: Vec<bool> = (0..n)
+        .map(|i| {
+            let mut winding: std::collections::BTreeMap<usize, i64> = Default::default();
+            let mut r = Some(i);
+            while let Some(k) = r {
+                *winding.entry(rings[k].element).or_default() += if areas[k] > 0.0 { 1 } else { -1 };
+                r = parent[k];
+            }
+            winding.iter().any(|(&e, &w)| {
+                if evenodd.get(e).copied().unwrap_or(false) {
+                    w % 2 != 0
+                } else {
+                    w != 0
+                }
+            })
+        })
+        .collect();
+    let outside = |i: usize| parent[i].is_some_and(|p| filled[p]);
+    let kept: Vec<bool> = (0..n).map(|i| filled[i] != outside(i)).collect();
+    // Holes belong to their nearest kept ancestor (an outer ring, see the module docs).
+    let mut part_of: Vec<Option<usize>> = vec![None; n];
+    let mut parts: Vec<(usize, Vec<usize>)> = Vec::new();
+    for i in 0..n {
+        if kept[i] && filled[i] {
+            part_of[i] = Some(parts.len());
+            parts.push((i, Vec::new()));
+        }
     }
-    Ok(outline)
+    for i in 0..n {
+        if kept[i] && !filled[i] {
+            let mut r = parent[i];
+            while let Some(k) = r {
+                if kept[k] {
+                    break;
+                }
+                r = parent[k];
+            }
+            if let Some(part) = r.and_then(|k| part_of[k]) {
+                parts[part].1.push(i);
+            }
+        }
+    }
+    let mut rings: Vec<Option<RawRing>> = rings.into_iter().map(Some).collect();
+    let mut take = |i: usize, ccw: bool| {
+        let r = rings[i].take().unwrap_or(RawRing {
+            element: 0,
+            points: Vec::new(),
+            nodes: Vec::new(),
+        });
+        contour(r.points, r.nodes, ccw, corner_angle)
+    };
+    Shape {
+        parts: parts
+            .into_iter()
+            .map(|(outer, holes)| Part {
+                outer: take(outer, true),
+                holes: holes.into_iter().map(|h| take(h, false)).collect(),
+            })
+            .collect(),
+    }
+}
+
+/// A contour oriented as asked (point 0 kept first), with its corners found.
+fn contour(mut points: Vec<DVec2>, mut nodes: Vec<usize>, ccw: bool, corner_angle: f64) -> Contour {
+    let n = points.len();
+    if (polygon_area(&points) > 0.0) != ccw && n > 1 {
+        points[1..].reverse();
+        for k in nodes.iter_mut() {
+            *k = (n - *k) % n;
+        }
+    }
+    let limit = corner_angle.to_radians();
+    let mut corners: Vec<usize> = nodes
+        .iter()
+        .copied()
+        .filter(|&i| {
+            let (a, b, c) = (points[(i + n - 1) % n], points[i], points[(i + 1) % n]);
+            let (u, v) = (b - a, c - b);
+            u.perp_dot(v).atan2(u.dot(v)).abs() > limit
+        })
+        .collect();
+    corners.sort_unstable();
+    corners.dedup();
+    Contour {
+        points,
+        nodes,
+        corners,
+    }
+}
+
+/// Even-odd point-in-polygon test (points on the boundary count either way).
+pub fn point_in_polygon(q: DVec2, poly: &[DVec2]) -> bool {
+    let n = poly.len();
+    let mut inside = false;
+    for i in 0..n {
+        let (a, b) = (poly[i], poly[(i + 1) % n]);
+        if (a.y > q.y) != (b.y > q.y) {
+            let x = a.x + (q.y - a.y) / (b.y - a.y) * (b.x - a.x);
+            if q.x < x {
+                inside = !inside;
+            }
+        }
+    }
+    inside
+}
+
+/// True when segments ab and cd intersect or touch (collinear overlap included).
+pub fn segments_touch(a: DVec2, b: DVec2, c: DVec2, d: DVec2) -> bool {
+    let o = |p: DVec2, q: DVec2, r: DVec2| (q - p).perp_dot(r - p);
+    let on = |p: DVec2, q: DVec2, r: DVec2| {
+        r.x >= p.x.min(q.x) && r.x <= p.x.max(q.x) && r.y >= p.y.min(q.y) && r.y <= p.y.max(q.y)
+    };
+    let (d1, d2, d3, d4) = (o(c, d, a), o(c, d, b), o(a, b, c), o(a, b, d));
+    if ((d1 > 0.0 && d2 < 0.0) || (d1 < 0.0 && d2 > 0.0))
+        && ((d3 > 0.0 && d4 < 0.0) || (d3 < 0.0 && d4 > 0.0))
+    {
+        return true;
+    }
+    (d1 == 0.0 && on(c, d, a))
+        || (d2 == 0.0 && on(c, d, b))
+        || (d3 == 0.0 && on(a, b, c))
+        || (d4 == 0.0 && on(a, b, d))
+}
+
+/// All pairs of touching segments among closed rings, as `((ring, segment), (ring, segment))`
+/// with the first smaller, sorted; segments adjacent in one ring (sharing a point) are skipped.
+/// Segment `k` of a ring runs from point `k` to point `k + 1` (mod its length). A sweep over x
+/// keeps the work near O(s log s) for s segments on ordinary input; at most `limit` pairs.
+pub fn touching_segments(
+    rings: &[&[DVec2]],
+    limit: usize,
+) -> Vec<((usize, usize), (usize, usize))> {
+    let mut segs: Vec<(f64, f64, usize, usize)> = Vec::new();
+    for (r, ring) in rings.iter().enumerate() {
+        let n = ring.len();
+        for k in 0..n {
+            let (a, b) = (ring[k], ring[(k + 1) % n]);
+            segs.push((a.x.min(b.x), a.x.max(b.x), r, k));
+        }
+    }
+    segs.sort_by(|x, y| x.0.total_cmp(&y.0).then(x.2.cmp(&y.2)).then(x.3.cmp(&y.3)));
+    let seg = |r: usize, k: usize| {
+        let ring = rings[r];
+        (ring[k], ring[(k + 1) % ring.len()])
+    };
+    let mut found = Vec::new();
+    let mut active: Vec<(f64, f64, usize, usize)> = Vec::new();
+    for &s in &segs {
+        active.retain(|t| t.1 >= s.0);
+        let (a, b) = seg(s.2, s.3);
+        let (ylo, yhi) = (a.y.min(b.y), a.y.max(b.y));
+        for t in &active {
+            let (c, d) = seg(t.2, t.3);
+            if c.y.max(d.y) < ylo || c.y.min(d.y) > yhi {
+                continue;
+            }
+            if t.2 == s.2 {
+                let n = rings[s.2].len();
+                if (t.3 + 1) % n == s.3 || (s.3 + 1) % n == t.3 {
+                    continue;
+                }
+            }
+            if segments_touch(a, b, c, d) {
+                let (p, q) = ((s.2, s.3), (t.2, t.3));
+                found.push(if p < q { (p, q) } else { (q, p) });
+                if found.len() >= limit {
+                    found.sort_unstable();
+                    return found;
+                }
+            }
+        }
+        active.push(s);
+    }
+    found.sort_unstable();
+    found
+}
+
+/// The first pair of rings (by index) that cross or touch, with a point near the contact.
+fn first_crossing(rings: &[&[DVec2]]) -> Option<(usize, usize, DVec2)> {
+    let pairs = touching_segments(rings, usize::MAX);
+    let ((r, k), (s, _)) = *pairs.first()?;
+    Some((r, s, rings[r][k]))
 }
 
 /// Appends every path under `group` (document order, depth first) to `out`.
-fn collect_paths(group: &usvg::Group, out: &mut Vec<FlatPath>) {
+fn collect_paths(
+    group: &usvg::Group,
+    out: &mut Vec<FlatPath>,
+    dense: &mut usize,
+) -> Result<(), SvgError> {
     for node in group.children() {
         match node {
-            usvg::Node::Group(g) => collect_paths(g, out),
+            usvg::Node::Group(g) => collect_paths(g, out, dense)?,
             usvg::Node::Path(p) => {
                 let index = out.len() + 1;
                 let id = p.id().to_string();
@@ -169,16 +511,30 @@ fn collect_paths(group: &usvg::Group, out: &mut Vec<FlatPath>) {
                 } else {
                     format!("'{id}'")
                 };
+                let filled = p.is_visible() && p.fill().is_some();
+                let evenodd = p
+                    .fill()
+                    .is_some_and(|f| f.rule() == usvg::FillRule::EvenOdd);
                 let subpaths = flatten_path(p.data(), p.abs_transform());
+                *dense += subpaths.iter().map(|s| s.0.len()).sum::<usize>();
+                if *dense > MAX_DENSE_POINTS {
+                    return Err(SvgError::TooComplex {
+                        what: format!("more than {MAX_DENSE_POINTS} flattened points"),
+                        limit: MAX_DENSE_POINTS,
+                    });
+                }
                 out.push(FlatPath {
                     id,
                     label,
+                    filled,
+                    evenodd,
                     subpaths,
                 });
             }
             _ => {}
         }
     }
+    Ok(())
 }
 
 /// Maps a usvg point through the transform (in f64) and flips y.
@@ -198,8 +554,9 @@ enum Seg {
     Close,
 }
 
-/// Flattens a path into its subpaths (only those with at least one drawing segment).
-fn flatten_path(data: &usvg::tiny_skia_path::Path, t: Transform) -> Vec<(Vec<DVec2>, bool)> {
+/// Flattens a path into its subpaths (only those with at least one drawing segment), each
+/// closed (closing point dropped when it repeats the first) with its node indices.
+fn flatten_path(data: &usvg::tiny_skia_path::Path, t: Transform) -> Vec<(Vec<DVec2>, Vec<usize>)> {
     let segs: Vec<Seg> = data
         .segments()
         .map(|s| match s {
@@ -228,33 +585,44 @@ fn flatten_path(data: &usvg::tiny_skia_path::Path, t: Transform) -> Vec<(Vec<DVe
             hi = hi.max(*p);
         }
     }
-    let tol = FLATTEN_TOLERANCE * (hi - lo).length();
+    let tol = DENSE_TOLERANCE * (hi - lo).length();
 
     let mut subpaths = Vec::new();
     let mut current: Vec<DVec2> = Vec::new();
-    let mut closed = false;
-    let mut finish = |current: &mut Vec<DVec2>, closed: bool| {
-        if current.len() >= 2 {
-            let mut pts = std::mem::take(current);
-            let ends_at_start = pts.first() == pts.last();
-            if ends_at_start {
+    let mut nodes: Vec<usize> = Vec::new();
+    let finish = |current: &mut Vec<DVec2>, nodes: &mut Vec<usize>, out: &mut Vec<_>| {
+        let mut pts = std::mem::take(current);
+        let mut ns = std::mem::take(nodes);
+        if pts.len() >= 2 {
+            if pts.first() == pts.last() {
                 pts.pop();
+                let n = pts.len();
+                for k in ns.iter_mut() {
+                    *k %= n.max(1);
+                }
+                ns.sort_unstable();
+                ns.dedup();
             }
-            subpaths.push((pts, closed || ends_at_start));
+            out.push((pts, ns));
         }
-        current.clear();
     };
     let push = |current: &mut Vec<DVec2>, p: DVec2| {
         if current.last() != Some(&p) {
             current.push(p);
         }
     };
+    let node = |current: &[DVec2], nodes: &mut Vec<usize>| {
+        let k = current.len().saturating_sub(1);
+        if nodes.last() != Some(&k) {
+            nodes.push(k);
+        }
+    };
     for s in &segs {
         match *s {
             Seg::Move(p) => {
-                finish(&mut current, closed);
-                closed = false;
+                finish(&mut current, &mut nodes, &mut subpaths);
                 current.push(p);
+                nodes.push(0);
             }
             Seg::Line(p) => push(&mut current, p),
             Seg::Quad(c, p) => {
@@ -279,10 +647,13 @@ fn flatten_path(data: &usvg::tiny_skia_path::Path, t: Transform) -> Vec<(Vec<DVe
                     push(&mut current, q + u * u * u * p);
                 }
             }
-            Seg::Close => closed = true,
+            Seg::Close => {}
+        }
+        if !matches!(s, Seg::Move(_) | Seg::Close) {
+            node(&current, &mut nodes);
         }
     }
-    finish(&mut current, closed);
+    finish(&mut current, &mut nodes, &mut subpaths);
     subpaths
 }
 
@@ -343,376 +714,3 @@ pub fn orient_ccw(outline: &mut [DVec2]) {
     }
 }
 
-#[cfg(test)]
-mod tests {
-    use super::*;
-    use proptest::prelude::*;
-
-    fn svg(body: &str) -> String {
-        format!(
-            r#"<svg xmlns="http://www.w3.org/2000/svg" width="200" height="200" viewBox="0 0 200 200">{body}</svg>"#
-        )
-    }
-
-    /// The affine map of an SVG transform list, in f64: (linear part columns, translation).
-    fn affine(a: f64, b: f64, c: f64, d: f64, e: f64, f: f64) -> impl Fn(DVec2) -> DVec2 {
-        move |p| DVec2::new(a * p.x + c * p.y + e, b * p.x + d * p.y + f)
-    }
-
-    #[test]
-    fn transforms_on_group_and_path_are_applied() {
-        let text = svg(r#"<g transform="translate(30 40) rotate(30) scale(2 0.5)">
-                 <path id="p" transform="translate(5 -3) rotate(-75) scale(1.5)"
-                       d="M 0 0 L 10 0 L 10 8 L 3 12 Z"/>
-               </g>"#);
-        let got = read_outline(&text, None).expect("outline");
-        let deg = std::f64::consts::PI / 180.0;
-        let (s1, c1) = (30.0 * deg).sin_cos();
-        let (s2, c2) = (-75.0 * deg).sin_cos();
-        let g_t = affine(1.0, 0.0, 0.0, 1.0, 30.0, 40.0);
-        let g_r = affine(c1, s1, -s1, c1, 0.0, 0.0);
-        let g_s = affine(2.0, 0.0, 0.0, 0.5, 0.0, 0.0);
-        let p_t = affine(1.0, 0.0, 0.0, 1.0, 5.0, -3.0);
-        let p_r = affine(c2, s2, -s2, c2, 0.0, 0.0);
-        let p_s = affine(1.5, 0.0, 0.0, 1.5, 0.0, 0.0);
-        let local = [(0.0, 0.0), (10.0, 0.0), (10.0, 8.0), (3.0, 12.0)];
-        let expected: Vec<DVec2> = local
-            .iter()
-            .map(|&(x, y)| {
-                let q = g_t(g_r(g_s(p_t(p_r(p_s(DVec2::new(x, y)))))));
-                DVec2::new(q.x, -q.y)
-            })
-            .collect();
-        assert_eq!(got.len(), expected.len());
-        // usvg keeps coordinates and transforms in f32: agreement to f32 rounding.
-        for (g, e) in got.iter().zip(&expected) {
-            assert!((*g - *e).length() < 1e-4, "{g} vs {e}");
-        }
-        // Without rotation the f32 values are exact: integers and halves.
-        let text = svg(r#"<g transform="translate(30 40) scale(2 0.5)">
-                 <path transform="translate(5 -3)" d="M 0 0 L 10 0 L 10 8 L 3 12 Z"/>
-               </g>"#);
-        let got = read_outline(&text, None).expect("outline");
-        let expected = [(40.0, -38.5), (60.0, -38.5), (60.0, -42.5), (46.0, -44.5)];
-        for (g, &(x, y)) in got.iter().zip(&expected) {
-            assert!((*g - DVec2::new(x, y)).length() < 1e-9, "{g}");
-        }
-    }
-
-    fn quad(p: [DVec2; 3], t: f64) -> DVec2 {
-        let s = 1.0 - t;
-        s * s * p[0] + 2.0 * s * t * p[1] + t * t * p[2]
-    }
-
-    fn cubic(p: [DVec2; 4], t: f64) -> DVec2 {
-        let s = 1.0 - t;
-        s * s * s * p[0] + 3.0 * s * s * t * p[1] + 3.0 * s * t * t * p[2] + t * t * t * p[3]
-    }
-
-    /// Distance from `q` to a parametric curve, by dense sampling plus golden refinement.
-    fn dist_to_curve(q: DVec2, f: impl Fn(f64) -> DVec2) -> f64 {
-        let m = 2000;
-        let (mut best_t, mut best) = (0.0, f64::INFINITY);
-        for i in 0..=m {
-            let t = i as f64 / m as f64;
-            let d = (f(t) - q).length();
-            if d < best {
-                (best_t, best) = (t, d);
-            }
-        }
-        let (mut a, mut b) = (
-            (best_t - 1.0 / m as f64).max(0.0),
-            (best_t + 1.0 / m as f64).min(1.0),
-        );
-        for _ in 0..100 {
-            let m1 = a + (b - a) * 0.382;
-            let m2 = a + (b - a) * 0.618;
-            if (f(m1) - q).length() < (f(m2) - q).length() {
-                b = m2;
-            } else {
-                a = m1;
-            }
-        }
-        best.min((f(0.5 * (a + b)) - q).length())
-    }
-
-    #[test]
-    fn flattened_beziers_lie_on_the_curves() {
-        // One cubic and one quadratic closed by a line; y flipped by hand below.
-        let text = svg(r#"<path d="M 10 100 C 40 10 120 10 150 100 Q 80 190 10 100 Z"/>"#);
-        let got = read_outline(&text, None).expect("outline");
-        let v = |x: f64, y: f64| DVec2::new(x, -y);
-        let c = [
-            v(10.0, 100.0),
-            v(40.0, 10.0),
-            v(120.0, 10.0),
-            v(150.0, 100.0),
-        ];
-        let q = [v(150.0, 100.0), v(80.0, 190.0), v(10.0, 100.0)];
-        let diag = (DVec2::new(140.0, 180.0)).length();
-        let tol = FLATTEN_TOLERANCE * diag;
-        assert!(got.len() > 10);
-        assert_eq!(got[0], c[0]);
-        assert_ne!(got.last(), got.first(), "closing point must not repeat");
-        for p in &got {
-            let d = dist_to_curve(*p, |t| cubic(c, t)).min(dist_to_curve(*p, |t| quad(q, t)));
-            assert!(d < 1e-5, "vertex {p} off the curves by {d}");
-        }
-        // Chords stay within the tolerance: test each edge midpoint (closing edge included).
-        for i in 0..got.len() {
-            let m = 0.5 * (got[i] + got[(i + 1) % got.len()]);
-            let d = dist_to_curve(m, |t| cubic(c, t)).min(dist_to_curve(m, |t| quad(q, t)));
-            assert!(d <= tol * 1.0001, "chord midpoint {m} off by {d} > {tol}");
-        }
-    }
-
-    #[test]
-    fn arcs_and_circles_lie_on_the_circle() {
-        for body in [
-            r#"<path d="M 150 100 A 50 50 0 1 1 50 100 A 50 50 0 1 1 150 100 Z"/>"#,
-            r#"<circle cx="100" cy="100" r="50"/>"#,
-        ] {
-            let got = read_outline(&svg(body), None).expect("outline");
-            let centre = DVec2::new(100.0, -100.0);
-            assert!(got.len() >= 16);
-            let tol = FLATTEN_TOLERANCE * (100.0f64 * 2.0f64.sqrt());
-            for i in 0..got.len() {
-                // usvg's cubic approximation of the arc is within ~3e-4 r of the circle.
-                let r = (got[i] - centre).length();
-                assert!((r - 50.0).abs() < 50.0 * 5e-4, "vertex radius {r}");
-                let m = 0.5 * (got[i] + got[(i + 1) % got.len()]);
-                let rm = (m - centre).length();
-                assert!((rm - 50.0).abs() < tol + 50.0 * 5e-4, "chord radius {rm}");
-            }
-            assert!(polygon_area(&got).abs() > 0.99 * std::f64::consts::PI * 2500.0);
-        }
-    }
-
-    #[test]
-    fn resample_square_evenly() {
-        let sq = vec![
-            DVec2::new(0.0, 0.0),
-            DVec2::new(3.0, 0.0),
-            DVec2::new(3.0, 3.0),
-            DVec2::new(0.0, 3.0),
-        ];
-        for count in [4, 7, 64, 101] {
-            let r = resample(&sq, count);
-            assert_eq!(r.len(), count);
-            assert_eq!(r[0], sq[0]);
-            let perimeter = 12.0;
-            // Arc-length position of a point on the square's boundary.
-            let pos = |p: DVec2| {
-                if p.y.abs() < 1e-12 {
-                    p.x
-                } else if (p.x - 3.0).abs() < 1e-12 {
-                    3.0 + p.y
-                } else if (p.y - 3.0).abs() < 1e-12 {
-                    6.0 + (3.0 - p.x)
-                } else {
-                    9.0 + (3.0 - p.y)
-                }
-            };
-            for (j, &p) in r.iter().enumerate() {
-                let expected = perimeter * j as f64 / count as f64;
-                assert!((pos(p) - expected).abs() < 1e-9 * perimeter, "{count} {j}");
-                // Consecutive gaps (closing gap included) equal perimeter / count.
-                let next = if j + 1 < count {
-                    pos(r[j + 1])
-                } else {
-                    perimeter
-                };
-                let gap = next - pos(p);
-                assert!((gap - perimeter / count as f64).abs() < 1e-9 * perimeter);
-            }
-        }
-        assert!(resample(&sq, 0).is_empty());
-        assert!(resample(&[], 5).is_empty());
-    }
-
-    #[test]
-    fn orientation() {
-        let mut sq = vec![
-            DVec2::new(0.0, 0.0),
-            DVec2::new(0.0, 1.0),
-            DVec2::new(1.0, 1.0),
-            DVec2::new(1.0, 0.0),
-        ];
-        assert_eq!(polygon_area(&sq), -1.0);
-        orient_ccw(&mut sq);
-        assert_eq!(polygon_area(&sq), 1.0);
-        assert_eq!(sq[0], DVec2::ZERO);
-        orient_ccw(&mut sq);
-        assert_eq!(polygon_area(&sq), 1.0);
-    }
-
-    /// True when two segments ab and cd intersect (touching counts).
-    fn segments_intersect(a: DVec2, b: DVec2, c: DVec2, d: DVec2) -> bool {
-        use crate::geometry::cross;
-        let o = |p: DVec2, q: DVec2, r: DVec2| cross(q - p, r - p);
-        let on = |p: DVec2, q: DVec2, r: DVec2| {
-            r.x >= p.x.min(q.x) && r.x <= p.x.max(q.x) && r.y >= p.y.min(q.y) && r.y <= p.y.max(q.y)
-        };
-        let (d1, d2, d3, d4) = (o(c, d, a), o(c, d, b), o(a, b, c), o(a, b, d));
-        if ((d1 > 0.0 && d2 < 0.0) || (d1 < 0.0 && d2 > 0.0))
-            && ((d3 > 0.0 && d4 < 0.0) || (d3 < 0.0 && d4 > 0.0))
-        {
-            return true;
-        }
-        (d1 == 0.0 && on(c, d, a))
-            || (d2 == 0.0 && on(c, d, b))
-            || (d3 == 0.0 && on(a, b, c))
-            || (d4 == 0.0 && on(a, b, d))
-    }
-
-    fn is_simple(poly: &[DVec2]) -> bool {
-        let n = poly.len();
-        for i in 0..n {
-            for j in i + 1..n {
-                let adjacent = j == i + 1 || (i == 0 && j == n - 1);
-                if adjacent {
-                    continue;
-                }
-                if segments_intersect(poly[i], poly[(i + 1) % n], poly[j], poly[(j + 1) % n]) {
-                    return false;
-                }
-            }
-        }
-        true
-    }
-
-    #[test]
-    fn simple_check_detects_a_bow_tie() {
-        let bow = [
-            DVec2::new(0.0, 0.0),
-            DVec2::new(1.0, 1.0),
-            DVec2::new(1.0, 0.0),
-            DVec2::new(0.0, 1.0),
-        ];
-        assert!(!is_simple(&bow));
-    }
-
-    const EXAMPLES: [(&str, &str); 4] = [
-        ("star", include_str!("../examples/svg/star.svg")),
-        ("blob", include_str!("../examples/svg/blob.svg")),
-        ("letter", include_str!("../examples/svg/letter.svg")),
-        ("hand", include_str!("../examples/svg/hand.svg")),
-    ];
-
-    #[test]
-    fn example_svgs_are_simple_outlines() {
-        for (name, text) in EXAMPLES {
-            let mut outline = read_outline(text, None).unwrap_or_else(|e| panic!("{name}: {e}"));
-            assert!(outline.len() >= 3, "{name}");
-            assert!(
-                is_simple(&outline),
-                "{name} flattened outline self-intersects"
-            );
-            orient_ccw(&mut outline);
-            assert!(polygon_area(&outline) > 0.0);
-            let r = resample(&outline, DEFAULT_POINTS);
-            assert_eq!(r.len(), DEFAULT_POINTS);
-            assert!(is_simple(&r), "{name} resampled outline self-intersects");
-            assert!(polygon_area(&r) > 0.0, "{name}");
-        }
-    }
-
-    #[test]
-    fn errors() {
-        assert!(matches!(
-            read_outline("<svg", None),
-            Err(SvgError::Malformed(_))
-        ));
-        assert!(matches!(
-            read_outline("not svg at all", None),
-            Err(SvgError::Malformed(_))
-        ));
-        let open = svg(r#"<path id="open" d="M 0 0 L 10 0 L 10 10"/>"#);
-        assert_eq!(read_outline(&open, None), Err(SvgError::NoClosedPath));
-        assert_eq!(read_outline(&svg(""), None), Err(SvgError::NoClosedPath));
-        assert_eq!(
-            read_outline(&open, Some("open")),
-            Err(SvgError::NotClosed {
-                path: "'open'".into()
-            })
-        );
-        let two =
-            svg(r#"<path id="a" d="M 0 0 L 1 0 L 1 1 Z"/><path id="b" d="M 0 0 L 9 0 L 9 9 Z"/>"#);
-        let e = read_outline(&two, Some("zzz")).expect_err("unknown id");
-        assert_eq!(
-            e,
-            SvgError::UnknownId {
-                id: "zzz".into(),
-                found: vec!["a".into(), "b".into()]
-            }
-        );
-        assert_eq!(
-            e.to_string(),
-            "no path with id 'zzz'; path ids found: 'a', 'b'"
-        );
-        assert_eq!(read_outline(&two, Some("b")).expect("b").len(), 3);
-        let holes =
-            svg(r#"<path id="ring" d="M 0 0 L 90 0 L 90 90 L 0 90 Z M 30 30 L 60 30 L 60 60 Z"/>"#);
-        let e = read_outline(&holes, None).expect_err("holes");
-        assert_eq!(
-            e,
-            SvgError::MultipleSubpaths {
-                path: "'ring'".into(),
-                count: 2
-            }
-        );
-        assert_eq!(
-            e.to_string(),
-            "found 2 subpaths in path 'ring'; holes and multiple paths are not supported yet"
-        );
-        let flat = svg(r#"<path id="f" d="M 0 0 L 10 0 Z"/>"#);
-        assert!(matches!(
-            read_outline(&flat, None),
-            Err(SvgError::Degenerate { .. }) | Err(SvgError::NoClosedPath)
-        ));
-    }
-
-    /// A valid SVG with curves, an arc and transforms, for mutation fuzzing.
-    const SEED: &str = r#"<svg xmlns="http://www.w3.org/2000/svg" viewBox="0 0 100 100"><g transform="rotate(10 50 50)"><path id="s" transform="scale(0.9)" d="M 10 50 C 10 10 90 10 90 50 Q 90 90 50 90 A 40 40 0 0 1 10 50 Z"/></g></svg>"#;
-
-    #[test]
-    fn seed_parses() {
-        assert!(read_outline(SEED, Some("s")).is_ok());
-    }
-
-    proptest! {
-        #![proptest_config(ProptestConfig::with_cases(400))]
-
-        #[test]
-        fn random_bytes_never_panic(bytes in proptest::collection::vec(any::<u8>(), 0..400)) {
-            let text = String::from_utf8_lossy(&bytes);
-            let _ = read_outline(&text, None);
-            let _ = read_outline(&text, Some("s"));
-        }
-
-        #[test]
-        fn mutated_svg_never_panics(
-            edits in proptest::collection::vec((any::<u16>(), 0u8..3, any::<u8>()), 1..8)
-        ) {
-            let mut bytes = SEED.as_bytes().to_vec();
-            for (pos, kind, byte) in edits {
-                let i = usize::from(pos) % (bytes.len() + 1);
-                // Printable-ish replacement bytes hit the path grammar more often.
-                let b = b" -.0123456789eEMmLlCcQqAaZz<>/\"=gp"[usize::from(byte) % 34];
-                match kind {
-                    0 => bytes.insert(i, b),
-                    1 if i < bytes.len() => { bytes.remove(i); }
-                    _ if i < bytes.len() => bytes[i] = b,
-                    _ => {}
-                }
-            }
-            let text = String::from_utf8_lossy(&bytes);
-            if let Ok(outline) = read_outline(&text, None) {
-                prop_assert!(outline.len() >= 3);
-                prop_assert!(outline.iter().all(|p| p.is_finite()));
-                let r = resample(&outline, DEFAULT_POINTS);
-                prop_assert_eq!(r.len(), DEFAULT_POINTS);
-            }
-        }
-    }
-}

@@ -1,0 +1,250 @@
+//! Whole SVG files to matched regions, against real icons and glyphs (Bootstrap Icons, MIT;
+//! DejaVu Sans outlines, Bitstream Vera licence; both beside the fixtures): the sampled end
+//! frames cover the shape a browser fills (IoU measured by rasterising the SVG's own path data
+//! with tiny-skia, independently of the flattening), corners survive, upright shapes stay
+//! upright, and defects are named.
+
+use std::path::Path;
+
+use glam::DVec2;
+use shapemorph::mesh::Region;
+use shapemorph::sample::{SampleOptions, ShapeError, region_pairs};
+use shapemorph::svg::read_shape;
+use tiny_skia::{FillRule, Paint, PathBuilder, Pixmap, Transform};
+
+fn fixture(name: &str) -> String {
+    let p = Path::new(env!("CARGO_MANIFEST_DIR")).join("tests/fixtures/svg").join(name);
+    std::fs::read_to_string(&p).unwrap_or_else(|e| panic!("{}: {e}", p.display()))
+}
+
+/// Pixels of the raster grid and the map from SVG coordinates (y down) onto it.
+struct Grid {
+    size: u32,
+    transform: Transform,
+}
+
+/// A grid of about `px` pixels over the box of the regions (given y up), with a margin.
+fn grid(regions: &[Region], px: u32) -> Grid {
+    let mut lo = DVec2::splat(f64::INFINITY);
+    let mut hi = DVec2::splat(f64::NEG_INFINITY);
+    for r in regions {
+        for p in r.outer.iter() {
+            lo = lo.min(*p);
+            hi = hi.max(*p);
+        }
+    }
+    let span = (hi - lo).max_element();
+    let k = f64::from(px) * 0.9 / span;
+    // SVG point (x, y_down) ↦ pixel ((x − lo.x) k + m, (y_down + hi.y) k + m).
+    let m = f64::from(px) * 0.05;
+    Grid {
+        size: px,
+        transform: Transform::from_row(
+            k as f32,
+            0.0,
+            0.0,
+            k as f32,
+            (m - lo.x * k) as f32,
+            (m + hi.y * k) as f32,
+        ),
+    }
+}
+
+/// The covered pixels (alpha ≥ 128) of a pixmap.
+fn mask(p: &Pixmap) -> Vec<bool> {
+    p.pixels().iter().map(|c| c.alpha() >= 128).collect()
+}
+
+/// The SVG's filled elements (all, or the one with `id`) painted by tiny-skia from usvg's path
+/// data with each element's own fill rule and transform.
+fn reference(text: &str, id: Option<&str>, g: &Grid) -> Vec<bool> {
+    let tree = usvg::Tree::from_str(text, &usvg::Options::default()).expect("parses");
+    let mut pix = Pixmap::new(g.size, g.size).expect("pixmap");
+    let mut paint = Paint::default();
+    paint.set_color_rgba8(0, 0, 0, 255);
+    paint.anti_alias = false;
+    fn walk(
+        group: &usvg::Group,
+        id: Option<&str>,
+        g: &Grid,
+        pix: &mut Pixmap,
+        paint: &Paint,
+    ) {
+        for node in group.children() {
+            match node {
+                usvg::Node::Group(c) => walk(c, id, g, pix, paint),
+                usvg::Node::Path(p) => {
+                    let Some(fill) = p.fill() else { continue };
+                    if !p.is_visible() || id.is_some_and(|i| i != p.id()) {
+                        continue;
+                    }
+                    let rule = match fill.rule() {
+                        usvg::FillRule::EvenOdd => FillRule::EvenOdd,
+                        usvg::FillRule::NonZero => FillRule::Winding,
+                    };
+                    let t = g.transform.pre_concat(p.abs_transform());
+                    pix.fill_path(p.data(), paint, rule, t, None);
+                }
+                _ => {}
+            }
+        }
+    }
+    walk(tree.root(), id, g, &mut pix, &paint);
+    mask(&pix)
+}
+
+/// The regions (y up) painted even-odd: each outer ring minus its holes.
+fn painted(regions: &[Region], g: &Grid) -> Vec<bool> {
+    let mut pix = Pixmap::new(g.size, g.size).expect("pixmap");
+    let mut paint = Paint::default();
+    paint.set_color_rgba8(0, 0, 0, 255);
+    paint.anti_alias = false;
+    for r in regions {
+        let mut pb = PathBuilder::new();
+        for ring in std::iter::once(&r.outer).chain(&r.holes) {
+            for (i, p) in ring.iter().enumerate() {
+                let (x, y) = (p.x as f32, -p.y as f32);
+                if i == 0 {
+                    pb.move_to(x, y);
+                } else {
+                    pb.line_to(x, y);
+                }
+            }
+            pb.close();
+        }
+        let path = pb.finish().expect("a path");
+        pix.fill_path(&path, &paint, FillRule::EvenOdd, g.transform, None);
+    }
+    mask(&pix)
+}
+
+fn iou(a: &[bool], b: &[bool]) -> f64 {
+    let inter = a.iter().zip(b).filter(|(x, y)| **x && **y).count();
+    let union = a.iter().zip(b).filter(|(x, y)| **x || **y).count();
+    inter as f64 / union.max(1) as f64
+}
+
+/// The IoU of each end frame against its file's filled shape, at `px` pixels.
+fn end_frame_iou(source: &str, target: &str, options: &SampleOptions, px: u32) -> (f64, f64) {
+    let pairs = region_pairs(source, target, options).expect("region pairs");
+    let (a, b): (Vec<Region>, Vec<Region>) = pairs.into_iter().unzip();
+    let id = options.path_id.as_deref();
+    let (ga, gb) = (grid(&a, px), grid(&b, px));
+    (
+        iou(&reference(source, id, &ga), &painted(&a, &ga)),
+        iou(&reference(target, id, &gb), &painted(&b, &gb)),
+    )
+}
+
+#[test]
+fn raster_iou_is_independent_and_can_fail() {
+    // A square against a triangle half its size: IoU 0.5 by hand; the same square: 1.
+    let svg = r#"<svg xmlns="http://www.w3.org/2000/svg" viewBox="0 0 10 10"><path d="M0 0H10V10H0Z"/></svg>"#;
+    let sq = Region {
+        outer: vec![
+            DVec2::new(0.0, -10.0),
+            DVec2::new(10.0, -10.0),
+            DVec2::new(10.0, 0.0),
+            DVec2::new(0.0, 0.0),
+        ],
+        holes: vec![],
+    };
+    let tri = Region {
+        outer: vec![sq.outer[0], sq.outer[1], sq.outer[2]],
+        holes: vec![],
+    };
+    let g = grid(std::slice::from_ref(&sq), 400);
+    let r = reference(svg, None, &g);
+    assert!(iou(&r, &painted(std::slice::from_ref(&sq), &g)) > 0.999);
+    let half = iou(&r, &painted(std::slice::from_ref(&tri), &g));
+    assert!((half - 0.5).abs() < 0.01, "{half}");
+}
+
+const ICONS: [&str; 8] = [
+    "house-fill.svg",
+    "heart-fill.svg",
+    "cloud-fill.svg",
+    "star-fill.svg",
+    "moon-fill.svg",
+    "egg-fill.svg",
+    "suit-spade-fill.svg",
+    "lock-fill.svg",
+];
+
+#[test]
+fn end_frames_cover_the_filled_shapes() {
+    // Pairs of the same topology; IoU ≥ 0.99 on both sides at 1000 px.
+    let pairs = [
+        ("heart-fill.svg", "cloud-fill.svg"),
+        ("star-fill.svg", "moon-fill.svg"),
+        ("egg-fill.svg", "suit-spade-fill.svg"),
+        ("moon-fill.svg", "heart-fill.svg"),
+        ("glyph-O.svg", "glyph-D.svg"),
+        ("glyph-A.svg", "glyph-e.svg"),
+        ("glyph-B.svg", "glyph-8.svg"),
+        ("lock-fill.svg", "glyph-A.svg"),
+        ("house-fill.svg", "house-fill.svg"),
+    ];
+    for (a, b) in pairs {
+        let (ta, tb) = (fixture(a), fixture(b));
+        let (ia, ib) = end_frame_iou(&ta, &tb, &SampleOptions::default(), 1000);
+        assert!(ia >= 0.99 && ib >= 0.99, "{a} → {b}: IoU {ia:.4}, {ib:.4}");
+    }
+}
+
+/// Figures for the report: IoU per fixture, point counts and time (run with --ignored
+/// --nocapture). Reads /work/scratch/fixtures when present.
+#[test]
+#[ignore]
+fn measure_all_fixtures() {
+    let root = Path::new("/work/scratch/fixtures");
+    let mut files: Vec<_> = ["icons", "glyphs"]
+        .iter()
+        .flat_map(|d| std::fs::read_dir(root.join(d)).into_iter().flatten())
+        .filter_map(|e| e.ok().map(|e| e.path()))
+        .filter(|p| p.extension().is_some_and(|x| x == "svg"))
+        .collect();
+    files.sort();
+    for f in &files {
+        let text = std::fs::read_to_string(f).expect("read");
+        let t0 = std::time::Instant::now();
+        match region_pairs(&text, &text, &SampleOptions::default()) {
+            Ok(pairs) => {
+                let dt = t0.elapsed();
+                let (a, _): (Vec<Region>, Vec<Region>) = pairs.into_iter().unzip();
+                let points: usize = a
+                    .iter()
+                    .map(|r| r.outer.len() + r.holes.iter().map(Vec::len).sum::<usize>())
+                    .sum();
+                let holes: usize = a.iter().map(|r| r.holes.len()).sum();
+                let g = grid(&a, 1000);
+                let i = iou(&reference(&text, None, &g), &painted(&a, &g));
+                let shape = read_shape(&text, None, 30.0).expect("shape");
+                let corners: usize = shape.contours().map(|c| c.corners.len()).sum();
+                println!(
+                    "{:<28} parts {} holes {} corners {:>3} points {:>4} IoU {:.4} {:>6.1} ms",
+                    f.file_name().map(|s| s.to_string_lossy()).unwrap_or_default(),
+                    a.len(),
+                    holes,
+                    corners,
+                    points,
+                    i,
+                    dt.as_secs_f64() * 1e3
+                );
+            }
+            Err(e) => println!("{}: {e}", f.display()),
+        }
+    }
+}
+
+#[test]
+fn all_icon_fixtures_read() {
+    for f in ICONS {
+        let s = read_shape(&fixture(f), None, 30.0).unwrap_or_else(|e| panic!("{f}: {e}"));
+        assert!(!s.parts.is_empty(), "{f}");
+    }
+    let _ = ShapeError::PartCount {
+        source_count: 1,
+        target_count: 2,
+    };
+}
