@@ -67,7 +67,9 @@ pub fn placed_shift(source: &[DVec2], target: &[DVec2], a: &Placement, b: &Place
     let q: Vec<DVec2> = target.iter().map(|&x| b.apply(x)).collect();
     let mut best = (f64::INFINITY, 0);
     for k in 0..n {
-        let d: f64 = (0..n).map(|i| (p[i] - q[(i + k) % n]).length_squared()).sum();
+        let d: f64 = (0..n)
+            .map(|i| (p[i] - q[(i + k) % n]).length_squared())
+            .sum();
         if d < best.0 {
             best = (d, k);
         }
@@ -214,7 +216,7 @@ mod tests {
     use super::*;
     use crate::geometry::polygon_area;
     use crate::map2::rotation;
-    use crate::svg::{orient_ccw, read_outline, resample};
+    use crate::svg::{orient_ccw, read_shape, resample};
 
     /// An asymmetric closed outline of n points (CCW).
     fn blob(n: usize) -> Vec<DVec2> {
@@ -293,7 +295,10 @@ mod tests {
     #[test]
     fn matches_resampled_svg_outlines() {
         let text = include_str!("../examples/svg/hand.svg");
-        let mut a = read_outline(text, None).expect("hand");
+        let mut a = read_shape(text, None, 30.0).expect("hand").parts[0]
+            .outer
+            .points
+            .clone();
         orient_ccw(&mut a);
         let n = 64;
         let source = resample(&a, n);

@@ -130,10 +130,18 @@ pub fn pair_from_svgs(source: &Path, target: &Path, options: &PrepareOptions) ->
     options.validate()?;
     let (a, b) = (read(source)?, read(target)?);
     let mut pairs = region_pairs(&a, &b, &options.sample_options()).map_err(|e| {
-        let path = if e.side() == Some(Side::Target) { target } else { source };
+        let path = if e.side() == Some(Side::Target) {
+            target
+        } else {
+            source
+        };
         bad(path, e)
     })?;
-    if pairs.len() != 1 || pairs.iter().any(|(p, q)| !p.holes.is_empty() || !q.holes.is_empty()) {
+    if pairs.len() != 1
+        || pairs
+            .iter()
+            .any(|(p, q)| !p.holes.is_empty() || !q.holes.is_empty())
+    {
         return Err(bad(
             source,
             "shapes with holes or several parts need the compatible mesher with Steiner points, which is not wired in yet",

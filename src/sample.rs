@@ -512,7 +512,11 @@ impl<'a> ArcLength<'a> {
             if s >= s1 {
                 break;
             }
-            worst = worst.max(crate::geometry::point_segment_distance(self.points[i], a, b));
+            worst = worst.max(crate::geometry::point_segment_distance(
+                self.points[i],
+                a,
+                b,
+            ));
             i += 1;
         }
         worst
@@ -622,14 +626,11 @@ impl<'a> RingPair<'a> {
         let offset = match start {
             Some((i, j)) => {
                 let node = |c: &Contour, k: usize, side| {
-                    c.nodes
-                        .get(k)
-                        .copied()
-                        .ok_or(ShapeError::StartOutOfRange {
-                            side,
-                            index: k,
-                            count: c.nodes.len(),
-                        })
+                    c.nodes.get(k).copied().ok_or(ShapeError::StartOutOfRange {
+                        side,
+                        index: k,
+                        count: c.nodes.len(),
+                    })
                 };
                 let ui = a.fraction(node(ca, i, Side::Source)?);
                 let vj = b.fraction(node(cb, j, Side::Target)?);

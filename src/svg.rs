@@ -237,7 +237,15 @@ pub fn read_shape(text: &str, path_id: Option<&str>, corner_angle: f64) -> Resul
             }
             vec![k]
         }
-        None => (0..paths.len()).filter(|&k| paths[k].filled).collect(),
+        // An element drawn again exactly (same subpaths and rule) adds nothing to the union.
+        None => (0..paths.len())
+            .filter(|&k| {
+                paths[k].filled
+                    && !paths[..k].iter().any(|q| {
+                        q.filled && q.evenodd == paths[k].evenodd && q.subpaths == paths[k].subpaths
+                    })
+            })
+            .collect(),
     };
 
     let mut rings = Vec::new();
@@ -315,7 +323,8 @@ fn assemble(rings: Vec<RawRing>, evenodd: &[bool], corner_angle: f64) -> Shape {
             let mut winding: std::collections::BTreeMap<usize, i64> = Default::default();
             let mut r = Some(i);
             while let Some(k) = r {
-                *winding.entry(rings[k].element).or_default() += if areas[k] > 0.0 { 1 } else { -1 };
+                *winding.entry(rings[k].element).or_default() +=
+                    if areas[k] > 0.0 { 1 } else { -1 };
                 r = parent[k];
             }
             winding.iter().any(|(&e, &w)| {
@@ -603,7 +612,10 @@ fn flatten_path(data: &usvg::tiny_skia_path::Path, t: Transform) -> Vec<(Vec<DVe
                 ns.sort_unstable();
                 ns.dedup();
             }
-            out.push((pts, ns));
+            let (pts, ns) = remove_spikes(pts, ns);
+            if pts.len() >= 2 {
+                out.push((pts, ns));
+            }
         }
     };
     let push = |current: &mut Vec<DVec2>, p: DVec2| {
@@ -656,6 +668,51 @@ fn flatten_path(data: &usvg::tiny_skia_path::Path, t: Transform) -> Vec<(Vec<DVe
     finish(&mut current, &mut nodes, &mut subpaths);
     subpaths
 }
+
+/// Drops zero-width spikes: points where a closed polyline turns back along itself (turn of
+/// 180° up to a sine of [`SPIKE_SINE`], as `L a L b L a` draws), and the repeated points they
+/// leave, until none is left. A browser fills nothing of a spike, and the outline would touch
+/// itself there. A removed node moves to the point before it.
+fn remove_spikes(mut pts: Vec<DVec2>, mut nodes: Vec<usize>) -> (Vec<DVec2>, Vec<usize>) {
+    loop {
+        let n = pts.len();
+        if n < 3 {
+            return (pts, nodes);
+        }
+        let bad = |i: usize| {
+            let (a, b, c) = (pts[(i + n - 1) % n], pts[i], pts[(i + 1) % n]);
+            let (u, v) = (b - a, c - b);
+            u == DVec2::ZERO
+                || (u.dot(v) < 0.0 && u.perp_dot(v).abs() <= SPIKE_SINE * u.length() * v.length())
+        };
+        let keep: Vec<bool> = (0..n).map(|i| !bad(i)).collect();
+        if keep.iter().all(|&k| k) {
+            return (pts, nodes);
+        }
+        // New index of each old point: the last kept point at or before it.
+        let mut new_index = vec![0usize; n];
+        let mut next = 0usize;
+        for i in 0..n {
+            if keep[i] {
+                new_index[i] = next;
+                next += 1;
+            } else {
+                new_index[i] = next.saturating_sub(1);
+            }
+        }
+        pts = (0..n).filter(|&i| keep[i]).map(|i| pts[i]).collect();
+        nodes = nodes.iter().map(|&k| new_index[k]).collect();
+        nodes.sort_unstable();
+        nodes.dedup();
+        if nodes.first() != Some(&0) {
+            nodes.insert(0, 0);
+        }
+    }
+}
+
+/// Largest sine of the turn at a point counted as a spike ([`remove_spikes`]): f32 coordinates
+/// retracing a segment agree to about 1e-7.
+const SPIKE_SINE: f64 = 1e-5;
 
 /// Segments needed so uniform subdivision of a curve with ‖B''‖ ≤ `max_second` deviates from
 /// it by at most `tol` (chord error ≤ max‖B''‖ / (8 n²)).
@@ -714,3 +771,567 @@ pub fn orient_ccw(outline: &mut [DVec2]) {
     }
 }
 
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use proptest::prelude::*;
+
+    /// The outer ring of the only part, as the old single-outline reader gave it.
+    fn read_outline(text: &str, id: Option<&str>) -> Result<Vec<DVec2>, SvgError> {
+        let s = read_shape(text, id, DEFAULT_CORNER_ANGLE)?;
+        Ok(s.parts[0].outer.points.clone())
+    }
+
+    fn svg(body: &str) -> String {
+        format!(
+            r#"<svg xmlns="http://www.w3.org/2000/svg" width="200" height="200" viewBox="0 0 200 200">{body}</svg>"#
+        )
+    }
+
+    /// The affine map of an SVG transform list, in f64: (linear part columns, translation).
+    fn affine(a: f64, b: f64, c: f64, d: f64, e: f64, f: f64) -> impl Fn(DVec2) -> DVec2 {
+        move |p| DVec2::new(a * p.x + c * p.y + e, b * p.x + d * p.y + f)
+    }
+
+    #[test]
+    fn transforms_on_group_and_path_are_applied() {
+        let text = svg(r#"<g transform="translate(30 40) rotate(30) scale(2 0.5)">
+                 <path id="p" transform="translate(5 -3) rotate(-75) scale(1.5)"
+                       d="M 0 0 L 10 0 L 10 8 L 3 12 Z"/>
+               </g>"#);
+        let got = read_outline(&text, None).expect("outline");
+        let deg = std::f64::consts::PI / 180.0;
+        let (s1, c1) = (30.0 * deg).sin_cos();
+        let (s2, c2) = (-75.0 * deg).sin_cos();
+        let g_t = affine(1.0, 0.0, 0.0, 1.0, 30.0, 40.0);
+        let g_r = affine(c1, s1, -s1, c1, 0.0, 0.0);
+        let g_s = affine(2.0, 0.0, 0.0, 0.5, 0.0, 0.0);
+        let p_t = affine(1.0, 0.0, 0.0, 1.0, 5.0, -3.0);
+        let p_r = affine(c2, s2, -s2, c2, 0.0, 0.0);
+        let p_s = affine(1.5, 0.0, 0.0, 1.5, 0.0, 0.0);
+        let local = [(0.0, 0.0), (10.0, 0.0), (10.0, 8.0), (3.0, 12.0)];
+        let mut expected: Vec<DVec2> = local
+            .iter()
+            .map(|&(x, y)| {
+                let q = g_t(g_r(g_s(p_t(p_r(p_s(DVec2::new(x, y)))))));
+                DVec2::new(q.x, -q.y)
+            })
+            .collect();
+        // Outer rings come out counter-clockwise, from the same first point.
+        orient_ccw(&mut expected);
+        assert_eq!(got.len(), expected.len());
+        // usvg keeps coordinates and transforms in f32: agreement to f32 rounding.
+        for (g, e) in got.iter().zip(&expected) {
+            assert!((*g - *e).length() < 1e-4, "{g} vs {e}");
+        }
+        // Without rotation the f32 values are exact: integers and halves.
+        let text = svg(r#"<g transform="translate(30 40) scale(2 0.5)">
+                 <path transform="translate(5 -3)" d="M 0 0 L 10 0 L 10 8 L 3 12 Z"/>
+               </g>"#);
+        let got = read_outline(&text, None).expect("outline");
+        let expected = [(40.0, -38.5), (46.0, -44.5), (60.0, -42.5), (60.0, -38.5)];
+        assert_eq!(got.len(), 4);
+        for (g, &(x, y)) in got.iter().zip(&expected) {
+            assert!((*g - DVec2::new(x, y)).length() < 1e-9, "{g}");
+        }
+    }
+
+    fn quad(p: [DVec2; 3], t: f64) -> DVec2 {
+        let s = 1.0 - t;
+        s * s * p[0] + 2.0 * s * t * p[1] + t * t * p[2]
+    }
+
+    fn cubic(p: [DVec2; 4], t: f64) -> DVec2 {
+        let s = 1.0 - t;
+        s * s * s * p[0] + 3.0 * s * s * t * p[1] + 3.0 * s * t * t * p[2] + t * t * t * p[3]
+    }
+
+    /// Distance from `q` to a parametric curve, by dense sampling plus golden refinement.
+    fn dist_to_curve(q: DVec2, f: impl Fn(f64) -> DVec2) -> f64 {
+        let m = 2000;
+        let (mut best_t, mut best) = (0.0, f64::INFINITY);
+        for i in 0..=m {
+            let t = i as f64 / m as f64;
+            let d = (f(t) - q).length();
+            if d < best {
+                (best_t, best) = (t, d);
+            }
+        }
+        let (mut a, mut b) = (
+            (best_t - 1.0 / m as f64).max(0.0),
+            (best_t + 1.0 / m as f64).min(1.0),
+        );
+        for _ in 0..100 {
+            let m1 = a + (b - a) * 0.382;
+            let m2 = a + (b - a) * 0.618;
+            if (f(m1) - q).length() < (f(m2) - q).length() {
+                b = m2;
+            } else {
+                a = m1;
+            }
+        }
+        best.min((f(0.5 * (a + b)) - q).length())
+    }
+
+    #[test]
+    fn flattened_beziers_lie_on_the_curves() {
+        // One cubic and one quadratic closed by a line; y flipped by hand below.
+        let text = svg(r#"<path d="M 10 100 C 40 10 120 10 150 100 Q 80 190 10 100 Z"/>"#);
+        let got = read_outline(&text, None).expect("outline");
+        let v = |x: f64, y: f64| DVec2::new(x, -y);
+        let c = [
+            v(10.0, 100.0),
+            v(40.0, 10.0),
+            v(120.0, 10.0),
+            v(150.0, 100.0),
+        ];
+        let q = [v(150.0, 100.0), v(80.0, 190.0), v(10.0, 100.0)];
+        let diag = (DVec2::new(140.0, 180.0)).length();
+        let tol = DENSE_TOLERANCE * diag;
+        assert!(got.len() > 10);
+        assert_eq!(got[0], c[0]);
+        assert_ne!(got.last(), got.first(), "closing point must not repeat");
+        for p in &got {
+            let d = dist_to_curve(*p, |t| cubic(c, t)).min(dist_to_curve(*p, |t| quad(q, t)));
+            assert!(d < 1e-5, "vertex {p} off the curves by {d}");
+        }
+        // Chords stay within the tolerance: test each edge midpoint (closing edge included).
+        for i in 0..got.len() {
+            let m = 0.5 * (got[i] + got[(i + 1) % got.len()]);
+            let d = dist_to_curve(m, |t| cubic(c, t)).min(dist_to_curve(m, |t| quad(q, t)));
+            assert!(d <= tol * 1.0001, "chord midpoint {m} off by {d} > {tol}");
+        }
+    }
+
+    #[test]
+    fn arcs_and_circles_lie_on_the_circle() {
+        for body in [
+            r#"<path d="M 150 100 A 50 50 0 1 1 50 100 A 50 50 0 1 1 150 100 Z"/>"#,
+            r#"<circle cx="100" cy="100" r="50"/>"#,
+        ] {
+            let got = read_outline(&svg(body), None).expect("outline");
+            let centre = DVec2::new(100.0, -100.0);
+            assert!(got.len() >= 16);
+            let tol = FLATTEN_TOLERANCE * (100.0f64 * 2.0f64.sqrt());
+            for i in 0..got.len() {
+                // usvg's cubic approximation of the arc is within ~3e-4 r of the circle.
+                let r = (got[i] - centre).length();
+                assert!((r - 50.0).abs() < 50.0 * 5e-4, "vertex radius {r}");
+                let m = 0.5 * (got[i] + got[(i + 1) % got.len()]);
+                let rm = (m - centre).length();
+                assert!((rm - 50.0).abs() < tol + 50.0 * 5e-4, "chord radius {rm}");
+            }
+            assert!(polygon_area(&got).abs() > 0.99 * std::f64::consts::PI * 2500.0);
+        }
+    }
+
+    #[test]
+    fn resample_square_evenly() {
+        let sq = vec![
+            DVec2::new(0.0, 0.0),
+            DVec2::new(3.0, 0.0),
+            DVec2::new(3.0, 3.0),
+            DVec2::new(0.0, 3.0),
+        ];
+        for count in [4, 7, 64, 101] {
+            let r = resample(&sq, count);
+            assert_eq!(r.len(), count);
+            assert_eq!(r[0], sq[0]);
+            let perimeter = 12.0;
+            // Arc-length position of a point on the square's boundary.
+            let pos = |p: DVec2| {
+                if p.y.abs() < 1e-12 {
+                    p.x
+                } else if (p.x - 3.0).abs() < 1e-12 {
+                    3.0 + p.y
+                } else if (p.y - 3.0).abs() < 1e-12 {
+                    6.0 + (3.0 - p.x)
+                } else {
+                    9.0 + (3.0 - p.y)
+                }
+            };
+            for (j, &p) in r.iter().enumerate() {
+                let expected = perimeter * j as f64 / count as f64;
+                assert!((pos(p) - expected).abs() < 1e-9 * perimeter, "{count} {j}");
+                // Consecutive gaps (closing gap included) equal perimeter / count.
+                let next = if j + 1 < count {
+                    pos(r[j + 1])
+                } else {
+                    perimeter
+                };
+                let gap = next - pos(p);
+                assert!((gap - perimeter / count as f64).abs() < 1e-9 * perimeter);
+            }
+        }
+        assert!(resample(&sq, 0).is_empty());
+        assert!(resample(&[], 5).is_empty());
+    }
+
+    #[test]
+    fn orientation() {
+        let mut sq = vec![
+            DVec2::new(0.0, 0.0),
+            DVec2::new(0.0, 1.0),
+            DVec2::new(1.0, 1.0),
+            DVec2::new(1.0, 0.0),
+        ];
+        assert_eq!(polygon_area(&sq), -1.0);
+        orient_ccw(&mut sq);
+        assert_eq!(polygon_area(&sq), 1.0);
+        assert_eq!(sq[0], DVec2::ZERO);
+        orient_ccw(&mut sq);
+        assert_eq!(polygon_area(&sq), 1.0);
+    }
+
+    /// True when two segments ab and cd intersect (touching counts).
+    fn segments_intersect(a: DVec2, b: DVec2, c: DVec2, d: DVec2) -> bool {
+        use crate::geometry::cross;
+        let o = |p: DVec2, q: DVec2, r: DVec2| cross(q - p, r - p);
+        let on = |p: DVec2, q: DVec2, r: DVec2| {
+            r.x >= p.x.min(q.x) && r.x <= p.x.max(q.x) && r.y >= p.y.min(q.y) && r.y <= p.y.max(q.y)
+        };
+        let (d1, d2, d3, d4) = (o(c, d, a), o(c, d, b), o(a, b, c), o(a, b, d));
+        if ((d1 > 0.0 && d2 < 0.0) || (d1 < 0.0 && d2 > 0.0))
+            && ((d3 > 0.0 && d4 < 0.0) || (d3 < 0.0 && d4 > 0.0))
+        {
+            return true;
+        }
+        (d1 == 0.0 && on(c, d, a))
+            || (d2 == 0.0 && on(c, d, b))
+            || (d3 == 0.0 && on(a, b, c))
+            || (d4 == 0.0 && on(a, b, d))
+    }
+
+    fn is_simple(poly: &[DVec2]) -> bool {
+        let n = poly.len();
+        for i in 0..n {
+            for j in i + 1..n {
+                let adjacent = j == i + 1 || (i == 0 && j == n - 1);
+                if adjacent {
+                    continue;
+                }
+                if segments_intersect(poly[i], poly[(i + 1) % n], poly[j], poly[(j + 1) % n]) {
+                    return false;
+                }
+            }
+        }
+        true
+    }
+
+    #[test]
+    fn simple_check_detects_a_bow_tie() {
+        let bow = [
+            DVec2::new(0.0, 0.0),
+            DVec2::new(1.0, 1.0),
+            DVec2::new(1.0, 0.0),
+            DVec2::new(0.0, 1.0),
+        ];
+        assert!(!is_simple(&bow));
+    }
+
+    const EXAMPLES: [(&str, &str); 4] = [
+        ("star", include_str!("../examples/svg/star.svg")),
+        ("blob", include_str!("../examples/svg/blob.svg")),
+        ("letter", include_str!("../examples/svg/letter.svg")),
+        ("hand", include_str!("../examples/svg/hand.svg")),
+    ];
+
+    #[test]
+    fn example_svgs_are_simple_outlines() {
+        for (name, text) in EXAMPLES {
+            let mut outline = read_outline(text, None).unwrap_or_else(|e| panic!("{name}: {e}"));
+            assert!(outline.len() >= 3, "{name}");
+            assert!(
+                is_simple(&outline),
+                "{name} flattened outline self-intersects"
+            );
+            orient_ccw(&mut outline);
+            assert!(polygon_area(&outline) > 0.0);
+            let r = resample(&outline, DEFAULT_POINTS);
+            assert_eq!(r.len(), DEFAULT_POINTS);
+            assert!(is_simple(&r), "{name} resampled outline self-intersects");
+            assert!(polygon_area(&r) > 0.0, "{name}");
+        }
+    }
+
+    fn shape(body: &str) -> Result<Shape, SvgError> {
+        read_shape(&svg(body), None, DEFAULT_CORNER_ANGLE)
+    }
+
+    /// Counts of (parts, holes per part).
+    fn layout(s: &Shape) -> Vec<usize> {
+        s.parts.iter().map(|p| p.holes.len()).collect()
+    }
+
+    /// Invariants of every shape read: outer rings CCW, holes CW and inside their outer ring,
+    /// finite points, node 0 at point 0, corners among the nodes, no ring touching another.
+    fn check_invariants(s: &Shape) {
+        assert!(!s.parts.is_empty());
+        let mut all: Vec<&[DVec2]> = Vec::new();
+        for p in &s.parts {
+            assert!(polygon_area(&p.outer.points) > 0.0);
+            for h in &p.holes {
+                assert!(polygon_area(&h.points) < 0.0);
+                assert!(point_in_polygon(h.points[0], &p.outer.points));
+            }
+            for c in std::iter::once(&p.outer).chain(&p.holes) {
+                assert!(c.points.len() >= 3 && c.points.iter().all(|q| q.is_finite()));
+                assert_eq!(c.nodes.first(), Some(&0));
+                assert!(c.corners.iter().all(|k| c.nodes.contains(k)));
+                all.push(&c.points);
+            }
+        }
+        assert!(touching_segments(&all, 1).is_empty());
+    }
+
+    #[test]
+    fn an_open_subpath_is_closed_as_a_browser_fills_it() {
+        let s = shape(r#"<path d="M 0 0 L 10 0 L 10 10"/>"#).expect("filled");
+        check_invariants(&s);
+        let ring = &s.parts[0].outer.points;
+        assert_eq!(ring.len(), 3);
+        assert!((polygon_area(ring) - 50.0).abs() < 1e-9);
+        // The same path with Z reads the same.
+        assert_eq!(shape(r#"<path d="M 0 0 L 10 0 L 10 10 Z"/>"#), Ok(s));
+    }
+
+    const OUTER_CW: &str = "M 0 0 L 90 0 L 90 90 L 0 90 Z";
+    const INNER_CW: &str = "M 30 30 L 60 30 L 60 60 L 30 60 Z";
+    const INNER_CCW: &str = "M 30 30 L 30 60 L 60 60 L 60 30 Z";
+
+    #[test]
+    fn holes_by_nonzero_and_by_evenodd() {
+        // nonzero: an inner ring drawn the other way is a hole, the same way is filled over.
+        let hole = shape(&format!(r#"<path d="{OUTER_CW} {INNER_CCW}"/>"#)).expect("hole");
+        check_invariants(&hole);
+        assert_eq!(layout(&hole), vec![1]);
+        let hole_area = polygon_area(&hole.parts[0].holes[0].points);
+        assert!((hole_area + 900.0).abs() < 1e-9, "{hole_area}");
+        let full = shape(&format!(r#"<path d="{OUTER_CW} {INNER_CW}"/>"#)).expect("full");
+        assert_eq!(layout(&full), vec![0]);
+        // evenodd: a hole either way.
+        for inner in [INNER_CW, INNER_CCW] {
+            let s = shape(&format!(
+                r#"<path fill-rule="evenodd" d="{OUTER_CW} {inner}"/>"#
+            ))
+            .expect("evenodd");
+            check_invariants(&s);
+            assert_eq!(layout(&s), vec![1]);
+        }
+        // An island inside the hole is a second part; a separate element inside a filled area
+        // adds nothing (the union).
+        let island = "M 40 40 L 50 40 L 50 50 L 40 50 Z";
+        let s = shape(&format!(
+            r#"<path fill-rule="evenodd" d="{OUTER_CW} {INNER_CW} {island}"/>"#
+        ))
+        .expect("island");
+        check_invariants(&s);
+        assert_eq!(layout(&s), vec![1, 0]);
+        let s = shape(&format!(r#"<path d="{OUTER_CW}"/><path d="{INNER_CW}"/>"#)).expect("union");
+        assert_eq!(layout(&s), vec![0]);
+        // A second element filling the first's hole exactly touches it all along: refused.
+        let e = shape(&format!(
+            r#"<path fill-rule="evenodd" d="{OUTER_CW} {INNER_CW}"/><path d="{INNER_CW}"/>"#
+        ));
+        assert!(matches!(e, Err(SvgError::Crossing { .. })));
+        // Filling it with a smaller square leaves a ring-shaped hole: two parts, one hole.
+        let s = shape(&format!(
+            r#"<path fill-rule="evenodd" d="{OUTER_CW} {INNER_CW}"/><path d="M 35 35 L 55 35 L 55 55 L 35 55 Z"/>"#
+        ))
+        .expect("island element");
+        check_invariants(&s);
+        assert_eq!(layout(&s), vec![1, 0]);
+    }
+
+    #[test]
+    fn every_filled_element_is_read_and_unfilled_ones_skipped() {
+        let body = r#"<path id="a" d="M 0 0 L 10 0 L 10 10 L 0 10 Z"/>
+            <g transform="translate(50 0)"><rect id="b" width="10" height="10"/></g>
+            <circle id="c" cx="150" cy="50" r="10" fill="none" stroke="black"/>
+            <path id="d" d="M 100 100 L 110 100 L 110 110 Z" style="display:none"/>"#;
+        let s = shape(body).expect("two parts");
+        check_invariants(&s);
+        assert_eq!(layout(&s), vec![0, 0]);
+        // Document order; y flipped.
+        assert_eq!(s.parts[0].outer.points[0], DVec2::new(0.0, 0.0));
+        assert!(
+            s.parts[1]
+                .outer
+                .points
+                .iter()
+                .all(|p| p.x >= 50.0 && p.y <= 0.0)
+        );
+        // Unfilled or hidden only: nothing.
+        assert_eq!(
+            shape(r#"<path d="M 0 0 L 9 0 L 9 9 Z" fill="none" stroke="red"/>"#),
+            Err(SvgError::NoFilledShape)
+        );
+        let text = svg(body);
+        assert_eq!(
+            read_shape(&text, Some("c"), 30.0),
+            Err(SvgError::NotFilled { path: "'c'".into() })
+        );
+        // An element drawn twice exactly counts once.
+        let twice = format!(r#"<path d="{OUTER_CW}"/><path d="{OUTER_CW}"/>"#);
+        assert_eq!(layout(&shape(&twice).expect("twice")), vec![0]);
+    }
+
+    #[test]
+    fn path_id_reads_one_element_with_all_its_subpaths() {
+        let body = format!(
+            r#"<path id="sq" d="M 200 0 L 210 0 L 210 10 Z"/><path id="ring" fill-rule="evenodd" d="{OUTER_CW} {INNER_CW} M 100 0 L 120 0 L 120 20 Z"/>"#
+        );
+        let s = read_shape(&svg(&body), Some("ring"), 30.0).expect("ring");
+        check_invariants(&s);
+        assert_eq!(layout(&s), vec![1, 0]);
+        assert_eq!(layout(&shape(&body).expect("all")), vec![0, 1, 0]);
+    }
+
+    #[test]
+    fn crossing_and_touching_elements_are_refused_by_name() {
+        let e = shape(r#"<path id="a" d="M 0 0 L 6 0 L 6 6 L 0 6 Z"/><rect x="3" y="3" width="6" height="6"/>"#)
+            .expect_err("overlap");
+        assert!(
+            matches!(&e, SvgError::Crossing { first, second, .. } if first == "'a'" && second == "#2 (no id)"),
+            "{e}"
+        );
+        assert!(
+            e.to_string()
+                .starts_with("paths 'a' and #2 (no id) cross or touch"),
+            "{e}"
+        );
+        // Touching at one corner only.
+        let e = shape(r#"<path id="a" d="M 0 0 L 5 0 L 5 5 L 0 5 Z"/><path id="b" d="M 5 5 L 9 5 L 9 9 L 5 9 Z"/>"#)
+            .expect_err("touch");
+        assert!(
+            matches!(&e, SvgError::Crossing { first, second, .. } if first == "'a'" && second == "'b'"),
+            "{e}"
+        );
+        // A figure eight crosses itself.
+        let e = shape(r#"<path id="e" d="M 0 0 L 10 10 L 10 0 L 0 20 Z"/>"#).expect_err("bow tie");
+        assert_eq!(
+            e.to_string().split(" (").next(),
+            Some("path 'e' crosses or touches itself")
+        );
+    }
+
+    #[test]
+    fn zero_width_spikes_are_dropped() {
+        // L 14 8 then straight back: a browser fills nothing there.
+        let s = shape(r#"<path d="M 0 0 L 10 0 L 10 5 L 14 8 L 10 5 L 10 10 L 0 10 Z"/>"#)
+            .expect("spike dropped");
+        check_invariants(&s);
+        assert_eq!(s.parts[0].outer.points.len(), 5);
+    }
+
+    #[test]
+    fn corners_are_the_sharp_nodes() {
+        // A square: 4 corners at its 4 points; a circle: none; a rounded rectangle: none (its
+        // straight sides meet its arcs tangentially); a drop: one.
+        let sq = shape(r#"<rect x="10" y="10" width="50" height="50"/>"#).expect("square");
+        let c = &sq.parts[0].outer;
+        assert_eq!(c.points.len(), 4);
+        assert_eq!(c.corners, vec![0, 1, 2, 3]);
+        let circle = shape(r#"<circle cx="50" cy="50" r="40"/>"#).expect("circle");
+        assert!(circle.parts[0].outer.corners.is_empty());
+        assert!(circle.parts[0].outer.nodes.len() >= 4);
+        let rounded = shape(r#"<rect x="10" y="10" width="80" height="50" rx="10"/>"#).expect("rr");
+        assert!(rounded.parts[0].outer.corners.is_empty());
+        let drop = shape(r#"<path d="M 50 10 L 80 60 A 30 30 0 1 1 20 60 Z"/>"#).expect("drop");
+        // The apex turns by 118°, the line–arc joins by 31° (the lines are not tangent).
+        let c = &drop.parts[0].outer;
+        assert_eq!(c.corners.len(), 3, "{:?}", c.corners);
+        let text = svg(r#"<path d="M 50 10 L 80 60 A 30 30 0 1 1 20 60 Z"/>"#);
+        let c = read_shape(&text, None, 45.0).expect("drop").parts[0]
+            .outer
+            .clone();
+        assert_eq!(c.corners, vec![0]);
+        assert_eq!(c.points[0], DVec2::new(50.0, -10.0));
+        // The angle decides: at 100° the square's 90° turns are not corners.
+        let s = read_shape(&svg(r#"<rect width="5" height="5"/>"#), None, 100.0).expect("sq");
+        assert!(s.parts[0].outer.corners.is_empty());
+    }
+
+    #[test]
+    fn errors() {
+        assert!(matches!(
+            read_shape("<svg", None, 30.0),
+            Err(SvgError::Malformed(_))
+        ));
+        assert!(matches!(
+            read_shape("not svg at all", None, 30.0),
+            Err(SvgError::Malformed(_))
+        ));
+        assert_eq!(shape(""), Err(SvgError::NoFilledShape));
+        let two =
+            svg(r#"<path id="a" d="M 0 0 L 1 0 L 1 1 Z"/><path id="b" d="M 5 0 L 9 0 L 9 9 Z"/>"#);
+        let e = read_shape(&two, Some("zzz"), 30.0).expect_err("unknown id");
+        assert_eq!(
+            e,
+            SvgError::UnknownId {
+                id: "zzz".into(),
+                found: vec!["a".into(), "b".into()]
+            }
+        );
+        assert_eq!(
+            e.to_string(),
+            "no path with id 'zzz'; path ids found: 'a', 'b'"
+        );
+        assert_eq!(read_outline(&two, Some("b")).expect("b").len(), 3);
+        let flat = svg(r#"<path id="f" d="M 0 0 L 10 0 Z"/>"#);
+        assert_eq!(
+            read_shape(&flat, Some("f"), 30.0),
+            Err(SvgError::Degenerate { path: "'f'".into() })
+        );
+        assert_eq!(read_shape(&flat, None, 30.0), Err(SvgError::NoFilledShape));
+    }
+
+    /// A valid SVG with curves, an arc, a hole, two elements and transforms, for fuzzing.
+    const SEED: &str = r#"<svg xmlns="http://www.w3.org/2000/svg" viewBox="0 0 100 100"><g transform="rotate(10 50 50)"><path id="s" fill-rule="evenodd" transform="scale(0.9)" d="M 10 50 C 10 10 90 10 90 50 Q 90 90 50 90 A 40 40 0 0 1 10 50 Z M 40 40 L 60 40 L 50 60 Z"/></g><rect x="80" y="80" width="15" height="10" rx="3"/></svg>"#;
+
+    #[test]
+    fn seed_parses() {
+        let s = read_shape(SEED, None, 30.0).expect("seed");
+        check_invariants(&s);
+        assert_eq!(layout(&s), vec![1, 0]);
+        assert_eq!(
+            layout(&read_shape(SEED, Some("s"), 30.0).expect("s")),
+            vec![1]
+        );
+    }
+
+    proptest! {
+        #![proptest_config(ProptestConfig::with_cases(400))]
+
+        #[test]
+        fn random_bytes_never_panic(bytes in proptest::collection::vec(any::<u8>(), 0..400)) {
+            let text = String::from_utf8_lossy(&bytes);
+            let _ = read_shape(&text, None, 30.0);
+            let _ = read_shape(&text, Some("s"), 30.0);
+        }
+
+        #[test]
+        fn mutated_svg_never_panics(
+            edits in proptest::collection::vec((any::<u16>(), 0u8..3, any::<u8>()), 1..8)
+        ) {
+            let mut bytes = SEED.as_bytes().to_vec();
+            for (pos, kind, byte) in edits {
+                let i = usize::from(pos) % (bytes.len() + 1);
+                // Printable-ish replacement bytes hit the path grammar more often.
+                let b = b" -.0123456789eEMmLlCcQqAaZz<>/\"=gp"[usize::from(byte) % 34];
+                match kind {
+                    0 => bytes.insert(i, b),
+                    1 if i < bytes.len() => { bytes.remove(i); }
+                    _ if i < bytes.len() => bytes[i] = b,
+                    _ => {}
+                }
+            }
+            let text = String::from_utf8_lossy(&bytes);
+            for id in [None, Some("s")] {
+                if let Ok(s) = read_shape(&text, id, 30.0) {
+                    check_invariants(&s);
+                }
+            }
+        }
+    }
+}

@@ -107,6 +107,12 @@ fn shipped_svgs_morph_under_polar_without_flips() {
                 "--frames",
                 "21",
                 "--no-write",
+                // The Steiner-free triangulation needs few points and a rotation-free match
+                // may ask too much of it (hand → star as placed has none).
+                "--points",
+                "48",
+                "--match",
+                "rotation",
             ],
         );
         assert_eq!(code(&run), 0, "{a} → {b}: {}", stderr(&run));
@@ -131,6 +137,10 @@ fn no_compatible_triangulation_is_a_clear_error() {
             &example("examples/svg/letter.svg"),
             "--target",
             &example("examples/svg/hand.svg"),
+            "--points",
+            "48",
+            "--match",
+            "rotation",
             "--out",
             out.to_str().expect("utf-8"),
         ],
@@ -231,12 +241,15 @@ fn bad_inputs_exit_2_name_the_file_and_write_nothing() {
         (
             vec![
                 "--source".into(),
-                write("open.svg", &svg("M1 1 L9 1 L9 9")),
+                write(
+                    "unfilled.svg",
+                    r#"<svg xmlns="http://www.w3.org/2000/svg" viewBox="0 0 10 10"><path fill="none" stroke="black" d="M1 1 L9 1 L9 9 Z"/></svg>"#,
+                ),
                 "--target".into(),
                 good_svg.clone(),
             ],
-            "open.svg",
-            vec!["closed"],
+            "unfilled.svg",
+            vec!["nothing filled"],
         ),
         (
             vec![
@@ -249,7 +262,33 @@ fn bad_inputs_exit_2_name_the_file_and_write_nothing() {
                 good_svg.clone(),
             ],
             "holes.svg",
-            vec!["subpath"],
+            vec!["holes"],
+        ),
+        (
+            vec![
+                "--source".into(),
+                write(
+                    "two.svg",
+                    &svg("M0 0 L3 0 L3 3 L0 3 Z M5 5 L9 5 L9 9 L5 9 Z"),
+                ),
+                "--target".into(),
+                good_svg.clone(),
+            ],
+            "two.svg",
+            vec!["source has 2 separate part(s)", "target has 1"],
+        ),
+        (
+            vec![
+                "--source".into(),
+                good_svg.clone(),
+                "--target".into(),
+                write(
+                    "overlap.svg",
+                    r#"<svg xmlns="http://www.w3.org/2000/svg" viewBox="0 0 10 10"><path id="a" d="M0 0 L6 0 L6 6 L0 6 Z"/><rect id="b" x="3" y="3" width="6" height="6"/></svg>"#,
+                ),
+            ],
+            "overlap.svg",
+            vec!["paths 'a' and 'b' cross or touch"],
         ),
         (
             vec![

@@ -13,7 +13,9 @@ use shapemorph::svg::read_shape;
 use tiny_skia::{FillRule, Paint, PathBuilder, Pixmap, Transform};
 
 fn fixture(name: &str) -> String {
-    let p = Path::new(env!("CARGO_MANIFEST_DIR")).join("tests/fixtures/svg").join(name);
+    let p = Path::new(env!("CARGO_MANIFEST_DIR"))
+        .join("tests/fixtures/svg")
+        .join(name);
     std::fs::read_to_string(&p).unwrap_or_else(|e| panic!("{}: {e}", p.display()))
 }
 
@@ -63,13 +65,7 @@ fn reference(text: &str, id: Option<&str>, g: &Grid) -> Vec<bool> {
     let mut paint = Paint::default();
     paint.set_color_rgba8(0, 0, 0, 255);
     paint.anti_alias = false;
-    fn walk(
-        group: &usvg::Group,
-        id: Option<&str>,
-        g: &Grid,
-        pix: &mut Pixmap,
-        paint: &Paint,
-    ) {
+    fn walk(group: &usvg::Group, id: Option<&str>, g: &Grid, pix: &mut Pixmap, paint: &Paint) {
         for node in group.children() {
             match node {
                 usvg::Node::Group(c) => walk(c, id, g, pix, paint),
@@ -223,7 +219,9 @@ fn measure_all_fixtures() {
                 let corners: usize = shape.contours().map(|c| c.corners.len()).sum();
                 println!(
                     "{:<28} parts {} holes {} corners {:>3} points {:>4} IoU {:.4} {:>6.1} ms",
-                    f.file_name().map(|s| s.to_string_lossy()).unwrap_or_default(),
+                    f.file_name()
+                        .map(|s| s.to_string_lossy())
+                        .unwrap_or_default(),
                     a.len(),
                     holes,
                     corners,
