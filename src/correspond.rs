@@ -309,4 +309,67 @@ mod tests {
         assert_eq!(c.shift, 21);
         assert!(c.distance < 1e-9);
     }
+
+    #[test]
+    fn placed_shift_allows_move_and_scale_but_not_rotation() {
+        let n = 60;
+        let source = blob(n);
+        let unit = Placement {
+            centre: DVec2::ZERO,
+            scale: 1.0,
+        };
+        for k in [0, 11, 59] {
+            // Moved and scaled by 3, started k points later.
+            let m: Vec<DVec2> = source
+                .iter()
+                .map(|&q| 3.0 * q + DVec2::new(5.0, -2.0))
+                .collect();
+            let target: Vec<DVec2> = (0..n).map(|j| m[(j + n - k) % n]).collect();
+            let b = Placement {
+                centre: DVec2::new(5.0, -2.0),
+                scale: 3.0,
+            };
+            assert_eq!(placed_shift(&source, &target, &unit, &b), k);
+        }
+        // Turned by half a turn: the rigid match finds the turn, the placed match does not
+        // (it pairs each point with the one now nearest it, about half-way round).
+        let m = moved(&source, std::f64::consts::PI, DVec2::ZERO);
+        assert_eq!(best_correspondence(&source, &m, false).shift, 0);
+        let k = placed_shift(&source, &m, &unit, &unit);
+        assert!((k as i64 - 30).abs() <= 6, "{k}");
+        assert_eq!(placed_shift(&source, &source[..3], &unit, &unit), 0);
+    }
+
+    #[test]
+    fn assignment_is_optimal_for_small_counts_and_greedy_beyond() {
+        // The greedy choice (0→0 at cost 1) forces 1→1 at cost 100; optimal is 0→1, 1→0.
+        let cost = vec![vec![1.0, 2.0], vec![3.0, 100.0]];
+        assert_eq!(assign(&cost), vec![1, 0]);
+        // Exhaustive on a random-looking 6×6 against a brute force written out here.
+        let c: Vec<Vec<f64>> = (0..6)
+            .map(|i| (0..6).map(|j| ((i * 7 + j * 13) % 11) as f64).collect())
+            .collect();
+        let got = assign(&c);
+        let total = |p: &[usize]| p.iter().enumerate().map(|(i, &j)| c[i][j]).sum::<f64>();
+        let mut best = f64::INFINITY;
+        for code in 0..6usize.pow(6) {
+            let p: Vec<usize> = (0..6).map(|d| code / 6usize.pow(d) % 6).collect();
+            let mut seen = [false; 6];
+            if p.iter().all(|&j| !std::mem::replace(&mut seen[j], true)) {
+                best = best.min(total(&p));
+            }
+        }
+        assert_eq!(total(&got), best);
+        // Beyond the exhaustive limit: a permutation, identity on a diagonal-cheap matrix.
+        let n = EXHAUSTIVE_ASSIGN + 3;
+        let d: Vec<Vec<f64>> = (0..n)
+            .map(|i| {
+                (0..n)
+                    .map(|j| if i == j { 0.0 } else { 1.0 + (i + j) as f64 })
+                    .collect()
+            })
+            .collect();
+        assert_eq!(assign(&d), (0..n).collect::<Vec<_>>());
+        assert!(assign(&[]).is_empty());
+    }
 }

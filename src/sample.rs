@@ -783,3 +783,366 @@ impl<'a> RingPair<'a> {
 pub fn region_area(region: &Region) -> f64 {
     polygon_area(&region.outer) + region.holes.iter().map(|h| polygon_area(h)).sum::<f64>()
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::geometry::point_segment_distance;
+    use crate::procrustes::fit_rigid;
+
+    fn svg(body: &str) -> String {
+        format!(r#"<svg xmlns="http://www.w3.org/2000/svg" viewBox="0 0 200 200">{body}</svg>"#)
+    }
+
+    const SQUARE: &str = r#"<rect x="20" y="20" width="100" height="100"/>"#;
+    const CIRCLE: &str = r#"<circle cx="100" cy="100" r="60"/>"#;
+    const STAR: &str = include_str!("../examples/svg/star.svg");
+    const BLOB: &str = include_str!("../examples/svg/blob.svg");
+    const HEART: &str = include_str!("../tests/fixtures/svg/heart-fill.svg");
+    const CLOUD: &str = include_str!("../tests/fixtures/svg/cloud-fill.svg");
+    const MOON: &str = include_str!("../tests/fixtures/svg/moon-fill.svg");
+
+    fn pairs(a: &str, b: &str, o: &SampleOptions) -> Vec<(Region, Region)> {
+        region_pairs(a, b, o).unwrap_or_else(|e| panic!("{e}"))
+    }
+
+    fn rings(r: &Region) -> Vec<&Vec<DVec2>> {
+        std::iter::once(&r.outer).chain(&r.holes).collect()
+    }
+
+    /// Distance from q to a closed polyline.
+    fn dist_to_ring(q: DVec2, ring: &[DVec2]) -> f64 {
+        let n = ring.len();
+        (0..n)
+            .map(|i| point_segment_distance(q, ring[i], ring[(i + 1) % n]))
+            .fold(f64::INFINITY, f64::min)
+    }
+
+    /// Every sample lies on the dense curve, and every dense point is within `tol` of the
+    /// sampled polygon (a Hausdorff bound, checked from both sides independently).
+    fn check_close(shape: &Shape, regions: &[Region], tol: f64) {
+        let dense: Vec<&Contour> = shape.contours().collect();
+        let sampled: Vec<&Vec<DVec2>> = regions.iter().flat_map(rings).collect();
+        assert_eq!(dense.len(), sampled.len());
+        let mut worst: f64 = 0.0;
+        for s in &sampled {
+            for q in s.iter() {
+                let d = dense
+                    .iter()
+                    .map(|c| dist_to_ring(*q, &c.points))
+                    .fold(f64::INFINITY, f64::min);
+                assert!(
+                    d < 1e-9 * shape.diagonal(),
+                    "sample {q} off the curve by {d}"
+                );
+            }
+        }
+        for c in &dense {
+            for q in &c.points {
+                let d = sampled
+                    .iter()
+                    .map(|s| dist_to_ring(*q, s))
+                    .fold(f64::INFINITY, f64::min);
+                worst = worst.max(d);
+            }
+        }
+        assert!(
+            worst <= tol * (1.0 + 1e-9),
+            "dense point {worst} > {tol} from the samples"
+        );
+    }
+
+    fn check_valid(regions: &[Region]) {
+        let all: Vec<&[DVec2]> = regions
+            .iter()
+            .flat_map(|r| {
+                rings(r)
+                    .into_iter()
+                    .map(|v| v.as_slice())
+                    .collect::<Vec<_>>()
+            })
+            .collect();
+        assert!(touching_segments(&all, 1).is_empty(), "sampled rings touch");
+        for r in regions {
+            assert!(polygon_area(&r.outer) > 0.0);
+            assert!(r.holes.iter().all(|h| polygon_area(h) < 0.0));
+        }
+    }
+
+    #[test]
+    fn a_square_keeps_its_corners_against_a_circle() {
+        let (a, b) = (svg(SQUARE), svg(CIRCLE));
+        let o = SampleOptions::default();
+        let p = pairs(&a, &b, &o);
+        assert_eq!(p.len(), 1);
+        let (s, t) = &p[0];
+        assert_eq!(s.outer.len(), t.outer.len());
+        for corner in [
+            (20.0, -20.0),
+            (120.0, -20.0),
+            (120.0, -120.0),
+            (20.0, -120.0),
+        ] {
+            let c = DVec2::new(corner.0, corner.1);
+            assert!(s.outer.contains(&c), "corner {c} is not a sample");
+        }
+        let (sa, sb) = (
+            read_shape(&a, None, 30.0).expect("a"),
+            read_shape(&b, None, 30.0).expect("b"),
+        );
+        check_close(&sa, std::slice::from_ref(s), o.tolerance * sa.diagonal());
+        check_close(&sb, std::slice::from_ref(t), o.tolerance * sb.diagonal());
+        check_valid(std::slice::from_ref(s));
+        check_valid(std::slice::from_ref(t));
+        // The circle needs many points, which the square's sides share.
+        assert!(s.outer.len() > 40, "{}", s.outer.len());
+        // Alone against itself, a square is its four corners.
+        let q = pairs(&a, &a, &o);
+        assert_eq!(q[0].0.outer.len(), 4);
+    }
+
+    #[test]
+    fn star_tips_are_kept_with_a_fixed_count() {
+        let star = read_shape(STAR, None, 30.0).expect("star");
+        let corners: Vec<DVec2> = star.parts[0]
+            .outer
+            .corners
+            .iter()
+            .map(|&i| star.parts[0].outer.points[i])
+            .collect();
+        assert_eq!(corners.len(), 10);
+        for n in [40, 64] {
+            let o = SampleOptions {
+                points: Some(n),
+                ..SampleOptions::default()
+            };
+            let p = pairs(STAR, BLOB, &o);
+            let (s, t) = &p[0];
+            assert_eq!((s.outer.len(), t.outer.len()), (n, n));
+            for c in &corners {
+                assert!(s.outer.contains(c), "tip {c} lost at {n} points");
+            }
+            check_valid(std::slice::from_ref(s));
+            check_valid(std::slice::from_ref(t));
+        }
+        let few = SampleOptions {
+            points: Some(8),
+            ..SampleOptions::default()
+        };
+        let e = region_pairs(STAR, BLOB, &few).expect_err("too few");
+        assert!(
+            matches!(e, ShapeError::TooFewPoints { points: 8, .. }),
+            "{e}"
+        );
+    }
+
+    /// The turn (degrees) of the rigid fit from the source samples to the target samples.
+    fn turn(s: &[DVec2], t: &[DVec2]) -> f64 {
+        fit_rigid(s, t).angle.to_degrees()
+    }
+
+    #[test]
+    fn upright_shapes_stay_upright() {
+        let o = SampleOptions::default();
+        let p = pairs(HEART, CLOUD, &o);
+        let (s, t) = &p[0];
+        // The heart's topmost sample maps into the cloud's upper half; no turn.
+        let top = (0..s.outer.len())
+            .max_by(|&i, &j| s.outer[i].y.total_cmp(&s.outer[j].y))
+            .expect("points");
+        let b = crate::geometry::Bounds::of(&t.outer);
+        assert!(
+            t.outer[top].y > b.center().y,
+            "{} below {}",
+            t.outer[top].y,
+            b.center().y
+        );
+        assert!(
+            turn(&s.outer, &t.outer).abs() < 45.0,
+            "{}",
+            turn(&s.outer, &t.outer)
+        );
+        // Moon → heart as placed: no turn either.
+        let p = pairs(MOON, HEART, &o);
+        assert!(turn(&p[0].0.outer, &p[0].1.outer).abs() < 45.0);
+    }
+
+    #[test]
+    fn the_rotation_option_finds_a_rotated_match() {
+        // The moon against itself turned by 100° about (8, 8): with rotation allowed each
+        // sample maps to its own image; as placed it does not.
+        let turned = MOON.replace("<path ", r#"<path transform="rotate(100 8 8)" "#);
+        let o = SampleOptions {
+            match_mode: MatchMode::Rotation,
+            ..SampleOptions::default()
+        };
+        let p = pairs(MOON, &turned, &o);
+        let (s, t) = &p[0];
+        let r = crate::map2::rotation(-100f64.to_radians()); // y up: SVG's +100° is −100°
+        let c = DVec2::new(8.0, -8.0);
+        let worst = s
+            .outer
+            .iter()
+            .zip(&t.outer)
+            .map(|(a, b)| (r * (*a - c) + c - *b).length())
+            .fold(0.0, f64::max);
+        // Within the provisional parametrisation's step (perimeter / 256 ≈ 0.2).
+        assert!(worst < 0.25, "{worst}");
+        assert!((turn(&s.outer, &t.outer) + 100.0).abs() < 2.0);
+        let placed = pairs(MOON, &turned, &SampleOptions::default());
+        assert!((turn(&placed[0].0.outer, &placed[0].1.outer) + 100.0).abs() > 20.0);
+    }
+
+    #[test]
+    fn start_fixes_the_first_correspondence() {
+        let (a, b) = (
+            svg(SQUARE),
+            svg(r#"<path d="M 20 20 L 150 40 L 60 150 Z"/>"#),
+        );
+        for (i, j) in [(0, 0), (2, 1), (3, 2)] {
+            let o = SampleOptions {
+                start: Some((i, j)),
+                ..SampleOptions::default()
+            };
+            let p = pairs(&a, &b, &o);
+            let (s, t) = &p[0];
+            let sa = read_shape(&a, None, 30.0).expect("a");
+            let sb = read_shape(&b, None, 30.0).expect("b");
+            let ni = sa.parts[0].outer.points[sa.parts[0].outer.nodes[i]];
+            let nj = sb.parts[0].outer.points[sb.parts[0].outer.nodes[j]];
+            let k = s
+                .outer
+                .iter()
+                .position(|q| *q == ni)
+                .expect("node I is a sample");
+            assert!(
+                (t.outer[k] - nj).length() < 1e-9,
+                "{i},{j}: {} vs {nj}",
+                t.outer[k]
+            );
+        }
+        let o = SampleOptions {
+            start: Some((0, 3)),
+            ..SampleOptions::default()
+        };
+        let e = region_pairs(&a, &b, &o).expect_err("no node 3");
+        assert_eq!(
+            e,
+            ShapeError::StartOutOfRange {
+                side: Side::Target,
+                index: 3,
+                count: 3
+            }
+        );
+    }
+
+    #[test]
+    fn parts_and_holes_are_matched_by_place() {
+        // Two parts listed in opposite orders, the left one with a hole: matched by position.
+        let left = "M 10 10 L 80 10 L 80 80 L 10 80 Z M 30 30 L 30 60 L 60 60 L 60 30 Z";
+        let right = "M 110 10 L 190 10 L 150 90 Z";
+        let a = svg(&format!(r#"<path d="{left}"/><path d="{right}"/>"#));
+        let b = svg(
+            r#"<path d="M 120 20 L 180 20 L 180 80 L 120 80 Z"/><circle cx="45" cy="45" r="35"/><circle cx="45" cy="45" r="12" fill="white"/>"#,
+        );
+        // The white circle is still a filled element: the union has no hole.
+        let e = region_pairs(&a, &b, &SampleOptions::default()).expect_err("holes differ");
+        assert_eq!(
+            e.to_string(),
+            "source part 0 has 1 hole(s) but the target part matched to it (1) has 0; matched parts need the same number of holes"
+        );
+        let b = svg(
+            r#"<path d="M 120 20 L 180 20 L 180 80 L 120 80 Z"/><path fill-rule="evenodd" d="M 45 10 A 35 35 0 1 1 45 80 A 35 35 0 1 1 45 10 Z M 40 40 L 55 40 L 55 55 Z"/>"#,
+        );
+        let p = pairs(&a, &b, &SampleOptions::default());
+        assert_eq!(p.len(), 2);
+        let (s0, t0) = &p[0];
+        assert_eq!((s0.holes.len(), t0.holes.len()), (1, 1));
+        assert!(
+            t0.outer.iter().all(|q| q.x < 100.0),
+            "the left part maps to the left"
+        );
+        let (s1, t1) = &p[1];
+        assert!(s1.outer.iter().all(|q| q.x > 100.0) && t1.outer.iter().all(|q| q.x > 100.0));
+        for (s, t) in &p {
+            for (x, y) in rings(s).iter().zip(rings(t)) {
+                assert_eq!(x.len(), y.len());
+            }
+            check_valid(std::slice::from_ref(s));
+        }
+        // Part counts differ.
+        let e = region_pairs(&a, &svg(SQUARE), &SampleOptions::default()).expect_err("parts");
+        assert_eq!(
+            e,
+            ShapeError::PartCount {
+                source_count: 2,
+                target_count: 1
+            }
+        );
+        assert!(e.to_string().contains("source has 2") && e.to_string().contains("target has 1"));
+        // With --points, exactly N on every ring.
+        let o = SampleOptions {
+            points: Some(30),
+            ..SampleOptions::default()
+        };
+        for (s, t) in pairs(&a, &b, &o) {
+            for (x, y) in rings(&s).iter().zip(rings(&t)) {
+                assert_eq!((x.len(), y.len()), (30, 30));
+            }
+        }
+    }
+
+    #[test]
+    fn limits_are_checked_first() {
+        let o = SampleOptions {
+            points: Some(3000),
+            ..SampleOptions::default()
+        };
+        let two = svg(r#"<rect width="5" height="5"/><rect x="10" width="5" height="5"/>"#);
+        assert!(matches!(
+            region_pairs(&two, &two, &o),
+            Err(ShapeError::TooManyPoints { .. })
+        ));
+        for (tolerance, points) in [(0.0, None), (f64::NAN, None), (0.5, None), (1e-3, Some(2))] {
+            let o = SampleOptions {
+                tolerance,
+                points,
+                ..SampleOptions::default()
+            };
+            assert!(matches!(
+                region_pairs(&two, &two, &o),
+                Err(ShapeError::Option { .. })
+            ));
+        }
+        // A finer tolerance needs more points, each still on the curve.
+        let fine = SampleOptions {
+            tolerance: 1e-4,
+            ..SampleOptions::default()
+        };
+        let n_fine = pairs(HEART, CLOUD, &fine)[0].0.outer.len();
+        let n = pairs(HEART, CLOUD, &SampleOptions::default())[0]
+            .0
+            .outer
+            .len();
+        assert!(n_fine > 2 * n, "{n_fine} vs {n}");
+        let e = region_pairs(&svg("<g/>"), &two, &SampleOptions::default()).expect_err("empty");
+        assert_eq!(e.side(), Some(Side::Source));
+    }
+
+    #[test]
+    fn tolerance_holds_on_glyphs_with_holes() {
+        let b = include_str!("../tests/fixtures/svg/glyph-B.svg");
+        let e8 = include_str!("../tests/fixtures/svg/glyph-8.svg");
+        let o = SampleOptions::default();
+        let p = pairs(b, e8, &o);
+        let (s, t): (Vec<Region>, Vec<Region>) = p.into_iter().unzip();
+        let (sa, sb) = (
+            read_shape(b, None, 30.0).expect("B"),
+            read_shape(e8, None, 30.0).expect("8"),
+        );
+        check_close(&sa, &s, o.tolerance * sa.diagonal());
+        check_close(&sb, &t, o.tolerance * sb.diagonal());
+        check_valid(&s);
+        check_valid(&t);
+    }
+}

@@ -7,6 +7,7 @@
 use std::path::Path;
 
 use glam::DVec2;
+use shapemorph::correspond::MatchMode;
 use shapemorph::mesh::Region;
 use shapemorph::sample::{SampleOptions, ShapeError, region_pairs};
 use shapemorph::svg::read_shape;
@@ -204,6 +205,9 @@ fn measure_all_fixtures() {
     for f in &files {
         let text = std::fs::read_to_string(f).expect("read");
         let t0 = std::time::Instant::now();
+        if std::env::var_os("MEASURE_PAIRS").is_some() {
+            continue;
+        }
         match region_pairs(&text, &text, &SampleOptions::default()) {
             Ok(pairs) => {
                 let dt = t0.elapsed();
@@ -233,6 +237,90 @@ fn measure_all_fixtures() {
             Err(e) => println!("{}: {e}", f.display()),
         }
     }
+    // Upright icon pairs of one part without holes: how many turn by more than 45° (the
+    // rigid fit from source samples to target samples), as placed and with rotation.
+    let simple: Vec<(String, String)> = files
+        .iter()
+        .filter(|f| f.to_string_lossy().contains("/icons/"))
+        .filter_map(|f| {
+            let text = std::fs::read_to_string(f).ok()?;
+            let s = read_shape(&text, None, 30.0).ok()?;
+            (s.parts.len() == 1 && s.parts[0].holes.is_empty()).then(|| {
+                let name = f.file_name().map(|n| n.to_string_lossy().into_owned());
+                (name.unwrap_or_default(), text)
+            })
+        })
+        .collect();
+    for mode in [MatchMode::Placed, MatchMode::Rotation] {
+        let o = SampleOptions {
+            match_mode: mode,
+            ..SampleOptions::default()
+        };
+        let (mut count, mut turned, mut worst_iou, mut max_points) = (0, 0, 1.0f64, 0);
+        let t0 = std::time::Instant::now();
+        for (i, (na, a)) in simple.iter().enumerate() {
+            for (nb, b) in simple.iter().skip(i + 1) {
+                let Ok(p) = region_pairs(a, b, &o) else {
+                    println!("{na} → {nb}: failed");
+                    continue;
+                };
+                count += 1;
+                let (s, t) = (&p[0].0.outer, &p[0].1.outer);
+                max_points = max_points.max(s.len());
+                let angle = shapemorph::procrustes::fit_rigid(s, t).angle.to_degrees();
+                if angle.abs() > 45.0 {
+                    turned += 1;
+                }
+                let (ra, rb): (Vec<Region>, Vec<Region>) = p.into_iter().unzip();
+                let (ga, gb) = (grid(&ra, 500), grid(&rb, 500));
+                worst_iou = worst_iou
+                    .min(iou(&reference(a, None, &ga), &painted(&ra, &ga)))
+                    .min(iou(&reference(b, None, &gb), &painted(&rb, &gb)));
+            }
+        }
+        println!(
+            "{mode:?}: {count} pairs of {} upright icons, {turned} turn > 45°, worst IoU {worst_iou:.4} (500 px), most points {max_points}, {:.1} ms in all",
+            simple.len(),
+            t0.elapsed().as_secs_f64() * 1e3
+        );
+    }
+}
+
+#[test]
+fn a_file_of_two_paths_is_read_whole() {
+    // The Bootstrap house: roof-and-chimney path and body path, two parts.
+    let house = fixture("house-fill.svg");
+    let pairs = region_pairs(&house, &house, &SampleOptions::default()).expect("house");
+    assert_eq!(pairs.len(), 2);
+    let (a, _): (Vec<Region>, Vec<Region>) = pairs.into_iter().unzip();
+    // The body (the part reaching y = −15, i.e. SVG y = 15) is there, not only the roof.
+    assert!(
+        a.iter()
+            .any(|r| r.outer.iter().any(|p| (p.y + 15.0).abs() < 1e-6))
+    );
+    assert!(
+        a.iter()
+            .any(|r| r.outer.iter().any(|p| (p.y + 1.5).abs() < 0.01))
+    );
+    let g = grid(&a, 1000);
+    assert!(iou(&reference(&house, None, &g), &painted(&a, &g)) > 0.99);
+    // --path-id picks one element; the roof alone covers far less.
+    let o = SampleOptions {
+        path_id: None,
+        ..SampleOptions::default()
+    };
+    let roof = region_pairs(
+        &house.replacen("<path d", "<path id=\"roof\" d", 1),
+        &house.replacen("<path d", "<path id=\"roof\" d", 1),
+        &SampleOptions {
+            path_id: Some("roof".into()),
+            ..o
+        },
+    )
+    .expect("roof");
+    assert_eq!(roof.len(), 1);
+    let (r, _): (Vec<Region>, Vec<Region>) = roof.into_iter().unzip();
+    assert!(iou(&reference(&house, None, &g), &painted(&r, &g)) < 0.6);
 }
 
 #[test]
