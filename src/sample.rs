@@ -1145,4 +1145,64 @@ mod tests {
         check_valid(&s);
         check_valid(&t);
     }
+
+    proptest::proptest! {
+        #![proptest_config(proptest::prelude::ProptestConfig::with_cases(64))]
+
+        /// Random star-shaped polygons (sharp and curved) against a glyph with a hole removed
+        /// and a circle: valid matched rings or a named error, never a panic.
+        #[test]
+        fn random_outlines_sample_to_valid_rings(
+            radii in proptest::collection::vec(0.2f64..1.0, 3..24),
+            curved in proptest::prelude::any::<bool>(),
+            points in proptest::option::of(12usize..80),
+            rotation in proptest::prelude::any::<bool>(),
+        ) {
+            let n = radii.len();
+            let at = |k: usize| {
+                let a = std::f64::consts::TAU * k as f64 / n as f64;
+                (100.0 + 80.0 * radii[k % n] * a.cos(), 100.0 + 80.0 * radii[k % n] * a.sin())
+            };
+            let mut d = format!("M {:.3} {:.3}", at(0).0, at(0).1);
+            for k in 1..=n {
+                let (x, y) = at(k);
+                if curved {
+                    let (px, py) = at(k - 1);
+                    d += &format!(" Q {:.3} {:.3} {x:.3} {y:.3}", 0.5 * (px + x) + 5.0, 0.5 * (py + y));
+                } else {
+                    d += &format!(" L {x:.3} {y:.3}");
+                }
+            }
+            let a = svg(&format!(r#"<path d="{d}"/>"#));
+            let o = SampleOptions {
+                points,
+                match_mode: if rotation { MatchMode::Rotation } else { MatchMode::Placed },
+                ..SampleOptions::default()
+            };
+            for b in [svg(CIRCLE), HEART.to_string()] {
+                match region_pairs(&a, &b, &o) {
+                    Ok(p) => {
+                        proptest::prop_assert_eq!(p.len(), 1);
+                        let (s, t) = &p[0];
+                        proptest::prop_assert_eq!(s.outer.len(), t.outer.len());
+                        if let Some(n) = points {
+                            proptest::prop_assert_eq!(s.outer.len(), n);
+                        }
+                        check_valid(std::slice::from_ref(s));
+                        check_valid(std::slice::from_ref(t));
+                    }
+                    Err(e) => {
+                        // Self-crossing random polygons (curved ones may) and too few points.
+                        let named = matches!(
+                            &e,
+                            ShapeError::Read { error: SvgError::Crossing { .. }, .. }
+                                | ShapeError::TooFewPoints { .. }
+                                | ShapeError::NotSimple { .. }
+                        );
+                        proptest::prop_assert!(named, "{}", e);
+                    }
+                }
+            }
+        }
+    }
 }
