@@ -1147,62 +1147,93 @@ mod tests {
     }
 
     proptest::proptest! {
-        #![proptest_config(proptest::prelude::ProptestConfig::with_cases(64))]
+            #![proptest_config(proptest::prelude::ProptestConfig::with_cases(64))]
 
-        /// Random star-shaped polygons (sharp and curved) against a glyph with a hole removed
-        /// and a circle: valid matched rings or a named error, never a panic.
-        #[test]
-        fn random_outlines_sample_to_valid_rings(
-            radii in proptest::collection::vec(0.2f64..1.0, 3..24),
-            curved in proptest::prelude::any::<bool>(),
-            points in proptest::option::of(12usize..80),
-            rotation in proptest::prelude::any::<bool>(),
-        ) {
-            let n = radii.len();
-            let at = |k: usize| {
-                let a = std::f64::consts::TAU * k as f64 / n as f64;
-                (100.0 + 80.0 * radii[k % n] * a.cos(), 100.0 + 80.0 * radii[k % n] * a.sin())
-            };
-            let mut d = format!("M {:.3} {:.3}", at(0).0, at(0).1);
-            for k in 1..=n {
-                let (x, y) = at(k);
-                if curved {
-                    let (px, py) = at(k - 1);
-                    d += &format!(" Q {:.3} {:.3} {x:.3} {y:.3}", 0.5 * (px + x) + 5.0, 0.5 * (py + y));
-                } else {
-                    d += &format!(" L {x:.3} {y:.3}");
+            /// Random star-shaped polygons (sharp and curved) against a glyph with a hole removed
+            /// and a circle: valid matched rings or a named error, never a panic.
+            #[test]
+            fn random_outlines_sample_to_valid_rings(
+                radii in proptest::collection::vec(0.2f64..1.0, 3..24),
+                curved in proptest::prelude::any::<bool>(),
+                points in proptest::option::of(12usize..80),
+                rotation in proptest::prelude::any::<bool>(),
+            ) {
+                let n = radii.len();
+                let at = |k: usize| {
+                    let a = std::f64::consts::TAU * k as f64 / n as f64;
+                    (100.0 + 80.0 * radii[k % n] * a.cos(), 100.0 + 80.0 * radii[k % n] * a.sin())
+                };
+                let mut d = format!("M {:.3} {:.3}", at(0).0, at(0).1);
+                for k in 1..=n {
+                    let (x, y) = at(k);
+                    if curved {
+                        let (px, py) = at(k - 1);
+                        d += &format!(" Q {:.3} {:.3} {x:.3} {y:.3}", 0.5 * (px + x) + 5.0, 0.5 * (py + y));
+                    } else {
+                        d += &format!(" L {x:.3} {y:.3}");
+                    }
+                }
+                let a = svg(&format!(r#"<path d="{d}"/>"#));
+                let o = SampleOptions {
+                    points,
+                    match_mode: if rotation { MatchMode::Rotation } else { MatchMode::Placed },
+                    ..SampleOptions::default()
+                };
+                for b in [svg(CIRCLE), HEART.to_string()] {
+                    match region_pairs(&a, &b, &o) {
+                        Ok(p) => {
+                            proptest::prop_assert_eq!(p.len(), 1);
+                            let (s, t) = &p[0];
+                            proptest::prop_assert_eq!(s.outer.len(), t.outer.len());
+                            if let Some(n) = points {
+                                proptest::prop_assert_eq!(s.outer.len(), n);
+                            }
+                            check_valid(std::slice::from_ref(s));
+                            check_valid(std::slice::from_ref(t));
+                        }
+                        Err(e) => {
+                            // Self-crossing random polygons (curved ones may) and too few points.
+                            let named = matches!(
+                                &e,
+                                ShapeError::Read { error: SvgError::Crossing { .. }, .. }
+                                    | ShapeError::TooFewPoints { .. }
+                                    | ShapeError::NotSimple { .. }
+                            );
+                            proptest::prop_assert!(named, "{}", e);
+                        }
+                    }
                 }
             }
-            let a = svg(&format!(r#"<path d="{d}"/>"#));
-            let o = SampleOptions {
-                points,
-                match_mode: if rotation { MatchMode::Rotation } else { MatchMode::Placed },
-                ..SampleOptions::default()
-            };
-            for b in [svg(CIRCLE), HEART.to_string()] {
-                match region_pairs(&a, &b, &o) {
-                    Ok(p) => {
-                        proptest::prop_assert_eq!(p.len(), 1);
-                        let (s, t) = &p[0];
-                        proptest::prop_assert_eq!(s.outer.len(), t.outer.len());
-                        if let Some(n) = points {
-                            proptest::prop_assert_eq!(s.outer.len(), n);
-                        }
+
+            /// Mutated real icons (lock: a hole; house: two paths) never panic in the whole
+            /// pipeline, and what comes out is valid.
+            #[test]
+            fn mutated_icons_never_panic(
+                edits in proptest::collection::vec((proptest::prelude::any::<u16>(), 0u8..3, proptest::prelude::any::<u8>()), 1..6),
+                which in 0usize..2,
+            ) {
+                let seeds = [
+                    include_str!("../tests/fixtures/svg/lock-fill.svg"),
+                    include_str!("../tests/fixtures/svg/house-fill.svg"),
+                ];
+                let mut bytes = seeds[which].as_bytes().to_vec();
+                for (pos, kind, byte) in edits {
+                    let i = usize::from(pos) % (bytes.len() + 1);
+                    let b = b" -.0123456789eEMmLlCcQqAaZzHhVvSsTt<>/\"="[usize::from(byte) % 39];
+                    match kind {
+                        0 => bytes.insert(i, b),
+                        1 if i < bytes.len() => { bytes.remove(i); }
+                        _ if i < bytes.len() => bytes[i] = b,
+                        _ => {}
+                    }
+                }
+                let text = String::from_utf8_lossy(&bytes);
+                if let Ok(p) = region_pairs(&text, seeds[which], &SampleOptions::default()) {
+                    for (s, t) in &p {
                         check_valid(std::slice::from_ref(s));
                         check_valid(std::slice::from_ref(t));
                     }
-                    Err(e) => {
-                        // Self-crossing random polygons (curved ones may) and too few points.
-                        let named = matches!(
-                            &e,
-                            ShapeError::Read { error: SvgError::Crossing { .. }, .. }
-                                | ShapeError::TooFewPoints { .. }
-                                | ShapeError::NotSimple { .. }
-                        );
-                        proptest::prop_assert!(named, "{}", e);
-                    }
                 }
             }
-        }
     }
 }

@@ -599,7 +599,7 @@ fn flatten_path(data: &usvg::tiny_skia_path::Path, t: Transform) -> Vec<(Vec<DVe
     let mut subpaths = Vec::new();
     let mut current: Vec<DVec2> = Vec::new();
     let mut nodes: Vec<usize> = Vec::new();
-    let finish = |current: &mut Vec<DVec2>, nodes: &mut Vec<usize>, out: &mut Vec<_>| {
+    let finish = move |current: &mut Vec<DVec2>, nodes: &mut Vec<usize>, out: &mut Vec<_>| {
         let mut pts = std::mem::take(current);
         let mut ns = std::mem::take(nodes);
         if pts.len() >= 2 {
@@ -612,7 +612,7 @@ fn flatten_path(data: &usvg::tiny_skia_path::Path, t: Transform) -> Vec<(Vec<DVe
                 ns.sort_unstable();
                 ns.dedup();
             }
-            let (pts, ns) = remove_spikes(pts, ns);
+            let (pts, ns) = remove_spikes(pts, ns, tol);
             if pts.len() >= 2 {
                 out.push((pts, ns));
             }
@@ -670,10 +670,12 @@ fn flatten_path(data: &usvg::tiny_skia_path::Path, t: Transform) -> Vec<(Vec<DVe
 }
 
 /// Drops zero-width spikes: points where a closed polyline turns back along itself (turn of
-/// 180° up to a sine of [`SPIKE_SINE`], as `L a L b L a` draws), and the repeated points they
-/// leave, until none is left. A browser fills nothing of a spike, and the outline would touch
-/// itself there. A removed node moves to the point before it.
-fn remove_spikes(mut pts: Vec<DVec2>, mut nodes: Vec<usize>) -> (Vec<DVec2>, Vec<usize>) {
+/// 180° up to a sine of [`SPIKE_SINE`], as `L a L b L a` draws), and points within `eps` (the
+/// flattening tolerance) of the point before them (or, for the last point, of the first: a file
+/// rounded to 3 decimals may end 0.001 away from its start), until none is left. A browser
+/// fills nothing of a spike, and the outline would touch itself there; a near-repeated point
+/// would make a spurious corner. A removed node moves to the point before it.
+fn remove_spikes(mut pts: Vec<DVec2>, mut nodes: Vec<usize>, eps: f64) -> (Vec<DVec2>, Vec<usize>) {
     loop {
         let n = pts.len();
         if n < 3 {
@@ -682,7 +684,9 @@ fn remove_spikes(mut pts: Vec<DVec2>, mut nodes: Vec<usize>) -> (Vec<DVec2>, Vec
         let bad = |i: usize| {
             let (a, b, c) = (pts[(i + n - 1) % n], pts[i], pts[(i + 1) % n]);
             let (u, v) = (b - a, c - b);
+            let near = (i > 0 && u.length() <= eps) || (i == n - 1 && v.length() <= eps);
             u == DVec2::ZERO
+                || near
                 || (u.dot(v) < 0.0 && u.perp_dot(v).abs() <= SPIKE_SINE * u.length() * v.length())
         };
         let keep: Vec<bool> = (0..n).map(|i| !bad(i)).collect();
