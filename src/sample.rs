@@ -531,6 +531,13 @@ struct Warp {
 
 impl Warp {
     fn eval(&self, u: f64) -> f64 {
+        let turns = u.floor();
+        let u = u - turns;
+        turns + self.eval_unit(u)
+    }
+
+    /// [`Warp::eval`] for u in [0, 1].
+    fn eval_unit(&self, u: f64) -> f64 {
         let k = &self.knots;
         let i = k.partition_point(|&(x, _)| x <= u).clamp(1, k.len() - 1);
         let ((u0, v0), (u1, v1)) = (k[i - 1], k[i]);
@@ -555,12 +562,26 @@ impl Warp {
 
     /// Pins u ↦ v when that keeps the map strictly increasing (with a margin).
     fn pin(&mut self, u: f64, v: f64) -> bool {
+        let m = 1e-9;
+        let last = self.knots.len() - 1;
+        if u <= m {
+            // At the starting point: move the ends (u = 0 and u = 1) together.
+            let v0 = self.knots[0].1;
+            let v = if v > v0 + 0.5 { v - 1.0 } else { v };
+            let (next, before_end) = (self.knots[1].1, self.knots[last - 1].1);
+            let inner = last > 1;
+            if (!inner || (v < next - m && v + 1.0 > before_end + m)) && (v - v0).abs() < 0.5 {
+                self.knots[0].1 = v;
+                self.knots[last].1 = v + 1.0;
+                return true;
+            }
+            return false;
+        }
         let i = self.knots.partition_point(|&(x, _)| x < u);
         if i == 0 || i >= self.knots.len() {
             return false;
         }
         let ((u0, v0), (u1, v1)) = (self.knots[i - 1], self.knots[i]);
-        let m = 1e-9;
         if u > u0 + m && u < u1 - m && v > v0 + m && v < v1 - m {
             self.knots.insert(i, (u, v));
             true
@@ -622,7 +643,9 @@ impl<'a> RingPair<'a> {
         tol_b: f64,
     ) -> Result<Self, ShapeError> {
         let (a, b) = (ArcLength::new(&ca.points), ArcLength::new(&cb.points));
-        let mut us = vec![0.0];
+        // The compulsory samples: corners of both, and the start nodes; u = 0 (the source's
+        // starting point) only when there is nothing else.
+        let mut us = Vec::new();
         let offset = match start {
             Some((i, j)) => {
                 let node = |c: &Contour, k: usize, side| {
@@ -669,13 +692,22 @@ impl<'a> RingPair<'a> {
         close.sort_by(|x, y| x.0.total_cmp(&y.0).then((x.1, x.2).cmp(&(y.1, y.2))));
         let (mut used_a, mut used_b) = (vec![false; fa.len()], vec![false; fb.len()]);
         for (_, i, j) in close {
-            if !used_a[i] && !used_b[j] && warp.pin(fa[i], lift(fb[j])) {
+            let base = warp.knots[0].1;
+            let v = base + (fb[j] - base).rem_euclid(1.0);
+            if !used_a[i] && !used_b[j] && warp.pin(fa[i], v) {
                 used_a[i] = true;
                 used_b[j] = true;
             }
         }
         us.extend(fa.iter().copied());
-        us.extend(fb.iter().map(|&w| warp.inverse(lift(w)).rem_euclid(1.0)));
+        let base = warp.knots[0].1;
+        us.extend(fb.iter().map(|&w| {
+            warp.inverse(base + (w - base).rem_euclid(1.0))
+                .rem_euclid(1.0)
+        }));
+        if us.is_empty() {
+            us.push(0.0);
+        }
         let mut rp = RingPair {
             a,
             b,
@@ -698,7 +730,8 @@ impl<'a> RingPair<'a> {
         }
         self.us.sort_by(f64::total_cmp);
         self.us.dedup_by(|x, y| (*x - *y).abs() < 1e-12);
-        if self.us.len() > 1 && self.us.last().is_some_and(|&u| 1.0 - u < 1e-12) {
+        let first = self.us.first().copied().unwrap_or(0.0);
+        if self.us.len() > 1 && self.us.last().is_some_and(|&u| first + 1.0 - u < 1e-12) {
             self.us.pop();
         }
     }
@@ -717,7 +750,14 @@ impl<'a> RingPair<'a> {
         let n = self.us.len();
         let mut heap: BinaryHeap<Item> = (0..n)
             .map(|k| {
-                let (u0, u1) = (self.us[k], if k + 1 < n { self.us[k + 1] } else { 1.0 });
+                let (u0, u1) = (
+                    self.us[k],
+                    if k + 1 < n {
+                        self.us[k + 1]
+                    } else {
+                        self.us[0] + 1.0
+                    },
+                );
                 Item {
                     err: self.error(u0, u1),
                     u0,
@@ -764,7 +804,11 @@ impl<'a> RingPair<'a> {
     fn split(&mut self, k: usize) {
         let n = self.us.len();
         if k < n {
-            let u1 = if k + 1 < n { self.us[k + 1] } else { 1.0 };
+            let u1 = if k + 1 < n {
+                self.us[k + 1]
+            } else {
+                self.us[0] + 1.0
+            };
             self.us.push(0.5 * (self.us[k] + u1));
             self.normalise();
         }

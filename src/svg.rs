@@ -23,7 +23,8 @@
 //! (clockwise), in document order. Every [`Contour`] keeps its path nodes (segment end points,
 //! numbered in drawing order from the subpath's start, for `--start`) and its corners: nodes
 //! where the polyline turns by more than the corner angle (default [`DEFAULT_CORNER_ANGLE`]°;
-//! the smooth joins of real fonts and icons turn by well under 5°, their corners by 45° or more).
+//! the smooth joins of real fonts and icons turn by well under 5°, their corners by 45° or more),
+//! measured at the scale [`CORNER_SCALE`] so that sub-tolerance steps make no corners.
 //!
 //! `usvg` stores coordinates and transforms as `f32`, so read coordinates carry `f32` rounding
 //! (relative error about 1e-7); everything after parsing is `f64`. Work is bounded: at most
@@ -46,6 +47,12 @@ pub const DENSE_TOLERANCE: f64 = 1e-4;
 
 /// Default corner angle in degrees: a path node where the tangent turns by more is a corner.
 pub const DEFAULT_CORNER_ANGLE: f64 = 30.0;
+
+/// Features smaller than this fraction of the shape's bounding-box diagonal make no corners:
+/// the turn at a node is measured between chords to the points this far away along the ring,
+/// and of corners nearer each other than this only the sharpest stays (real files have steps of
+/// 0.001 units that would otherwise give pairs of corners a hair apart).
+pub const CORNER_SCALE: f64 = 1e-3;
 
 /// Most flattened points read from one file (bounds the work on adversarial input).
 pub const MAX_DENSE_POINTS: usize = 200_000;
@@ -301,6 +308,11 @@ pub fn read_shape(text: &str, path_id: Option<&str>, corner_angle: f64) -> Resul
 /// Nests the (non-crossing) rings, decides which faces are filled and builds the parts.
 fn assemble(rings: Vec<RawRing>, evenodd: &[bool], corner_angle: f64) -> Shape {
     let n = rings.len();
+    let bounds = rings
+        .iter()
+        .flat_map(|r| &r.points)
+        .fold(crate::geometry::Bounds::EMPTY, |b, p| b.with(*p));
+    let scale = CORNER_SCALE * bounds.size().length();
     let areas: Vec<f64> = rings.iter().map(|r| polygon_area(&r.points)).collect();
     // parent[i]: the smallest ring containing ring i.
     let mut parent: Vec<Option<usize>> = vec![None; n];
@@ -368,7 +380,7 @@ fn assemble(rings: Vec<RawRing>, evenodd: &[bool], corner_angle: f64) -> Shape {
             points: Vec::new(),
             nodes: Vec::new(),
         });
-        contour(r.points, r.nodes, ccw, corner_angle)
+        contour(r.points, r.nodes, ccw, corner_angle, scale)
     };
     Shape {
         parts: parts
@@ -382,7 +394,15 @@ fn assemble(rings: Vec<RawRing>, evenodd: &[bool], corner_angle: f64) -> Shape {
 }
 
 /// A contour oriented as asked (point 0 kept first), with its corners found.
-fn contour(mut points: Vec<DVec2>, mut nodes: Vec<usize>, ccw: bool, corner_angle: f64) -> Contour {
+/// `scale` is the size below which features do not make corners ([`CORNER_SCALE`] × the
+/// shape's diagonal).
+fn contour(
+    mut points: Vec<DVec2>,
+    mut nodes: Vec<usize>,
+    ccw: bool,
+    corner_angle: f64,
+    scale: f64,
+) -> Contour {
     let n = points.len();
     if (polygon_area(&points) > 0.0) != ccw && n > 1 {
         points[1..].reverse();
@@ -391,17 +411,43 @@ fn contour(mut points: Vec<DVec2>, mut nodes: Vec<usize>, ccw: bool, corner_angl
         }
     }
     let limit = corner_angle.to_radians();
-    let mut corners: Vec<usize> = nodes
+    // The turn at node i between chords to the points at least `scale` away along the ring
+    // (at most half-way round): a turn made of features smaller than that is not a corner.
+    let turn = |i: usize| {
+        let reach = |step: usize| {
+            let mut k = i;
+            for _ in 0..n / 2 {
+                k = (k + step) % n;
+                if (points[k] - points[i]).length() >= scale {
+                    break;
+                }
+            }
+            points[k]
+        };
+        let (a, b, c) = (reach(n - 1), points[i], reach(1));
+        let (u, v) = (b - a, c - b);
+        u.perp_dot(v).atan2(u.dot(v)).abs()
+    };
+    let mut sharp: Vec<(usize, f64)> = nodes
         .iter()
-        .copied()
-        .filter(|&i| {
-            let (a, b, c) = (points[(i + n - 1) % n], points[i], points[(i + 1) % n]);
-            let (u, v) = (b - a, c - b);
-            u.perp_dot(v).atan2(u.dot(v)).abs() > limit
-        })
+        .map(|&i| (i, turn(i)))
+        .filter(|&(_, t)| t > limit)
         .collect();
+    sharp.sort_by_key(|x| x.0);
+    sharp.dedup_by_key(|x| x.0);
+    // Of corners nearer each other than `scale`, the sharper one stays (ties: the first).
+    let mut corners: Vec<usize> = Vec::new();
+    let mut order: Vec<(usize, f64)> = sharp.clone();
+    order.sort_by(|x, y| y.1.total_cmp(&x.1).then(x.0.cmp(&y.0)));
+    for (i, _) in order {
+        if corners
+            .iter()
+            .all(|&k| (points[k] - points[i]).length() >= scale)
+        {
+            corners.push(i);
+        }
+    }
     corners.sort_unstable();
-    corners.dedup();
     Contour {
         points,
         nodes,
