@@ -84,6 +84,7 @@ pub mod procrustes;
 pub mod render;
 pub mod render3;
 pub mod runfile;
+pub mod sample;
 pub mod simulate;
 pub mod simulate3;
 pub mod sparse;
