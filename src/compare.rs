@@ -370,20 +370,27 @@ fn animation<P, F: Film>(
 }
 
 /// `legend.txt`: one line per row, `<number> <label as a quoted string> converged=<bool>
-/// iterations=<n> procrustes=<x> min_area_ratio=<x> stop=<reason>`, numbers in full precision.
+/// iterations=<n> procrustes=<x> min_area_ratio=<x> flipped=<n> most_flipped=<n>
+/// crossing_frames=<n or -> stop=<reason>`, numbers in full precision (`flipped`: iterates or
+/// frames with an inverted element, `most_flipped`: the most in one; `-`: not measured, 3D).
 pub fn legend<P>(rows: &[Row<P>]) -> String {
     rows.iter()
         .enumerate()
         .map(|(k, r)| {
             let s = &r.trajectory.summary;
             format!(
-                "{} {:?} converged={} iterations={} procrustes={} min_area_ratio={} stop={}\n",
+                "{} {:?} converged={} iterations={} procrustes={} min_area_ratio={} flipped={} \
+                 most_flipped={} crossing_frames={} stop={}\n",
                 k + 1,
                 r.label,
                 s.converged,
                 s.iterations,
                 s.procrustes,
                 s.min_area_ratio,
+                s.flips.frames,
+                s.flips.most_elements,
+                s.crossing_frames
+                    .map_or_else(|| "-".to_owned(), |c| c.to_string()),
                 s.stop
             )
         })
@@ -493,6 +500,11 @@ mod tests {
                 iterations: n,
                 procrustes: 0.125 / n as f64,
                 min_area_ratio: 1.0,
+                flips: crate::trajectory::Flips {
+                    worst_ratio: 1.0,
+                    ..crate::trajectory::Flips::NONE
+                },
+                crossing_frames: Some(0),
                 stop: "done".to_string(),
             },
         }
@@ -758,6 +770,12 @@ mod tests {
             assert_eq!(field("procrustes"), run.summary.procrustes);
             assert_eq!(field("min_area_ratio"), run.summary.min_area_ratio);
             assert_eq!(field("iterations"), run.summary.iterations as f64);
+            assert_eq!(field("flipped"), run.summary.flips.frames as f64);
+            assert_eq!(
+                field("most_flipped"),
+                run.summary.flips.most_elements as f64
+            );
+            assert_eq!(field("crossing_frames"), 0.0);
         }
 
         // Writing again gives the same bytes and leaves no temporary files.

@@ -35,6 +35,7 @@ use rayon::prelude::*;
 use serde::{Deserialize, Serialize};
 
 use crate::align::align;
+use crate::crossing::crossing_frames;
 use crate::error::{Error, Result};
 use crate::geometry::triangle_area;
 use crate::map2::{polar, rotation, stretch, sym_eigen};
@@ -44,7 +45,7 @@ use crate::procrustes::{fit_rigid, procrustes_distance};
 use crate::simulate::Normalisation;
 use crate::sparse::SparseCholesky;
 use crate::topology::{triangle_neighbours, vertex_components};
-use crate::trajectory::{Frame, Summary, Trajectory, min_area_ratio};
+use crate::trajectory::{Flips, Frame, Summary, Trajectory, area_inversions};
 
 /// The local interpolation function A(t), A(0) = I, A(1) = A.
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Serialize, Deserialize)]
@@ -713,8 +714,13 @@ pub fn interpolate(pair: &Pair, options: &InterpolateOptions) -> Result<Interpol
         .unwrap_or(&[]);
     let norm = Normalisation::of(pair.target());
     let procrustes = procrustes_distance(&norm.forward(last), &norm.forward(pair.target()));
-    let min_ratio = min_area_ratio(
-        interpolator.source(),
+    // Every frame is kept, so every frame is measured (in parallel, counted in order).
+    let inversions: Vec<_> = frames
+        .par_iter()
+        .map(|fr| area_inversions(interpolator.source(), pair.triangles(), &fr.vertices))
+        .collect();
+    let flips = Flips::of(inversions);
+    let crossing = crossing_frames(
         pair.triangles(),
         frames.iter().map(|fr| fr.vertices.as_slice()),
     );
@@ -728,7 +734,9 @@ pub fn interpolate(pair: &Pair, options: &InterpolateOptions) -> Result<Interpol
             converged: true,
             iterations: f,
             procrustes,
-            min_area_ratio: min_ratio,
+            min_area_ratio: flips.worst_ratio,
+            flips,
+            crossing_frames: Some(crossing),
             stop: "done".to_owned(),
         },
     };

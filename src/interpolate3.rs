@@ -75,7 +75,7 @@ use crate::procrustes::procrustes_distance3;
 use crate::sparse::SparseCholesky;
 use crate::tetrise::{Ghost, Tet, TetMode, Tetrisation, edge_matrix, signed_volume};
 use crate::topology::vertex_components;
-use crate::trajectory::{Frame, Summary, Trajectory3};
+use crate::trajectory::{Flips, Frame, Inversions, Summary, Trajectory3};
 
 /// A source tetrahedron with |det E_P| below this fraction of s³ (s = the source's RMS
 /// radius) is degenerate — the volume counterpart of [`crate::pair::DEGENERATE_AREA_RATIO`]
@@ -489,12 +489,19 @@ impl Interpolator3 {
 
     /// min over tetrahedra of vol_k(frame) / vol_k(P̂), for an extended frame.
     pub fn min_volume_ratio(&self, extended: &[DVec3]) -> f64 {
-        self.tetrisation
-            .tets()
-            .iter()
-            .zip(&self.source_volumes)
-            .map(|(&tet, v0)| signed_volume(extended, tet) / v0)
-            .fold(f64::INFINITY, f64::min)
+        self.volume_inversions(extended).min_ratio
+    }
+
+    /// The tetrahedra's signed volume ratios vol_k(frame) / vol_k(P̂) of an extended frame:
+    /// the smallest and how many are ≤ 0.
+    pub fn volume_inversions(&self, extended: &[DVec3]) -> Inversions {
+        Inversions::of(
+            self.tetrisation
+                .tets()
+                .iter()
+                .zip(&self.source_volumes)
+                .map(|(&tet, v0)| signed_volume(extended, tet) / v0),
+        )
     }
 
     /// Minimises Σ w_k ‖A'_k − B_k(V)‖² for per-tetrahedron targets A'_k, then applies the
@@ -648,12 +655,12 @@ pub fn interpolate3(pair: &Pair3, options: &InterpolateOptions3) -> Result<Inter
     let f = options.frames;
     let n = pair.vertex_count();
     // collect() keeps the frames in index order, whatever thread computed each.
-    let computed: Vec<(Frame<DVec3>, f64)> = (0..f)
+    let computed: Vec<(Frame<DVec3>, Inversions)> = (0..f)
         .into_par_iter()
         .map(|k| {
             let t = k as f64 / (f - 1) as f64;
             let mut vertices = interpolator.frame_extended(t);
-            let ratio = interpolator.min_volume_ratio(&vertices);
+            let ratio = interpolator.volume_inversions(&vertices);
             vertices.truncate(n);
             let frame = Frame {
                 index: k,
@@ -665,10 +672,7 @@ pub fn interpolate3(pair: &Pair3, options: &InterpolateOptions3) -> Result<Inter
             (frame, ratio)
         })
         .collect();
-    let min_volume_ratio = computed
-        .iter()
-        .map(|(_, r)| *r)
-        .fold(f64::INFINITY, f64::min);
+    let flips = Flips::of(computed.iter().map(|(_, r)| *r));
     let frames: Vec<Frame<DVec3>> = computed.into_iter().map(|(frame, _)| frame).collect();
     let last = frames
         .last()
@@ -689,7 +693,9 @@ pub fn interpolate3(pair: &Pair3, options: &InterpolateOptions3) -> Result<Inter
             converged: true,
             iterations: f,
             procrustes,
-            min_area_ratio: min_volume_ratio,
+            min_area_ratio: flips.worst_ratio,
+            flips,
+            crossing_frames: None,
             stop: "done".to_owned(),
         },
     };

@@ -59,6 +59,7 @@ pub mod builtin;
 pub mod builtin3;
 pub mod compare;
 pub mod correspond;
+pub mod crossing;
 pub mod demo;
 pub mod distortion;
 pub mod energy;

@@ -67,6 +67,13 @@ impl Voice {
         }
     }
 
+    /// Prints a warning on stderr unless `--quiet` (with `--json` too: stdout stays JSON).
+    fn warn(&self, line: impl std::fmt::Display) {
+        if !self.quiet {
+            eprintln!("morph: warning: {line}");
+        }
+    }
+
     /// Prints `value` as JSON when `--json` was given.
     fn report(&self, value: &impl serde::Serialize) -> anyhow::Result<()> {
         if self.json {
@@ -657,10 +664,22 @@ fn finish_run<F: Film>(
     output: &OutputArgs,
     voice: Voice,
 ) -> anyhow::Result<()> {
-    let summary = &scene.trajectory().summary;
+    let trajectory = scene.trajectory();
+    let summary = &trajectory.summary;
+    let interp = trajectory.params.get("interp").and_then(|v| v.as_str());
+    let warning = flip_warning(
+        summary,
+        command,
+        F::Point::DIM,
+        trajectory.frames.len(),
+        interp,
+    );
     if output.no_write {
         // SPEC §6: --no-write prints the summary as JSON, whatever else was asked.
         println!("{}", serde_json::to_string_pretty(summary)?);
+        if let Some(w) = warning {
+            voice.warn(w);
+        }
         return Ok(());
     }
     let dir = output
@@ -683,7 +702,82 @@ fn finish_run<F: Film>(
         summary.min_area_ratio,
         dir.display()
     ));
+    if let Some(w) = warning {
+        voice.warn(w);
+    }
     Ok(())
+}
+
+/// A method's flips for `compare`'s line: "no flips", or how many states flipped (and at most
+/// how many elements), and the frames whose outline crosses itself.
+fn flip_note(summary: &Summary, simulated: bool) -> String {
+    let f = &summary.flips;
+    let states = if simulated { "iterates" } else { "frames" };
+    let mut note = if f.any() {
+        format!(
+            "flips in {} {states} (at most {})",
+            f.frames, f.most_elements
+        )
+    } else {
+        "no flips".to_owned()
+    };
+    if let Some(c) = summary.crossing_frames.filter(|&c| c > 0) {
+        note += &format!(", outline crosses itself in {c} frames");
+    }
+    note
+}
+
+/// What to say when elements of a run inverted in some iterate or frame, or a kept frame's
+/// outline crossed itself (`None` for a clean run): how many at worst, in how many states, the
+/// worst ratio and where, and what to try. `kept` is the number of frames written; `interp` the
+/// interpolation function used, if any.
+fn flip_warning(
+    summary: &Summary,
+    command: &str,
+    dim: usize,
+    kept: usize,
+    interp: Option<&str>,
+) -> Option<String> {
+    let flips = &summary.flips;
+    let crossings = summary.crossing_frames.unwrap_or(0);
+    if !flips.any() && crossings == 0 {
+        return None;
+    }
+    let simulated = command == "simulate";
+    let (elements, size) = if dim == 3 {
+        ("tetrahedra", "volume")
+    } else {
+        ("triangles", "area")
+    };
+    let mut what = Vec::new();
+    if flips.any() {
+        let (states, total, at) = if simulated {
+            ("iterates", summary.iterations + 1, "iteration")
+        } else {
+            ("frames", summary.iterations, "frame")
+        };
+        what.push(format!(
+            "up to {} {elements} inverted, in {} of {total} {states} (smallest {size} ratio {:.3} at {at} {})",
+            flips.most_elements, flips.frames, flips.worst_ratio, flips.worst_at
+        ));
+    }
+    if crossings > 0 {
+        what.push(format!(
+            "the outline crosses itself in {crossings} of {kept} frames"
+        ));
+    }
+    let hint = match (simulated, interp, dim) {
+        (true, _, 3) => "a smaller --step or a larger --w-volume",
+        (true, _, _) => "a smaller --step or a larger --w-area",
+        (false, Some("linear"), _) => {
+            "--interp polar or exp instead of linear, --turns, or a finer mesh"
+        }
+        (false, _, _) => "--interp exp, --turns, or a finer mesh",
+    };
+    Some(format!(
+        "{}.\n  The morph is written all the same; try {hint}.",
+        what.join("; ")
+    ))
 }
 
 /// What a command asks the process to exit with.
@@ -942,8 +1036,22 @@ fn run_compare(args: &CompareArgs, voice: Voice) -> anyhow::Result<Outcome> {
     voice.report(&serde_json::json!({ "rows": rows, "out": dir }))?;
     for (label, summary) in &summaries {
         voice.say(format_args!(
-            "{label:<10} Procrustes distance {:.3e}, smallest {ratio} ratio {:.3}",
-            summary.procrustes, summary.min_area_ratio
+            "{label:<10} Procrustes distance {:.3e}, smallest {ratio} ratio {:.3}, {}",
+            summary.procrustes,
+            summary.min_area_ratio,
+            flip_note(summary, label == "simulate")
+        ));
+    }
+    let flipped: Vec<&str> = summaries
+        .iter()
+        .filter(|(_, s)| s.flipped())
+        .map(|(label, _)| label.as_str())
+        .collect();
+    if !flipped.is_empty() {
+        voice.warn(format_args!(
+            "elements inverted or an outline crossed itself with {} (see the lines above or \
+             --json's summaries)",
+            flipped.join(", ")
         ));
     }
     voice.say(format_args!("wrote {} ({name})", dir.display()));
@@ -1288,6 +1396,9 @@ fn report_sweep(
             "iterations": b.iterations,
             "procrustes": b.procrustes,
             "min_area_ratio": b.min_area_ratio,
+            "flipped_iterates": b.flipped_iterates,
+            "most_flipped": b.most_flipped,
+            "crossing_frames": b.crossing_frames,
         })),
         "out": dir,
     }))?;
@@ -1296,7 +1407,7 @@ fn report_sweep(
         .map(|s| format!(" (shard {s})"))
         .unwrap_or_default();
     voice.say(format_args!(
-        "{}: {} of {} runs{shard}, {clean} converged without flips",
+        "{}: {} of {} runs{shard}, {clean} converged without flips or crossings",
         file.name,
         file.rows.len(),
         file.runs

@@ -14,6 +14,7 @@ use glam::DVec2;
 use serde::{Deserialize, Serialize};
 
 use crate::align::align;
+use crate::crossing::crossing_frames;
 use crate::energy::{Energy, Evaluation, Terms, Weights};
 use crate::error::{Error, Result};
 use crate::frames::{FrameSelector, FrameSpacing};
@@ -22,7 +23,7 @@ use crate::pair::{Pair, Triangle};
 use crate::point::Point;
 use crate::procrustes::procrustes_distance;
 use crate::stepper::{Advance, Stepper, StepperKind};
-use crate::trajectory::{Frame, Summary, Trajectory, min_area_ratio};
+use crate::trajectory::{Flips, Frame, Inversions, Summary, Trajectory};
 
 /// Everything that defines a simulation run.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
@@ -273,6 +274,8 @@ impl Simulation {
         let triangles = oriented_on(&target, pair.triangles());
         let mut energy = Energy::new(&target, &triangles, options.weights);
         let x = norm.forward(pair.source());
+        // Every iterate's triangles are measured against the start's, in the energy's pass.
+        energy.watch_inversions(&x);
         let mut grad = vec![DVec2::ZERO; x.len()];
         let eval = energy.evaluate(&x, Some(&mut grad));
         let procrustes = procrustes_distance(&x, &target);
@@ -321,6 +324,12 @@ impl Simulation {
     /// Why the run ended, once it has.
     pub fn stop(&self) -> Option<Stop> {
         self.stop
+    }
+
+    /// The current iterate's triangles relative to the start's: the smallest signed-area
+    /// ratio aₖ(X) / aₖ(P) and how many are ≤ 0.
+    pub fn inversions(&self) -> Inversions {
+        self.eval.inversions
     }
 
     /// Advances one iteration (unless the run has ended) and returns the stop reason once the
@@ -448,23 +457,28 @@ pub(crate) trait Stepping {
     fn frame(&self) -> Frame<Self::Point>;
     /// sqrt(mean ‖Δx‖²) of the last step over every unknown: the displacement spacing's key.
     fn rms_displacement(&self) -> f64;
+    /// The current iterate's elements relative to the start's (from the energy's pass).
+    fn inversions(&self) -> Inversions;
 }
 
 /// Runs `sim` to its end, choosing `frames` frames along `spacing` as it goes (in bounded
 /// memory) and logging every `log_every`-th iteration and the last: the loop both simulators
-/// share. Returns the numbered frames, the log and why the run stopped.
+/// share. Returns the numbered frames, the log, why the run stopped, and the inversions of
+/// every iterate (kept as a frame or not).
 pub(crate) fn run_loop<S: Stepping>(
     sim: &mut S,
     frames: usize,
     log_every: usize,
     spacing: FrameSpacing,
     mut observe: impl FnMut(&S::Iterate<'_>),
-) -> (Vec<Frame<S::Point>>, Vec<LogRow>, Stop) {
+) -> (Vec<Frame<S::Point>>, Vec<LogRow>, Stop, Flips) {
     let mut selector = FrameSelector::new(frames);
     let mut log = Vec::new();
     let mut progress = 0.0;
+    let mut flips = Flips::NONE;
     let stop = loop {
         observe(&sim.current());
+        flips.record(sim.row().iteration, sim.inversions());
         if let Some(stop) = sim.stop() {
             break stop;
         }
@@ -485,7 +499,7 @@ pub(crate) fn run_loop<S: Stepping>(
     for (i, f) in frames.iter_mut().enumerate() {
         f.index = i;
     }
-    (frames, log, stop)
+    (frames, log, stop, flips)
 }
 
 impl Stepping for Simulation {
@@ -529,6 +543,10 @@ impl Stepping for Simulation {
     fn rms_displacement(&self) -> f64 {
         (self.last_displacement_squared / self.x.len() as f64).sqrt()
     }
+
+    fn inversions(&self) -> Inversions {
+        self.eval.inversions
+    }
 }
 
 /// A finished simulation: the trajectory, the energy log and why it stopped.
@@ -563,16 +581,14 @@ fn run_to_end(
     observe: impl FnMut(&Iterate),
 ) -> Result<Run> {
     let mut sim = Simulation::new(pair, options)?;
-    let source = sim.start.clone();
-    let (frames, log, stop) = run_loop(
+    let (frames, log, stop, flips) = run_loop(
         &mut sim,
         options.frames,
         options.log_every,
         options.spacing,
         observe,
     );
-    let min_ratio = min_area_ratio(
-        &source,
+    let crossing = crossing_frames(
         pair.triangles(),
         frames.iter().map(|f| f.vertices.as_slice()),
     );
@@ -586,7 +602,9 @@ fn run_to_end(
             converged: stop == Stop::Converged,
             iterations: sim.iteration,
             procrustes: sim.procrustes,
-            min_area_ratio: min_ratio,
+            min_area_ratio: flips.worst_ratio,
+            flips,
+            crossing_frames: Some(crossing),
             stop: stop.name().to_owned(),
         },
     };

@@ -14,9 +14,12 @@
 //!   the best proper 3D rotation (Kabsch, [`crate::procrustes::procrustes_distance3`]), in
 //!   normalised units;
 //! * frames hold the mesh's n vertices only (ghosts are internal), in input units;
-//! * `summary.min_area_ratio` is, in 3D, min over frames and tetrahedra of
-//!   vₜ(frame) / vₜ(source) with signed volumes of the tetrahedra (each frame with its own
-//!   ghosts): negative when a tetrahedron inverts, which unsigned face areas cannot show;
+//! * `summary.min_area_ratio` is, in 3D, min over every iterate and tetrahedron of
+//!   vₜ(X) / vₜ(source) with signed volumes of the tetrahedra (each iterate with its own
+//!   ghosts): negative when a tetrahedron inverts, which unsigned face areas cannot show.
+//!   It is taken in the volume term's pass ([`Energy3::watch_inversions`]), so
+//!   `summary.flips` counts every iterate; `summary.crossing_frames` is `None` (not measured
+//!   for surfaces);
 //! * `--align` removes the best proper rigid motion of the mesh vertices (3D Kabsch) first.
 //!
 //! Normalisation: X̂ = (X − mean Q) / s with s the RMS distance of Q's mesh vertices from their
@@ -39,7 +42,7 @@ use crate::simulate::{
 };
 use crate::stepper::{Advance, Stepper, StepperKind};
 use crate::tetrise::{TetMode, Tetrisation, signed_volume};
-use crate::trajectory::{Frame, Summary, Trajectory3};
+use crate::trajectory::{Frame, Inversions, Summary, Trajectory3};
 
 /// Everything that defines a 3D simulation run: the 2D options plus the volume weight (in
 /// [`Weights3`]) and the tetrisation.
@@ -206,6 +209,8 @@ impl Simulation3 {
         let target_extended = tetrisation.extend(&target, faces);
         let mut energy = Energy3::new(&target_extended, faces, &tetrisation, options.weights);
         let x = tetrisation.extend(&norm.forward(pair.source()), faces);
+        // Every iterate's tetrahedra are measured against the start's, in the energy's pass.
+        energy.watch_inversions(&x);
         let mut grad = vec![DVec3::ZERO; x.len()];
         let eval = energy.evaluate(&x, Some(&mut grad));
         let procrustes = procrustes_distance3(&x[..n], &target);
@@ -271,6 +276,12 @@ impl Simulation3 {
     /// Why the run ended, once it has.
     pub fn stop(&self) -> Option<Stop> {
         self.stop
+    }
+
+    /// The current iterate's tetrahedra relative to the start's: the smallest signed-volume
+    /// ratio vₜ(X) / vₜ(P̂) and how many are ≤ 0.
+    pub fn inversions(&self) -> Inversions {
+        self.eval.inversions
     }
 
     /// Advances one iteration (unless the run has ended) and returns the stop reason once the
@@ -364,6 +375,10 @@ impl Stepping for Simulation3 {
     fn rms_displacement(&self) -> f64 {
         (self.last_displacement_squared / self.x.len() as f64).sqrt()
     }
+
+    fn inversions(&self) -> Inversions {
+        self.eval.inversions
+    }
 }
 
 /// A finished 3D simulation: the trajectory, the energy log and why it stopped.
@@ -421,18 +436,13 @@ fn run_to_end(
 ) -> Result<Run3> {
     let mut sim = Simulation3::new(pair, options)?;
     let n = sim.vertex_count();
-    // Frames carry the ghosts until the volume ratios are taken.
-    let (mut frames, log, stop) = run_loop(
+    // Frames carry the ghosts out of the run loop (the frame API gives extended states).
+    let (mut frames, log, stop, flips) = run_loop(
         &mut sim,
         options.frames,
         options.log_every,
         options.spacing,
         observe,
-    );
-    let min_ratio = min_volume_ratio(
-        &sim.start,
-        &sim.tetrisation,
-        frames.iter().map(|f| f.vertices.as_slice()),
     );
     for f in &mut frames {
         f.vertices.truncate(n);
@@ -447,7 +457,9 @@ fn run_to_end(
             converged: stop == Stop::Converged,
             iterations: sim.iteration,
             procrustes: sim.procrustes,
-            min_area_ratio: min_ratio,
+            min_area_ratio: flips.worst_ratio,
+            flips,
+            crossing_frames: None,
             stop: stop.name().to_owned(),
         },
     };

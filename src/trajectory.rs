@@ -40,10 +40,130 @@ pub struct Summary {
     pub iterations: usize,
     /// Procrustes distance of the last frame from the target, in normalised units.
     pub procrustes: f64,
-    /// min over frames and triangles of aₖ(frame) / aₖ(source); negative when a triangle flips.
+    /// min over every state of the run and every element of its signed size relative to the
+    /// source: aₖ(X) / aₖ(P) over triangles in 2D, vₜ(X) / vₜ(P̂) over tetrahedra in 3D; ≤ 0
+    /// when an element inverted. A simulation's states are all its iterates (kept as frames or
+    /// not), an interpolation's all its frames.
     pub min_area_ratio: f64,
+    /// How often and how badly elements inverted, over the same states as `min_area_ratio`.
+    #[serde(default = "Flips::unrecorded")]
+    pub flips: Flips,
+    /// 2D: how many of the kept frames have an outline that crosses itself (two boundary edges
+    /// without a common vertex meet); `None` (written as `null`) in 3D, where it is not
+    /// measured.
+    #[serde(default)]
+    pub crossing_frames: Option<usize>,
     /// Why the run ended: `converged`, `iteration-limit`, `stalled`, `diverged` or `done`.
     pub stop: String,
+}
+
+/// The inverted elements of one state: an element is inverted when its signed size relative
+/// to the source is ≤ 0 (flipped, or collapsed to nothing).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Inversions {
+    /// The smallest ratio of any element (∞ when there are none; NaN ratios are ignored).
+    pub min_ratio: f64,
+    /// How many elements are inverted.
+    pub count: usize,
+}
+
+impl Inversions {
+    /// The state of no elements (the identity of [`merge`](Inversions::merge)).
+    pub const NONE: Inversions = Inversions {
+        min_ratio: f64::INFINITY,
+        count: 0,
+    };
+
+    /// Adds one element of ratio `ratio`.
+    #[inline(always)]
+    pub fn note(&mut self, ratio: f64) {
+        self.min_ratio = self.min_ratio.min(ratio);
+        self.count += usize::from(ratio <= 0.0);
+    }
+
+    /// Both parts of a state together.
+    pub fn merge(self, other: Inversions) -> Inversions {
+        Inversions {
+            min_ratio: self.min_ratio.min(other.min_ratio),
+            count: self.count + other.count,
+        }
+    }
+
+    /// The inversions of a state whose elements have the ratios `ratios`.
+    pub fn of(ratios: impl IntoIterator<Item = f64>) -> Inversions {
+        let mut s = Inversions::NONE;
+        for r in ratios {
+            s.note(r);
+        }
+        s
+    }
+}
+
+/// How often and how badly the elements of a run inverted (`summary.flips`): counted over
+/// every iterate of a simulation (kept as a frame or not) or every frame of an interpolation.
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+pub struct Flips {
+    /// How many iterates (simulation) or frames (interpolation) had at least one inverted
+    /// element.
+    pub frames: usize,
+    /// The most inverted elements in any one of them.
+    pub most_elements: usize,
+    /// The smallest ratio of any element in any of them (equal to `min_area_ratio`).
+    pub worst_ratio: f64,
+    /// Where `worst_ratio` first occurred: the iteration (simulation) or frame index
+    /// (interpolation).
+    pub worst_at: usize,
+}
+
+impl Flips {
+    /// Nothing recorded yet.
+    pub const NONE: Flips = Flips {
+        frames: 0,
+        most_elements: 0,
+        worst_ratio: f64::INFINITY,
+        worst_at: 0,
+    };
+
+    /// What a file written before `flips` existed reads as: no counts, an unknown ratio.
+    pub fn unrecorded() -> Flips {
+        Flips {
+            worst_ratio: f64::NAN,
+            ..Flips::NONE
+        }
+    }
+
+    /// Records state `at` (an iteration or a frame index), in increasing order of `at`.
+    pub fn record(&mut self, at: usize, state: Inversions) {
+        if state.count > 0 {
+            self.frames += 1;
+            self.most_elements = self.most_elements.max(state.count);
+        }
+        if state.min_ratio < self.worst_ratio {
+            self.worst_ratio = state.min_ratio;
+            self.worst_at = at;
+        }
+    }
+
+    /// The record of states 0, 1, … with inversions `states`.
+    pub fn of(states: impl IntoIterator<Item = Inversions>) -> Flips {
+        let mut f = Flips::NONE;
+        for (at, s) in states.into_iter().enumerate() {
+            f.record(at, s);
+        }
+        f
+    }
+
+    /// True when some element inverted in some state.
+    pub fn any(&self) -> bool {
+        self.frames > 0
+    }
+}
+
+impl Summary {
+    /// True when an element inverted in some state or a kept frame's outline crosses itself.
+    pub fn flipped(&self) -> bool {
+        self.flips.any() || self.crossing_frames.unwrap_or(0) > 0
+    }
 }
 
 /// A whole morph, as `trajectory.json` holds it.
@@ -143,6 +263,13 @@ pub fn dimension(path: &std::path::Path) -> crate::Result<usize> {
         Some(d) => Err(bad(format!("vertices have {d} coordinates, not 2 or 3"))),
         None => Err(bad("the trajectory's target has no vertices".into())),
     }
+}
+
+/// The inversions of one frame `frame` of triangles relative to `source` (2D, signed areas).
+pub fn area_inversions(source: &[DVec2], triangles: &[Triangle], frame: &[DVec2]) -> Inversions {
+    Inversions::of(triangles.iter().map(|&t| {
+        crate::geometry::triangle_area(frame, t) / crate::geometry::triangle_area(source, t)
+    }))
 }
 
 /// min over frames and triangles of aₖ(frame) / aₖ(source) (SPEC §5); in space the areas are

@@ -96,6 +96,11 @@ fn twist_run(n: usize) -> Trajectory3 {
             iterations: n,
             procrustes: 0.0,
             min_area_ratio: 1.0,
+            flips: shapemorph::trajectory::Flips {
+                worst_ratio: 1.0,
+                ..shapemorph::trajectory::Flips::NONE
+            },
+            crossing_frames: None,
             stop: "done".into(),
         },
     }

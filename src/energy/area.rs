@@ -47,15 +47,32 @@ impl AreaTerm {
     /// respect to each of its three vertices.
     #[inline(always)]
     pub fn element(&self, k: usize, x: &[DVec2]) -> ([usize; 3], f64, [DVec2; 3]) {
+        let (t, value, g, _) = self.element_with_area(k, x);
+        (t, value, g)
+    }
+
+    /// [`element`](AreaTerm::element) and twice the triangle's signed area 2aₖ(X) (in the
+    /// term's orientation), which the energy's pass reuses to watch for inversions.
+    #[inline(always)]
+    pub fn element_with_area(&self, k: usize, x: &[DVec2]) -> ([usize; 3], f64, [DVec2; 3], f64) {
         let t = self.triangles[k].map(|i| i as usize);
         let inv = self.inv_areas[k];
         let (u, v) = (x[t[1]] - x[t[0]], x[t[2]] - x[t[0]]);
-        let rel = 0.5 * (u.x * v.y - u.y * v.x) * inv - 1.0;
+        let doubled = u.x * v.y - u.y * v.x;
+        let rel = 0.5 * doubled * inv - 1.0;
         // d(rel²)/da = 2 rel / a₀, times da/dx (whose ½ cancels the 2).
         let c = rel * inv;
         let gj = DVec2::new(v.y, -v.x) * c;
         let gl = DVec2::new(-u.y, u.x) * c;
-        (t, rel * rel, [-(gj + gl), gj, gl])
+        (t, rel * rel, [-(gj + gl), gj, gl], doubled)
+    }
+
+    /// Twice the signed area of triangle `k` on `x`, in the term's orientation.
+    #[inline(always)]
+    pub fn doubled_area(&self, k: usize, x: &[DVec2]) -> f64 {
+        let t = self.triangles[k].map(|i| i as usize);
+        let (u, v) = (x[t[1]] - x[t[0]], x[t[2]] - x[t[0]]);
+        u.x * v.y - u.y * v.x
     }
 
     /// E_area(X).

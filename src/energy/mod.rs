@@ -30,6 +30,7 @@ use crate::pair::Triangle;
 use crate::parallel::{CHUNK, chunks_mut_map, sum_chunks_from};
 use crate::point::Point;
 use crate::stepper::Objective;
+use crate::trajectory::Inversions;
 
 /// The weights of the four terms; every weight is ≥ 0.
 #[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
@@ -157,6 +158,9 @@ pub struct Evaluation {
     pub gradient_norm_squared: f64,
     /// The largest |component| of ∇E(X) (0 when the gradient was not asked for).
     pub gradient_max: f64,
+    /// The triangles' signed areas at X relative to the watched reference
+    /// ([`Energy::watch_inversions`]); [`Inversions::NONE`] when nothing is watched.
+    pub inversions: Inversions,
 }
 
 /// A contiguous share of the edges and triangles, with a scatter buffer covering the vertex
@@ -189,6 +193,9 @@ pub struct Energy {
     partitions: Vec<Partition>,
     /// For each vertex chunk, the partitions whose window meets it, in partition order.
     chunk_partitions: Vec<Vec<usize>>,
+    /// 1 / (2 aₖ(reference)) per triangle of the area term, when inversions are watched (else
+    /// empty).
+    reference: Vec<f64>,
 }
 
 /// Elements per partition (at least): fewer would cost more in handing work to threads than
@@ -308,7 +315,19 @@ impl Energy {
             target_spread,
             partitions,
             chunk_partitions,
+            reference: Vec::new(),
         }
+    }
+
+    /// From now on, every evaluation also measures each triangle's signed area at X relative
+    /// to its signed area on `reference` (a state with X's vertices, normalised like X: the
+    /// run's start), as [`Evaluation::inversions`]. The ratio is taken inside the triangle
+    /// pass the area term already makes (a separate lightweight pass when `w_area` = 0), so
+    /// every iterate is watched at almost no cost.
+    pub fn watch_inversions(&mut self, reference: &[DVec2]) {
+        self.reference = (0..self.area.len())
+            .map(|k| 1.0 / self.area.doubled_area(k, reference))
+            .collect();
     }
 
     /// The weights in use.
@@ -449,7 +468,9 @@ impl Energy {
         } else {
             w.area / area.len() as f64
         };
-        let scatter = |part: &mut Partition| -> (f64, f64) {
+        let reference = &self.reference;
+        let watch = !reference.is_empty();
+        let scatter = |part: &mut Partition| -> (f64, f64, Inversions) {
             let lo = part.lo;
             let buf = &mut part.buffer;
             if want {
@@ -467,21 +488,29 @@ impl Energy {
                 }
             }
             let mut area_sum = 0.0;
+            let mut inversions = Inversions::NONE;
             if w.area != 0.0 {
                 for k in part.triangles.clone() {
-                    let (t, v, g) = area.element(k, x);
+                    let (t, v, g, doubled) = area.element_with_area(k, x);
                     area_sum += v;
+                    if watch {
+                        inversions.note(doubled * reference[k]);
+                    }
                     if want {
                         for c in 0..3 {
                             buf[t[c] - lo] += g[c] * area_scale;
                         }
                     }
                 }
+            } else if watch {
+                for k in part.triangles.clone() {
+                    inversions.note(area.doubled_area(k, x) * reference[k]);
+                }
             }
-            (edge_sum, area_sum)
+            (edge_sum, area_sum, inversions)
         };
         let partitions = &mut self.partitions;
-        let mut scatter_all = || -> Vec<(f64, f64)> {
+        let mut scatter_all = || -> Vec<(f64, f64, Inversions)> {
             if partitions.len() > 1 {
                 partitions.par_iter_mut().map(scatter).collect()
             } else {
@@ -493,9 +522,11 @@ impl Energy {
         } else {
             (residuals(), scatter_all())
         };
-        let (edge_sum, area_sum) = partials
+        let (edge_sum, area_sum, inversions) = partials
             .iter()
-            .fold((0.0, 0.0), |(a, b), (c, d)| (a + c, b + d));
+            .fold((0.0, 0.0, Inversions::NONE), |(a, b, i), (c, d, j)| {
+                (a + c, b + d, i.merge(*j))
+            });
 
         let terms = terms(
             w.shape * shape_value,
@@ -517,6 +548,7 @@ impl Energy {
                 moments,
                 gradient_norm_squared: 0.0,
                 gradient_max: 0.0,
+                inversions,
             };
         };
 
@@ -560,6 +592,7 @@ impl Energy {
             moments,
             gradient_norm_squared,
             gradient_max,
+            inversions,
         }
     }
 }

@@ -41,6 +41,7 @@ use crate::parallel::{CHUNK, chunks_mut_map, sum_chunks_from};
 use crate::stepper::Objective;
 use crate::tetrise::Tetrisation;
 use crate::topology::unique_edges;
+use crate::trajectory::Inversions;
 
 /// The weights of the five 3D terms; every weight is ≥ 0.
 #[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
@@ -158,6 +159,9 @@ pub struct Evaluation3 {
     pub gradient_norm_squared: f64,
     /// The largest |component| of ∇E(X) (0 when the gradient was not asked for).
     pub gradient_max: f64,
+    /// The tetrahedra's signed volumes at X relative to the watched reference
+    /// ([`Energy3::watch_inversions`]); [`Inversions::NONE`] when nothing is watched.
+    pub inversions: Inversions,
 }
 
 /// The sums of pass 1.
@@ -254,28 +258,47 @@ pub struct Energy3 {
     /// (only slots of terms with a non-zero weight).
     starts: Vec<u32>,
     incidence: Vec<u32>,
+    /// 1 / (6 vₜ(reference)) per tetrahedron, when inversions are watched (else empty).
+    reference: Vec<f64>,
+}
+
+/// The volume pass's sums: Σ values, and the inversions seen.
+#[derive(Clone, Copy)]
+struct SumAndInversions(f64, Inversions);
+
+impl Default for SumAndInversions {
+    fn default() -> Self {
+        SumAndInversions(0.0, Inversions::NONE)
+    }
+}
+
+impl std::ops::Add for SumAndInversions {
+    type Output = SumAndInversions;
+    fn add(self, o: SumAndInversions) -> SumAndInversions {
+        SumAndInversions(self.0 + o.0, self.1.merge(o.1))
+    }
 }
 
 /// ∑ of `f(element, slots)` over `count` elements of `corners` slots each, in fixed chunks of
 /// [`CHUNK`] elements folded in order; `slots` is `None` when no gradient is wanted.
-fn element_sum(
+fn element_sum<T: Copy + Default + Send + std::ops::Add<Output = T>>(
     slots: &mut [DVec3],
     corners: usize,
     count: usize,
     want: bool,
-    f: impl Fn(usize, Option<&mut [DVec3]>) -> f64 + Sync,
-) -> f64 {
-    let chunk = |c: usize, out: Option<&mut [DVec3]>| -> f64 {
+    f: impl Fn(usize, Option<&mut [DVec3]>) -> T + Sync,
+) -> T {
+    let chunk = |c: usize, out: Option<&mut [DVec3]>| -> T {
         let range = c * CHUNK..((c + 1) * CHUNK).min(count);
         match out {
             Some(out) => range
                 .zip(out.chunks_exact_mut(corners))
-                .fold(0.0, |s, (e, o)| s + f(e, Some(o))),
-            None => range.fold(0.0, |s, e| s + f(e, None)),
+                .fold(T::default(), |s, (e, o)| s + f(e, Some(o))),
+            None => range.fold(T::default(), |s, e| s + f(e, None)),
         }
     };
     let chunks = count.div_ceil(CHUNK);
-    let partials: Vec<f64> = if want {
+    let partials: Vec<T> = if want {
         let slots = &mut slots[..count * corners];
         if chunks <= 1 {
             vec![chunk(0, Some(slots))]
@@ -294,7 +317,7 @@ fn element_sum(
             .map(|c| chunk(c, None))
             .collect()
     };
-    partials.into_iter().fold(0.0, |a, b| a + b)
+    partials.into_iter().fold(T::default(), |a, b| a + b)
 }
 
 impl Energy3 {
@@ -368,7 +391,18 @@ impl Energy3 {
             target_spread,
             starts,
             incidence,
+            reference: Vec::new(),
         }
+    }
+
+    /// From now on, every evaluation also measures each tetrahedron's signed volume at X
+    /// relative to its signed volume on `reference` (an extended state normalised like X: the
+    /// run's start with its ghosts), as [`Evaluation3::inversions`]; taken inside the volume
+    /// term's pass (a separate lightweight pass when `w_volume` = 0).
+    pub fn watch_inversions(&mut self, reference: &[DVec3]) {
+        self.reference = (0..self.volume.len())
+            .map(|t| 1.0 / self.volume.six_volume(t, reference))
+            .collect();
     }
 
     /// The weights in use.
@@ -527,6 +561,8 @@ impl Energy3 {
             scale(w.volume, volume.len()),
         );
         let slots = &mut self.slots;
+        let reference = &self.reference;
+        let watch = !reference.is_empty();
         let mut elements = || {
             let (edge_slots, rest) = slots.split_at_mut(2 * edge.len());
             let (face_slots, tet_slots) = rest.split_at_mut(3 * area.len());
@@ -555,26 +591,39 @@ impl Energy3 {
                     v
                 })
             };
-            let volume_sum = if w.volume == 0.0 {
-                0.0
+            let SumAndInversions(volume_sum, inversions) = if w.volume == 0.0 {
+                if watch {
+                    element_sum(tet_slots, 4, volume.len(), false, |t, _| {
+                        let mut i = Inversions::NONE;
+                        i.note(volume.six_volume(t, x) * reference[t]);
+                        SumAndInversions(0.0, i)
+                    })
+                } else {
+                    SumAndInversions::default()
+                }
             } else {
                 element_sum(tet_slots, 4, volume.len(), want, |t, out| {
-                    let (_, v, g) = volume.element(t, x);
+                    let (_, v, g, det) = volume.element_with_volume(t, x);
                     if let Some(out) = out {
                         for c in 0..4 {
                             out[c] = g[c] * sv;
                         }
                     }
-                    v
+                    let mut i = Inversions::NONE;
+                    if watch {
+                        i.note(det * reference[t]);
+                    }
+                    SumAndInversions(v, i)
                 })
             };
-            (edge_sum, area_sum, volume_sum)
+            (edge_sum, area_sum, volume_sum, inversions)
         };
-        let ((centroid_sum, mean_dir), (edge_sum, area_sum, volume_sum)) = if x.len() > CHUNK {
-            rayon::join(residuals, elements)
-        } else {
-            (residuals(), elements())
-        };
+        let ((centroid_sum, mean_dir), (edge_sum, area_sum, volume_sum, inversions)) =
+            if x.len() > CHUNK {
+                rayon::join(residuals, elements)
+            } else {
+                (residuals(), elements())
+            };
         let shape = w.shape * shape_value;
         let edge_term = se * edge_sum;
         let area_term = sa * area_sum;
@@ -594,6 +643,7 @@ impl Energy3 {
                 moments,
                 gradient_norm_squared: 0.0,
                 gradient_max: 0.0,
+                inversions,
             };
         };
 
@@ -632,6 +682,7 @@ impl Energy3 {
             moments,
             gradient_norm_squared,
             gradient_max,
+            inversions,
         }
     }
 }

@@ -46,16 +46,33 @@ impl VolumeTerm {
     /// respect to each of its four vertices.
     #[inline(always)]
     pub fn element(&self, t: usize, x: &[DVec3]) -> ([usize; 4], f64, [DVec3; 4]) {
+        let (v, value, g, _) = self.element_with_volume(t, x);
+        (v, value, g)
+    }
+
+    /// [`element`](VolumeTerm::element) and six times the tetrahedron's signed volume 6vₜ(X),
+    /// which the energy's pass reuses to watch for inversions.
+    #[inline(always)]
+    pub fn element_with_volume(&self, t: usize, x: &[DVec3]) -> ([usize; 4], f64, [DVec3; 4], f64) {
         let v = self.tets[t].map(|i| i as usize);
         let inv = self.inv_volumes[t];
         let x0 = x[v[0]];
         let (e1, e2, e3) = (x[v[1]] - x0, x[v[2]] - x0, x[v[3]] - x0);
         let c23 = e2.cross(e3);
-        let rel = e1.dot(c23) * inv / 6.0 - 1.0;
+        let det = e1.dot(c23);
+        let rel = det * inv / 6.0 - 1.0;
         // d(rel²)/dv = 2 rel / v₀, times dv/dx = (cross)/6.
         let c = rel * inv / 3.0;
         let (g1, g2, g3) = (c23 * c, e3.cross(e1) * c, e1.cross(e2) * c);
-        (v, rel * rel, [-(g1 + g2 + g3), g1, g2, g3])
+        (v, rel * rel, [-(g1 + g2 + g3), g1, g2, g3], det)
+    }
+
+    /// Six times the signed volume of tetrahedron `t` on `x`.
+    #[inline(always)]
+    pub fn six_volume(&self, t: usize, x: &[DVec3]) -> f64 {
+        let v = self.tets[t].map(|i| i as usize);
+        let x0 = x[v[0]];
+        (x[v[1]] - x0).dot((x[v[2]] - x0).cross(x[v[3]] - x0))
     }
 
     /// E_volume(X).

@@ -18,10 +18,10 @@ use super::values::{Param, canonical, canonical_list};
 /// The `format` field of every `sweep.json`.
 pub const FORMAT: &str = "shapemorph-sweep";
 /// The `version` field this code writes and reads.
-pub const VERSION: u32 = 1;
+pub const VERSION: u32 = 2;
 
 /// The columns of `sweep.csv`, in order.
-pub const CSV_COLUMNS: [&str; 19] = [
+pub const CSV_COLUMNS: [&str; 22] = [
     "run",
     "stepper",
     "step",
@@ -35,6 +35,9 @@ pub const CSV_COLUMNS: [&str; 19] = [
     "iterations",
     "procrustes",
     "min_area_ratio",
+    "flipped_iterates",
+    "most_flipped",
+    "crossing_frames",
     "energy_total",
     "energy_shape",
     "energy_edge",
@@ -306,19 +309,11 @@ pub fn csv(file: &SweepFile) -> String {
             r.converged.to_string(),
             r.iterations.to_string(),
         ]);
-        fields.extend(
-            [
-                r.procrustes,
-                r.min_area_ratio,
-                e.total,
-                e.shape,
-                e.edge,
-                e.area,
-                e.centroid,
-                r.wall_seconds,
-            ]
-            .map(canonical),
-        );
+        fields.extend([r.procrustes, r.min_area_ratio].map(canonical));
+        fields
+            .extend([r.flipped_iterates, r.most_flipped, r.crossing_frames].map(|n| n.to_string()));
+        fields
+            .extend([e.total, e.shape, e.edge, e.area, e.centroid, r.wall_seconds].map(canonical));
         out += &fields.join(",");
         out.push('\n');
     }
@@ -371,8 +366,10 @@ pub fn markdown(file: &SweepFile) -> String {
             .unwrap_or_default(),
         if s.align { "on" } else { "off" }
     );
-    out += "Best first: converged without flipped triangles, then by Procrustes distance, \
-            then by iterations, then by run number.\n\n";
+    out += "Best first: converged without a flipped triangle in any iterate or a \
+            self-crossing outline in any frame, then by Procrustes distance, then by \
+            iterations, then by run number. *flips*: iterates with a flipped triangle (the most \
+            in one iterate); *crossing*: frames whose outline crosses itself.\n\n";
     let mut head = vec!["rank".to_owned(), "run".to_owned()];
     if stepper_varies {
         head.push("stepper".into());
@@ -385,6 +382,8 @@ pub fn markdown(file: &SweepFile) -> String {
             "iterations",
             "Procrustes",
             "min area ratio",
+            "flips",
+            "crossing",
             "wall time (s)",
         ]
         .map(str::to_owned),
@@ -413,6 +412,12 @@ pub fn markdown(file: &SweepFile) -> String {
             r.iterations.to_string(),
             format!("{:.3e}", r.procrustes),
             format!("{:.3}", r.min_area_ratio),
+            if r.flipped_iterates == 0 {
+                "0".to_owned()
+            } else {
+                format!("{} ({})", r.flipped_iterates, r.most_flipped)
+            },
+            r.crossing_frames.to_string(),
             format!("{:.3}", r.wall_seconds),
         ]);
         out += &format!("| {} |\n", cells.join(" | "));
@@ -473,7 +478,11 @@ mod tests {
             assert_eq!(cells[1], row.params.stepper.name());
             assert_eq!(cells[6].parse::<f64>().unwrap(), row.params.weights.area);
             assert_eq!(cells[11].parse::<f64>().unwrap(), row.procrustes);
-            assert_eq!(cells[13].parse::<f64>().unwrap(), row.energy.total);
+            assert_eq!(cells[12].parse::<f64>().unwrap(), row.min_area_ratio);
+            assert_eq!(cells[13].parse::<usize>().unwrap(), row.flipped_iterates);
+            assert_eq!(cells[14].parse::<usize>().unwrap(), row.most_flipped);
+            assert_eq!(cells[15].parse::<usize>().unwrap(), row.crossing_frames);
+            assert_eq!(cells[16].parse::<f64>().unwrap(), row.energy.total);
         }
     }
 

@@ -14,11 +14,13 @@
 //! * [`run`] — the runs in parallel (one per core, each sequential inside), each reduced to
 //!   its [`RunRow`] as soon as it ends, collected in run order: results do not depend on the
 //!   thread count. A row's figures are those of `morph simulate` with the same options (the
-//!   smallest area ratio over the same frames).
+//!   smallest area ratio and the flip counts over every iterate, the crossings over the kept
+//!   frames).
 //! * [`files`] — `sweep.json` ([`SweepFile`]: the grid, the shard, the pair, the rows with
 //!   each run's final vertices — enough to redo every other file), `sweep.csv` and `sweep.md`
-//!   (best first: converged without flips, then Procrustes distance, then iterations, then
-//!   run number; never wall time), and [`merge`] for shards.
+//!   (best first: converged without a flipped triangle in any iterate or a self-crossing
+//!   outline, then Procrustes distance, then iterations, then run number; never wall time),
+//!   and [`merge`] for shards.
 //! * [`picture`] — `sweep.png`, a grid of final frames in one viewport, cells marked by
 //!   outcome.
 //!

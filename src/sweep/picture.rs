@@ -8,8 +8,9 @@
 //! ⌈√R⌉. The image is exactly columns × rows cells of the cell size. A shard's picture has
 //! the same layout, the other shards' cells left blank but for their number.
 //!
-//! **Cells.** A border says how the run went: green, converged without flipped triangles;
-//! red, diverged or a triangle flipped; grey, the rest (iteration limit, stalled). The label
+//! **Cells.** A border says how the run went: green, converged without flipped triangles (in
+//! any iterate) or a self-crossing outline; red, diverged, a triangle flipped or an outline
+//! crossed itself; grey, the rest (iteration limit, stalled). The label
 //! (run number, stop, iterations, then the varied parameters with short names `s`, `m`,
 //! `ws`, `we`, `wa`, `wc`) is drawn above the frame with [`crate::label`]. The viewport is
 //! fitted over the final frames (and fitted outlines) of every run that did not diverge (of

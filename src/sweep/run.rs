@@ -45,10 +45,16 @@ pub struct RunRow {
     /// The final Procrustes distance (normalised units).
     #[serde(with = "lenient")]
     pub procrustes: f64,
-    /// min over the run's frames and triangles of aₖ(frame) / aₖ(source); ≤ 0 when a
-    /// triangle flipped.
+    /// min over the run's iterates (kept as frames or not) and triangles of
+    /// aₖ(X) / aₖ(source); ≤ 0 when a triangle flipped.
     #[serde(with = "lenient")]
     pub min_area_ratio: f64,
+    /// How many iterates had a flipped triangle (`summary.flips.frames`).
+    pub flipped_iterates: usize,
+    /// The most triangles flipped in any one iterate (`summary.flips.most_elements`).
+    pub most_flipped: usize,
+    /// How many kept frames have a self-crossing outline (`summary.crossing_frames`).
+    pub crossing_frames: usize,
     /// The final weighted energy terms (normalised units).
     pub energy: FinalEnergy,
     /// Wall time of the run in seconds (the only figure that differs between repeats).
@@ -60,15 +66,21 @@ pub struct RunRow {
 }
 
 impl RunRow {
-    /// True when the run converged and no triangle flipped in any frame: the runs `sweep.md`
-    /// lists first and `sweep.png` marks green.
-    pub fn clean(&self) -> bool {
-        self.converged && self.min_area_ratio > 0.0
+    /// True when a triangle flipped in some iterate or a kept frame's outline crossed itself.
+    pub fn flipped(&self) -> bool {
+        self.flipped_iterates > 0 || self.crossing_frames > 0 || self.min_area_ratio <= 0.0
     }
 
-    /// True when the run diverged or a triangle flipped (marked red in `sweep.png`).
+    /// True when the run converged, no triangle flipped in any iterate and no kept frame's
+    /// outline crossed itself: the runs `sweep.md` lists first and `sweep.png` marks green.
+    pub fn clean(&self) -> bool {
+        self.converged && !self.flipped() && !self.min_area_ratio.is_nan()
+    }
+
+    /// True when the run diverged, a triangle flipped or an outline crossed itself (marked red
+    /// in `sweep.png`).
     pub fn failed(&self) -> bool {
-        self.stop == DIVERGED || self.min_area_ratio.is_nan() || self.min_area_ratio <= 0.0
+        self.stop == DIVERGED || self.min_area_ratio.is_nan() || self.flipped()
     }
 
     /// The ranking of `sweep.md`: clean runs first, then smaller Procrustes distance (NaN
@@ -182,6 +194,9 @@ pub fn run_one(pair: &Pair, grid: &Grid, r: usize) -> Result<RunRow> {
         iterations: summary.iterations,
         procrustes: summary.procrustes,
         min_area_ratio: summary.min_area_ratio,
+        flipped_iterates: summary.flips.frames,
+        most_flipped: summary.flips.most_elements,
+        crossing_frames: summary.crossing_frames.unwrap_or(0),
         energy: energy.into(),
         wall_seconds,
         vertices,
