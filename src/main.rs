@@ -740,7 +740,8 @@ fn flip_warning(
 ) -> Option<String> {
     let flips = &summary.flips;
     let crossings = summary.crossing_frames.unwrap_or(0);
-    if !flips.any() && crossings == 0 {
+    // A diverged run has its own message (and exit status): flips are the least of it.
+    if (!flips.any() && crossings == 0) || summary.stop == "diverged" {
         return None;
     }
     let simulated = command == "simulate";
@@ -774,10 +775,7 @@ fn flip_warning(
         }
         (false, _, _) => "--interp exp, --turns, or a finer mesh",
     };
-    Some(format!(
-        "{}.\n  The morph is written all the same; try {hint}.",
-        what.join("; ")
-    ))
+    Some(format!("{}.\n  To avoid it, try {hint}.", what.join("; ")))
 }
 
 /// What a command asks the process to exit with.

@@ -456,11 +456,11 @@ fn normal_run_writes_the_whole_output_folder() {
     assert!(frame_iterations.windows(2).all(|w| w[0] < w[1]));
     assert_eq!(summary["converged"], true);
     assert!(num(&summary["procrustes"]) < 1e-3);
-    assert!(common::close(
-        num(&summary["min_area_ratio"]),
-        min_ratio,
-        1e-12
-    ));
+    // Over every iterate: at most the minimum over the kept frames; nothing flipped here.
+    assert!(num(&summary["min_area_ratio"]) <= min_ratio + 1e-12);
+    assert!(num(&summary["min_area_ratio"]) > 0.0);
+    assert_eq!(summary["flips"]["frames"], 0);
+    assert_eq!(summary["crossing_frames"], 0);
 
     // energy.csv
     let csv = std::fs::read_to_string(out_dir.join("energy.csv")).expect("energy.csv");
@@ -1348,5 +1348,127 @@ fn colour_by_distortion_adds_a_bar_and_marks_flips() {
         2,
     );
     assert!(stderr(&out).contains("wobble"));
+    remove_dir(&dir);
+}
+
+/// A morph whose triangles invert is still a result: exit status 0, but a warning on stderr
+/// saying how many, where and what to try — also with `--json` (stdout stays one JSON value),
+/// not with `--quiet`. A clean morph prints nothing on stderr.
+#[test]
+fn flipped_morphs_warn_on_stderr_and_exit_0() {
+    let dir = fresh_dir("flips-warn");
+    // The 300° bar turned by 150°: linear blending inverts triangles mid-way.
+    let bar = builtin::example("bar-bend-300").expect("bar");
+    let centre = shapemorph::geometry::centroid(bar.target());
+    let motion = shapemorph::procrustes::RigidMotion {
+        angle: 150f64.to_radians(),
+        from: centre,
+        to: centre,
+    };
+    let pair = Pair::new(
+        Some("bar-turned".into()),
+        bar.source().to_vec(),
+        motion.apply_all(bar.target()),
+        bar.triangles().to_vec(),
+    )
+    .expect("valid");
+    std::fs::write(dir.join("bar.json"), pair.to_json()).expect("write the pair");
+    let args = |interp: &'static str, out: &'static str| {
+        vec![
+            "interpolate",
+            "--input",
+            "bar.json",
+            "--interp",
+            interp,
+            "--no-images",
+            "--out",
+            out,
+        ]
+    };
+    let out = morph_expect(&dir, &args("linear", "lin"), 0);
+    let summary = read_json(&dir.join("lin/trajectory.json"))["summary"].clone();
+    let flips = &summary["flips"];
+    let (frames, most) = (
+        flips["frames"].as_u64().unwrap(),
+        flips["most_elements"].as_u64().unwrap(),
+    );
+    assert!(frames > 0 && most > 0, "{summary}");
+    let err = stderr(&out);
+    assert!(err.starts_with("morph: warning: "), "{err}");
+    assert!(
+        err.contains(&format!(
+            "up to {most} triangles inverted, in {frames} of 60 frames"
+        )),
+        "{err}"
+    );
+    assert!(
+        err.contains(&format!("at frame {}", flips["worst_at"])),
+        "{err}"
+    );
+    assert!(
+        err.contains("--interp polar or exp instead of linear"),
+        "{err}"
+    );
+    assert!(err.lines().count() <= 2, "{err}");
+
+    // --json: stdout is the JSON report alone, the warning still on stderr.
+    let mut json = args("linear", "lin-json");
+    json.push("--json");
+    let out = morph_expect(&dir, &json, 0);
+    let printed: Value = serde_json::from_str(&stdout(&out)).expect("stdout is JSON");
+    assert_eq!(printed["summary"]["flips"], *flips);
+    assert!(
+        stderr(&out).contains("triangles inverted"),
+        "{}",
+        stderr(&out)
+    );
+
+    // --quiet: nothing at all.
+    let mut quiet = args("linear", "lin-quiet");
+    quiet.push("--quiet");
+    let out = morph_expect(&dir, &quiet, 0);
+    assert_eq!(stderr(&out), "");
+
+    // polar keeps every triangle: no warning, and the summary still carries zeros.
+    let out = morph_expect(&dir, &args("polar", "polar"), 0);
+    assert_eq!(stderr(&out), "");
+    let summary = read_json(&dir.join("polar/trajectory.json"))["summary"].clone();
+    assert_eq!(summary["flips"]["frames"], 0);
+    assert_eq!(summary["flips"]["most_elements"], 0);
+    assert_eq!(summary["crossing_frames"], 0);
+
+    // A simulation that flips triangles early and recovers: counted over every iterate, with
+    // the simulator's advice.
+    let out = morph_expect(
+        &dir,
+        &[
+            "simulate",
+            "--example",
+            "disk-squash",
+            "--stepper",
+            "momentum",
+            "--step",
+            "0.12",
+            "--max-iters",
+            "200",
+            "--no-write",
+        ],
+        0,
+    );
+    let printed: Value = serde_json::from_str(&stdout(&out)).expect("--no-write prints JSON");
+    assert_eq!(printed["converged"], true);
+    let err = stderr(&out);
+    let iterates = printed["iterations"].as_u64().unwrap() + 1;
+    assert!(
+        err.contains(&format!(
+            "in {} of {iterates} iterates",
+            printed["flips"]["frames"]
+        )),
+        "{err}"
+    );
+    assert!(
+        err.contains("a smaller --step or a larger --w-area"),
+        "{err}"
+    );
     remove_dir(&dir);
 }

@@ -500,3 +500,110 @@ fn results_do_not_depend_on_the_thread_count() {
         .to_json();
     assert_eq!(a, b);
 }
+
+/// Twice the signed area of triangle `t` of `v`, written out here.
+fn doubled_area(v: &[DVec2], t: [usize; 3]) -> f64 {
+    let (a, b, c) = (v[t[0]], v[t[1]], v[t[2]]);
+    (b.x - a.x) * (c.y - a.y) - (b.y - a.y) * (c.x - a.x)
+}
+
+/// Linear blending inverts triangles of the 300° bar (turned so its rotations run from 0° to
+/// 300°); the summary's counts are those of every frame, recomputed here. Polar and exp flip
+/// nothing and report zeros.
+#[test]
+fn linear_blending_of_the_300_degree_bar_reports_every_frames_flips() {
+    let pair = bar_300_from_zero();
+    for interp in INTERPS {
+        let run = interpolate(
+            &pair,
+            &InterpolateOptions {
+                frames: 60,
+                ..options(interp, ErrorKind::Frobenius, Constraint::Centroid)
+            },
+        )
+        .expect("run");
+        let s = &run.trajectory.summary;
+        let per_frame: Vec<(f64, usize)> = run
+            .trajectory
+            .frames
+            .iter()
+            .map(|f| {
+                let ratios: Vec<f64> = pair
+                    .triangles()
+                    .iter()
+                    .map(|&t| doubled_area(&f.vertices, t) / doubled_area(pair.source(), t))
+                    .collect();
+                (
+                    ratios.iter().copied().fold(f64::INFINITY, f64::min),
+                    ratios.iter().filter(|&&r| r <= 0.0).count(),
+                )
+            })
+            .collect();
+        let frames = per_frame.iter().filter(|f| f.1 > 0).count();
+        let most = per_frame.iter().map(|f| f.1).max().unwrap_or(0);
+        let (at, worst) = per_frame
+            .iter()
+            .enumerate()
+            .fold(
+                (0, f64::INFINITY),
+                |a, (k, f)| if f.0 < a.1 { (k, f.0) } else { a },
+            );
+        assert_eq!(s.flips.frames, frames, "{interp}");
+        assert_eq!(s.flips.most_elements, most, "{interp}");
+        assert_eq!(s.flips.worst_at, at, "{interp}");
+        assert!((s.min_area_ratio - worst).abs() < 1e-12, "{interp}");
+        assert_eq!(s.flips.worst_ratio, s.min_area_ratio);
+        if interp == Interp::Linear {
+            assert!(
+                frames > 10 && most > 0 && worst < 0.0,
+                "{interp}: {:?}",
+                s.flips
+            );
+            assert!(s.flipped());
+        } else {
+            assert_eq!((frames, most), (0, 0), "{interp}");
+            assert!(!s.flipped(), "{interp}: {s:?}");
+        }
+    }
+}
+
+/// Two unit squares (separate pieces, B half a unit higher) swap places along x: every
+/// triangle only translates, so nothing inverts, but mid-morph the outlines pass through each
+/// other — the frames where the squares' x-ranges overlap, counted here from the frames.
+#[test]
+fn squares_passing_through_each_other_count_as_crossing_frames() {
+    let square = |x: f64, y: f64| {
+        [(0.0, 0.0), (1.0, 0.0), (1.0, 1.0), (0.0, 1.0)].map(|(u, v)| DVec2::new(x + u, y + v))
+    };
+    let source: Vec<DVec2> = square(0.0, 0.0)
+        .into_iter()
+        .chain(square(3.0, 0.5))
+        .collect();
+    let target: Vec<DVec2> = square(3.0, 0.0)
+        .into_iter()
+        .chain(square(0.0, 0.5))
+        .collect();
+    let triangles = vec![[0, 1, 2], [0, 2, 3], [4, 5, 6], [4, 6, 7]];
+    let pair = Pair::new(None, source, target, triangles).expect("valid");
+    let run = interpolate(
+        &pair,
+        &InterpolateOptions {
+            frames: 11,
+            ..options(Interp::Polar, ErrorKind::Frobenius, Constraint::Centroid)
+        },
+    )
+    .expect("run");
+    let s = &run.trajectory.summary;
+    let overlapping = run
+        .trajectory
+        .frames
+        .iter()
+        .filter(|f| (f.vertices[4].x - f.vertices[0].x).abs() < 1.0)
+        .count();
+    // t = 0.4, 0.5, 0.6 (the gap 3 − 6t is ±1.2 at t = 0.3 and 0.7).
+    assert_eq!(overlapping, 3);
+    assert_eq!(s.crossing_frames, Some(overlapping));
+    assert_eq!(s.flips.frames, 0);
+    assert!(s.min_area_ratio > 1.0 - 1e-9);
+    assert!(s.flipped(), "a crossing outline counts as flipped");
+}

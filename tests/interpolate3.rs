@@ -323,7 +323,14 @@ fn an_inverted_target_tetrahedron_is_refused_by_polar_and_exp_but_not_by_linear(
     }
     let opts = options(Interp::Linear, ErrorKind::Frobenius, TetMode::Edge);
     let linear = interpolate3(&pair, &opts).expect("linear follows an inversion");
-    assert!(linear.trajectory.summary.min_area_ratio < 0.0);
+    let s = &linear.trajectory.summary;
+    assert!(s.min_area_ratio < 0.0);
+    // Face 1's tetrahedron, the only one of opposite signs, is inverted from some frame on
+    // (the last frame at least); 3D does not measure crossings.
+    assert_eq!(s.flips.most_elements, 1, "{:?}", s.flips);
+    assert!(s.flips.frames >= 1);
+    assert_eq!(s.flips.worst_ratio, s.min_area_ratio);
+    assert_eq!(s.crossing_frames, None);
     // Face tetrahedra are built from each face alone: positive in both poses.
     let opts = options(Interp::Polar, ErrorKind::Frobenius, TetMode::Face);
     assert!(interpolate3(&pair, &opts).is_ok());

@@ -27,6 +27,31 @@ fn last_vertices(run: &Run) -> &[DVec2] {
     &run.trajectory.frames.last().expect("a frame").vertices
 }
 
+/// Every iterate of a run driven step by step through the stepping API, measured here from
+/// its vertices in input units: (iteration, smallest area ratio to the start, triangles with
+/// a ratio ≤ 0). Iteration 0 is the source itself.
+fn every_iterate(pair: &Pair, options: &SimulateOptions) -> Vec<(usize, f64, usize)> {
+    let mut sim = Simulation::new(pair, options).expect("valid options");
+    let measure = |iteration: usize, v: &[DVec2]| {
+        let ratios: Vec<f64> = pair
+            .triangles()
+            .iter()
+            .map(|&t| area(v, t) / area(pair.source(), t))
+            .collect();
+        (
+            iteration,
+            ratios.iter().copied().fold(f64::INFINITY, f64::min),
+            ratios.iter().filter(|&&r| r <= 0.0).count(),
+        )
+    };
+    let mut states = vec![measure(0, pair.source())];
+    while sim.stop().is_none() {
+        sim.step();
+        states.push(measure(sim.current().iteration, &sim.vertices()));
+    }
+    states
+}
+
 /// The report's finding (figure 1): on the U-bend the shape term alone stops far from the
 /// target, while all four terms reach it without flipping a triangle.
 #[test]
@@ -78,7 +103,8 @@ fn defaults_reach_the_target_on_every_builtin() {
             last > 0.0,
             "{name}: a triangle of the last frame flipped ({last})"
         );
-        // summary.min_area_ratio is the minimum over every frame and triangle.
+        // summary.min_area_ratio is the minimum over every iterate and triangle: at most the
+        // minimum over the kept frames, and equal to the one recomputed iterate by iterate.
         let over_frames = r
             .trajectory
             .frames
@@ -86,11 +112,86 @@ fn defaults_reach_the_target_on_every_builtin() {
             .map(|f| min_ratio(pair.source(), &f.vertices, pair.triangles()))
             .fold(f64::INFINITY, f64::min);
         assert!(
-            close(over_frames, s.min_area_ratio, 1e-12),
-            "{name}: min_area_ratio {} vs {over_frames}",
+            s.min_area_ratio <= over_frames + 1e-12,
+            "{name}: min_area_ratio {} vs {over_frames} over the kept frames",
             s.min_area_ratio
         );
+        let states = every_iterate(&pair, &options);
+        assert_eq!(states.len(), s.iterations + 1, "{name}");
+        let (at, worst, _) = states
+            .iter()
+            .copied()
+            .fold((0, f64::INFINITY, 0), |a, b| if b.1 < a.1 { b } else { a });
+        assert!(
+            close(worst, s.min_area_ratio, 1e-12),
+            "{name}: min_area_ratio {} vs {worst} over every iterate",
+            s.min_area_ratio
+        );
+        assert_eq!(s.flips.worst_ratio, s.min_area_ratio, "{name}");
+        assert_eq!(s.flips.worst_at, at, "{name}");
+        // A clean run still reports its flips and crossings, as zeros.
+        assert!(states.iter().all(|st| st.2 == 0), "{name}");
+        assert_eq!((s.flips.frames, s.flips.most_elements), (0, 0), "{name}");
+        assert_eq!(s.crossing_frames, Some(0), "{name}");
+        assert!(!s.flipped(), "{name}");
     }
+}
+
+/// A run whose early iterates flip triangles that later recover: the disk squashed with a
+/// large momentum step. The flips are reported from every iterate — the same whether the run
+/// is cut at 100 or 200 iterations, and even when the kept frames miss them.
+#[test]
+fn transient_flips_are_reported_from_every_iterate() {
+    let pair = example("disk-squash");
+    let options = |max_iters: usize| SimulateOptions {
+        stepper: StepperKind::Momentum,
+        step: 0.12,
+        momentum: 0.9,
+        max_iters,
+        frames: 4,
+        spacing: FrameSpacing::Iterations,
+        ..SimulateOptions::default()
+    };
+    let mut reports = Vec::new();
+    for max_iters in [100, 200] {
+        let states = every_iterate(&pair, &options(max_iters));
+        let flipped: Vec<_> = states.iter().filter(|s| s.2 > 0).collect();
+        // Checked here, independently: an early iterate is inverted, the last ones are not.
+        let first = flipped.first().expect("an iterate flips").0;
+        assert!(first < 50, "first flip at iteration {first}");
+        assert!(
+            states.iter().rev().take(20).all(|s| s.1 > 0.0),
+            "the end is clean"
+        );
+        let r = run(&pair, &options(max_iters));
+        let s = &r.trajectory.summary;
+        // The kept frames are clean: a measure over them alone would say nothing flipped.
+        for f in &r.trajectory.frames {
+            assert!(min_ratio(pair.source(), &f.vertices, pair.triangles()) > 0.0);
+        }
+        assert_eq!(s.flips.frames, flipped.len(), "{max_iters}");
+        assert_eq!(
+            s.flips.most_elements,
+            flipped.iter().map(|s| s.2).max().unwrap_or(0)
+        );
+        let (at, worst, _) = states
+            .iter()
+            .copied()
+            .fold((0, f64::INFINITY, 0), |a, b| if b.1 < a.1 { b } else { a });
+        assert!(worst < 0.0);
+        assert!(
+            close(s.min_area_ratio, worst, 1e-9),
+            "{} vs {worst}",
+            s.min_area_ratio
+        );
+        assert_eq!(s.flips.worst_at, at);
+        assert!(s.flipped());
+        reports.push(s.flips);
+    }
+    assert_eq!(
+        reports[0], reports[1],
+        "100 and 200 iterations report alike"
+    );
 }
 
 /// Gradient descent with a small fixed step never raises the energy, step by step, driven

@@ -355,3 +355,59 @@ fn bad_options_name_their_flag() {
     };
     assert!(simulate3(&pair, &only_volume, |_| {}).is_ok());
 }
+
+/// `summary.min_area_ratio` and `summary.flips` come from every iterate: driven step by step
+/// here, each iterate's extended state measured against the extended start with the signed
+/// volumes written out again. With default weights (the volume term's pass) and with the shape
+/// term alone (no volume term: the separate pass), on the 270° tube.
+#[test]
+fn the_volume_ratio_is_the_minimum_over_every_iterate() {
+    use shapemorph::simulate3::Simulation3;
+    let pair = example3("tube-bend-270").expect("built in");
+    let volume = |v: &[DVec3], t: [usize; 4]| {
+        (v[t[1]] - v[t[0]]).dot((v[t[2]] - v[t[0]]).cross(v[t[3]] - v[t[0]]))
+    };
+    let shape_only = Weights3 {
+        shape: 1.0,
+        edge: 0.0,
+        area: 0.0,
+        volume: 0.0,
+        centroid: 0.0,
+    };
+    for (weights, step) in [(Weights3::default(), 0.05), (shape_only, 1.0)] {
+        let options = SimulateOptions3 {
+            weights,
+            stepper: StepperKind::Gd,
+            step,
+            max_iters: 150,
+            frames: 5,
+            ..SimulateOptions3::default()
+        };
+        let mut sim = Simulation3::new(&pair, &options).expect("valid");
+        let tets = sim.tetrisation().tets().to_vec();
+        let start = sim.tetrisation().extend(pair.source(), pair.triangles());
+        let measure = |v: &[DVec3]| {
+            tets.iter()
+                .map(|&t| volume(v, t) / volume(&start, t))
+                .fold(f64::INFINITY, f64::min)
+        };
+        let mut worst = (0, measure(&start));
+        while sim.stop().is_none() {
+            sim.step();
+            let r = measure(&sim.extended_vertices());
+            if r < worst.1 {
+                worst = (sim.current().iteration, r);
+            }
+        }
+        let s = run(&pair, &options).trajectory.summary;
+        assert!(
+            (s.min_area_ratio - worst.1).abs() < 1e-9,
+            "{} vs {worst:?}",
+            s.min_area_ratio
+        );
+        assert_eq!(s.flips.worst_at, worst.0);
+        assert!(worst.1 > 0.0);
+        assert_eq!((s.flips.frames, s.flips.most_elements), (0, 0));
+        assert_eq!(s.crossing_frames, None);
+    }
+}

@@ -172,6 +172,21 @@ fn table_has_one_row_per_combination_matching_single_simulate_runs() {
             num(cell(&header, r, "min_area_ratio")),
             s["min_area_ratio"].as_f64().unwrap()
         );
+        assert_eq!(
+            cell(&header, r, "flipped_iterates"),
+            s["flips"]["frames"].to_string(),
+            "{what}"
+        );
+        assert_eq!(
+            cell(&header, r, "most_flipped"),
+            s["flips"]["most_elements"].to_string(),
+            "{what}"
+        );
+        assert_eq!(
+            cell(&header, r, "crossing_frames"),
+            s["crossing_frames"].to_string(),
+            "{what}"
+        );
         verdicts.insert(cell(&header, r, "stop").to_owned());
     }
     // The grid is chosen so that some runs converge and some hit the limit.
@@ -202,7 +217,10 @@ fn table_has_one_row_per_combination_matching_single_simulate_runs() {
     // Best first: every converged-without-flips run above every other.
     let clean = |run: usize| {
         let r = &rows[run];
-        cell(&header, r, "converged") == "true" && num(cell(&header, r, "min_area_ratio")) > 0.0
+        cell(&header, r, "converged") == "true"
+            && num(cell(&header, r, "min_area_ratio")) > 0.0
+            && cell(&header, r, "flipped_iterates") == "0"
+            && cell(&header, r, "crossing_frames") == "0"
     };
     let first_unclean = md_runs.iter().position(|&r| !clean(r)).unwrap_or(8);
     assert!(md_runs[first_unclean..].iter().all(|&r| !clean(r)), "{md}");
@@ -232,7 +250,9 @@ fn sweep_png_is_the_grid_of_cells_marked_by_outcome() {
     for (run, r) in rows.iter().enumerate() {
         let (x0, y0) = ((run as u32 % cols) * cw, (run as u32 / cols) * ch);
         let converged = cell(&header, r, "converged") == "true";
-        let flipped = num(cell(&header, r, "min_area_ratio")) <= 0.0;
+        let flipped = num(cell(&header, r, "min_area_ratio")) <= 0.0
+            || cell(&header, r, "flipped_iterates") != "0"
+            || cell(&header, r, "crossing_frames") != "0";
         let border = pixel(x0, y0 + ch / 2);
         let want = if converged && !flipped {
             [40, 160, 70]
@@ -447,5 +467,65 @@ fn bad_lists_ranges_and_shards_exit_2_naming_them() {
         !dir.join("never").exists(),
         "nothing written for bad arguments"
     );
+    remove_dir(&dir);
+}
+
+/// A run that flips triangles on its way and converges anyway ranks below a clean converged
+/// run, even when its Procrustes distance is smaller and its kept frames look clean: the
+/// squashed disk with a large momentum step (flips early, recovers) against a small one.
+#[test]
+fn a_run_that_flipped_on_the_way_ranks_below_a_clean_one() {
+    let dir = fresh_dir("sweep-flips");
+    let args = [
+        "sweep",
+        "--example",
+        "disk-squash",
+        "--stepper",
+        "momentum",
+        "--step",
+        "0.05,0.12",
+        "--max-iters",
+        "400",
+        "--frames",
+        "4",
+        "--spacing",
+        "iterations",
+        "--out",
+        "s",
+        "--quiet",
+    ];
+    expect(&dir, &args, 0);
+    let (header, rows) = read_csv(&dir.join("s/sweep.csv"));
+    assert_eq!(rows.len(), 2);
+    let step = |r: &[String]| cell(&header, r, "step").to_owned();
+    let (small, large) = (&rows[0], &rows[1]);
+    assert_eq!(
+        (step(small), step(large)),
+        ("0.05".to_owned(), "0.12".to_owned())
+    );
+    for r in [small, large] {
+        assert_eq!(cell(&header, r, "converged"), "true");
+    }
+    assert_eq!(cell(&header, small, "flipped_iterates"), "0");
+    let flips: usize = cell(&header, large, "flipped_iterates").parse().unwrap();
+    assert!(flips > 0, "the large step flips triangles on the way");
+    assert!(num(cell(&header, large, "min_area_ratio")) < 0.0);
+    // sweep.md: the clean run first, and the flip count in its column.
+    let md = std::fs::read_to_string(dir.join("s/sweep.md")).unwrap();
+    let table: Vec<&str> = md
+        .lines()
+        .filter(|l| l.starts_with("| ") && !l.starts_with("| rank"))
+        .collect();
+    let run_of = |l: &str| l.split('|').nth(2).unwrap().trim().to_owned();
+    assert_eq!(
+        table.iter().map(|l| run_of(l)).collect::<Vec<_>>(),
+        ["0", "1"],
+        "{md}"
+    );
+    let most = cell(&header, large, "most_flipped");
+    assert!(table[1].contains(&format!("| {flips} ({most}) |")), "{md}");
+    // sweep.json carries the counts too.
+    let json = read_json(&dir.join("s/sweep.json"));
+    assert_eq!(json["rows"][1]["flipped_iterates"], flips);
     remove_dir(&dir);
 }

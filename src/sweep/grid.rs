@@ -102,7 +102,8 @@ pub struct Shared {
     pub tol: f64,
     /// Run the alignment pre-pass first.
     pub align: bool,
-    /// Frames kept per run (they decide the smallest area ratio, as in `simulate`).
+    /// Frames kept per run (they decide the crossing count; the area ratio and the flips are
+    /// measured over every iterate, as in `simulate`).
     pub frames: usize,
     /// What the frames are spaced evenly along.
     pub spacing: FrameSpacing,

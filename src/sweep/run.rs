@@ -314,6 +314,7 @@ mod tests {
             wall_seconds: run as f64, // must not matter
             ..base.clone()
         };
+        assert_eq!((base.flipped_iterates, base.crossing_frames), (0, 0));
         let mut rows = [
             row(0, false, 0.5, 10, 0.5),
             row(1, true, 1e-4, 10, -0.1), // converged but flipped
@@ -321,10 +322,23 @@ mod tests {
             row(3, true, 5e-4, 20, 0.5),
             row(4, false, f64::NAN, 5, 0.5),
             row(5, true, 5e-4, 20, 0.5),
+            // converged, positive at the end, but flipped in some iterates
+            RunRow {
+                flipped_iterates: 3,
+                most_flipped: 2,
+                ..row(6, true, 2e-4, 10, 0.5)
+            },
+            // converged without flips, but an outline crossed itself
+            RunRow {
+                crossing_frames: 1,
+                ..row(7, true, 3e-4, 10, 0.5)
+            },
         ];
+        assert!(!rows[6].clean() && rows[6].failed());
+        assert!(!rows[7].clean() && rows[7].failed());
         rows.sort_by(RunRow::rank_cmp);
         let order: Vec<usize> = rows.iter().map(|r| r.run).collect();
-        assert_eq!(order, [3, 5, 2, 1, 0, 4]);
+        assert_eq!(order, [3, 5, 2, 1, 6, 7, 0, 4]);
     }
 
     #[test]
