@@ -329,7 +329,7 @@ impl Simulation {
     /// The current iterate's triangles relative to the start's: the smallest signed-area
     /// ratio aₖ(X) / aₖ(P) and how many are ≤ 0.
     pub fn inversions(&self) -> Inversions {
-        self.eval.inversions
+        self.energy.inversions(&self.x, &self.eval)
     }
 
     /// Advances one iteration (unless the run has ended) and returns the stop reason once the
@@ -545,7 +545,7 @@ impl Stepping for Simulation {
     }
 
     fn inversions(&self) -> Inversions {
-        self.eval.inversions
+        self.energy.inversions(&self.x, &self.eval)
     }
 }
 

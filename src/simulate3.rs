@@ -281,7 +281,7 @@ impl Simulation3 {
     /// The current iterate's tetrahedra relative to the start's: the smallest signed-volume
     /// ratio vₜ(X) / vₜ(P̂) and how many are ≤ 0.
     pub fn inversions(&self) -> Inversions {
-        self.eval.inversions
+        self.energy.inversions(&self.x, &self.eval)
     }
 
     /// Advances one iteration (unless the run has ended) and returns the stop reason once the
@@ -377,7 +377,7 @@ impl Stepping for Simulation3 {
     }
 
     fn inversions(&self) -> Inversions {
-        self.eval.inversions
+        self.energy.inversions(&self.x, &self.eval)
     }
 }
 

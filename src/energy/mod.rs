@@ -158,9 +158,10 @@ pub struct Evaluation {
     pub gradient_norm_squared: f64,
     /// The largest |component| of ∇E(X) (0 when the gradient was not asked for).
     pub gradient_max: f64,
-    /// The triangles' signed areas at X relative to the watched reference
-    /// ([`Energy::watch_inversions`]); [`Inversions::NONE`] when nothing is watched.
-    pub inversions: Inversions,
+    /// The smallest ratio of a triangle's signed area at X to its area on the watched reference
+    /// ([`Energy::watch_inversions`]); ∞ when nothing is watched. [`Energy::inversions`] counts
+    /// the inverted triangles when it is ≤ 0.
+    pub min_ratio: f64,
 }
 
 /// A contiguous share of the edges and triangles, with a scatter buffer covering the vertex
@@ -321,13 +322,32 @@ impl Energy {
 
     /// From now on, every evaluation also measures each triangle's signed area at X relative
     /// to its signed area on `reference` (a state with X's vertices, normalised like X: the
-    /// run's start), as [`Evaluation::inversions`]. The ratio is taken inside the triangle
-    /// pass the area term already makes (a separate lightweight pass when `w_area` = 0), so
-    /// every iterate is watched at almost no cost.
+    /// run's start); [`Evaluation::min_ratio`] is the smallest. The ratio is taken inside the
+    /// triangle pass the area term already makes (a separate lightweight pass when
+    /// `w_area` = 0), so every iterate is watched at almost no cost.
     pub fn watch_inversions(&mut self, reference: &[DVec2]) {
         self.reference = (0..self.area.len())
             .map(|k| 1.0 / self.area.doubled_area(k, reference))
             .collect();
+    }
+
+    /// The inverted triangles of X (ratio to the watched reference ≤ 0), given its evaluation:
+    /// counted by a pass over the triangles only when `eval.min_ratio` ≤ 0 — the rare states
+    /// with a flip — so the evaluation's pass carries just a minimum.
+    pub fn inversions(&self, x: &[DVec2], eval: &Evaluation) -> Inversions {
+        let count = if eval.min_ratio <= 0.0 {
+            self.reference
+                .iter()
+                .enumerate()
+                .filter(|&(k, r)| self.area.doubled_area(k, x) * r <= 0.0)
+                .count()
+        } else {
+            0
+        };
+        Inversions {
+            min_ratio: eval.min_ratio,
+            count,
+        }
     }
 
     /// The weights in use.
@@ -470,7 +490,7 @@ impl Energy {
         };
         let reference = &self.reference;
         let watch = !reference.is_empty();
-        let scatter = |part: &mut Partition| -> (f64, f64, Inversions) {
+        let scatter = |part: &mut Partition| -> (f64, f64, f64) {
             let lo = part.lo;
             let buf = &mut part.buffer;
             if want {
@@ -488,14 +508,25 @@ impl Energy {
                 }
             }
             let mut area_sum = 0.0;
-            let mut inversions = Inversions::NONE;
-            if w.area != 0.0 {
-                for k in part.triangles.clone() {
+            // The smallest ratio (NaN ratios never win the comparison).
+            let mut min_ratio = f64::INFINITY;
+            if w.area != 0.0 && watch {
+                let refs = &reference[part.triangles.clone()];
+                for (k, &rk) in part.triangles.clone().zip(refs) {
                     let (t, v, g, doubled) = area.element_with_area(k, x);
                     area_sum += v;
-                    if watch {
-                        inversions.note(doubled * reference[k]);
+                    let r = doubled * rk;
+                    min_ratio = if r < min_ratio { r } else { min_ratio };
+                    if want {
+                        for c in 0..3 {
+                            buf[t[c] - lo] += g[c] * area_scale;
+                        }
                     }
+                }
+            } else if w.area != 0.0 {
+                for k in part.triangles.clone() {
+                    let (t, v, g) = area.element(k, x);
+                    area_sum += v;
                     if want {
                         for c in 0..3 {
                             buf[t[c] - lo] += g[c] * area_scale;
@@ -503,14 +534,16 @@ impl Energy {
                     }
                 }
             } else if watch {
-                for k in part.triangles.clone() {
-                    inversions.note(area.doubled_area(k, x) * reference[k]);
+                let refs = &reference[part.triangles.clone()];
+                for (k, &rk) in part.triangles.clone().zip(refs) {
+                    let r = area.doubled_area(k, x) * rk;
+                    min_ratio = if r < min_ratio { r } else { min_ratio };
                 }
             }
-            (edge_sum, area_sum, inversions)
+            (edge_sum, area_sum, min_ratio)
         };
         let partitions = &mut self.partitions;
-        let mut scatter_all = || -> Vec<(f64, f64, Inversions)> {
+        let mut scatter_all = || -> Vec<(f64, f64, f64)> {
             if partitions.len() > 1 {
                 partitions.par_iter_mut().map(scatter).collect()
             } else {
@@ -522,10 +555,10 @@ impl Energy {
         } else {
             (residuals(), scatter_all())
         };
-        let (edge_sum, area_sum, inversions) = partials
+        let (edge_sum, area_sum, min_ratio) = partials
             .iter()
-            .fold((0.0, 0.0, Inversions::NONE), |(a, b, i), (c, d, j)| {
-                (a + c, b + d, i.merge(*j))
+            .fold((0.0, 0.0, f64::INFINITY), |(a, b, m), (c, d, r)| {
+                (a + c, b + d, m.min(*r))
             });
 
         let terms = terms(
@@ -548,7 +581,7 @@ impl Energy {
                 moments,
                 gradient_norm_squared: 0.0,
                 gradient_max: 0.0,
-                inversions,
+                min_ratio,
             };
         };
 
@@ -592,7 +625,7 @@ impl Energy {
             moments,
             gradient_norm_squared,
             gradient_max,
-            inversions,
+            min_ratio,
         }
     }
 }

@@ -159,9 +159,10 @@ pub struct Evaluation3 {
     pub gradient_norm_squared: f64,
     /// The largest |component| of ∇E(X) (0 when the gradient was not asked for).
     pub gradient_max: f64,
-    /// The tetrahedra's signed volumes at X relative to the watched reference
-    /// ([`Energy3::watch_inversions`]); [`Inversions::NONE`] when nothing is watched.
-    pub inversions: Inversions,
+    /// The smallest ratio of a tetrahedron's signed volume at X to its volume on the watched
+    /// reference ([`Energy3::watch_inversions`]); ∞ when nothing is watched.
+    /// [`Energy3::inversions`] counts the inverted tetrahedra when it is ≤ 0.
+    pub min_ratio: f64,
 }
 
 /// The sums of pass 1.
@@ -262,20 +263,21 @@ pub struct Energy3 {
     reference: Vec<f64>,
 }
 
-/// The volume pass's sums: Σ values, and the inversions seen.
+/// The volume pass's sums: Σ values, and the smallest ratio seen (NaN ratios never win).
 #[derive(Clone, Copy)]
-struct SumAndInversions(f64, Inversions);
+struct SumAndMin(f64, f64);
 
-impl Default for SumAndInversions {
+impl Default for SumAndMin {
     fn default() -> Self {
-        SumAndInversions(0.0, Inversions::NONE)
+        SumAndMin(0.0, f64::INFINITY)
     }
 }
 
-impl std::ops::Add for SumAndInversions {
-    type Output = SumAndInversions;
-    fn add(self, o: SumAndInversions) -> SumAndInversions {
-        SumAndInversions(self.0 + o.0, self.1.merge(o.1))
+impl std::ops::Add for SumAndMin {
+    type Output = SumAndMin;
+    #[inline(always)]
+    fn add(self, o: SumAndMin) -> SumAndMin {
+        SumAndMin(self.0 + o.0, if o.1 < self.1 { o.1 } else { self.1 })
     }
 }
 
@@ -397,12 +399,30 @@ impl Energy3 {
 
     /// From now on, every evaluation also measures each tetrahedron's signed volume at X
     /// relative to its signed volume on `reference` (an extended state normalised like X: the
-    /// run's start with its ghosts), as [`Evaluation3::inversions`]; taken inside the volume
-    /// term's pass (a separate lightweight pass when `w_volume` = 0).
+    /// run's start with its ghosts); [`Evaluation3::min_ratio`] is the smallest. Taken inside
+    /// the volume term's pass (a separate lightweight pass when `w_volume` = 0).
     pub fn watch_inversions(&mut self, reference: &[DVec3]) {
         self.reference = (0..self.volume.len())
             .map(|t| 1.0 / self.volume.six_volume(t, reference))
             .collect();
+    }
+
+    /// The inverted tetrahedra of X (ratio to the watched reference ≤ 0), given its
+    /// evaluation: counted by a pass only when `eval.min_ratio` ≤ 0.
+    pub fn inversions(&self, x: &[DVec3], eval: &Evaluation3) -> Inversions {
+        let count = if eval.min_ratio <= 0.0 {
+            self.reference
+                .iter()
+                .enumerate()
+                .filter(|&(t, r)| self.volume.six_volume(t, x) * r <= 0.0)
+                .count()
+        } else {
+            0
+        };
+        Inversions {
+            min_ratio: eval.min_ratio,
+            count,
+        }
     }
 
     /// The weights in use.
@@ -591,15 +611,13 @@ impl Energy3 {
                     v
                 })
             };
-            let SumAndInversions(volume_sum, inversions) = if w.volume == 0.0 {
+            let SumAndMin(volume_sum, min_ratio) = if w.volume == 0.0 {
                 if watch {
                     element_sum(tet_slots, 4, volume.len(), false, |t, _| {
-                        let mut i = Inversions::NONE;
-                        i.note(volume.six_volume(t, x) * reference[t]);
-                        SumAndInversions(0.0, i)
+                        SumAndMin(0.0, volume.six_volume(t, x) * reference[t])
                     })
                 } else {
-                    SumAndInversions::default()
+                    SumAndMin::default()
                 }
             } else {
                 element_sum(tet_slots, 4, volume.len(), want, |t, out| {
@@ -609,16 +627,17 @@ impl Energy3 {
                             out[c] = g[c] * sv;
                         }
                     }
-                    let mut i = Inversions::NONE;
-                    if watch {
-                        i.note(det * reference[t]);
-                    }
-                    SumAndInversions(v, i)
+                    let ratio = if watch {
+                        det * reference[t]
+                    } else {
+                        f64::INFINITY
+                    };
+                    SumAndMin(v, ratio)
                 })
             };
-            (edge_sum, area_sum, volume_sum, inversions)
+            (edge_sum, area_sum, volume_sum, min_ratio)
         };
-        let ((centroid_sum, mean_dir), (edge_sum, area_sum, volume_sum, inversions)) =
+        let ((centroid_sum, mean_dir), (edge_sum, area_sum, volume_sum, min_ratio)) =
             if x.len() > CHUNK {
                 rayon::join(residuals, elements)
             } else {
@@ -643,7 +662,7 @@ impl Energy3 {
                 moments,
                 gradient_norm_squared: 0.0,
                 gradient_max: 0.0,
-                inversions,
+                min_ratio,
             };
         };
 
@@ -682,7 +701,7 @@ impl Energy3 {
             moments,
             gradient_norm_squared,
             gradient_max,
-            inversions,
+            min_ratio,
         }
     }
 }
