@@ -324,7 +324,7 @@ impl Energy {
     /// to its signed area on `reference` (a state with X's vertices, normalised like X: the
     /// run's start); [`Evaluation::min_ratio`] is the smallest. The ratio is taken inside the
     /// triangle pass the area term already makes (a separate lightweight pass when
-    /// `w_area` = 0), so every iterate is watched at almost no cost.
+    /// `w_area` = 0): a load, a multiply and a comparison per triangle.
     pub fn watch_inversions(&mut self, reference: &[DVec2]) {
         self.reference = (0..self.area.len())
             .map(|k| 1.0 / self.area.doubled_area(k, reference))
