@@ -30,6 +30,7 @@ use crate::pair::Triangle;
 use crate::parallel::{CHUNK, chunks_mut_map, sum_chunks_from};
 use crate::point::Point;
 use crate::stepper::Objective;
+use crate::trajectory::Inversions;
 
 /// The weights of the four terms; every weight is ≥ 0.
 #[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
@@ -157,6 +158,10 @@ pub struct Evaluation {
     pub gradient_norm_squared: f64,
     /// The largest |component| of ∇E(X) (0 when the gradient was not asked for).
     pub gradient_max: f64,
+    /// The smallest ratio of a triangle's signed area at X to its area on the watched reference
+    /// ([`Energy::watch_inversions`]); ∞ when nothing is watched. [`Energy::inversions`] counts
+    /// the inverted triangles when it is ≤ 0.
+    pub min_ratio: f64,
 }
 
 /// A contiguous share of the edges and triangles, with a scatter buffer covering the vertex
@@ -189,6 +194,9 @@ pub struct Energy {
     partitions: Vec<Partition>,
     /// For each vertex chunk, the partitions whose window meets it, in partition order.
     chunk_partitions: Vec<Vec<usize>>,
+    /// 1 / (2 aₖ(reference)) per triangle of the area term, when inversions are watched (else
+    /// empty).
+    reference: Vec<f64>,
 }
 
 /// Elements per partition (at least): fewer would cost more in handing work to threads than
@@ -308,6 +316,37 @@ impl Energy {
             target_spread,
             partitions,
             chunk_partitions,
+            reference: Vec::new(),
+        }
+    }
+
+    /// From now on, every evaluation also measures each triangle's signed area at X relative
+    /// to its signed area on `reference` (a state with X's vertices, normalised like X: the
+    /// run's start); [`Evaluation::min_ratio`] is the smallest. The ratio is taken inside the
+    /// triangle pass the area term already makes (a separate lightweight pass when
+    /// `w_area` = 0): a load, a multiply and a comparison per triangle.
+    pub fn watch_inversions(&mut self, reference: &[DVec2]) {
+        self.reference = (0..self.area.len())
+            .map(|k| 1.0 / self.area.doubled_area(k, reference))
+            .collect();
+    }
+
+    /// The inverted triangles of X (ratio to the watched reference ≤ 0), given its evaluation:
+    /// counted by a pass over the triangles only when `eval.min_ratio` ≤ 0 — the rare states
+    /// with a flip — so the evaluation's pass carries just a minimum.
+    pub fn inversions(&self, x: &[DVec2], eval: &Evaluation) -> Inversions {
+        let count = if eval.min_ratio <= 0.0 {
+            self.reference
+                .iter()
+                .enumerate()
+                .filter(|&(k, r)| self.area.doubled_area(k, x) * r <= 0.0)
+                .count()
+        } else {
+            0
+        };
+        Inversions {
+            min_ratio: eval.min_ratio,
+            count,
         }
     }
 
@@ -449,7 +488,9 @@ impl Energy {
         } else {
             w.area / area.len() as f64
         };
-        let scatter = |part: &mut Partition| -> (f64, f64) {
+        let reference = &self.reference;
+        let watch = !reference.is_empty();
+        let scatter = |part: &mut Partition| -> (f64, f64, f64) {
             let lo = part.lo;
             let buf = &mut part.buffer;
             if want {
@@ -467,7 +508,22 @@ impl Energy {
                 }
             }
             let mut area_sum = 0.0;
-            if w.area != 0.0 {
+            // The smallest ratio (NaN ratios never win the comparison).
+            let mut min_ratio = f64::INFINITY;
+            if w.area != 0.0 && watch {
+                let refs = &reference[part.triangles.clone()];
+                for (k, &rk) in part.triangles.clone().zip(refs) {
+                    let (t, v, g, doubled) = area.element_with_area(k, x);
+                    area_sum += v;
+                    let r = doubled * rk;
+                    min_ratio = if r < min_ratio { r } else { min_ratio };
+                    if want {
+                        for c in 0..3 {
+                            buf[t[c] - lo] += g[c] * area_scale;
+                        }
+                    }
+                }
+            } else if w.area != 0.0 {
                 for k in part.triangles.clone() {
                     let (t, v, g) = area.element(k, x);
                     area_sum += v;
@@ -477,11 +533,17 @@ impl Energy {
                         }
                     }
                 }
+            } else if watch {
+                let refs = &reference[part.triangles.clone()];
+                for (k, &rk) in part.triangles.clone().zip(refs) {
+                    let r = area.doubled_area(k, x) * rk;
+                    min_ratio = if r < min_ratio { r } else { min_ratio };
+                }
             }
-            (edge_sum, area_sum)
+            (edge_sum, area_sum, min_ratio)
         };
         let partitions = &mut self.partitions;
-        let mut scatter_all = || -> Vec<(f64, f64)> {
+        let mut scatter_all = || -> Vec<(f64, f64, f64)> {
             if partitions.len() > 1 {
                 partitions.par_iter_mut().map(scatter).collect()
             } else {
@@ -493,9 +555,11 @@ impl Energy {
         } else {
             (residuals(), scatter_all())
         };
-        let (edge_sum, area_sum) = partials
+        let (edge_sum, area_sum, min_ratio) = partials
             .iter()
-            .fold((0.0, 0.0), |(a, b), (c, d)| (a + c, b + d));
+            .fold((0.0, 0.0, f64::INFINITY), |(a, b, m), (c, d, r)| {
+                (a + c, b + d, m.min(*r))
+            });
 
         let terms = terms(
             w.shape * shape_value,
@@ -517,6 +581,7 @@ impl Energy {
                 moments,
                 gradient_norm_squared: 0.0,
                 gradient_max: 0.0,
+                min_ratio,
             };
         };
 
@@ -560,6 +625,7 @@ impl Energy {
             moments,
             gradient_norm_squared,
             gradient_max,
+            min_ratio,
         }
     }
 }

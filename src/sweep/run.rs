@@ -45,10 +45,16 @@ pub struct RunRow {
     /// The final Procrustes distance (normalised units).
     #[serde(with = "lenient")]
     pub procrustes: f64,
-    /// min over the run's frames and triangles of aₖ(frame) / aₖ(source); ≤ 0 when a
-    /// triangle flipped.
+    /// min over the run's iterates (kept as frames or not) and triangles of
+    /// aₖ(X) / aₖ(source); ≤ 0 when a triangle flipped.
     #[serde(with = "lenient")]
     pub min_area_ratio: f64,
+    /// How many iterates had a flipped triangle (`summary.flips.frames`).
+    pub flipped_iterates: usize,
+    /// The most triangles flipped in any one iterate (`summary.flips.most_elements`).
+    pub most_flipped: usize,
+    /// How many kept frames have a self-crossing outline (`summary.crossing_frames`).
+    pub crossing_frames: usize,
     /// The final weighted energy terms (normalised units).
     pub energy: FinalEnergy,
     /// Wall time of the run in seconds (the only figure that differs between repeats).
@@ -60,15 +66,21 @@ pub struct RunRow {
 }
 
 impl RunRow {
-    /// True when the run converged and no triangle flipped in any frame: the runs `sweep.md`
-    /// lists first and `sweep.png` marks green.
-    pub fn clean(&self) -> bool {
-        self.converged && self.min_area_ratio > 0.0
+    /// True when a triangle flipped in some iterate or a kept frame's outline crossed itself.
+    pub fn flipped(&self) -> bool {
+        self.flipped_iterates > 0 || self.crossing_frames > 0 || self.min_area_ratio <= 0.0
     }
 
-    /// True when the run diverged or a triangle flipped (marked red in `sweep.png`).
+    /// True when the run converged, no triangle flipped in any iterate and no kept frame's
+    /// outline crossed itself: the runs `sweep.md` lists first and `sweep.png` marks green.
+    pub fn clean(&self) -> bool {
+        self.converged && !self.flipped() && !self.min_area_ratio.is_nan()
+    }
+
+    /// True when the run diverged, a triangle flipped or an outline crossed itself (marked red
+    /// in `sweep.png`).
     pub fn failed(&self) -> bool {
-        self.stop == DIVERGED || self.min_area_ratio.is_nan() || self.min_area_ratio <= 0.0
+        self.stop == DIVERGED || self.min_area_ratio.is_nan() || self.flipped()
     }
 
     /// The ranking of `sweep.md`: clean runs first, then smaller Procrustes distance (NaN
@@ -182,6 +194,9 @@ pub fn run_one(pair: &Pair, grid: &Grid, r: usize) -> Result<RunRow> {
         iterations: summary.iterations,
         procrustes: summary.procrustes,
         min_area_ratio: summary.min_area_ratio,
+        flipped_iterates: summary.flips.frames,
+        most_flipped: summary.flips.most_elements,
+        crossing_frames: summary.crossing_frames.unwrap_or(0),
         energy: energy.into(),
         wall_seconds,
         vertices,
@@ -299,6 +314,7 @@ mod tests {
             wall_seconds: run as f64, // must not matter
             ..base.clone()
         };
+        assert_eq!((base.flipped_iterates, base.crossing_frames), (0, 0));
         let mut rows = [
             row(0, false, 0.5, 10, 0.5),
             row(1, true, 1e-4, 10, -0.1), // converged but flipped
@@ -306,10 +322,23 @@ mod tests {
             row(3, true, 5e-4, 20, 0.5),
             row(4, false, f64::NAN, 5, 0.5),
             row(5, true, 5e-4, 20, 0.5),
+            // converged, positive at the end, but flipped in some iterates
+            RunRow {
+                flipped_iterates: 3,
+                most_flipped: 2,
+                ..row(6, true, 2e-4, 10, 0.5)
+            },
+            // converged without flips, but an outline crossed itself
+            RunRow {
+                crossing_frames: 1,
+                ..row(7, true, 3e-4, 10, 0.5)
+            },
         ];
+        assert!(!rows[6].clean() && rows[6].failed());
+        assert!(!rows[7].clean() && rows[7].failed());
         rows.sort_by(RunRow::rank_cmp);
         let order: Vec<usize> = rows.iter().map(|r| r.run).collect();
-        assert_eq!(order, [3, 5, 2, 1, 0, 4]);
+        assert_eq!(order, [3, 5, 2, 1, 6, 7, 0, 4]);
     }
 
     #[test]
