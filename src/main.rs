@@ -207,7 +207,12 @@ struct InputArgs {
     /// first outline of each SVG; a node is a segment end point, node 0 the subpath start).
     #[arg(long, value_name = "I,J", value_parser = parse_start)]
     start: Option<(usize, usize)>,
-    /// Split every triangle of an outline's compatible triangulation into four, K times.
+    /// Vertices of the compatible mesh built for outline and SVG inputs (boundary included; a
+    /// dense outline can force more). Interior Steiner vertices give it good triangles in
+    /// both shapes.
+    #[arg(long, value_name = "N", default_value_t = PrepareOptions::DEFAULT_VERTICES)]
+    vertices: usize,
+    /// Split every triangle of the compatible mesh into four, K times, after meshing.
     #[arg(long, value_name = "K", default_value_t = PrepareOptions::DEFAULT_REFINE)]
     refine: u32,
     /// Read only the SVG element with this id, with all of its subpaths (default: every filled
@@ -226,6 +231,7 @@ impl InputArgs {
                 MatchArg::Rotation => shapemorph::correspond::MatchMode::Rotation,
             },
             start: self.start,
+            vertices: self.vertices,
             refine: self.refine,
             path_id: self.path_id.clone(),
         }
@@ -603,7 +609,7 @@ impl AnyInput {
                 &Source::Files(a.clone(), b.clone()),
                 &input.prepare_options(),
             )?;
-            let record = serde_json::json!({ "source": a, "target": b, "points": input.points, "refine": input.refine });
+            let record = serde_json::json!({ "source": a, "target": b, "points": input.points, "vertices": input.vertices, "refine": input.refine });
             (pair, None, record, Some(a.clone()))
         } else if let Some(path) = &input.input {
             let pair = prepare::load_any(&Source::File(path.clone()), &input.prepare_options())?;
@@ -1159,23 +1165,33 @@ fn run_prepare(
         message,
     })?;
     shapemorph::output::write_png(&dir.join("prepare.png"), &picture)?;
-    let angle =
-        shapemorph::triangulate::min_angle(input.pair.source(), input.pair.triangles()).min(
-            shapemorph::triangulate::min_angle(input.pair.target(), input.pair.triangles()),
-        );
+    let [q_source, q_target] = [input.pair.source(), input.pair.target()]
+        .map(|points| shapemorph::mesh::quality::quality(points, input.pair.triangles()));
+    let figures = |q: &shapemorph::mesh::quality::Quality| {
+        serde_json::json!({
+            "min_angle_degrees": q.min_angle,
+            "p5_angle_degrees": q.p5_angle,
+            "median_angle_degrees": q.median_angle,
+            "below_2_degrees": q.below_2,
+        })
+    };
     voice.report(&serde_json::json!({
         "name": input.name,
         "vertices": input.pair.vertex_count(),
         "triangles": input.pair.triangles().len(),
-        "min_angle_degrees": angle.to_degrees(),
+        "min_angle_degrees": q_source.min_angle.min(q_target.min_angle),
+        "quality": { "source": figures(&q_source), "target": figures(&q_target) },
         "out": dir,
     }))?;
     voice.say(format_args!(
-        "{}: {} vertices, {} triangles, smallest angle {:.1}°; wrote {}",
+        "{}: {} vertices, {} triangles; smallest angle {:.1}° / {:.1}°, 5th percentile {:.1}° / {:.1}° (source / target); wrote {}",
         input.name,
         input.pair.vertex_count(),
         input.pair.triangles().len(),
-        angle.to_degrees(),
+        q_source.min_angle,
+        q_target.min_angle,
+        q_source.p5_angle,
+        q_target.p5_angle,
         dir.display()
     ));
     Ok(Outcome::Done)

@@ -1,12 +1,12 @@
 //! Turning real shapes into pairs: outline pairs, SVG files and OBJ meshes become the pair
 //! format of SPEC §5, which every method then runs on unchanged.
 //!
-//! * an outline pair (two closed polygons with corresponding points) is triangulated
-//!   compatibly — one triangulation positive in both shapes, with the largest smallest angle —
-//!   and optionally refined K times (each triangle into four through its edge midpoints);
+//! * an outline pair (two closed polygons with corresponding points) gets a compatible mesh
+//!   with interior Steiner vertices ([`crate::mesh::compatible_mesh`]: valid in both shapes
+//!   for every valid pair, improved to `vertices` vertices with good angles in both), then is
+//!   optionally refined K times (each triangle into four through its edge midpoints);
 //! * two SVG files are read whole and sampled jointly into matched regions
-//!   ([`crate::sample::region_pairs`]); a pair of one region without holes is triangulated as
-//!   an outline pair (regions with holes or several parts need the Steiner mesher);
+//!   ([`crate::sample::region_pairs`]: parts, holes, corners kept) and meshed the same way;
 //! * two OBJ meshes with the same faces give the pair directly: a plane pair (z ignored) when
 //!   every vertex of both files has one z, else a pair in space ([`load_any`]).
 //!
@@ -25,7 +25,9 @@ use crate::output::RenderOptions;
 use crate::pair::{Pair, Pair3, PairError, Side, dimension_of};
 use crate::render::{Style, Viewport, render_frame, strip};
 use crate::sample::{SampleOptions, region_pairs};
-use crate::triangulate::{compatible_triangulation, refine};
+use crate::mesh::{CompatibleMesh, MeshOptions, Region, compatible_mesh};
+use crate::mesh::improve::ImproveOptions;
+use crate::triangulate::refine;
 
 /// How outlines become a pair.
 #[derive(Clone, Debug, PartialEq)]
@@ -38,15 +40,22 @@ pub struct PrepareOptions {
     pub match_mode: MatchMode,
     /// Source path node I ↔ target path node J (SVG only).
     pub start: Option<(usize, usize)>,
-    /// Times each triangle is split into four after the compatible triangulation.
+    /// Vertices wanted in the compatible mesh (boundary included; a dense boundary can force
+    /// more).
+    pub vertices: usize,
+    /// Times each triangle is split into four after meshing.
     pub refine: u32,
     /// The id of the SVG path to use (default: the first closed path).
     pub path_id: Option<String>,
 }
 
 impl PrepareOptions {
-    /// Default refinement: twice, so the interior has vertices to bend with.
-    pub const DEFAULT_REFINE: u32 = 2;
+    /// Default refinement: none (the mesh already has interior vertices at `vertices`).
+    pub const DEFAULT_REFINE: u32 = 0;
+    /// Default vertex count of the compatible mesh: fine enough for an icon to bend.
+    pub const DEFAULT_VERTICES: usize = crate::mesh::improve::DEFAULT_VERTICES;
+    /// Most vertices accepted for `vertices` (checked before any work).
+    pub const MAX_VERTICES: usize = 200_000;
     /// The most refinement steps accepted (each multiplies the triangles by four).
     pub const MAX_REFINE: u32 = 6;
 
@@ -56,6 +65,12 @@ impl PrepareOptions {
             self.sample_options().validate()
         {
             return Err(Error::option(flag, message));
+        }
+        if !(3..=Self::MAX_VERTICES).contains(&self.vertices) {
+            return Err(Error::option(
+                "--vertices",
+                format!("{} is outside 3..={}", self.vertices, Self::MAX_VERTICES),
+            ));
         }
         if self.refine > Self::MAX_REFINE {
             return Err(Error::option(
@@ -92,6 +107,7 @@ impl Default for PrepareOptions {
             tolerance: crate::sample::DEFAULT_TOLERANCE,
             match_mode: crate::sample::DEFAULT_MATCH,
             start: crate::sample::DEFAULT_START,
+            vertices: Self::DEFAULT_VERTICES,
             refine: Self::DEFAULT_REFINE,
             path_id: None,
         }
@@ -111,25 +127,59 @@ fn read(path: &Path) -> Result<String> {
     std::fs::read_to_string(path).map_err(|e| bad(path, format!("cannot read the file: {e}")))
 }
 
-/// The pair of an outline pair: compatible triangulation, then `refine` subdivisions. Errors
-/// are reported against `path`.
-pub fn pair_from_outlines(outlines: &OutlinePair, refine_times: u32, path: &Path) -> Result<Pair> {
-    let triangles =
-        compatible_triangulation(&outlines.source, &outlines.target).map_err(|e| bad(path, e))?;
-    let (source, target, triangles) =
-        refine(&outlines.source, &outlines.target, &triangles, refine_times);
-    Pair::new(outlines.name.clone(), source, target, triangles).map_err(|defect| Error::Input {
+impl PrepareOptions {
+    /// The meshing options these stand for.
+    pub fn mesh_options(&self) -> MeshOptions {
+        MeshOptions {
+            improve: ImproveOptions {
+                vertices: self.vertices,
+                ..ImproveOptions::default()
+            },
+            ..MeshOptions::default()
+        }
+    }
+}
+
+/// The pair of matched regions: one compatible mesh of all parts, then `refine`
+/// subdivisions. Errors are reported against `path`.
+pub fn pair_from_regions(
+    name: Option<String>,
+    parts: &[(Region, Region)],
+    options: &PrepareOptions,
+    path: &Path,
+) -> Result<Pair> {
+    let CompatibleMesh {
+        source,
+        target,
+        triangles,
+        ..
+    } = compatible_mesh(parts, &options.mesh_options()).map_err(|e| bad(path, e))?;
+    let (source, target, triangles) = refine(&source, &target, &triangles, options.refine);
+    Pair::new(name, source, target, triangles).map_err(|defect| Error::Input {
         path: path.to_owned(),
         defect,
     })
 }
 
-/// The pair of two SVG files (see the module docs). Until the Steiner mesher is wired in, only
-/// shapes of one part without holes are triangulated (Steiner-free, as outline pairs).
+/// The pair of an outline pair (see the module docs). Errors are reported against `path`.
+pub fn pair_from_outlines(
+    outlines: &OutlinePair,
+    options: &PrepareOptions,
+    path: &Path,
+) -> Result<Pair> {
+    let region = |ring: &[glam::DVec2]| Region {
+        outer: ring.to_vec(),
+        holes: Vec::new(),
+    };
+    let parts = [(region(&outlines.source), region(&outlines.target))];
+    pair_from_regions(outlines.name.clone(), &parts, options, path)
+}
+
+/// The pair of two SVG files (see the module docs).
 pub fn pair_from_svgs(source: &Path, target: &Path, options: &PrepareOptions) -> Result<Pair> {
     options.validate()?;
     let (a, b) = (read(source)?, read(target)?);
-    let mut pairs = region_pairs(&a, &b, &options.sample_options()).map_err(|e| {
+    let parts = region_pairs(&a, &b, &options.sample_options()).map_err(|e| {
         let path = if e.side() == Some(Side::Target) {
             target
         } else {
@@ -137,23 +187,11 @@ pub fn pair_from_svgs(source: &Path, target: &Path, options: &PrepareOptions) ->
         };
         bad(path, e)
     })?;
-    if pairs.len() != 1
-        || pairs
-            .iter()
-            .any(|(p, q)| !p.holes.is_empty() || !q.holes.is_empty())
-    {
-        return Err(bad(
-            source,
-            "shapes with holes or several parts need the compatible mesher with Steiner points, which is not wired in yet",
-        ));
-    }
-    let (p, q) = pairs.remove(0);
     let name = source
         .file_stem()
         .zip(target.file_stem())
         .map(|(a, b)| format!("{}-to-{}", a.to_string_lossy(), b.to_string_lossy()));
-    let outlines = OutlinePair::new(name, p.outer, q.outer).map_err(|e| bad(source, e))?;
-    pair_from_outlines(&outlines, options.refine, source)
+    pair_from_regions(name, &parts, options, source)
 }
 
 /// The pair of two OBJ meshes with the same faces, in the plane (z ignored).
@@ -201,7 +239,7 @@ pub fn load(source: &Source, options: &PrepareOptions) -> Result<Pair> {
             if is_outline_json(&text) {
                 options.validate()?;
                 let outlines = OutlinePair::from_json(&text).map_err(|e| bad(path, e))?;
-                pair_from_outlines(&outlines, options.refine, path)
+                pair_from_outlines(&outlines, options, path)
             } else {
                 Pair::from_json(&text).map_err(|defect| Error::Input {
                     path: path.clone(),

@@ -39,29 +39,60 @@ fn check_prepared(dir: &Path) -> Pair {
 #[test]
 fn prepare_from_an_outline_pair_and_from_svgs() {
     let dir = fresh_dir("prepare");
-    let out = dir.join("outline");
-    let run = morph(
-        &dir,
-        &[
-            "prepare",
-            "--input",
-            &example("examples/outlines/blob-to-star.json"),
-            "--refine",
-            "1",
-            "--size",
-            "96x96",
-            "--out",
-            out.to_str().expect("utf-8"),
-        ],
-    );
-    assert_eq!(code(&run), 0, "{}", stderr(&run));
-    let pair = check_prepared(&out);
-    // 24 outline points give 22 triangles and 24 + 21 = 45 edges; one refinement adds a
-    // vertex per edge and makes four triangles of each.
-    assert_eq!(pair.triangles().len(), 4 * 22);
-    assert_eq!(pair.vertex_count(), 24 + 45);
-
-    let svgs = [("star", "blob"), ("blob", "letter"), ("hand", "blob")];
+    let outline_file = example("examples/outlines/blob-to-star.json");
+    let outlines: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(&outline_file).expect("read")).expect("json");
+    let ring = |key: &str| -> Vec<[f64; 2]> {
+        outlines[key]
+            .as_array()
+            .expect("ring")
+            .iter()
+            .map(|p| [p[0].as_f64().expect("x"), p[1].as_f64().expect("y")])
+            .collect()
+    };
+    let (ring_s, ring_t) = (ring("source_outline"), ring("target_outline"));
+    for (vertices, refine) in [(200, 0), (120, 1)] {
+        let out = dir.join(format!("outline-{vertices}-{refine}"));
+        let run = morph(
+            &dir,
+            &[
+                "prepare",
+                "--input",
+                &outline_file,
+                "--vertices",
+                &vertices.to_string(),
+                "--refine",
+                &refine.to_string(),
+                "--size",
+                "96x96",
+                "--out",
+                out.to_str().expect("utf-8"),
+            ],
+        );
+        assert_eq!(code(&run), 0, "{}", stderr(&run));
+        let pair = check_prepared(&out);
+        // The outline's points come first, unchanged, in both shapes.
+        let n = ring_s.len();
+        for k in 0..n {
+            assert_eq!(pair.source()[k].to_array(), ring_s[k]);
+            assert_eq!(pair.target()[k].to_array(), ring_t[k]);
+        }
+        // Interior Steiner vertices at about the asked density (before refinement).
+        if refine == 0 {
+            let v = pair.vertex_count() as f64;
+            assert!((v - 200.0).abs() <= 30.0, "{v} vertices for 200 asked");
+        } else {
+            assert!(pair.vertex_count() > 2 * 120, "{}", pair.vertex_count());
+        }
+    }
+    // Outlines, shapes with holes, shapes of two parts.
+    let svgs = [
+        ("star", "blob"),
+        ("blob", "letter"),
+        ("hand", "blob"),
+        ("donut", "frame"),
+        ("dots", "bars"),
+    ];
     for (a, b) in svgs {
         let out = dir.join(format!("{a}-{b}"));
         let run = morph(
@@ -74,17 +105,42 @@ fn prepare_from_an_outline_pair_and_from_svgs() {
                 &example(&format!("examples/svg/{b}.svg")),
                 "--size",
                 "96x96",
+                "--json",
                 "--out",
                 out.to_str().expect("utf-8"),
             ],
         );
         assert_eq!(code(&run), 0, "{a} → {b}: {}", stderr(&run));
-        check_prepared(&out);
+        let pair = check_prepared(&out);
+        let report: serde_json::Value = serde_json::from_slice(&run.stdout).expect("json report");
+        assert_eq!(report["vertices"].as_u64(), Some(pair.vertex_count() as u64));
+        // The reported quality is that of the written pair, in each shape.
+        for (side, points) in [("source", pair.source()), ("target", pair.target())] {
+            let q = shapemorph::mesh::quality::quality(points, pair.triangles());
+            let got = report["quality"][side]["p5_angle_degrees"].as_f64().expect("p5");
+            assert_eq!(got, q.p5_angle, "{a} → {b} {side}");
+            assert!(q.min_angle > 2.0, "{a} → {b} {side}: a {}° sliver", q.min_angle);
+        }
+        // Holes stay holes: the mesh's area is the filled area, not the outer ring's.
+        let area = |points: &[glam::DVec2]| -> f64 {
+            pair.triangles().iter().map(|&t| triangle_area(points, t)).sum()
+        };
+        if a == "donut" {
+            let disc = std::f64::consts::PI * (80.0f64 * 80.0 - 35.0 * 35.0);
+            assert!((area(pair.source()) - disc).abs() < 0.01 * disc, "{}", area(pair.source()));
+        }
+        if a == "dots" {
+            let dots = std::f64::consts::PI * (40.0f64 * 40.0 + 30.0 * 30.0);
+            let bars = 60.0 * 140.0 + 60.0 * 70.0;
+            assert!((area(pair.source()) - dots).abs() < 0.01 * dots);
+            assert!((area(pair.target()) - bars).abs() < 1e-6 * bars);
+        }
     }
     remove_dir(&dir);
 }
 
-/// The shipped SVG outlines morph under polar with no flipped triangle in any frame.
+/// The shipped SVG outlines morph under polar with the default meshing and no flipped triangle
+/// in any frame.
 #[test]
 fn shipped_svgs_morph_under_polar_without_flips() {
     let dir = fresh_dir("svg-morph");
@@ -107,12 +163,6 @@ fn shipped_svgs_morph_under_polar_without_flips() {
                 "--frames",
                 "21",
                 "--no-write",
-                // The Steiner-free triangulation needs few points and a rotation-free match
-                // may ask too much of it (hand → star as placed has none).
-                "--points",
-                "48",
-                "--match",
-                "rotation",
             ],
         );
         assert_eq!(code(&run), 0, "{a} → {b}: {}", stderr(&run));
@@ -124,9 +174,10 @@ fn shipped_svgs_morph_under_polar_without_flips() {
 }
 
 /// Outlines too different to share a triangulation without extra (Steiner) points: the C-shaped
-/// letter against the hand. The tool says so, suggests what to do, and writes nothing.
+/// letter against the hand at 48 points each (no triangulation of those points alone is valid
+/// in both; the old dynamic program refused it). Steiner vertices make it mesh all the same.
 #[test]
-fn no_compatible_triangulation_is_a_clear_error() {
+fn pairs_without_a_steiner_free_triangulation_mesh() {
     let dir = fresh_dir("no-compatible");
     let out = dir.join("out");
     let run = morph(
@@ -145,15 +196,9 @@ fn no_compatible_triangulation_is_a_clear_error() {
             out.to_str().expect("utf-8"),
         ],
     );
-    let msg = stderr(&run);
-    assert_eq!(code(&run), 2, "{msg}");
-    assert!(
-        msg.contains("letter.svg")
-            && msg.contains("no triangulation")
-            && msg.contains("more corresponding points"),
-        "{msg}"
-    );
-    assert!(!out.exists());
+    assert_eq!(code(&run), 0, "{}", stderr(&run));
+    let pair = check_prepared(&out);
+    assert!(pair.vertex_count() > 48, "interior vertices were added");
     remove_dir(&dir);
 }
 
