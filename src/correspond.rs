@@ -56,7 +56,7 @@ impl Placement {
     }
 }
 
-/// The shift k minimising Σᵢ ‖a(source[i]) − b(target[(i + k) mod n])‖², with each side
+/// The shift k minimising Σᵢ ‖a(source\[i\]) − b(target\[(i + k) mod n\])‖², with each side
 /// normalised by its placement; ties go to the smaller shift. Lengths must agree (else 0).
 pub fn placed_shift(source: &[DVec2], target: &[DVec2], a: &Placement, b: &Placement) -> usize {
     let n = source.len();
@@ -129,7 +129,7 @@ fn permute(order: &mut [usize], k: usize, cost: &[Vec<f64>], best: &mut (f64, Ve
 pub struct Correspondence {
     /// Index of the target point that corresponds to source point 0.
     pub shift: usize,
-    /// Whether the target runs the opposite way (target'[i] = target[(shift − i) mod n]).
+    /// Whether the target runs the opposite way (target'\[i\] = target\[(shift − i) mod n\]).
     pub reversed: bool,
     /// Procrustes distance from the source to the re-indexed target (after rigid fit).
     pub distance: f64,

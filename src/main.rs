@@ -1,6 +1,10 @@
 //! `morph`: the command-line face of shapemorph. It parses arguments and calls the library;
 //! everything it does is available from Rust too.
 
+// The `///` comments of the argument structs are clap's `--help` text, where `<name>` and
+// `[default: …]` are literal, not HTML or links.
+#![allow(rustdoc::invalid_html_tags, rustdoc::broken_intra_doc_links)]
+
 use std::ffi::OsString;
 use std::path::{Path, PathBuf};
 use std::process::ExitCode;

@@ -19,14 +19,14 @@ use tiny_skia::Pixmap;
 use crate::correspond::MatchMode;
 use crate::error::{Error, Result};
 use crate::geometry::Bounds;
+use crate::mesh::improve::ImproveOptions;
+use crate::mesh::{CompatibleMesh, MeshOptions, Region, compatible_mesh};
 use crate::obj::{ObjError, ObjTemplate, obj_pair, parse_pair, plane_pair, space_pair};
 use crate::outline::{OutlinePair, is_outline_json};
 use crate::output::RenderOptions;
 use crate::pair::{Pair, Pair3, PairError, Side, dimension_of};
 use crate::render::{Style, Viewport, render_frame, strip};
 use crate::sample::{SampleOptions, region_pairs};
-use crate::mesh::{CompatibleMesh, MeshOptions, Region, compatible_mesh};
-use crate::mesh::improve::ImproveOptions;
 use crate::triangulate::refine;
 
 /// How outlines become a pair.

@@ -577,7 +577,7 @@ fn in_plane(p: [DVec3; 3]) -> [DVec2; 3] {
 
 /// The per-face distortion of a frame in space relative to the target, under the 2D
 /// [`Measure`]s of [`crate::distortion`] applied to each face's map in its own plane: both
-/// faces are laid flat ([`in_plane`]), counter-clockwise, and M = E_Q E_V⁻¹ is the 2×2 map
+/// faces are laid flat (`in_plane`), counter-clockwise, and M = E_Q E_V⁻¹ is the 2×2 map
 /// between them (its stretch and area ratio do not depend on how each face was laid flat).
 /// A face in space has no orientation of its own, so nothing counts as flipped; degenerate
 /// faces and faces with an out-of-range or non-finite corner get `+∞` (undefined).

@@ -9,7 +9,7 @@
 //! the command line (it has no `--no-…` form), so leave it out of the file instead.
 //!
 //! Every run records the flags in effect (given, from a run file, or defaulted) as their exact
-//! command-line text in `trajectory.json` under `params.flags`; [`write`] turns that record
+//! command-line text in `trajectory.json` under `params.flags`; [`write()`] turns that record
 //! into TOML whose values parse back to the same text, so the run repeats to the byte.
 
 use std::path::Path;

@@ -5,7 +5,7 @@
 //! It mirrors the 2D [simulator](mod@crate::simulate): the same steppers ([`crate::stepper`],
 //! shared through [`crate::stepper::Objective`]), the same stopping rules ([`Stop`]:
 //! converged at `tol`, iteration limit, stalled, diverged), the same frame selection
-//! ([`FrameSelector`]) and the same energy log ([`LogRow`], with `volume` set). What is 3D:
+//! ([`FrameSelector`](crate::frames::FrameSelector)) and the same energy log ([`LogRow`], with `volume` set). What is 3D:
 //!
 //! * the unknowns are the n mesh vertices followed by the ghosts of [`Tetrisation`]
 //!   (`--tets face|edge`), initialised from the source pose's own ghosts; the energy compares

@@ -113,21 +113,37 @@ fn prepare_from_an_outline_pair_and_from_svgs() {
         assert_eq!(code(&run), 0, "{a} → {b}: {}", stderr(&run));
         let pair = check_prepared(&out);
         let report: serde_json::Value = serde_json::from_slice(&run.stdout).expect("json report");
-        assert_eq!(report["vertices"].as_u64(), Some(pair.vertex_count() as u64));
+        assert_eq!(
+            report["vertices"].as_u64(),
+            Some(pair.vertex_count() as u64)
+        );
         // The reported quality is that of the written pair, in each shape.
         for (side, points) in [("source", pair.source()), ("target", pair.target())] {
             let q = shapemorph::mesh::quality::quality(points, pair.triangles());
-            let got = report["quality"][side]["p5_angle_degrees"].as_f64().expect("p5");
+            let got = report["quality"][side]["p5_angle_degrees"]
+                .as_f64()
+                .expect("p5");
             assert_eq!(got, q.p5_angle, "{a} → {b} {side}");
-            assert!(q.min_angle > 2.0, "{a} → {b} {side}: a {}° sliver", q.min_angle);
+            assert!(
+                q.min_angle > 2.0,
+                "{a} → {b} {side}: a {}° sliver",
+                q.min_angle
+            );
         }
         // Holes stay holes: the mesh's area is the filled area, not the outer ring's.
         let area = |points: &[glam::DVec2]| -> f64 {
-            pair.triangles().iter().map(|&t| triangle_area(points, t)).sum()
+            pair.triangles()
+                .iter()
+                .map(|&t| triangle_area(points, t))
+                .sum()
         };
         if a == "donut" {
             let disc = std::f64::consts::PI * (80.0f64 * 80.0 - 35.0 * 35.0);
-            assert!((area(pair.source()) - disc).abs() < 0.01 * disc, "{}", area(pair.source()));
+            assert!(
+                (area(pair.source()) - disc).abs() < 0.01 * disc,
+                "{}",
+                area(pair.source())
+            );
         }
         if a == "dots" {
             let dots = std::f64::consts::PI * (40.0f64 * 40.0 + 30.0 * 30.0);

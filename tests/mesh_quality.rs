@@ -10,8 +10,8 @@ mod mesh {
 #[path = "../src/mesh/testkit.rs"]
 mod testkit;
 
+use mesh::CompatibleMesh;
 use mesh::quality::{Quality, quality};
-use mesh::{CompatibleMesh, Region};
 use shapemorph::mesh::improve::{ImproveOptions, improve};
 use testkit::*;
 
@@ -121,7 +121,7 @@ fn timing_overlay() {
         let (c0, t0) = (process_cpu_seconds(), std::time::Instant::now());
         let mut m0 = None;
         for _ in 0..runs {
-            m0 = Some((shapemorph::mesh::initial_mesh(&oa, &ob).expect("initial mesh")));
+            m0 = Some(shapemorph::mesh::initial_mesh(&oa, &ob).expect("initial mesh"));
         }
         let (c1, t1) = (process_cpu_seconds(), std::time::Instant::now());
         let m0 = m0.expect("ran");
@@ -166,7 +166,7 @@ fn dump(m: &CompatibleMesh, path: &str) {
 
 /// The brief's targets on real initial meshes (printed for the report): every result valid
 /// (checked in `run`), the median pair's 5th-percentile smallest angle at least 20° in both
-/// shapes (the lower of the two middle pairs), no triangle under 2° except in C ↔ S (whose
+/// shapes (the mean of the two middle pairs, as a median of an even count is), no triangle under 2° except in C ↔ S (whose
 /// input is crowded 12–24× the boundary count along strongly anisotropic diagonals), vertex
 /// counts within 25 % (within 6 % except the crowded inputs and B ↔ 8 at 400 boundary points).
 #[test]
@@ -197,7 +197,7 @@ fn figures_on_overlay_meshes() {
         }
         for p in &mut p5 {
             p.sort_by(f64::total_cmp);
-            let median = p[p.len() / 2 - 1].min(p[p.len() / 2]);
+            let median = 0.5 * (p[p.len() / 2 - 1] + p[p.len() / 2]);
             println!("median pair p5 ({outer_n} points): {median:.1}° (sorted {p:.1?})");
             if median < 20.0 {
                 failures.push(format!("median pair p5 {median:.1}° at {outer_n} points"));

@@ -482,6 +482,8 @@ pub fn simple(ring: Vec<DVec2>) -> Region {
 
 #[cfg(test)]
 mod tests {
+    // Unused where a bench includes this file by path (its tests are not collected there).
+    #[allow(unused_imports)]
     use super::*;
 
     #[test]

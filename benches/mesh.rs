@@ -1,4 +1,4 @@
-//! Speed of the mesh quality stage on two ~500-point outlines improved to 2000 vertices: the
+//! Speed of compatible meshing on two ~500-point outlines improved to 2000 vertices: the
 //! real initial mesh of the overlay stage (heart ↔ star, O ↔ D with a hole), the whole
 //! pipeline (overlay + improve), and a deliberately poor synthetic input (a fan from one
 //! Steiner vertex refined by random valid splits into ~3400 vertices with thin triangles).
@@ -50,17 +50,18 @@ fn bench(c: &mut Criterion) {
         });
         c.bench_function(&format!("pipeline {a}-{b} 500 → 2000"), |bch| {
             bch.iter(|| {
-                let m = shapemorph::mesh::initial_mesh(black_box(&oa), black_box(&ob))
+                let mut m = shapemorph::mesh::initial_mesh(black_box(&oa), black_box(&ob))
                     .expect("initial");
-                let mut m = mesh::CompatibleMesh {
-                    source: m.source,
-                    target: m.target,
-                    triangles: m.triangles,
-                    boundary: m.boundary,
-                };
                 improve(&mut m, &opts).expect("valid");
                 m
             })
+        });
+    }
+    // The guaranteed stage alone, on easy and on hard (crossing-rich) pairs.
+    for (a, b) in [("glyph-e", "glyph-O"), ("glyph-C", "icon-moon")] {
+        let (oa, ob) = region_pair(a, b, 500, 250);
+        c.bench_function(&format!("initial {a}-{b} 500"), |bch| {
+            bch.iter(|| shapemorph::mesh::initial_mesh(black_box(&oa), black_box(&ob)))
         });
     }
     let m0 = initial("icon-heart", "icon-star", 500, 3000);
