@@ -14,6 +14,7 @@
 
 use glam::DVec2;
 
+use crate::geometry::segments_meet;
 use crate::pair::Triangle;
 use crate::topology::boundary_edges;
 
@@ -95,30 +96,6 @@ pub fn crossing_frames<'a>(
         .into_iter()
         .filter(|v| outline_crosses(v, &edges))
         .count()
-}
-
-/// Twice the signed area of (a, b, c).
-fn orient(a: DVec2, b: DVec2, c: DVec2) -> f64 {
-    crate::geometry::cross(b - a, c - a)
-}
-
-/// True when `r`, collinear with `p` and `q`, lies within their box.
-fn within(p: DVec2, q: DVec2, r: DVec2) -> bool {
-    r.x >= p.x.min(q.x) && r.x <= p.x.max(q.x) && r.y >= p.y.min(q.y) && r.y <= p.y.max(q.y)
-}
-
-/// True when the closed segments ab and cd meet (crossing, touching or overlapping).
-pub fn segments_meet(a: DVec2, b: DVec2, c: DVec2, d: DVec2) -> bool {
-    let (d1, d2) = (orient(c, d, a), orient(c, d, b));
-    let (d3, d4) = (orient(a, b, c), orient(a, b, d));
-    let opposite = |u: f64, v: f64| (u > 0.0 && v < 0.0) || (u < 0.0 && v > 0.0);
-    if opposite(d1, d2) && opposite(d3, d4) {
-        return true;
-    }
-    (d1 == 0.0 && within(c, d, a))
-        || (d2 == 0.0 && within(c, d, b))
-        || (d3 == 0.0 && within(a, b, c))
-        || (d4 == 0.0 && within(a, b, d))
 }
 
 #[cfg(test)]

@@ -1,5 +1,6 @@
 //! Small geometric helpers on point sets: centroids and spreads (in any dimension), signed
-//! areas and bounding boxes (in the plane).
+//! areas, bounding boxes and the exact plane predicates (segment meeting, even-odd
+//! point-in-polygon) that the outline, SVG and crossing checks share.
 
 use glam::DVec2;
 
@@ -73,6 +74,44 @@ pub fn cross(a: DVec2, b: DVec2) -> f64 {
 #[inline]
 pub fn signed_area(a: DVec2, b: DVec2, c: DVec2) -> f64 {
     0.5 * cross(b - a, c - a)
+}
+
+/// True when `r`, collinear with `p` and `q`, lies within their bounding box.
+#[inline]
+fn within(p: DVec2, q: DVec2, r: DVec2) -> bool {
+    r.x >= p.x.min(q.x) && r.x <= p.x.max(q.x) && r.y >= p.y.min(q.y) && r.y <= p.y.max(q.y)
+}
+
+/// True when the closed segments ab and cd meet (crossing, touching or overlapping), decided
+/// exactly on the `f64` orientations (no tolerance).
+pub fn segments_meet(a: DVec2, b: DVec2, c: DVec2, d: DVec2) -> bool {
+    let orient = |p: DVec2, q: DVec2, r: DVec2| cross(q - p, r - p);
+    let (d1, d2) = (orient(c, d, a), orient(c, d, b));
+    let (d3, d4) = (orient(a, b, c), orient(a, b, d));
+    let opposite = |u: f64, v: f64| (u > 0.0 && v < 0.0) || (u < 0.0 && v > 0.0);
+    if opposite(d1, d2) && opposite(d3, d4) {
+        return true;
+    }
+    (d1 == 0.0 && within(c, d, a))
+        || (d2 == 0.0 && within(c, d, b))
+        || (d3 == 0.0 && within(a, b, c))
+        || (d4 == 0.0 && within(a, b, d))
+}
+
+/// Even-odd point-in-polygon test (points on the boundary count either way).
+pub fn point_in_polygon(q: DVec2, poly: &[DVec2]) -> bool {
+    let n = poly.len();
+    let mut inside = false;
+    for i in 0..n {
+        let (a, b) = (poly[i], poly[(i + 1) % n]);
+        if (a.y > q.y) != (b.y > q.y) {
+            let x = a.x + (q.y - a.y) / (b.y - a.y) * (b.x - a.x);
+            if q.x < x {
+                inside = !inside;
+            }
+        }
+    }
+    inside
 }
 
 /// Signed area of triangle `t` of the vertex list `points`.
@@ -154,5 +193,62 @@ mod tests {
         let b = Bounds::of(&sq);
         assert_eq!(b.size(), DVec2::new(2.0, 2.0));
         assert!(Bounds::EMPTY.is_empty() && !b.is_empty());
+    }
+
+    #[test]
+    fn segments_meet_when_crossing_touching_or_overlapping() {
+        let v = DVec2::new;
+        // Proper crossing, and a miss.
+        assert!(segments_meet(
+            v(0.0, 0.0),
+            v(2.0, 2.0),
+            v(0.0, 2.0),
+            v(2.0, 0.0)
+        ));
+        assert!(!segments_meet(
+            v(0.0, 0.0),
+            v(1.0, 0.0),
+            v(0.0, 1.0),
+            v(1.0, 1.0)
+        ));
+        // An end point on the other segment, and a shared end point.
+        assert!(segments_meet(
+            v(0.0, 0.0),
+            v(2.0, 0.0),
+            v(1.0, 0.0),
+            v(1.0, 1.0)
+        ));
+        assert!(segments_meet(
+            v(0.0, 0.0),
+            v(1.0, 0.0),
+            v(1.0, 0.0),
+            v(1.0, 1.0)
+        ));
+        // Collinear: overlapping meets, disjoint does not.
+        assert!(segments_meet(
+            v(0.0, 0.0),
+            v(2.0, 0.0),
+            v(1.0, 0.0),
+            v(3.0, 0.0)
+        ));
+        assert!(!segments_meet(
+            v(0.0, 0.0),
+            v(1.0, 0.0),
+            v(2.0, 0.0),
+            v(3.0, 0.0)
+        ));
+    }
+
+    #[test]
+    fn point_in_polygon_by_even_odd() {
+        let v = DVec2::new;
+        let sq = [v(0.0, 0.0), v(2.0, 0.0), v(2.0, 2.0), v(0.0, 2.0)];
+        assert!(point_in_polygon(v(1.0, 1.0), &sq));
+        assert!(!point_in_polygon(v(3.0, 1.0), &sq));
+        assert!(!point_in_polygon(v(1.0, -0.5), &sq));
+        // The same square traversed clockwise gives the same answers.
+        let cw: Vec<DVec2> = sq.iter().rev().copied().collect();
+        assert!(point_in_polygon(v(1.0, 1.0), &cw));
+        assert!(!point_in_polygon(v(-1.0, 1.0), &cw));
     }
 }

@@ -33,7 +33,7 @@
 use glam::DVec2;
 use usvg::tiny_skia_path::{PathSegment, Point, Transform};
 
-use crate::geometry::polygon_area;
+use crate::geometry::{point_in_polygon, polygon_area, segments_meet};
 
 /// Old default point count of an outline resampled by arc length ([`resample`]).
 pub const DEFAULT_POINTS: usize = 48;
@@ -455,40 +455,6 @@ fn contour(
     }
 }
 
-/// Even-odd point-in-polygon test (points on the boundary count either way).
-pub fn point_in_polygon(q: DVec2, poly: &[DVec2]) -> bool {
-    let n = poly.len();
-    let mut inside = false;
-    for i in 0..n {
-        let (a, b) = (poly[i], poly[(i + 1) % n]);
-        if (a.y > q.y) != (b.y > q.y) {
-            let x = a.x + (q.y - a.y) / (b.y - a.y) * (b.x - a.x);
-            if q.x < x {
-                inside = !inside;
-            }
-        }
-    }
-    inside
-}
-
-/// True when segments ab and cd intersect or touch (collinear overlap included).
-pub fn segments_touch(a: DVec2, b: DVec2, c: DVec2, d: DVec2) -> bool {
-    let o = |p: DVec2, q: DVec2, r: DVec2| (q - p).perp_dot(r - p);
-    let on = |p: DVec2, q: DVec2, r: DVec2| {
-        r.x >= p.x.min(q.x) && r.x <= p.x.max(q.x) && r.y >= p.y.min(q.y) && r.y <= p.y.max(q.y)
-    };
-    let (d1, d2, d3, d4) = (o(c, d, a), o(c, d, b), o(a, b, c), o(a, b, d));
-    if ((d1 > 0.0 && d2 < 0.0) || (d1 < 0.0 && d2 > 0.0))
-        && ((d3 > 0.0 && d4 < 0.0) || (d3 < 0.0 && d4 > 0.0))
-    {
-        return true;
-    }
-    (d1 == 0.0 && on(c, d, a))
-        || (d2 == 0.0 && on(c, d, b))
-        || (d3 == 0.0 && on(a, b, c))
-        || (d4 == 0.0 && on(a, b, d))
-}
-
 /// All pairs of touching segments among closed rings, as `((ring, segment), (ring, segment))`
 /// with the first smaller, sorted; segments adjacent in one ring (sharing a point) are skipped.
 /// Segment `k` of a ring runs from point `k` to point `k + 1` (mod its length). A sweep over x
@@ -527,7 +493,7 @@ pub fn touching_segments(
                     continue;
                 }
             }
-            if segments_touch(a, b, c, d) {
+            if segments_meet(a, b, c, d) {
                 let (p, q) = ((s.2, s.3), (t.2, t.3));
                 found.push(if p < q { (p, q) } else { (q, p) });
                 if found.len() >= limit {
@@ -1033,25 +999,6 @@ mod tests {
         assert_eq!(polygon_area(&sq), 1.0);
     }
 
-    /// True when two segments ab and cd intersect (touching counts).
-    fn segments_intersect(a: DVec2, b: DVec2, c: DVec2, d: DVec2) -> bool {
-        use crate::geometry::cross;
-        let o = |p: DVec2, q: DVec2, r: DVec2| cross(q - p, r - p);
-        let on = |p: DVec2, q: DVec2, r: DVec2| {
-            r.x >= p.x.min(q.x) && r.x <= p.x.max(q.x) && r.y >= p.y.min(q.y) && r.y <= p.y.max(q.y)
-        };
-        let (d1, d2, d3, d4) = (o(c, d, a), o(c, d, b), o(a, b, c), o(a, b, d));
-        if ((d1 > 0.0 && d2 < 0.0) || (d1 < 0.0 && d2 > 0.0))
-            && ((d3 > 0.0 && d4 < 0.0) || (d3 < 0.0 && d4 > 0.0))
-        {
-            return true;
-        }
-        (d1 == 0.0 && on(c, d, a))
-            || (d2 == 0.0 && on(c, d, b))
-            || (d3 == 0.0 && on(a, b, c))
-            || (d4 == 0.0 && on(a, b, d))
-    }
-
     fn is_simple(poly: &[DVec2]) -> bool {
         let n = poly.len();
         for i in 0..n {
@@ -1060,7 +1007,7 @@ mod tests {
                 if adjacent {
                     continue;
                 }
-                if segments_intersect(poly[i], poly[(i + 1) % n], poly[j], poly[(j + 1) % n]) {
+                if segments_meet(poly[i], poly[(i + 1) % n], poly[j], poly[(j + 1) % n]) {
                     return false;
                 }
             }

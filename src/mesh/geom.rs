@@ -30,13 +30,9 @@ pub(crate) fn ring_area2(ring: &[DVec2]) -> f64 {
     (0..n).map(|i| ring[i].perp_dot(ring[(i + 1) % n])).sum()
 }
 
-/// Whether `p` lies on the closed segment `ab`, given that it is collinear with it.
-#[inline]
-fn on_segment(a: DVec2, b: DVec2, p: DVec2) -> bool {
-    p.x >= a.x.min(b.x) && p.x <= a.x.max(b.x) && p.y >= a.y.min(b.y) && p.y <= a.y.max(b.y)
-}
-
-/// Whether the closed segments `ab` and `cd` share at least one point.
+/// Whether the closed segments `ab` and `cd` share at least one point: a bounding-box
+/// rejection first (cheap, and the common case in the mesher's searches), then the exact test
+/// [`crate::geometry::segments_meet`].
 pub(crate) fn segments_meet(a: DVec2, b: DVec2, c: DVec2, d: DVec2) -> bool {
     if a.x.max(b.x) < c.x.min(d.x)
         || c.x.max(d.x) < a.x.min(b.x)
@@ -45,19 +41,7 @@ pub(crate) fn segments_meet(a: DVec2, b: DVec2, c: DVec2, d: DVec2) -> bool {
     {
         return false;
     }
-    let d1 = orient(c, d, a);
-    let d2 = orient(c, d, b);
-    let d3 = orient(a, b, c);
-    let d4 = orient(a, b, d);
-    if ((d1 > 0.0 && d2 < 0.0) || (d1 < 0.0 && d2 > 0.0))
-        && ((d3 > 0.0 && d4 < 0.0) || (d3 < 0.0 && d4 > 0.0))
-    {
-        return true;
-    }
-    (d1 == 0.0 && on_segment(c, d, a))
-        || (d2 == 0.0 && on_segment(c, d, b))
-        || (d3 == 0.0 && on_segment(a, b, c))
-        || (d4 == 0.0 && on_segment(a, b, d))
+    crate::geometry::segments_meet(a, b, c, d)
 }
 
 /// Relative clearance a diagonal or bridge must keep from every other boundary point: its
