@@ -24,7 +24,7 @@ use crate::mesh::error::MeshError;
 use crate::mesh::geom::{
     CLEARANCE, clearly_positive, dist_to_segment, in_cone, quality, segments_meet,
 };
-use crate::mesh::polygon::{delaunay_flips, ear_clip};
+use crate::mesh::polygon::{delaunay_flips, ear_clip, edge_map, flip_edge, third};
 use crate::mesh::validate::validate_pair;
 use crate::mesh::{CompatibleMesh, MAX_STEINER_VERTICES, Region};
 
@@ -383,13 +383,7 @@ fn reduce_crossings(
 ) -> bool {
     let n = pts.len() as u32;
     let boundary = |u: u32, v: u32| (u + 1) % n == v || (v + 1) % n == u;
-    let mut edge: HashMap<(u32, u32), u32, FastHash> =
-        HashMap::with_capacity_and_hasher(tris.len() * 3, FastHash);
-    for (t, tri) in tris.iter().enumerate() {
-        for k in 0..3 {
-            edge.insert((tri[k], tri[(k + 1) % 3]), t as u32);
-        }
-    }
+    let mut edge = edge_map(tris);
     let mut stack: Vec<(u32, u32)> = Vec::with_capacity(tris.len() * 3);
     for tri in tris.iter() {
         for k in 0..3 {
@@ -400,9 +394,6 @@ fn reduce_crossings(
         }
     }
     stack.reverse();
-    let third = |tri: &[u32; 3], u: u32, v: u32| -> u32 {
-        tri.iter().copied().find(|&w| w != u && w != v).unwrap_or(u)
-    };
     let mut changed = false;
     while let Some((u, v)) = stack.pop() {
         let (Some(&t1), Some(&t2)) = (edge.get(&(u, v)), edge.get(&(v, u))) else {
@@ -432,20 +423,7 @@ fn reduce_crossings(
             continue;
         }
         changed = true;
-        tris[t1 as usize] = [u, b, a];
-        tris[t2 as usize] = [v, a, b];
-        edge.remove(&(u, v));
-        edge.remove(&(v, u));
-        for (x, y, t) in [
-            (u, b, t1),
-            (b, a, t1),
-            (a, u, t1),
-            (v, a, t2),
-            (a, b, t2),
-            (b, v, t2),
-        ] {
-            edge.insert((x, y), t);
-        }
+        flip_edge(tris, &mut edge, [t1, t2], [u, v, a, b]);
         for (x, y) in [(u, b), (b, v), (v, a), (a, u)] {
             if !boundary(x, y) {
                 stack.push((x.min(y), x.max(y)));

@@ -150,6 +150,49 @@ fn incircle_clear(a: DVec2, b: DVec2, c: DVec2, d: DVec2) -> bool {
     det > 1e-9 * (t1.abs() + t2.abs() + t3.abs())
 }
 
+/// Directed edge `(u, v)` → the triangle that has it (counter-clockwise), for edge flips.
+pub(crate) type EdgeMap = HashMap<(u32, u32), u32, FastHash>;
+
+/// The directed-edge map of `tris` (lookups only; its order never reaches a result).
+pub(crate) fn edge_map(tris: &[[u32; 3]]) -> EdgeMap {
+    let mut edge: EdgeMap = HashMap::with_capacity_and_hasher(tris.len() * 3, FastHash);
+    for (t, tri) in tris.iter().enumerate() {
+        for k in 0..3 {
+            edge.insert((tri[k], tri[(k + 1) % 3]), t as u32);
+        }
+    }
+    edge
+}
+
+/// The vertex of `tri` other than `u` and `v`.
+pub(crate) fn third(tri: &[u32; 3], u: u32, v: u32) -> u32 {
+    tri.iter().copied().find(|&w| w != u && w != v).unwrap_or(u)
+}
+
+/// Flips edge `uv` shared by triangles `t1` = (u, v, a) and `t2` = (v, u, b) into `ab`:
+/// `t1` becomes (u, b, a), `t2` becomes (v, a, b), and `edge` follows.
+pub(crate) fn flip_edge(
+    tris: &mut [[u32; 3]],
+    edge: &mut EdgeMap,
+    [t1, t2]: [u32; 2],
+    [u, v, a, b]: [u32; 4],
+) {
+    tris[t1 as usize] = [u, b, a];
+    tris[t2 as usize] = [v, a, b];
+    edge.remove(&(u, v));
+    edge.remove(&(v, u));
+    for (x, y, t) in [
+        (u, b, t1),
+        (b, a, t1),
+        (a, u, t1),
+        (v, a, t2),
+        (a, b, t2),
+        (b, v, t2),
+    ] {
+        edge.insert((x, y), t);
+    }
+}
+
 /// Lawson flips towards the (constrained) Delaunay triangulation of `tris` in the geometry
 /// `pts`. Boundary edges (one triangle) never flip, nor edge `(u, v)` into `(a, b)` unless
 /// `allow(u, v, a, b)`. A flip is made only when both new triangles are clearly positive.
@@ -158,13 +201,7 @@ pub(crate) fn delaunay_flips(
     tris: &mut [[u32; 3]],
     mut allow: impl FnMut(u32, u32, u32, u32) -> bool,
 ) {
-    let mut edge: HashMap<(u32, u32), u32, FastHash> =
-        HashMap::with_capacity_and_hasher(tris.len() * 3, FastHash);
-    for (t, tri) in tris.iter().enumerate() {
-        for k in 0..3 {
-            edge.insert((tri[k], tri[(k + 1) % 3]), t as u32);
-        }
-    }
+    let mut edge = edge_map(tris);
     let mut stack: Vec<(u32, u32)> = Vec::with_capacity(tris.len() * 3);
     for tri in tris.iter() {
         for k in 0..3 {
@@ -174,9 +211,6 @@ pub(crate) fn delaunay_flips(
             }
         }
     }
-    let third = |tri: &[u32; 3], u: u32, v: u32| -> u32 {
-        tri.iter().copied().find(|&w| w != u && w != v).unwrap_or(u)
-    };
     let mut budget = 50 * tris.len() + 100;
     while let Some((u, v)) = stack.pop() {
         let (Some(&t1), Some(&t2)) = (edge.get(&(u, v)), edge.get(&(v, u))) else {
@@ -205,20 +239,7 @@ pub(crate) fn delaunay_flips(
             continue;
         }
         budget -= 1;
-        tris[t1 as usize] = [u, b, a];
-        tris[t2 as usize] = [v, a, b];
-        edge.remove(&(u, v));
-        edge.remove(&(v, u));
-        for (x, y, t) in [
-            (u, b, t1),
-            (b, a, t1),
-            (a, u, t1),
-            (v, a, t2),
-            (a, b, t2),
-            (b, v, t2),
-        ] {
-            edge.insert((x, y), t);
-        }
+        flip_edge(tris, &mut edge, [t1, t2], [u, v, a, b]);
         for (x, y) in [(u, b), (b, v), (v, a), (a, u)] {
             stack.push((x.min(y), x.max(y)));
         }
