@@ -49,6 +49,20 @@ impl fmt::Display for TopologyError {
     }
 }
 
+/// Triangle `t = (c, a, b)` and its neighbour `u = (d, b, a)` across edge `ab`, with the four
+/// outer neighbours, named by the edge they share (`n_ca` is across `ca` from `t`, and so on).
+struct Diamond {
+    u: u32,
+    c: u32,
+    a: u32,
+    b: u32,
+    d: u32,
+    n_ca: u32,
+    n_bc: u32,
+    n_db: u32,
+    n_ad: u32,
+}
+
 /// Next corner index (counter-clockwise) in a triangle.
 #[inline]
 pub fn next(i: usize) -> usize {
@@ -257,9 +271,9 @@ impl Topology {
         (self.vtri.len() - 1) as u32
     }
 
-    /// Flips the interior edge opposite corner `i` of `t`: triangles `(c, a, b)`, `(d, b, a)`
-    /// become `(c, a, d)`, `(d, b, c)`. Returns the other triangle's slot.
-    pub fn flip(&mut self, t: u32, i: usize) -> u32 {
+    /// The two triangles at the interior edge opposite corner `i` of `t`, as read by
+    /// [`Self::flip`] and [`Self::split`].
+    fn diamond(&self, t: u32, i: usize) -> Diamond {
         let u = self.adj[t as usize][i];
         debug_assert_ne!(u, NONE);
         let [c, a, b] = [
@@ -267,14 +281,35 @@ impl Topology {
             self.tri[t as usize][next(i)],
             self.tri[t as usize][prev(i)],
         ];
-        let j = self.corner(u, b) + 2; // corner of d in u is the one before b
-        let j = j % 3;
-        let d = self.tri[u as usize][j];
+        let j = (self.corner(u, b) + 2) % 3; // corner of d in u is the one before b
         debug_assert_eq!(self.tri[u as usize][prev(j)], a);
-        let n_ca = self.adj[t as usize][prev(i)];
-        let n_bc = self.adj[t as usize][next(i)];
-        let n_db = self.adj[u as usize][prev(j)];
-        let n_ad = self.adj[u as usize][next(j)];
+        Diamond {
+            u,
+            c,
+            a,
+            b,
+            d: self.tri[u as usize][j],
+            n_ca: self.adj[t as usize][prev(i)],
+            n_bc: self.adj[t as usize][next(i)],
+            n_db: self.adj[u as usize][prev(j)],
+            n_ad: self.adj[u as usize][next(j)],
+        }
+    }
+
+    /// Flips the interior edge opposite corner `i` of `t`: triangles `(c, a, b)`, `(d, b, a)`
+    /// become `(c, a, d)`, `(d, b, c)`. Returns the other triangle's slot.
+    pub fn flip(&mut self, t: u32, i: usize) -> u32 {
+        let Diamond {
+            u,
+            c,
+            a,
+            b,
+            d,
+            n_ca,
+            n_bc,
+            n_db,
+            n_ad,
+        } = self.diamond(t, i);
         self.tri[t as usize] = [c, a, d];
         self.adj[t as usize] = [n_ad, u, n_ca];
         self.tri[u as usize] = [d, b, c];
@@ -291,19 +326,17 @@ impl Topology {
     /// Splits the interior edge opposite corner `i` of `t` at the new vertex `m` (from
     /// [`Self::add_vertex`]): two triangles become four. Returns the two new slots.
     pub fn split(&mut self, t: u32, i: usize, m: u32) -> (u32, u32) {
-        let u = self.adj[t as usize][i];
-        debug_assert_ne!(u, NONE);
-        let [c, a, b] = [
-            self.tri[t as usize][i],
-            self.tri[t as usize][next(i)],
-            self.tri[t as usize][prev(i)],
-        ];
-        let j = (self.corner(u, b) + 2) % 3;
-        let d = self.tri[u as usize][j];
-        let n_ca = self.adj[t as usize][prev(i)];
-        let n_bc = self.adj[t as usize][next(i)];
-        let n_db = self.adj[u as usize][prev(j)];
-        let n_ad = self.adj[u as usize][next(j)];
+        let Diamond {
+            u,
+            c,
+            a,
+            b,
+            d,
+            n_ca,
+            n_bc,
+            n_db,
+            n_ad,
+        } = self.diamond(t, i);
         let t2 = self.alloc();
         let u2 = self.alloc();
         self.tri[t as usize] = [c, a, m];
