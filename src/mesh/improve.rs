@@ -872,6 +872,24 @@ impl Remesher {
         }
     }
 
+    /// Every interior edge once, as `(t, i, a, b)`: edge `ab` is opposite corner `i` of live
+    /// triangle `t`, whose neighbour across it has a slot no smaller than `t`.
+    fn interior_edges(&self) -> impl Iterator<Item = (u32, usize, u32, u32)> + '_ {
+        let topo = &self.topo;
+        (0..topo.tri.len() as u32)
+            .filter(|&t| topo.alive[t as usize])
+            .flat_map(move |t| {
+                (0..3).filter_map(move |i| {
+                    let u = topo.adj[t as usize][i];
+                    if u == NONE || u < t {
+                        return None;
+                    }
+                    let tri = topo.tri[t as usize];
+                    Some((t, i, tri[next(i)], tri[prev(i)]))
+                })
+            })
+    }
+
     fn live_vertices(&self) -> usize {
         (0..self.topo.vtri.len())
             .filter(|&v| self.topo.vtri[v] != NONE || v < self.boundary)
@@ -1115,21 +1133,10 @@ impl Remesher {
     fn split_pass(&mut self, threshold: f64, limit: usize) {
         self.refresh_sizes();
         let mut cands: Vec<(f64, u32, u32)> = Vec::new();
-        for t in 0..self.topo.tri.len() as u32 {
-            if !self.topo.alive[t as usize] {
-                continue;
-            }
-            for i in 0..3 {
-                let u = self.topo.adj[t as usize][i];
-                if u == NONE || u < t {
-                    continue;
-                }
-                let tri = self.topo.tri[t as usize];
-                let (a, b) = (tri[next(i)], tri[prev(i)]);
-                let r = self.ratio(a, b);
-                if r > threshold {
-                    cands.push((r, a, b));
-                }
+        for (_, _, a, b) in self.interior_edges() {
+            let r = self.ratio(a, b);
+            if r > threshold {
+                cands.push((r, a, b));
             }
         }
         cands.sort_by(|x, y| y.0.total_cmp(&x.0).then(x.1.cmp(&y.1)).then(x.2.cmp(&y.2)));
@@ -1187,24 +1194,13 @@ impl Remesher {
         self.refresh_sizes();
         self.qual.resize(self.topo.tri.len(), f64::NAN);
         let mut cands: Vec<(f64, u32, u32, u32, usize)> = Vec::new();
-        for t in 0..self.topo.tri.len() as u32 {
-            if !self.topo.alive[t as usize] {
+        for (t, i, a, b) in self.interior_edges() {
+            if self.fixed[a as usize] && self.fixed[b as usize] {
                 continue;
             }
-            for i in 0..3 {
-                let u = self.topo.adj[t as usize][i];
-                if u == NONE || u < t {
-                    continue;
-                }
-                let tri = self.topo.tri[t as usize];
-                let (a, b) = (tri[next(i)], tri[prev(i)]);
-                if self.fixed[a as usize] && self.fixed[b as usize] {
-                    continue;
-                }
-                let r = self.ratio(a, b);
-                if r < threshold {
-                    cands.push((r, a, b, t, i));
-                }
+            let r = self.ratio(a, b);
+            if r < threshold {
+                cands.push((r, a, b, t, i));
             }
         }
         cands.sort_by(|x, y| x.0.total_cmp(&y.0).then(x.1.cmp(&y.1)).then(x.2.cmp(&y.2)));
