@@ -984,8 +984,7 @@ pub fn obj_pair(
     target_text: &str,
     name: Option<String>,
 ) -> Result<Pair, ObjError> {
-    let source = parse_side(Side::Source, source_text)?;
-    let target = parse_side(Side::Target, target_text)?;
+    let (source, target) = parse_pair(source_text, target_text)?;
     plane_pair(&source, &target, name)
 }
 
@@ -996,8 +995,7 @@ pub fn obj_pair3(
     target_text: &str,
     name: Option<String>,
 ) -> Result<Pair3, ObjError> {
-    let source = parse_side(Side::Source, source_text)?;
-    let target = parse_side(Side::Target, target_text)?;
+    let (source, target) = parse_pair(source_text, target_text)?;
     space_pair(&source, &target, name)
 }
 
