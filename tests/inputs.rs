@@ -189,6 +189,60 @@ fn shipped_svgs_morph_under_polar_without_flips() {
     remove_dir(&dir);
 }
 
+/// Shapes with holes and shapes of two parts run through every method: interpolation ends
+/// exactly on the target with no flip, the simulator converges with defaults and reports no
+/// flipped iterate, and compare writes its rows.
+#[test]
+fn holes_and_parts_run_through_every_method() {
+    let dir = fresh_dir("holes-parts");
+    for (a, b) in [("donut", "frame"), ("dots", "bars")] {
+        let files = [
+            "--source".to_string(),
+            example(&format!("examples/svg/{a}.svg")),
+            "--target".to_string(),
+            example(&format!("examples/svg/{b}.svg")),
+        ];
+        let summary = |words: &[&str]| -> serde_json::Value {
+            let mut args: Vec<&str> = words.to_vec();
+            args.extend(files.iter().map(String::as_str));
+            args.push("--no-write");
+            let run = morph(&dir, &args);
+            assert_eq!(code(&run), 0, "{a} → {b} {words:?}: {}", stderr(&run));
+            serde_json::from_slice(&run.stdout).expect("summary JSON")
+        };
+        let s = summary(&["interpolate", "--interp", "exp", "--frames", "9"]);
+        assert!(
+            s["procrustes"].as_f64().expect("distance") < 1e-9,
+            "{a} → {b}: {s}"
+        );
+        assert!(
+            s["min_area_ratio"].as_f64().expect("ratio") > 0.0,
+            "{a} → {b}: {s}"
+        );
+        assert_eq!(s["flips"]["frames"].as_u64(), Some(0), "{a} → {b}: {s}");
+        let s = summary(&["simulate"]);
+        assert_eq!(s["converged"].as_bool(), Some(true), "{a} → {b}: {s}");
+        assert_eq!(s["flips"]["frames"].as_u64(), Some(0), "{a} → {b}: {s}");
+        assert_eq!(s["crossing_frames"].as_u64(), Some(0), "{a} → {b}: {s}");
+        let out = dir.join(format!("compare-{a}-{b}"));
+        let mut args = vec!["compare", "--methods", "polar,simulate", "--size", "96x96"];
+        args.extend(files.iter().map(String::as_str));
+        args.extend(["--out", out.to_str().expect("utf-8")]);
+        let run = morph(&dir, &args);
+        assert_eq!(code(&run), 0, "{a} → {b} compare: {}", stderr(&run));
+        tiny_skia::Pixmap::load_png(out.join("compare.png")).expect("compare.png decodes");
+        let legend = std::fs::read_to_string(out.join("legend.txt")).expect("legend.txt");
+        let rows: Vec<&str> = legend.lines().collect();
+        assert_eq!(rows.len(), 2, "{legend}");
+        assert!(
+            rows[0].starts_with("1 \"polar\"") && rows[1].starts_with("2 \"simulate\""),
+            "{legend}"
+        );
+        assert!(rows.iter().all(|r| r.contains("flipped=0")), "{legend}");
+    }
+    remove_dir(&dir);
+}
+
 /// Outlines too different to share a triangulation without extra (Steiner) points: the C-shaped
 /// letter against the hand at 48 points each (no triangulation of those points alone is valid
 /// in both; the old dynamic program refused it). Steiner vertices make it mesh all the same.
