@@ -24,6 +24,12 @@
 //! depend on the dimension is written once over [`Point`]: pairs, trajectories, steppers,
 //! frame selection and the output writer.
 //!
+//! Real shapes become pairs in [`prepare`]: whole SVG files are read into parts with holes
+//! ([`svg`]), their outlines sampled jointly with corners kept and put in correspondence
+//! ([`sample`], [`correspond`]), and each matched part given one compatible mesh with interior
+//! Steiner vertices, valid in both shapes for every valid input ([`mesh`]); OBJ files keep
+//! their own faces and `v` lines ([`obj`]).
+//!
 //! Data flows one way: input → validated [`Pair`] → method → [`Trajectory`] → renderer
 //! ([`render`], [`render3`], [`animation`]) and writers ([`output`]).
 //!
