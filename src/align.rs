@@ -1,4 +1,4 @@
-//! The shape-matching pre-pass (SPEC §3): remove the best rigid motion between P and Q before
+//! The shape-matching pre-pass (conventions §3): remove the best rigid motion between P and Q before
 //! a method runs, so the morph neither drifts nor spins for no reason.
 
 use glam::DVec2;
@@ -25,7 +25,7 @@ pub fn align(pair: &Pair) -> Pair {
 }
 
 /// The mesh pair with its source replaced by P' = R(P − mean P) + mean Q, R the best proper
-/// rotation of the mesh's vertices onto the target's (3D Kabsch): SPEC §3 in space.
+/// rotation of the mesh's vertices onto the target's (3D Kabsch): conventions §3 in space.
 pub fn align3(pair: &Pair3) -> Pair3 {
     let aligned = fit_rigid3(pair.source(), pair.target()).apply_all(pair.source());
     // A proper rigid motion keeps every face valid; keep the pair should rounding disagree.

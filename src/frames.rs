@@ -1,4 +1,4 @@
-//! Choosing which iterates of a run become frames (SPEC §4), as the run goes, in bounded memory.
+//! Choosing which iterates of a run become frames (conventions §4), as the run goes, in bounded memory.
 //!
 //! Frames are spaced evenly along a monotone *progress key*: the path's cumulative RMS vertex
 //! displacement (constant apparent speed, the default) or the iteration number. The total is

@@ -15,7 +15,7 @@ pub fn centroid<P: Point>(points: &[P]) -> P {
     sum / points.len() as f64
 }
 
-/// Root-mean-square distance of the points from their centroid: the SPEC's scale `s`.
+/// Root-mean-square distance of the points from their centroid: the scale `s` of conventions §4.
 pub fn rms_radius<P: Point>(points: &[P]) -> f64 {
     if points.is_empty() {
         return 0.0;

@@ -1,4 +1,4 @@
-//! Affine-map interpolation (SPEC §2; report §1; Alexa et al. 2000, Kaji et al. 2012).
+//! Affine-map interpolation (conventions §2; report §1; Alexa et al. 2000, Kaji et al. 2012).
 //!
 //! For triangle k = (i, j, l) with edge matrix E_X = [x_j − x_i, x_l − x_i]:
 //! A_k = E_Q E_P⁻¹ maps the source triangle onto the target, and B_k(V) = E_V E_P⁻¹ is the same
@@ -23,7 +23,7 @@
 //! The constraint fixes what the energy leaves free: K is singular along translations of each
 //! connected component. One vertex per component is eliminated from the solve (fixed at 0, or
 //! at its pinned path), and each unpinned component is translated afterwards so that its
-//! centroid follows (1 − t) mean(P_c) + t mean(Q_c) — for a connected mesh the SPEC's
+//! centroid follows (1 − t) mean(P_c) + t mean(Q_c) — for a connected mesh the conventions'
 //! centroid path. Frames are independent given the factor, and are computed in parallel.
 
 use std::f64::consts::TAU;
@@ -128,10 +128,10 @@ pub struct InterpolateOptions {
     pub area_weights: bool,
     /// Extra full turns added to every triangle's rotation angle.
     pub turns: i32,
-    /// Make rotation angles consistent across neighbouring triangles (SPEC §2). Off only to
+    /// Make rotation angles consistent across neighbouring triangles (conventions §2). Off only to
     /// show what the walk is for.
     pub consistent_rotations: bool,
-    /// Run the shape-matching alignment pre-pass first (SPEC §3).
+    /// Run the shape-matching alignment pre-pass first (conventions §3).
     pub align: bool,
     /// The number of frames F (≥ 2), at t = f / (F − 1).
     pub frames: usize,
@@ -178,7 +178,7 @@ impl Default for InterpolateOptions {
     }
 }
 
-/// Rotation angles θ_k made consistent across the mesh (SPEC §2): breadth-first over shared
+/// Rotation angles θ_k made consistent across the mesh (conventions §2): breadth-first over shared
 /// edges from the lowest-indexed unvisited triangle of each component, neighbours in increasing
 /// index, each newly reached θ_j replaced by the member of θ_j + 2πℤ nearest the θ of the
 /// triangle it was reached from; then 2π·`turns` added to every angle.

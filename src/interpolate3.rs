@@ -1,4 +1,4 @@
-//! Affine-map interpolation of triangle meshes in space (SPEC §2 lifted to 3D; Kaji 2016).
+//! Affine-map interpolation of triangle meshes in space (conventions §2 lifted to 3D; Kaji 2016).
 //!
 //! A surface triangle has no unique 3×3 map, so the mesh is first tetrised
 //! ([`Tetrisation`], `--tets face|edge`): ghost vertices are added, placed on the source P and
@@ -99,7 +99,7 @@ pub struct InterpolateOptions3 {
     /// Make rotation vectors consistent across neighbouring tetrahedra. Off only to show what
     /// the walk is for.
     pub consistent_rotations: bool,
-    /// Run the rigid alignment pre-pass first (SPEC §3, 3D Kabsch).
+    /// Run the rigid alignment pre-pass first (conventions §3, 3D Kabsch).
     pub align: bool,
     /// The number of frames F (≥ 2), at t = f / (F − 1).
     pub frames: usize,

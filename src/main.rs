@@ -109,13 +109,13 @@ enum Command {
         #[command(flatten)]
         render: RenderArgs,
     },
-    /// Shape-matching + gradient-descent simulation (SPEC §4).
+    /// Shape-matching + gradient-descent simulation (conventions §4).
     #[command(
         after_help = "Examples:\n  morph simulate --example bar-bend-300\n  morph simulate --example figure-arm --stepper momentum --step 0.01 --momentum 0.9\n  morph simulate --input pair.json --w-shape 1 --w-edge 0 --w-area 0 --w-centroid 0   # the report's top row\n  morph simulate --example disk-squash --no-write   # print the summary only"
     )]
     Simulate(SimulateArgs),
     /// Affine-map interpolation: per-triangle maps blended linearly, by polar decomposition or
-    /// exponentially, solved globally for every frame (SPEC §2).
+    /// exponentially, solved globally for every frame (conventions §2).
     #[command(
         after_help = "Examples:\n  morph interpolate --example bar-bend-300 --interp exp\n  morph interpolate --input pair.json --interp polar --error symmetric --pin 0\n  morph interpolate --example square-rotate-150 --turns 1   # go the long way round"
     )]
@@ -748,7 +748,7 @@ fn finish_run<F: Film>(
         interp,
     );
     if output.no_write {
-        // SPEC §6: --no-write prints the summary as JSON, whatever else was asked.
+        // conventions §6: --no-write prints the summary as JSON, whatever else was asked.
         println!("{}", serde_json::to_string_pretty(summary)?);
         if let Some(w) = warning {
             voice.warn(w);

@@ -1,6 +1,6 @@
 //! The math of 2×2 linear maps: rotations, polar decomposition, symmetric square roots.
 //!
-//! Matrices are glam's `DMat2` (column-major: `m.x_axis` is the first column). SPEC §2 writes
+//! Matrices are glam's `DMat2` (column-major: `m.x_axis` is the first column). conventions §2 writes
 //! a map's entries as a₀₀ a₀₁ / a₁₀ a₁₁ (row, column).
 
 use glam::{DMat2, DVec2};
@@ -11,7 +11,7 @@ pub fn rotation(theta: f64) -> DMat2 {
     DMat2::from_cols(DVec2::new(c, s), DVec2::new(-s, c))
 }
 
-/// Polar decomposition A = R(θ) S in closed form (SPEC §2):
+/// Polar decomposition A = R(θ) S in closed form (conventions §2):
 /// θ = atan2(a₁₀ − a₀₁, a₀₀ + a₁₁), S = R(θ)ᵀ A, symmetrised.
 ///
 /// S is positive definite when det A > 0; for det A ≤ 0 it is the symmetric factor of the
@@ -53,7 +53,7 @@ pub fn sym_apply(m: DMat2, f: impl Fn(f64) -> f64) -> DMat2 {
     outer(v) * f1 + outer(w) * f2
 }
 
-/// The symmetric part S(M) = (MᵀM)^½ of the polar decomposition (SPEC §2).
+/// The symmetric part S(M) = (MᵀM)^½ of the polar decomposition (conventions §2).
 pub fn stretch(m: DMat2) -> DMat2 {
     sym_apply(m.transpose() * m, |l| l.max(0.0).sqrt())
 }

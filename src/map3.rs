@@ -10,7 +10,7 @@
 //! (θ ∈ [0, π]), robust near θ = 0 and θ = π. One rotation is represented by the whole class
 //! {u(θ + 2πk) : k ∈ ℤ} (and, for the identity, by 2πk·û for every unit û);
 //! [`nearest_rotation_vector`] picks the member of a class nearest to a reference vector, the
-//! 3D form of SPEC §2's "θ + 2πm nearest the neighbour's θ". Symmetric matrices have a
+//! 3D form of conventions §2's "θ + 2πm nearest the neighbour's θ". Symmetric matrices have a
 //! Jacobi eigen-decomposition ([`sym_eigen`]) for functions such as S^t ([`sym_apply`]).
 
 use std::f64::consts::TAU;
@@ -94,7 +94,7 @@ pub fn outer(a: DVec3, b: DVec3) -> DMat3 {
     DMat3::from_cols(a * b.x, a * b.y, a * b.z)
 }
 
-/// The symmetric part S(M) = (MᵀM)^½ = V diag(|σ|) Vᵀ (SPEC §2), positive semi-definite
+/// The symmetric part S(M) = (MᵀM)^½ = V diag(|σ|) Vᵀ (conventions §2), positive semi-definite
 /// whatever the sign of det M.
 pub fn stretch(m: DMat3) -> DMat3 {
     let (_, sigma, v) = signed_svd(m);

@@ -1,4 +1,4 @@
-//! Writing a run's output folder (SPEC §5): `trajectory.json`, `energy.csv`,
+//! Writing a run's output folder (conventions §5): `trajectory.json`, `energy.csv`,
 //! `frames/frame_NNNNN.png`, `morph.gif`, `strip.png` and `strip.gif`, and on request
 //! `frames/frame_NNNNN.obj` ([`ObjFrames`]): each frame as an OBJ file like the input's.
 //!
@@ -681,7 +681,7 @@ pub fn write_obj_frames<P: Point>(
     Ok(names)
 }
 
-/// Writes the output folder of SPEC §5 for a finished run: always `trajectory.json` (and
+/// Writes the output folder of conventions §5 for a finished run: always `trajectory.json` (and
 /// `energy.csv` when a log is given); with `images`, the frames, `morph.gif`, `strip.png`,
 /// `strip.gif` and (with a log) `energy.png`, drawn by `scene` (build it with
 /// [`Scene::new`] for a run in the plane, [`Scene3::new`] for a mesh in space).

@@ -1,5 +1,5 @@
 //! The pair model: a source shape, a target shape with the same vertex count, and the
-//! triangulation they share (SPEC §1, §5), validated on construction.
+//! triangulation they share (conventions §1, §5), validated on construction.
 //!
 //! A [`Pair`] that exists is valid: every later stage (energies, solvers, renderers) relies on
 //! the checks made here and does not repeat them.
@@ -151,7 +151,7 @@ pub struct Pair<P = DVec2> {
 /// Two poses of a triangle mesh in space: the input of the 3D methods.
 pub type Pair3 = Pair<DVec3>;
 
-/// The on-disk pair format of SPEC §5 (before validation).
+/// The on-disk pair format of conventions §5 (before validation).
 #[derive(Serialize, Deserialize)]
 #[serde(bound(deserialize = "P: Point"))]
 struct PairFile<P> {
@@ -273,7 +273,7 @@ impl<P: Point> Pair<P> {
     }
 }
 
-/// Checks every invariant of SPEC §5 and returns the triangles as indices.
+/// Checks every invariant of conventions §5 and returns the triangles as indices.
 fn check<P: Point>(
     source: &[P],
     target: &[P],

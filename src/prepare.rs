@@ -1,5 +1,5 @@
 //! Turning real shapes into pairs: outline pairs, SVG files and OBJ meshes become the pair
-//! format of SPEC §5, which every method then runs on unchanged.
+//! format of conventions §5, which every method then runs on unchanged.
 //!
 //! * an outline pair (two closed polygons with corresponding points) gets a compatible mesh
 //!   with interior Steiner vertices ([`crate::mesh::compatible_mesh`]: valid in both shapes

@@ -49,7 +49,7 @@ fn correlation(x: &[DVec2], q: &[DVec2], cx: DVec2, cq: DVec2) -> DVec2 {
     })
 }
 
-/// The proper rigid motion minimising Σ ‖R(xᵢ − mean x) + mean q − qᵢ‖² (SPEC §3).
+/// The proper rigid motion minimising Σ ‖R(xᵢ − mean x) + mean q − qᵢ‖² (conventions §3).
 ///
 /// `x` and `q` must have the same length. Degenerate inputs (all points equal) give angle 0.
 pub fn fit_rigid(x: &[DVec2], q: &[DVec2]) -> RigidMotion {
@@ -64,7 +64,7 @@ pub fn fit_rigid(x: &[DVec2], q: &[DVec2]) -> RigidMotion {
 }
 
 /// The Procrustes distance d(X, Q) = min over proper rotations R and translations u of
-/// sqrt(mean ‖R xᵢ + u − qᵢ‖²) (SPEC §4), computed from the fitted residuals (not from the
+/// sqrt(mean ‖R xᵢ + u − qᵢ‖²) (conventions §4), computed from the fitted residuals (not from the
 /// cancellation-prone closed form), so it is accurate down to rounding of the coordinates.
 pub fn procrustes_distance(x: &[DVec2], q: &[DVec2]) -> f64 {
     if x.is_empty() {

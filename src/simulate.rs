@@ -1,4 +1,4 @@
-//! The shape-matching simulator (SPEC §4; report §2.2): gradient descent on the energy of
+//! The shape-matching simulator (conventions §4; report §2.2): gradient descent on the energy of
 //! [`crate::energy`] from X = P until X has Q's shape.
 //!
 //! [`Simulation`] is the stepping API: it hands back each iterate, so a caller can watch a run
@@ -41,7 +41,7 @@ pub struct SimulateOptions {
     pub max_iters: usize,
     /// Convergence tolerance on the Procrustes distance (normalised units).
     pub tol: f64,
-    /// Run the shape-matching alignment pre-pass first (SPEC §3).
+    /// Run the shape-matching alignment pre-pass first (conventions §3).
     pub align: bool,
     /// How many frames to keep (≥ 2).
     pub frames: usize,
@@ -59,7 +59,7 @@ impl SimulateOptions {
     pub const DEFAULT_MOMENTUM: f64 = 0.9;
     /// Default iteration limit.
     pub const DEFAULT_MAX_ITERS: usize = 50_000;
-    /// Default Procrustes tolerance (SPEC §4).
+    /// Default Procrustes tolerance (conventions §4).
     pub const DEFAULT_TOL: f64 = 1e-3;
     /// Default number of frames.
     pub const DEFAULT_FRAMES: usize = 60;
@@ -213,7 +213,7 @@ pub struct Normalisation<P = DVec2> {
 }
 
 impl<P: Point> Normalisation<P> {
-    /// The normalisation of SPEC §4 for target `q`.
+    /// The normalisation of conventions §4 for target `q`.
     pub fn of(q: &[P]) -> Normalisation<P> {
         Normalisation {
             center: centroid(q),
@@ -363,7 +363,7 @@ impl Simulation {
         self.stop
     }
 
-    /// The stopping rules of SPEC §4, in order of precedence.
+    /// The stopping rules of conventions §4, in order of precedence.
     fn check(&self, stuck: bool) -> Option<Stop> {
         StopRule {
             bound: self.bound,
@@ -381,7 +381,7 @@ impl Simulation {
     }
 }
 
-/// The stopping rules of SPEC §4, shared by the 2D and 3D simulators.
+/// The stopping rules of conventions §4, shared by the 2D and 3D simulators.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct StopRule {
     /// The energy above which the run has diverged ([`DIVERGENCE_FACTOR`] × the first).

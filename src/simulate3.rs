@@ -1,4 +1,4 @@
-//! The shape-matching simulator in space (SPEC §4 for triangle meshes; issue 6 item 4):
+//! The shape-matching simulator in space (conventions §4 for triangle meshes; issue 6 item 4):
 //! gradient descent on the energy of [`crate::energy3`] from X = P (with P's tetrisation
 //! ghosts) until the mesh has Q's shape.
 //!
@@ -80,7 +80,7 @@ impl SimulateOptions3 {
     pub const DEFAULT_MOMENTUM: f64 = SimulateOptions::DEFAULT_MOMENTUM;
     /// Default iteration limit (as in 2D).
     pub const DEFAULT_MAX_ITERS: usize = SimulateOptions::DEFAULT_MAX_ITERS;
-    /// Default Procrustes tolerance (as in 2D, SPEC §4).
+    /// Default Procrustes tolerance (as in 2D, conventions §4).
     pub const DEFAULT_TOL: f64 = SimulateOptions::DEFAULT_TOL;
     /// Default number of frames (as in 2D).
     pub const DEFAULT_FRAMES: usize = SimulateOptions::DEFAULT_FRAMES;
@@ -314,7 +314,7 @@ impl Simulation3 {
         self.stop
     }
 
-    /// The stopping rules of SPEC §4, in order of precedence (as in 2D).
+    /// The stopping rules of conventions §4, in order of precedence (as in 2D).
     fn check(&self, stuck: bool) -> Option<Stop> {
         StopRule {
             bound: self.bound,

@@ -1,4 +1,4 @@
-//! Steppers: how the simulator moves the state X downhill on the energy (SPEC §4).
+//! Steppers: how the simulator moves the state X downhill on the energy (conventions §4).
 //!
 //! * `gd` — X ← X − δ∇E, the report's algorithm, with a fixed step δ.
 //! * `momentum` — the heavy ball: v ← μv − δ∇E, X ← X + v, a fixed step δ.

@@ -1,4 +1,4 @@
-//! A finished morph: its frames and summary, as written to `trajectory.json` (SPEC §5).
+//! A finished morph: its frames and summary, as written to `trajectory.json` (conventions §5).
 //!
 //! Both methods produce a [`Trajectory`]; renderers and writers consume it and never need to
 //! know which method made it. A 3D morph is a `Trajectory<DVec3>` ([`Trajectory3`]): the same
@@ -272,7 +272,7 @@ pub fn area_inversions(source: &[DVec2], triangles: &[Triangle], frame: &[DVec2]
     }))
 }
 
-/// min over frames and triangles of aₖ(frame) / aₖ(source) (SPEC §5); in space the areas are
+/// min over frames and triangles of aₖ(frame) / aₖ(source) (conventions §5); in space the areas are
 /// unsigned, so the ratio there cannot see an inversion (the 3D methods report the signed
 /// volumes of their tetrahedra instead).
 pub fn min_area_ratio<'a, P: Point>(

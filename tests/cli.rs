@@ -1,4 +1,4 @@
-//! Tests of the `morph` binary (SPEC §5 files, §6 command line): exit statuses, messages, and
+//! Tests of the `morph` binary (conventions §5 files, §6 command line): exit statuses, messages, and
 //! the output folder decoded back (JSON, CSV, PNG, GIF). Each test runs in its own fresh
 //! folder under cargo's integration-test temp dir, which is also the process's working
 //! directory, so a stray default `out/` would be seen.
@@ -105,7 +105,7 @@ fn pair_text(source: &str, target: &str, triangles: &str) -> String {
     format!(r#"{{"name": "sq", "source": {source}, "target": {target}, "triangles": {triangles}}}"#)
 }
 
-/// SPEC §6: each bad pair file gives exit status 2 and a message naming the file and the
+/// conventions §6: each bad pair file gives exit status 2 and a message naming the file and the
 /// defect, and nothing is written (neither the --out folder nor anything else).
 #[test]
 fn bad_pair_files_exit_2_and_write_nothing() {
@@ -222,7 +222,7 @@ fn bad_pair_files_exit_2_and_write_nothing() {
     remove_dir(&dir);
 }
 
-/// SPEC §6: bad arguments give exit status 2 and write nothing; where the value reaches the
+/// conventions §6: bad arguments give exit status 2 and write nothing; where the value reaches the
 /// library's checks the message names the flag.
 #[test]
 fn bad_arguments_exit_2() {
@@ -311,7 +311,7 @@ fn bad_arguments_exit_2() {
     }
 }
 
-/// SPEC §6: a diverging run exits 3, says at which iteration and suggests a smaller step, and
+/// conventions §6: a diverging run exits 3, says at which iteration and suggests a smaller step, and
 /// still writes what it computed.
 #[test]
 fn diverging_run_exits_3_and_keeps_its_output() {
@@ -365,7 +365,7 @@ fn diverging_run_exits_3_and_keeps_its_output() {
     remove_dir(&dir);
 }
 
-/// SPEC §5: a normal run writes every file of the output folder, each decoding to what the
+/// conventions §5: a normal run writes every file of the output folder, each decoding to what the
 /// run computed: trajectory.json (in input units), energy.csv, the frame PNGs, morph.gif
 /// and strip.png; no temporary file is left behind.
 #[test]

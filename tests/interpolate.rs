@@ -1,4 +1,4 @@
-//! The affine-map interpolation family (SPEC §2, §3): endpoints, rigid motions, rotation
+//! The affine-map interpolation family (conventions §2, §3): endpoints, rigid motions, rotation
 //! consistency, the symmetric-part error, constraints, alignment, and one factorisation.
 
 use glam::DVec2;

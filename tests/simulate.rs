@@ -1,4 +1,4 @@
-//! Library-level tests of the simulator (SPEC §4): the report's finding, convergence on every
+//! Library-level tests of the simulator (conventions §4): the report's finding, convergence on every
 //! built-in pair, monotone descent, frame selection, determinism, alignment, resolution, the
 //! energy log and option checking. Every expected value is recomputed here from the frames
 //! (see `common`), never copied from an earlier run of the code under test.
@@ -79,7 +79,7 @@ fn shape_term_alone_stalls_on_the_u_bend_but_all_terms_reach_it() {
     assert!(ratio > 0.0, "a triangle of the last frame flipped: {ratio}");
 }
 
-/// SPEC §6: the defaults reach the target on every built-in example, flipping nothing; the
+/// conventions §6: the defaults reach the target on every built-in example, flipping nothing; the
 /// summary's figures agree with ones recomputed from the frames.
 #[test]
 fn defaults_reach_the_target_on_every_builtin() {
@@ -278,7 +278,7 @@ fn frames_start_at_the_source_and_end_at_the_last_iterate() {
     }
 }
 
-/// Frame 0 is the source to the bit (SPEC §1: V(0) = P, not ≈ P), also on inputs whose
+/// Frame 0 is the source to the bit (conventions §1: V(0) = P, not ≈ P), also on inputs whose
 /// coordinates do not survive the round trip (p − c) / s · s + c through normalised units.
 #[test]
 fn frame_zero_is_the_source_bit_for_bit() {
@@ -433,7 +433,7 @@ fn thread_count_does_not_change_the_result() {
     }
 }
 
-/// SPEC §3: with `align`, frame 0 is a proper rigid image of P whose plain RMS distance to Q
+/// conventions §3: with `align`, frame 0 is a proper rigid image of P whose plain RMS distance to Q
 /// is the minimum over rigid motions, i.e. the Procrustes distance d(P, Q).
 #[test]
 fn alignment_starts_from_the_best_rigid_image() {
@@ -554,7 +554,7 @@ fn energy_log_rows() {
     }
 }
 
-/// Each frame's energy terms equal SPEC §4's formulas evaluated here on the frame (normalised
+/// Each frame's energy terms equal conventions §4's formulas evaluated here on the frame (normalised
 /// by Q's RMS radius), for the default weights and for uneven ones.
 #[test]
 fn frame_energies_follow_the_spec_formulas() {
@@ -592,7 +592,7 @@ fn frame_energies_follow_the_spec_formulas() {
 }
 
 /// The library's analytic gradient matches central differences of the energy written out
-/// from SPEC §4 (here, not the library's), at a deformed state away from the target.
+/// from conventions §4 (here, not the library's), at a deformed state away from the target.
 #[test]
 fn energy_gradient_matches_finite_differences() {
     for name in ["bar-bend-180", "disk-twist"] {
@@ -647,7 +647,7 @@ fn energy_gradient_matches_finite_differences() {
     }
 }
 
-/// SPEC §4: energies are evaluated on shapes divided by Q's RMS radius, so scaling and moving
+/// conventions §4: energies are evaluated on shapes divided by Q's RMS radius, so scaling and moving
 /// the whole pair changes nothing but the units: the same iterations, the same Procrustes
 /// distances, and frames that are the scaled frames.
 #[test]
@@ -693,7 +693,7 @@ fn input_scale_and_position_do_not_matter() {
     }
 }
 
-/// SPEC §4: triangles are re-oriented so that each is positive on Q, so listing every
+/// conventions §4: triangles are re-oriented so that each is positive on Q, so listing every
 /// triangle clockwise instead gives the same run.
 #[test]
 fn triangle_winding_does_not_matter() {

@@ -25,7 +25,7 @@ fn mean(v: &[DVec3]) -> DVec3 {
     v.iter().fold(DVec3::ZERO, |s, p| s + *p) / v.len() as f64
 }
 
-/// The Procrustes distance in SPEC §4's normalised units (divided by the RMS radius of `q`),
+/// The Procrustes distance in conventions §4's normalised units (divided by the RMS radius of `q`),
 /// written out here with nalgebra's SVD: R = V diag(1, 1, ±1) Uᵀ for H = Σ x̃ q̃ᵀ = U Σ Vᵀ.
 fn procrustes(x: &[DVec3], q: &[DVec3]) -> f64 {
     let (cx, cq) = (mean(x), mean(q));
@@ -107,7 +107,7 @@ fn face_tetrisation_reaches_the_target_too() {
     assert_eq!(r.trajectory.params["tets"], "face");
 }
 
-/// SPEC §6: the defaults reach the target on every built-in example, the 3D ones too.
+/// conventions §6: the defaults reach the target on every built-in example, the 3D ones too.
 #[test]
 fn defaults_reach_the_target_on_every_built_in_3d_example() {
     for name in shapemorph::builtin3::names3() {

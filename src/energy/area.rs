@@ -1,4 +1,4 @@
-//! The signed-area term (SPEC §4): E_area = (1/m) Σₖ ((aₖ(X) − aₖ(Q)) / aₖ(Q))², with signed
+//! The signed-area term (conventions §4): E_area = (1/m) Σₖ ((aₖ(X) − aₖ(Q)) / aₖ(Q))², with signed
 //! areas aₖ and triangles oriented so that aₖ(Q) > 0; a flipped triangle costs more than a
 //! squashed one.
 //!

@@ -1,4 +1,4 @@
-//! The distance-from-centroid term (SPEC §4): E_centroid = (1/n) Σᵢ (‖xᵢ − mean(X)‖ − rᵢ)²,
+//! The distance-from-centroid term (conventions §4): E_centroid = (1/n) Σᵢ (‖xᵢ − mean(X)‖ − rᵢ)²,
 //! rᵢ = ‖q̃ᵢ‖ the target's distances from its centroid.
 //!
 //! Gradient: with dᵢ = xᵢ − mean(X) and gᵢ = (2/n)(‖dᵢ‖ − rᵢ) dᵢ/‖dᵢ‖ (0 when dᵢ = 0),

@@ -1,4 +1,4 @@
-//! The edge-length term (SPEC §4): E_edge = (1/|𝓔|) Σₑ ((‖x_a − x_b‖ − ℓₑ) / ℓₑ)², over the
+//! The edge-length term (conventions §4): E_edge = (1/|𝓔|) Σₑ ((‖x_a − x_b‖ − ℓₑ) / ℓₑ)², over the
 //! unique edges 𝓔 of the triangles, ℓₑ the target length.
 //!
 //! Gradient: ∂E/∂x_a = (2/|𝓔|) (‖d‖ − ℓ)/ℓ² · d/‖d‖ with d = x_a − x_b, and −that for x_b

@@ -1,5 +1,5 @@
 //! The simulator's energy E = w_shape E_shape + w_edge E_edge + w_area E_area +
-//! w_centroid E_centroid (SPEC §4), each term with its value and analytic gradient.
+//! w_centroid E_centroid (conventions §4), each term with its value and analytic gradient.
 //!
 //! Every term is evaluated on normalised shapes (input divided by s, the RMS radius of Q), so
 //! weights and step sizes mean the same at any input scale. Triangles are expected oriented so
@@ -177,7 +177,7 @@ struct Partition {
     buffer: Vec<DVec2>,
 }
 
-/// The whole energy of SPEC §4 for one target.
+/// The whole energy of conventions §4 for one target.
 ///
 /// [`Energy::evaluate`] computes every term and the gradient in a few fused passes (vertex
 /// sums; centroid residuals; edges and triangles scattered per partition; one final

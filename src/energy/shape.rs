@@ -1,4 +1,4 @@
-//! The shape-matching term (Müller et al. 2005; SPEC §4):
+//! The shape-matching term (Müller et al. 2005; conventions §4):
 //! A(X) = (Σᵢ x̃ᵢ q̃ᵢᵀ) M⁻¹ with M = Σᵢ q̃ᵢ q̃ᵢᵀ, the best affine map from Q̃ to X̃, and
 //! E_shape = ‖AᵀA − I‖²_F (= ‖S² − I‖²_F for A = RS).
 //!

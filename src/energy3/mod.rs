@@ -1,4 +1,4 @@
-//! The simulator's energy in space (SPEC §4 for triangle meshes made into tetrahedra, Kaji
+//! The simulator's energy in space (conventions §4 for triangle meshes made into tetrahedra, Kaji
 //! 2016): E = w_shape E_shape + w_edge E_edge + w_area E_area + w_volume E_volume +
 //! w_centroid E_centroid, each term with its value and analytic gradient in its own file.
 //!

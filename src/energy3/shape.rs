@@ -1,4 +1,4 @@
-//! The 3D shape-matching term (Müller et al. 2005; SPEC §4 in space):
+//! The 3D shape-matching term (Müller et al. 2005; conventions §4 in space):
 //! A(X) = (Σᵢ x̃ᵢ q̃ᵢᵀ) M⁻¹ with M = Σᵢ q̃ᵢ q̃ᵢᵀ (3×3), the best affine map from Q̂'s centred
 //! points onto X̃, and E_shape = ‖AᵀA − I‖²_F.
 //!

@@ -1,4 +1,4 @@
-//! Helpers shared by the integration tests: geometry and the SPEC §4 energy written out
+//! Helpers shared by the integration tests: geometry and the conventions §4 energy written out
 //! again from the formulas (independently of `src/`), and temp folders / process runs for the
 //! CLI tests.
 //!
@@ -22,7 +22,7 @@ pub fn mean(v: &[DVec2]) -> DVec2 {
     v.iter().fold(DVec2::ZERO, |s, p| s + *p) / v.len() as f64
 }
 
-/// RMS distance of the points from their mean: SPEC §4's scale s.
+/// RMS distance of the points from their mean: conventions §4's scale s.
 pub fn rms_radius(v: &[DVec2]) -> f64 {
     let c = mean(v);
     (v.iter().map(|p| (*p - c).length_squared()).sum::<f64>() / v.len() as f64).sqrt()
@@ -39,13 +39,13 @@ pub fn rms_distance(a: &[DVec2], b: &[DVec2]) -> f64 {
         .sqrt()
 }
 
-/// The points divided by `target`'s RMS radius about `target`'s mean (SPEC §4).
+/// The points divided by `target`'s RMS radius about `target`'s mean (conventions §4).
 pub fn normalise(points: &[DVec2], target: &[DVec2]) -> Vec<DVec2> {
     let (c, s) = (mean(target), rms_radius(target));
     points.iter().map(|p| (*p - c) / s).collect()
 }
 
-/// The Procrustes distance of `x` from `q` in SPEC §4's normalised units (divided by the RMS
+/// The Procrustes distance of `x` from `q` in conventions §4's normalised units (divided by the RMS
 /// radius of `q`), from the library's `procrustes_distance` on points normalised here.
 pub fn procrustes_normalised(x: &[DVec2], q: &[DVec2]) -> f64 {
     shapemorph::procrustes::procrustes_distance(&normalise(x, q), &normalise(q, q))
@@ -69,7 +69,7 @@ pub fn edges(triangles: &[[usize; 3]]) -> Vec<[usize; 2]> {
     set.into_iter().collect()
 }
 
-/// SPEC §4's weighted terms (shape, edge, area, centroid) at normalised `x` for normalised
+/// conventions §4's weighted terms (shape, edge, area, centroid) at normalised `x` for normalised
 /// target `q`, written straight from the formulas. Returns [total, shape, edge, area, centroid].
 pub fn spec_energy(x: &[DVec2], q: &[DVec2], triangles: &[[usize; 3]], w: [f64; 4]) -> [f64; 5] {
     let n = x.len() as f64;
