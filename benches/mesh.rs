@@ -29,9 +29,8 @@ fn initial(a: &str, b: &str, n: usize, steps: usize) -> mesh::CompatibleMesh {
 
 fn overlay_mesh(a: &str, b: &str, n: usize) -> (mesh::Region, mesh::Region, mesh::CompatibleMesh) {
     let (ra, rb) = region_pair(a, b, n, n / 2);
-    let (oa, ob) = (ra.clone(), rb.clone());
-    let m = shapemorph::mesh::initial_mesh(&oa, &ob).expect("initial mesh");
-    (oa, ob, m)
+    let m = shapemorph::mesh::initial_mesh(&ra, &rb).expect("initial mesh");
+    (ra, rb, m)
 }
 
 fn bench(c: &mut Criterion) {
@@ -40,7 +39,7 @@ fn bench(c: &mut Criterion) {
         ..ImproveOptions::default()
     };
     for (a, b) in [("icon-heart", "icon-star"), ("glyph-O", "glyph-D")] {
-        let (oa, ob, m0) = overlay_mesh(a, b, 500);
+        let (ra, rb, m0) = overlay_mesh(a, b, 500);
         c.bench_function(&format!("improve overlay {a}-{b} 500 → 2000"), |bch| {
             bch.iter(|| {
                 let mut m = m0.clone();
@@ -50,7 +49,7 @@ fn bench(c: &mut Criterion) {
         });
         c.bench_function(&format!("pipeline {a}-{b} 500 → 2000"), |bch| {
             bch.iter(|| {
-                let mut m = shapemorph::mesh::initial_mesh(black_box(&oa), black_box(&ob))
+                let mut m = shapemorph::mesh::initial_mesh(black_box(&ra), black_box(&rb))
                     .expect("initial");
                 improve(&mut m, &opts).expect("valid");
                 m
@@ -59,9 +58,9 @@ fn bench(c: &mut Criterion) {
     }
     // The guaranteed stage alone, on easy and on hard (crossing-rich) pairs.
     for (a, b) in [("glyph-e", "glyph-O"), ("glyph-C", "icon-moon")] {
-        let (oa, ob) = region_pair(a, b, 500, 250);
+        let (ra, rb) = region_pair(a, b, 500, 250);
         c.bench_function(&format!("initial {a}-{b} 500"), |bch| {
-            bch.iter(|| shapemorph::mesh::initial_mesh(black_box(&oa), black_box(&ob)))
+            bch.iter(|| shapemorph::mesh::initial_mesh(black_box(&ra), black_box(&rb)))
         });
     }
     let m0 = initial("icon-heart", "icon-star", 500, 3000);

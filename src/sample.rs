@@ -36,7 +36,6 @@ use std::collections::BinaryHeap;
 use glam::DVec2;
 
 use crate::correspond::{MatchMode, Placement, assign, best_correspondence, placed_shift};
-use crate::geometry::polygon_area;
 use crate::mesh::Region;
 use crate::pair::Side;
 use crate::svg::{Contour, Shape, SvgError, read_shape, touching_segments};
@@ -823,15 +822,10 @@ impl<'a> RingPair<'a> {
     }
 }
 
-/// Area of a region: outer minus holes (outer CCW, holes CW, so a plain sum).
-pub fn region_area(region: &Region) -> f64 {
-    polygon_area(&region.outer) + region.holes.iter().map(|h| polygon_area(h)).sum::<f64>()
-}
-
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::geometry::point_segment_distance;
+    use crate::geometry::{point_segment_distance, polygon_area};
     use crate::procrustes::fit_rigid;
 
     fn svg(body: &str) -> String {

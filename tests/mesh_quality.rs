@@ -22,9 +22,8 @@ struct Figures {
 
 fn run(a: &str, b: &str, outer_n: usize, hole_n: usize, want: usize) -> Figures {
     let (ra, rb) = region_pair(a, b, outer_n, hole_n);
-    let (oa, ob) = (ra.clone(), rb.clone());
     let c0 = std::time::Instant::now();
-    let initial = shapemorph::mesh::initial_mesh(&oa, &ob).expect("initial mesh");
+    let initial = shapemorph::mesh::initial_mesh(&ra, &rb).expect("initial mesh");
     let c1 = std::time::Instant::now();
     let mut m = initial.clone();
     let opts = ImproveOptions {
@@ -40,7 +39,7 @@ fn run(a: &str, b: &str, outer_n: usize, hole_n: usize, want: usize) -> Figures 
     }
     let c2 = std::time::Instant::now();
     assert_valid_like(&initial, &m);
-    shapemorph::mesh::check_mesh(&m, &oa, &ob).expect("overlay checker accepts the result");
+    shapemorph::mesh::check_mesh(&m, &ra, &rb).expect("overlay checker accepts the result");
     let q0 = [&initial.source, &initial.target].map(|p| quality(p, &initial.triangles));
     let q = [&m.source, &m.target].map(|p| quality(p, &m.triangles));
     println!(
@@ -112,7 +111,6 @@ fn timing_overlay() {
         ("icon-cloud", "icon-lightning"),
     ] {
         let (ra, rb) = region_pair(a, b, 500, 250);
-        let (oa, ob) = (ra.clone(), rb.clone());
         let opts = ImproveOptions {
             vertices: 2000,
             ..ImproveOptions::default()
@@ -121,7 +119,7 @@ fn timing_overlay() {
         let (c0, t0) = (process_cpu_seconds(), std::time::Instant::now());
         let mut m0 = None;
         for _ in 0..runs {
-            m0 = Some(shapemorph::mesh::initial_mesh(&oa, &ob).expect("initial mesh"));
+            m0 = Some(shapemorph::mesh::initial_mesh(&ra, &rb).expect("initial mesh"));
         }
         let (c1, t1) = (process_cpu_seconds(), std::time::Instant::now());
         let m0 = m0.expect("ran");

@@ -20,15 +20,6 @@ pub struct MeshOptions {
     pub improve: ImproveOptions,
 }
 
-/// Signed area of a region: its outer ring less its holes.
-fn area(region: &Region) -> f64 {
-    let ring = |r: &[glam::DVec2]| {
-        let n = r.len();
-        0.5 * (0..n).map(|i| r[i].perp_dot(r[(i + 1) % n])).sum::<f64>()
-    };
-    ring(&region.outer) + region.holes.iter().map(|h| ring(h)).sum::<f64>()
-}
-
 /// Boundary points of a region (all its rings).
 fn boundary_len(region: &Region) -> usize {
     region.outer.len() + region.holes.iter().map(Vec::len).sum::<usize>()
@@ -46,7 +37,7 @@ pub fn compatible_mesh(
     let total = |side: usize| -> f64 {
         parts
             .iter()
-            .map(|p| area(if side == 0 { &p.0 } else { &p.1 }).abs())
+            .map(|p| (if side == 0 { &p.0 } else { &p.1 }).area().abs())
             .sum()
     };
     let (total_s, total_t) = (total(0), total(1));
@@ -63,7 +54,7 @@ pub fn compatible_mesh(
             }
         };
         let (mut mesh, _) = initial_mesh_with(source, target, &options.overlay).map_err(blame)?;
-        let share = 0.5 * (area(source).abs() / total_s + area(target).abs() / total_t);
+        let share = 0.5 * (source.area().abs() / total_s + target.area().abs() / total_t);
         let wanted = (options.improve.vertices as f64 * share).round() as usize;
         let improve_options = ImproveOptions {
             vertices: wanted.max(boundary_len(source)),
@@ -78,9 +69,6 @@ pub fn compatible_mesh(
 /// Joins meshes of disjoint parts: all boundaries first (part order), then all Steiner
 /// vertices (part order).
 fn join(meshes: Vec<CompatibleMesh>) -> CompatibleMesh {
-    if meshes.len() == 1 {
-        return meshes.into_iter().next().unwrap_or_else(|| unreachable!());
-    }
     let boundary: usize = meshes.iter().map(|m| m.boundary).sum();
     let mut out = CompatibleMesh {
         source: Vec::new(),
@@ -158,7 +146,7 @@ mod tests {
                 .sum();
             let want: f64 = parts
                 .iter()
-                .map(|p| area(if side == 0 { &p.0 } else { &p.1 }))
+                .map(|p| (if side == 0 { &p.0 } else { &p.1 }).area())
                 .sum();
             assert!((covered - want).abs() < 1e-9 * want, "{covered} vs {want}");
         }

@@ -34,6 +34,19 @@ pub struct Region {
     pub holes: Vec<Ring>,
 }
 
+impl Region {
+    /// Its area: the outer ring's less the holes' (holes run clockwise, so their signed areas
+    /// are negative).
+    pub fn area(&self) -> f64 {
+        crate::geometry::polygon_area(&self.outer)
+            + self
+                .holes
+                .iter()
+                .map(|h| crate::geometry::polygon_area(h))
+                .sum::<f64>()
+    }
+}
+
 /// One triangulation shared by two shapes, valid (every triangle positively oriented, so no
 /// overlap) in both.
 ///
