@@ -69,21 +69,21 @@ impl Voice {
     /// Prints a human line unless `--quiet` or `--json`.
     fn say(&self, line: impl std::fmt::Display) {
         if !self.quiet && !self.json {
-            println!("{line}");
+            emit(format_args!("{line}"));
         }
     }
 
     /// Prints a warning on stderr unless `--quiet` (with `--json` too: stdout stays JSON).
     fn warn(&self, line: impl std::fmt::Display) {
         if !self.quiet {
-            eprintln!("morph: warning: {line}");
+            complain(format_args!("morph: warning: {line}"));
         }
     }
 
     /// Prints `value` as JSON when `--json` was given.
     fn report(&self, value: &impl serde::Serialize) -> anyhow::Result<()> {
         if self.json {
-            println!("{}", serde_json::to_string_pretty(value)?);
+            emit(format_args!("{}", serde_json::to_string_pretty(value)?));
         }
         Ok(())
     }
@@ -96,6 +96,29 @@ impl Voice {
             ProgressBar::new(len)
         }
     }
+}
+
+/// The first failure to write to stdout, if any: after it nothing more is printed, and
+/// [`main`] ends quietly (a closed pipe, as `morph examples | head -1` makes) or with exit 1.
+static STDOUT_FAILURE: std::sync::OnceLock<std::io::Error> = std::sync::OnceLock::new();
+
+/// Writes one line to stdout without ever panicking (`println!` panics on a closed pipe or a
+/// full disk); the first failure is kept in [`STDOUT_FAILURE`] and silences what follows.
+fn emit(line: std::fmt::Arguments) {
+    use std::io::Write;
+    if STDOUT_FAILURE.get().is_some() {
+        return;
+    }
+    let mut out = std::io::stdout().lock();
+    if let Err(e) = writeln!(out, "{line}").and_then(|()| out.flush()) {
+        let _ = STDOUT_FAILURE.set(e);
+    }
+}
+
+/// Writes one line to stderr, ignoring failure (there is nowhere left to report it).
+fn complain(line: std::fmt::Arguments) {
+    use std::io::Write;
+    let _ = writeln!(std::io::stderr().lock(), "{line}");
 }
 
 #[derive(Subcommand)]
@@ -749,7 +772,7 @@ fn finish_run<F: Film>(
     );
     if output.no_write {
         // conventions §6: --no-write prints the summary as JSON, whatever else was asked.
-        println!("{}", serde_json::to_string_pretty(summary)?);
+        emit(format_args!("{}", serde_json::to_string_pretty(summary)?));
         if let Some(w) = warning {
             voice.warn(w);
         }
@@ -1289,7 +1312,10 @@ fn run_config(path: &Path) -> anyhow::Result<Outcome> {
         }
         .into());
     };
-    print!("{}", shapemorph::runfile::write(command, flags));
+    emit(format_args!(
+        "{}",
+        shapemorph::runfile::write(command, flags).trim_end_matches('\n')
+    ));
     Ok(Outcome::Done)
 }
 
@@ -1379,7 +1405,7 @@ struct SweepRunArgs {
     /// Size of one sweep.png cell.
     #[arg(long, value_name = "WxH", default_value = "160x160", value_parser = parse_size)]
     size: (u32, u32),
-    /// Runs at a time [default: the number of cores].
+    /// Runs at a time [default: the number of cores; never more than the runs or the cores].
     #[arg(long, value_name = "N")]
     jobs: Option<usize>,
 }
@@ -1736,11 +1762,38 @@ fn parse() -> anyhow::Result<(Cli, Flags)> {
     Ok((cli, flags))
 }
 
+/// The error's message with each cause in its chain appended once: a cause whose text the
+/// message already holds (an I/O error's "path: cause") is not repeated.
+fn message(e: &anyhow::Error) -> String {
+    let mut text = e.to_string();
+    for cause in e.chain().skip(1) {
+        let cause = cause.to_string();
+        if !text.contains(&cause) {
+            text.push_str(": ");
+            text.push_str(&cause);
+        }
+    }
+    text
+}
+
 /// Prints an error and chooses the exit status: 2 for bad input, 1 otherwise.
 fn fail(e: &anyhow::Error) -> ExitCode {
-    eprintln!("morph: {e:#}");
+    complain(format_args!("morph: {}", message(e)));
     let bad_input = e.downcast_ref::<Error>().is_some_and(Error::is_bad_input);
     ExitCode::from(if bad_input { 2 } else { 1 })
+}
+
+/// The exit status once the command is done: a stdout that failed turns success into exit 1,
+/// except a closed pipe, which ends quietly as other Unix tools do.
+fn after_stdout(status: ExitCode) -> ExitCode {
+    match STDOUT_FAILURE.get() {
+        Some(e) if e.kind() == std::io::ErrorKind::BrokenPipe => status,
+        Some(e) if status == ExitCode::SUCCESS => {
+            complain(format_args!("morph: cannot write to standard output: {e}"));
+            ExitCode::FAILURE
+        }
+        _ => status,
+    }
 }
 
 fn main() -> ExitCode {
@@ -1748,12 +1801,13 @@ fn main() -> ExitCode {
         Ok(parsed) => parsed,
         Err(e) => return fail(&e),
     };
-    match process(cli, &flags) {
+    let status = match process(cli, &flags) {
         Ok(Outcome::Done) => ExitCode::SUCCESS,
         Ok(Outcome::Diverged(message)) => {
-            eprintln!("morph: {message}");
+            complain(format_args!("morph: {message}"));
             ExitCode::from(3)
         }
         Err(e) => fail(&e),
-    }
+    };
+    after_stdout(status)
 }

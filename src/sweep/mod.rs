@@ -56,7 +56,7 @@ use std::path::{Path, PathBuf};
 pub use files::{CSV_COLUMNS, SweepFile, csv, markdown, merge};
 pub use grid::{Axes, Grid, Params, Shard, Shared};
 pub use picture::{DEFAULT_CELL, picture_cells, sweep_picture};
-pub use run::{FinalEnergy, RunRow, run_grid, run_one};
+pub use run::{FinalEnergy, RunRow, run_grid, run_one, worker_count};
 pub use values::{Param, canonical, parse_steppers};
 
 use crate::error::{Error, Result};

@@ -1,7 +1,8 @@
 //! Running a sweep: every run of a [`Grid`] (or of one [`Shard`] of it) through
 //! [`simulate`], in parallel, each reduced to a [`RunRow`] as soon as it ends.
 //!
-//! **Parallelism.** One run per rayon task on a pool of `jobs` threads; each run is
+//! **Parallelism.** One run per rayon task on a pool of `jobs` threads (at most one per run
+//! and per core: [`worker_count`]); each run is
 //! sequential inside (the simulator splits only meshes of more than `CHUNK` elements, and then
 //! into the same pool, so nothing is oversubscribed). Rows are collected in run order, so the
 //! result does not depend on the thread count or on which run finishes first; each run is
@@ -203,7 +204,16 @@ pub fn run_one(pair: &Pair, grid: &Grid, r: usize) -> Result<RunRow> {
     })
 }
 
-/// Runs every run of `shard` of `grid` on `pair`, `jobs` at a time, calling
+/// The threads a sweep of `runs` runs uses when `jobs` are asked for: never more than the
+/// runs, nor than the machine's cores (each run is CPU-bound, so more threads only spin and
+/// share the cores), and at least one.
+pub fn worker_count(jobs: usize, runs: usize) -> usize {
+    let cores = std::thread::available_parallelism().map_or(1, |n| n.get());
+    jobs.min(runs).min(cores).max(1)
+}
+
+/// Runs every run of `shard` of `grid` on `pair`, `jobs` at a time (capped by
+/// [`worker_count`]), calling
 /// `progress(finished, total)` after each (from worker threads, in finishing order); returns
 /// the rows in run order.
 pub fn run_grid(
@@ -219,6 +229,7 @@ pub fn run_grid(
     }
     let runs: Vec<usize> = shard.runs(grid.len()).collect();
     let total = runs.len();
+    let jobs = worker_count(jobs, total);
     let pool = rayon::ThreadPoolBuilder::new()
         .num_threads(jobs)
         .thread_name(|i| format!("sweep-{i}"))
