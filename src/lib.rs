@@ -88,6 +88,7 @@ pub mod plot;
 pub mod point;
 pub mod prepare;
 pub mod procrustes;
+pub mod read;
 pub mod render;
 pub mod render3;
 pub mod runfile;

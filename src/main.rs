@@ -1277,8 +1277,7 @@ fn run_config(path: &Path) -> anyhow::Result<Outcome> {
         path: path.to_owned(),
         message,
     };
-    let text =
-        std::fs::read_to_string(path).map_err(|e| bad(format!("cannot read the file: {e}")))?;
+    let text = shapemorph::read::read_input(path, shapemorph::read::MAX_INPUT_BYTES)?;
     let trajectory: serde_json::Value =
         serde_json::from_str(&text).map_err(|e| bad(format!("not a trajectory file: {e}")))?;
     let command = trajectory["command"].as_str().unwrap_or_default();

@@ -210,10 +210,7 @@ impl<P: Point> Pair<P> {
 
     /// Reads a pair file; errors name the file.
     pub fn load(path: &Path) -> Result<Pair<P>> {
-        let text = std::fs::read_to_string(path).map_err(|e| Error::Input {
-            path: path.to_owned(),
-            defect: PairError::Json(format!("cannot read the file: {e}")),
-        })?;
+        let text = crate::read::read_input(path, crate::read::MAX_INPUT_BYTES)?;
         Pair::from_json(&text).map_err(|defect| Error::Input {
             path: path.to_owned(),
             defect,

@@ -124,7 +124,7 @@ fn bad(path: &Path, message: impl ToString) -> Error {
 
 /// Reads a file's text; errors name it.
 fn read(path: &Path) -> Result<String> {
-    std::fs::read_to_string(path).map_err(|e| bad(path, format!("cannot read the file: {e}")))
+    crate::read::read_input(path, crate::read::MAX_INPUT_BYTES)
 }
 
 impl PrepareOptions {

@@ -39,9 +39,11 @@ pub struct Setting {
 /// Reads the run file at `path` for `command`, whose flags are `flags`; errors name the file
 /// and the key at fault (an unknown key, a value of the wrong kind, another command's file).
 pub fn read(path: &Path, command: &str, flags: &[Flag]) -> Result<Vec<Setting>> {
-    let text = std::fs::read_to_string(path).map_err(|e| Error::BadFile {
-        path: path.to_owned(),
-        message: format!("cannot read the run file: {e}"),
+    let text = crate::read::read_text(path, crate::read::MAX_RUN_FILE_BYTES).map_err(|e| {
+        Error::BadFile {
+            path: path.to_owned(),
+            message: format!("run file: {e}"),
+        }
     })?;
     parse(&text, command, flags).map_err(|message| Error::BadFile {
         path: path.to_owned(),

@@ -29,6 +29,11 @@
 //! `usvg` stores coordinates and transforms as `f32`, so read coordinates carry `f32` rounding
 //! (relative error about 1e-7); everything after parsing is `f64`. Work is bounded: at most
 //! [`MAX_DENSE_POINTS`] flattened points and [`MAX_RINGS`] rings per file.
+//!
+//! Nothing outside the document is ever opened ([`usvg_options`]): `<image>` elements are
+//! ignored whatever their `href` (a file path, a URL or a data URL) — an image paints pixels,
+//! not an outline — and there is no resources folder and no font loading (usvg's `text`
+//! feature is off, so text is dropped).
 
 use glam::DVec2;
 use usvg::tiny_skia_path::{PathSegment, Point, Transform};
@@ -214,12 +219,26 @@ struct FlatPath {
     subpaths: Vec<(Vec<DVec2>, Vec<usize>)>,
 }
 
+/// The usvg options every SVG is parsed with: `<image>` hrefs are never resolved (neither a
+/// file path, which usvg would otherwise open and read whole, nor a data URL), and relative
+/// paths have no resources folder to be resolved against.
+pub fn usvg_options() -> usvg::Options<'static> {
+    usvg::Options {
+        resources_dir: None,
+        image_href_resolver: usvg::ImageHrefResolver {
+            resolve_data: Box::new(|_, _, _| None),
+            resolve_string: Box::new(|_, _| None),
+        },
+        ..usvg::Options::default()
+    }
+}
+
 /// Reads the filled shape of an SVG document (see the module docs), in y-up coordinates.
 ///
 /// With `path_id = None` every filled element is read; with `Some(id)` only the path with that
 /// id (with all of its subpaths). `corner_angle` is in degrees.
 pub fn read_shape(text: &str, path_id: Option<&str>, corner_angle: f64) -> Result<Shape, SvgError> {
-    let tree = usvg::Tree::from_str(text, &usvg::Options::default())
+    let tree = usvg::Tree::from_str(text, &usvg_options())
         .map_err(|e| SvgError::Malformed(e.to_string()))?;
     let mut paths = Vec::new();
     let mut dense = 0usize;
@@ -807,6 +826,43 @@ mod tests {
     /// The affine map of an SVG transform list, in f64: (linear part columns, translation).
     fn affine(a: f64, b: f64, c: f64, d: f64, e: f64, f: f64) -> impl Fn(DVec2) -> DVec2 {
         move |p| DVec2::new(a * p.x + c * p.y + e, b * p.x + d * p.y + f)
+    }
+
+    #[test]
+    fn images_are_never_opened() {
+        use std::os::unix::ffi::OsStrExt;
+        let dir = tempfile::tempdir().expect("temp dir");
+        let fifo = dir.path().join("fifo");
+        let c = std::ffi::CString::new(fifo.as_os_str().as_bytes()).expect("no NUL");
+        // SAFETY: `c` is a valid NUL-terminated path.
+        assert_eq!(unsafe { libc::mkfifo(c.as_ptr(), 0o600) }, 0, "mkfifo");
+        // A one-pixel PNG as a data URL, and a nested SVG with a path, which would add a part
+        // if it were resolved.
+        let png = "data:image/png;base64,iVBORw0KGgoAAAANSUhEUgAAAAEAAAABCAYAAAAfFcSJAAAADUlEQVR42mNk+M9QDwADhgGAWjR9awAAAABJRU5ErkJggg==";
+        let nested = "data:image/svg+xml;utf8,%3Csvg xmlns='http://www.w3.org/2000/svg' width='10' height='10'%3E%3Cpath d='M0 0H10V10Z'/%3E%3C/svg%3E";
+        let square = r#"<path d="M 10 10 L 60 10 L 60 60 L 10 60 Z"/>"#;
+        let plain = read_shape(&svg(square), None, DEFAULT_CORNER_ANGLE).expect("square");
+        for href in [
+            "/dev/zero",
+            fifo.to_str().expect("UTF-8 temp path"),
+            "fifo",
+            "/etc/passwd",
+            png,
+            nested,
+        ] {
+            let start = std::time::Instant::now();
+            let text = svg(&format!(
+                r#"{square}<image x="100" y="100" width="50" height="50" href="{href}"/>
+                   <image x="100" y="0" width="50" height="50" xlink:href="{href}" xmlns:xlink="http://www.w3.org/1999/xlink"/>"#
+            ));
+            let shape = read_shape(&text, None, DEFAULT_CORNER_ANGLE).expect("the square");
+            assert!(
+                start.elapsed() < std::time::Duration::from_secs(2),
+                "{href}"
+            );
+            assert_eq!(shape.parts.len(), 1, "{href}");
+            assert_eq!(shape.parts[0].outer.points, plain.parts[0].outer.points);
+        }
     }
 
     #[test]

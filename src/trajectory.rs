@@ -210,8 +210,7 @@ pub fn load<P: Point>(path: &std::path::Path) -> crate::Result<Trajectory<P>> {
         path: path.to_owned(),
         message,
     };
-    let text =
-        std::fs::read_to_string(path).map_err(|e| bad(format!("cannot read the file: {e}")))?;
+    let text = crate::read::read_input(path, crate::read::MAX_INPUT_BYTES)?;
     let t: Trajectory<P> =
         serde_json::from_str(&text).map_err(|e| bad(format!("not a trajectory file: {e}")))?;
     if t.frames.is_empty() {
@@ -254,8 +253,7 @@ pub fn dimension(path: &std::path::Path) -> crate::Result<usize> {
         path: path.to_owned(),
         message,
     };
-    let text =
-        std::fs::read_to_string(path).map_err(|e| bad(format!("cannot read the file: {e}")))?;
+    let text = crate::read::read_input(path, crate::read::MAX_INPUT_BYTES)?;
     let head: Head =
         serde_json::from_str(&text).map_err(|e| bad(format!("not a trajectory file: {e}")))?;
     match head.target.first().map(Vec::len) {

@@ -134,7 +134,7 @@ impl SweepFile {
             path: path.clone(),
             message,
         };
-        let text = std::fs::read_to_string(&path).map_err(|e| bad(format!("cannot read: {e}")))?;
+        let text = crate::read::read_input(&path, crate::read::MAX_INPUT_BYTES)?;
         let file: SweepFile =
             serde_json::from_str(&text).map_err(|e| bad(format!("not a sweep.json: {e}")))?;
         file.check().map_err(bad)?;
