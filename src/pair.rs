@@ -31,6 +31,18 @@ pub const MAX_COORDINATE: f64 = 1e12;
 /// degenerate.
 pub const DEGENERATE_AREA_RATIO: f64 = 1e-12;
 
+/// A triangle whose thinness 2|A| / L² (A its area, L its longest edge; equivalently its
+/// height onto the longest edge divided by that edge, √3/2 for an equilateral triangle) is
+/// below this in either shape is refused as too thin for the solvers.
+///
+/// The measure is scale-free and per triangle. Where it comes from: a unit square fanned
+/// around a point at height h above its bottom edge interpolates accurately down to
+/// h = 1e-5 (final Procrustes distance 1.5e-8), loses accuracy at h = 1e-7 (1.5e-3), and at
+/// h = 4e-8 the interpolation's normal matrix can no longer be factorised. The thinnest
+/// triangle of every built-in example, every shipped example and fixture and the meshes
+/// `morph prepare` makes of the real icons and glyphs is above 6e-3, far from the threshold.
+pub const MIN_THINNESS: f64 = 1e-6;
+
 /// Which of the two shapes a defect is in.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub enum Side {
@@ -55,6 +67,14 @@ pub enum PairError {
     /// The file is not JSON of the pair format.
     #[error("not a valid pair file: {0}")]
     Json(String),
+    /// The file's JSON is not an object (serde would otherwise accept `[name, source, ...]`).
+    #[error(
+        "not a valid pair file: a pair file is a JSON object {{\"source\": ..., \"target\": ..., \"triangles\": ...}}, not {found}"
+    )]
+    NotObject {
+        /// What the file's JSON starts with instead: "an array", "a string", ...
+        found: &'static str,
+    },
     /// Source and target have different vertex counts.
     #[error("source has {source_count} vertices but target has {target_count}")]
     CountMismatch {
@@ -116,6 +136,31 @@ pub enum PairError {
         /// The triangle's position in the list.
         triangle: usize,
     },
+    /// A triangle is too thin for the solvers in one of the shapes (see [`MIN_THINNESS`]).
+    #[error(
+        "triangle {triangle} is too thin in the {side}: its height is {thinness:.1e} of its longest edge (below {MIN_THINNESS:e}), which the solvers cannot handle; remesh the shape or remove the sliver"
+    )]
+    Thin {
+        /// Source or target.
+        side: Side,
+        /// The triangle's position in the list.
+        triangle: usize,
+        /// Its thinness 2|A| / L².
+        thinness: f64,
+    },
+    /// An edge belongs to more than two triangles, which no plane triangulation has (the
+    /// triangles overlap).
+    #[error(
+        "the edge between vertices {} and {} belongs to {} triangles ({}); in the plane an edge belongs to at most two",
+        edge[0], edge[1], triangles.len(),
+        triangles.iter().map(|k| k.to_string()).collect::<Vec<_>>().join(", ")
+    )]
+    NonManifoldEdge {
+        /// The edge's vertices (0-based), smaller first.
+        edge: [usize; 2],
+        /// The triangles holding it, in order.
+        triangles: Vec<usize>,
+    },
     /// Target triangles are oriented opposite to their source (det A_k ≤ 0), which a method
     /// that interpolates rotations cannot follow.
     #[error(
@@ -151,9 +196,9 @@ pub struct Pair<P = DVec2> {
 /// Two poses of a triangle mesh in space: the input of the 3D methods.
 pub type Pair3 = Pair<DVec3>;
 
-/// The on-disk pair format of conventions §5 (before validation).
+/// The on-disk pair format of conventions §5 (before validation); unknown keys are refused.
 #[derive(Serialize, Deserialize)]
-#[serde(bound(deserialize = "P: Point"))]
+#[serde(bound(deserialize = "P: Point"), deny_unknown_fields)]
 struct PairFile<P> {
     #[serde(default, skip_serializing_if = "Option::is_none")]
     name: Option<String>,
@@ -172,6 +217,26 @@ pub fn dimension_of(text: &str) -> Option<usize> {
     }
     let head: Head = serde_json::from_str(text).ok()?;
     head.source.first()?.as_array().map(Vec::len)
+}
+
+/// Refuses JSON text that is not an object: serde reads a struct from an array too, and a
+/// pair file has one documented form.
+fn json_object(text: &str) -> Result<(), PairError> {
+    let found = match text
+        .trim_start_matches([' ', '\t', '\n', '\r'])
+        .chars()
+        .next()
+    {
+        Some('{') | None => return Ok(()),
+        Some('[') => "an array",
+        Some('"') => "a string",
+        Some('t' | 'f') => "a boolean",
+        Some('n') => "null",
+        Some('-' | '0'..='9') => "a number",
+        // Not JSON at all: the parser names the defect and its place.
+        Some(_) => return Ok(()),
+    };
+    Err(PairError::NotObject { found })
 }
 
 impl<P: Point> Pair<P> {
@@ -197,6 +262,7 @@ impl<P: Point> Pair<P> {
 
     /// Parses and validates a pair from the JSON text of a pair file.
     pub fn from_json(text: &str) -> Result<Pair<P>, PairError> {
+        json_object(text)?;
         let file: PairFile<P> =
             serde_json::from_str(text).map_err(|e| PairError::Json(e.to_string()))?;
         let triangles = check(&file.source, &file.target, &file.triangles)?;
@@ -342,7 +408,50 @@ fn check<P: Point>(
             }
         }
     }
+    for (side, points) in [(Side::Source, source), (Side::Target, target)] {
+        for (triangle, &t) in out.iter().enumerate() {
+            let thinness = thinness(points, t);
+            if thinness < MIN_THINNESS {
+                return Err(PairError::Thin {
+                    side,
+                    triangle,
+                    thinness,
+                });
+            }
+        }
+    }
+    if P::DIM == 2 {
+        check_manifold(&out)?;
+    }
     Ok(out)
+}
+
+/// A triangle's thinness 2|A| / L², L its longest edge (see [`MIN_THINNESS`]).
+pub fn thinness<P: Point>(points: &[P], t: Triangle) -> f64 {
+    let longest = [(0, 1), (1, 2), (2, 0)]
+        .iter()
+        .map(|&(i, j)| (points[t[i]] - points[t[j]]).length_squared())
+        .fold(0.0, f64::max);
+    // Called on non-degenerate triangles, so `longest` > 0.
+    2.0 * P::triangle_area(points, t).abs() / longest
+}
+
+/// Refuses an edge shared by more than two triangles (the smallest such edge).
+fn check_manifold(triangles: &[Triangle]) -> Result<(), PairError> {
+    let mut edges: Vec<([usize; 2], usize)> = triangles
+        .iter()
+        .enumerate()
+        .flat_map(|(k, t)| [([t[0], t[1]], k), ([t[1], t[2]], k), ([t[2], t[0]], k)])
+        .map(|(e, k)| ([e[0].min(e[1]), e[0].max(e[1])], k))
+        .collect();
+    edges.sort_unstable();
+    match edges.chunk_by(|a, b| a.0 == b.0).find(|run| run.len() > 2) {
+        Some(run) => Err(PairError::NonManifoldEdge {
+            edge: run[0].0,
+            triangles: run.iter().map(|&(_, k)| k).collect(),
+        }),
+        None => Ok(()),
+    }
 }
 
 /// Helpers for the parsers' fuzz tests.
@@ -509,5 +618,125 @@ mod tests {
                 triangle: 0
             })
         );
+    }
+
+    /// A unit square fanned around (0.5, h); the target stretched 2× in x with its apex at
+    /// 2h, so the fan's bottom triangle has thinness h in both shapes.
+    fn fan(h: f64) -> String {
+        format!(
+            r#"{{"source": [[0,0],[1,0],[1,1],[0,1],[0.5,{h:e}]],
+                "target": [[0,0],[2,0],[2,1],[0,1],[1,{:e}]],
+                "triangles": [[0,1,4],[1,2,4],[2,3,4],[3,0,4]]}}"#,
+            2.0 * h
+        )
+    }
+
+    #[test]
+    fn unknown_keys_and_other_forms_are_refused() {
+        let typo = SQUARE.replace("\"triangles\"", "\"triangles\": [[0,1,2]], \"tirangles\"");
+        let message = defect(&typo).to_string();
+        assert!(
+            message.contains("unknown field `tirangles`")
+                && message.contains("`name`, `source`, `target`, `triangles`"),
+            "{message}"
+        );
+        // serde reads a struct from an array of its fields: the array form is refused.
+        let array = r#" [ "sq", [[0,0],[1,0],[1,1],[0,1]], [[0,0],[2,0],[2,1],[0,1]],
+            [[0,1,2],[0,2,3]] ]"#;
+        assert_eq!(defect(array), PairError::NotObject { found: "an array" });
+        assert!(
+            defect(array)
+                .to_string()
+                .contains("a pair file is a JSON object")
+        );
+        assert_eq!(defect("42"), PairError::NotObject { found: "a number" });
+        assert_eq!(defect("\n null"), PairError::NotObject { found: "null" });
+        assert!(matches!(defect(""), PairError::Json(_)));
+        assert!(matches!(
+            Pair3::from_json(&array.replace("[0,0]", "[0,0,0]")),
+            Err(PairError::NotObject { .. })
+        ));
+    }
+
+    #[test]
+    fn an_edge_of_three_triangles_is_refused_in_the_plane() {
+        // Three triangles on the edge 0–1: two on one side overlap.
+        let text = r#"{"source": [[0,0],[1,0],[0.5,1],[0.5,-1],[0.5,2]],
+            "target": [[0,0],[1,0],[0.5,1],[0.5,-1],[0.5,2]],
+            "triangles": [[0,1,2],[1,0,3],[0,1,4]]}"#;
+        let e = defect(text);
+        assert_eq!(
+            e,
+            PairError::NonManifoldEdge {
+                edge: [0, 1],
+                triangles: vec![0, 1, 2]
+            }
+        );
+        assert_eq!(
+            e.to_string(),
+            "the edge between vertices 0 and 1 belongs to 3 triangles (0, 1, 2); in the plane an edge belongs to at most two"
+        );
+        // Two triangles on an edge are fine.
+        let two = text.replace(",[0,1,4]]", "]").replace(",[0.5,2]]", "]");
+        assert!(<Pair>::from_json(&two).is_ok(), "{two}");
+    }
+
+    #[test]
+    fn thinness_is_height_over_longest_edge() {
+        let points = [DVec2::ZERO, DVec2::new(4.0, 0.0), DVec2::new(1.0, 0.5)];
+        assert!((thinness(&points, [0, 1, 2]) - 0.5 / 4.0).abs() < 1e-15);
+        let equilateral = [DVec2::ZERO, DVec2::X, DVec2::new(0.5, 0.75f64.sqrt())];
+        assert!((thinness(&equilateral, [0, 1, 2]) - 0.75f64.sqrt()).abs() < 1e-15);
+        // Scale-free: the same triangle a million times smaller.
+        let small: Vec<DVec2> = points.iter().map(|p| *p * 1e-6).collect();
+        assert!((thinness(&small, [0, 1, 2]) - 0.125).abs() < 1e-12);
+    }
+
+    #[test]
+    fn a_triangle_too_thin_for_the_solver_is_refused_and_one_just_above_solves() {
+        // Height 4e-8: the interpolation's normal matrix cannot be factorised.
+        let e = defect(&fan(4e-8));
+        let PairError::Thin {
+            side: Side::Source,
+            triangle: 0,
+            thinness,
+        } = e
+        else {
+            panic!("not refused as thin: {e:?}");
+        };
+        assert!((thinness - 4e-8).abs() < 1e-15);
+        assert!(
+            e.to_string()
+                .starts_with("triangle 0 is too thin in the source")
+        );
+        // Only the target thin: named as the target's.
+        let target_thin = fan(0.25).replace("[1,5e-1]", "[1,1e-8]");
+        assert!(matches!(
+            defect(&target_thin),
+            PairError::Thin {
+                side: Side::Target,
+                triangle: 0,
+                ..
+            }
+        ));
+        // Just above the threshold: both methods run without a numerical failure.
+        let pair = <Pair>::from_json(&fan(1.05 * MIN_THINNESS)).expect("accepted");
+        let run = crate::interpolate::interpolate(
+            &pair,
+            &crate::interpolate::InterpolateOptions::default(),
+        )
+        .expect("interpolates");
+        let last = &run.trajectory.frames.last().expect("frames").vertices;
+        assert!(last.iter().all(|p| p.is_finite()));
+        assert!(run.trajectory.summary.procrustes < 1e-3);
+        let options = crate::simulate::SimulateOptions {
+            max_iters: 2000,
+            ..crate::simulate::SimulateOptions::default()
+        };
+        let run = crate::simulate::simulate(&pair, &options, |_| {}).expect("simulates");
+        assert!(!matches!(run.stop, crate::simulate::Stop::Diverged { .. }));
+        assert!(run.trajectory.summary.procrustes.is_finite());
+        let last = &run.trajectory.frames.last().expect("frames").vertices;
+        assert!(last.iter().all(|p| p.is_finite()));
     }
 }
