@@ -1280,7 +1280,29 @@ fn run_config(path: &Path) -> anyhow::Result<Outcome> {
     let text = shapemorph::read::read_input(path, shapemorph::read::MAX_INPUT_BYTES)?;
     let trajectory: serde_json::Value =
         serde_json::from_str(&text).map_err(|e| bad(format!("not a trajectory file: {e}")))?;
-    let command = trajectory["command"].as_str().unwrap_or_default();
+    let Some(command) = trajectory["command"].as_str() else {
+        return Err(bad(
+            "the trajectory records no command (a string such as \"simulate\")".into(),
+        )
+        .into());
+    };
+    // The command must be one of morph's (a nested one as "sweep merge"), and every recorded
+    // flag one of its flags: a record that is not a run's is refused, never written out.
+    let mut root = self::command();
+    // Building propagates global flags to the subcommands, as when the run was parsed.
+    root.build();
+    let mut current = &root;
+    for word in command.split(' ') {
+        match current.find_subcommand(word) {
+            Some(sub) if !word.is_empty() => current = sub,
+            _ => {
+                return Err(bad(format!(
+                    "the trajectory's command {command:?} is not a morph command"
+                ))
+                .into());
+            }
+        }
+    }
     let Some(serde_json::Value::Object(flags)) = trajectory["params"].get("flags") else {
         return Err(Error::BadFile {
             path: path.to_owned(),
@@ -1288,7 +1310,19 @@ fn run_config(path: &Path) -> anyhow::Result<Outcome> {
         }
         .into());
     };
-    print!("{}", shapemorph::runfile::write(command, flags));
+    if let Some(unknown) = flags.keys().find(|long| {
+        long.as_str() == "config"
+            || !current
+                .get_arguments()
+                .any(|a| !a.is_positional() && a.get_long() == Some(long.as_str()))
+    }) {
+        return Err(bad(format!(
+            "the trajectory records a flag {unknown:?} that `morph {command}` does not have"
+        ))
+        .into());
+    }
+    let text = shapemorph::runfile::write(command, flags).map_err(bad)?;
+    print!("{text}");
     Ok(Outcome::Done)
 }
 

@@ -129,17 +129,46 @@ fn scalar(value: &toml::Value) -> std::result::Result<String, String> {
     }
 }
 
+/// True for a name made only of ASCII letters, digits, `-` and `_` (a flag's long name, one
+/// word of a command), which TOML writes bare and a comment line can hold.
+fn is_plain(name: &str) -> bool {
+    !name.is_empty()
+        && name
+            .bytes()
+            .all(|b| b.is_ascii_alphanumeric() || b == b'-' || b == b'_')
+}
+
 /// A run file for `command` from the flag record of a run (`params.flags`: each long name to
 /// its command-line text, or a list of texts), with `command` first. Text that reads as a
 /// number or a boolean and prints back the same is written as one; anything else as a string.
-pub fn write(command: &str, flags: &serde_json::Map<String, serde_json::Value>) -> String {
+///
+/// Every key and value goes through the TOML writer, which quotes and escapes it, so the text
+/// parsed back has exactly the key `command` and the recorded flags. A record that cannot be a
+/// run's is refused, naming the defect: a command that is not one or two plain words, a flag
+/// name that is not plain (letters, digits, `-`, `_`), or a flag named `command`.
+pub fn write(
+    command: &str,
+    flags: &serde_json::Map<String, serde_json::Value>,
+) -> std::result::Result<String, String> {
+    let words: Vec<&str> = command.split(' ').collect();
+    if words.len() > 2 || !words.iter().all(|w| is_plain(w)) {
+        return Err(format!(
+            "the command {command:?} is not a morph command (one or two words of letters, digits and '-')"
+        ));
+    }
     let mut table = toml::Table::new();
     for (long, value) in flags {
+        if !is_plain(long) || long == "command" {
+            return Err(format!("the flag name {long:?} is not a flag of morph"));
+        }
         let typed = match value {
             serde_json::Value::Array(items) => toml::Value::Array(
                 items
                     .iter()
-                    .map(|v| typed(v.as_str().unwrap_or_default()))
+                    .map(|v| match v.as_str() {
+                        Some(s) => typed(s),
+                        None => typed(&v.to_string()),
+                    })
                     .collect(),
             ),
             serde_json::Value::String(s) => typed(s),
@@ -152,9 +181,9 @@ pub fn write(command: &str, flags: &serde_json::Map<String, serde_json::Value>) 
     // Tables of plain scalars and arrays always serialise.
     let head = toml::to_string(&head).unwrap_or_default();
     let body = toml::to_string(&table).unwrap_or_default();
-    format!(
+    Ok(format!(
         "# morph {command} run file: `morph {command} --config FILE` repeats the run\n{head}{body}"
-    )
+    ))
 }
 
 /// `text` as the TOML value that prints back as the same text.
@@ -252,7 +281,7 @@ mod tests {
         let serde_json::Value::Object(record) = record else {
             unreachable!()
         };
-        let text = write("simulate", &record);
+        let text = write("simulate", &record).expect("a valid record");
         let table: toml::Table = toml::from_str(&text).expect("valid TOML");
         assert_eq!(table["command"].as_str(), Some("simulate"));
         for (key, value) in &record {
@@ -271,5 +300,66 @@ mod tests {
         assert!(table["step"].is_float() && table["w-area"].is_integer());
         assert!(table["max-iters"].is_str() && table["small"].is_str());
         assert_eq!(table["align"].as_bool(), Some(true));
+    }
+
+    /// The keys of TOML `text`.
+    fn keys(text: &str) -> Vec<String> {
+        let table: toml::Table = toml::from_str(text).expect("valid TOML");
+        table.keys().cloned().collect()
+    }
+
+    #[test]
+    fn hostile_values_cannot_add_keys() {
+        let hostile = [
+            "a\nstep = 1",
+            "\"\nw-area = 9\n#",
+            "'''\n[table]\nx = 1",
+            "\"\"\"\n[table]\n\"\"\"",
+            "]\n[x]",
+            "\\\"; align = true",
+            "\u{0}\u{7f}\u{2028}",
+            "x\r\nmax-iters = 1",
+        ];
+        for value in hostile {
+            let record = serde_json::json!({
+                "example": value, "methods": [value, "polar"], "size": {"w": value}
+            });
+            let serde_json::Value::Object(record) = record else {
+                unreachable!()
+            };
+            let text = write("simulate", &record).expect("plain names");
+            assert_eq!(
+                keys(&text),
+                ["command", "example", "methods", "size"],
+                "{text}"
+            );
+            let table: toml::Table = toml::from_str(&text).expect("valid TOML");
+            assert_eq!(table["example"].as_str(), Some(value));
+            assert_eq!(table["methods"][0].as_str(), Some(value));
+        }
+    }
+
+    #[test]
+    fn hostile_commands_and_names_are_refused() {
+        let empty = serde_json::Map::new();
+        for command in [
+            "simulate\nstep = 1",
+            "simulate\"",
+            "simulate]",
+            "",
+            "a b c",
+            "simulate ",
+            "sim#ulate",
+        ] {
+            let e = write(command, &empty).expect_err("refused");
+            assert!(e.contains("not a morph command"), "{e}");
+        }
+        assert!(write("sweep merge", &empty).is_ok());
+        for name in ["step\nw-area", "a]", "a b", "command", "", "a=b", "\"x\""] {
+            let mut record = serde_json::Map::new();
+            record.insert(name.into(), serde_json::Value::String("1".into()));
+            let e = write("simulate", &record).expect_err("refused");
+            assert!(e.contains("is not a flag of morph"), "{name:?}: {e}");
+        }
     }
 }
