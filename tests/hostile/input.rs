@@ -10,7 +10,7 @@ use std::path::Path;
 use std::process::{Command, Output, Stdio};
 use std::time::{Duration, Instant};
 
-use crate::common::fresh_dir;
+use crate::common::{fresh_dir, remove_dir};
 
 /// How long one run may take before it counts as hanging.
 const DEADLINE: Duration = Duration::from_secs(20);
@@ -141,6 +141,7 @@ fn special_files_are_refused_at_once_wherever_a_file_is_read() {
         "{}",
         String::from_utf8_lossy(&out.stderr)
     );
+    remove_dir(&dir);
 }
 
 #[test]
@@ -194,6 +195,7 @@ fn files_over_the_limit_are_refused_before_reading() {
         "{:?}",
         start.elapsed()
     );
+    remove_dir(&dir);
 }
 
 #[test]
@@ -260,6 +262,7 @@ fn pair_files_are_strict() {
             &["thin3.json", "triangle 0 is too thin in the source"],
         );
     }
+    remove_dir(&dir);
 }
 
 #[test]
@@ -323,6 +326,7 @@ fn svg_images_are_never_opened() {
         };
         assert_eq!(pair(&out_dir), pair("plain"), "{href}");
     }
+    remove_dir(&dir);
 }
 
 #[test]
@@ -415,4 +419,5 @@ fn morph_config_cannot_be_injected_into() {
         save(&name, &t);
         refused(&dir, &["config", &name], &[&name, "does not have"]);
     }
+    remove_dir(&dir);
 }
