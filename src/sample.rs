@@ -298,7 +298,8 @@ pub fn shape_pairs(
     let mut rings: Vec<RingPair> = Vec::with_capacity(pairs.len());
     for (r, &(ca, cb)) in pairs.iter().enumerate() {
         let start = if r == 0 { options.start } else { None };
-        let rp = RingPair::new(ca, cb, &pa, &pb, options.match_mode, start, tol_a, tol_b)?;
+        let mut rp = RingPair::new(ca, cb, &pa, &pb, options.match_mode, start, tol_a, tol_b)?;
+        rp.floor = (crate::svg::DENSE_TOLERANCE / options.tolerance).min(1.0);
         if let Some(n) = options.points
             && rp.us.len() > n
         {
@@ -597,6 +598,10 @@ struct RingPair<'a> {
     warp: Warp,
     tol_a: f64,
     tol_b: f64,
+    /// Errors (in tolerances) at or below this count as zero: the dense rings are only
+    /// within [`crate::svg::DENSE_TOLERANCE`] of the true curves, so smaller deviations
+    /// carry no information (see [`RingPair::error`]).
+    floor: f64,
     /// The samples' source fractions, ascending in [0, 1).
     us: Vec<f64>,
 }
@@ -713,6 +718,7 @@ impl<'a> RingPair<'a> {
             warp,
             tol_a,
             tol_b,
+            floor: 0.0,
             us,
         };
         rp.normalise();
@@ -735,13 +741,25 @@ impl<'a> RingPair<'a> {
         }
     }
 
-    /// Error of the interval [u0, u1]: its chords' largest deviation, in tolerances.
+    /// Error of the interval [u0, u1]: its chords' largest deviation, in tolerances; zero when
+    /// that is within the dense rings' own accuracy ([`RingPair::floor`]).
+    ///
+    /// Without that floor a fixed `points` count far above what the tolerance needs keeps
+    /// splitting the intervals around the dense rings' vertices (whose chord deviation
+    /// halves with every split but never vanishes) and around rounding noise on straight
+    /// runs, down to spacings of 1e-9 of the outline next to spacings a million times longer;
+    /// with it, the count beyond the tolerance's goes to the longest intervals (the queue's
+    /// tie-break), so dense samplings are near-uniform.
     fn error(&self, u0: f64, u1: f64) -> f64 {
         let (v0, v1) = (self.warp.eval(u0), self.warp.eval(u1));
         let ea = self.a.deviation(u0, u1, self.a.at(u0), self.a.at(u1)) / self.tol_a;
         let eb = self.b.deviation(v0, v1, self.b.at(v0), self.b.at(v1)) / self.tol_b;
         let e = ea.max(eb);
-        if e.is_finite() { e } else { 0.0 }
+        if e.is_finite() && e > self.floor {
+            e
+        } else {
+            0.0
+        }
     }
 
     /// Adds samples: worst interval first, to `count` samples or until within tolerance.
