@@ -25,8 +25,38 @@ fn in_triangle(a: DVec2, b: DVec2, c: DVec2, p: DVec2, tol: f64) -> bool {
     side(a, b) && side(b, c) && side(c, a)
 }
 
+/// A candidate ear in the queue of [`ear_clip`]: best (fattest) first, ties by position.
+#[derive(Clone, Copy, PartialEq)]
+struct Ear {
+    quality: f64,
+    tip: usize,
+    stamp: u32,
+}
+
+impl Eq for Ear {}
+impl PartialOrd for Ear {
+    fn partial_cmp(&self, other: &Self) -> Option<std::cmp::Ordering> {
+        Some(self.cmp(other))
+    }
+}
+impl Ord for Ear {
+    fn cmp(&self, other: &Self) -> std::cmp::Ordering {
+        self.quality
+            .total_cmp(&other.quality)
+            .then(other.tip.cmp(&self.tip))
+            .then(self.stamp.cmp(&other.stamp))
+    }
+}
+
 /// Triangulates the polygon `poly` (indices into `pts`, counter-clockwise, weakly simple) by
 /// ear clipping. Triangles are counter-clockwise index triples.
+///
+/// The fattest ear (mean-ratio quality) is clipped first, not the next one along the
+/// polygon. On a densely sampled outline, long runs of (nearly) collinear points are common
+/// (straight edges, and the chords of a flattened curve sampled many times); clipping in walk
+/// order there builds long fans of ever thinner ears and ends with ears whose orientation is
+/// decided by rounding. Best-first clipping takes the fat ears at the ends of such runs and
+/// works inwards, so the triangulation has no sliver it could avoid.
 pub(crate) fn ear_clip(pts: &[DVec2], poly: &[u32]) -> Result<Vec<[u32; 3]>, MeshError> {
     let n = poly.len();
     let mut out = Vec::with_capacity(n.saturating_sub(2));
@@ -70,57 +100,93 @@ pub(crate) fn ear_clip(pts: &[DVec2], poly: &[u32]) -> Result<Vec<[u32; 3]>, Mes
         let (x, y) = cell(p(k));
         grid[y * g + x].push(k as u32);
     }
-    let mut remaining = n;
-    let mut sin = EAR_SIN;
-    let mut ear = 0usize;
-    let mut stop = ear;
-    while remaining > 3 {
-        let (ia, ic) = (prev[ear], next[ear]);
+    // Whether no (reflex) vertex lies in or near the ear at `ear`.
+    let empty = |alive: &[bool], reflex: &[bool], ia: usize, ear: usize, ic: usize, sin: f64| {
         let (a, b, c) = (p(ia), p(ear), p(ic));
-        let mut is_ear = convex(a, b, c, sin);
-        if is_ear {
-            let margin = DVec2::splat(1e-6 * ext.max_element());
-            let (c0, c1) = (
-                cell(a.min(b).min(c) - margin),
-                cell(a.max(b).max(c) + margin),
-            );
-            'cells: for y in c0.1..=c1.1 {
-                for x in c0.0..=c1.0 {
-                    for &k in &grid[y * g + x] {
-                        let k = k as usize;
-                        if !alive[k] || !reflex[k] || k == ia || k == ear || k == ic {
-                            continue;
-                        }
-                        let x = p(k);
-                        if x != a && x != b && x != c && in_triangle(a, b, c, x, sin) {
-                            is_ear = false;
-                            break 'cells;
-                        }
+        let margin = DVec2::splat(1e-6 * ext.max_element());
+        let (c0, c1) = (
+            cell(a.min(b).min(c) - margin),
+            cell(a.max(b).max(c) + margin),
+        );
+        for y in c0.1..=c1.1 {
+            for x in c0.0..=c1.0 {
+                for &k in &grid[y * g + x] {
+                    let k = k as usize;
+                    if !alive[k] || !reflex[k] || k == ia || k == ear || k == ic {
+                        continue;
+                    }
+                    let x = p(k);
+                    if x != a && x != b && x != c && in_triangle(a, b, c, x, sin) {
+                        return false;
                     }
                 }
             }
         }
-        if is_ear {
-            out.push([poly[ia], poly[ear], poly[ic]]);
-            alive[ear] = false;
-            next[ia] = ic;
-            prev[ic] = ia;
-            remaining -= 1;
-            reflex[ia] = !convex(p(prev[ia]), p(ia), p(ic), EAR_SIN);
-            reflex[ic] = !convex(p(ia), p(ic), p(next[ic]), EAR_SIN);
-            ear = next[ic];
-            stop = ear;
-            continue;
-        }
-        ear = next[ear];
-        if ear == stop {
+        true
+    };
+    let mut stamp = vec![0u32; n];
+    let mut heap: std::collections::BinaryHeap<Ear> = std::collections::BinaryHeap::new();
+    let mut blocked: Vec<usize> = Vec::new();
+    let candidate = |prev: &[usize], next: &[usize], stamp: &[u32], i: usize, sin: f64| {
+        let (a, b, c) = (p(prev[i]), p(i), p(next[i]));
+        convex(a, b, c, sin).then(|| Ear {
+            quality: quality(a, b, c),
+            tip: i,
+            stamp: stamp[i],
+        })
+    };
+    let mut sin = EAR_SIN;
+    heap.extend((0..n).filter_map(|i| candidate(&prev, &next, &stamp, i, sin)));
+    let mut remaining = n;
+    // Whether an ear was clipped since the blocked candidates were set aside (a clip can
+    // remove the vertex that blocked them).
+    let mut clipped = false;
+    while remaining > 3 {
+        let Some(top) = heap.pop() else {
+            if clipped && !blocked.is_empty() {
+                clipped = false;
+                for i in std::mem::take(&mut blocked) {
+                    if alive[i] {
+                        heap.extend(candidate(&prev, &next, &stamp, i, sin));
+                    }
+                }
+                continue;
+            }
             if sin > 0.0 {
                 sin = 0.0;
+                blocked.clear();
+                clipped = false;
+                heap.extend(
+                    (0..n)
+                        .filter(|&i| alive[i])
+                        .filter_map(|i| candidate(&prev, &next, &stamp, i, sin)),
+                );
                 continue;
             }
             return Err(MeshError::Degenerate {
                 what: format!("ear clipping found no ear among {remaining} remaining vertices"),
             });
+        };
+        let ear = top.tip;
+        if !alive[ear] || top.stamp != stamp[ear] {
+            continue;
+        }
+        let (ia, ic) = (prev[ear], next[ear]);
+        if !empty(&alive, &reflex, ia, ear, ic, sin) {
+            blocked.push(ear);
+            continue;
+        }
+        out.push([poly[ia], poly[ear], poly[ic]]);
+        alive[ear] = false;
+        next[ia] = ic;
+        prev[ic] = ia;
+        remaining -= 1;
+        clipped = true;
+        reflex[ia] = !convex(p(prev[ia]), p(ia), p(ic), EAR_SIN);
+        reflex[ic] = !convex(p(ia), p(ic), p(next[ic]), EAR_SIN);
+        for v in [ia, ic] {
+            stamp[v] = stamp[v].wrapping_add(1);
+            heap.extend(candidate(&prev, &next, &stamp, v, sin));
         }
     }
     let i = (0..n).find(|&i| alive[i]).unwrap_or(0);
