@@ -4,7 +4,12 @@
 //! A shape of several parts (an icon of two blobs, a glyph like `i`) is meshed part by part:
 //! part k of the source with part k of the target, each with its own holes. The wanted vertex
 //! count is shared out by area (the mean of the part's share of the source's and of the
-//! target's area), and every part keeps at least its boundary. The joined mesh numbers every
+//! target's area), and every part gets at least [`VERTICES_PER_BOUNDARY_POINT`] times its
+//! boundary count: boundary points never move and boundary edges are never split, so a part
+//! with fewer interior vertices than boundary points is meshed with fans from a few interior
+//! vertices to long runs of boundary points, whose angles shrink as the sampling gets denser
+//! (a heart ↔ star sampled with 2,000 points per outline into 600 vertices had a smallest
+//! angle of 0.04°). The joined mesh numbers every
 //! part's boundary first, part after part and ring after ring, then the Steiner vertices, so
 //! the outlines of the end frames are exactly the input rings in their given order.
 
@@ -19,6 +24,12 @@ pub struct MeshOptions {
     /// How it is improved; `improve.vertices` is the wanted total over all parts.
     pub improve: ImproveOptions,
 }
+
+/// Least vertex count of a part's mesh per boundary point (all its rings): the wanted count
+/// is raised to this multiple of the boundary where it is smaller, so that the quality stage
+/// has interior vertices to grade from the boundary's spacing to the interior's (see the
+/// module docs).
+pub const VERTICES_PER_BOUNDARY_POINT: usize = 2;
 
 /// Boundary points of a region (all its rings).
 fn boundary_len(region: &Region) -> usize {
@@ -57,7 +68,7 @@ pub fn compatible_mesh(
         let share = 0.5 * (source.area().abs() / total_s + target.area().abs() / total_t);
         let wanted = (options.improve.vertices as f64 * share).round() as usize;
         let improve_options = ImproveOptions {
-            vertices: wanted.max(boundary_len(source)),
+            vertices: wanted.max(VERTICES_PER_BOUNDARY_POINT.saturating_mul(boundary_len(source))),
             ..options.improve.clone()
         };
         improve(&mut mesh, &improve_options).map_err(|e| blame(MeshError::Improve(e)))?;

@@ -82,7 +82,7 @@ mod topology;
 mod validate;
 
 pub use check::{MeshDefect, check_mesh};
-pub use compatible::{MeshOptions, compatible_mesh};
+pub use compatible::{MeshOptions, VERTICES_PER_BOUNDARY_POINT, compatible_mesh};
 pub use error::{MeshError, RingId};
 pub use overlay::{
     OverlayOptions, OverlayStats, initial_mesh, initial_mesh_with, initial_mesh_with_stats,
