@@ -1292,4 +1292,47 @@ mod tests {
                 }
             }
     }
+
+    /// Spacing of consecutive samples along every ring: (shortest, longest).
+    fn spacing(regions: &[Region]) -> (f64, f64) {
+        let mut out = (f64::INFINITY, 0.0f64);
+        for r in regions {
+            for ring in rings(r) {
+                let n = ring.len();
+                for i in 0..n {
+                    let l = (ring[(i + 1) % n] - ring[i]).length();
+                    out = (out.0.min(l), out.1.max(l));
+                }
+            }
+        }
+        out
+    }
+
+    #[test]
+    fn dense_point_counts_are_spread_evenly() {
+        // 5,000 points per outline is far beyond what the tolerance needs on an icon: the
+        // extra points go to the longest intervals, so no two consecutive samples end up a
+        // hair apart (they were 1e-8 of the outline apart next to chords of 0.6 when the
+        // rounding noise of straight runs still ordered the splits).
+        let star = include_str!("../tests/fixtures/svg/star-fill.svg");
+        for n in [2000, 5000] {
+            let o = SampleOptions {
+                points: Some(n),
+                ..SampleOptions::default()
+            };
+            let parts = pairs(HEART, star, &o);
+            let (sa, sb): (Vec<Region>, Vec<Region>) = parts.into_iter().unzip();
+            for side in [&sa, &sb] {
+                assert_eq!(side[0].outer.len(), n);
+                let (lo, hi) = spacing(side);
+                assert!(hi < 4.0 * lo, "{n} points: spacing {lo} .. {hi}");
+            }
+        }
+        // The tolerance's own count is unchanged by the floor: every chord within tolerance.
+        let shape = read_shape(HEART, None, DEFAULT_CORNER_ANGLE).expect("heart");
+        let o = SampleOptions::default();
+        let parts = pairs(HEART, star, &o);
+        let sa: Vec<Region> = parts.into_iter().map(|p| p.0).collect();
+        check_close(&shape, &sa, o.tolerance * shape.diagonal());
+    }
 }

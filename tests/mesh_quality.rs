@@ -204,3 +204,57 @@ fn figures_on_overlay_meshes() {
     }
     assert!(failures.is_empty(), "{failures:#?}");
 }
+
+/// Dense `--points` samplings of real SVG pairs through the whole pipeline (joint sampling,
+/// overlay, quality stage at the default request of 600 vertices): every part's mesh passes
+/// the independent checker and the smallest angle does not collapse as the count grows. At
+/// 3,000 points heart ↔ star used to come out with a 1e-8° triangle (refused by the pair
+/// checks), and 8 ↔ B at 1,000 points per ring with 0.4°.
+#[test]
+fn dense_samplings_of_real_pairs_mesh_well() {
+    use shapemorph::mesh::{MeshOptions, compatible_mesh};
+    use shapemorph::sample::{SampleOptions, region_pairs};
+    let svg = |name: &str| {
+        std::fs::read_to_string(format!(
+            "{}/tests/fixtures/svg/{name}",
+            env!("CARGO_MANIFEST_DIR")
+        ))
+        .expect("fixture")
+    };
+    for (a, b, n, min_bound) in [
+        ("heart-fill.svg", "star-fill.svg", 3000, 4.0),
+        ("glyph-8.svg", "glyph-B.svg", 1000, 4.0),
+    ] {
+        let options = SampleOptions {
+            points: Some(n),
+            ..SampleOptions::default()
+        };
+        let parts = region_pairs(&svg(a), &svg(b), &options).expect("sampled");
+        for (s, t) in &parts {
+            let one = [(s.clone(), t.clone())];
+            let mesh = compatible_mesh(&one, &MeshOptions::default()).expect("meshed");
+            shapemorph::mesh::check_mesh(&mesh, s, t).expect("valid mesh");
+            let boundary = s.outer.len() + s.holes.iter().map(Vec::len).sum::<usize>();
+            // At least VERTICES_PER_BOUNDARY_POINT per boundary point, within the quality stage's
+            // slack of a few percent.
+            assert!(10 * mesh.source.len() >= 19 * boundary, "vertex budget");
+            for (pos, side) in [(&mesh.source, "source"), (&mesh.target, "target")] {
+                let q = quality(pos, &mesh.triangles);
+                println!(
+                    "{a} ↔ {b} at {n}: {side} min {:.1}° p5 {:.1}°",
+                    q.min_angle, q.p5_angle
+                );
+                assert!(
+                    q.min_angle > min_bound,
+                    "{a} ↔ {b} at {n}: {side} min {}°",
+                    q.min_angle
+                );
+                assert!(
+                    q.p5_angle > 15.0,
+                    "{a} ↔ {b} at {n}: {side} p5 {}°",
+                    q.p5_angle
+                );
+            }
+        }
+    }
+}

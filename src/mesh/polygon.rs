@@ -420,4 +420,55 @@ mod tests {
             }
         }
     }
+
+    /// Sine of the smallest angle of each triangle, the least over `tris`.
+    fn least_sine(ring: &[DVec2], tris: &[[usize; 3]]) -> f64 {
+        tris.iter()
+            .map(|t| {
+                let (a, b, c) = (ring[t[0]], ring[t[1]], ring[t[2]]);
+                let mut l = [(b - a).length(), (c - b).length(), (a - c).length()];
+                l.sort_by(f64::total_cmp);
+                orient(a, b, c) / (l[1] * l[2])
+            })
+            .fold(f64::INFINITY, f64::min)
+    }
+
+    #[test]
+    fn long_collinear_runs_give_no_slivers() {
+        // A right triangle and a notched rectangle with hundreds of evenly spaced points on
+        // every straight side, as a dense --points sampling of a straight-edged icon gives.
+        let side = |a: DVec2, b: DVec2, k: usize| -> Vec<DVec2> {
+            (0..k).map(|i| a.lerp(b, i as f64 / k as f64)).collect()
+        };
+        let tri: Vec<DVec2> = [
+            side(dvec2(0.0, 0.0), dvec2(3.0, 0.0), 300),
+            side(dvec2(3.0, 0.0), dvec2(0.0, 2.0), 360),
+            side(dvec2(0.0, 2.0), dvec2(0.0, 0.0), 200),
+        ]
+        .concat();
+        let notched: Vec<DVec2> = [
+            side(dvec2(0.0, 0.0), dvec2(1.0, 0.5), 150),
+            side(dvec2(1.0, 0.5), dvec2(2.0, 0.0), 150),
+            side(dvec2(2.0, 0.0), dvec2(2.0, 3.0), 400),
+            side(dvec2(2.0, 3.0), dvec2(0.0, 3.0), 300),
+            side(dvec2(0.0, 3.0), dvec2(0.0, 0.0), 400),
+        ]
+        .concat();
+        for ring in [tri, notched] {
+            let poly: Vec<u32> = (0..ring.len() as u32).collect();
+            let ears: Vec<[usize; 3]> = ear_clip(&ring, &poly)
+                .unwrap()
+                .iter()
+                .map(|t| t.map(|v| v as usize))
+                .collect();
+            check(&ring, &ears);
+            let s = least_sine(&ring, &ears);
+            // The thinnest unavoidable triangle spans one boundary step seen from across the
+            // shape (about 1/400 of its size here); rounding-decided ears would be ~1e-10.
+            assert!(s > 1e-4, "ear clipping made a sliver: sine {s:e}");
+            let tris = triangulate_polygon(&ring).unwrap();
+            check(&ring, &tris);
+            assert!(least_sine(&ring, &tris) >= s * 0.999);
+        }
+    }
 }
