@@ -298,7 +298,8 @@ pub fn shape_pairs(
     let mut rings: Vec<RingPair> = Vec::with_capacity(pairs.len());
     for (r, &(ca, cb)) in pairs.iter().enumerate() {
         let start = if r == 0 { options.start } else { None };
-        let rp = RingPair::new(ca, cb, &pa, &pb, options.match_mode, start, tol_a, tol_b)?;
+        let mut rp = RingPair::new(ca, cb, &pa, &pb, options.match_mode, start, tol_a, tol_b)?;
+        rp.floor = (crate::svg::DENSE_TOLERANCE / options.tolerance).min(1.0);
         if let Some(n) = options.points
             && rp.us.len() > n
         {
@@ -597,6 +598,10 @@ struct RingPair<'a> {
     warp: Warp,
     tol_a: f64,
     tol_b: f64,
+    /// Errors (in tolerances) at or below this count as zero: the dense rings are only
+    /// within [`crate::svg::DENSE_TOLERANCE`] of the true curves, so smaller deviations
+    /// carry no information (see [`RingPair::error`]).
+    floor: f64,
     /// The samples' source fractions, ascending in [0, 1).
     us: Vec<f64>,
 }
@@ -713,6 +718,7 @@ impl<'a> RingPair<'a> {
             warp,
             tol_a,
             tol_b,
+            floor: 0.0,
             us,
         };
         rp.normalise();
@@ -735,13 +741,25 @@ impl<'a> RingPair<'a> {
         }
     }
 
-    /// Error of the interval [u0, u1]: its chords' largest deviation, in tolerances.
+    /// Error of the interval [u0, u1]: its chords' largest deviation, in tolerances; zero when
+    /// that is within the dense rings' own accuracy ([`RingPair::floor`]).
+    ///
+    /// Without that floor a fixed `points` count far above what the tolerance needs keeps
+    /// splitting the intervals around the dense rings' vertices (whose chord deviation
+    /// halves with every split but never vanishes) and around rounding noise on straight
+    /// runs, down to spacings of 1e-9 of the outline next to spacings a million times longer;
+    /// with it, the count beyond the tolerance's goes to the longest intervals (the queue's
+    /// tie-break), so dense samplings are near-uniform.
     fn error(&self, u0: f64, u1: f64) -> f64 {
         let (v0, v1) = (self.warp.eval(u0), self.warp.eval(u1));
         let ea = self.a.deviation(u0, u1, self.a.at(u0), self.a.at(u1)) / self.tol_a;
         let eb = self.b.deviation(v0, v1, self.b.at(v0), self.b.at(v1)) / self.tol_b;
         let e = ea.max(eb);
-        if e.is_finite() { e } else { 0.0 }
+        if e.is_finite() && e > self.floor {
+            e
+        } else {
+            0.0
+        }
     }
 
     /// Adds samples: worst interval first, to `count` samples or until within tolerance.
@@ -1273,5 +1291,48 @@ mod tests {
                     }
                 }
             }
+    }
+
+    /// Spacing of consecutive samples along every ring: (shortest, longest).
+    fn spacing(regions: &[Region]) -> (f64, f64) {
+        let mut out = (f64::INFINITY, 0.0f64);
+        for r in regions {
+            for ring in rings(r) {
+                let n = ring.len();
+                for i in 0..n {
+                    let l = (ring[(i + 1) % n] - ring[i]).length();
+                    out = (out.0.min(l), out.1.max(l));
+                }
+            }
+        }
+        out
+    }
+
+    #[test]
+    fn dense_point_counts_are_spread_evenly() {
+        // 5,000 points per outline is far beyond what the tolerance needs on an icon: the
+        // extra points go to the longest intervals, so no two consecutive samples end up a
+        // hair apart (they were 1e-8 of the outline apart next to chords of 0.6 when the
+        // rounding noise of straight runs still ordered the splits).
+        let star = include_str!("../tests/fixtures/svg/star-fill.svg");
+        for n in [2000, 5000] {
+            let o = SampleOptions {
+                points: Some(n),
+                ..SampleOptions::default()
+            };
+            let parts = pairs(HEART, star, &o);
+            let (sa, sb): (Vec<Region>, Vec<Region>) = parts.into_iter().unzip();
+            for side in [&sa, &sb] {
+                assert_eq!(side[0].outer.len(), n);
+                let (lo, hi) = spacing(side);
+                assert!(hi < 4.0 * lo, "{n} points: spacing {lo} .. {hi}");
+            }
+        }
+        // The tolerance's own count is unchanged by the floor: every chord within tolerance.
+        let shape = read_shape(HEART, None, DEFAULT_CORNER_ANGLE).expect("heart");
+        let o = SampleOptions::default();
+        let parts = pairs(HEART, star, &o);
+        let sa: Vec<Region> = parts.into_iter().map(|p| p.0).collect();
+        check_close(&shape, &sa, o.tolerance * shape.diagonal());
     }
 }
