@@ -19,7 +19,8 @@ use crate::pair::Triangle;
 use crate::topology::boundary_edges;
 
 /// True when two of `edges` (pairs of indices into `points`) without a common vertex meet.
-/// A frame with a non-finite boundary point is not judged (false).
+/// A frame with a non-finite boundary point, or whose outline length overflows, is not judged
+/// (false).
 pub fn outline_crosses(points: &[DVec2], edges: &[[usize; 2]]) -> bool {
     if edges.len() < 2 {
         return false;
@@ -38,6 +39,9 @@ pub fn outline_crosses(points: &[DVec2], edges: &[[usize; 2]]) -> bool {
             (b - a).length()
         })
         .sum();
+    if !total.is_finite() {
+        return false;
+    }
     let mean = total / edges.len() as f64;
     // All-coincident points still meet: any positive cell puts them together.
     let h = if mean > 0.0 && mean.is_finite() {

@@ -7,8 +7,35 @@
 //! the F evenly spaced key values takes its nearest candidate; the first and last iterates are
 //! always frames. Memory: at most `4F + 2` payloads, whatever the number of iterations; the key
 //! error of a chosen frame is at most a quarter of the frame spacing.
+//!
+//! A run keeps at most [`MAX_FRAMES`] frames ([`check_frames`], used by every method's
+//! options); the selector's own arithmetic saturates, so no count overflows whatever it is
+//! given.
 
 use serde::{Deserialize, Serialize};
+
+use crate::error::{Error, Result};
+
+/// The most frames a morph may have (`--frames`, simulate and interpolate, 2D and 3D): 10,000
+/// frames are over 6 minutes of GIF at 25 frames per second.
+pub const MAX_FRAMES: usize = 10_000;
+
+/// Checks a frame count: at least 2 and at most [`MAX_FRAMES`]; the error names `--frames`.
+pub fn check_frames(frames: usize) -> Result<()> {
+    if frames < 2 {
+        return Err(Error::option(
+            "--frames",
+            format!("{frames} frames: a morph needs at least 2"),
+        ));
+    }
+    if frames > MAX_FRAMES {
+        return Err(Error::option(
+            "--frames",
+            format!("{frames} frames: at most {MAX_FRAMES} are allowed"),
+        ));
+    }
+    Ok(())
+}
 
 /// What frames are spaced evenly along.
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Serialize, Deserialize)]
@@ -38,12 +65,13 @@ pub struct FrameSelector<T> {
 }
 
 impl<T> FrameSelector<T> {
-    /// A selector for `wanted` frames (at least 2).
+    /// A selector for `wanted` frames (at least 2; keep it within [`MAX_FRAMES`]: it holds up
+    /// to 4·`wanted` + 2 candidates).
     pub fn new(wanted: usize) -> FrameSelector<T> {
         let wanted = wanted.max(2);
         FrameSelector {
             wanted,
-            capacity: 4 * wanted,
+            capacity: wanted.saturating_mul(4),
             spacing: 0.0,
             candidates: Vec::new(),
         }

@@ -133,7 +133,7 @@ pub struct InterpolateOptions {
     pub consistent_rotations: bool,
     /// Run the shape-matching alignment pre-pass first (conventions §3).
     pub align: bool,
-    /// The number of frames F (≥ 2), at t = f / (F − 1).
+    /// The number of frames F (2 ≤ F ≤ [`crate::frames::MAX_FRAMES`]), at t = f / (F − 1).
     pub frames: usize,
 }
 
@@ -147,12 +147,7 @@ impl InterpolateOptions {
 
     /// Checks the values; errors name the CLI flag.
     pub fn validate(&self, vertex_count: usize) -> Result<()> {
-        if self.frames < 2 {
-            return Err(Error::option(
-                "--frames",
-                format!("{} frames: a morph needs at least 2", self.frames),
-            ));
-        }
+        crate::frames::check_frames(self.frames)?;
         match self.constraint {
             Constraint::Pin(i) if i >= vertex_count => Err(Error::option(
                 "--pin",

@@ -6,6 +6,19 @@
 //! see [`crate::frames`]) and returns a [`Run`]: the [`Trajectory`] and the per-iteration
 //! energy log.
 //!
+//! The energy log is bounded: one row per `log_every`-th iteration while the run is short, and
+//! once [`MAX_LOG_ROWS`] rows are held, every other row is dropped and the stride doubled, so
+//! a run of any length keeps at most [`MAX_LOG_ROWS`] rows: those at the multiples of
+//! `log_every × 2ᵏ` for the smallest k that fits, plus the last iterate (where the stop
+//! reason was decided). The first row (iteration 0) is always kept.
+//!
+//! Stop reasons (conventions §4) say what happened: `stalled` only at a stationary point (the
+//! gradient is tiny relative to the energy scale, [`STALL_GRADIENT`], or the energy cannot
+//! resolve a smaller step), `step-failed` when the adaptive stepper ran out of step sizes
+//! while the gradient still promised a decrease (huge weights), `diverged` when the energy
+//! became non-finite or grew without bound. A start whose energy or gradient is already
+//! non-finite is refused by [`Simulation::new`], naming the weight(s) responsible.
+//!
 //! All work is in normalised units: X̂ = (X − mean Q) / s with s the RMS radius of Q; frames are
 //! mapped back to input units. Triangles are re-oriented (for the energy only) so that every
 //! target triangle has positive signed area.
@@ -63,6 +76,8 @@ impl SimulateOptions {
     pub const DEFAULT_TOL: f64 = 1e-3;
     /// Default number of frames.
     pub const DEFAULT_FRAMES: usize = 60;
+    /// The most frames a run may keep ([`crate::frames::MAX_FRAMES`]).
+    pub const MAX_FRAMES: usize = crate::frames::MAX_FRAMES;
 
     /// Checks every value; the error names the CLI flag.
     pub fn validate(&self) -> Result<()> {
@@ -104,12 +119,7 @@ impl SimulateOptions {
                 format!("{} is not a finite tolerance ≥ 0", self.tol),
             ));
         }
-        if self.frames < 2 {
-            return Err(Error::option(
-                "--frames",
-                format!("{} frames: a morph needs at least 2", self.frames),
-            ));
-        }
+        crate::frames::check_frames(self.frames)?;
         if self.log_every == 0 {
             return Err(Error::option("--log-every", "must be at least 1"));
         }
@@ -141,8 +151,19 @@ pub enum Stop {
     Converged,
     /// The iteration limit was reached first (a valid result, as in the report's top row).
     IterationLimit,
-    /// The state stopped moving short of the target: a stationary point of the energy.
+    /// The state stopped short of the target at a stationary point of the energy: the
+    /// gradient's largest component is below [`STALL_GRADIENT`] × the energy scale, or the
+    /// adaptive stepper's smallest step would lower E by less than E's rounding.
     Stalled,
+    /// The adaptive stepper found no step that lowers the energy although the gradient is not
+    /// small (typically huge weights make the energy too stiff for its step range): the state
+    /// is not a stationary point and the run gave up.
+    StepFailed {
+        /// The iteration at which it gave up.
+        iteration: usize,
+        /// The last (smallest) step size tried.
+        step: f64,
+    },
     /// The energy became non-finite or grew without bound at `iteration`.
     Diverged {
         /// The iteration at which divergence was detected.
@@ -159,8 +180,37 @@ impl Stop {
             Stop::Converged => "converged",
             Stop::IterationLimit => "iteration-limit",
             Stop::Stalled => "stalled",
+            Stop::StepFailed { .. } => "step-failed",
             Stop::Diverged { .. } => "diverged",
         }
+    }
+
+    /// For a run that failed (`diverged`, `step-failed`), what happened and what to change,
+    /// as the CLI prints it; `None` for a run that ended well (converged, iteration limit,
+    /// stalled).
+    pub fn failure(&self) -> Option<String> {
+        match *self {
+            Stop::Diverged { iteration, step } => Some(format!(
+                "the simulation diverged at iteration {iteration} (the energy became non-finite \
+                 or grew without bound) with step {step}; try a smaller step, e.g. --step {:.3e}, \
+                 or --stepper adaptive",
+                step / 4.0
+            )),
+            Stop::StepFailed { iteration, step } => Some(format!(
+                "the adaptive stepper found no step that lowers the energy at iteration \
+                 {iteration} (it gave up at step {step:.3e}, {:e} of the initial step, although \
+                 the gradient is not small): the energy is too stiff for its steps; try weights \
+                 nearer 1 (--w-shape, --w-edge, --w-area, --w-centroid) or a much smaller --step",
+                crate::stepper::Stepper::<DVec2>::MIN_STEP_RATIO
+            )),
+            _ => None,
+        }
+    }
+}
+
+impl std::fmt::Display for Stop {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.write_str(self.name())
     }
 }
 
@@ -168,9 +218,15 @@ impl Stop {
 /// max(E(P), 1).
 pub const DIVERGENCE_FACTOR: f64 = 1e6;
 
-/// A gradient whose largest component is below this (normalised units) marks a stationary
-/// point: the run has stalled.
+/// A gradient whose largest component is below this times the energy scale
+/// max(E(X), smallest non-zero weight) marks a stationary point: the run has stalled. With the
+/// default weights and E ≤ 1 that is an absolute 1e-12 (normalised units); scaling every
+/// weight by c scales E, its gradient and the threshold alike, so the verdict does not change.
 pub const STALL_GRADIENT: f64 = 1e-12;
+
+/// The most rows an energy log keeps (see the module docs): 10,000 rows are about 800 kB in
+/// memory and 1 MB of `energy.csv`, whatever the run's length.
+pub const MAX_LOG_ROWS: usize = 10_000;
 
 /// Procrustes distances estimated below this (plus twice the tolerance) are recomputed from
 /// the residuals rather than trusted to the closed form.
@@ -255,6 +311,8 @@ pub struct Simulation {
     max_iters: usize,
     tol: f64,
     bound: f64,
+    /// The smallest non-zero weight: the floor of the energy scale of the stall test.
+    floor: f64,
     stop: Option<Stop>,
     /// The run's first frame in input units: P, or P' after alignment.
     start: Vec<DVec2>,
@@ -278,6 +336,27 @@ impl Simulation {
         energy.watch_inversions(&x);
         let mut grad = vec![DVec2::ZERO; x.len()];
         let eval = energy.evaluate(&x, Some(&mut grad));
+        if !(eval.terms.total.is_finite() && eval.gradient_max.is_finite()) {
+            let named = options.weights.named();
+            return Err(non_finite_start(&named, |k| {
+                let mut alone = Weights {
+                    shape: 0.0,
+                    edge: 0.0,
+                    area: 0.0,
+                    centroid: 0.0,
+                };
+                let w = named[k].1;
+                match k {
+                    0 => alone.shape = w,
+                    1 => alone.edge = w,
+                    2 => alone.area = w,
+                    _ => alone.centroid = w,
+                }
+                let mut grad = vec![DVec2::ZERO; x.len()];
+                let e = Energy::new(&target, &triangles, alone).evaluate(&x, Some(&mut grad));
+                (e.terms.total, e.gradient_max)
+            }));
+        }
         let procrustes = procrustes_distance(&x, &target);
         let mut sim = Simulation {
             stepper: Stepper::new(options.stepper, options.step, options.momentum, x.len()),
@@ -293,10 +372,11 @@ impl Simulation {
             iteration: 0,
             max_iters: options.max_iters,
             tol: options.tol,
+            floor: options.weights.smallest(),
             stop: None,
             start: pair.source().to_vec(),
         };
-        sim.stop = sim.check(false);
+        sim.stop = sim.check(None);
         Ok(sim)
     }
 
@@ -349,7 +429,7 @@ impl Simulation {
             Advance::Moved {
                 displacement_squared,
             } => displacement_squared,
-            Advance::Stuck => 0.0,
+            Advance::Stuck | Advance::Failed { .. } => 0.0,
         };
         // The closed form from the evaluation's moments is accurate to ~1e-8; near the
         // tolerance (or below what it resolves) the distance is recomputed from residuals.
@@ -359,23 +439,24 @@ impl Simulation {
         } else {
             estimate
         };
-        self.stop = self.check(advance == Advance::Stuck);
+        self.stop = self.check(Some(advance));
         self.stop
     }
 
     /// The stopping rules of conventions §4, in order of precedence.
-    fn check(&self, stuck: bool) -> Option<Stop> {
+    fn check(&self, advance: Option<Advance>) -> Option<Stop> {
         StopRule {
             bound: self.bound,
             tol: self.tol,
             max_iters: self.max_iters,
+            floor: self.floor,
         }
         .check(
             self.iteration,
             self.eval.terms.total,
             self.procrustes,
             &self.grad,
-            stuck,
+            advance,
             self.stepper.step_size(),
         )
     }
@@ -390,19 +471,23 @@ pub struct StopRule {
     pub tol: f64,
     /// The iteration limit.
     pub max_iters: usize,
+    /// The floor of the energy scale in the stall test: the smallest non-zero weight.
+    pub floor: f64,
 }
 
 impl StopRule {
     /// Why the run ends after `iteration` with energy `total`, Procrustes distance `procrustes`
-    /// and gradient `grad` (`stuck`: the stepper could not move; `step`: its step size), or
-    /// `None` to go on. Diverged before converged before stalled before the iteration limit.
+    /// and gradient `grad` (`advance`: what the last step did, `None` at the start; `step`: the
+    /// stepper's step size), or `None` to go on. Diverged before converged before stalled
+    /// (the gradient below [`STALL_GRADIENT`] × max(`total`, `floor`), or [`Advance::Stuck`])
+    /// before step-failed ([`Advance::Failed`]) before the iteration limit.
     pub fn check<P: Point>(
         &self,
         iteration: usize,
         total: f64,
         procrustes: f64,
         grad: &[P],
-        stuck: bool,
+        advance: Option<Advance>,
         step: f64,
     ) -> Option<Stop> {
         if !total.is_finite() || total > self.bound || !procrustes.is_finite() {
@@ -411,13 +496,131 @@ impl StopRule {
         if procrustes < self.tol {
             return Some(Stop::Converged);
         }
-        if stuck || grad.iter().all(|g| g.max_abs() < STALL_GRADIENT) {
+        let threshold = STALL_GRADIENT * total.max(self.floor);
+        if advance == Some(Advance::Stuck) || grad.iter().all(|g| g.max_abs() < threshold) {
             return Some(Stop::Stalled);
+        }
+        if let Some(Advance::Failed { step }) = advance {
+            return Some(Stop::StepFailed { iteration, step });
         }
         if iteration >= self.max_iters {
             return Some(Stop::IterationLimit);
         }
         None
+    }
+}
+
+/// The option error for a start whose energy or gradient is non-finite: `named` are the
+/// weights by term name (as [`Weights::named`]), `alone(k)` the energy and largest gradient
+/// component at the start with term k alone. Blames the terms non-finite alone, or, when only
+/// their sum overflows, every term with a non-zero weight; the error names the CLI flags.
+pub(crate) fn non_finite_start(
+    named: &[(&'static str, f64)],
+    mut alone: impl FnMut(usize) -> (f64, f64),
+) -> Error {
+    let used: Vec<usize> = (0..named.len()).filter(|&k| named[k].1 != 0.0).collect();
+    let mut blamed: Vec<(usize, f64, f64)> = Vec::new();
+    for &k in &used {
+        let (value, gradient) = alone(k);
+        if !(value.is_finite() && gradient.is_finite()) {
+            blamed.push((k, value, gradient));
+        }
+    }
+    let alone_blamed = !blamed.is_empty();
+    if !alone_blamed {
+        blamed = used.iter().map(|&k| (k, f64::NAN, f64::NAN)).collect();
+    }
+    let flag = |k: usize| weight_flag(named[k].0);
+    let number = |w: f64| {
+        if (1e-4..1e6).contains(&w) {
+            w.to_string()
+        } else {
+            format!("{w:e}")
+        }
+    };
+    let list: Vec<String> = blamed
+        .iter()
+        .map(|&(k, value, gradient)| {
+            if alone_blamed {
+                format!(
+                    "{} {} (its term is {value:e}, its gradient up to {gradient:e})",
+                    flag(k),
+                    number(named[k].1)
+                )
+            } else {
+                format!("{} {}", flag(k), number(named[k].1))
+            }
+        })
+        .collect();
+    let reason = if alone_blamed {
+        format!(
+            "the energy at the start is not finite: {}; use a smaller weight",
+            list.join(", ")
+        )
+    } else {
+        format!(
+            "the energy at the start is not finite: the weighted terms overflow when added \
+             ({}); use smaller weights",
+            list.join(", ")
+        )
+    };
+    Error::option(flag(blamed.first().map_or(0, |b| b.0)), reason)
+}
+
+/// The CLI flag of the weight of term `name`.
+fn weight_flag(name: &str) -> &'static str {
+    match name {
+        "shape" => "--w-shape",
+        "edge" => "--w-edge",
+        "area" => "--w-area",
+        "volume" => "--w-volume",
+        _ => "--w-centroid",
+    }
+}
+
+/// The energy log of a run, bounded to [`MAX_LOG_ROWS`] rows (see the module docs).
+#[derive(Clone, Debug)]
+pub(crate) struct EnergyLog {
+    rows: Vec<LogRow>,
+    stride: usize,
+}
+
+impl EnergyLog {
+    /// An empty log of every `log_every`-th iteration (at least 1).
+    pub(crate) fn new(log_every: usize) -> EnergyLog {
+        EnergyLog {
+            rows: Vec::new(),
+            stride: log_every.max(1),
+        }
+    }
+
+    /// Offers an iterate's row (iterations increasing): kept when its iteration is a multiple
+    /// of the stride; when [`MAX_LOG_ROWS`] − 1 rows would be exceeded, the stride doubles and
+    /// the rows off it are dropped (iteration 0 is on every stride).
+    pub(crate) fn offer(&mut self, row: LogRow) {
+        if !row.iteration.is_multiple_of(self.stride) {
+            return;
+        }
+        self.rows.push(row);
+        if self.rows.len() >= MAX_LOG_ROWS {
+            self.stride = self.stride.saturating_mul(2);
+            let stride = self.stride;
+            self.rows.retain(|r| r.iteration.is_multiple_of(stride));
+        }
+    }
+
+    /// The stride rows are kept at now.
+    #[cfg(test)]
+    pub(crate) fn stride(&self) -> usize {
+        self.stride
+    }
+
+    /// Ends the log with the last iterate's row (always kept) and returns the rows.
+    pub(crate) fn finish(mut self, last: LogRow) -> Vec<LogRow> {
+        if self.rows.last().map(|r| r.iteration) != Some(last.iteration) {
+            self.rows.push(last);
+        }
+        self.rows
     }
 }
 
@@ -462,9 +665,11 @@ pub(crate) trait Stepping {
 }
 
 /// Runs `sim` to its end, choosing `frames` frames along `spacing` as it goes (in bounded
-/// memory) and logging every `log_every`-th iteration and the last: the loop both simulators
-/// share. Returns the numbered frames, the log, why the run stopped, and the inversions of
-/// every iterate (kept as a frame or not).
+/// memory) and logging every `log_every`-th iteration and the last (bounded by
+/// [`MAX_LOG_ROWS`], see the module docs): the loop both simulators share. Returns the numbered
+/// frames, the log, why the run stopped, and the inversions of every iterate (kept as a frame
+/// or not). Frames with a non-finite vertex (the iterate a run diverged at) are left out, so
+/// every written frame can be drawn; a non-finite displacement adds nothing to the progress.
 pub(crate) fn run_loop<S: Stepping>(
     sim: &mut S,
     frames: usize,
@@ -473,7 +678,7 @@ pub(crate) fn run_loop<S: Stepping>(
     mut observe: impl FnMut(&S::Iterate<'_>),
 ) -> (Vec<Frame<S::Point>>, Vec<LogRow>, Stop, Flips) {
     let mut selector = FrameSelector::new(frames);
-    let mut log = Vec::new();
+    let mut log = EnergyLog::new(log_every);
     let mut progress = 0.0;
     let mut flips = Flips::NONE;
     let stop = loop {
@@ -482,20 +687,21 @@ pub(crate) fn run_loop<S: Stepping>(
         if let Some(stop) = sim.stop() {
             break stop;
         }
-        let row = sim.row();
-        if row.iteration.is_multiple_of(log_every) {
-            log.push(row);
-        }
+        log.offer(sim.row());
         selector.offer(progress, || sim.frame());
         sim.step();
-        progress += match spacing {
+        let advance = match spacing {
             FrameSpacing::Iterations => 1.0,
             FrameSpacing::Displacement => sim.rms_displacement(),
         };
+        if advance.is_finite() {
+            progress += advance;
+        }
     };
-    log.push(sim.row());
+    let log = log.finish(sim.row());
     let last = sim.frame();
     let mut frames = selector.finish(progress, last);
+    frames.retain(|f| f.vertices.iter().all(|p| p.is_finite()));
     for (i, f) in frames.iter_mut().enumerate() {
         f.index = i;
     }

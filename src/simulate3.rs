@@ -4,8 +4,9 @@
 //!
 //! It mirrors the 2D [simulator](mod@crate::simulate): the same steppers ([`crate::stepper`],
 //! shared through [`crate::stepper::Objective`]), the same stopping rules ([`Stop`]:
-//! converged at `tol`, iteration limit, stalled, diverged), the same frame selection
-//! ([`FrameSelector`](crate::frames::FrameSelector)) and the same energy log ([`LogRow`], with `volume` set). What is 3D:
+//! converged at `tol`, iteration limit, stalled, step-failed, diverged; a non-finite start
+//! refused naming the weights), the same frame selection
+//! ([`FrameSelector`](crate::frames::FrameSelector)) and the same energy log ([`LogRow`], with `volume` set, bounded to [`MAX_LOG_ROWS`](crate::simulate::MAX_LOG_ROWS) rows). What is 3D:
 //!
 //! * the unknowns are the n mesh vertices followed by the ghosts of [`Tetrisation`]
 //!   (`--tets face|edge`), initialised from the source pose's own ghosts; the energy compares
@@ -38,7 +39,7 @@ use crate::pair::Pair3;
 use crate::procrustes::procrustes_distance3;
 use crate::simulate::{
     ACCURATE_BELOW, DIVERGENCE_FACTOR, LogRow, Normalisation, SimulateOptions, Stepping, Stop,
-    StopRule, run_loop,
+    StopRule, non_finite_start, run_loop,
 };
 use crate::stepper::{Advance, Stepper, StepperKind};
 use crate::tetrise::{TetMode, Tetrisation, signed_volume};
@@ -187,6 +188,8 @@ pub struct Simulation3 {
     max_iters: usize,
     tol: f64,
     bound: f64,
+    /// The smallest non-zero weight: the floor of the energy scale of the stall test.
+    floor: f64,
     stop: Option<Stop>,
     /// The run's first state in input units: P (or P' after alignment) with its ghosts.
     start: Vec<DVec3>,
@@ -213,6 +216,30 @@ impl Simulation3 {
         energy.watch_inversions(&x);
         let mut grad = vec![DVec3::ZERO; x.len()];
         let eval = energy.evaluate(&x, Some(&mut grad));
+        if !(eval.terms.total.is_finite() && eval.gradient_max.is_finite()) {
+            let named = options.weights.named();
+            return Err(non_finite_start(&named, |k| {
+                let mut alone = Weights3 {
+                    shape: 0.0,
+                    edge: 0.0,
+                    area: 0.0,
+                    volume: 0.0,
+                    centroid: 0.0,
+                };
+                let w = named[k].1;
+                match k {
+                    0 => alone.shape = w,
+                    1 => alone.edge = w,
+                    2 => alone.area = w,
+                    3 => alone.volume = w,
+                    _ => alone.centroid = w,
+                }
+                let mut grad = vec![DVec3::ZERO; x.len()];
+                let e = Energy3::new(&target_extended, faces, &tetrisation, alone)
+                    .evaluate(&x, Some(&mut grad));
+                (e.terms.total, e.gradient_max)
+            }));
+        }
         let procrustes = procrustes_distance3(&x[..n], &target);
         let start = tetrisation.extend(pair.source(), faces);
         let mut sim = Simulation3 {
@@ -230,10 +257,11 @@ impl Simulation3 {
             iteration: 0,
             max_iters: options.max_iters,
             tol: options.tol,
+            floor: options.weights.smallest(),
             stop: None,
             start,
         };
-        sim.stop = sim.check(false);
+        sim.stop = sim.check(None);
         Ok(sim)
     }
 
@@ -301,7 +329,7 @@ impl Simulation3 {
             Advance::Moved {
                 displacement_squared,
             } => displacement_squared,
-            Advance::Stuck => 0.0,
+            Advance::Stuck | Advance::Failed { .. } => 0.0,
         };
         // As in 2D: the closed form from the moments, recomputed from residuals near `tol`.
         let estimate = self.eval.moments.procrustes_estimate();
@@ -310,23 +338,24 @@ impl Simulation3 {
         } else {
             estimate
         };
-        self.stop = self.check(advance == Advance::Stuck);
+        self.stop = self.check(Some(advance));
         self.stop
     }
 
     /// The stopping rules of conventions §4, in order of precedence (as in 2D).
-    fn check(&self, stuck: bool) -> Option<Stop> {
+    fn check(&self, advance: Option<Advance>) -> Option<Stop> {
         StopRule {
             bound: self.bound,
             tol: self.tol,
             max_iters: self.max_iters,
+            floor: self.floor,
         }
         .check(
             self.iteration,
             self.eval.terms.total,
             self.procrustes,
             &self.grad,
-            stuck,
+            advance,
             self.stepper.step_size(),
         )
     }

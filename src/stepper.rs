@@ -119,9 +119,18 @@ pub enum Advance {
         /// Σᵢ ‖Δxᵢ‖² of the move.
         displacement_squared: f64,
     },
-    /// The adaptive stepper found no step that lowers the energy enough: X is at a
-    /// (numerical) stationary point and did not move.
+    /// The adaptive stepper found no step that lowers the energy enough, and even the
+    /// smallest step it tried would lower E by less than E's own rounding
+    /// ([`Stepper::RESOLUTION`] × |E|): X is at a numerical stationary point and did not move.
     Stuck,
+    /// The adaptive stepper gave up (its step fell below [`Stepper::MIN_STEP_RATIO`] × the
+    /// initial step) although the gradient promised a decrease E could resolve: no step in
+    /// its range lowers the energy — the energy is too stiff for it (huge weights) — and X did
+    /// not move.
+    Failed {
+        /// The last step size tried.
+        step: f64,
+    },
 }
 
 /// A stepper with its state (velocity, current step size, scratch buffers), for states of
@@ -151,6 +160,10 @@ impl<P: Point> Stepper<P> {
     pub const ARMIJO: f64 = 0.5;
     /// The adaptive stepper gives up when its step falls below this fraction of the initial one.
     pub const MIN_STEP_RATIO: f64 = 1e-14;
+    /// When it gives up, the decrease ½δ‖∇E‖² its last step δ promised is compared with this
+    /// multiple of |E|: below it, E cannot resolve the decrease and X is a numerical stationary
+    /// point ([`Advance::Stuck`]); above it, the step failed ([`Advance::Failed`]).
+    pub const RESOLUTION: f64 = 16.0 * f64::EPSILON;
 
     /// A stepper of `kind` with step δ = `step` (the initial step for `adaptive`) and
     /// momentum μ = `momentum` (used by `momentum` only), for `n` points.
@@ -298,7 +311,14 @@ impl<P: Point> Stepper<P> {
                 }
                 self.step *= Self::BACKOFF;
                 if self.step < Self::MIN_STEP_RATIO * self.initial_step {
-                    return Advance::Stuck;
+                    // The last refused step d promised a decrease ½d‖∇E‖²: one E cannot
+                    // resolve means a stationary point, one it can means the step failed.
+                    let promised = Self::ARMIJO * d * slope;
+                    return if promised <= Self::RESOLUTION * then.abs() {
+                        Advance::Stuck
+                    } else {
+                        Advance::Failed { step: d }
+                    };
                 }
             },
         }

@@ -4,6 +4,13 @@
 //! know which method made it. A 3D morph is a `Trajectory<DVec3>` ([`Trajectory3`]): the same
 //! file with three coordinates per vertex (the mesh's own vertices; tetrisation's ghost
 //! vertices are internal to the methods).
+//!
+//! JSON has no NaN or infinity (serde_json writes `null`), so every number of a summary or a
+//! frame's energy that can be non-finite — a diverged run's — is written by [`lenient`]: a
+//! number when finite, else the string `"NaN"`, `"inf"` or `"-inf"` (the form of the sweep's
+//! `runs.jsonl`); [`load`] reads these back, and `null` as NaN (files written before). Frame
+//! vertices are always finite: the simulator leaves out the iterate it diverged at when a
+//! vertex of it is not finite.
 
 use glam::{DVec2, DVec3};
 use serde::{Deserialize, Serialize};
@@ -11,6 +18,83 @@ use serde::{Deserialize, Serialize};
 use crate::energy::Terms;
 use crate::pair::Triangle;
 use crate::point::Point;
+
+/// f64 in JSON that survives non-finite values: a number when finite, else the string
+/// `"NaN"`, `"inf"` or `"-inf"`. Reading accepts those (and `"Infinity"`, `"-Infinity"`) and
+/// `null` as NaN, which serde_json wrote for non-finite numbers before.
+pub mod lenient {
+    use serde::{Deserialize, Deserializer, Serializer, de::Error as _};
+
+    /// The text of a non-finite value.
+    fn text(v: f64) -> &'static str {
+        if v.is_nan() {
+            "NaN"
+        } else if v > 0.0 {
+            "inf"
+        } else {
+            "-inf"
+        }
+    }
+
+    /// Writes a number, or `"NaN"`, `"inf"`, `"-inf"`.
+    pub fn serialize<S: Serializer>(v: &f64, s: S) -> Result<S::Ok, S::Error> {
+        if v.is_finite() {
+            s.serialize_f64(*v)
+        } else {
+            s.serialize_str(text(*v))
+        }
+    }
+
+    /// The lenient form of one value, as read.
+    #[derive(Deserialize)]
+    #[serde(untagged)]
+    enum Either {
+        Number(f64),
+        Text(String),
+        Null(()),
+    }
+
+    /// Reads a number, `null` (NaN) or one of `NaN`, `inf`, `-inf`, `Infinity`, `-Infinity`.
+    pub fn deserialize<'de, D: Deserializer<'de>>(d: D) -> Result<f64, D::Error> {
+        match Either::deserialize(d)? {
+            Either::Number(v) => Ok(v),
+            Either::Null(()) => Ok(f64::NAN),
+            Either::Text(t) => match t.as_str() {
+                "NaN" => Ok(f64::NAN),
+                "inf" | "Infinity" => Ok(f64::INFINITY),
+                "-inf" | "-Infinity" => Ok(f64::NEG_INFINITY),
+                _ => Err(D::Error::custom(format!(
+                    "'{t}' is not a number (expected a number, \"NaN\", \"inf\" or \"-inf\")"
+                ))),
+            },
+        }
+    }
+
+    /// The same for an optional value (`None` is left to the field's `skip_serializing_if`).
+    pub mod option {
+        use serde::{Deserialize, Deserializer, Serializer};
+
+        /// Writes `None` as null, a value as [`super::serialize`] does.
+        pub fn serialize<S: Serializer>(v: &Option<f64>, s: S) -> Result<S::Ok, S::Error> {
+            match v {
+                Some(v) if v.is_finite() => s.serialize_some(v),
+                Some(v) => s.serialize_some(super::text(*v)),
+                None => s.serialize_none(),
+            }
+        }
+
+        /// Reads a missing or null value as `None`, anything else as [`super::deserialize`].
+        pub fn deserialize<'de, D: Deserializer<'de>>(d: D) -> Result<Option<f64>, D::Error> {
+            Ok(match Option::<super::Either>::deserialize(d)? {
+                None | Some(super::Either::Null(())) => None,
+                Some(super::Either::Number(v)) => Some(v),
+                Some(super::Either::Text(t)) => Some(
+                    super::deserialize(serde::de::value::StrDeserializer::<D::Error>::new(&t))?,
+                ),
+            })
+        }
+    }
+}
 
 /// One frame of a morph.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
@@ -31,19 +115,22 @@ pub struct Frame<P = DVec2> {
     pub vertices: Vec<P>,
 }
 
-/// The figures that say how a run went.
+/// The figures that say how a run went (non-finite numbers written by [`lenient`]).
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 pub struct Summary {
     /// True when the run reached the target within tolerance.
     pub converged: bool,
     /// Iterations taken (simulation) or frames computed (interpolation).
     pub iterations: usize,
-    /// Procrustes distance of the last frame from the target, in normalised units.
+    /// Procrustes distance of the last iterate (simulation) or frame from the target, in
+    /// normalised units.
+    #[serde(with = "lenient")]
     pub procrustes: f64,
     /// min over every state of the run and every element of its signed size relative to the
     /// source: aₖ(X) / aₖ(P) over triangles in 2D, vₜ(X) / vₜ(P̂) over tetrahedra in 3D; ≤ 0
     /// when an element inverted. A simulation's states are all its iterates (kept as frames or
     /// not), an interpolation's all its frames.
+    #[serde(with = "lenient")]
     pub min_area_ratio: f64,
     /// How often and how badly elements inverted, over the same states as `min_area_ratio`.
     #[serde(default = "Flips::unrecorded")]
@@ -53,7 +140,8 @@ pub struct Summary {
     /// measured.
     #[serde(default)]
     pub crossing_frames: Option<usize>,
-    /// Why the run ended: `converged`, `iteration-limit`, `stalled`, `diverged` or `done`.
+    /// Why the run ended: `converged`, `iteration-limit`, `stalled`, `step-failed`, `diverged`
+    /// (simulation, [`crate::simulate::Stop`]) or `done` (interpolation).
     pub stop: String,
 }
 
@@ -109,6 +197,7 @@ pub struct Flips {
     /// The most inverted elements in any one of them.
     pub most_elements: usize,
     /// The smallest ratio of any element in any of them (equal to `min_area_ratio`).
+    #[serde(with = "lenient")]
     pub worst_ratio: f64,
     /// Where `worst_ratio` first occurred: the iteration (simulation) or frame index
     /// (interpolation).

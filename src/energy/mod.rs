@@ -64,14 +64,25 @@ impl Weights {
         centroid: 0.0,
     };
 
-    /// The names of the terms with a non-zero weight, joined by `+`.
-    pub fn describe(&self) -> String {
-        let names = [
+    /// The weights with their names, in the order of the terms.
+    pub fn named(&self) -> [(&'static str, f64); 4] {
+        [
             ("shape", self.shape),
             ("edge", self.edge),
             ("area", self.area),
             ("centroid", self.centroid),
-        ];
+        ]
+    }
+
+    /// The smallest non-zero weight (the floor of the energy scale in the stall test of
+    /// [`crate::simulate::STALL_GRADIENT`]); 0 when every weight is 0.
+    pub fn smallest(&self) -> f64 {
+        smallest_weight(&self.named())
+    }
+
+    /// The names of the terms with a non-zero weight, joined by `+`.
+    pub fn describe(&self) -> String {
+        let names = self.named();
         let used: Vec<&str> = names
             .iter()
             .filter(|(_, w)| *w != 0.0)
@@ -83,6 +94,16 @@ impl Weights {
             used.join("+")
         }
     }
+}
+
+/// The smallest non-zero weight of `named` (0 when there is none).
+pub(crate) fn smallest_weight(named: &[(&'static str, f64)]) -> f64 {
+    let m = named
+        .iter()
+        .map(|&(_, w)| w)
+        .filter(|&w| w > 0.0)
+        .fold(f64::INFINITY, f64::min);
+    if m.is_finite() { m } else { 0.0 }
 }
 
 impl Default for Weights {
@@ -97,23 +118,33 @@ impl Default for Weights {
 }
 
 /// The energy's value split by term, each already multiplied by its weight (so they sum to
-/// `total`), in normalised units.
+/// `total`), in normalised units. In files, a non-finite value (a diverged run's) is written
+/// as `"NaN"`, `"inf"` or `"-inf"` ([`crate::trajectory::lenient`]).
 #[derive(Clone, Copy, Debug, Default, PartialEq, Serialize, Deserialize)]
 pub struct Terms {
     /// E, the weighted sum.
+    #[serde(with = "crate::trajectory::lenient")]
     pub total: f64,
     /// w_shape E_shape.
+    #[serde(with = "crate::trajectory::lenient")]
     pub shape: f64,
     /// w_edge E_edge.
+    #[serde(with = "crate::trajectory::lenient")]
     pub edge: f64,
     /// w_area E_area.
+    #[serde(with = "crate::trajectory::lenient")]
     pub area: f64,
     /// w_centroid E_centroid.
+    #[serde(with = "crate::trajectory::lenient")]
     pub centroid: f64,
     /// w_volume E_volume, the signed tetrahedron-volume term of the 3D energy
     /// ([`crate::energy3`]); `None` in 2D, and then left out of files, so 2D outputs are
     /// unchanged.
-    #[serde(default, skip_serializing_if = "Option::is_none")]
+    #[serde(
+        default,
+        skip_serializing_if = "Option::is_none",
+        with = "crate::trajectory::lenient::option"
+    )]
     pub volume: Option<f64>,
 }
 

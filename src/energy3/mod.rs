@@ -91,6 +91,12 @@ impl Weights3 {
         ]
     }
 
+    /// The smallest non-zero weight (the floor of the energy scale in the stall test of
+    /// [`crate::simulate::STALL_GRADIENT`]); 0 when every weight is 0.
+    pub fn smallest(&self) -> f64 {
+        crate::energy::smallest_weight(&self.named())
+    }
+
     /// The names of the terms with a non-zero weight, joined by `+`.
     pub fn describe(&self) -> String {
         let used: Vec<&str> = self
