@@ -211,6 +211,24 @@ mod tests {
     }
 
     #[test]
+    fn frame_counts_are_checked_and_never_overflow() {
+        for bad in [0, 1, MAX_FRAMES + 1, 1 << 62, (1 << 62) + 1, usize::MAX] {
+            let e = check_frames(bad).expect_err("refused");
+            assert!(
+                e.to_string().contains("--frames") && e.is_bad_input(),
+                "{e}"
+            );
+        }
+        assert!(check_frames(2).is_ok() && check_frames(MAX_FRAMES).is_ok());
+        // 4 × (2⁶² + 1) wrapped to 4 once, which thinned a run to 4 frames: now the selector
+        // saturates and keeps every iterate of a run shorter than what it was asked for.
+        for wanted in [(1 << 62) + 1, usize::MAX] {
+            let frames = select(wanted, 500, |i| i as f64);
+            assert_eq!(frames, (0..=500).collect::<Vec<_>>(), "{wanted}");
+        }
+    }
+
+    #[test]
     fn short_runs_give_every_iterate_and_stalls_collapse() {
         assert_eq!(select(60, 3, |i| i as f64), vec![0, 1, 2, 3]);
         // No motion at all after iteration 2: only distinct keys are kept, plus the last.

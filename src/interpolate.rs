@@ -744,6 +744,31 @@ pub fn interpolate(pair: &Pair, options: &InterpolateOptions) -> Result<Interpol
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn frame_counts_are_bounded_in_2d_and_3d() {
+        use crate::frames::MAX_FRAMES;
+        use crate::interpolate3::InterpolateOptions3;
+        for frames in [0, 1, MAX_FRAMES + 1, (1 << 62) + 1, usize::MAX] {
+            let two = InterpolateOptions {
+                frames,
+                ..InterpolateOptions::default()
+            };
+            let three = InterpolateOptions3 {
+                frames,
+                ..InterpolateOptions3::default()
+            };
+            for e in [two.validate(3), three.validate(3)] {
+                let e = e.expect_err("refused");
+                assert!(e.to_string().contains("--frames"), "{e}");
+            }
+        }
+        let most = InterpolateOptions {
+            frames: MAX_FRAMES,
+            ..InterpolateOptions::default()
+        };
+        assert!(most.validate(3).is_ok());
+    }
     use crate::map2::sym_apply;
 
     #[test]

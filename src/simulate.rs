@@ -820,3 +820,336 @@ fn run_to_end(
         stop,
     })
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::builtin::example;
+
+    fn options(edit: impl FnOnce(&mut SimulateOptions)) -> SimulateOptions {
+        let mut o = SimulateOptions::default();
+        edit(&mut o);
+        o
+    }
+
+    fn run(name: &str, edit: impl FnOnce(&mut SimulateOptions)) -> Result<Run> {
+        let pair = example(name).expect("a built-in pair");
+        simulate(&pair, &options(edit), |_| {})
+    }
+
+    /// A row at iteration `i` with made-up figures.
+    fn row(i: usize) -> LogRow {
+        LogRow {
+            iteration: i,
+            terms: Terms::default(),
+            procrustes: i as f64,
+        }
+    }
+
+    /// Checks a log of a run whose last iteration is `last`: bounded, increasing, first and
+    /// last present, the rest on one power-of-two stride (times `base`).
+    fn check_log(log: &[LogRow], last: usize, base: usize) {
+        assert!(log.len() <= MAX_LOG_ROWS, "{} rows", log.len());
+        assert_eq!(log[0].iteration, 0);
+        assert_eq!(log[log.len() - 1].iteration, last);
+        assert!(log.windows(2).all(|w| w[0].iteration < w[1].iteration));
+        let stride = log[1].iteration;
+        assert!(
+            stride % base == 0 && (stride / base).is_power_of_two(),
+            "{stride}"
+        );
+        for (k, r) in log[..log.len() - 1].iter().enumerate() {
+            assert_eq!(r.iteration, k * stride, "row {k}");
+        }
+        // The stride is the smallest that fits: half of it would have needed too many rows.
+        if stride > base {
+            assert!(
+                last / (stride / 2) + 2 > MAX_LOG_ROWS - 1,
+                "{stride} for {last}"
+            );
+        }
+    }
+
+    #[test]
+    fn the_log_of_five_million_iterations_stays_bounded() {
+        for (last, base) in [(5_000_000, 1), (5_000_000, 3), (9_998, 1), (12_345, 7)] {
+            let mut log = EnergyLog::new(base);
+            for i in 0..last {
+                log.offer(row(i));
+                assert!(log.rows.len() < MAX_LOG_ROWS);
+            }
+            let stride = log.stride();
+            let rows = log.finish(row(last));
+            check_log(&rows, last, base);
+            if rows.len() > 2 {
+                assert_eq!(rows[1].iteration, stride);
+            }
+        }
+        // A short log keeps every row, and a stride of usize::MAX keeps iteration 0 and the last.
+        let mut log = EnergyLog::new(1);
+        (0..5).for_each(|i| log.offer(row(i)));
+        assert_eq!(log.finish(row(5)).len(), 6);
+        let mut log = EnergyLog::new(usize::MAX);
+        (0..50).for_each(|i| log.offer(row(i)));
+        let rows: Vec<usize> = log.finish(row(50)).iter().map(|r| r.iteration).collect();
+        assert_eq!(rows, vec![0, 50]);
+    }
+
+    #[test]
+    fn a_long_run_keeps_a_bounded_log() {
+        // A tiny gd step with tolerance 0: the run goes to its limit, far past MAX_LOG_ROWS.
+        let last = 3 * MAX_LOG_ROWS + 17;
+        let pair = example("bar-bend-90").expect("a pair");
+        let o = options(|o| {
+            o.stepper = StepperKind::Gd;
+            o.step = 1e-9;
+            o.tol = 0.0;
+            o.max_iters = last;
+        });
+        let r = simulate(&pair, &o, |_| {}).expect("a run");
+        assert_eq!(r.stop, Stop::IterationLimit);
+        check_log(&r.log, last, 1);
+        assert_eq!(
+            r.log[1].iteration, 4,
+            "30,017 iterations need a stride of 4"
+        );
+        assert_eq!(r.log.len(), last / 4 + 2);
+    }
+
+    #[test]
+    fn huge_weights_make_the_step_fail_not_stall() {
+        for flag in ["area", "edge", "shape"] {
+            let r = run("bar-bend-90", |o| match flag {
+                "area" => o.weights.area = 1e16,
+                "edge" => o.weights.edge = 1e16,
+                _ => o.weights.shape = 1e16,
+            })
+            .expect("a run");
+            let Stop::StepFailed { iteration, step } = r.stop else {
+                panic!("{flag}: {:?}", r.stop);
+            };
+            assert_eq!(r.trajectory.summary.stop, "step-failed");
+            assert_eq!(iteration, r.trajectory.summary.iterations);
+            // The last step tried: one halving above where the stepper stops trying.
+            assert!(step < 2e-14 * SimulateOptions::DEFAULT_STEP, "{step}");
+            let message = r.stop.failure().expect("a failure");
+            assert!(
+                message.contains("--step") && message.contains("weights"),
+                "{message}"
+            );
+            assert_eq!(r.stop.to_string(), "step-failed");
+        }
+    }
+
+    #[test]
+    fn stalled_means_stationary_at_any_weight_scale() {
+        // Tolerance 0 on a reachable target: the run ends where the gradient vanishes.
+        let r = run("bar-bend-90", |o| o.tol = 0.0).expect("a run");
+        assert_eq!(r.stop, Stop::Stalled);
+        assert!(r.trajectory.summary.procrustes < 1e-9);
+        assert_eq!(r.stop.failure(), None);
+        // Every weight × 1e-30 and the gd step × 1e30: the same descent, and so the same
+        // verdict (an absolute gradient threshold called it stalled at iteration 0).
+        let limit = |scale: f64| {
+            run("bar-bend-90", |o| {
+                o.stepper = StepperKind::Gd;
+                o.step = 0.01 / scale;
+                o.max_iters = 40;
+                o.weights = Weights {
+                    shape: scale,
+                    edge: scale,
+                    area: scale,
+                    centroid: scale,
+                };
+            })
+            .expect("a run")
+        };
+        let (plain, tiny) = (limit(1.0), limit(1e-30));
+        assert_eq!(plain.stop, Stop::IterationLimit);
+        assert_eq!(tiny.stop, Stop::IterationLimit);
+        assert!(
+            (plain.trajectory.summary.procrustes - tiny.trajectory.summary.procrustes).abs() < 1e-9
+        );
+    }
+
+    #[test]
+    fn the_stop_rule_orders_its_verdicts() {
+        let rule = StopRule {
+            bound: 1e6,
+            tol: 1e-3,
+            max_iters: 10,
+            floor: 1.0,
+        };
+        let grad = |g: f64| vec![DVec2::new(g, -g)];
+        let moved = Some(Advance::Moved {
+            displacement_squared: 1.0,
+        });
+        let failed = Some(Advance::Failed { step: 1e-16 });
+        let check = |total, d, g, advance, it| rule.check(it, total, d, &grad(g), advance, 0.1);
+        assert_eq!(
+            check(f64::NAN, 0.5, 1.0, moved, 1),
+            Some(Stop::Diverged {
+                iteration: 1,
+                step: 0.1
+            })
+        );
+        assert_eq!(
+            check(2e6, 0.5, 1.0, moved, 1),
+            Some(Stop::Diverged {
+                iteration: 1,
+                step: 0.1
+            })
+        );
+        assert_eq!(check(1.0, 1e-4, 1.0, failed, 1), Some(Stop::Converged));
+        assert_eq!(check(1.0, 0.5, 1.0, moved, 1), None);
+        assert_eq!(
+            check(1.0, 0.5, 1.0, failed, 1),
+            Some(Stop::StepFailed {
+                iteration: 1,
+                step: 1e-16
+            })
+        );
+        assert_eq!(
+            check(1.0, 0.5, 1.0, Some(Advance::Stuck), 1),
+            Some(Stop::Stalled)
+        );
+        assert_eq!(check(1.0, 0.5, 1.0, moved, 10), Some(Stop::IterationLimit));
+        // The gradient threshold scales with max(E, floor): 1e-12 at E ≤ 1, 1e-6 at E = 1e6.
+        assert_eq!(check(0.5, 0.5, 0.9e-12, moved, 1), Some(Stop::Stalled));
+        assert_eq!(check(0.5, 0.5, 1.1e-12, moved, 1), None);
+        assert_eq!(check(9e5, 0.5, 0.8e-6, failed, 1), Some(Stop::Stalled));
+        assert_eq!(
+            check(9e5, 0.5, 1e-6, failed, 1),
+            Some(Stop::StepFailed {
+                iteration: 1,
+                step: 1e-16
+            })
+        );
+    }
+
+    #[test]
+    fn a_non_finite_start_is_refused_naming_the_weight() {
+        let pair = example("bar-bend-180").expect("a pair");
+        let refuse = |weights: Weights| {
+            let o = options(|o| o.weights = weights);
+            let e = Simulation::new(&pair, &o).expect_err("refused");
+            assert!(e.is_bad_input());
+            e.to_string()
+        };
+        let w = Weights::default();
+        let area = refuse(Weights { area: 1e308, ..w });
+        assert!(
+            area.contains("--w-area") && area.contains("1e308"),
+            "{area}"
+        );
+        assert!(
+            !area.contains("--w-shape") && !area.contains("--w-edge"),
+            "{area}"
+        );
+        let two = refuse(Weights {
+            area: 1e308,
+            edge: 1e308,
+            ..w
+        });
+        assert!(
+            two.contains("--w-area") && two.contains("--w-edge"),
+            "{two}"
+        );
+        assert!(!two.contains("--w-centroid"), "{two}");
+        // Each term finite alone, their sum not: every used weight is named.
+        // (w_shape E_shape = 1.797e308, just below f64::MAX, and w_centroid E_centroid = 1.2e306.)
+        let sum = refuse(Weights {
+            shape: 1.5035e308,
+            centroid: 1e307,
+            edge: 0.0,
+            area: 0.0,
+        });
+        assert!(
+            sum.contains("overflow") && sum.contains("--w-shape") && sum.contains("--w-centroid"),
+            "{sum}"
+        );
+        // Huge but finite weights start (and fail their step instead).
+        assert!(Simulation::new(&pair, &options(|o| o.weights.area = 1e300)).is_ok());
+    }
+
+    #[test]
+    fn frame_counts_are_bounded_before_any_work() {
+        for frames in [
+            0,
+            1,
+            MAX_FRAMES_PLUS_ONE,
+            1 << 62,
+            (1 << 62) + 1,
+            usize::MAX,
+        ] {
+            let e = options(|o| o.frames = frames)
+                .validate()
+                .expect_err("refused");
+            assert!(e.to_string().contains("--frames"), "{e}");
+        }
+        assert!(
+            options(|o| o.frames = SimulateOptions::MAX_FRAMES)
+                .validate()
+                .is_ok()
+        );
+        // Other counts of any size do not overflow: they only bound the run.
+        let r = run("bar-bend-90", |o| {
+            o.frames = SimulateOptions::MAX_FRAMES;
+            o.log_every = usize::MAX;
+            o.max_iters = usize::MAX;
+        })
+        .expect("a run");
+        assert_eq!(r.stop, Stop::Converged);
+        let n = r.trajectory.summary.iterations;
+        assert_eq!(
+            r.trajectory.frames.len(),
+            n + 1,
+            "fewer iterates than frames: all kept"
+        );
+        let logged: Vec<usize> = r.log.iter().map(|l| l.iteration).collect();
+        assert_eq!(logged, vec![0, n]);
+    }
+
+    const MAX_FRAMES_PLUS_ONE: usize = SimulateOptions::MAX_FRAMES + 1;
+
+    #[test]
+    fn a_diverged_run_reads_back() {
+        let r = run("bar-bend-180", |o| {
+            o.stepper = StepperKind::Gd;
+            o.weights.edge = 1e300;
+        })
+        .expect("a run");
+        assert!(matches!(r.stop, Stop::Diverged { .. }), "{:?}", r.stop);
+        let s = &r.trajectory.summary;
+        assert!(!s.procrustes.is_finite(), "{s:?}");
+        let last = r.log.last().expect("a row");
+        assert!(!last.terms.total.is_finite());
+        // Only finite frames are kept; the diverged iterate had non-finite vertices.
+        assert!(
+            r.trajectory
+                .frames
+                .iter()
+                .all(|f| f.vertices.iter().all(|p| p.is_finite()))
+        );
+        let json = r.trajectory.to_json();
+        assert!(json.contains("\"procrustes\":\"inf\""), "{json:.300}");
+        assert!(
+            !json.contains("null"),
+            "serde_json's null for non-finite numbers"
+        );
+        let dir = tempfile::tempdir().expect("a temp dir");
+        let path = dir.path().join("trajectory.json");
+        std::fs::write(&path, &json).expect("write");
+        let back: Trajectory = crate::trajectory::load(&path).expect("reads back");
+        assert_eq!(back.summary.stop, "diverged");
+        assert_eq!(back.summary.procrustes, f64::INFINITY);
+        assert_eq!(back.frames.len(), r.trajectory.frames.len());
+        assert!(
+            back.frames[1]
+                .energy
+                .is_some_and(|e| e.total.is_nan() && e.shape == f64::INFINITY)
+        );
+        // What is read back writes the same bytes (NaN ≠ NaN, so compare the files).
+        assert_eq!(back.to_json(), json);
+    }
+}

@@ -411,6 +411,30 @@ mod tests {
     }
 
     #[test]
+    fn adaptive_fails_on_a_stiff_energy_and_stays_put() {
+        let (target, x0, triangles) = mesh();
+        let w = Weights::default();
+        let stiff = Weights { area: 1e16, ..w };
+        let mut energy = Energy::new(&target, &triangles, stiff);
+        let mut x = x0.clone();
+        let mut grad = vec![DVec2::ZERO; x.len()];
+        let mut eval = energy.evaluate(&x, Some(&mut grad));
+        let before = eval;
+        let mut stepper = Stepper::new(StepperKind::Adaptive, 0.05, 0.5, x.len());
+        let advance = stepper.advance(&mut energy, &mut x, &mut grad, &mut eval);
+        let Advance::Failed { step } = advance else {
+            panic!("{advance:?}");
+        };
+        assert!(step < 2e-14 * 0.05 && step >= 1e-14 * 0.05, "{step}");
+        // The promised decrease ½δ‖∇E‖² is far above E's rounding: not a stationary point.
+        assert!(
+            0.5 * step * before.gradient_norm_squared > 1e3 * f64::EPSILON * before.terms.total
+        );
+        assert_eq!(x, x0, "a failed step does not move");
+        assert_eq!(eval, before);
+    }
+
+    #[test]
     fn names_round_trip() {
         for k in StepperKind::ALL {
             assert_eq!(k.name().parse::<StepperKind>(), Ok(k));

@@ -88,9 +88,11 @@ pub mod lenient {
             Ok(match Option::<super::Either>::deserialize(d)? {
                 None | Some(super::Either::Null(())) => None,
                 Some(super::Either::Number(v)) => Some(v),
-                Some(super::Either::Text(t)) => Some(
-                    super::deserialize(serde::de::value::StrDeserializer::<D::Error>::new(&t))?,
-                ),
+                Some(super::Either::Text(t)) => {
+                    Some(super::deserialize(serde::de::value::StrDeserializer::<
+                        D::Error,
+                    >::new(&t))?)
+                }
             })
         }
     }
@@ -387,6 +389,59 @@ pub fn min_area_ratio<'a, P: Point>(
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[derive(Debug, Serialize, Deserialize)]
+    struct Number(#[serde(with = "lenient")] f64);
+
+    #[test]
+    fn non_finite_numbers_are_strings_that_read_back() {
+        for (v, text) in [
+            (f64::NAN, "\"NaN\""),
+            (f64::INFINITY, "\"inf\""),
+            (f64::NEG_INFINITY, "\"-inf\""),
+            (1.5, "1.5"),
+            (-0.0, "-0.0"),
+        ] {
+            let json = serde_json::to_string(&Number(v)).expect("writes");
+            assert_eq!(json, text);
+            let back: Number = serde_json::from_str(&json).expect("reads");
+            assert_eq!(back.0.to_bits(), v.to_bits(), "{text}");
+        }
+        let read = |t: &str| serde_json::from_str::<Number>(t).map(|n| n.0);
+        assert!(
+            read("null").expect("null").is_nan(),
+            "what serde_json wrote before"
+        );
+        assert_eq!(read("\"Infinity\"").ok(), Some(f64::INFINITY));
+        assert_eq!(read("\"-Infinity\"").ok(), Some(f64::NEG_INFINITY));
+        assert_eq!(read("3").ok(), Some(3.0));
+        let e = read("\"lots\"").expect_err("refused");
+        assert!(e.to_string().contains("'lots' is not a number"), "{e}");
+    }
+
+    #[test]
+    fn terms_with_a_volume_round_trip_non_finite() {
+        let terms = Terms {
+            total: f64::INFINITY,
+            shape: 1.0,
+            edge: f64::NAN,
+            area: 0.0,
+            centroid: 2.0,
+            volume: Some(f64::NEG_INFINITY),
+        };
+        let json = serde_json::to_string(&terms).expect("writes");
+        assert_eq!(
+            json,
+            r#"{"total":"inf","shape":1.0,"edge":"NaN","area":0.0,"centroid":2.0,"volume":"-inf"}"#
+        );
+        let back: Terms = serde_json::from_str(&json).expect("reads");
+        assert_eq!(serde_json::to_string(&back).expect("writes"), json);
+        let plane: Terms =
+            serde_json::from_str(r#"{"total":1,"shape":null,"edge":0,"area":0,"centroid":0}"#)
+                .expect("reads");
+        assert_eq!(plane.volume, None);
+        assert!(plane.shape.is_nan());
+    }
 
     #[test]
     fn area_ratio_sees_flips() {
