@@ -72,6 +72,7 @@ fn short_stop(stop: &str) -> &str {
         "iteration-limit" => "limit",
         "stalled" => "stall",
         "diverged" => "div",
+        "step-failed" => "fail",
         other => other,
     }
 }

@@ -27,6 +27,8 @@ use super::grid::{Grid, Params, Shard};
 
 /// The `stop` of a diverged run (`Stop::Diverged`'s name).
 const DIVERGED: &str = "diverged";
+/// The `stop` of a run whose stepper gave up (`Stop::StepFailed`'s name).
+const STEP_FAILED: &str = "step-failed";
 
 /// What a finished run keeps: its parameters, how it went, and its final vertices.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
@@ -36,7 +38,7 @@ pub struct RunRow {
     pub run: usize,
     /// The varied parameters of the run.
     pub params: Params,
-    /// Why it ended: `converged`, `iteration-limit`, `stalled` or `diverged`.
+    /// Why it ended: `converged`, `iteration-limit`, `stalled`, `step-failed` or `diverged`.
     pub stop: String,
     /// True when the Procrustes distance fell below the tolerance.
     pub converged: bool,
@@ -77,10 +79,13 @@ impl RunRow {
         self.converged && !self.flipped() && !self.min_area_ratio.is_nan()
     }
 
-    /// True when the run diverged, a triangle flipped or an outline crossed itself (marked red
-    /// in `sweep.png`).
+    /// True when the run diverged or its stepper gave up, a triangle flipped or an outline
+    /// crossed itself (marked red in `sweep.png`).
     pub fn failed(&self) -> bool {
-        self.stop == DIVERGED || self.min_area_ratio.is_nan() || self.flipped()
+        self.stop == DIVERGED
+            || self.stop == STEP_FAILED
+            || self.min_area_ratio.is_nan()
+            || self.flipped()
     }
 
     /// The ranking of `sweep.md`: clean runs first, then smaller Procrustes distance (NaN
@@ -174,7 +179,12 @@ pub fn run_one(pair: &Pair, grid: &Grid, r: usize) -> Result<RunRow> {
     let run = simulate(pair, &options, |_| {})?;
     let wall_seconds = start.elapsed().as_secs_f64();
     let summary = run.trajectory.summary;
-    let last = run.trajectory.frames.last();
+    // The final iterate (a diverged run leaves it out when a vertex of it is not finite).
+    let last = run
+        .trajectory
+        .frames
+        .last()
+        .filter(|f| f.iteration == Some(summary.iterations));
     let vertices = last
         .map(|f| f.vertices.clone())
         .filter(|v| v.iter().all(|p| p.is_finite()));
