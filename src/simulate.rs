@@ -855,7 +855,7 @@ mod tests {
         assert!(log.windows(2).all(|w| w[0].iteration < w[1].iteration));
         let stride = log[1].iteration;
         assert!(
-            stride % base == 0 && (stride / base).is_power_of_two(),
+            stride.is_multiple_of(base) && (stride / base).is_power_of_two(),
             "{stride}"
         );
         for (k, r) in log[..log.len() - 1].iter().enumerate() {

@@ -6,7 +6,8 @@
 //! shared through [`crate::stepper::Objective`]), the same stopping rules ([`Stop`]:
 //! converged at `tol`, iteration limit, stalled, step-failed, diverged; a non-finite start
 //! refused naming the weights), the same frame selection
-//! ([`FrameSelector`](crate::frames::FrameSelector)) and the same energy log ([`LogRow`], with `volume` set, bounded to [`MAX_LOG_ROWS`](crate::simulate::MAX_LOG_ROWS) rows). What is 3D:
+//! ([`FrameSelector`](crate::frames::FrameSelector)) and the same energy log ([`LogRow`], with
+//! `volume` set, bounded to [`MAX_LOG_ROWS`](crate::simulate::MAX_LOG_ROWS) rows). What is 3D:
 //!
 //! * the unknowns are the n mesh vertices followed by the ghosts of [`Tetrisation`]
 //!   (`--tets face|edge`), initialised from the source pose's own ghosts; the energy compares

@@ -425,7 +425,7 @@ mod tests {
         let Advance::Failed { step } = advance else {
             panic!("{advance:?}");
         };
-        assert!(step < 2e-14 * 0.05 && step >= 1e-14 * 0.05, "{step}");
+        assert!((1e-14 * 0.05..2e-14 * 0.05).contains(&step), "{step}");
         // The promised decrease ½δ‖∇E‖² is far above E's rounding: not a stationary point.
         assert!(
             0.5 * step * before.gradient_norm_squared > 1e3 * f64::EPSILON * before.terms.total
