@@ -55,6 +55,27 @@ struct Candidate<T> {
     payload: T,
 }
 
+/// The most vertices the frames of one run may hold at once, over all frames: 2²⁶ (1 GiB of
+/// plane vertices, 1.5 GiB in space), checked by [`check_held`] before any work.
+pub const MAX_HELD_VERTICES: usize = 1 << 26;
+
+/// Checks that `frames` payloads of `vertices` vertices each (a selector holds
+/// [`FrameSelector::held_at_most`] of them) fit in [`MAX_HELD_VERTICES`]; the error names
+/// `--frames` and the figures.
+pub fn check_held(payloads: usize, vertices: usize, frames: usize) -> Result<()> {
+    let held = payloads.saturating_mul(vertices);
+    if held > MAX_HELD_VERTICES {
+        return Err(Error::option(
+            "--frames",
+            format!(
+                "{frames} frames of {vertices} vertices would hold {held} vertices at once (at \
+                 most {MAX_HELD_VERTICES}); ask for fewer frames"
+            ),
+        ));
+    }
+    Ok(())
+}
+
 /// Streams iterates in and keeps the ones that can become frames.
 #[derive(Clone, Debug)]
 pub struct FrameSelector<T> {
@@ -75,6 +96,12 @@ impl<T> FrameSelector<T> {
             spacing: 0.0,
             candidates: Vec::new(),
         }
+    }
+
+    /// The most payloads a selector for `wanted` frames holds at once: 4·`wanted` + 2
+    /// (saturating).
+    pub fn held_at_most(wanted: usize) -> usize {
+        wanted.max(2).saturating_mul(4).saturating_add(2)
     }
 
     /// Offers an iterate with progress `key` (non-decreasing from call to call); `payload` is
@@ -225,6 +252,26 @@ mod tests {
         for wanted in [(1 << 62) + 1, usize::MAX] {
             let frames = select(wanted, 500, |i| i as f64);
             assert_eq!(frames, (0..=500).collect::<Vec<_>>(), "{wanted}");
+        }
+    }
+
+    #[test]
+    fn the_vertices_frames_hold_are_bounded() {
+        assert_eq!(FrameSelector::<()>::held_at_most(60), 242);
+        assert_eq!(FrameSelector::<()>::held_at_most(usize::MAX), usize::MAX);
+        // 60 frames of the default selector at 50,000 vertices: 12.1 million, allowed.
+        assert!(check_held(242, 50_000, 60).is_ok());
+        assert!(check_held(MAX_HELD_VERTICES, 1, 2).is_ok());
+        for (payloads, vertices) in [
+            (MAX_HELD_VERTICES + 1, 1),
+            (40_002, 2_000),
+            (usize::MAX, usize::MAX),
+        ] {
+            let e = check_held(payloads, vertices, 10_000).expect_err("refused");
+            assert!(
+                e.to_string().contains("--frames") && e.to_string().contains("fewer frames"),
+                "{e}"
+            );
         }
     }
 

@@ -148,6 +148,7 @@ impl InterpolateOptions {
     /// Checks the values; errors name the CLI flag.
     pub fn validate(&self, vertex_count: usize) -> Result<()> {
         crate::frames::check_frames(self.frames)?;
+        crate::frames::check_held(self.frames, vertex_count, self.frames)?;
         match self.constraint {
             Constraint::Pin(i) if i >= vertex_count => Err(Error::option(
                 "--pin",

@@ -334,6 +334,11 @@ impl Simulation {
         let x = norm.forward(pair.source());
         // Every iterate's triangles are measured against the start's, in the energy's pass.
         energy.watch_inversions(&x);
+        crate::frames::check_held(
+            FrameSelector::<()>::held_at_most(options.frames),
+            x.len(),
+            options.frames,
+        )?;
         let mut grad = vec![DVec2::ZERO; x.len()];
         let eval = energy.evaluate(&x, Some(&mut grad));
         if !(eval.terms.total.is_finite() && eval.gradient_max.is_finite()) {

@@ -35,7 +35,7 @@ use crate::align::align3;
 use crate::energy::Terms;
 use crate::energy3::{Energy3, Evaluation3, Weights3};
 use crate::error::{Error, Result};
-use crate::frames::FrameSpacing;
+use crate::frames::{FrameSelector, FrameSpacing};
 use crate::pair::Pair3;
 use crate::procrustes::procrustes_distance3;
 use crate::simulate::{
@@ -215,6 +215,11 @@ impl Simulation3 {
         let x = tetrisation.extend(&norm.forward(pair.source()), faces);
         // Every iterate's tetrahedra are measured against the start's, in the energy's pass.
         energy.watch_inversions(&x);
+        crate::frames::check_held(
+            FrameSelector::<()>::held_at_most(options.frames),
+            x.len(),
+            options.frames,
+        )?;
         let mut grad = vec![DVec3::ZERO; x.len()];
         let eval = energy.evaluate(&x, Some(&mut grad));
         if !(eval.terms.total.is_finite() && eval.gradient_max.is_finite()) {
