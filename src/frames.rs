@@ -7,8 +7,35 @@
 //! the F evenly spaced key values takes its nearest candidate; the first and last iterates are
 //! always frames. Memory: at most `4F + 2` payloads, whatever the number of iterations; the key
 //! error of a chosen frame is at most a quarter of the frame spacing.
+//!
+//! A run keeps at most [`MAX_FRAMES`] frames ([`check_frames`], used by every method's
+//! options); the selector's own arithmetic saturates, so no count overflows whatever it is
+//! given.
 
 use serde::{Deserialize, Serialize};
+
+use crate::error::{Error, Result};
+
+/// The most frames a morph may have (`--frames`, simulate and interpolate, 2D and 3D): 10,000
+/// frames are over 6 minutes of GIF at 25 frames per second.
+pub const MAX_FRAMES: usize = 10_000;
+
+/// Checks a frame count: at least 2 and at most [`MAX_FRAMES`]; the error names `--frames`.
+pub fn check_frames(frames: usize) -> Result<()> {
+    if frames < 2 {
+        return Err(Error::option(
+            "--frames",
+            format!("{frames} frames: a morph needs at least 2"),
+        ));
+    }
+    if frames > MAX_FRAMES {
+        return Err(Error::option(
+            "--frames",
+            format!("{frames} frames: at most {MAX_FRAMES} are allowed"),
+        ));
+    }
+    Ok(())
+}
 
 /// What frames are spaced evenly along.
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Serialize, Deserialize)]
@@ -28,6 +55,27 @@ struct Candidate<T> {
     payload: T,
 }
 
+/// The most vertices the frames of one run may hold at once, over all frames: 2²⁶ (1 GiB of
+/// plane vertices, 1.5 GiB in space), checked by [`check_held`] before any work.
+pub const MAX_HELD_VERTICES: usize = 1 << 26;
+
+/// Checks that `frames` payloads of `vertices` vertices each (a selector holds
+/// [`FrameSelector::held_at_most`] of them) fit in [`MAX_HELD_VERTICES`]; the error names
+/// `--frames` and the figures.
+pub fn check_held(payloads: usize, vertices: usize, frames: usize) -> Result<()> {
+    let held = payloads.saturating_mul(vertices);
+    if held > MAX_HELD_VERTICES {
+        return Err(Error::option(
+            "--frames",
+            format!(
+                "{frames} frames of {vertices} vertices would hold {held} vertices at once (at \
+                 most {MAX_HELD_VERTICES}); ask for fewer frames"
+            ),
+        ));
+    }
+    Ok(())
+}
+
 /// Streams iterates in and keeps the ones that can become frames.
 #[derive(Clone, Debug)]
 pub struct FrameSelector<T> {
@@ -38,15 +86,22 @@ pub struct FrameSelector<T> {
 }
 
 impl<T> FrameSelector<T> {
-    /// A selector for `wanted` frames (at least 2).
+    /// A selector for `wanted` frames (at least 2; keep it within [`MAX_FRAMES`]: it holds up
+    /// to 4·`wanted` + 2 candidates).
     pub fn new(wanted: usize) -> FrameSelector<T> {
         let wanted = wanted.max(2);
         FrameSelector {
             wanted,
-            capacity: 4 * wanted,
+            capacity: wanted.saturating_mul(4),
             spacing: 0.0,
             candidates: Vec::new(),
         }
+    }
+
+    /// The most payloads a selector for `wanted` frames holds at once: 4·`wanted` + 2
+    /// (saturating).
+    pub fn held_at_most(wanted: usize) -> usize {
+        wanted.max(2).saturating_mul(4).saturating_add(2)
     }
 
     /// Offers an iterate with progress `key` (non-decreasing from call to call); `payload` is
@@ -179,6 +234,44 @@ mod tests {
         for i in 0..100_000 {
             s.offer(i as f64, || i);
             assert!(s.candidates.len() <= 4 * 8 + 1);
+        }
+    }
+
+    #[test]
+    fn frame_counts_are_checked_and_never_overflow() {
+        for bad in [0, 1, MAX_FRAMES + 1, 1 << 62, (1 << 62) + 1, usize::MAX] {
+            let e = check_frames(bad).expect_err("refused");
+            assert!(
+                e.to_string().contains("--frames") && e.is_bad_input(),
+                "{e}"
+            );
+        }
+        assert!(check_frames(2).is_ok() && check_frames(MAX_FRAMES).is_ok());
+        // 4 × (2⁶² + 1) wrapped to 4 once, which thinned a run to 4 frames: now the selector
+        // saturates and keeps every iterate of a run shorter than what it was asked for.
+        for wanted in [(1 << 62) + 1, usize::MAX] {
+            let frames = select(wanted, 500, |i| i as f64);
+            assert_eq!(frames, (0..=500).collect::<Vec<_>>(), "{wanted}");
+        }
+    }
+
+    #[test]
+    fn the_vertices_frames_hold_are_bounded() {
+        assert_eq!(FrameSelector::<()>::held_at_most(60), 242);
+        assert_eq!(FrameSelector::<()>::held_at_most(usize::MAX), usize::MAX);
+        // 60 frames of the default selector at 50,000 vertices: 12.1 million, allowed.
+        assert!(check_held(242, 50_000, 60).is_ok());
+        assert!(check_held(MAX_HELD_VERTICES, 1, 2).is_ok());
+        for (payloads, vertices) in [
+            (MAX_HELD_VERTICES + 1, 1),
+            (40_002, 2_000),
+            (usize::MAX, usize::MAX),
+        ] {
+            let e = check_held(payloads, vertices, 10_000).expect_err("refused");
+            assert!(
+                e.to_string().contains("--frames") && e.to_string().contains("fewer frames"),
+                "{e}"
+            );
         }
     }
 

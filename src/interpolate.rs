@@ -133,7 +133,7 @@ pub struct InterpolateOptions {
     pub consistent_rotations: bool,
     /// Run the shape-matching alignment pre-pass first (conventions §3).
     pub align: bool,
-    /// The number of frames F (≥ 2), at t = f / (F − 1).
+    /// The number of frames F (2 ≤ F ≤ [`crate::frames::MAX_FRAMES`]), at t = f / (F − 1).
     pub frames: usize,
 }
 
@@ -147,12 +147,8 @@ impl InterpolateOptions {
 
     /// Checks the values; errors name the CLI flag.
     pub fn validate(&self, vertex_count: usize) -> Result<()> {
-        if self.frames < 2 {
-            return Err(Error::option(
-                "--frames",
-                format!("{} frames: a morph needs at least 2", self.frames),
-            ));
-        }
+        crate::frames::check_frames(self.frames)?;
+        crate::frames::check_held(self.frames, vertex_count, self.frames)?;
         match self.constraint {
             Constraint::Pin(i) if i >= vertex_count => Err(Error::option(
                 "--pin",
@@ -749,6 +745,31 @@ pub fn interpolate(pair: &Pair, options: &InterpolateOptions) -> Result<Interpol
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn frame_counts_are_bounded_in_2d_and_3d() {
+        use crate::frames::MAX_FRAMES;
+        use crate::interpolate3::InterpolateOptions3;
+        for frames in [0, 1, MAX_FRAMES + 1, (1 << 62) + 1, usize::MAX] {
+            let two = InterpolateOptions {
+                frames,
+                ..InterpolateOptions::default()
+            };
+            let three = InterpolateOptions3 {
+                frames,
+                ..InterpolateOptions3::default()
+            };
+            for e in [two.validate(3), three.validate(3)] {
+                let e = e.expect_err("refused");
+                assert!(e.to_string().contains("--frames"), "{e}");
+            }
+        }
+        let most = InterpolateOptions {
+            frames: MAX_FRAMES,
+            ..InterpolateOptions::default()
+        };
+        assert!(most.validate(3).is_ok());
+    }
     use crate::map2::sym_apply;
 
     #[test]

@@ -28,7 +28,7 @@ use shapemorph::output::{
 use shapemorph::prepare::{self, AnyPair, PrepareOptions, Source};
 use shapemorph::render::Style;
 use shapemorph::render3::Camera;
-use shapemorph::simulate::{SimulateOptions, Stop, simulate};
+use shapemorph::simulate::{SimulateOptions, simulate};
 use shapemorph::simulate3::{SimulateOptions3, simulate3};
 use shapemorph::stepper::StepperKind;
 use shapemorph::tetrise::TetMode;
@@ -878,7 +878,8 @@ fn flip_warning(
 /// What a command asks the process to exit with.
 enum Outcome {
     Done,
-    Diverged(String),
+    /// The run diverged or its stepper gave up: its files are written, and it exits 3.
+    Failed(String),
 }
 
 impl SimulateArgs {
@@ -1001,14 +1002,8 @@ fn run_simulate(args: &SimulateArgs, voice: Voice, flags: &Flags) -> anyhow::Res
             run.stop
         }
     };
-    Ok(match stop {
-        Stop::Diverged { iteration, step } => Outcome::Diverged(format!(
-            "the simulation diverged at iteration {iteration} (the energy became non-finite or grew without bound) \
-             with step {step}; try a smaller step, e.g. --step {:.3e}, or --stepper adaptive",
-            step / 4.0
-        )),
-        _ => Outcome::Done,
-    })
+    // A diverged or step-failed run is written, then exits 3 with what to change.
+    Ok(stop.failure().map_or(Outcome::Done, Outcome::Failed))
 }
 
 fn run_interpolate(args: &InterpolateArgs, voice: Voice, flags: &Flags) -> anyhow::Result<Outcome> {
@@ -1833,7 +1828,7 @@ fn main() -> ExitCode {
     };
     let status = match process(cli, &flags) {
         Ok(Outcome::Done) => ExitCode::SUCCESS,
-        Ok(Outcome::Diverged(message)) => {
+        Ok(Outcome::Failed(message)) => {
             complain(format_args!("morph: {message}"));
             ExitCode::from(3)
         }

@@ -6,6 +6,19 @@
 //! see [`crate::frames`]) and returns a [`Run`]: the [`Trajectory`] and the per-iteration
 //! energy log.
 //!
+//! The energy log is bounded: one row per `log_every`-th iteration while the run is short, and
+//! once [`MAX_LOG_ROWS`] rows are held, every other row is dropped and the stride doubled, so
+//! a run of any length keeps at most [`MAX_LOG_ROWS`] rows: those at the multiples of
+//! `log_every × 2ᵏ` for the smallest k that fits, plus the last iterate (where the stop
+//! reason was decided). The first row (iteration 0) is always kept.
+//!
+//! Stop reasons (conventions §4) say what happened: `stalled` only at a stationary point (the
+//! gradient is tiny relative to the energy scale, [`STALL_GRADIENT`], or the energy cannot
+//! resolve a smaller step), `step-failed` when the adaptive stepper ran out of step sizes
+//! while the gradient still promised a decrease (huge weights), `diverged` when the energy
+//! became non-finite or grew without bound. A start whose energy or gradient is already
+//! non-finite is refused by [`Simulation::new`], naming the weight(s) responsible.
+//!
 //! All work is in normalised units: X̂ = (X − mean Q) / s with s the RMS radius of Q; frames are
 //! mapped back to input units. Triangles are re-oriented (for the energy only) so that every
 //! target triangle has positive signed area.
@@ -63,6 +76,8 @@ impl SimulateOptions {
     pub const DEFAULT_TOL: f64 = 1e-3;
     /// Default number of frames.
     pub const DEFAULT_FRAMES: usize = 60;
+    /// The most frames a run may keep ([`crate::frames::MAX_FRAMES`]).
+    pub const MAX_FRAMES: usize = crate::frames::MAX_FRAMES;
 
     /// Checks every value; the error names the CLI flag.
     pub fn validate(&self) -> Result<()> {
@@ -104,12 +119,7 @@ impl SimulateOptions {
                 format!("{} is not a finite tolerance ≥ 0", self.tol),
             ));
         }
-        if self.frames < 2 {
-            return Err(Error::option(
-                "--frames",
-                format!("{} frames: a morph needs at least 2", self.frames),
-            ));
-        }
+        crate::frames::check_frames(self.frames)?;
         if self.log_every == 0 {
             return Err(Error::option("--log-every", "must be at least 1"));
         }
@@ -141,8 +151,19 @@ pub enum Stop {
     Converged,
     /// The iteration limit was reached first (a valid result, as in the report's top row).
     IterationLimit,
-    /// The state stopped moving short of the target: a stationary point of the energy.
+    /// The state stopped short of the target at a stationary point of the energy: the
+    /// gradient's largest component is below [`STALL_GRADIENT`] × the energy scale, or the
+    /// adaptive stepper's smallest step would lower E by less than E's rounding.
     Stalled,
+    /// The adaptive stepper found no step that lowers the energy although the gradient is not
+    /// small (typically huge weights make the energy too stiff for its step range): the state
+    /// is not a stationary point and the run gave up.
+    StepFailed {
+        /// The iteration at which it gave up.
+        iteration: usize,
+        /// The last (smallest) step size tried.
+        step: f64,
+    },
     /// The energy became non-finite or grew without bound at `iteration`.
     Diverged {
         /// The iteration at which divergence was detected.
@@ -159,8 +180,37 @@ impl Stop {
             Stop::Converged => "converged",
             Stop::IterationLimit => "iteration-limit",
             Stop::Stalled => "stalled",
+            Stop::StepFailed { .. } => "step-failed",
             Stop::Diverged { .. } => "diverged",
         }
+    }
+
+    /// For a run that failed (`diverged`, `step-failed`), what happened and what to change,
+    /// as the CLI prints it; `None` for a run that ended well (converged, iteration limit,
+    /// stalled).
+    pub fn failure(&self) -> Option<String> {
+        match *self {
+            Stop::Diverged { iteration, step } => Some(format!(
+                "the simulation diverged at iteration {iteration} (the energy became non-finite \
+                 or grew without bound) with step {step}; try a smaller step, e.g. --step {:.3e}, \
+                 or --stepper adaptive",
+                step / 4.0
+            )),
+            Stop::StepFailed { iteration, step } => Some(format!(
+                "the adaptive stepper found no step that lowers the energy at iteration \
+                 {iteration} (it gave up at step {step:.3e}, {:e} of the initial step, although \
+                 the gradient is not small): the energy is too stiff for its steps; try weights \
+                 nearer 1 (--w-shape, --w-edge, --w-area, --w-centroid) or a much smaller --step",
+                crate::stepper::Stepper::<DVec2>::MIN_STEP_RATIO
+            )),
+            _ => None,
+        }
+    }
+}
+
+impl std::fmt::Display for Stop {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.write_str(self.name())
     }
 }
 
@@ -168,9 +218,15 @@ impl Stop {
 /// max(E(P), 1).
 pub const DIVERGENCE_FACTOR: f64 = 1e6;
 
-/// A gradient whose largest component is below this (normalised units) marks a stationary
-/// point: the run has stalled.
+/// A gradient whose largest component is below this times the energy scale
+/// max(E(X), smallest non-zero weight) marks a stationary point: the run has stalled. With the
+/// default weights and E ≤ 1 that is an absolute 1e-12 (normalised units); scaling every
+/// weight by c scales E, its gradient and the threshold alike, so the verdict does not change.
 pub const STALL_GRADIENT: f64 = 1e-12;
+
+/// The most rows an energy log keeps (see the module docs): 10,000 rows are about 800 kB in
+/// memory and 1 MB of `energy.csv`, whatever the run's length.
+pub const MAX_LOG_ROWS: usize = 10_000;
 
 /// Procrustes distances estimated below this (plus twice the tolerance) are recomputed from
 /// the residuals rather than trusted to the closed form.
@@ -255,6 +311,8 @@ pub struct Simulation {
     max_iters: usize,
     tol: f64,
     bound: f64,
+    /// The smallest non-zero weight: the floor of the energy scale of the stall test.
+    floor: f64,
     stop: Option<Stop>,
     /// The run's first frame in input units: P, or P' after alignment.
     start: Vec<DVec2>,
@@ -276,8 +334,34 @@ impl Simulation {
         let x = norm.forward(pair.source());
         // Every iterate's triangles are measured against the start's, in the energy's pass.
         energy.watch_inversions(&x);
+        crate::frames::check_held(
+            FrameSelector::<()>::held_at_most(options.frames),
+            x.len(),
+            options.frames,
+        )?;
         let mut grad = vec![DVec2::ZERO; x.len()];
         let eval = energy.evaluate(&x, Some(&mut grad));
+        if !(eval.terms.total.is_finite() && eval.gradient_max.is_finite()) {
+            let named = options.weights.named();
+            return Err(non_finite_start(&named, |k| {
+                let mut alone = Weights {
+                    shape: 0.0,
+                    edge: 0.0,
+                    area: 0.0,
+                    centroid: 0.0,
+                };
+                let w = named[k].1;
+                match k {
+                    0 => alone.shape = w,
+                    1 => alone.edge = w,
+                    2 => alone.area = w,
+                    _ => alone.centroid = w,
+                }
+                let mut grad = vec![DVec2::ZERO; x.len()];
+                let e = Energy::new(&target, &triangles, alone).evaluate(&x, Some(&mut grad));
+                (e.terms.total, e.gradient_max)
+            }));
+        }
         let procrustes = procrustes_distance(&x, &target);
         let mut sim = Simulation {
             stepper: Stepper::new(options.stepper, options.step, options.momentum, x.len()),
@@ -293,10 +377,11 @@ impl Simulation {
             iteration: 0,
             max_iters: options.max_iters,
             tol: options.tol,
+            floor: options.weights.smallest(),
             stop: None,
             start: pair.source().to_vec(),
         };
-        sim.stop = sim.check(false);
+        sim.stop = sim.check(None);
         Ok(sim)
     }
 
@@ -349,7 +434,7 @@ impl Simulation {
             Advance::Moved {
                 displacement_squared,
             } => displacement_squared,
-            Advance::Stuck => 0.0,
+            Advance::Stuck | Advance::Failed { .. } => 0.0,
         };
         // The closed form from the evaluation's moments is accurate to ~1e-8; near the
         // tolerance (or below what it resolves) the distance is recomputed from residuals.
@@ -359,23 +444,24 @@ impl Simulation {
         } else {
             estimate
         };
-        self.stop = self.check(advance == Advance::Stuck);
+        self.stop = self.check(Some(advance));
         self.stop
     }
 
     /// The stopping rules of conventions §4, in order of precedence.
-    fn check(&self, stuck: bool) -> Option<Stop> {
+    fn check(&self, advance: Option<Advance>) -> Option<Stop> {
         StopRule {
             bound: self.bound,
             tol: self.tol,
             max_iters: self.max_iters,
+            floor: self.floor,
         }
         .check(
             self.iteration,
             self.eval.terms.total,
             self.procrustes,
             &self.grad,
-            stuck,
+            advance,
             self.stepper.step_size(),
         )
     }
@@ -390,19 +476,23 @@ pub struct StopRule {
     pub tol: f64,
     /// The iteration limit.
     pub max_iters: usize,
+    /// The floor of the energy scale in the stall test: the smallest non-zero weight.
+    pub floor: f64,
 }
 
 impl StopRule {
     /// Why the run ends after `iteration` with energy `total`, Procrustes distance `procrustes`
-    /// and gradient `grad` (`stuck`: the stepper could not move; `step`: its step size), or
-    /// `None` to go on. Diverged before converged before stalled before the iteration limit.
+    /// and gradient `grad` (`advance`: what the last step did, `None` at the start; `step`: the
+    /// stepper's step size), or `None` to go on. Diverged before converged before stalled
+    /// (the gradient below [`STALL_GRADIENT`] × max(`total`, `floor`), or [`Advance::Stuck`])
+    /// before step-failed ([`Advance::Failed`]) before the iteration limit.
     pub fn check<P: Point>(
         &self,
         iteration: usize,
         total: f64,
         procrustes: f64,
         grad: &[P],
-        stuck: bool,
+        advance: Option<Advance>,
         step: f64,
     ) -> Option<Stop> {
         if !total.is_finite() || total > self.bound || !procrustes.is_finite() {
@@ -411,13 +501,131 @@ impl StopRule {
         if procrustes < self.tol {
             return Some(Stop::Converged);
         }
-        if stuck || grad.iter().all(|g| g.max_abs() < STALL_GRADIENT) {
+        let threshold = STALL_GRADIENT * total.max(self.floor);
+        if advance == Some(Advance::Stuck) || grad.iter().all(|g| g.max_abs() < threshold) {
             return Some(Stop::Stalled);
+        }
+        if let Some(Advance::Failed { step }) = advance {
+            return Some(Stop::StepFailed { iteration, step });
         }
         if iteration >= self.max_iters {
             return Some(Stop::IterationLimit);
         }
         None
+    }
+}
+
+/// The option error for a start whose energy or gradient is non-finite: `named` are the
+/// weights by term name (as [`Weights::named`]), `alone(k)` the energy and largest gradient
+/// component at the start with term k alone. Blames the terms non-finite alone, or, when only
+/// their sum overflows, every term with a non-zero weight; the error names the CLI flags.
+pub(crate) fn non_finite_start(
+    named: &[(&'static str, f64)],
+    mut alone: impl FnMut(usize) -> (f64, f64),
+) -> Error {
+    let used: Vec<usize> = (0..named.len()).filter(|&k| named[k].1 != 0.0).collect();
+    let mut blamed: Vec<(usize, f64, f64)> = Vec::new();
+    for &k in &used {
+        let (value, gradient) = alone(k);
+        if !(value.is_finite() && gradient.is_finite()) {
+            blamed.push((k, value, gradient));
+        }
+    }
+    let alone_blamed = !blamed.is_empty();
+    if !alone_blamed {
+        blamed = used.iter().map(|&k| (k, f64::NAN, f64::NAN)).collect();
+    }
+    let flag = |k: usize| weight_flag(named[k].0);
+    let number = |w: f64| {
+        if (1e-4..1e6).contains(&w) {
+            w.to_string()
+        } else {
+            format!("{w:e}")
+        }
+    };
+    let list: Vec<String> = blamed
+        .iter()
+        .map(|&(k, value, gradient)| {
+            if alone_blamed {
+                format!(
+                    "{} {} (its term is {value:e}, its gradient up to {gradient:e})",
+                    flag(k),
+                    number(named[k].1)
+                )
+            } else {
+                format!("{} {}", flag(k), number(named[k].1))
+            }
+        })
+        .collect();
+    let reason = if alone_blamed {
+        format!(
+            "the energy at the start is not finite: {}; use a smaller weight",
+            list.join(", ")
+        )
+    } else {
+        format!(
+            "the energy at the start is not finite: the weighted terms overflow when added \
+             ({}); use smaller weights",
+            list.join(", ")
+        )
+    };
+    Error::option(flag(blamed.first().map_or(0, |b| b.0)), reason)
+}
+
+/// The CLI flag of the weight of term `name`.
+fn weight_flag(name: &str) -> &'static str {
+    match name {
+        "shape" => "--w-shape",
+        "edge" => "--w-edge",
+        "area" => "--w-area",
+        "volume" => "--w-volume",
+        _ => "--w-centroid",
+    }
+}
+
+/// The energy log of a run, bounded to [`MAX_LOG_ROWS`] rows (see the module docs).
+#[derive(Clone, Debug)]
+pub(crate) struct EnergyLog {
+    rows: Vec<LogRow>,
+    stride: usize,
+}
+
+impl EnergyLog {
+    /// An empty log of every `log_every`-th iteration (at least 1).
+    pub(crate) fn new(log_every: usize) -> EnergyLog {
+        EnergyLog {
+            rows: Vec::new(),
+            stride: log_every.max(1),
+        }
+    }
+
+    /// Offers an iterate's row (iterations increasing): kept when its iteration is a multiple
+    /// of the stride; when [`MAX_LOG_ROWS`] − 1 rows would be exceeded, the stride doubles and
+    /// the rows off it are dropped (iteration 0 is on every stride).
+    pub(crate) fn offer(&mut self, row: LogRow) {
+        if !row.iteration.is_multiple_of(self.stride) {
+            return;
+        }
+        self.rows.push(row);
+        if self.rows.len() >= MAX_LOG_ROWS {
+            self.stride = self.stride.saturating_mul(2);
+            let stride = self.stride;
+            self.rows.retain(|r| r.iteration.is_multiple_of(stride));
+        }
+    }
+
+    /// The stride rows are kept at now.
+    #[cfg(test)]
+    pub(crate) fn stride(&self) -> usize {
+        self.stride
+    }
+
+    /// Ends the log with the last iterate's row (always kept) and returns the rows.
+    pub(crate) fn finish(mut self, last: LogRow) -> Vec<LogRow> {
+        if self.rows.last().map(|r| r.iteration) != Some(last.iteration) {
+            self.rows.push(last);
+        }
+        self.rows
     }
 }
 
@@ -462,9 +670,11 @@ pub(crate) trait Stepping {
 }
 
 /// Runs `sim` to its end, choosing `frames` frames along `spacing` as it goes (in bounded
-/// memory) and logging every `log_every`-th iteration and the last: the loop both simulators
-/// share. Returns the numbered frames, the log, why the run stopped, and the inversions of
-/// every iterate (kept as a frame or not).
+/// memory) and logging every `log_every`-th iteration and the last (bounded by
+/// [`MAX_LOG_ROWS`], see the module docs): the loop both simulators share. Returns the numbered
+/// frames, the log, why the run stopped, and the inversions of every iterate (kept as a frame
+/// or not). Frames with a non-finite vertex (the iterate a run diverged at) are left out, so
+/// every written frame can be drawn; a non-finite displacement adds nothing to the progress.
 pub(crate) fn run_loop<S: Stepping>(
     sim: &mut S,
     frames: usize,
@@ -473,7 +683,7 @@ pub(crate) fn run_loop<S: Stepping>(
     mut observe: impl FnMut(&S::Iterate<'_>),
 ) -> (Vec<Frame<S::Point>>, Vec<LogRow>, Stop, Flips) {
     let mut selector = FrameSelector::new(frames);
-    let mut log = Vec::new();
+    let mut log = EnergyLog::new(log_every);
     let mut progress = 0.0;
     let mut flips = Flips::NONE;
     let stop = loop {
@@ -482,20 +692,21 @@ pub(crate) fn run_loop<S: Stepping>(
         if let Some(stop) = sim.stop() {
             break stop;
         }
-        let row = sim.row();
-        if row.iteration.is_multiple_of(log_every) {
-            log.push(row);
-        }
+        log.offer(sim.row());
         selector.offer(progress, || sim.frame());
         sim.step();
-        progress += match spacing {
+        let advance = match spacing {
             FrameSpacing::Iterations => 1.0,
             FrameSpacing::Displacement => sim.rms_displacement(),
         };
+        if advance.is_finite() {
+            progress += advance;
+        }
     };
-    log.push(sim.row());
+    let log = log.finish(sim.row());
     let last = sim.frame();
     let mut frames = selector.finish(progress, last);
+    frames.retain(|f| f.vertices.iter().all(|p| p.is_finite()));
     for (i, f) in frames.iter_mut().enumerate() {
         f.index = i;
     }
@@ -613,4 +824,337 @@ fn run_to_end(
         log,
         stop,
     })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::builtin::example;
+
+    fn options(edit: impl FnOnce(&mut SimulateOptions)) -> SimulateOptions {
+        let mut o = SimulateOptions::default();
+        edit(&mut o);
+        o
+    }
+
+    fn run(name: &str, edit: impl FnOnce(&mut SimulateOptions)) -> Result<Run> {
+        let pair = example(name).expect("a built-in pair");
+        simulate(&pair, &options(edit), |_| {})
+    }
+
+    /// A row at iteration `i` with made-up figures.
+    fn row(i: usize) -> LogRow {
+        LogRow {
+            iteration: i,
+            terms: Terms::default(),
+            procrustes: i as f64,
+        }
+    }
+
+    /// Checks a log of a run whose last iteration is `last`: bounded, increasing, first and
+    /// last present, the rest on one power-of-two stride (times `base`).
+    fn check_log(log: &[LogRow], last: usize, base: usize) {
+        assert!(log.len() <= MAX_LOG_ROWS, "{} rows", log.len());
+        assert_eq!(log[0].iteration, 0);
+        assert_eq!(log[log.len() - 1].iteration, last);
+        assert!(log.windows(2).all(|w| w[0].iteration < w[1].iteration));
+        let stride = log[1].iteration;
+        assert!(
+            stride.is_multiple_of(base) && (stride / base).is_power_of_two(),
+            "{stride}"
+        );
+        for (k, r) in log[..log.len() - 1].iter().enumerate() {
+            assert_eq!(r.iteration, k * stride, "row {k}");
+        }
+        // The stride is the smallest that fits: half of it would have needed too many rows.
+        if stride > base {
+            assert!(
+                last / (stride / 2) + 2 > MAX_LOG_ROWS - 1,
+                "{stride} for {last}"
+            );
+        }
+    }
+
+    #[test]
+    fn the_log_of_five_million_iterations_stays_bounded() {
+        for (last, base) in [(5_000_000, 1), (5_000_000, 3), (9_998, 1), (12_345, 7)] {
+            let mut log = EnergyLog::new(base);
+            for i in 0..last {
+                log.offer(row(i));
+                assert!(log.rows.len() < MAX_LOG_ROWS);
+            }
+            let stride = log.stride();
+            let rows = log.finish(row(last));
+            check_log(&rows, last, base);
+            if rows.len() > 2 {
+                assert_eq!(rows[1].iteration, stride);
+            }
+        }
+        // A short log keeps every row, and a stride of usize::MAX keeps iteration 0 and the last.
+        let mut log = EnergyLog::new(1);
+        (0..5).for_each(|i| log.offer(row(i)));
+        assert_eq!(log.finish(row(5)).len(), 6);
+        let mut log = EnergyLog::new(usize::MAX);
+        (0..50).for_each(|i| log.offer(row(i)));
+        let rows: Vec<usize> = log.finish(row(50)).iter().map(|r| r.iteration).collect();
+        assert_eq!(rows, vec![0, 50]);
+    }
+
+    #[test]
+    fn a_long_run_keeps_a_bounded_log() {
+        // A tiny gd step with tolerance 0: the run goes to its limit, far past MAX_LOG_ROWS.
+        let last = 3 * MAX_LOG_ROWS + 17;
+        let pair = example("bar-bend-90").expect("a pair");
+        let o = options(|o| {
+            o.stepper = StepperKind::Gd;
+            o.step = 1e-9;
+            o.tol = 0.0;
+            o.max_iters = last;
+        });
+        let r = simulate(&pair, &o, |_| {}).expect("a run");
+        assert_eq!(r.stop, Stop::IterationLimit);
+        check_log(&r.log, last, 1);
+        assert_eq!(
+            r.log[1].iteration, 4,
+            "30,017 iterations need a stride of 4"
+        );
+        assert_eq!(r.log.len(), last / 4 + 2);
+    }
+
+    #[test]
+    fn huge_weights_make_the_step_fail_not_stall() {
+        for flag in ["area", "edge", "shape"] {
+            let r = run("bar-bend-90", |o| match flag {
+                "area" => o.weights.area = 1e16,
+                "edge" => o.weights.edge = 1e16,
+                _ => o.weights.shape = 1e16,
+            })
+            .expect("a run");
+            let Stop::StepFailed { iteration, step } = r.stop else {
+                panic!("{flag}: {:?}", r.stop);
+            };
+            assert_eq!(r.trajectory.summary.stop, "step-failed");
+            assert_eq!(iteration, r.trajectory.summary.iterations);
+            // The last step tried: one halving above where the stepper stops trying.
+            assert!(step < 2e-14 * SimulateOptions::DEFAULT_STEP, "{step}");
+            let message = r.stop.failure().expect("a failure");
+            assert!(
+                message.contains("--step") && message.contains("weights"),
+                "{message}"
+            );
+            assert_eq!(r.stop.to_string(), "step-failed");
+        }
+    }
+
+    #[test]
+    fn stalled_means_stationary_at_any_weight_scale() {
+        // Tolerance 0 on a reachable target: the run ends where the gradient vanishes.
+        let r = run("bar-bend-90", |o| o.tol = 0.0).expect("a run");
+        assert_eq!(r.stop, Stop::Stalled);
+        assert!(r.trajectory.summary.procrustes < 1e-9);
+        assert_eq!(r.stop.failure(), None);
+        // Every weight × 1e-30 and the gd step × 1e30: the same descent, and so the same
+        // verdict (an absolute gradient threshold called it stalled at iteration 0).
+        let limit = |scale: f64| {
+            run("bar-bend-90", |o| {
+                o.stepper = StepperKind::Gd;
+                o.step = 0.01 / scale;
+                o.max_iters = 40;
+                o.weights = Weights {
+                    shape: scale,
+                    edge: scale,
+                    area: scale,
+                    centroid: scale,
+                };
+            })
+            .expect("a run")
+        };
+        let (plain, tiny) = (limit(1.0), limit(1e-30));
+        assert_eq!(plain.stop, Stop::IterationLimit);
+        assert_eq!(tiny.stop, Stop::IterationLimit);
+        assert!(
+            (plain.trajectory.summary.procrustes - tiny.trajectory.summary.procrustes).abs() < 1e-9
+        );
+    }
+
+    #[test]
+    fn the_stop_rule_orders_its_verdicts() {
+        let rule = StopRule {
+            bound: 1e6,
+            tol: 1e-3,
+            max_iters: 10,
+            floor: 1.0,
+        };
+        let grad = |g: f64| vec![DVec2::new(g, -g)];
+        let moved = Some(Advance::Moved {
+            displacement_squared: 1.0,
+        });
+        let failed = Some(Advance::Failed { step: 1e-16 });
+        let check = |total, d, g, advance, it| rule.check(it, total, d, &grad(g), advance, 0.1);
+        assert_eq!(
+            check(f64::NAN, 0.5, 1.0, moved, 1),
+            Some(Stop::Diverged {
+                iteration: 1,
+                step: 0.1
+            })
+        );
+        assert_eq!(
+            check(2e6, 0.5, 1.0, moved, 1),
+            Some(Stop::Diverged {
+                iteration: 1,
+                step: 0.1
+            })
+        );
+        assert_eq!(check(1.0, 1e-4, 1.0, failed, 1), Some(Stop::Converged));
+        assert_eq!(check(1.0, 0.5, 1.0, moved, 1), None);
+        assert_eq!(
+            check(1.0, 0.5, 1.0, failed, 1),
+            Some(Stop::StepFailed {
+                iteration: 1,
+                step: 1e-16
+            })
+        );
+        assert_eq!(
+            check(1.0, 0.5, 1.0, Some(Advance::Stuck), 1),
+            Some(Stop::Stalled)
+        );
+        assert_eq!(check(1.0, 0.5, 1.0, moved, 10), Some(Stop::IterationLimit));
+        // The gradient threshold scales with max(E, floor): 1e-12 at E ≤ 1, 1e-6 at E = 1e6.
+        assert_eq!(check(0.5, 0.5, 0.9e-12, moved, 1), Some(Stop::Stalled));
+        assert_eq!(check(0.5, 0.5, 1.1e-12, moved, 1), None);
+        assert_eq!(check(9e5, 0.5, 0.8e-6, failed, 1), Some(Stop::Stalled));
+        assert_eq!(
+            check(9e5, 0.5, 1e-6, failed, 1),
+            Some(Stop::StepFailed {
+                iteration: 1,
+                step: 1e-16
+            })
+        );
+    }
+
+    #[test]
+    fn a_non_finite_start_is_refused_naming_the_weight() {
+        let pair = example("bar-bend-180").expect("a pair");
+        let refuse = |weights: Weights| {
+            let o = options(|o| o.weights = weights);
+            let e = Simulation::new(&pair, &o).expect_err("refused");
+            assert!(e.is_bad_input());
+            e.to_string()
+        };
+        let w = Weights::default();
+        let area = refuse(Weights { area: 1e308, ..w });
+        assert!(
+            area.contains("--w-area") && area.contains("1e308"),
+            "{area}"
+        );
+        assert!(
+            !area.contains("--w-shape") && !area.contains("--w-edge"),
+            "{area}"
+        );
+        let two = refuse(Weights {
+            area: 1e308,
+            edge: 1e308,
+            ..w
+        });
+        assert!(
+            two.contains("--w-area") && two.contains("--w-edge"),
+            "{two}"
+        );
+        assert!(!two.contains("--w-centroid"), "{two}");
+        // Each term finite alone, their sum not: every used weight is named.
+        // (w_shape E_shape = 1.797e308, just below f64::MAX, and w_centroid E_centroid = 1.2e306.)
+        let sum = refuse(Weights {
+            shape: 1.5035e308,
+            centroid: 1e307,
+            edge: 0.0,
+            area: 0.0,
+        });
+        assert!(
+            sum.contains("overflow") && sum.contains("--w-shape") && sum.contains("--w-centroid"),
+            "{sum}"
+        );
+        // Huge but finite weights start (and fail their step instead).
+        assert!(Simulation::new(&pair, &options(|o| o.weights.area = 1e300)).is_ok());
+    }
+
+    #[test]
+    fn frame_counts_are_bounded_before_any_work() {
+        for frames in [
+            0,
+            1,
+            MAX_FRAMES_PLUS_ONE,
+            1 << 62,
+            (1 << 62) + 1,
+            usize::MAX,
+        ] {
+            let e = options(|o| o.frames = frames)
+                .validate()
+                .expect_err("refused");
+            assert!(e.to_string().contains("--frames"), "{e}");
+        }
+        assert!(
+            options(|o| o.frames = SimulateOptions::MAX_FRAMES)
+                .validate()
+                .is_ok()
+        );
+        // Other counts of any size do not overflow: they only bound the run.
+        let r = run("bar-bend-90", |o| {
+            o.frames = SimulateOptions::MAX_FRAMES;
+            o.log_every = usize::MAX;
+            o.max_iters = usize::MAX;
+        })
+        .expect("a run");
+        assert_eq!(r.stop, Stop::Converged);
+        let n = r.trajectory.summary.iterations;
+        assert_eq!(
+            r.trajectory.frames.len(),
+            n + 1,
+            "fewer iterates than frames: all kept"
+        );
+        let logged: Vec<usize> = r.log.iter().map(|l| l.iteration).collect();
+        assert_eq!(logged, vec![0, n]);
+    }
+
+    const MAX_FRAMES_PLUS_ONE: usize = SimulateOptions::MAX_FRAMES + 1;
+
+    #[test]
+    fn a_diverged_run_reads_back() {
+        let r = run("bar-bend-180", |o| {
+            o.stepper = StepperKind::Gd;
+            o.weights.edge = 1e300;
+        })
+        .expect("a run");
+        assert!(matches!(r.stop, Stop::Diverged { .. }), "{:?}", r.stop);
+        let s = &r.trajectory.summary;
+        assert!(!s.procrustes.is_finite(), "{s:?}");
+        let last = r.log.last().expect("a row");
+        assert!(!last.terms.total.is_finite());
+        // Only finite frames are kept; the diverged iterate had non-finite vertices.
+        assert!(
+            r.trajectory
+                .frames
+                .iter()
+                .all(|f| f.vertices.iter().all(|p| p.is_finite()))
+        );
+        let json = r.trajectory.to_json();
+        assert!(json.contains("\"procrustes\":\"inf\""), "{json:.300}");
+        assert!(
+            !json.contains("null"),
+            "serde_json's null for non-finite numbers"
+        );
+        let dir = tempfile::tempdir().expect("a temp dir");
+        let path = dir.path().join("trajectory.json");
+        std::fs::write(&path, &json).expect("write");
+        let back: Trajectory = crate::trajectory::load(&path).expect("reads back");
+        assert_eq!(back.summary.stop, "diverged");
+        assert_eq!(back.summary.procrustes, f64::INFINITY);
+        assert_eq!(back.frames.len(), r.trajectory.frames.len());
+        assert!(
+            back.frames[1]
+                .energy
+                .is_some_and(|e| e.total.is_nan() && e.shape == f64::INFINITY)
+        );
+        // What is read back writes the same bytes (NaN ≠ NaN, so compare the files).
+        assert_eq!(back.to_json(), json);
+    }
 }

@@ -12,3 +12,5 @@ mod cli;
 mod fuzz;
 #[path = "hostile/input.rs"]
 mod input;
+#[path = "hostile/verdicts.rs"]
+mod verdicts;
