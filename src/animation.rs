@@ -2,7 +2,11 @@
 //!
 //! Our frames hold few colours (background, fill, lines and their anti-aliased blends), so one
 //! palette built from a histogram of every frame is usually exact and always cheap; the frames
-//! are then indexed and LZW-compressed in parallel and written in order. (Per-frame NeuQuant,
+//! are then indexed and LZW-compressed in parallel and written in order.
+//!
+//! A long run need not hold its frames: [`PaletteBuilder`] counts colours chunk by chunk (a
+//! first pass), and [`GifWriter`] then takes the frames in order, a chunk at a time (a second
+//! pass, e.g. rendering them again). The bytes are those of [`encode_gif`] on all frames. (Per-frame NeuQuant,
 //! as `gif::Frame::from_rgba` does, is ~100× slower and flickers between frames.)
 //!
 //! Pixels are read as premultiplied RGBA composited over white: `c + (255 − a)` per channel,
@@ -102,19 +106,9 @@ impl Palette {
     /// Builds the palette of all pixels of all frames: the distinct colours themselves when
     /// there are at most 256 (lossless), otherwise a weighted median cut to 256.
     pub fn from_frames(frames: &[Pixmap]) -> Palette {
-        let merged = frames
-            .par_iter()
-            .map(histogram)
-            .reduce(KeyMap::default, |mut a, b| {
-                for (k, n) in b {
-                    *a.entry(k).or_insert(0) += n;
-                }
-                a
-            });
-        // Sorted by colour: everything below is independent of the map's order.
-        let mut counts: Vec<(u32, u64)> = merged.into_iter().collect();
-        counts.sort_unstable();
-        Palette::from_counts(counts)
+        let mut builder = PaletteBuilder::new();
+        builder.add(frames);
+        builder.finish()
     }
 
     /// Builds the palette from `(packed colour, pixel count)` pairs sorted by colour.
@@ -293,6 +287,133 @@ fn median_cut(counts: &mut [(u32, u64)], n: usize) -> Vec<[u8; 3]> {
         .collect()
 }
 
+/// Pixel counts of every colour seen so far, fed frames in any order and any chunks: the
+/// first pass of a streamed GIF ([`GifWriter`]), which needs every frame's colours before the
+/// first frame is indexed. The palette depends only on the frames, not on how they were fed.
+#[derive(Clone, Debug, Default)]
+pub struct PaletteBuilder {
+    counts: KeyMap<u64>,
+}
+
+impl PaletteBuilder {
+    /// An empty histogram.
+    pub fn new() -> PaletteBuilder {
+        PaletteBuilder::default()
+    }
+
+    /// Counts the pixels of `frames` (in parallel; integer sums, so order does not matter).
+    pub fn add(&mut self, frames: &[Pixmap]) {
+        let merged = frames
+            .par_iter()
+            .map(histogram)
+            .reduce(KeyMap::default, merge_counts);
+        self.counts = merge_counts(std::mem::take(&mut self.counts), merged);
+    }
+
+    /// The palette of every pixel counted ([`Palette::from_frames`] of all frames fed).
+    pub fn finish(self) -> Palette {
+        // Sorted by colour: everything below is independent of the map's order.
+        let mut counts: Vec<(u32, u64)> = self.counts.into_iter().collect();
+        counts.sort_unstable();
+        Palette::from_counts(counts)
+    }
+}
+
+/// Adds the counts of `b` into `a`.
+fn merge_counts(mut a: KeyMap<u64>, b: KeyMap<u64>) -> KeyMap<u64> {
+    for (k, n) in b {
+        *a.entry(k).or_insert(0) += n;
+    }
+    a
+}
+
+/// A GIF written frame by frame, in order, with a palette known in advance: frames are indexed
+/// and LZW-compressed a chunk at a time in parallel, so memory stays bounded by the chunk.
+/// The bytes equal [`encode_gif`]'s for the same frames.
+pub struct GifWriter<W: std::io::Write> {
+    encoder: Encoder<W>,
+    palette: Palette,
+    size: (u16, u16),
+    delay: u16,
+    frames: usize,
+}
+
+impl<W: std::io::Write> GifWriter<W> {
+    /// Starts a `width`×`height` GIF on `out` with `palette`, `delay_centiseconds` per frame,
+    /// looping forever if `looping`. Errors for a side over 65535 px or a failed write.
+    pub fn new(
+        out: W,
+        palette: Palette,
+        (w, h): (u32, u32),
+        delay_centiseconds: u16,
+        looping: bool,
+    ) -> Result<GifWriter<W>, String> {
+        let too_big = || format!("a {w}×{h} frame exceeds the GIF limit of 65535 px per side");
+        let width = u16::try_from(w).map_err(|_| too_big())?;
+        let height = u16::try_from(h).map_err(|_| too_big())?;
+        let mut encoder =
+            Encoder::new(out, width, height, &palette.to_rgb_bytes()).map_err(|e| e.to_string())?;
+        if looping {
+            encoder
+                .set_repeat(Repeat::Infinite)
+                .map_err(|e| e.to_string())?;
+        }
+        Ok(GifWriter {
+            encoder,
+            palette,
+            size: (width, height),
+            delay: delay_centiseconds,
+            frames: 0,
+        })
+    }
+
+    /// Appends `frames` (the next ones in order). Errors for a frame of another size.
+    pub fn write_frames(&mut self, frames: &[Pixmap]) -> Result<(), String> {
+        let (width, height) = self.size;
+        if let Some((i, f)) = frames
+            .iter()
+            .enumerate()
+            .find(|(_, f)| (f.width(), f.height()) != (u32::from(width), u32::from(height)))
+        {
+            return Err(format!(
+                "frame {} is {}×{} but frame 0 is {width}×{height}",
+                self.frames + i,
+                f.width(),
+                f.height()
+            ));
+        }
+        let encoded: Vec<Frame<'static>> = frames
+            .par_iter()
+            .map(|pixmap| {
+                let mut frame = Frame::from_indexed_pixels(
+                    width,
+                    height,
+                    self.palette.index_pixels(pixmap),
+                    None,
+                );
+                frame.delay = self.delay;
+                frame.make_lzw_pre_encoded();
+                frame
+            })
+            .collect();
+        for frame in &encoded {
+            self.encoder
+                .write_lzw_pre_encoded_frame(frame)
+                .map_err(|e| e.to_string())?;
+        }
+        self.frames += frames.len();
+        Ok(())
+    }
+
+    /// Ends the GIF (errors when no frame was written) and returns the writer.
+    pub fn finish(self) -> Result<W, String> {
+        if self.frames == 0 {
+            return Err("a GIF needs at least one frame".into());
+        }
+        self.encoder.into_inner().map_err(|e| e.to_string())
+    }
+}
+
 /// Encodes the frames as a GIF with one global palette, `delay_centiseconds` per frame,
 /// looping forever if `looping`. Errors for no frames, frames of different sizes or a side
 /// over 65535 px. The bytes depend only on the input.
@@ -302,47 +423,11 @@ pub fn encode_gif(
     looping: bool,
 ) -> Result<Vec<u8>, String> {
     let first = frames.first().ok_or("a GIF needs at least one frame")?;
-    let (w, h) = (first.width(), first.height());
-    if let Some((i, f)) = frames
-        .iter()
-        .enumerate()
-        .find(|(_, f)| (f.width(), f.height()) != (w, h))
-    {
-        return Err(format!(
-            "frame {i} is {}×{} but frame 0 is {w}×{h}",
-            f.width(),
-            f.height()
-        ));
-    }
-    let too_big = || format!("a {w}×{h} frame exceeds the GIF limit of 65535 px per side");
-    let width = u16::try_from(w).map_err(|_| too_big())?;
-    let height = u16::try_from(h).map_err(|_| too_big())?;
-
+    let size = (first.width(), first.height());
     let palette = Palette::from_frames(frames);
-    let encoded: Vec<Frame<'static>> = frames
-        .par_iter()
-        .map(|pixmap| {
-            let mut frame =
-                Frame::from_indexed_pixels(width, height, palette.index_pixels(pixmap), None);
-            frame.delay = delay_centiseconds;
-            frame.make_lzw_pre_encoded();
-            frame
-        })
-        .collect();
-
-    let mut encoder = Encoder::new(Vec::new(), width, height, &palette.to_rgb_bytes())
-        .map_err(|e| e.to_string())?;
-    if looping {
-        encoder
-            .set_repeat(Repeat::Infinite)
-            .map_err(|e| e.to_string())?;
-    }
-    for frame in &encoded {
-        encoder
-            .write_lzw_pre_encoded_frame(frame)
-            .map_err(|e| e.to_string())?;
-    }
-    encoder.into_inner().map_err(|e| e.to_string())
+    let mut writer = GifWriter::new(Vec::new(), palette, size, delay_centiseconds, looping)?;
+    writer.write_frames(frames)?;
+    writer.finish()
 }
 
 #[cfg(test)]
@@ -489,6 +574,32 @@ mod tests {
         let bytes = encode_gif(&[p], 1, false).expect("encode");
         let (_, _, _, decoded) = decode(&bytes);
         assert_eq!(decoded[0], vec![127, 127, 127, 255, 255, 255, 255, 255]);
+    }
+
+    #[test]
+    fn streaming_in_chunks_gives_the_same_bytes() {
+        let mut frames: Vec<Pixmap> = (0..7).map(|i| solidish(20, 9, 37 * i)).collect();
+        let mut g = Pixmap::new(20, 9).expect("size");
+        for (i, px) in g.data_mut().chunks_exact_mut(4).enumerate() {
+            px.copy_from_slice(&[(i * 11) as u8, (i * 5) as u8, (i * 31) as u8, 255]);
+        }
+        frames.push(g);
+        let whole = encode_gif(&frames, 3, true).expect("encode");
+        for chunk in [1, 3, 8] {
+            let mut builder = PaletteBuilder::new();
+            for c in frames.chunks(chunk).rev() {
+                builder.add(c);
+            }
+            let mut w = GifWriter::new(Vec::new(), builder.finish(), (20, 9), 3, true)
+                .expect("start");
+            for c in frames.chunks(chunk) {
+                w.write_frames(c).expect("frames");
+            }
+            assert_eq!(w.finish().expect("finish"), whole, "chunks of {chunk}");
+        }
+        let empty = GifWriter::new(Vec::new(), Palette::from_frames(&frames), (20, 9), 3, true)
+            .expect("start");
+        assert!(empty.finish().is_err());
     }
 
     #[test]

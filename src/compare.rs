@@ -24,6 +24,7 @@ use tiny_skia::Pixmap;
 use crate::animation::encode_gif;
 use crate::error::{Error, Result};
 use crate::label::{draw_text, text_height, text_width};
+use crate::outdir::OutDir;
 use crate::output::{
     Film, RenderOptions, STRIP_GAP, Scene, Scene3, shared_view, shared_viewport, strip_indices,
     write_atomic, write_png,
@@ -397,10 +398,50 @@ pub fn legend<P>(rows: &[Row<P>]) -> String {
         .collect()
 }
 
+/// The names a compare writes at the top of its folder.
+pub const COMPARE_FILES: [&str; 3] = ["compare.png", "compare.gif", "legend.txt"];
+
 /// Writes `dir/compare.png` ([`compare_image`]), `dir/compare.gif` ([`compare_frames`] with
-/// [`COMPARE_GIF_FRAMES`] frames, looping) and `dir/legend.txt` ([`legend`]), each atomically,
-/// creating `dir`; returns the paths written, in that order.
+/// [`COMPARE_GIF_FRAMES`] frames, looping) and `dir/legend.txt` ([`legend`]), claiming `dir`
+/// ([`OutDir`]: the folder ends holding exactly these files of the tool's); returns the paths
+/// written, in that order.
 pub fn write_compare(dir: &Path, rows: &[Row], render: &RenderOptions) -> Result<Vec<PathBuf>> {
+    claimed(dir, |staging| write_compare_into(staging, rows, render))
+}
+
+/// [`write_compare`] for meshes in space, every row seen through `camera` in one shared view.
+pub fn write_compare3(
+    dir: &Path,
+    rows: &[Row3],
+    render: &RenderOptions,
+    camera: &Camera,
+) -> Result<Vec<PathBuf>> {
+    claimed(dir, |staging| {
+        write_compare3_into(staging, rows, render, camera)
+    })
+}
+
+/// Claims `dir`, writes into its staging with `write`, commits; returns the final paths.
+fn claimed(
+    dir: &Path,
+    write: impl FnOnce(&Path) -> Result<Vec<PathBuf>>,
+) -> Result<Vec<PathBuf>> {
+    let out = OutDir::claim(dir)?;
+    let files: Vec<PathBuf> = write(out.staging())?
+        .iter()
+        .map(|p| out.final_path(p))
+        .collect();
+    out.commit(&COMPARE_FILES)?;
+    Ok(files)
+}
+
+/// The files of [`write_compare`] written straight into `dir` (a claimed folder's staging),
+/// creating it; returns the paths under `dir`.
+pub fn write_compare_into(
+    dir: &Path,
+    rows: &[Row],
+    render: &RenderOptions,
+) -> Result<Vec<PathBuf>> {
     render.validate()?;
     write_pictures(
         dir,
@@ -411,8 +452,8 @@ pub fn write_compare(dir: &Path, rows: &[Row], render: &RenderOptions) -> Result
     )
 }
 
-/// [`write_compare`] for meshes in space, every row seen through `camera` in one shared view.
-pub fn write_compare3(
+/// [`write_compare_into`] for meshes in space ([`write_compare3`]'s files).
+pub fn write_compare3_into(
     dir: &Path,
     rows: &[Row3],
     render: &RenderOptions,

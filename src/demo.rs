@@ -8,7 +8,10 @@ use crate::builtin;
 use crate::compare::{Row, compare_frames, compare_image};
 use crate::energy::Weights;
 use crate::error::{Error, Result};
-use crate::output::{RenderOptions, Scene, shared_viewport, write_atomic, write_png, write_run};
+use crate::outdir::OutDir;
+use crate::output::{
+    ObjFrames, RenderOptions, Scene, shared_viewport, write_atomic, write_png, write_run_into,
+};
 use crate::simulate::{Run, SimulateOptions, simulate};
 use crate::trajectory::Summary;
 
@@ -63,8 +66,22 @@ impl DemoReport {
 /// Runs both simulations of figure 1 and writes `out/{shape-only,all-terms}/` (each a full
 /// output folder with its own `morph.gif`), `out/figure1.png` (the two strips stacked and
 /// labelled, top = shape term only) and `out/figure1.gif` (both rows moving together). All
-/// pictures share one viewport, so the rows compare at the same scale.
+/// pictures share one viewport, so the rows compare at the same scale. Claims `out`
+/// ([`OutDir`]), so it ends holding exactly the demo's files.
 pub fn demo(out: &Path, render: &RenderOptions) -> Result<DemoReport> {
+    let dir = OutDir::claim(out)?;
+    let mut report = demo_into(dir.staging(), render)?;
+    report.files = report.files.iter().map(|p| dir.final_path(p)).collect();
+    dir.commit(&DEMO_FILES)?;
+    Ok(report)
+}
+
+/// The names the demo writes at the top of its folder.
+pub const DEMO_FILES: [&str; 4] = ["shape-only", "all-terms", "figure1.png", "figure1.gif"];
+
+/// The files of [`demo`] written straight into `out` (a claimed folder's staging), creating
+/// it; the report's paths are under `out`.
+pub fn demo_into(out: &Path, render: &RenderOptions) -> Result<DemoReport> {
     render.validate()?;
     let pair = builtin::example(DEMO_EXAMPLE)
         .ok_or_else(|| Error::option("demo", "the demo pair is missing"))?;
@@ -93,7 +110,13 @@ pub fn demo(out: &Path, render: &RenderOptions) -> Result<DemoReport> {
         .map(|s| s.with_viewport(viewport))
         .collect();
     for ((label, _, run), scene) in results.iter().zip(&scenes) {
-        write_run(&out.join(label), scene, Some(&run.log), true)?;
+        write_run_into(
+            &out.join(label),
+            scene,
+            Some(&run.log),
+            true,
+            ObjFrames::Off,
+        )?;
     }
 
     // The figure and its animation label each row with the terms it used.

@@ -81,6 +81,7 @@ pub mod map3;
 pub mod mesh;
 pub mod obj;
 pub mod outline;
+pub mod outdir;
 pub mod output;
 pub mod pair;
 pub mod parallel;

@@ -14,7 +14,7 @@ use clap::{ArgMatches, Args, CommandFactory, FromArgMatches, Parser, Subcommand,
 use indicatif::{ProgressBar, ProgressStyle};
 
 use shapemorph::Point;
-use shapemorph::compare::{Row, Row3, write_compare, write_compare3};
+use shapemorph::compare::{COMPARE_FILES, Row, Row3, write_compare_into, write_compare3_into};
 use shapemorph::distortion::Measure;
 use shapemorph::energy::Weights;
 use shapemorph::energy3::Weights3;
@@ -22,9 +22,8 @@ use shapemorph::frames::FrameSpacing;
 use shapemorph::interpolate::{Constraint, ErrorKind, Interp, InterpolateOptions, interpolate};
 use shapemorph::interpolate3::{InterpolateOptions3, interpolate3};
 use shapemorph::output::Film;
-use shapemorph::output::{
-    ObjFrames, RenderOptions, Scene, Scene3, write_atomic, write_run, write_run_with,
-};
+use shapemorph::outdir::{OutDir, safe_name};
+use shapemorph::output::{ObjFrames, RUN_FILES, RenderOptions, Scene, Scene3, write_atomic, write_run_into};
 use shapemorph::prepare::{self, AnyPair, PrepareOptions, Source};
 use shapemorph::render::Style;
 use shapemorph::render3::Camera;
@@ -727,13 +726,52 @@ impl<P: shapemorph::Point> Input<P> {
     }
 }
 
-/// Writes a finished run (or prints its summary with `--no-write`) and says what happened.
+/// `out/<name>-<command>`, the default output folder, with the (untrusted) name made safe.
+fn default_dir(name: &str, command: &str) -> PathBuf {
+    Path::new("out").join(format!("{}-{command}", safe_name(name)))
+}
+
+/// Claims the folder `--out` names, if any, before anything is loaded or computed (so a busy,
+/// unwritable or non-folder `--out` fails at once); nothing with `--no-write`.
+fn claim_early(out: Option<&Path>, no_write: bool) -> Result<Option<OutDir>, Error> {
+    match out {
+        Some(dir) if !no_write => OutDir::claim(dir).map(Some),
+        _ => Ok(None),
+    }
+}
+
+/// The claimed output folder: the early claim, else `out/<name>-<command>` claimed now
+/// (before computing); `None` with `--no-write`.
+fn claim_for(
+    early: Option<OutDir>,
+    no_write: bool,
+    name: &str,
+    command: &str,
+) -> Result<Option<OutDir>, Error> {
+    match early {
+        None if no_write => Ok(None),
+        early => claim_or_default(early, name, command).map(Some),
+    }
+}
+
+/// The early claim, else `out/<name>-<command>` claimed now.
+fn claim_or_default(early: Option<OutDir>, name: &str, command: &str) -> Result<OutDir, Error> {
+    match early {
+        Some(out) => Ok(out),
+        None => OutDir::claim(&default_dir(name, command)),
+    }
+}
+
+/// Writes a finished run into its claimed folder `out` (or prints its summary with
+/// `--no-write`, when `out` is `None`) and says what happened.
+#[allow(clippy::too_many_arguments)]
 fn finish_run<F: Film>(
     name: &str,
     command: &str,
     scene: &F,
     log: Option<&[shapemorph::simulate::LogRow]>,
     output: &OutputArgs,
+    out: Option<OutDir>,
     obj: Option<&shapemorph::obj::ObjTemplate>,
     voice: Voice,
 ) -> anyhow::Result<()> {
@@ -747,20 +785,18 @@ fn finish_run<F: Film>(
         trajectory.frames.len(),
         interp,
     );
-    if output.no_write {
+    let Some(out) = out else {
         // conventions §6: --no-write prints the summary as JSON, whatever else was asked.
         println!("{}", serde_json::to_string_pretty(summary)?);
         if let Some(w) = warning {
             voice.warn(w);
         }
         return Ok(());
-    }
-    let dir = output
-        .out
-        .clone()
-        .unwrap_or_else(|| Path::new("out").join(format!("{name}-{command}")));
+    };
+    let dir = out.path().to_owned();
     let obj = ObjFrames::new(output.obj, obj);
-    write_run_with(&dir, scene, log, !output.no_images, obj)?;
+    write_run_into(out.staging(), scene, log, !output.no_images, obj)?;
+    out.commit(&RUN_FILES)?;
     voice.report(&serde_json::json!({ "summary": summary, "out": dir }))?;
     voice.say(format_args!(
         "{name}: {} after {} {}, Procrustes distance {:.3e}, smallest {} ratio {:.3}; wrote {}",
@@ -936,8 +972,18 @@ fn run_simulate(args: &SimulateArgs, voice: Voice, flags: &Flags) -> anyhow::Res
     let camera = args.render.camera()?;
     let render = args.render.options();
     render.validate()?;
+    if !args.output.no_images {
+        render.check_frames(options.frames)?;
+    }
+    let early = claim_early(args.output.out.as_deref(), args.output.no_write)?;
+    let input = AnyInput::load(&args.input)?;
+    let name = match &input {
+        AnyInput::Plane(i) => i.name.clone(),
+        AnyInput::Space(i) => i.name.clone(),
+    };
+    let out = claim_for(early, args.output.no_write, &name, "simulate")?;
     let bar = simulation_bar(voice, options.max_iters);
-    let stop = match AnyInput::load(&args.input)? {
+    let stop = match input {
         AnyInput::Plane(input) => {
             let mut run = simulate(&input.pair, &options, |it| {
                 show_iterate(&bar, it.iteration, it.terms.total, it.procrustes)
@@ -951,6 +997,7 @@ fn run_simulate(args: &SimulateArgs, voice: Voice, flags: &Flags) -> anyhow::Res
                 &scene,
                 Some(&run.log),
                 &args.output,
+                out,
                 input.obj.as_ref(),
                 voice,
             )?;
@@ -972,6 +1019,7 @@ fn run_simulate(args: &SimulateArgs, voice: Voice, flags: &Flags) -> anyhow::Res
                 &scene,
                 Some(&run.log),
                 &args.output,
+                out,
                 input.obj.as_ref(),
                 voice,
             )?;
@@ -993,7 +1041,17 @@ fn run_interpolate(args: &InterpolateArgs, voice: Voice, flags: &Flags) -> anyho
     let camera = args.render.camera()?;
     let render = args.render.options();
     render.validate()?;
-    match AnyInput::load(&args.input)? {
+    if !args.output.no_images {
+        render.check_frames(options.frames)?;
+    }
+    let early = claim_early(args.output.out.as_deref(), args.output.no_write)?;
+    let input = AnyInput::load(&args.input)?;
+    let name = match &input {
+        AnyInput::Plane(i) => i.name.clone(),
+        AnyInput::Space(i) => i.name.clone(),
+    };
+    let out = claim_for(early, args.output.no_write, &name, "interpolate")?;
+    match input {
         AnyInput::Plane(input) => {
             let mut run = interpolate(&input.pair, &options).map_err(|e| input.blame(e))?;
             input.record_in(&mut run.trajectory, flags);
@@ -1004,6 +1062,7 @@ fn run_interpolate(args: &InterpolateArgs, voice: Voice, flags: &Flags) -> anyho
                 &scene,
                 None,
                 &args.output,
+                out,
                 input.obj.as_ref(),
                 voice,
             )?;
@@ -1019,6 +1078,7 @@ fn run_interpolate(args: &InterpolateArgs, voice: Voice, flags: &Flags) -> anyho
                 &scene,
                 None,
                 &args.output,
+                out,
                 input.obj.as_ref(),
                 voice,
             )?;
@@ -1047,7 +1107,15 @@ fn run_compare(args: &CompareArgs, voice: Voice) -> anyhow::Result<Outcome> {
         .iter()
         .map(|m| Ok((m.clone(), compare_method(m)?)))
         .collect::<Result<Vec<_>, Error>>()?;
-    let (name, summaries, dir, ratio) = match AnyInput::load(&args.input)? {
+    let early = claim_early(args.out.as_deref(), false)?;
+    let input = AnyInput::load(&args.input)?;
+    let name = match &input {
+        AnyInput::Plane(i) => i.name.clone(),
+        AnyInput::Space(i) => i.name.clone(),
+    };
+    let out = claim_or_default(early, &name, "compare")?;
+    let dir = out.path().to_owned();
+    let (name, summaries, ratio) = match input {
         AnyInput::Plane(input) => {
             let mut trajectories = Vec::with_capacity(methods.len());
             for (label, method) in &methods {
@@ -1069,9 +1137,8 @@ fn run_compare(args: &CompareArgs, voice: Voice) -> anyhow::Result<Outcome> {
                 trajectories.push((label.clone(), trajectory));
             }
             let rows: Vec<Row> = trajectories.iter().map(|(l, t)| Row::new(l, t)).collect();
-            let dir = compare_dir(args, &input.name);
-            write_compare(&dir, &rows, &render)?;
-            (input.name, summaries_of(&trajectories), dir, "area")
+            write_compare_into(out.staging(), &rows, &render)?;
+            (input.name, summaries_of(&trajectories), "area")
         }
         AnyInput::Space(input) => {
             let mut trajectories = Vec::with_capacity(methods.len());
@@ -1100,11 +1167,11 @@ fn run_compare(args: &CompareArgs, voice: Voice) -> anyhow::Result<Outcome> {
                 trajectories.push((label.clone(), trajectory));
             }
             let rows: Vec<Row3> = trajectories.iter().map(|(l, t)| Row::new(l, t)).collect();
-            let dir = compare_dir(args, &input.name);
-            write_compare3(&dir, &rows, &render, &camera)?;
-            (input.name, summaries_of(&trajectories), dir, "volume")
+            write_compare3_into(out.staging(), &rows, &render, &camera)?;
+            (input.name, summaries_of(&trajectories), "volume")
         }
     };
+    out.commit(&COMPARE_FILES)?;
     let rows: Vec<_> = summaries
         .iter()
         .map(|(label, summary)| serde_json::json!({ "method": label, "summary": summary }))
@@ -1134,13 +1201,6 @@ fn run_compare(args: &CompareArgs, voice: Voice) -> anyhow::Result<Outcome> {
     Ok(Outcome::Done)
 }
 
-/// Where `compare` writes: `--out`, or `out/<name>-compare`.
-fn compare_dir(args: &CompareArgs, name: &str) -> PathBuf {
-    args.out
-        .clone()
-        .unwrap_or_else(|| Path::new("out").join(format!("{name}-compare")))
-}
-
 /// Each row's label and summary.
 fn summaries_of<P>(trajectories: &[(String, Trajectory<P>)]) -> Vec<(String, Summary)> {
     trajectories
@@ -1157,18 +1217,18 @@ fn run_prepare(
 ) -> anyhow::Result<Outcome> {
     let render = render.options();
     render.validate()?;
+    let early = claim_early(out.as_deref(), false)?;
     let input = Input::load(input)?;
-    let dir = out.unwrap_or_else(|| Path::new("out").join(format!("{}-prepare", input.name)));
-    std::fs::create_dir_all(&dir).map_err(|source| Error::Io {
-        path: dir.clone(),
-        source,
-    })?;
-    write_atomic(&dir.join("pair.json"), input.pair.to_json().as_bytes())?;
+    let out = claim_or_default(early, &input.name, "prepare")?;
+    let dir = out.path().to_owned();
+    let staging = out.staging();
+    write_atomic(&staging.join("pair.json"), input.pair.to_json().as_bytes())?;
     let picture = prepare::picture(&input.pair, &render).map_err(|message| Error::Encode {
         path: dir.join("prepare.png"),
         message,
     })?;
-    shapemorph::output::write_png(&dir.join("prepare.png"), &picture)?;
+    shapemorph::output::write_png(&staging.join("prepare.png"), &picture)?;
+    out.commit(&["pair.json", "prepare.png"])?;
     let [q_source, q_target] = [input.pair.source(), input.pair.target()]
         .map(|points| shapemorph::mesh::quality::quality(points, input.pair.triangles()));
     let figures = |q: &shapemorph::mesh::quality::Quality| {
@@ -1210,15 +1270,22 @@ fn run_render(
     let camera = render.camera()?;
     let render = render.options();
     render.validate()?;
+    let dir = OutDir::claim(out)?;
+    let staging = dir.staging();
+    let off = ObjFrames::Off;
     let frames = if shapemorph::trajectory::dimension(path)? == 3 {
         let trajectory = shapemorph::trajectory::load::<glam::DVec3>(path)?;
-        write_run(out, &Scene3::new(&trajectory, &render, &camera), None, true)?;
+        render.check_frames(trajectory.frames.len())?;
+        let scene = Scene3::new(&trajectory, &render, &camera);
+        write_run_into(staging, &scene, None, true, off)?;
         trajectory.frames.len()
     } else {
         let trajectory = shapemorph::trajectory::load(path)?;
-        write_run(out, &Scene::new(&trajectory, &render), None, true)?;
+        render.check_frames(trajectory.frames.len())?;
+        write_run_into(staging, &Scene::new(&trajectory, &render), None, true, off)?;
         trajectory.frames.len()
     };
+    dir.commit(&RUN_FILES)?;
     voice.report(&serde_json::json!({ "frames": frames, "out": out }))?;
     voice.say(format_args!(
         "rendered {} frames of {}; wrote {}",
@@ -1243,6 +1310,9 @@ fn run_examples(write: Option<&Path>, voice: Voice) -> anyhow::Result<Outcome> {
         let counts = (pair.vertex_count(), pair.triangles().len());
         all.push((example, 3, counts, pair.to_json()));
     }
+    let claimed = write.map(OutDir::claim).transpose()?;
+    let mut names = Vec::new();
+    let mut wrote = Vec::new();
     let mut listed = Vec::new();
     for (example, dimension, (vertices, triangles), json) in all {
         listed.push(serde_json::json!({
@@ -1258,14 +1328,19 @@ fn run_examples(write: Option<&Path>, voice: Voice) -> anyhow::Result<Outcome> {
                 example.name, example.description
             )),
             Some(dir) => {
-                std::fs::create_dir_all(dir).map_err(|source| Error::Io {
-                    path: dir.to_owned(),
-                    source,
-                })?;
-                let path = dir.join(format!("{}.json", example.name));
-                write_atomic(&path, json.as_bytes())?;
-                voice.say(format_args!("wrote {}", path.display()));
+                let name = format!("{}.json", example.name);
+                let staging = claimed.as_ref().map_or(dir, |c| c.staging());
+                write_atomic(&staging.join(&name), json.as_bytes())?;
+                wrote.push(dir.join(&name));
+                names.push(name);
             }
+        }
+    }
+    if let Some(claimed) = claimed {
+        let owned: Vec<&str> = names.iter().map(String::as_str).collect();
+        claimed.commit(&owned)?;
+        for path in &wrote {
+            voice.say(format_args!("wrote {}", path.display()));
         }
     }
     voice.report(&listed)?;
@@ -1387,6 +1462,7 @@ struct SweepRunArgs {
 fn run_sweep(args: &SweepArgs, voice: Voice) -> anyhow::Result<Outcome> {
     use shapemorph::sweep::{self, Axes, Grid, Param, Shard, Shared, SweepFile};
     if let Some(SweepCommand::Merge(merge)) = &args.merge {
+        let out = OutDir::claim(&merge.out)?;
         let files = merge
             .shards
             .iter()
@@ -1396,7 +1472,8 @@ fn run_sweep(args: &SweepArgs, voice: Voice) -> anyhow::Result<Outcome> {
         if let Some((w, h)) = merge.size {
             file.cell = [w, h];
         }
-        sweep::write_sweep(&merge.out, &file)?;
+        sweep::write_sweep_into(out.staging(), &file)?;
+        out.commit(&sweep::FILES)?;
         return report_sweep(&file, &merge.out, voice);
     }
     let a = &args.run;
@@ -1434,7 +1511,9 @@ fn run_sweep(args: &SweepArgs, voice: Voice) -> anyhow::Result<Outcome> {
     if jobs == 0 {
         return Err(Error::option("--jobs", "'0': at least 1 run must go at a time").into());
     }
+    let early = claim_early(a.out.as_deref(), false)?;
     let input = Input::load(&a.input)?;
+    let out = claim_or_default(early, &input.name, "sweep")?;
 
     let bar = voice.progress(shard.runs(grid.len()).count() as u64);
     bar.set_style(
@@ -1453,11 +1532,9 @@ fn run_sweep(args: &SweepArgs, voice: Voice) -> anyhow::Result<Outcome> {
         a.size,
         rows,
     );
-    let dir = a
-        .out
-        .clone()
-        .unwrap_or_else(|| Path::new("out").join(format!("{}-sweep", input.name)));
-    sweep::write_sweep(&dir, &file)?;
+    let dir = out.path().to_owned();
+    sweep::write_sweep_into(out.staging(), &file)?;
+    out.commit(&sweep::FILES)?;
     report_sweep(&file, &dir, voice)
 }
 
@@ -1515,7 +1592,9 @@ fn process(cli: Cli, flags: &Flags) -> anyhow::Result<Outcome> {
     };
     match cli.command {
         Command::Demo { out, render } => {
-            let report = shapemorph::demo::demo(&out, &render.options())?;
+            let claimed = OutDir::claim(&out)?;
+            let report = shapemorph::demo::demo_into(claimed.staging(), &render.options())?;
+            claimed.commit(&shapemorph::demo::DEMO_FILES)?;
             let rows: Vec<_> = report
                 .rows
                 .iter()

@@ -6,9 +6,17 @@
 //! [`Film`], which is all [`write_run`] and [`crate::compare`] need, so the files of a 3D run
 //! are written by the same code and in the same way as those of a 2D run.
 //!
-//! Every file is written to a temporary name in its folder and renamed into place, so an
-//! interrupted run never leaves half a file. Frames of an earlier run into the same folder that
-//! this run does not overwrite are removed, so `frames/` always holds exactly this run.
+//! [`write_run`] claims its folder ([`OutDir`]: locked, files staged in a private folder and
+//! renamed into place at the end, never through a planted symlink), so the folder holds
+//! exactly one complete run; [`write_run_into`] writes into a folder already claimed (the CLI
+//! claims before computing; demo nests two runs in one claim). Every file is written through
+//! an exclusive temporary file with an unpredictable name ([`write_atomic_with`]).
+//!
+//! Memory stays bounded whatever the frame count: frames are rendered a chunk at a time
+//! (at most [`FRAME_BUDGET_BYTES`] of pixmaps at once). When all of a run's frames fit in that
+//! budget they are rendered once; otherwise twice, once to write the PNGs and count the GIF
+//! palette's colours, once to index them into the GIF in order ([`GifWriter`]). The files are
+//! byte-identical either way.
 
 use std::fs;
 use std::io::{BufWriter, Write};
@@ -18,12 +26,13 @@ use glam::{DVec2, DVec3};
 use rayon::prelude::*;
 use tiny_skia::Pixmap;
 
-use crate::animation::encode_gif;
+use crate::animation::{GifWriter, PaletteBuilder, encode_gif};
 use crate::distortion::{
     Measure, colour, colour_bar, distortion, render_distortion_frame, shared_max, with_colour_bar,
 };
 use crate::error::{Error, Result};
 use crate::obj::{ObjTemplate, write_minimal_obj};
+use crate::outdir::OutDir;
 use crate::point::Point;
 use crate::procrustes::{fit_rigid, fit_rigid3};
 use crate::render::{Overlay, Style, Viewport, encode_png, render_frames, strip};
@@ -69,9 +78,35 @@ impl RenderOptions {
     /// Default strip cell height.
     pub const DEFAULT_STRIP_HEIGHT: u32 = 160;
 
-    /// The largest frame side accepted: every frame of a run is held in memory for the GIF
-    /// (4 bytes a pixel), so 60 frames at this size take about 4 GB.
+    /// The largest frame side accepted (a frame is 4 bytes a pixel, so 64 MiB at this size;
+    /// frames are streamed, a few at a time, so the frame count does not multiply it).
     pub const MAX_FRAME_SIDE: u32 = 4096;
+
+    /// The most pixels a run may draw over all its frames (frames × width × height): 4·10⁹,
+    /// i.e. 15,258 frames at 512×512 or 238 at 4096×4096. It bounds the run's time and disk
+    /// (its PNGs), not its memory, which streaming bounds.
+    pub const MAX_RUN_PIXELS: u64 = 4_000_000_000;
+
+    /// Refuses `frames` frames at this size when they exceed [`Self::MAX_RUN_PIXELS`] (naming
+    /// `--frames` and `--size`); call it before the run.
+    pub fn check_frames(&self, frames: usize) -> Result<()> {
+        let per_frame = u64::from(self.width) * u64::from(self.height);
+        let total = (frames as u64).checked_mul(per_frame);
+        if total.is_none_or(|t| t > Self::MAX_RUN_PIXELS) {
+            let most = Self::MAX_RUN_PIXELS / per_frame.max(1);
+            return Err(Error::option(
+                "--frames",
+                format!(
+                    "{frames} frames of {}x{} px exceed the limit of {} px drawn per run \
+                     (at most {most} frames at this --size); use fewer frames or a smaller --size",
+                    self.width,
+                    self.height,
+                    Self::MAX_RUN_PIXELS
+                ),
+            ));
+        }
+        Ok(())
+    }
 
     /// Checks the values; errors name the CLI flag.
     pub fn validate(&self) -> Result<()> {
@@ -181,10 +216,16 @@ pub trait Film: Sync {
         self.trajectory().frames.len()
     }
 
-    /// Every frame at full size (with the colour bar when colouring by distortion).
+    /// Every frame at full size (with the colour bar when colouring by distortion); holds
+    /// them all, so prefer [`Film::frames_range`] for long runs.
     fn frames(&self) -> Vec<Pixmap> {
-        let all: Vec<usize> = (0..self.frame_count()).collect();
-        self.with_bar(self.frames_at(&all, self.size()))
+        self.frames_range(0..self.frame_count())
+    }
+
+    /// The frames `range` at full size (with the colour bar when colouring by distortion).
+    fn frames_range(&self, range: std::ops::Range<usize>) -> Vec<Pixmap> {
+        let indices: Vec<usize> = range.collect();
+        self.with_bar(self.frames_at(&indices, self.size()))
     }
 
     /// With distortion colouring, each image with the colour bar to its right.
@@ -539,10 +580,15 @@ pub fn write_atomic(path: &Path, bytes: &[u8]) -> Result<()> {
 
 /// Streams a file to `path` through a temporary file in the same folder and a rename: `fill`
 /// writes the contents (buffered); on any failure the temporary file is removed.
+///
+/// The temporary file is created exclusively (`O_EXCL`) with an unpredictable name
+/// (`.NAME.XXXXXX.tmp`, mode 0666 less the umask), so a symlink planted in the folder can
+/// never redirect the write; the rename replaces a symlink at `path` itself, not its target.
 pub fn write_atomic_with(
     path: &Path,
     fill: impl FnOnce(&mut dyn Write) -> std::io::Result<()>,
 ) -> Result<()> {
+    use std::os::unix::fs::PermissionsExt;
     let io = |source| Error::Io {
         path: path.to_owned(),
         source,
@@ -551,16 +597,21 @@ pub fn write_atomic_with(
         .file_name()
         .map(|n| n.to_string_lossy().into_owned())
         .unwrap_or_default();
-    let tmp = path.with_file_name(format!(".{name}.tmp-{}", std::process::id()));
-    let written = fs::File::create(&tmp).and_then(|file| {
-        let mut w = BufWriter::new(file);
-        fill(&mut w)?;
-        w.into_inner().map_err(|e| e.into_error())?.sync_data()
-    });
-    if let Err(e) = written.and_then(|()| fs::rename(&tmp, path)) {
-        let _ = fs::remove_file(&tmp);
-        return Err(io(e));
-    }
+    let parent = match path.parent() {
+        Some(p) if !p.as_os_str().is_empty() => p,
+        _ => Path::new("."),
+    };
+    let tmp = tempfile::Builder::new()
+        .prefix(&format!(".{name}."))
+        .suffix(".tmp")
+        .permissions(fs::Permissions::from_mode(0o666))
+        .tempfile_in(parent)
+        .map_err(io)?;
+    let mut w = BufWriter::new(tmp);
+    fill(&mut w).map_err(io)?;
+    let tmp = w.into_inner().map_err(|e| io(e.into_error()))?;
+    tmp.as_file().sync_data().map_err(io)?;
+    tmp.persist(path).map_err(|e| io(e.error))?;
     Ok(())
 }
 
@@ -649,8 +700,9 @@ impl<'a> ObjFrames<'a> {
 }
 
 /// Writes every frame of `trajectory` as `frames_dir/frame_NNNNN.obj` (atomically, in
-/// parallel) and removes `.obj` frames numbered past them; nothing when `obj` is
-/// [`ObjFrames::Off`]. Returns the files written.
+/// parallel), creating the folder; nothing when `obj` is [`ObjFrames::Off`]. Returns the files
+/// written. Meant for a fresh folder (a claimed [`OutDir`]'s staging): frames of earlier runs
+/// are removed by the commit, not here.
 pub fn write_obj_frames<P: Point>(
     frames_dir: &Path,
     trajectory: &Trajectory<P>,
@@ -677,14 +729,30 @@ pub fn write_obj_frames<P: Point>(
             })
         })
         .collect::<Result<Vec<()>>>()?;
-    remove_stale(frames_dir, "obj", names.len())?;
     Ok(names)
 }
+
+/// The names [`write_run`] may write at the top of its folder (what its commit owns).
+pub const RUN_FILES: [&str; 7] = [
+    "trajectory.json",
+    "energy.csv",
+    "energy.png",
+    "frames",
+    "morph.gif",
+    "strip.png",
+    "strip.gif",
+];
+
+/// The most bytes of frame pixmaps held at once while writing a run: 256 MiB (64 frames at
+/// 512×512). A run whose frames all fit is rendered once, a longer one twice (see the module
+/// docs).
+pub const FRAME_BUDGET_BYTES: u64 = 256 << 20;
 
 /// Writes the output folder of conventions §5 for a finished run: always `trajectory.json` (and
 /// `energy.csv` when a log is given); with `images`, the frames, `morph.gif`, `strip.png`,
 /// `strip.gif` and (with a log) `energy.png`, drawn by `scene` (build it with
-/// [`Scene::new`] for a run in the plane, [`Scene3::new`] for a mesh in space).
+/// [`Scene::new`] for a run in the plane, [`Scene3::new`] for a mesh in space). Claims `dir`
+/// ([`OutDir`]), so the folder ends holding exactly this run's files.
 pub fn write_run<F: Film>(
     dir: &Path,
     scene: &F,
@@ -702,6 +770,49 @@ pub fn write_run_with<F: Film>(
     log: Option<&[LogRow]>,
     images: bool,
     obj: ObjFrames,
+) -> Result<Written> {
+    let out = OutDir::claim(dir)?;
+    let staged = write_run_into(out.staging(), scene, log, images, obj)?;
+    let written = staged.moved(out.staging(), dir);
+    out.commit(&RUN_FILES)?;
+    Ok(written)
+}
+
+impl Written {
+    /// The same files with the folder `from` replaced by `to` (staging to the final folder).
+    pub fn moved(self, from: &Path, to: &Path) -> Written {
+        let files = self
+            .files
+            .into_iter()
+            .map(|p| match p.strip_prefix(from) {
+                Ok(rel) => to.join(rel),
+                Err(_) => p,
+            })
+            .collect();
+        Written { files }
+    }
+}
+
+/// The files of [`write_run_with`] written straight into `dir`, a fresh folder (a claimed
+/// [`OutDir`]'s staging, or a sub-folder of it); creates `dir`. Returns the paths under `dir`.
+pub fn write_run_into<F: Film>(
+    dir: &Path,
+    scene: &F,
+    log: Option<&[LogRow]>,
+    images: bool,
+    obj: ObjFrames,
+) -> Result<Written> {
+    write_run_budget(dir, scene, log, images, obj, FRAME_BUDGET_BYTES)
+}
+
+/// [`write_run_into`] holding at most `budget` bytes of frames at once.
+fn write_run_budget<F: Film>(
+    dir: &Path,
+    scene: &F,
+    log: Option<&[LogRow]>,
+    images: bool,
+    obj: ObjFrames,
+    budget: u64,
 ) -> Result<Written> {
     let mut written = Written::default();
     let io = |path: &Path| {
@@ -732,24 +843,8 @@ pub fn write_run_with<F: Film>(
         return Ok(written);
     }
     fs::create_dir_all(&frames_dir).map_err(io(&frames_dir))?;
-    if matches!(obj, ObjFrames::Off) {
-        remove_stale(&frames_dir, "obj", 0)?;
-    }
-    let pixmaps = scene.frames();
-    let names: Vec<PathBuf> = (0..pixmaps.len())
-        .map(|i| frames_dir.join(format!("frame_{i:05}.png")))
-        .collect();
-    pixmaps
-        .par_iter()
-        .zip(&names)
-        .map(|(p, path)| write_png(path, p))
-        .collect::<Result<Vec<()>>>()?;
-    remove_stale(&frames_dir, "png", pixmaps.len())?;
+    let names = write_frames_and_gif(dir, scene, budget)?;
     written.files.extend(names);
-
-    let path = dir.join("morph.gif");
-    write_gif(&path, &pixmaps, scene.options().delay_centiseconds())?;
-    written.files.push(path);
 
     let strip_image = scene.strip().map_err(|message| Error::Encode {
         path: dir.join("strip.png"),
@@ -768,28 +863,84 @@ pub fn write_run_with<F: Film>(
     Ok(written)
 }
 
-/// Deletes `frame_NNNNN.<extension>` files numbered `count` or more (left by an earlier,
-/// longer run).
-fn remove_stale(frames_dir: &Path, extension: &str, count: usize) -> Result<()> {
-    let entries = fs::read_dir(frames_dir).map_err(|source| Error::Io {
-        path: frames_dir.to_owned(),
-        source,
-    })?;
-    for entry in entries.flatten() {
-        let name = entry.file_name().to_string_lossy().into_owned();
-        let number = name
-            .strip_prefix("frame_")
-            .and_then(|s| s.strip_suffix(extension))
-            .and_then(|s| s.strip_suffix('.'))
-            .and_then(|s| s.parse::<usize>().ok());
-        if number.is_some_and(|n| n >= count) {
-            fs::remove_file(entry.path()).map_err(|source| Error::Io {
-                path: entry.path(),
-                source,
-            })?;
-        }
+/// Writes `dir/frames/frame_NNNNN.png` and `dir/morph.gif`, holding at most `budget` bytes of
+/// frames at once (at least one frame); returns the PNGs' paths then the GIF's.
+fn write_frames_and_gif<F: Film>(dir: &Path, scene: &F, budget: u64) -> Result<Vec<PathBuf>> {
+    let count = scene.frame_count();
+    let gif_path = dir.join("morph.gif");
+    if count == 0 {
+        return Err(Error::Encode {
+            path: gif_path,
+            message: "a GIF needs at least one frame".into(),
+        });
     }
-    Ok(())
+    let (w, h) = scene.size();
+    // The colour bar widens a frame by well under its own width: count it as double.
+    let bar = if scene.distortion_scale().is_some() { 2 } else { 1 };
+    let frame_bytes = (4 * u64::from(w) * u64::from(h) * bar).max(1);
+    let fits = (budget / frame_bytes).max(1);
+    let names: Vec<PathBuf> = (0..count)
+        .map(|i| dir.join("frames").join(format!("frame_{i:05}.png")))
+        .collect();
+    let write_pngs = |start: usize, pixmaps: &[Pixmap]| -> Result<()> {
+        pixmaps
+            .par_iter()
+            .zip(&names[start..start + pixmaps.len()])
+            .map(|(p, path)| write_png(path, p))
+            .collect::<Result<Vec<()>>>()
+            .map(|_| ())
+    };
+    let delay = scene.options().delay_centiseconds();
+    let encode = |message: String| Error::Encode {
+        path: gif_path.clone(),
+        message,
+    };
+    if count as u64 <= fits {
+        // Everything fits: render once.
+        let pixmaps = scene.frames_range(0..count);
+        write_pngs(0, &pixmaps)?;
+        let bytes = encode_gif(&pixmaps, delay, true).map_err(encode)?;
+        write_atomic(&gif_path, &bytes)?;
+    } else {
+        // A few frames per core, within the budget.
+        let chunk = (4 * rayon::current_num_threads() as u64).clamp(1, fits) as usize;
+        let ranges: Vec<std::ops::Range<usize>> = (0..count)
+            .step_by(chunk)
+            .map(|s| s..(s + chunk).min(count))
+            .collect();
+        let mut palette = PaletteBuilder::new();
+        let mut size = (0, 0);
+        for range in &ranges {
+            let pixmaps = scene.frames_range(range.clone());
+            if let Some(p) = pixmaps.first() {
+                size = (p.width(), p.height());
+            }
+            palette.add(&pixmaps);
+            write_pngs(range.start, &pixmaps)?;
+        }
+        let palette = palette.finish();
+        let mut failure = None;
+        let written = write_atomic_with(&gif_path, |out| {
+            let run = || -> std::result::Result<(), String> {
+                let mut gif = GifWriter::new(&mut *out, palette, size, delay, true)?;
+                for range in &ranges {
+                    gif.write_frames(&scene.frames_range(range.clone()))?;
+                }
+                gif.finish().map(|_| ())
+            };
+            run().map_err(|message| {
+                failure = Some(message);
+                std::io::Error::other("GIF encoding failed")
+            })
+        });
+        if let Some(message) = failure {
+            return Err(encode(message));
+        }
+        written?;
+    }
+    let mut files = names;
+    files.push(gif_path);
+    Ok(files)
 }
 
 /// One viewport fitted over every point of several scenes, at `options`' frame size.

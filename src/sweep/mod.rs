@@ -24,7 +24,7 @@
 //! * [`picture`] — `sweep.png`, a grid of final frames in one viewport, cells marked by
 //!   outcome.
 //!
-//! [`write_sweep`] writes the four files, each atomically; a merge writes them from the
+//! [`write_sweep`] writes the four files into a claimed folder ([`crate::outdir`]); a merge writes them from the
 //! shards' files, so merged output equals unsharded output apart from wall times.
 //!
 //! ```
@@ -60,6 +60,7 @@ pub use run::{FinalEnergy, RunRow, run_grid, run_one};
 pub use values::{Param, canonical, parse_steppers};
 
 use crate::error::{Error, Result};
+use crate::outdir::OutDir;
 use crate::output::{write_atomic, write_png};
 use crate::render::Style;
 
@@ -67,8 +68,21 @@ use crate::render::Style;
 pub const FILES: [&str; 4] = ["sweep.json", "sweep.csv", "sweep.md", "sweep.png"];
 
 /// Writes `sweep.json`, `sweep.csv`, `sweep.md` and `sweep.png` (cells of `file.cell`) into
-/// `dir`, creating it, each file atomically; returns the paths written.
+/// `dir`, claiming it ([`OutDir`]: the folder ends holding exactly these files of the
+/// tool's); returns the paths written.
 pub fn write_sweep(dir: &Path, file: &SweepFile) -> Result<Vec<PathBuf>> {
+    let out = OutDir::claim(dir)?;
+    let files: Vec<PathBuf> = write_sweep_into(out.staging(), file)?
+        .iter()
+        .map(|p| out.final_path(p))
+        .collect();
+    out.commit(&FILES)?;
+    Ok(files)
+}
+
+/// The files of [`write_sweep`] written straight into `dir` (a claimed folder's staging),
+/// creating it; returns the paths under `dir`.
+pub fn write_sweep_into(dir: &Path, file: &SweepFile) -> Result<Vec<PathBuf>> {
     let cell = (file.cell[0], file.cell[1]);
     let path = |name: &str| dir.join(name);
     // Draw first: a bad cell size must fail before anything is written.
