@@ -823,7 +823,9 @@ mod tests {
         write_compare(&nested, &rows, &render).expect("rewritten");
         assert_eq!(fs::read(&files[0]).expect("png"), png);
         assert_eq!(fs::read(&files[1]).expect("gif"), gif);
-        assert_eq!(fs::read_dir(&nested).expect("dir").count(), 3);
+        // the three files and the lock file
+        assert_eq!(fs::read_dir(&nested).expect("dir").count(), 4);
+        assert!(nested.join(crate::outdir::LOCK).is_file());
         fs::remove_dir_all(&dir).expect("cleanup");
     }
 }

@@ -1021,6 +1021,150 @@ mod tests {
         );
     }
 
+    /// A small 2D run: bar-bend-90 interpolated over `frames` frames.
+    fn small_run(frames: usize) -> Trajectory {
+        let pair = crate::builtin::example("bar-bend-90").expect("built-in pair");
+        let options = crate::interpolate::InterpolateOptions {
+            frames,
+            ..Default::default()
+        };
+        crate::interpolate::interpolate(&pair, &options)
+            .expect("interpolates")
+            .trajectory
+    }
+
+    fn small_render() -> RenderOptions {
+        RenderOptions {
+            width: 64,
+            height: 48,
+            strip_frames: 3,
+            strip_height: 20,
+            ..RenderOptions::default()
+        }
+    }
+
+    /// Every file under `dir` with its bytes, by relative path, sorted.
+    fn contents(dir: &Path) -> Vec<(String, Vec<u8>)> {
+        let mut out = Vec::new();
+        let mut stack = vec![dir.to_owned()];
+        while let Some(d) = stack.pop() {
+            for entry in fs::read_dir(&d).expect("read").flatten() {
+                let path = entry.path();
+                if path.is_dir() {
+                    stack.push(path);
+                } else {
+                    let rel = path.strip_prefix(dir).expect("under").to_string_lossy().into();
+                    out.push((rel, fs::read(&path).expect("read")));
+                }
+            }
+        }
+        out.sort();
+        out
+    }
+
+    #[test]
+    fn streamed_frames_equal_the_one_pass_files_and_the_pixmaps() {
+        let trajectory = small_run(11);
+        let render = small_render();
+        let scene = Scene::new(&trajectory, &render);
+        let root = tempfile::tempdir().expect("temp");
+        let (one, streamed) = (root.path().join("one"), root.path().join("streamed"));
+        write_run_budget(&one, &scene, None, true, ObjFrames::Off, u64::MAX).expect("one pass");
+        // a budget of one frame: chunks of one, two passes
+        write_run_budget(&streamed, &scene, None, true, ObjFrames::Off, 1).expect("streamed");
+        let files = contents(&one);
+        assert_eq!(files, contents(&streamed));
+        assert!(files.iter().any(|(n, _)| n == "morph.gif"));
+
+        // Independent check: decode the GIF and the PNGs and compare with the pixmaps.
+        let pixmaps = scene.frames();
+        let palette = crate::animation::Palette::from_frames(&pixmaps);
+        let gif = fs::read(streamed.join("morph.gif")).expect("gif");
+        let mut options = gif::DecodeOptions::new();
+        options.set_color_output(gif::ColorOutput::RGBA);
+        let mut decoder = options.read_info(gif.as_slice()).expect("header");
+        let mut k = 0;
+        while let Some(frame) = decoder.read_next_frame().expect("frame") {
+            let want: Vec<u8> = pixmaps[k]
+                .pixels()
+                .iter()
+                .flat_map(|p| {
+                    // composited over white, as the GIF is (exact in premultiplied integers),
+                    // then the palette's entry for it (anti-aliasing makes over 256 colours)
+                    let lift = 255 - p.alpha();
+                    let rgb = [p.red() + lift, p.green() + lift, p.blue() + lift];
+                    let [r, g, b] = palette.colors()[usize::from(palette.index_of(rgb))];
+                    [r, g, b, 255]
+                })
+                .collect();
+            assert_eq!(frame.buffer.as_ref(), want.as_slice(), "GIF frame {k}");
+            let png = Pixmap::load_png(streamed.join(format!("frames/frame_{k:05}.png")))
+                .expect("png");
+            assert_eq!(png.data(), pixmaps[k].data(), "PNG {k}");
+            k += 1;
+        }
+        assert_eq!(k, 11);
+    }
+
+    #[test]
+    fn a_failed_write_leaves_no_file_and_no_temporary() {
+        let root = tempfile::tempdir().expect("temp");
+        let path = root.path().join("out.txt");
+        let err = write_atomic_with(&path, |w| {
+            w.write_all(b"partial")?;
+            Err(std::io::Error::other("disk full"))
+        })
+        .expect_err("fails");
+        assert!(err.to_string().contains("disk full"), "{err}");
+        assert_eq!(fs::read_dir(root.path()).expect("read").count(), 0);
+    }
+
+    #[test]
+    fn planted_symlinks_never_redirect_a_write() {
+        use std::os::unix::fs::symlink;
+        let root = tempfile::tempdir().expect("temp");
+        let dir = root.path().join("shared");
+        fs::create_dir(&dir).expect("mkdir");
+        let victim = root.path().join("victim.txt");
+        fs::write(&victim, "precious").expect("write");
+        // at the old predictable temporary name, and at the destination itself
+        symlink(&victim, dir.join(format!(".a.txt.tmp-{}", std::process::id()))).expect("ln");
+        symlink(&victim, dir.join("a.txt")).expect("ln");
+        write_atomic(&dir.join("a.txt"), b"mine").expect("written");
+        assert_eq!(fs::read(&victim).expect("victim"), b"precious");
+        let meta = fs::symlink_metadata(dir.join("a.txt")).expect("a.txt");
+        assert!(meta.file_type().is_file());
+        assert_eq!(fs::read(dir.join("a.txt")).expect("a"), b"mine");
+    }
+
+    #[test]
+    fn a_run_folder_holds_exactly_the_last_run() {
+        let trajectory = small_run(5);
+        let render = small_render();
+        let scene = Scene::new(&trajectory, &render);
+        let root = tempfile::tempdir().expect("temp");
+        let dir = root.path().join("run");
+        let longer = small_run(9);
+        write_run(&dir, &Scene::new(&longer, &render), None, true).expect("first");
+        fs::write(dir.join("frames/mine.txt"), "foreign").expect("write");
+        let written = write_run(&dir, &scene, None, false).expect("second");
+        assert_eq!(written.files, [dir.join("trajectory.json")]);
+        let mut names: Vec<String> = contents(&dir).into_iter().map(|(n, _)| n).collect();
+        names.retain(|n| n != crate::outdir::LOCK);
+        assert_eq!(names, ["frames/mine.txt", "trajectory.json"]);
+    }
+
+    #[test]
+    fn frame_counts_are_checked_against_the_pixel_budget() {
+        let o = RenderOptions::default();
+        let most = (RenderOptions::MAX_RUN_PIXELS / (512 * 512)) as usize;
+        assert_eq!(most, 15_258);
+        assert!(o.check_frames(most).is_ok());
+        let err = o.check_frames(most + 1).expect_err("over");
+        assert!(err.is_bad_input() && err.to_string().contains("--frames"), "{err}");
+        assert!(o.check_frames(usize::MAX).is_err());
+    }
+
     #[test]
     fn delay_follows_fps() {
         let o = RenderOptions {

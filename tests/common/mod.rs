@@ -173,11 +173,18 @@ pub fn morph<S: AsRef<std::ffi::OsStr>>(cwd: &Path, args: &[S]) -> Output {
         .expect("run morph")
 }
 
-/// Every file (not folder) under `dir`, as paths relative to it, sorted.
+/// The lock file every run keeps in its output folder (not one of the run's files).
+pub const LOCK: &str = ".morph.lock";
+
+/// Every file (not folder) under `dir`, as paths relative to it, sorted; run folders' lock
+/// files ([`LOCK`]) are left out.
 pub fn files_under(dir: &Path) -> Vec<String> {
     fn walk(root: &Path, dir: &Path, out: &mut Vec<String>) {
         for entry in std::fs::read_dir(dir).expect("read a folder") {
             let path = entry.expect("a folder entry").path();
+            if path.file_name().is_some_and(|n| n == LOCK) {
+                continue;
+            }
             if path.is_dir() {
                 walk(root, &path, out);
             } else {
@@ -192,14 +199,15 @@ pub fn files_under(dir: &Path) -> Vec<String> {
     out
 }
 
-/// Every entry (file or folder) under `dir` whose name starts with '.'.
+/// Every entry (file or folder) under `dir` whose name starts with '.', but the lock files.
 pub fn hidden_entries(dir: &Path) -> Vec<PathBuf> {
     let mut out = Vec::new();
     let mut stack = vec![dir.to_owned()];
     while let Some(d) = stack.pop() {
         for entry in std::fs::read_dir(&d).expect("read a folder") {
             let entry = entry.expect("a folder entry");
-            if entry.file_name().to_string_lossy().starts_with('.') {
+            let name = entry.file_name().to_string_lossy().into_owned();
+            if name.starts_with('.') && name != LOCK {
                 out.push(entry.path());
             }
             if entry.path().is_dir() {
