@@ -590,8 +590,8 @@ mod tests {
             for c in frames.chunks(chunk).rev() {
                 builder.add(c);
             }
-            let mut w = GifWriter::new(Vec::new(), builder.finish(), (20, 9), 3, true)
-                .expect("start");
+            let mut w =
+                GifWriter::new(Vec::new(), builder.finish(), (20, 9), 3, true).expect("start");
             for c in frames.chunks(chunk) {
                 w.write_frames(c).expect("frames");
             }

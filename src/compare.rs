@@ -422,10 +422,7 @@ pub fn write_compare3(
 }
 
 /// Claims `dir`, writes into its staging with `write`, commits; returns the final paths.
-fn claimed(
-    dir: &Path,
-    write: impl FnOnce(&Path) -> Result<Vec<PathBuf>>,
-) -> Result<Vec<PathBuf>> {
+fn claimed(dir: &Path, write: impl FnOnce(&Path) -> Result<Vec<PathBuf>>) -> Result<Vec<PathBuf>> {
     let out = OutDir::claim(dir)?;
     let files: Vec<PathBuf> = write(out.staging())?
         .iter()

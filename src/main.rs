@@ -21,9 +21,11 @@ use shapemorph::energy3::Weights3;
 use shapemorph::frames::FrameSpacing;
 use shapemorph::interpolate::{Constraint, ErrorKind, Interp, InterpolateOptions, interpolate};
 use shapemorph::interpolate3::{InterpolateOptions3, interpolate3};
-use shapemorph::output::Film;
 use shapemorph::outdir::{OutDir, safe_name};
-use shapemorph::output::{ObjFrames, RUN_FILES, RenderOptions, Scene, Scene3, write_atomic, write_run_into};
+use shapemorph::output::Film;
+use shapemorph::output::{
+    ObjFrames, RUN_FILES, RenderOptions, Scene, Scene3, write_atomic, write_run_into,
+};
 use shapemorph::prepare::{self, AnyPair, PrepareOptions, Source};
 use shapemorph::render::Style;
 use shapemorph::render3::Camera;

@@ -112,9 +112,8 @@ impl OutDir {
                 ));
             }
             Ok(_) => {}
-            Err(_) => fs::create_dir_all(path).map_err(|e| {
-                bad_folder(path, format!("cannot create the output folder: {e}"))
-            })?,
+            Err(_) => fs::create_dir_all(path)
+                .map_err(|e| bad_folder(path, format!("cannot create the output folder: {e}")))?,
         }
         let lock_path = path.join(LOCK);
         let lock = OpenOptions::new()
@@ -147,12 +146,7 @@ impl OutDir {
         let staging = tempfile::Builder::new()
             .prefix(STAGING_PREFIX)
             .tempdir_in(path)
-            .map_err(|e| {
-                bad_folder(
-                    path,
-                    format!("cannot write into the output folder: {e}"),
-                )
-            })?;
+            .map_err(|e| bad_folder(path, format!("cannot write into the output folder: {e}")))?;
         Ok(OutDir {
             path: path.to_owned(),
             staging,
@@ -353,9 +347,18 @@ mod tests {
         assert_eq!(safe_name("..."), "pair");
         let long = "é".repeat(200);
         assert_eq!(safe_name(&long).chars().count(), MAX_NAME_CHARS);
-        for hostile in ["../../x", "/etc/passwd", "a/../../b", "..\\..\\c", "\u{7f}.."] {
+        for hostile in [
+            "../../x",
+            "/etc/passwd",
+            "a/../../b",
+            "..\\..\\c",
+            "\u{7f}..",
+        ] {
             let s = safe_name(hostile);
-            assert!(!s.contains('/') && !s.contains("..") && !s.starts_with('.'), "{s}");
+            assert!(
+                !s.contains('/') && !s.contains("..") && !s.starts_with('.'),
+                "{s}"
+            );
             assert_eq!(Path::new(&s).components().count(), 1, "{s}");
         }
     }
@@ -364,7 +367,13 @@ mod tests {
     fn frame_names_are_recognised() {
         assert!(is_frame_name("frame_00000.png"));
         assert!(is_frame_name("frame_7.obj"));
-        for no in ["frame_.png", "frame_1.gif", "frame_1a.png", "notes.txt", "frame_1.png~"] {
+        for no in [
+            "frame_.png",
+            "frame_1.gif",
+            "frame_1a.png",
+            "notes.txt",
+            "frame_1.png~",
+        ] {
             assert!(!is_frame_name(no), "{no}");
         }
     }
@@ -392,7 +401,10 @@ mod tests {
         let file = root.path().join("f");
         fs::write(&file, "x").expect("write");
         let err = OutDir::claim(&file).expect_err("not a folder");
-        assert!(err.is_bad_input() && err.to_string().contains("not a folder"), "{err}");
+        assert!(
+            err.is_bad_input() && err.to_string().contains("not a folder"),
+            "{err}"
+        );
     }
 
     #[test]
@@ -400,7 +412,12 @@ mod tests {
         let root = temp();
         let dir = root.path().join("run");
         fs::create_dir_all(dir.join("frames")).expect("mkdir");
-        for name in ["energy.csv", "notes.txt", "frames/frame_00009.png", "frames/keep.txt"] {
+        for name in [
+            "energy.csv",
+            "notes.txt",
+            "frames/frame_00009.png",
+            "frames/keep.txt",
+        ] {
             fs::write(dir.join(name), "old").expect("write");
         }
         // stale staging of a killed run, and a planted symlink of that prefix
@@ -441,8 +458,18 @@ mod tests {
         fs::create_dir(out.staging().join("frames")).expect("mkdir");
         fs::write(out.staging().join("frames/frame_00000.png"), "new").expect("write");
         out.commit(&[]).expect("committed");
-        assert!(fs::symlink_metadata(dir.join("frames")).expect("frames").is_dir());
-        assert_eq!(fs::read(dir.join("frames/frame_00000.png")).expect("f"), b"new");
-        assert_eq!(fs::read(victim.join("frame_00000.png")).expect("v"), b"victim");
+        assert!(
+            fs::symlink_metadata(dir.join("frames"))
+                .expect("frames")
+                .is_dir()
+        );
+        assert_eq!(
+            fs::read(dir.join("frames/frame_00000.png")).expect("f"),
+            b"new"
+        );
+        assert_eq!(
+            fs::read(victim.join("frame_00000.png")).expect("v"),
+            b"victim"
+        );
     }
 }

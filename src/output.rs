@@ -876,7 +876,11 @@ fn write_frames_and_gif<F: Film>(dir: &Path, scene: &F, budget: u64) -> Result<V
     }
     let (w, h) = scene.size();
     // The colour bar widens a frame by well under its own width: count it as double.
-    let bar = if scene.distortion_scale().is_some() { 2 } else { 1 };
+    let bar = if scene.distortion_scale().is_some() {
+        2
+    } else {
+        1
+    };
     let frame_bytes = (4 * u64::from(w) * u64::from(h) * bar).max(1);
     let fits = (budget / frame_bytes).max(1);
     let names: Vec<PathBuf> = (0..count)
@@ -1053,7 +1057,11 @@ mod tests {
                 if path.is_dir() {
                     stack.push(path);
                 } else {
-                    let rel = path.strip_prefix(dir).expect("under").to_string_lossy().into();
+                    let rel = path
+                        .strip_prefix(dir)
+                        .expect("under")
+                        .to_string_lossy()
+                        .into();
                     out.push((rel, fs::read(&path).expect("read")));
                 }
             }
@@ -1098,8 +1106,8 @@ mod tests {
                 })
                 .collect();
             assert_eq!(frame.buffer.as_ref(), want.as_slice(), "GIF frame {k}");
-            let png = Pixmap::load_png(streamed.join(format!("frames/frame_{k:05}.png")))
-                .expect("png");
+            let png =
+                Pixmap::load_png(streamed.join(format!("frames/frame_{k:05}.png"))).expect("png");
             assert_eq!(png.data(), pixmaps[k].data(), "PNG {k}");
             k += 1;
         }
@@ -1128,7 +1136,11 @@ mod tests {
         let victim = root.path().join("victim.txt");
         fs::write(&victim, "precious").expect("write");
         // at the old predictable temporary name, and at the destination itself
-        symlink(&victim, dir.join(format!(".a.txt.tmp-{}", std::process::id()))).expect("ln");
+        symlink(
+            &victim,
+            dir.join(format!(".a.txt.tmp-{}", std::process::id())),
+        )
+        .expect("ln");
         symlink(&victim, dir.join("a.txt")).expect("ln");
         write_atomic(&dir.join("a.txt"), b"mine").expect("written");
         assert_eq!(fs::read(&victim).expect("victim"), b"precious");
@@ -1161,7 +1173,10 @@ mod tests {
         assert_eq!(most, 15_258);
         assert!(o.check_frames(most).is_ok());
         let err = o.check_frames(most + 1).expect_err("over");
-        assert!(err.is_bad_input() && err.to_string().contains("--frames"), "{err}");
+        assert!(
+            err.is_bad_input() && err.to_string().contains("--frames"),
+            "{err}"
+        );
         assert!(o.check_frames(usize::MAX).is_err());
     }
 
