@@ -27,8 +27,9 @@
 //!
 //! A run that fails or is killed before the commit leaves the previous complete output (and
 //! a hidden staging folder that the next claim removes; a run that fails in-process removes it
-//! itself); one killed during the renames leaves `INCOMPLETE`, which the next complete run
-//! removes. `.morph.lock` stays in the folder (removing a lock file that others may hold open
+//! itself, and the folders its claim created if they hold nothing else, so a refused run
+//! leaves no new folder); one killed during the renames leaves `INCOMPLETE`, which the next
+//! complete run removes. `.morph.lock` stays in the folder (removing a lock file that others may hold open
 //! is racy). The renames stay within the folder's file system, so each file appears whole.
 //!
 //! [`safe_name`] turns a pair's `name` (from an input file, so untrusted) into a folder name
@@ -82,7 +83,13 @@ pub const MAX_NAME_CHARS: usize = 64;
 #[derive(Debug)]
 pub struct OutDir {
     path: PathBuf,
-    staging: tempfile::TempDir,
+    staging_path: PathBuf,
+    /// `None` once committed.
+    staging: Option<tempfile::TempDir>,
+    /// The folders the claim created, deepest first: removed again (if empty) by a run that
+    /// ends without a commit, so a refused run leaves no folder behind.
+    created: Vec<PathBuf>,
+    /// Held (locked) until the value is dropped; closed after `Drop::drop` has run.
     _lock: File,
 }
 
@@ -104,6 +111,7 @@ fn bad_folder(path: &Path, message: impl Into<String>) -> Error {
 impl OutDir {
     /// Claims `path` for this run: creates it, locks it, clears old staging, starts a new one.
     pub fn claim(path: &Path) -> Result<OutDir> {
+        let mut created = Vec::new();
         match fs::metadata(path) {
             Ok(meta) if !meta.is_dir() => {
                 return Err(bad_folder(
@@ -112,8 +120,16 @@ impl OutDir {
                 ));
             }
             Ok(_) => {}
-            Err(_) => fs::create_dir_all(path)
-                .map_err(|e| bad_folder(path, format!("cannot create the output folder: {e}")))?,
+            Err(_) => {
+                created = path
+                    .ancestors()
+                    .take_while(|a| !a.as_os_str().is_empty() && fs::symlink_metadata(a).is_err())
+                    .map(Path::to_owned)
+                    .collect();
+                fs::create_dir_all(path).map_err(|e| {
+                    bad_folder(path, format!("cannot create the output folder: {e}"))
+                })?
+            }
         }
         let lock_path = path.join(LOCK);
         let lock = OpenOptions::new()
@@ -149,7 +165,9 @@ impl OutDir {
             .map_err(|e| bad_folder(path, format!("cannot write into the output folder: {e}")))?;
         Ok(OutDir {
             path: path.to_owned(),
-            staging,
+            staging_path: staging.path().to_owned(),
+            staging: Some(staging),
+            created,
             _lock: lock,
         })
     }
@@ -161,7 +179,7 @@ impl OutDir {
 
     /// The private folder every file of the run is written into before [`OutDir::commit`].
     pub fn staging(&self) -> &Path {
-        self.staging.path()
+        &self.staging_path
     }
 
     /// Where a file staged at `staged` lands after the commit (paths outside staging unchanged).
@@ -174,16 +192,16 @@ impl OutDir {
 
     /// Moves the staged files into the folder (see the module docs); `owned` adds names to
     /// [`TOOL_NAMES`] that this run's kind owns. Returns the top-level paths placed, sorted.
-    pub fn commit(self, owned: &[&str]) -> Result<Vec<PathBuf>> {
-        let staging = self.staging.path().to_owned();
+    pub fn commit(mut self, owned: &[&str]) -> Result<Vec<PathBuf>> {
+        let staging = self.staging_path.clone();
         let staged = names_in(&staging)?;
         let marker = self.path.join(MARKER);
-        fs::write(
+        // Through a temporary file and a rename: a symlink planted at the name is replaced.
+        crate::output::write_atomic(
             &marker,
-            "A morph run was interrupted while replacing this folder's files, so they may \
-             come from two runs. Run it again.\n",
-        )
-        .map_err(io_error(&marker))?;
+            b"A morph run was interrupted while replacing this folder's files, so they may \
+              come from two runs. Run it again.\n",
+        )?;
         let is_owned = |name: &str| TOOL_NAMES.contains(&name) || owned.contains(&name);
         for name in names_in(&self.path)? {
             if name != MARKER && is_owned(&name) && !staged.contains(&name) {
@@ -197,15 +215,32 @@ impl OutDir {
             placed.push(dest);
         }
         fs::remove_file(&marker).map_err(io_error(&marker))?;
-        let OutDir { staging, .. } = self;
-        staging.close().map_err(io_error(&staging_path_hint()))?;
+        self.created.clear();
+        if let Some(dir) = self.staging.take() {
+            dir.close().map_err(io_error(&staging))?;
+        }
         Ok(placed)
     }
 }
 
-/// A stand-in path for errors closing the staging folder (already named by the OS error).
-fn staging_path_hint() -> PathBuf {
-    PathBuf::from(STAGING_PREFIX)
+impl Drop for OutDir {
+    /// Without a commit: removes the staging folder, and the folders the claim created if
+    /// nothing else is in them (the lock file is unlinked while still held, then the folder
+    /// removed, so a run that opened the old lock finds no folder to write into).
+    fn drop(&mut self) {
+        drop(self.staging.take());
+        let Some(first) = self.created.first() else {
+            return;
+        };
+        let only_lock = names_in(first).is_ok_and(|names| names == [LOCK]);
+        if only_lock && fs::remove_file(first.join(LOCK)).is_ok() {
+            for dir in &self.created {
+                if fs::remove_dir(dir).is_err() {
+                    break;
+                }
+            }
+        }
+    }
 }
 
 /// The entry names of a folder, sorted (only names that are valid UTF-8 matter to the tool;
@@ -396,6 +431,18 @@ mod tests {
     }
 
     #[test]
+    fn a_run_that_never_commits_leaves_no_new_folder() {
+        let root = temp();
+        let dir = root.path().join("a/b/run");
+        drop(OutDir::claim(&dir).expect("claimed"));
+        assert!(!root.path().join("a").exists());
+        // a folder that existed stays, with its lock file
+        fs::create_dir(root.path().join("kept")).expect("mkdir");
+        drop(OutDir::claim(&root.path().join("kept")).expect("claimed"));
+        assert_eq!(names_in(&root.path().join("kept")).expect("names"), [LOCK]);
+    }
+
+    #[test]
     fn a_file_is_not_a_folder() {
         let root = temp();
         let file = root.path().join("f");
@@ -443,6 +490,31 @@ mod tests {
             names_in(&dir.join("frames")).expect("names"),
             ["frame_00000.png", "keep.txt"]
         );
+    }
+
+    #[test]
+    fn a_planted_marker_or_lock_link_is_not_followed() {
+        let root = temp();
+        let dir = root.path().join("run");
+        fs::create_dir(&dir).expect("mkdir");
+        let victim = root.path().join("victim");
+        fs::write(&victim, "precious").expect("write");
+        symlink(&victim, dir.join(MARKER)).expect("symlink");
+        let out = OutDir::claim(&dir).expect("claimed");
+        fs::write(out.staging().join("trajectory.json"), "new").expect("write");
+        out.commit(&[]).expect("committed");
+        assert_eq!(fs::read(&victim).expect("victim"), b"precious");
+        assert!(fs::symlink_metadata(dir.join(MARKER)).is_err());
+        // a lock file that is a link refuses the folder
+        let other = root.path().join("other");
+        fs::create_dir(&other).expect("mkdir");
+        symlink(&victim, other.join(LOCK)).expect("symlink");
+        let err = OutDir::claim(&other).expect_err("refused");
+        assert!(
+            err.is_bad_input() && err.to_string().contains(LOCK),
+            "{err}"
+        );
+        assert_eq!(fs::read(&victim).expect("victim"), b"precious");
     }
 
     #[test]

@@ -14,9 +14,10 @@
 //!
 //! Memory stays bounded whatever the frame count: frames are rendered a chunk at a time
 //! (at most [`FRAME_BUDGET_BYTES`] of pixmaps at once). When all of a run's frames fit in that
-//! budget they are rendered once; otherwise twice, once to write the PNGs and count the GIF
-//! palette's colours, once to index them into the GIF in order ([`GifWriter`]). The files are
-//! byte-identical either way.
+//! budget they are rendered once; otherwise in two passes: one renders the frames, writes the
+//! PNGs and counts the GIF palette's colours, the other reads the PNGs back (drawing a frame
+//! again only if its PNG is not exactly its pixmap) and indexes them into the GIF in order
+//! ([`GifWriter`]). The files are byte-identical either way.
 
 use std::fs;
 use std::io::{BufWriter, Write};
@@ -744,7 +745,7 @@ pub const RUN_FILES: [&str; 7] = [
 ];
 
 /// The most bytes of frame pixmaps held at once while writing a run: 256 MiB (64 frames at
-/// 512×512). A run whose frames all fit is rendered once, a longer one twice (see the module
+/// 512×512). A run whose frames all fit is rendered once, a longer one in two passes (see the module
 /// docs).
 pub const FRAME_BUDGET_BYTES: u64 = 256 << 20;
 
@@ -863,6 +864,25 @@ fn write_run_budget<F: Film>(
     Ok(written)
 }
 
+/// The frames `range` for the GIF's second pass: read back from the PNGs just written (exact
+/// for the opaque frames we draw, and cheaper than drawing), or drawn again when a PNG cannot
+/// be read or holds a translucent pixel (premultiplying those again would not round-trip).
+fn staged_or_rendered<F: Film>(
+    scene: &F,
+    names: &[PathBuf],
+    range: std::ops::Range<usize>,
+) -> Vec<Pixmap> {
+    let read: Option<Vec<Pixmap>> = names[range.clone()]
+        .par_iter()
+        .map(|path| {
+            Pixmap::load_png(path)
+                .ok()
+                .filter(|p| p.pixels().iter().all(|c| c.alpha() == 255))
+        })
+        .collect();
+    read.unwrap_or_else(|| scene.frames_range(range))
+}
+
 /// Writes `dir/frames/frame_NNNNN.png` and `dir/morph.gif`, holding at most `budget` bytes of
 /// frames at once (at least one frame); returns the PNGs' paths then the GIF's.
 fn write_frames_and_gif<F: Film>(dir: &Path, scene: &F, budget: u64) -> Result<Vec<PathBuf>> {
@@ -928,7 +948,7 @@ fn write_frames_and_gif<F: Film>(dir: &Path, scene: &F, budget: u64) -> Result<V
             let run = || -> std::result::Result<(), String> {
                 let mut gif = GifWriter::new(&mut *out, palette, size, delay, true)?;
                 for range in &ranges {
-                    gif.write_frames(&scene.frames_range(range.clone()))?;
+                    gif.write_frames(&staged_or_rendered(scene, &names, range.clone()))?;
                 }
                 gif.finish().map(|_| ())
             };
