@@ -324,10 +324,36 @@ fn place(from: &Path, dest: &Path) -> Result<()> {
     fs::rename(from, dest).map_err(io_error(dest))
 }
 
+/// True for `.NAME.tmp-<pid>`, the temporary names of earlier versions, for a tool name NAME.
+fn is_legacy_temp(name: &str) -> bool {
+    name.strip_prefix('.')
+        .and_then(|s| s.rsplit_once(".tmp-"))
+        .is_some_and(|(base, pid)| {
+            is_tool_name(base) && !pid.is_empty() && pid.bytes().all(|b| b.is_ascii_digit())
+        })
+}
+
 /// Removes `DIR/.morph-staging-*` folders left by killed runs (real folders only; a symlink
-/// of that name is removed itself).
+/// of that name is removed itself), and the temporary files earlier versions left at
+/// `.NAME.tmp-<pid>` in the folder and in a real `frames/` (unlinked, never followed).
 fn remove_stale_staging(dir: &Path) -> Result<()> {
+    let frames = dir.join("frames");
+    if fs::symlink_metadata(&frames).is_ok_and(|m| m.is_dir()) {
+        for name in names_in(&frames)?.into_iter().filter(|n| is_legacy_temp(n)) {
+            let path = frames.join(name);
+            if fs::symlink_metadata(&path).is_ok_and(|m| !m.is_dir()) {
+                fs::remove_file(&path).map_err(io_error(&path))?;
+            }
+        }
+    }
     for name in names_in(dir)? {
+        if is_legacy_temp(&name) {
+            let path = dir.join(&name);
+            if fs::symlink_metadata(&path).is_ok_and(|m| !m.is_dir()) {
+                fs::remove_file(&path).map_err(io_error(&path))?;
+            }
+            continue;
+        }
         if !name.starts_with(STAGING_PREFIX) {
             continue;
         }
@@ -411,6 +437,32 @@ mod tests {
         ] {
             assert!(!is_frame_name(no), "{no}");
         }
+    }
+
+    #[test]
+    fn old_temporary_names_are_cleared_without_following_links() {
+        assert!(is_legacy_temp(".morph.gif.tmp-123"));
+        assert!(is_legacy_temp(".frame_00003.png.tmp-9"));
+        assert!(!is_legacy_temp(".notes.txt.tmp-1"));
+        assert!(!is_legacy_temp(".morph.gif.tmp-"));
+        let root = temp();
+        let dir = root.path().join("run");
+        fs::create_dir_all(dir.join("frames")).expect("mkdir");
+        let victim = root.path().join("victim");
+        fs::write(&victim, "precious").expect("write");
+        fs::write(dir.join(".trajectory.json.tmp-77"), "half").expect("write");
+        fs::write(dir.join("frames/.frame_00001.png.tmp-77"), "half").expect("write");
+        symlink(&victim, dir.join(".morph.gif.tmp-78")).expect("symlink");
+        fs::write(dir.join(".mine.tmp-1"), "foreign").expect("write");
+        let _out = OutDir::claim(&dir).expect("claimed");
+        let left: Vec<String> = names_in(&dir)
+            .expect("names")
+            .into_iter()
+            .filter(|n| !n.starts_with(STAGING_PREFIX))
+            .collect();
+        assert_eq!(left, [".mine.tmp-1", LOCK, "frames"]);
+        assert!(names_in(&dir.join("frames")).expect("names").is_empty());
+        assert_eq!(fs::read(&victim).expect("victim"), b"precious");
     }
 
     #[test]
