@@ -80,6 +80,7 @@ pub mod map2;
 pub mod map3;
 pub mod mesh;
 pub mod obj;
+pub mod outdir;
 pub mod outline;
 pub mod output;
 pub mod pair;

@@ -6,9 +6,18 @@
 //! [`Film`], which is all [`write_run`] and [`crate::compare`] need, so the files of a 3D run
 //! are written by the same code and in the same way as those of a 2D run.
 //!
-//! Every file is written to a temporary name in its folder and renamed into place, so an
-//! interrupted run never leaves half a file. Frames of an earlier run into the same folder that
-//! this run does not overwrite are removed, so `frames/` always holds exactly this run.
+//! [`write_run`] claims its folder ([`OutDir`]: locked, files staged in a private folder and
+//! renamed into place at the end, never through a planted symlink), so the folder holds
+//! exactly one complete run; [`write_run_into`] writes into a folder already claimed (the CLI
+//! claims before computing; demo nests two runs in one claim). Every file is written through
+//! an exclusive temporary file with an unpredictable name ([`write_atomic_with`]).
+//!
+//! Memory stays bounded whatever the frame count: frames are rendered a chunk at a time
+//! (at most [`FRAME_BUDGET_BYTES`] of pixmaps at once). When all of a run's frames fit in that
+//! budget they are rendered once; otherwise in two passes: one renders the frames, writes the
+//! PNGs and counts the GIF palette's colours, the other reads the PNGs back (drawing a frame
+//! again only if its PNG is not exactly its pixmap) and indexes them into the GIF in order
+//! ([`GifWriter`]). The files are byte-identical either way.
 
 use std::fs;
 use std::io::{BufWriter, Write};
@@ -18,12 +27,13 @@ use glam::{DVec2, DVec3};
 use rayon::prelude::*;
 use tiny_skia::Pixmap;
 
-use crate::animation::encode_gif;
+use crate::animation::{GifWriter, PaletteBuilder, encode_gif};
 use crate::distortion::{
     Measure, colour, colour_bar, distortion, render_distortion_frame, shared_max, with_colour_bar,
 };
 use crate::error::{Error, Result};
 use crate::obj::{ObjTemplate, write_minimal_obj};
+use crate::outdir::OutDir;
 use crate::point::Point;
 use crate::procrustes::{fit_rigid, fit_rigid3};
 use crate::render::{Overlay, Style, Viewport, encode_png, render_frames, strip};
@@ -69,9 +79,35 @@ impl RenderOptions {
     /// Default strip cell height.
     pub const DEFAULT_STRIP_HEIGHT: u32 = 160;
 
-    /// The largest frame side accepted: every frame of a run is held in memory for the GIF
-    /// (4 bytes a pixel), so 60 frames at this size take about 4 GB.
+    /// The largest frame side accepted (a frame is 4 bytes a pixel, so 64 MiB at this size;
+    /// frames are streamed, a few at a time, so the frame count does not multiply it).
     pub const MAX_FRAME_SIDE: u32 = 4096;
+
+    /// The most pixels a run may draw over all its frames (frames × width × height): 4·10⁹,
+    /// i.e. 15,258 frames at 512×512 or 238 at 4096×4096. It bounds the run's time and disk
+    /// (its PNGs), not its memory, which streaming bounds.
+    pub const MAX_RUN_PIXELS: u64 = 4_000_000_000;
+
+    /// Refuses `frames` frames at this size when they exceed [`Self::MAX_RUN_PIXELS`] (naming
+    /// `--frames` and `--size`); call it before the run.
+    pub fn check_frames(&self, frames: usize) -> Result<()> {
+        let per_frame = u64::from(self.width) * u64::from(self.height);
+        let total = (frames as u64).checked_mul(per_frame);
+        if total.is_none_or(|t| t > Self::MAX_RUN_PIXELS) {
+            let most = Self::MAX_RUN_PIXELS / per_frame.max(1);
+            return Err(Error::option(
+                "--frames",
+                format!(
+                    "{frames} frames of {}x{} px exceed the limit of {} px drawn per run \
+                     (at most {most} frames at this --size); use fewer frames or a smaller --size",
+                    self.width,
+                    self.height,
+                    Self::MAX_RUN_PIXELS
+                ),
+            ));
+        }
+        Ok(())
+    }
 
     /// Checks the values; errors name the CLI flag.
     pub fn validate(&self) -> Result<()> {
@@ -181,10 +217,16 @@ pub trait Film: Sync {
         self.trajectory().frames.len()
     }
 
-    /// Every frame at full size (with the colour bar when colouring by distortion).
+    /// Every frame at full size (with the colour bar when colouring by distortion); holds
+    /// them all, so prefer [`Film::frames_range`] for long runs.
     fn frames(&self) -> Vec<Pixmap> {
-        let all: Vec<usize> = (0..self.frame_count()).collect();
-        self.with_bar(self.frames_at(&all, self.size()))
+        self.frames_range(0..self.frame_count())
+    }
+
+    /// The frames `range` at full size (with the colour bar when colouring by distortion).
+    fn frames_range(&self, range: std::ops::Range<usize>) -> Vec<Pixmap> {
+        let indices: Vec<usize> = range.collect();
+        self.with_bar(self.frames_at(&indices, self.size()))
     }
 
     /// With distortion colouring, each image with the colour bar to its right.
@@ -539,10 +581,15 @@ pub fn write_atomic(path: &Path, bytes: &[u8]) -> Result<()> {
 
 /// Streams a file to `path` through a temporary file in the same folder and a rename: `fill`
 /// writes the contents (buffered); on any failure the temporary file is removed.
+///
+/// The temporary file is created exclusively (`O_EXCL`) with an unpredictable name
+/// (`.NAME.XXXXXX.tmp`, mode 0666 less the umask), so a symlink planted in the folder can
+/// never redirect the write; the rename replaces a symlink at `path` itself, not its target.
 pub fn write_atomic_with(
     path: &Path,
     fill: impl FnOnce(&mut dyn Write) -> std::io::Result<()>,
 ) -> Result<()> {
+    use std::os::unix::fs::PermissionsExt;
     let io = |source| Error::Io {
         path: path.to_owned(),
         source,
@@ -551,16 +598,21 @@ pub fn write_atomic_with(
         .file_name()
         .map(|n| n.to_string_lossy().into_owned())
         .unwrap_or_default();
-    let tmp = path.with_file_name(format!(".{name}.tmp-{}", std::process::id()));
-    let written = fs::File::create(&tmp).and_then(|file| {
-        let mut w = BufWriter::new(file);
-        fill(&mut w)?;
-        w.into_inner().map_err(|e| e.into_error())?.sync_data()
-    });
-    if let Err(e) = written.and_then(|()| fs::rename(&tmp, path)) {
-        let _ = fs::remove_file(&tmp);
-        return Err(io(e));
-    }
+    let parent = match path.parent() {
+        Some(p) if !p.as_os_str().is_empty() => p,
+        _ => Path::new("."),
+    };
+    let tmp = tempfile::Builder::new()
+        .prefix(&format!(".{name}."))
+        .suffix(".tmp")
+        .permissions(fs::Permissions::from_mode(0o666))
+        .tempfile_in(parent)
+        .map_err(io)?;
+    let mut w = BufWriter::new(tmp);
+    fill(&mut w).map_err(io)?;
+    let tmp = w.into_inner().map_err(|e| io(e.into_error()))?;
+    tmp.as_file().sync_data().map_err(io)?;
+    tmp.persist(path).map_err(|e| io(e.error))?;
     Ok(())
 }
 
@@ -649,8 +701,9 @@ impl<'a> ObjFrames<'a> {
 }
 
 /// Writes every frame of `trajectory` as `frames_dir/frame_NNNNN.obj` (atomically, in
-/// parallel) and removes `.obj` frames numbered past them; nothing when `obj` is
-/// [`ObjFrames::Off`]. Returns the files written.
+/// parallel), creating the folder; nothing when `obj` is [`ObjFrames::Off`]. Returns the files
+/// written. Meant for a fresh folder (a claimed [`OutDir`]'s staging): frames of earlier runs
+/// are removed by the commit, not here.
 pub fn write_obj_frames<P: Point>(
     frames_dir: &Path,
     trajectory: &Trajectory<P>,
@@ -677,14 +730,30 @@ pub fn write_obj_frames<P: Point>(
             })
         })
         .collect::<Result<Vec<()>>>()?;
-    remove_stale(frames_dir, "obj", names.len())?;
     Ok(names)
 }
+
+/// The names [`write_run`] may write at the top of its folder (what its commit owns).
+pub const RUN_FILES: [&str; 7] = [
+    "trajectory.json",
+    "energy.csv",
+    "energy.png",
+    "frames",
+    "morph.gif",
+    "strip.png",
+    "strip.gif",
+];
+
+/// The most bytes of frame pixmaps held at once while writing a run: 256 MiB (64 frames at
+/// 512×512). A run whose frames all fit is rendered once, a longer one in two passes (see the module
+/// docs).
+pub const FRAME_BUDGET_BYTES: u64 = 256 << 20;
 
 /// Writes the output folder of conventions §5 for a finished run: always `trajectory.json` (and
 /// `energy.csv` when a log is given); with `images`, the frames, `morph.gif`, `strip.png`,
 /// `strip.gif` and (with a log) `energy.png`, drawn by `scene` (build it with
-/// [`Scene::new`] for a run in the plane, [`Scene3::new`] for a mesh in space).
+/// [`Scene::new`] for a run in the plane, [`Scene3::new`] for a mesh in space). Claims `dir`
+/// ([`OutDir`]), so the folder ends holding exactly this run's files.
 pub fn write_run<F: Film>(
     dir: &Path,
     scene: &F,
@@ -702,6 +771,49 @@ pub fn write_run_with<F: Film>(
     log: Option<&[LogRow]>,
     images: bool,
     obj: ObjFrames,
+) -> Result<Written> {
+    let out = OutDir::claim(dir)?;
+    let staged = write_run_into(out.staging(), scene, log, images, obj)?;
+    let written = staged.moved(out.staging(), dir);
+    out.commit(&RUN_FILES)?;
+    Ok(written)
+}
+
+impl Written {
+    /// The same files with the folder `from` replaced by `to` (staging to the final folder).
+    pub fn moved(self, from: &Path, to: &Path) -> Written {
+        let files = self
+            .files
+            .into_iter()
+            .map(|p| match p.strip_prefix(from) {
+                Ok(rel) => to.join(rel),
+                Err(_) => p,
+            })
+            .collect();
+        Written { files }
+    }
+}
+
+/// The files of [`write_run_with`] written straight into `dir`, a fresh folder (a claimed
+/// [`OutDir`]'s staging, or a sub-folder of it); creates `dir`. Returns the paths under `dir`.
+pub fn write_run_into<F: Film>(
+    dir: &Path,
+    scene: &F,
+    log: Option<&[LogRow]>,
+    images: bool,
+    obj: ObjFrames,
+) -> Result<Written> {
+    write_run_budget(dir, scene, log, images, obj, FRAME_BUDGET_BYTES)
+}
+
+/// [`write_run_into`] holding at most `budget` bytes of frames at once.
+fn write_run_budget<F: Film>(
+    dir: &Path,
+    scene: &F,
+    log: Option<&[LogRow]>,
+    images: bool,
+    obj: ObjFrames,
+    budget: u64,
 ) -> Result<Written> {
     let mut written = Written::default();
     let io = |path: &Path| {
@@ -732,24 +844,8 @@ pub fn write_run_with<F: Film>(
         return Ok(written);
     }
     fs::create_dir_all(&frames_dir).map_err(io(&frames_dir))?;
-    if matches!(obj, ObjFrames::Off) {
-        remove_stale(&frames_dir, "obj", 0)?;
-    }
-    let pixmaps = scene.frames();
-    let names: Vec<PathBuf> = (0..pixmaps.len())
-        .map(|i| frames_dir.join(format!("frame_{i:05}.png")))
-        .collect();
-    pixmaps
-        .par_iter()
-        .zip(&names)
-        .map(|(p, path)| write_png(path, p))
-        .collect::<Result<Vec<()>>>()?;
-    remove_stale(&frames_dir, "png", pixmaps.len())?;
+    let names = write_frames_and_gif(dir, scene, budget)?;
     written.files.extend(names);
-
-    let path = dir.join("morph.gif");
-    write_gif(&path, &pixmaps, scene.options().delay_centiseconds())?;
-    written.files.push(path);
 
     let strip_image = scene.strip().map_err(|message| Error::Encode {
         path: dir.join("strip.png"),
@@ -768,28 +864,107 @@ pub fn write_run_with<F: Film>(
     Ok(written)
 }
 
-/// Deletes `frame_NNNNN.<extension>` files numbered `count` or more (left by an earlier,
-/// longer run).
-fn remove_stale(frames_dir: &Path, extension: &str, count: usize) -> Result<()> {
-    let entries = fs::read_dir(frames_dir).map_err(|source| Error::Io {
-        path: frames_dir.to_owned(),
-        source,
-    })?;
-    for entry in entries.flatten() {
-        let name = entry.file_name().to_string_lossy().into_owned();
-        let number = name
-            .strip_prefix("frame_")
-            .and_then(|s| s.strip_suffix(extension))
-            .and_then(|s| s.strip_suffix('.'))
-            .and_then(|s| s.parse::<usize>().ok());
-        if number.is_some_and(|n| n >= count) {
-            fs::remove_file(entry.path()).map_err(|source| Error::Io {
-                path: entry.path(),
-                source,
-            })?;
-        }
+/// The frames `range` for the GIF's second pass: read back from the PNGs just written (exact
+/// for the opaque frames we draw, and cheaper than drawing), or drawn again when a PNG cannot
+/// be read or holds a translucent pixel (premultiplying those again would not round-trip).
+fn staged_or_rendered<F: Film>(
+    scene: &F,
+    names: &[PathBuf],
+    range: std::ops::Range<usize>,
+) -> Vec<Pixmap> {
+    let read: Option<Vec<Pixmap>> = names[range.clone()]
+        .par_iter()
+        .map(|path| {
+            Pixmap::load_png(path)
+                .ok()
+                .filter(|p| p.pixels().iter().all(|c| c.alpha() == 255))
+        })
+        .collect();
+    read.unwrap_or_else(|| scene.frames_range(range))
+}
+
+/// Writes `dir/frames/frame_NNNNN.png` and `dir/morph.gif`, holding at most `budget` bytes of
+/// frames at once (at least one frame); returns the PNGs' paths then the GIF's.
+fn write_frames_and_gif<F: Film>(dir: &Path, scene: &F, budget: u64) -> Result<Vec<PathBuf>> {
+    let count = scene.frame_count();
+    let gif_path = dir.join("morph.gif");
+    if count == 0 {
+        return Err(Error::Encode {
+            path: gif_path,
+            message: "a GIF needs at least one frame".into(),
+        });
     }
-    Ok(())
+    let (w, h) = scene.size();
+    // The colour bar widens a frame by well under its own width: count it as double.
+    let bar = if scene.distortion_scale().is_some() {
+        2
+    } else {
+        1
+    };
+    let frame_bytes = (4 * u64::from(w) * u64::from(h) * bar).max(1);
+    let fits = (budget / frame_bytes).max(1);
+    let names: Vec<PathBuf> = (0..count)
+        .map(|i| dir.join("frames").join(format!("frame_{i:05}.png")))
+        .collect();
+    let write_pngs = |start: usize, pixmaps: &[Pixmap]| -> Result<()> {
+        pixmaps
+            .par_iter()
+            .zip(&names[start..start + pixmaps.len()])
+            .map(|(p, path)| write_png(path, p))
+            .collect::<Result<Vec<()>>>()
+            .map(|_| ())
+    };
+    let delay = scene.options().delay_centiseconds();
+    let encode = |message: String| Error::Encode {
+        path: gif_path.clone(),
+        message,
+    };
+    if count as u64 <= fits {
+        // Everything fits: render once.
+        let pixmaps = scene.frames_range(0..count);
+        write_pngs(0, &pixmaps)?;
+        let bytes = encode_gif(&pixmaps, delay, true).map_err(encode)?;
+        write_atomic(&gif_path, &bytes)?;
+    } else {
+        // A few frames per core, within the budget.
+        let chunk = (4 * rayon::current_num_threads() as u64).clamp(1, fits) as usize;
+        let ranges: Vec<std::ops::Range<usize>> = (0..count)
+            .step_by(chunk)
+            .map(|s| s..(s + chunk).min(count))
+            .collect();
+        let mut palette = PaletteBuilder::new();
+        let mut size = (0, 0);
+        for range in &ranges {
+            let pixmaps = scene.frames_range(range.clone());
+            if let Some(p) = pixmaps.first() {
+                size = (p.width(), p.height());
+            }
+            palette.add(&pixmaps);
+            write_pngs(range.start, &pixmaps)?;
+        }
+        let palette = palette.finish();
+        let mut failure = None;
+        let written = write_atomic_with(&gif_path, |out| {
+            let run = || -> std::result::Result<(), String> {
+                let mut gif = GifWriter::new(&mut *out, palette, size, delay, true)?;
+                for range in &ranges {
+                    gif.write_frames(&staged_or_rendered(scene, &names, range.clone()))?;
+                }
+                gif.finish().map(|_| ())
+            };
+            run().map_err(|message| {
+                failure = Some(message);
+                std::io::Error::other("GIF encoding failed")
+            })
+        });
+        if let Some(message) = failure {
+            return Err(encode(message));
+        }
+        written?;
+    }
+    let mut files = names;
+    files.push(gif_path);
+    Ok(files)
 }
 
 /// One viewport fitted over every point of several scenes, at `options`' frame size.
@@ -868,6 +1043,161 @@ mod tests {
                 "3,1.5,1,0.5,0,0.125,0,0.25"
             ]
         );
+    }
+
+    /// A small 2D run: bar-bend-90 interpolated over `frames` frames.
+    fn small_run(frames: usize) -> Trajectory {
+        let pair = crate::builtin::example("bar-bend-90").expect("built-in pair");
+        let options = crate::interpolate::InterpolateOptions {
+            frames,
+            ..Default::default()
+        };
+        crate::interpolate::interpolate(&pair, &options)
+            .expect("interpolates")
+            .trajectory
+    }
+
+    fn small_render() -> RenderOptions {
+        RenderOptions {
+            width: 64,
+            height: 48,
+            strip_frames: 3,
+            strip_height: 20,
+            ..RenderOptions::default()
+        }
+    }
+
+    /// Every file under `dir` with its bytes, by relative path, sorted.
+    fn contents(dir: &Path) -> Vec<(String, Vec<u8>)> {
+        let mut out = Vec::new();
+        let mut stack = vec![dir.to_owned()];
+        while let Some(d) = stack.pop() {
+            for entry in fs::read_dir(&d).expect("read").flatten() {
+                let path = entry.path();
+                if path.is_dir() {
+                    stack.push(path);
+                } else {
+                    let rel = path
+                        .strip_prefix(dir)
+                        .expect("under")
+                        .to_string_lossy()
+                        .into();
+                    out.push((rel, fs::read(&path).expect("read")));
+                }
+            }
+        }
+        out.sort();
+        out
+    }
+
+    #[test]
+    fn streamed_frames_equal_the_one_pass_files_and_the_pixmaps() {
+        let trajectory = small_run(11);
+        let render = small_render();
+        let scene = Scene::new(&trajectory, &render);
+        let root = tempfile::tempdir().expect("temp");
+        let (one, streamed) = (root.path().join("one"), root.path().join("streamed"));
+        write_run_budget(&one, &scene, None, true, ObjFrames::Off, u64::MAX).expect("one pass");
+        // a budget of one frame: chunks of one, two passes
+        write_run_budget(&streamed, &scene, None, true, ObjFrames::Off, 1).expect("streamed");
+        let files = contents(&one);
+        assert_eq!(files, contents(&streamed));
+        assert!(files.iter().any(|(n, _)| n == "morph.gif"));
+
+        // Independent check: decode the GIF and the PNGs and compare with the pixmaps.
+        let pixmaps = scene.frames();
+        let palette = crate::animation::Palette::from_frames(&pixmaps);
+        let gif = fs::read(streamed.join("morph.gif")).expect("gif");
+        let mut options = gif::DecodeOptions::new();
+        options.set_color_output(gif::ColorOutput::RGBA);
+        let mut decoder = options.read_info(gif.as_slice()).expect("header");
+        let mut k = 0;
+        while let Some(frame) = decoder.read_next_frame().expect("frame") {
+            let want: Vec<u8> = pixmaps[k]
+                .pixels()
+                .iter()
+                .flat_map(|p| {
+                    // composited over white, as the GIF is (exact in premultiplied integers),
+                    // then the palette's entry for it (anti-aliasing makes over 256 colours)
+                    let lift = 255 - p.alpha();
+                    let rgb = [p.red() + lift, p.green() + lift, p.blue() + lift];
+                    let [r, g, b] = palette.colors()[usize::from(palette.index_of(rgb))];
+                    [r, g, b, 255]
+                })
+                .collect();
+            assert_eq!(frame.buffer.as_ref(), want.as_slice(), "GIF frame {k}");
+            let png =
+                Pixmap::load_png(streamed.join(format!("frames/frame_{k:05}.png"))).expect("png");
+            assert_eq!(png.data(), pixmaps[k].data(), "PNG {k}");
+            k += 1;
+        }
+        assert_eq!(k, 11);
+    }
+
+    #[test]
+    fn a_failed_write_leaves_no_file_and_no_temporary() {
+        let root = tempfile::tempdir().expect("temp");
+        let path = root.path().join("out.txt");
+        let err = write_atomic_with(&path, |w| {
+            w.write_all(b"partial")?;
+            Err(std::io::Error::other("disk full"))
+        })
+        .expect_err("fails");
+        assert!(err.to_string().contains("disk full"), "{err}");
+        assert_eq!(fs::read_dir(root.path()).expect("read").count(), 0);
+    }
+
+    #[test]
+    fn planted_symlinks_never_redirect_a_write() {
+        use std::os::unix::fs::symlink;
+        let root = tempfile::tempdir().expect("temp");
+        let dir = root.path().join("shared");
+        fs::create_dir(&dir).expect("mkdir");
+        let victim = root.path().join("victim.txt");
+        fs::write(&victim, "precious").expect("write");
+        // at the old predictable temporary name, and at the destination itself
+        symlink(
+            &victim,
+            dir.join(format!(".a.txt.tmp-{}", std::process::id())),
+        )
+        .expect("ln");
+        symlink(&victim, dir.join("a.txt")).expect("ln");
+        write_atomic(&dir.join("a.txt"), b"mine").expect("written");
+        assert_eq!(fs::read(&victim).expect("victim"), b"precious");
+        let meta = fs::symlink_metadata(dir.join("a.txt")).expect("a.txt");
+        assert!(meta.file_type().is_file());
+        assert_eq!(fs::read(dir.join("a.txt")).expect("a"), b"mine");
+    }
+
+    #[test]
+    fn a_run_folder_holds_exactly_the_last_run() {
+        let trajectory = small_run(5);
+        let render = small_render();
+        let scene = Scene::new(&trajectory, &render);
+        let root = tempfile::tempdir().expect("temp");
+        let dir = root.path().join("run");
+        let longer = small_run(9);
+        write_run(&dir, &Scene::new(&longer, &render), None, true).expect("first");
+        fs::write(dir.join("frames/mine.txt"), "foreign").expect("write");
+        let written = write_run(&dir, &scene, None, false).expect("second");
+        assert_eq!(written.files, [dir.join("trajectory.json")]);
+        let mut names: Vec<String> = contents(&dir).into_iter().map(|(n, _)| n).collect();
+        names.retain(|n| n != crate::outdir::LOCK);
+        assert_eq!(names, ["frames/mine.txt", "trajectory.json"]);
+    }
+
+    #[test]
+    fn frame_counts_are_checked_against_the_pixel_budget() {
+        let o = RenderOptions::default();
+        let most = (RenderOptions::MAX_RUN_PIXELS / (512 * 512)) as usize;
+        assert_eq!(most, 15_258);
+        assert!(o.check_frames(most).is_ok());
+        let err = o.check_frames(most + 1).expect_err("over");
+        assert!(
+            err.is_bad_input() && err.to_string().contains("--frames"),
+            "{err}"
+        );
+        assert!(o.check_frames(usize::MAX).is_err());
     }
 
     #[test]

@@ -14,3 +14,5 @@ mod fuzz;
 mod input;
 #[path = "hostile/verdicts.rs"]
 mod verdicts;
+#[path = "hostile/output.rs"]
+mod output;
