@@ -998,7 +998,9 @@ fn run_simulate(args: &SimulateArgs, voice: Voice, flags: &Flags) -> anyhow::Res
     let camera = args.render.camera()?;
     let render = args.render.options();
     render.validate()?;
-    if !args.output.no_images {
+    // The frame count's own bound first, then what drawing that many frames would cost.
+    shapemorph::frames::check_frames(options.frames)?;
+    if !args.output.no_images && !args.output.no_write {
         render.check_frames(options.frames)?;
     }
     let early = claim_early(args.output.out.as_deref(), args.output.no_write)?;
@@ -1061,7 +1063,9 @@ fn run_interpolate(args: &InterpolateArgs, voice: Voice, flags: &Flags) -> anyho
     let camera = args.render.camera()?;
     let render = args.render.options();
     render.validate()?;
-    if !args.output.no_images {
+    // The frame count's own bound first, then what drawing that many frames would cost.
+    shapemorph::frames::check_frames(options.frames)?;
+    if !args.output.no_images && !args.output.no_write {
         render.check_frames(options.frames)?;
     }
     let early = claim_early(args.output.out.as_deref(), args.output.no_write)?;

@@ -12,7 +12,7 @@ mod cli;
 mod fuzz;
 #[path = "hostile/input.rs"]
 mod input;
-#[path = "hostile/verdicts.rs"]
-mod verdicts;
 #[path = "hostile/output.rs"]
 mod output;
+#[path = "hostile/verdicts.rs"]
+mod verdicts;

@@ -38,7 +38,10 @@ fn huge_weights_are_step_failed_not_stalled() {
         assert_eq!(stop_of(&out), "step-failed", "{flag}: {out}{err}");
         // Like a diverged run: written (or printed), then exit 3 with what to change.
         assert_eq!(o.status.code(), Some(3), "{flag}: {err}");
-        assert!(err.contains("found no step that lowers the energy"), "{flag}: {err}");
+        assert!(
+            err.contains("found no step that lowers the energy"),
+            "{flag}: {err}"
+        );
     }
     // The summary line names it too.
     let out = dir.join("run");
