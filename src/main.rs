@@ -783,7 +783,24 @@ fn claim_for(
 fn claim_or_default(early: Option<OutDir>, name: &str, command: &str) -> Result<OutDir, Error> {
     match early {
         Some(out) => Ok(out),
-        None => OutDir::claim(&default_dir(name, command)),
+        None => {
+            // A default folder is made by morph, so a link there was planted by someone else:
+            // refuse it rather than write (and clean up) wherever it points.
+            let dir = default_dir(name, command);
+            if dir
+                .symlink_metadata()
+                .is_ok_and(|m| m.file_type().is_symlink())
+            {
+                return Err(Error::option(
+                    "--out",
+                    format!(
+                        "the default folder {} is a symbolic link; give --out to write through it",
+                        dir.display()
+                    ),
+                ));
+            }
+            OutDir::claim(&dir)
+        }
     }
 }
 

@@ -78,6 +78,9 @@ impl SimulateOptions {
     pub const DEFAULT_FRAMES: usize = 60;
     /// The most frames a run may keep ([`crate::frames::MAX_FRAMES`]).
     pub const MAX_FRAMES: usize = crate::frames::MAX_FRAMES;
+    /// The largest iteration limit accepted (10⁹: days of work on a large mesh, and far below
+    /// where any count could overflow; memory does not grow with it, see [`MAX_LOG_ROWS`]).
+    pub const MAX_MAX_ITERS: usize = 1_000_000_000;
 
     /// Checks every value; the error names the CLI flag.
     pub fn validate(&self) -> Result<()> {
@@ -120,6 +123,12 @@ impl SimulateOptions {
             ));
         }
         crate::frames::check_frames(self.frames)?;
+        if self.max_iters > Self::MAX_MAX_ITERS {
+            return Err(Error::option(
+                "--max-iters",
+                format!("{} is above {}", self.max_iters, Self::MAX_MAX_ITERS),
+            ));
+        }
         if self.log_every == 0 {
             return Err(Error::option("--log-every", "must be at least 1"));
         }
@@ -548,7 +557,7 @@ pub(crate) fn non_finite_start(
         .map(|&(k, value, gradient)| {
             if alone_blamed {
                 format!(
-                    "{} {} (its term is {value:e}, its gradient up to {gradient:e})",
+                    "{} {} (its term is {value:.3e}, its gradient up to {gradient:.3e})",
                     flag(k),
                     number(named[k].1)
                 )
@@ -840,6 +849,16 @@ mod tests {
     fn run(name: &str, edit: impl FnOnce(&mut SimulateOptions)) -> Result<Run> {
         let pair = example(name).expect("a built-in pair");
         simulate(&pair, &options(edit), |_| {})
+    }
+
+    #[test]
+    fn iteration_limits_are_bounded() {
+        let at = |n| options(|o| o.max_iters = n).validate();
+        assert!(at(SimulateOptions::MAX_MAX_ITERS).is_ok());
+        for n in [SimulateOptions::MAX_MAX_ITERS + 1, usize::MAX] {
+            let message = at(n).expect_err("refused").to_string();
+            assert!(message.contains("--max-iters"), "{message}");
+        }
     }
 
     /// A row at iteration `i` with made-up figures.

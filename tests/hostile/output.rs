@@ -265,6 +265,48 @@ fn pair_names_cannot_leave_out() {
 }
 
 #[test]
+fn a_link_planted_at_a_default_folder_is_refused() {
+    let dir = fresh_dir("hostile-output-default-link");
+    fs::create_dir_all(dir.join("out")).expect("out");
+    fs::create_dir_all(dir.join("victim")).expect("victim");
+    fs::write(dir.join("victim/trajectory.json"), b"theirs").expect("victim file");
+    std::os::unix::fs::symlink("../victim", dir.join("out/bar-bend-90-interpolate"))
+        .expect("a link");
+    let o = morph(
+        &dir,
+        &["interpolate", "--example", "bar-bend-90", "--frames", "3"],
+    );
+    assert_eq!(o.status.code(), Some(2), "{}", stderr(&o));
+    assert!(stderr(&o).contains("symbolic link"), "{}", stderr(&o));
+    assert_eq!(
+        fs::read(dir.join("victim/trajectory.json")).expect("kept"),
+        b"theirs"
+    );
+    assert_eq!(fs::read_dir(dir.join("victim")).expect("victim").count(), 1);
+    // Through --out the user asks for it, and it is followed.
+    let o = morph(
+        &dir,
+        &[
+            "interpolate",
+            "--example",
+            "bar-bend-90",
+            "--frames",
+            "3",
+            "--no-images",
+            "--out",
+            "out/bar-bend-90-interpolate",
+        ],
+    );
+    assert!(o.status.success(), "{}", stderr(&o));
+    assert!(
+        fs::read(dir.join("victim/trajectory.json"))
+            .expect("ours")
+            .starts_with(b"{")
+    );
+    remove_dir(&dir);
+}
+
+#[test]
 fn two_commands_on_one_folder_leave_the_second() {
     let dir = fresh_dir("hostile-output-mixed");
     let o = morph(
