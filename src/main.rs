@@ -1009,24 +1009,43 @@ fn show_iterate(bar: &ProgressBar, iteration: usize, total: f64, procrustes: f64
     }
 }
 
-fn run_simulate(args: &SimulateArgs, voice: Voice, flags: &Flags) -> anyhow::Result<Outcome> {
-    let options = args.options();
-    options.validate()?;
-    let camera = args.render.camera()?;
-    let render = args.render.options();
+/// What `simulate` and `interpolate` check and claim before any work: the render options, the
+/// frame count (its own bound, then what drawing that many frames would cost), the `--out`
+/// folder, the input, and then the default folder named after it.
+fn start_run(
+    input: &InputArgs,
+    render: &RenderArgs,
+    output: &OutputArgs,
+    frames: usize,
+    command: &str,
+) -> anyhow::Result<(AnyInput, Option<OutDir>, Camera, RenderOptions)> {
+    let camera = render.camera()?;
+    let render = render.options();
     render.validate()?;
-    // The frame count's own bound first, then what drawing that many frames would cost.
-    shapemorph::frames::check_frames(options.frames)?;
-    if !args.output.no_images && !args.output.no_write {
-        render.check_frames(options.frames)?;
+    shapemorph::frames::check_frames(frames)?;
+    if !output.no_images && !output.no_write {
+        render.check_frames(frames)?;
     }
-    let early = claim_early(args.output.out.as_deref(), args.output.no_write)?;
-    let input = AnyInput::load(&args.input)?;
+    let early = claim_early(output.out.as_deref(), output.no_write)?;
+    let input = AnyInput::load(input)?;
     let name = match &input {
         AnyInput::Plane(i) => i.name.clone(),
         AnyInput::Space(i) => i.name.clone(),
     };
-    let out = claim_for(early, args.output.no_write, &name, "simulate")?;
+    let out = claim_for(early, output.no_write, &name, command)?;
+    Ok((input, out, camera, render))
+}
+
+fn run_simulate(args: &SimulateArgs, voice: Voice, flags: &Flags) -> anyhow::Result<Outcome> {
+    let options = args.options();
+    options.validate()?;
+    let (input, out, camera, render) = start_run(
+        &args.input,
+        &args.render,
+        &args.output,
+        options.frames,
+        "simulate",
+    )?;
     let bar = simulation_bar(voice, options.max_iters);
     let stop = match input {
         AnyInput::Plane(input) => {
@@ -1077,21 +1096,13 @@ fn run_simulate(args: &SimulateArgs, voice: Voice, flags: &Flags) -> anyhow::Res
 
 fn run_interpolate(args: &InterpolateArgs, voice: Voice, flags: &Flags) -> anyhow::Result<Outcome> {
     let options = args.interpolation.options(args.interp.into());
-    let camera = args.render.camera()?;
-    let render = args.render.options();
-    render.validate()?;
-    // The frame count's own bound first, then what drawing that many frames would cost.
-    shapemorph::frames::check_frames(options.frames)?;
-    if !args.output.no_images && !args.output.no_write {
-        render.check_frames(options.frames)?;
-    }
-    let early = claim_early(args.output.out.as_deref(), args.output.no_write)?;
-    let input = AnyInput::load(&args.input)?;
-    let name = match &input {
-        AnyInput::Plane(i) => i.name.clone(),
-        AnyInput::Space(i) => i.name.clone(),
-    };
-    let out = claim_for(early, args.output.no_write, &name, "interpolate")?;
+    let (input, out, camera, render) = start_run(
+        &args.input,
+        &args.render,
+        &args.output,
+        options.frames,
+        "interpolate",
+    )?;
     match input {
         AnyInput::Plane(input) => {
             let mut run = interpolate(&input.pair, &options).map_err(|e| input.blame(e))?;

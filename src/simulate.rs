@@ -353,19 +353,7 @@ impl Simulation {
         if !(eval.terms.total.is_finite() && eval.gradient_max.is_finite()) {
             let named = options.weights.named();
             return Err(non_finite_start(&named, |k| {
-                let mut alone = Weights {
-                    shape: 0.0,
-                    edge: 0.0,
-                    area: 0.0,
-                    centroid: 0.0,
-                };
-                let w = named[k].1;
-                match k {
-                    0 => alone.shape = w,
-                    1 => alone.edge = w,
-                    2 => alone.area = w,
-                    _ => alone.centroid = w,
-                }
+                let alone = options.weights.only(k);
                 let mut grad = vec![DVec2::ZERO; x.len()];
                 let e = Energy::new(&target, &triangles, alone).evaluate(&x, Some(&mut grad));
                 (e.terms.total, e.gradient_max)
@@ -1120,7 +1108,7 @@ mod tests {
         let r = run("bar-bend-90", |o| {
             o.frames = SimulateOptions::MAX_FRAMES;
             o.log_every = usize::MAX;
-            o.max_iters = usize::MAX;
+            o.max_iters = SimulateOptions::MAX_MAX_ITERS;
         })
         .expect("a run");
         assert_eq!(r.stop, Stop::Converged);

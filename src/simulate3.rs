@@ -225,21 +225,7 @@ impl Simulation3 {
         if !(eval.terms.total.is_finite() && eval.gradient_max.is_finite()) {
             let named = options.weights.named();
             return Err(non_finite_start(&named, |k| {
-                let mut alone = Weights3 {
-                    shape: 0.0,
-                    edge: 0.0,
-                    area: 0.0,
-                    volume: 0.0,
-                    centroid: 0.0,
-                };
-                let w = named[k].1;
-                match k {
-                    0 => alone.shape = w,
-                    1 => alone.edge = w,
-                    2 => alone.area = w,
-                    3 => alone.volume = w,
-                    _ => alone.centroid = w,
-                }
+                let alone = options.weights.only(k);
                 let mut grad = vec![DVec3::ZERO; x.len()];
                 let e = Energy3::new(&target_extended, faces, &tetrisation, alone)
                     .evaluate(&x, Some(&mut grad));

@@ -74,6 +74,25 @@ impl Weights {
         ]
     }
 
+    /// These weights with every term but the `k`-th (in the order of [`Weights::named`]) set to 0:
+    /// the energy of one term alone, to blame a term.
+    pub fn only(&self, k: usize) -> Weights {
+        let w = self.named()[k.min(3)].1;
+        let mut only = Weights {
+            shape: 0.0,
+            edge: 0.0,
+            area: 0.0,
+            centroid: 0.0,
+        };
+        match k {
+            0 => only.shape = w,
+            1 => only.edge = w,
+            2 => only.area = w,
+            _ => only.centroid = w,
+        }
+        only
+    }
+
     /// The smallest non-zero weight (the floor of the energy scale in the stall test of
     /// [`crate::simulate::STALL_GRADIENT`]); 0 when every weight is 0.
     pub fn smallest(&self) -> f64 {
