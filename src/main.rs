@@ -1322,18 +1322,28 @@ fn run_render(
     let camera = render.camera()?;
     let render = render.options();
     render.validate()?;
+    // A trajectory's frame count is not a flag of `render`: only --size can make it fit.
+    let fits = |frames: usize| {
+        render.check_frames(frames).map_err(|e| match e {
+            Error::Option { reason, .. } => Error::option(
+                "--size",
+                format!("{}: {reason}", path.display()).replace("fewer frames or ", ""),
+            ),
+            e => e,
+        })
+    };
     let dir = OutDir::claim(out)?;
     let staging = dir.staging();
     let off = ObjFrames::Off;
     let frames = if shapemorph::trajectory::dimension(path)? == 3 {
         let trajectory = shapemorph::trajectory::load::<glam::DVec3>(path)?;
-        render.check_frames(trajectory.frames.len())?;
+        fits(trajectory.frames.len())?;
         let scene = Scene3::new(&trajectory, &render, &camera);
         write_run_into(staging, &scene, None, true, off)?;
         trajectory.frames.len()
     } else {
         let trajectory = shapemorph::trajectory::load(path)?;
-        render.check_frames(trajectory.frames.len())?;
+        fits(trajectory.frames.len())?;
         write_run_into(staging, &Scene::new(&trajectory, &render), None, true, off)?;
         trajectory.frames.len()
     };

@@ -92,3 +92,46 @@ fn absurd_jobs_are_capped_at_the_runs_and_cores() {
     assert_eq!(shapemorph::sweep::worker_count(3, 0), 1);
     remove_dir(&dir);
 }
+
+#[test]
+fn render_refuses_a_trajectory_too_long_for_its_size_naming_size() {
+    let dir = fresh_dir("hostile-cli-render-budget");
+    let o = morph(
+        &dir,
+        &[
+            "interpolate",
+            "--example",
+            "bar-bend-90",
+            "--frames",
+            "300",
+            "--no-images",
+            "--out",
+            "run",
+        ],
+    );
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    // 300 frames × 4096² px = 5.0e9 px, over the 4e9 px a run may draw.
+    let o = morph(
+        &dir,
+        &[
+            "render",
+            "run/trajectory.json",
+            "--size",
+            "4096x4096",
+            "--out",
+            "big",
+        ],
+    );
+    let stderr = String::from_utf8_lossy(&o.stderr);
+    assert_eq!(o.status.code(), Some(2), "{stderr}");
+    assert!(
+        stderr.contains("--size") && stderr.contains("run/trajectory.json"),
+        "{stderr}"
+    );
+    assert!(!stderr.contains("--frames"), "{stderr}");
+    assert!(
+        !dir.join("big").exists(),
+        "a refused render leaves no folder"
+    );
+    remove_dir(&dir);
+}
