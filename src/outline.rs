@@ -126,8 +126,10 @@ pub struct OutlinePair {
     pub target: Vec<DVec2>,
 }
 
-/// The on-disk outline format (before validation).
+/// The on-disk outline format (before validation): exactly these keys, so a misspelt one is
+/// named rather than ignored.
 #[derive(Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
 struct OutlineFile {
     #[serde(default, skip_serializing_if = "Option::is_none")]
     name: Option<String>,
@@ -344,6 +346,12 @@ mod tests {
             OutlinePair::from_json(r#"{"source_outline": [[0,0]]}"#),
             Err(OutlineError::Json(_))
         ));
+        // A misspelt key is named, not ignored.
+        let misspelt = r#"{"source_outline": [[0,0],[1,0],[0,1]], "target_outline": [[0,0],[1,0],[0,1]], "nmae": "x"}"#;
+        match OutlinePair::from_json(misspelt) {
+            Err(OutlineError::Json(e)) => assert!(e.to_string().contains("nmae"), "{e}"),
+            other => panic!("accepted an unknown key: {:?}", other.map(|p| p.name)),
+        }
         assert_eq!(
             defect(&SQ, &SQ[..3]),
             OutlineError::CountMismatch {
