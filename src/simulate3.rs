@@ -6,7 +6,7 @@
 //! shared through [`crate::stepper::Objective`]), the same stopping rules ([`Stop`]:
 //! converged at `tol`, iteration limit, stalled, step-failed, diverged; a non-finite start
 //! refused naming the weights), the same frame selection
-//! ([`FrameSelector`](crate::frames::FrameSelector)) and the same energy log ([`LogRow`], with
+//! ([`FrameSelector`]) and the same energy log ([`LogRow`], with
 //! `volume` set, bounded to [`MAX_LOG_ROWS`](crate::simulate::MAX_LOG_ROWS) rows). What is 3D:
 //!
 //! * the unknowns are the n mesh vertices followed by the ghosts of [`Tetrisation`]
