@@ -884,24 +884,17 @@ fn check_manifold(
     origin: &[usize],
     file: &ObjTemplate,
 ) -> Result<(), ObjError> {
-    let mut edges: Vec<([usize; 2], usize)> = faces
-        .iter()
-        .enumerate()
-        .flat_map(|(k, t)| [([t[0], t[1]], k), ([t[1], t[2]], k), ([t[2], t[0]], k)])
-        .map(|(e, k)| ([e[0].min(e[1]), e[0].max(e[1])], k))
-        .collect();
-    edges.sort_unstable();
-    match edges.chunk_by(|a, b| a.0 == b.0).find(|run| run.len() > 2) {
-        Some(run) => {
-            let mut lines: Vec<usize> = run
+    match crate::topology::overfull_edge(faces) {
+        Some((edge, holding)) => {
+            let mut lines: Vec<usize> = holding
                 .iter()
-                .filter_map(|&(_, k)| origin.get(k).and_then(|&f| file.faces.get(f)))
+                .filter_map(|&k| origin.get(k).and_then(|&f| file.faces.get(f)))
                 .map(|f| f.line)
                 .collect();
             lines.dedup();
             Err(ObjError::NonManifoldEdge {
-                edge: [run[0].0[0] + 1, run[0].0[1] + 1],
-                faces: run.len(),
+                edge: [edge[0] + 1, edge[1] + 1],
+                faces: holding.len(),
                 lines,
             })
         }

@@ -438,18 +438,8 @@ pub fn thinness<P: Point>(points: &[P], t: Triangle) -> f64 {
 
 /// Refuses an edge shared by more than two triangles (the smallest such edge).
 fn check_manifold(triangles: &[Triangle]) -> Result<(), PairError> {
-    let mut edges: Vec<([usize; 2], usize)> = triangles
-        .iter()
-        .enumerate()
-        .flat_map(|(k, t)| [([t[0], t[1]], k), ([t[1], t[2]], k), ([t[2], t[0]], k)])
-        .map(|(e, k)| ([e[0].min(e[1]), e[0].max(e[1])], k))
-        .collect();
-    edges.sort_unstable();
-    match edges.chunk_by(|a, b| a.0 == b.0).find(|run| run.len() > 2) {
-        Some(run) => Err(PairError::NonManifoldEdge {
-            edge: run[0].0,
-            triangles: run.iter().map(|&(_, k)| k).collect(),
-        }),
+    match crate::topology::overfull_edge(triangles) {
+        Some((edge, triangles)) => Err(PairError::NonManifoldEdge { edge, triangles }),
         None => Ok(()),
     }
 }

@@ -74,6 +74,18 @@ pub enum SvgError {
     /// The text is not an SVG document usvg accepts (its message).
     #[error("malformed SVG: {0}")]
     Malformed(String),
+    /// A path's data reaches a coordinate or arc radius beyond [`MAX_PATH_COORDINATE`] (or a
+    /// non-finite one), checked before the document is converted.
+    #[error(
+        "path {path}: a coordinate or arc radius of {value:e} is beyond ±{:e} (an arc that large would take unbounded work to convert)",
+        MAX_PATH_COORDINATE
+    )]
+    PathTooLarge {
+        /// The path, as `'id'` or `#k (no id)` (k counts elements with path data).
+        path: String,
+        /// The first value out of range.
+        value: f64,
+    },
     /// No element of the document fills any area.
     #[error(
         "nothing filled found (a shape must be a filled path or basic shape with some area; elements with fill=\"none\" or hidden are skipped)"
@@ -233,12 +245,116 @@ pub fn usvg_options() -> usvg::Options<'static> {
     }
 }
 
+/// The largest magnitude a path's coordinates (tracked through relative commands) and arc
+/// radii may reach, in its own units. The SVG library flattens each arc into a number of cubic
+/// pieces that grows with its radius (as (radius / 0.1)^(1/6) per turn: about 500 at this
+/// bound, but 10⁵⁰ at a radius of 10³⁰⁰ or endless at infinity), so a few bytes of path data
+/// could otherwise take unbounded time and memory; no real drawing comes near this.
+pub const MAX_PATH_COORDINATE: f64 = 1e15;
+
+/// Refuses path data (`d` of any element), and circle, ellipse and rect radii and sizes, with a
+/// coordinate or radius beyond [`MAX_PATH_COORDINATE`], following the current point through relative commands as the SVG
+/// path grammar does; data that does not parse is left to the SVG library to judge.
+fn check_path_data(xml: &usvg::roxmltree::Document) -> Result<(), SvgError> {
+    use svgtypes::PathSegment as S;
+    // Basic shapes are turned into arcs of their radii too (in f32, so bounded, but a radius
+    // of 3e38 still costs hundreds of MB): the same bound on their radii and sizes.
+    for node in xml.descendants().filter(|n| n.is_element()) {
+        if !matches!(node.tag_name().name(), "circle" | "ellipse" | "rect") {
+            continue;
+        }
+        for name in ["r", "rx", "ry", "width", "height"] {
+            let Some(value) = node
+                .attribute(name)
+                .and_then(|v| v.parse::<svgtypes::Length>().ok())
+            else {
+                continue;
+            };
+            if !(value.number.abs() <= MAX_PATH_COORDINATE) {
+                let path = match node.attribute("id") {
+                    Some(id) if !id.is_empty() => format!("'{id}'"),
+                    _ => format!("<{}> (no id)", node.tag_name().name()),
+                };
+                return Err(SvgError::PathTooLarge {
+                    path,
+                    value: value.number,
+                });
+            }
+        }
+    }
+    let with_d = xml.descendants().filter(|n| n.has_attribute("d"));
+    for (k, node) in with_d.enumerate() {
+        let d = node.attribute("d").unwrap_or_default();
+        let (mut x, mut y, mut start) = (0.0f64, 0.0f64, (0.0f64, 0.0f64));
+        for segment in svgtypes::PathParser::from(d) {
+            let Ok(segment) = segment else { break };
+            let to = |abs: bool, (cx, cy): (f64, f64), (tx, ty): (f64, f64)| {
+                if abs { (tx, ty) } else { (cx + tx, cy + ty) }
+            };
+            let mut radii = (0.0, 0.0);
+            (x, y) = match segment {
+                S::MoveTo { abs, x: tx, y: ty } => {
+                    let p = to(abs, (x, y), (tx, ty));
+                    start = p;
+                    p
+                }
+                S::LineTo { abs, x: tx, y: ty }
+                | S::SmoothQuadratic { abs, x: tx, y: ty }
+                | S::CurveTo {
+                    abs, x: tx, y: ty, ..
+                }
+                | S::SmoothCurveTo {
+                    abs, x: tx, y: ty, ..
+                }
+                | S::Quadratic {
+                    abs, x: tx, y: ty, ..
+                } => to(abs, (x, y), (tx, ty)),
+                S::HorizontalLineTo { abs, x: tx } => (if abs { tx } else { x + tx }, y),
+                S::VerticalLineTo { abs, y: ty } => (x, if abs { ty } else { y + ty }),
+                S::EllipticalArc {
+                    abs,
+                    rx,
+                    ry,
+                    x: tx,
+                    y: ty,
+                    ..
+                } => {
+                    radii = (rx, ry);
+                    to(abs, (x, y), (tx, ty))
+                }
+                S::ClosePath { .. } => start,
+            };
+            let worst = [x, y, radii.0, radii.1]
+                .into_iter()
+                .find(|v| !(v.abs() <= MAX_PATH_COORDINATE));
+            if let Some(value) = worst {
+                let path = match node.attribute("id") {
+                    Some(id) if !id.is_empty() => format!("'{id}'"),
+                    _ => format!("#{k} (no id)"),
+                };
+                return Err(SvgError::PathTooLarge { path, value });
+            }
+        }
+    }
+    Ok(())
+}
+
 /// Reads the filled shape of an SVG document (see the module docs), in y-up coordinates.
 ///
 /// With `path_id = None` every filled element is read; with `Some(id)` only the path with that
 /// id (with all of its subpaths). `corner_angle` is in degrees.
 pub fn read_shape(text: &str, path_id: Option<&str>, corner_angle: f64) -> Result<Shape, SvgError> {
-    let tree = usvg::Tree::from_str(text, &usvg_options())
+    // Parsed as usvg parses it, checked, then converted (one XML parse).
+    let xml = usvg::roxmltree::Document::parse_with_options(
+        text,
+        usvg::roxmltree::ParsingOptions {
+            allow_dtd: true,
+            ..Default::default()
+        },
+    )
+    .map_err(|e| SvgError::Malformed(e.to_string()))?;
+    check_path_data(&xml)?;
+    let tree = usvg::Tree::from_xmltree(&xml, &usvg_options())
         .map_err(|e| SvgError::Malformed(e.to_string()))?;
     let mut paths = Vec::new();
     let mut dense = 0usize;
@@ -826,6 +942,46 @@ mod tests {
     /// The affine map of an SVG transform list, in f64: (linear part columns, translation).
     fn affine(a: f64, b: f64, c: f64, d: f64, e: f64, f: f64) -> impl Fn(DVec2) -> DVec2 {
         move |p| DVec2::new(a * p.x + c * p.y + e, b * p.x + d * p.y + f)
+    }
+
+    #[test]
+    fn huge_arcs_are_refused_before_conversion() {
+        let svg = |d: &str| {
+            format!(
+                r#"<svg xmlns="http://www.w3.org/2000/svg" viewBox="0 0 10 10"><path id="p" d="{d}"/></svg>"#
+            )
+        };
+        // Without the check these never return: the arc becomes ~1e50 (or endless) cubics.
+        for (d, value) in [
+            ("M0 0 A1e300 1e300 0 1 1 1 0 Z", 1e300),
+            ("M0 0 A5 1e200 0 1 1 1 0 Z", 1e200),
+            ("M0 0 L1e300 0 A1 1 0 1 1 0 1 Z", 1e300),
+        ] {
+            match read_shape(&svg(d), None, 30.0) {
+                Err(SvgError::PathTooLarge { path, value: v }) => {
+                    assert_eq!(path, "'p'");
+                    assert_eq!(v, value, "{d}");
+                }
+                other => panic!("{d}: {:?}", other.map(|_| ())),
+            }
+        }
+        // Relative steps add up: ten steps of 2e14 reach 2e15.
+        let far = format!("M0 0 {} a1 1 0 1 1 1 0 z", "l2e14 0 ".repeat(10));
+        assert!(matches!(
+            read_shape(&svg(&far), None, 30.0),
+            Err(SvgError::PathTooLarge { .. })
+        ));
+        // A number too large for f64 does not parse: the path is dropped, not looped on.
+        assert!(read_shape(&svg("M0 0 A1e309 5 0 1 1 1 0 Z"), None, 30.0).is_err());
+        // Basic shapes' radii too.
+        let circle = r#"<svg xmlns="http://www.w3.org/2000/svg" viewBox="0 0 10 10"><circle cx="5" cy="5" r="3e38"/></svg>"#;
+        assert!(matches!(
+            read_shape(circle, None, 30.0),
+            Err(SvgError::PathTooLarge { value, .. }) if value == 3e38
+        ));
+        // Ordinary arcs, large and small, are read.
+        let ok = "M0 0 A5 5 0 1 1 10 0 A5 5 0 1 1 0 0 Z";
+        assert!(read_shape(&svg(ok), None, 30.0).is_ok());
     }
 
     #[test]

@@ -31,6 +31,23 @@ fn all_edges(triangles: &[Triangle]) -> Vec<[usize; 2]> {
     edges
 }
 
+/// The smallest edge (as `[low, high]`) shared by more than two triangles, with the indices of
+/// the triangles holding it, in order; `None` for a mesh whose every edge is on at most two
+/// triangles (a 2-manifold with boundary).
+pub fn overfull_edge(triangles: &[Triangle]) -> Option<([usize; 2], Vec<usize>)> {
+    let mut edges: Vec<([usize; 2], usize)> = triangles
+        .iter()
+        .enumerate()
+        .flat_map(|(k, t)| [([t[0], t[1]], k), ([t[1], t[2]], k), ([t[2], t[0]], k)])
+        .map(|(e, k)| ([e[0].min(e[1]), e[0].max(e[1])], k))
+        .collect();
+    edges.sort_unstable();
+    edges
+        .chunk_by(|a, b| a.0 == b.0)
+        .find(|run| run.len() > 2)
+        .map(|run| (run[0].0, run.iter().map(|&(_, k)| k).collect()))
+}
+
 /// For each triangle, the triangles that share an edge with it, in increasing index order.
 pub fn triangle_neighbours(triangles: &[Triangle]) -> Vec<Vec<usize>> {
     edge_neighbours(triangles)
@@ -123,5 +140,26 @@ mod tests {
         assert_eq!(vertex_components(8, &tris), vec![0, 0, 0, 0, 0, 1, 1, 1]);
         // Touching at a vertex only still joins the vertices.
         assert_eq!(vertex_components(5, &[[0, 1, 2], [2, 3, 4]]), vec![0; 5]);
+    }
+
+    #[test]
+    fn overfull_edges_are_found_smallest_first() {
+        // Two triangles on edge 0–1 are a manifold; a third (in any orientation) is not.
+        assert_eq!(overfull_edge(&[[0, 1, 2], [1, 0, 3]]), None);
+        assert_eq!(
+            overfull_edge(&[[0, 1, 2], [1, 0, 3], [4, 1, 0]]),
+            Some(([0, 1], vec![0, 1, 2]))
+        );
+        // Of two overfull edges the smallest is named: 2–3 before 5–6.
+        let tris = [
+            [5, 6, 0],
+            [6, 5, 1],
+            [5, 6, 4],
+            [2, 3, 0],
+            [3, 2, 1],
+            [2, 3, 4],
+        ];
+        assert_eq!(overfull_edge(&tris), Some(([2, 3], vec![3, 4, 5])));
+        assert_eq!(overfull_edge(&[]), None);
     }
 }
