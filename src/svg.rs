@@ -252,6 +252,11 @@ pub fn usvg_options() -> usvg::Options<'static> {
 /// could otherwise take unbounded time and memory; no real drawing comes near this.
 pub const MAX_PATH_COORDINATE: f64 = 1e15;
 
+/// Whether `v` is finite and within ±[`MAX_PATH_COORDINATE`].
+fn within_bound(v: f64) -> bool {
+    v.is_finite() && v.abs() <= MAX_PATH_COORDINATE
+}
+
 /// Refuses path data (`d` of any element), and circle, ellipse and rect radii and sizes, with a
 /// coordinate or radius beyond [`MAX_PATH_COORDINATE`], following the current point through relative commands as the SVG
 /// path grammar does; data that does not parse is left to the SVG library to judge.
@@ -270,7 +275,7 @@ fn check_path_data(xml: &usvg::roxmltree::Document) -> Result<(), SvgError> {
             else {
                 continue;
             };
-            if !(value.number.abs() <= MAX_PATH_COORDINATE) {
+            if !within_bound(value.number) {
                 let path = match node.attribute("id") {
                     Some(id) if !id.is_empty() => format!("'{id}'"),
                     _ => format!("<{}> (no id)", node.tag_name().name()),
@@ -326,7 +331,7 @@ fn check_path_data(xml: &usvg::roxmltree::Document) -> Result<(), SvgError> {
             };
             let worst = [x, y, radii.0, radii.1]
                 .into_iter()
-                .find(|v| !(v.abs() <= MAX_PATH_COORDINATE));
+                .find(|&v| !within_bound(v));
             if let Some(value) = worst {
                 let path = match node.attribute("id") {
                     Some(id) if !id.is_empty() => format!("'{id}'"),
