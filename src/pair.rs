@@ -461,6 +461,25 @@ pub(crate) mod testing {
         }
         chars.into_iter().collect()
     }
+
+    /// `bytes` with each edit `(position, kind, byte)` applied in turn at `position` (wrapped):
+    /// kind 0 inserts, 1 deletes, 2 replaces, with `alphabet[byte % len]` as the new byte.
+    pub fn mutate_bytes(bytes: &[u8], edits: &[(u16, u8, u8)], alphabet: &[u8]) -> Vec<u8> {
+        let mut bytes = bytes.to_vec();
+        for &(pos, kind, byte) in edits {
+            let i = usize::from(pos) % (bytes.len() + 1);
+            let b = alphabet[usize::from(byte) % alphabet.len()];
+            match kind {
+                0 => bytes.insert(i, b),
+                1 if i < bytes.len() => {
+                    bytes.remove(i);
+                }
+                _ if i < bytes.len() => bytes[i] = b,
+                _ => {}
+            }
+        }
+        bytes
+    }
 }
 
 #[cfg(test)]

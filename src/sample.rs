@@ -1272,17 +1272,11 @@ mod tests {
                     include_str!("../tests/fixtures/svg/lock-fill.svg"),
                     include_str!("../tests/fixtures/svg/house-fill.svg"),
                 ];
-                let mut bytes = seeds[which].as_bytes().to_vec();
-                for (pos, kind, byte) in edits {
-                    let i = usize::from(pos) % (bytes.len() + 1);
-                    let b = b" -.0123456789eEMmLlCcQqAaZzHhVvSsTt<>/\"="[usize::from(byte) % 39];
-                    match kind {
-                        0 => bytes.insert(i, b),
-                        1 if i < bytes.len() => { bytes.remove(i); }
-                        _ if i < bytes.len() => bytes[i] = b,
-                        _ => {}
-                    }
-                }
+                let bytes = crate::pair::testing::mutate_bytes(
+                    seeds[which].as_bytes(),
+                    &edits,
+                    b" -.0123456789eEMmLlCcQqAaZzHhVvSsTt<>/\"=",
+                );
                 let text = String::from_utf8_lossy(&bytes);
                 if let Ok(p) = region_pairs(&text, seeds[which], &SampleOptions::default()) {
                     for (s, t) in &p {

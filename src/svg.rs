@@ -1528,18 +1528,12 @@ mod tests {
         fn mutated_svg_never_panics(
             edits in proptest::collection::vec((any::<u16>(), 0u8..3, any::<u8>()), 1..8)
         ) {
-            let mut bytes = SEED.as_bytes().to_vec();
-            for (pos, kind, byte) in edits {
-                let i = usize::from(pos) % (bytes.len() + 1);
-                // Printable-ish replacement bytes hit the path grammar more often.
-                let b = b" -.0123456789eEMmLlCcQqAaZz<>/\"=gp"[usize::from(byte) % 34];
-                match kind {
-                    0 => bytes.insert(i, b),
-                    1 if i < bytes.len() => { bytes.remove(i); }
-                    _ if i < bytes.len() => bytes[i] = b,
-                    _ => {}
-                }
-            }
+            // Printable-ish replacement bytes hit the path grammar more often.
+            let bytes = crate::pair::testing::mutate_bytes(
+                SEED.as_bytes(),
+                &edits,
+                b" -.0123456789eEMmLlCcQqAaZz<>/\"=gp",
+            );
             let text = String::from_utf8_lossy(&bytes);
             for id in [None, Some("s")] {
                 if let Ok(s) = read_shape(&text, id, 30.0) {
