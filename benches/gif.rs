@@ -7,9 +7,9 @@ use std::time::Duration;
 use criterion::{Criterion, criterion_group, criterion_main};
 use glam::DVec2;
 use shapemorph::Triangle;
-use shapemorph::animation::encode_gif;
-use shapemorph::render::{Overlay, Style, Viewport, render_frames};
-use shapemorph::topology::boundary_edges;
+use shapemorph::mesh::topology::boundary_edges;
+use shapemorph::render::animation::encode_gif;
+use shapemorph::render::plane::{Overlay, Style, Viewport, render_frames};
 
 const FRAMES: usize = 60;
 const SIZE: u32 = 512;

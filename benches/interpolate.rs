@@ -8,8 +8,8 @@ use std::time::Duration;
 
 use criterion::{BenchmarkId, Criterion, Throughput, criterion_group, criterion_main};
 use rayon::prelude::*;
-use shapemorph::builtin::bent_bar;
-use shapemorph::interpolate::{InterpolateOptions, Interpolator};
+use shapemorph::input::builtin::bent_bar;
+use shapemorph::method::interpolate::{InterpolateOptions, Interpolator};
 
 fn frames(c: &mut Criterion) {
     let mut group = c.benchmark_group("interpolate_frame");

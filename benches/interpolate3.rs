@@ -10,9 +10,9 @@ use std::time::Duration;
 
 use criterion::{BenchmarkId, Criterion, Throughput, criterion_group, criterion_main};
 use rayon::prelude::*;
-use shapemorph::builtin3::bent_tube;
-use shapemorph::interpolate3::{InterpolateOptions3, Interpolator3};
-use shapemorph::tetrise::TetMode;
+use shapemorph::input::builtin3::bent_tube;
+use shapemorph::mesh::tetrise::TetMode;
+use shapemorph::method::interpolate3::{InterpolateOptions3, Interpolator3};
 
 fn frames(c: &mut Criterion) {
     let mut group = c.benchmark_group("interpolate3_frame");

@@ -6,18 +6,20 @@
 use criterion::{Criterion, criterion_group, criterion_main};
 use std::hint::black_box;
 
-/// The library's mesh module under the path the shared test kit expects (`crate::mesh`).
-mod mesh {
-    pub use shapemorph::mesh::*;
+/// The library's mesh module under the path the shared test kit expects (`crate::input::meshing`).
+mod input {
+    pub mod meshing {
+        pub use shapemorph::input::meshing::*;
+    }
 }
 #[allow(dead_code)]
-#[path = "../src/mesh/testkit.rs"]
+#[path = "../src/input/meshing/testkit.rs"]
 mod testkit;
 
-use shapemorph::mesh::improve::{ImproveOptions, improve};
+use shapemorph::input::meshing::improve::{ImproveOptions, improve};
 use testkit::*;
 
-fn initial(a: &str, b: &str, n: usize, steps: usize) -> mesh::CompatibleMesh {
+fn initial(a: &str, b: &str, n: usize, steps: usize) -> input::meshing::CompatibleMesh {
     let ra = resample(&outer_ccw(a), n);
     let rb = resample(&outer_ccw(b), n);
     let ca = kernel_point(&ra).expect("star-shaped");
@@ -27,9 +29,17 @@ fn initial(a: &str, b: &str, n: usize, steps: usize) -> mesh::CompatibleMesh {
     m
 }
 
-fn overlay_mesh(a: &str, b: &str, n: usize) -> (mesh::Region, mesh::Region, mesh::CompatibleMesh) {
+fn overlay_mesh(
+    a: &str,
+    b: &str,
+    n: usize,
+) -> (
+    input::meshing::Region,
+    input::meshing::Region,
+    input::meshing::CompatibleMesh,
+) {
     let (ra, rb) = region_pair(a, b, n, n / 2);
-    let m = shapemorph::mesh::initial_mesh(&ra, &rb).expect("initial mesh");
+    let m = shapemorph::input::meshing::initial_mesh(&ra, &rb).expect("initial mesh");
     (ra, rb, m)
 }
 
@@ -49,8 +59,9 @@ fn bench(c: &mut Criterion) {
         });
         c.bench_function(&format!("pipeline {a}-{b} 500 → 2000"), |bch| {
             bch.iter(|| {
-                let mut m = shapemorph::mesh::initial_mesh(black_box(&ra), black_box(&rb))
-                    .expect("initial");
+                let mut m =
+                    shapemorph::input::meshing::initial_mesh(black_box(&ra), black_box(&rb))
+                        .expect("initial");
                 improve(&mut m, &opts).expect("valid");
                 m
             })
@@ -60,7 +71,7 @@ fn bench(c: &mut Criterion) {
     for (a, b) in [("glyph-e", "glyph-O"), ("glyph-C", "icon-moon")] {
         let (ra, rb) = region_pair(a, b, 500, 250);
         c.bench_function(&format!("initial {a}-{b} 500"), |bch| {
-            bch.iter(|| shapemorph::mesh::initial_mesh(black_box(&ra), black_box(&rb)))
+            bch.iter(|| shapemorph::input::meshing::initial_mesh(black_box(&ra), black_box(&rb)))
         });
     }
     let m0 = initial("icon-heart", "icon-star", 500, 3000);

@@ -6,9 +6,9 @@ use std::hint::black_box;
 use std::time::Duration;
 
 use criterion::{BenchmarkId, Criterion, criterion_group, criterion_main};
-use shapemorph::builtin3::bent_tube;
-use shapemorph::render::Style;
-use shapemorph::render3::{Camera, Shading, View3, render_frame3};
+use shapemorph::input::builtin3::bent_tube;
+use shapemorph::render::plane::Style;
+use shapemorph::render::space::{Camera, Shading, View3, render_frame3};
 
 const SIZE: u32 = 512;
 

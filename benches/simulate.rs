@@ -5,9 +5,9 @@ use std::hint::black_box;
 use std::time::{Duration, Instant};
 
 use criterion::{BenchmarkId, Criterion, Throughput, criterion_group, criterion_main};
-use shapemorph::builtin::bent_bar;
-use shapemorph::simulate::{SimulateOptions, Simulation};
-use shapemorph::stepper::StepperKind;
+use shapemorph::input::builtin::bent_bar;
+use shapemorph::method::simulate::{SimulateOptions, Simulation};
+use shapemorph::method::stepper::StepperKind;
 
 fn iteration(c: &mut Criterion) {
     let mut group = c.benchmark_group("simulate_iteration");

@@ -6,9 +6,9 @@ use std::hint::black_box;
 use std::time::{Duration, Instant};
 
 use criterion::{BenchmarkId, Criterion, Throughput, criterion_group, criterion_main};
-use shapemorph::builtin3::bent_tube;
-use shapemorph::simulate3::{SimulateOptions3, Simulation3};
-use shapemorph::stepper::StepperKind;
+use shapemorph::input::builtin3::bent_tube;
+use shapemorph::method::simulate3::{SimulateOptions3, Simulation3};
+use shapemorph::method::stepper::StepperKind;
 
 fn iteration(c: &mut Criterion) {
     let mut group = c.benchmark_group("simulate3_iteration");

@@ -6,7 +6,7 @@ use std::hint::black_box;
 use std::time::Duration;
 
 use criterion::{BenchmarkId, Criterion, criterion_group, criterion_main};
-use shapemorph::sparse::{SparseCholesky, grid_laplacian};
+use shapemorph::math::sparse::{SparseCholesky, grid_laplacian};
 
 /// Grid sides: 127² = 16,129 and 500² = 250,000 unknowns.
 const SIDES: [usize; 2] = [127, 500];

@@ -9,9 +9,9 @@ use std::hint::black_box;
 use std::time::Duration;
 
 use criterion::{Criterion, criterion_group, criterion_main};
-use shapemorph::builtin;
-use shapemorph::simulate::{SimulateOptions, simulate};
-use shapemorph::sweep::{Axes, Grid, Param, Shard, Shared, run_grid};
+use shapemorph::input::builtin;
+use shapemorph::method::simulate::{SimulateOptions, simulate};
+use shapemorph::workflow::sweep::{Axes, Grid, Param, Shard, Shared, run_grid};
 
 fn sweep(c: &mut Criterion) {
     let pair = builtin::example("bar-bend-180").expect("a built-in pair");

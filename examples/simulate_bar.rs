@@ -2,7 +2,8 @@
 //!
 //! `cargo run --release --example simulate_bar` → `out/example-bar-bend-180/`.
 
-use shapemorph::{RenderOptions, Scene, SimulateOptions, builtin, simulate, write_run};
+use shapemorph::input::builtin;
+use shapemorph::{RenderOptions, Scene, SimulateOptions, simulate, write_run};
 
 fn main() -> Result<(), shapemorph::Error> {
     let pair = builtin::example("bar-bend-180").expect("a built-in pair");

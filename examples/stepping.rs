@@ -4,7 +4,7 @@
 //!
 //! `cargo run --release --example stepping`
 
-use shapemorph::builtin::bent_bar;
+use shapemorph::input::builtin::bent_bar;
 use shapemorph::{SimulateOptions, Simulation, StepperKind};
 
 fn main() -> Result<(), shapemorph::Error> {

@@ -14,11 +14,13 @@ fn main() -> ExitCode {
         eprintln!("usage: write_bar CELLS DEGREES OUT.json   (CELLS ≥ 5, 0 < DEGREES < 360)");
         return ExitCode::from(2);
     };
-    let Some(pair) = shapemorph::builtin::bent_bar(cells, degrees) else {
+    let Some(pair) = shapemorph::input::builtin::bent_bar(cells, degrees) else {
         eprintln!("write_bar: need CELLS ≥ 5 and 0 < DEGREES < 360");
         return ExitCode::from(2);
     };
-    if let Err(e) = shapemorph::output::write_atomic(path.as_ref(), pair.to_json().as_bytes()) {
+    if let Err(e) =
+        shapemorph::write::output::write_atomic(path.as_ref(), pair.to_json().as_bytes())
+    {
         eprintln!("write_bar: {e}");
         return ExitCode::from(1);
     }

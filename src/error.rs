@@ -2,11 +2,11 @@
 //!
 //! Every failure a user can cause is an [`Error::Input`] or [`Error::Option`]: the CLI maps both
 //! to exit status 2. A diverged simulation is not an error of the library (its partial result is
-//! still worth writing); see [`crate::simulate::Stop::Diverged`].
+//! still worth writing); see [`crate::method::simulate::Stop::Diverged`].
 
 use std::path::PathBuf;
 
-use crate::pair::PairError;
+use crate::mesh::pair::PairError;
 
 /// What can go wrong in shapemorph.
 #[derive(Debug, thiserror::Error)]

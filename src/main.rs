@@ -14,26 +14,31 @@ use clap::{ArgMatches, Args, CommandFactory, FromArgMatches, Parser, Subcommand,
 use indicatif::{ProgressBar, ProgressStyle};
 
 use shapemorph::Point;
-use shapemorph::compare::{COMPARE_FILES, Row, Row3, write_compare_into, write_compare3_into};
-use shapemorph::distortion::Measure;
-use shapemorph::energy::Weights;
-use shapemorph::energy3::Weights3;
-use shapemorph::frames::FrameSpacing;
-use shapemorph::interpolate::{Constraint, ErrorKind, Interp, InterpolateOptions, interpolate};
-use shapemorph::interpolate3::{InterpolateOptions3, interpolate3};
-use shapemorph::outdir::{OutDir, safe_name};
-use shapemorph::output::Film;
-use shapemorph::output::{
+use shapemorph::input::prepare::{self, AnyPair, PrepareOptions, Source};
+use shapemorph::input::{builtin, builtin3};
+use shapemorph::mesh::tetrise::TetMode;
+use shapemorph::method::energy::Weights;
+use shapemorph::method::energy3::Weights3;
+use shapemorph::method::interpolate::{
+    Constraint, ErrorKind, Interp, InterpolateOptions, interpolate,
+};
+use shapemorph::method::interpolate3::{InterpolateOptions3, interpolate3};
+use shapemorph::method::simulate::{SimulateOptions, simulate};
+use shapemorph::method::simulate3::{SimulateOptions3, simulate3};
+use shapemorph::method::stepper::StepperKind;
+use shapemorph::record::frames::FrameSpacing;
+use shapemorph::render::distortion::Measure;
+use shapemorph::render::plane::Style;
+use shapemorph::render::space::Camera;
+use shapemorph::workflow::compare::{
+    COMPARE_FILES, Row, Row3, write_compare_into, write_compare3_into,
+};
+use shapemorph::write::outdir::{OutDir, safe_name};
+use shapemorph::write::output::Film;
+use shapemorph::write::output::{
     ObjFrames, RUN_FILES, RenderOptions, Scene, Scene3, write_atomic, write_run_into,
 };
-use shapemorph::prepare::{self, AnyPair, PrepareOptions, Source};
-use shapemorph::render::Style;
-use shapemorph::render3::Camera;
-use shapemorph::simulate::{SimulateOptions, simulate};
-use shapemorph::simulate3::{SimulateOptions3, simulate3};
-use shapemorph::stepper::StepperKind;
-use shapemorph::tetrise::TetMode;
-use shapemorph::{Error, Pair, Summary, Trajectory, builtin, builtin3};
+use shapemorph::{Error, Pair, Summary, Trajectory};
 
 #[derive(Parser)]
 #[command(
@@ -224,7 +229,7 @@ struct InputArgs {
     points: Option<usize>,
     /// Largest distance of a sampled SVG outline from the true curve, as a fraction of the
     /// shape's bounding-box diagonal.
-    #[arg(long, value_name = "F", default_value_t = shapemorph::sample::DEFAULT_TOLERANCE)]
+    #[arg(long, value_name = "F", default_value_t = shapemorph::input::sample::DEFAULT_TOLERANCE)]
     tolerance: f64,
     /// How SVG outlines are put in correspondence: `placed` compares them as drawn (no
     /// rotation, so upright shapes stay upright); `rotation` allows any rotation (least
@@ -255,8 +260,8 @@ impl InputArgs {
             points: self.points,
             tolerance: self.tolerance,
             match_mode: match self.match_mode {
-                MatchArg::Placed => shapemorph::correspond::MatchMode::Placed,
-                MatchArg::Rotation => shapemorph::correspond::MatchMode::Rotation,
+                MatchArg::Placed => shapemorph::input::correspond::MatchMode::Placed,
+                MatchArg::Rotation => shapemorph::input::correspond::MatchMode::Rotation,
             },
             start: self.start,
             vertices: self.vertices,
@@ -552,13 +557,13 @@ struct RenderArgs {
     #[arg(long, value_name = "MEASURE")]
     colour_by: Option<Measure>,
     /// 3D: the camera's azimuth and elevation in degrees (0,0 looks down −z, x right, y up).
-    #[arg(long, value_name = "AZ,EL", default_value = "30,20", value_parser = shapemorph::render3::parse_view, allow_hyphen_values = true)]
+    #[arg(long, value_name = "AZ,EL", default_value = "30,20", value_parser = shapemorph::render::space::parse_view, allow_hyphen_values = true)]
     view: (f64, f64),
     /// 3D: a perspective camera instead of the orthographic one.
     #[arg(long)]
     perspective: bool,
     /// 3D: the perspective camera's field of view in degrees.
-    #[arg(long, value_name = "DEGREES", default_value_t = shapemorph::render3::DEFAULT_FOV)]
+    #[arg(long, value_name = "DEGREES", default_value_t = shapemorph::render::space::DEFAULT_FOV)]
     fov: f64,
 }
 
@@ -617,7 +622,7 @@ struct Input<P = glam::DVec2> {
     /// The pair file, if it came from one.
     path: Option<PathBuf>,
     /// The source OBJ file, parsed, when the pair came from two OBJ files (for `--obj`).
-    obj: Option<shapemorph::obj::ObjTemplate>,
+    obj: Option<shapemorph::input::obj::ObjTemplate>,
 }
 
 /// An input of either dimension.
@@ -811,10 +816,10 @@ fn finish_run<F: Film>(
     name: &str,
     command: &str,
     scene: &F,
-    log: Option<&[shapemorph::simulate::LogRow]>,
+    log: Option<&[shapemorph::method::simulate::LogRow]>,
     output: &OutputArgs,
     out: Option<OutDir>,
-    obj: Option<&shapemorph::obj::ObjTemplate>,
+    obj: Option<&shapemorph::input::obj::ObjTemplate>,
     voice: Voice,
 ) -> anyhow::Result<()> {
     let trajectory = scene.trajectory();
@@ -1022,7 +1027,7 @@ fn start_run(
     let camera = render.camera()?;
     let render = render.options();
     render.validate()?;
-    shapemorph::frames::check_frames(frames)?;
+    shapemorph::record::frames::check_frames(frames)?;
     if !output.no_images && !output.no_write {
         render.check_frames(frames)?;
     }
@@ -1279,11 +1284,11 @@ fn run_prepare(
         path: dir.join("prepare.png"),
         message,
     })?;
-    shapemorph::output::write_png(&staging.join("prepare.png"), &picture)?;
+    shapemorph::write::output::write_png(&staging.join("prepare.png"), &picture)?;
     out.commit(&["pair.json", "prepare.png"])?;
     let [q_source, q_target] = [input.pair.source(), input.pair.target()]
-        .map(|points| shapemorph::mesh::quality::quality(points, input.pair.triangles()));
-    let figures = |q: &shapemorph::mesh::quality::Quality| {
+        .map(|points| shapemorph::input::meshing::quality::quality(points, input.pair.triangles()));
+    let figures = |q: &shapemorph::input::meshing::quality::Quality| {
         serde_json::json!({
             "min_angle_degrees": q.min_angle,
             "p5_angle_degrees": q.p5_angle,
@@ -1335,14 +1340,14 @@ fn run_render(
     let dir = OutDir::claim(out)?;
     let staging = dir.staging();
     let off = ObjFrames::Off;
-    let frames = if shapemorph::trajectory::dimension(path)? == 3 {
-        let trajectory = shapemorph::trajectory::load::<glam::DVec3>(path)?;
+    let frames = if shapemorph::record::trajectory::dimension(path)? == 3 {
+        let trajectory = shapemorph::record::trajectory::load::<glam::DVec3>(path)?;
         fits(trajectory.frames.len())?;
         let scene = Scene3::new(&trajectory, &render, &camera);
         write_run_into(staging, &scene, None, true, off)?;
         trajectory.frames.len()
     } else {
-        let trajectory = shapemorph::trajectory::load(path)?;
+        let trajectory = shapemorph::record::trajectory::load(path)?;
         fits(trajectory.frames.len())?;
         write_run_into(staging, &Scene::new(&trajectory, &render), None, true, off)?;
         trajectory.frames.len()
@@ -1414,7 +1419,7 @@ fn run_config(path: &Path) -> anyhow::Result<Outcome> {
         path: path.to_owned(),
         message,
     };
-    let text = shapemorph::read::read_input(path, shapemorph::read::MAX_INPUT_BYTES)?;
+    let text = shapemorph::input::read::read_input(path, shapemorph::input::read::MAX_INPUT_BYTES)?;
     let trajectory: serde_json::Value =
         serde_json::from_str(&text).map_err(|e| bad(format!("not a trajectory file: {e}")))?;
     let Some(command) = trajectory["command"].as_str() else {
@@ -1458,7 +1463,7 @@ fn run_config(path: &Path) -> anyhow::Result<Outcome> {
         ))
         .into());
     }
-    let text = shapemorph::runfile::write(command, flags).map_err(bad)?;
+    let text = shapemorph::write::runfile::write(command, flags).map_err(bad)?;
     emit(format_args!("{}", text.trim_end_matches('\n')));
     Ok(Outcome::Done)
 }
@@ -1555,7 +1560,7 @@ struct SweepRunArgs {
 }
 
 fn run_sweep(args: &SweepArgs, voice: Voice) -> anyhow::Result<Outcome> {
-    use shapemorph::sweep::{self, Axes, Grid, Param, Shard, Shared, SweepFile};
+    use shapemorph::workflow::sweep::{self, Axes, Grid, Param, Shard, Shared, SweepFile};
     if let Some(SweepCommand::Merge(merge)) = &args.merge {
         let out = OutDir::claim(&merge.out)?;
         let files = merge
@@ -1635,7 +1640,7 @@ fn run_sweep(args: &SweepArgs, voice: Voice) -> anyhow::Result<Outcome> {
 
 /// Says how a sweep went: the JSON summary (rows, best run, out dir) or one human line.
 fn report_sweep(
-    file: &shapemorph::sweep::SweepFile,
+    file: &shapemorph::workflow::sweep::SweepFile,
     dir: &Path,
     voice: Voice,
 ) -> anyhow::Result<Outcome> {
@@ -1688,8 +1693,9 @@ fn process(cli: Cli, flags: &Flags) -> anyhow::Result<Outcome> {
     match cli.command {
         Command::Demo { out, render } => {
             let claimed = OutDir::claim(&out)?;
-            let report = shapemorph::demo::demo_into(claimed.staging(), &render.options())?;
-            claimed.commit(&shapemorph::demo::DEMO_FILES)?;
+            let report =
+                shapemorph::workflow::demo::demo_into(claimed.staging(), &render.options())?;
+            claimed.commit(&shapemorph::workflow::demo::DEMO_FILES)?;
             let rows: Vec<_> = report
                 .rows
                 .iter()
@@ -1807,20 +1813,22 @@ fn with_run_file(words: Vec<OsString>, path: &Path) -> anyhow::Result<Vec<OsStri
         // No command: let clap say what is missing.
         return Ok(words);
     }
-    let flags: Vec<shapemorph::runfile::Flag> = current
+    let flags: Vec<shapemorph::write::runfile::Flag> = current
         .get_arguments()
         .filter(|a| !a.is_positional())
         .filter_map(|a| {
             let long = a.get_long()?;
             // A run file may hold any flag but the run file itself (and help and version).
-            (!["config", "help", "version"].contains(&long)).then(|| shapemorph::runfile::Flag {
-                long: long.to_owned(),
-                takes_value: a.get_action().takes_values(),
-                delimiter: a.get_value_delimiter(),
+            (!["config", "help", "version"].contains(&long)).then(|| {
+                shapemorph::write::runfile::Flag {
+                    long: long.to_owned(),
+                    takes_value: a.get_action().takes_values(),
+                    delimiter: a.get_value_delimiter(),
+                }
             })
         })
         .collect();
-    let settings = shapemorph::runfile::read(path, &name, &flags)?;
+    let settings = shapemorph::write::runfile::read(path, &name, &flags)?;
     let given: Vec<String> = words[at..]
         .iter()
         .filter_map(|w| {

@@ -11,8 +11,9 @@ use std::process::Output;
 use common::{files_under, fresh_dir, hidden_entries, morph, normalise, remove_dir};
 use glam::DVec2;
 use serde_json::Value;
-use shapemorph::output::STRIP_GAP;
-use shapemorph::{Pair, Pair3, builtin, builtin3};
+use shapemorph::input::{builtin, builtin3};
+use shapemorph::write::output::STRIP_GAP;
+use shapemorph::{Pair, Pair3};
 use tiny_skia::Pixmap;
 
 /// The process's exit code.
@@ -705,7 +706,7 @@ fn demo_writes_figure_1() {
     let strip = load_png(&d.join("shape-only/strip.png"));
     assert_eq!(strip.height(), 40);
     // The rows are the strips behind a label band wide enough for "2. shape-only".
-    let band = shapemorph::label::text_width("2. shape-only", 1);
+    let band = shapemorph::render::label::text_width("2. shape-only", 1);
     assert!(
         figure.width() >= strip.width() + band,
         "figure {} px wide, strip {}",
@@ -896,7 +897,7 @@ fn flags_reach_the_run_and_default_folder_names() {
     let traj = read_json(&dir.join("out/arm-simulate/trajectory.json"));
     assert_eq!(traj["params"]["align"], true);
     let f0 = points(&traj["frames"][0]["vertices"]);
-    let d = shapemorph::procrustes::procrustes_distance(pair.source(), pair.target());
+    let d = shapemorph::math::procrustes::procrustes_distance(pair.source(), pair.target());
     assert!((common::rms_distance(&f0, pair.target()) - d).abs() < 1e-9);
     assert!(common::rms_distance(pair.source(), pair.target()) > d + 1e-6);
     remove_dir(&dir);
@@ -1236,7 +1237,7 @@ fn simulate_writes_an_energy_plot() {
     let plot = load_png(&out.join("energy.png"));
     assert_eq!(
         (plot.width(), plot.height()),
-        shapemorph::plot::DEFAULT_SIZE
+        shapemorph::render::plot::DEFAULT_SIZE
     );
     assert_drawn(&plot, "energy.png");
     // --no-images writes no pictures at all.
@@ -1282,11 +1283,14 @@ fn colour_by_distortion_adds_a_bar_and_marks_flips() {
     );
     let frame = load_png(&out.join("frames/frame_00002.png"));
     assert_eq!(frame.height(), 64);
-    assert_eq!(frame.width(), 96 + shapemorph::distortion::BAR_WIDTH);
+    assert_eq!(
+        frame.width(),
+        96 + shapemorph::render::distortion::BAR_WIDTH
+    );
     let ((w, h), gif) = decode_gif(&out.join("morph.gif"));
     assert_eq!(
         (u32::from(w), u32::from(h), gif.len()),
-        (96 + shapemorph::distortion::BAR_WIDTH, 64, 5)
+        (96 + shapemorph::render::distortion::BAR_WIDTH, 64, 5)
     );
     // A square whose second triangle is turned over in the target (allowed for linear): in
     // frame 0 that triangle is opposite to its target, so it is drawn magenta.
@@ -1359,8 +1363,8 @@ fn flipped_morphs_warn_on_stderr_and_exit_0() {
     let dir = fresh_dir("flips-warn");
     // The 300° bar turned by 150°: linear blending inverts triangles mid-way.
     let bar = builtin::example("bar-bend-300").expect("bar");
-    let centre = shapemorph::geometry::centroid(bar.target());
-    let motion = shapemorph::procrustes::RigidMotion {
+    let centre = shapemorph::math::geometry::centroid(bar.target());
+    let motion = shapemorph::math::procrustes::RigidMotion {
         angle: 150f64.to_radians(),
         from: centre,
         to: centre,

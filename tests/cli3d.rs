@@ -10,7 +10,7 @@ use std::process::Output;
 use common::{fresh_dir, morph, remove_dir};
 use glam::DVec3;
 use serde_json::Value;
-use shapemorph::builtin3;
+use shapemorph::input::builtin3;
 
 fn run(cwd: &Path, args: &[&str], want: i32) -> Output {
     let out = morph(cwd, args);
@@ -463,7 +463,7 @@ fn a_seamed_obj_runs_whole_and_comes_back_as_obj_frames() {
         serde_json::from_value(trajectory["triangles"].clone()).expect("triangles");
     assert_eq!(triangles.len(), 4 + 2 * 160 + 3 * 16);
     assert!(
-        shapemorph::topology::boundary_edges(&triangles).is_empty(),
+        shapemorph::mesh::topology::boundary_edges(&triangles).is_empty(),
         "the run's mesh is torn"
     );
     let frames = trajectory["frames"].as_array().expect("frames");
@@ -477,7 +477,7 @@ fn a_seamed_obj_runs_whole_and_comes_back_as_obj_frames() {
             .join("frames")
             .join(format!("frame_{k:05}.obj"));
         let text = String::from_utf8(read(&path)).expect("UTF-8");
-        let back = shapemorph::obj::ObjTemplate::parse(&text).expect("an OBJ file");
+        let back = shapemorph::input::obj::ObjTemplate::parse(&text).expect("an OBJ file");
         let bits = |p: &[DVec3]| -> Vec<[u64; 3]> {
             p.iter().map(|p| p.to_array().map(f64::to_bits)).collect()
         };
@@ -493,7 +493,7 @@ fn a_seamed_obj_runs_whole_and_comes_back_as_obj_frames() {
     }
     // The last frame is the target: vertex i is still the file's i-th v line.
     let last = points(&frames[4]["vertices"]);
-    let target = shapemorph::obj::ObjTemplate::parse(&bent)
+    let target = shapemorph::input::obj::ObjTemplate::parse(&bent)
         .expect("valid")
         .positions();
     assert!(max_distance(&last, &target) < 1e-9);
@@ -561,7 +561,7 @@ fn obj_frames_of_a_built_in_mesh_are_minimal_obj_files() {
     let last = points(&trajectory["frames"][2]["vertices"]);
     let text = String::from_utf8(read(&dir.join("o").join("frames").join("frame_00002.obj")))
         .expect("UTF-8");
-    let (back, faces) = shapemorph::obj::read_obj3(&text).expect("an OBJ file");
+    let (back, faces) = shapemorph::input::obj::read_obj3(&text).expect("an OBJ file");
     assert_eq!(faces, triangles);
     assert_eq!(back, last);
     assert!(

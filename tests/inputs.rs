@@ -7,7 +7,7 @@ use std::path::Path;
 
 use common::{fresh_dir, morph, remove_dir};
 use shapemorph::Pair;
-use shapemorph::geometry::triangle_area;
+use shapemorph::math::geometry::triangle_area;
 
 fn code(out: &std::process::Output) -> i32 {
     out.status.code().expect("exited")
@@ -119,7 +119,7 @@ fn prepare_from_an_outline_pair_and_from_svgs() {
         );
         // The reported quality is that of the written pair, in each shape.
         for (side, points) in [("source", pair.source()), ("target", pair.target())] {
-            let q = shapemorph::mesh::quality::quality(points, pair.triangles());
+            let q = shapemorph::input::meshing::quality::quality(points, pair.triangles());
             let got = report["quality"][side]["p5_angle_degrees"]
                 .as_f64()
                 .expect("p5");
@@ -578,7 +578,7 @@ f 2/1 3/2 7/3 6/4
             .join("frames")
             .join(format!("frame_{k:05}.obj"));
         let text = std::fs::read_to_string(path).expect("an OBJ frame");
-        let back = shapemorph::obj::ObjTemplate::parse(&text).expect("parses");
+        let back = shapemorph::input::obj::ObjTemplate::parse(&text).expect("parses");
         for (p, v) in back.positions().iter().zip(&vertices) {
             assert_eq!([p.x.to_bits(), p.y.to_bits()], v.map(f64::to_bits));
             assert_eq!(p.z, 7.0, "z is the input's");

@@ -2,13 +2,13 @@
 //! consistency, the symmetric-part error, constraints, alignment, and one factorisation.
 
 use glam::DVec2;
-use shapemorph::builtin;
-use shapemorph::geometry::{centroid, rms_distance, rms_radius, triangle_area};
-use shapemorph::interpolate::{
+use shapemorph::input::builtin;
+use shapemorph::math::geometry::{centroid, rms_distance, rms_radius, triangle_area};
+use shapemorph::math::map2::{rotation, stretch};
+use shapemorph::math::procrustes::{RigidMotion, fit_rigid, procrustes_distance};
+use shapemorph::method::interpolate::{
     Constraint, ErrorKind, Interp, InterpolateOptions, Interpolator, interpolate,
 };
-use shapemorph::map2::{rotation, stretch};
-use shapemorph::procrustes::{RigidMotion, fit_rigid, procrustes_distance};
 use shapemorph::{Error, Pair, PairError};
 
 const INTERPS: [Interp; 3] = [Interp::Linear, Interp::Polar, Interp::Exp];
@@ -195,7 +195,7 @@ fn the_consistency_walk_makes_the_far_end_turn_the_long_way() {
         without.angles()[k].to_degrees()
     );
     // Neighbouring triangles agree to within 90° with the walk, not without it.
-    let neighbours = shapemorph::topology::triangle_neighbours(pair.triangles());
+    let neighbours = shapemorph::mesh::topology::triangle_neighbours(pair.triangles());
     let spread = |a: &[f64]| {
         neighbours
             .iter()
@@ -233,9 +233,10 @@ fn symmetric_error(
                 Interp::Polar => rotation(t * theta) * (glam::DMat2::IDENTITY * (1.0 - t) + s * t),
                 Interp::Exp => {
                     rotation(t * theta)
-                        * shapemorph::map2::sym_apply(shapemorph::map2::symmetrise(s), |l| {
-                            l.powf(t)
-                        })
+                        * shapemorph::math::map2::sym_apply(
+                            shapemorph::math::map2::symmetrise(s),
+                            |l| l.powf(t),
+                        )
                 }
             };
             let d = stretch(at) - stretch(e(v) * inv);

@@ -2,11 +2,11 @@
 //! the rotation, orientation of the bent tube, constraints, bad input, determinism.
 
 use glam::{DMat3, DVec3};
-use shapemorph::builtin3::{TUBE_RINGS, TUBE_SIDES, bent_tube, example3};
-use shapemorph::geometry::{centroid, rms_radius};
-use shapemorph::interpolate::{Constraint, ErrorKind, Interp};
-use shapemorph::interpolate3::{InterpolateOptions3, Interpolator3, interpolate3};
-use shapemorph::tetrise::{TetMode, Tetrisation, signed_volume};
+use shapemorph::input::builtin3::{TUBE_RINGS, TUBE_SIDES, bent_tube, example3};
+use shapemorph::math::geometry::{centroid, rms_radius};
+use shapemorph::mesh::tetrise::{TetMode, Tetrisation, signed_volume};
+use shapemorph::method::interpolate::{Constraint, ErrorKind, Interp};
+use shapemorph::method::interpolate3::{InterpolateOptions3, Interpolator3, interpolate3};
 use shapemorph::{Error, Pair3, PairError, Triangle};
 
 const INTERPS: [Interp; 3] = [Interp::Linear, Interp::Polar, Interp::Exp];

@@ -2,17 +2,19 @@
 //! Aronov–Seidel–Souvaine style overlay): non-star-shaped pairs, glyphs with holes, icons.
 //! Every result is checked with that crate's independent invariant checker as well as ours.
 
-/// The library's mesh module under the path the shared test kit expects (`crate::mesh`).
-mod mesh {
-    pub use shapemorph::mesh::*;
+/// The library's mesh module under the path the shared test kit expects (`crate::input::meshing`).
+mod input {
+    pub mod meshing {
+        pub use shapemorph::input::meshing::*;
+    }
 }
 #[allow(dead_code)]
-#[path = "../src/mesh/testkit.rs"]
+#[path = "../src/input/meshing/testkit.rs"]
 mod testkit;
 
-use mesh::CompatibleMesh;
-use mesh::quality::{Quality, quality};
-use shapemorph::mesh::improve::{ImproveOptions, improve};
+use input::meshing::CompatibleMesh;
+use input::meshing::quality::{Quality, quality};
+use shapemorph::input::meshing::improve::{ImproveOptions, improve};
 use testkit::*;
 
 struct Figures {
@@ -23,7 +25,7 @@ struct Figures {
 fn run(a: &str, b: &str, outer_n: usize, hole_n: usize, want: usize) -> Figures {
     let (ra, rb) = region_pair(a, b, outer_n, hole_n);
     let c0 = std::time::Instant::now();
-    let initial = shapemorph::mesh::initial_mesh(&ra, &rb).expect("initial mesh");
+    let initial = shapemorph::input::meshing::initial_mesh(&ra, &rb).expect("initial mesh");
     let c1 = std::time::Instant::now();
     let mut m = initial.clone();
     let opts = ImproveOptions {
@@ -39,7 +41,8 @@ fn run(a: &str, b: &str, outer_n: usize, hole_n: usize, want: usize) -> Figures 
     }
     let c2 = std::time::Instant::now();
     assert_valid_like(&initial, &m);
-    shapemorph::mesh::check_mesh(&m, &ra, &rb).expect("overlay checker accepts the result");
+    shapemorph::input::meshing::check_mesh(&m, &ra, &rb)
+        .expect("overlay checker accepts the result");
     let q0 = [&initial.source, &initial.target].map(|p| quality(p, &initial.triangles));
     let q = [&m.source, &m.target].map(|p| quality(p, &m.triangles));
     println!(
@@ -119,7 +122,7 @@ fn timing_overlay() {
         let (c0, t0) = (process_cpu_seconds(), std::time::Instant::now());
         let mut m0 = None;
         for _ in 0..runs {
-            m0 = Some(shapemorph::mesh::initial_mesh(&ra, &rb).expect("initial mesh"));
+            m0 = Some(shapemorph::input::meshing::initial_mesh(&ra, &rb).expect("initial mesh"));
         }
         let (c1, t1) = (process_cpu_seconds(), std::time::Instant::now());
         let m0 = m0.expect("ran");
@@ -212,8 +215,8 @@ fn figures_on_overlay_meshes() {
 /// checks), and 8 ↔ B at 1,000 points per ring with 0.4°.
 #[test]
 fn dense_samplings_of_real_pairs_mesh_well() {
-    use shapemorph::mesh::{MeshOptions, compatible_mesh};
-    use shapemorph::sample::{SampleOptions, region_pairs};
+    use shapemorph::input::meshing::{MeshOptions, compatible_mesh};
+    use shapemorph::input::sample::{SampleOptions, region_pairs};
     let svg = |name: &str| {
         std::fs::read_to_string(format!(
             "{}/tests/fixtures/svg/{name}",
@@ -233,7 +236,7 @@ fn dense_samplings_of_real_pairs_mesh_well() {
         for (s, t) in &parts {
             let one = [(s.clone(), t.clone())];
             let mesh = compatible_mesh(&one, &MeshOptions::default()).expect("meshed");
-            shapemorph::mesh::check_mesh(&mesh, s, t).expect("valid mesh");
+            shapemorph::input::meshing::check_mesh(&mesh, s, t).expect("valid mesh");
             let boundary = s.outer.len() + s.holes.iter().map(Vec::len).sum::<usize>();
             // At least VERTICES_PER_BOUNDARY_POINT per boundary point, within the quality stage's
             // slack of a few percent.

@@ -7,12 +7,12 @@ mod common;
 use std::fs;
 
 use glam::{DQuat, DVec3};
-use shapemorph::compare::{COMPARE_GIF_FRAMES, Row3, compare_image3, write_compare3};
-use shapemorph::distortion::Measure;
-use shapemorph::output::{Film, RenderOptions, STRIP_GAP, Scene3, write_run};
-use shapemorph::render3::{Camera, View3};
-use shapemorph::simulate::LogRow;
-use shapemorph::trajectory::{self, Frame, Summary, Trajectory3};
+use shapemorph::method::simulate::LogRow;
+use shapemorph::record::trajectory::{self, Frame, Summary, Trajectory3};
+use shapemorph::render::distortion::Measure;
+use shapemorph::render::space::{Camera, View3};
+use shapemorph::workflow::compare::{COMPARE_GIF_FRAMES, Row3, compare_image3, write_compare3};
+use shapemorph::write::output::{Film, RenderOptions, STRIP_GAP, Scene3, write_run};
 use shapemorph::{Terms, Triangle};
 use tiny_skia::Pixmap;
 
@@ -96,9 +96,9 @@ fn twist_run(n: usize) -> Trajectory3 {
             iterations: n,
             procrustes: 0.0,
             min_area_ratio: 1.0,
-            flips: shapemorph::trajectory::Flips {
+            flips: shapemorph::record::trajectory::Flips {
                 worst_ratio: 1.0,
-                ..shapemorph::trajectory::Flips::NONE
+                ..shapemorph::record::trajectory::Flips::NONE
             },
             crossing_frames: None,
             stop: "done".into(),
@@ -391,7 +391,7 @@ fn comparison_of_3d_rows_shares_one_camera() {
         .flat_map(|r| r.frames.iter().flat_map(|f| f.vertices.iter().copied()))
         .collect();
     let fitted = View3::fit(&camera, &[&all], &[], 96, 64, render.style.margin);
-    let shared = shapemorph::output::shared_view(
+    let shared = shapemorph::write::output::shared_view(
         &[
             Scene3::new(&short, &render, &camera),
             Scene3::new(&wide, &render, &camera),

@@ -7,12 +7,12 @@ mod common;
 
 use common::{area, close, mean, min_ratio, normalise, procrustes_normalised, rms_distance};
 use glam::DVec2;
-use shapemorph::builtin;
-use shapemorph::energy::{Energy, Weights};
-use shapemorph::frames::FrameSpacing;
-use shapemorph::procrustes::procrustes_distance;
-use shapemorph::simulate::{Run, SimulateOptions, Simulation, Stop, oriented_on, simulate};
-use shapemorph::stepper::StepperKind;
+use shapemorph::input::builtin;
+use shapemorph::math::procrustes::procrustes_distance;
+use shapemorph::method::energy::{Energy, Weights};
+use shapemorph::method::simulate::{Run, SimulateOptions, Simulation, Stop, oriented_on, simulate};
+use shapemorph::method::stepper::StepperKind;
+use shapemorph::record::frames::FrameSpacing;
 use shapemorph::{Error, Pair};
 
 fn example(name: &str) -> Pair {
@@ -404,7 +404,7 @@ fn runs_are_deterministic() {
 #[test]
 fn thread_count_does_not_change_the_result() {
     let pair = builtin::bent_bar(200, 90.0).expect("a valid bar");
-    assert!(pair.vertex_count() > 2 * shapemorph::parallel::CHUNK);
+    assert!(pair.vertex_count() > 2 * shapemorph::math::parallel::CHUNK);
     let options = SimulateOptions {
         max_iters: 30,
         frames: 8,

@@ -4,14 +4,14 @@
 
 use glam::DVec3;
 use nalgebra::{Matrix3, Vector3};
-use shapemorph::builtin3::{bent_tube, example3};
-use shapemorph::energy3::Weights3;
-use shapemorph::output::energy_csv;
-use shapemorph::pair::Pair3;
-use shapemorph::simulate::Stop;
-use shapemorph::simulate3::{Run3, SimulateOptions3, simulate3};
-use shapemorph::stepper::StepperKind;
-use shapemorph::tetrise::TetMode;
+use shapemorph::input::builtin3::{bent_tube, example3};
+use shapemorph::mesh::pair::Pair3;
+use shapemorph::mesh::tetrise::TetMode;
+use shapemorph::method::energy3::Weights3;
+use shapemorph::method::simulate::Stop;
+use shapemorph::method::simulate3::{Run3, SimulateOptions3, simulate3};
+use shapemorph::method::stepper::StepperKind;
+use shapemorph::write::output::energy_csv;
 
 fn run(pair: &Pair3, options: &SimulateOptions3) -> Run3 {
     simulate3(pair, options, |_| {}).expect("valid options")
@@ -110,8 +110,8 @@ fn face_tetrisation_reaches_the_target_too() {
 /// conventions §6: the defaults reach the target on every built-in example, the 3D ones too.
 #[test]
 fn defaults_reach_the_target_on_every_built_in_3d_example() {
-    for name in shapemorph::builtin3::names3() {
-        let pair = shapemorph::builtin3::example3(name).expect("built in");
+    for name in shapemorph::input::builtin3::names3() {
+        let pair = shapemorph::input::builtin3::example3(name).expect("built in");
         let r = run(&pair, &SimulateOptions3::default());
         let summary = &r.trajectory.summary;
         assert!(summary.converged, "{name}: {summary:?}");
@@ -362,7 +362,7 @@ fn bad_options_name_their_flag() {
 /// term alone (no volume term: the separate pass), on the 270° tube.
 #[test]
 fn the_volume_ratio_is_the_minimum_over_every_iterate() {
-    use shapemorph::simulate3::Simulation3;
+    use shapemorph::method::simulate3::Simulation3;
     let pair = example3("tube-bend-270").expect("built in");
     let volume = |v: &[DVec3], t: [usize; 4]| {
         (v[t[1]] - v[t[0]]).dot((v[t[2]] - v[t[0]]).cross(v[t[3]] - v[t[0]]))

@@ -7,10 +7,10 @@
 use std::path::Path;
 
 use glam::DVec2;
-use shapemorph::correspond::MatchMode;
-use shapemorph::mesh::Region;
-use shapemorph::sample::{SampleOptions, ShapeError, region_pairs};
-use shapemorph::svg::read_shape;
+use shapemorph::input::correspond::MatchMode;
+use shapemorph::input::meshing::Region;
+use shapemorph::input::sample::{SampleOptions, ShapeError, region_pairs};
+use shapemorph::input::svg::read_shape;
 use tiny_skia::{FillRule, Paint, PathBuilder, Pixmap, Transform};
 
 fn fixture(name: &str) -> String {
@@ -286,7 +286,9 @@ fn measure_all_fixtures() {
                         shortest = shortest.min(e);
                     }
                 }
-                let angle = shapemorph::procrustes::fit_rigid(s, t).angle.to_degrees();
+                let angle = shapemorph::math::procrustes::fit_rigid(s, t)
+                    .angle
+                    .to_degrees();
                 if angle.abs() > 45.0 {
                     turned += 1;
                 }

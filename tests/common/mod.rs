@@ -48,7 +48,7 @@ pub fn normalise(points: &[DVec2], target: &[DVec2]) -> Vec<DVec2> {
 /// The Procrustes distance of `x` from `q` in conventions §4's normalised units (divided by the RMS
 /// radius of `q`), from the library's `procrustes_distance` on points normalised here.
 pub fn procrustes_normalised(x: &[DVec2], q: &[DVec2]) -> f64 {
-    shapemorph::procrustes::procrustes_distance(&normalise(x, q), &normalise(q, q))
+    shapemorph::math::procrustes::procrustes_distance(&normalise(x, q), &normalise(q, q))
 }
 
 /// min over triangles of a_k(frame) / a_k(source): negative when a triangle flipped.

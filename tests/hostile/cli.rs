@@ -86,10 +86,16 @@ fn absurd_jobs_are_capped_at_the_runs_and_cores() {
     assert!(started.elapsed() < Duration::from_secs(60));
     assert!(dir.join("s/sweep.csv").is_file());
     let cores = std::thread::available_parallelism().map_or(1, |n| n.get());
-    assert_eq!(shapemorph::sweep::worker_count(1_000_000, 2), 2.min(cores));
-    assert_eq!(shapemorph::sweep::worker_count(1_000_000, 100_000), cores);
-    assert_eq!(shapemorph::sweep::worker_count(0, 5), 1);
-    assert_eq!(shapemorph::sweep::worker_count(3, 0), 1);
+    assert_eq!(
+        shapemorph::workflow::sweep::worker_count(1_000_000, 2),
+        2.min(cores)
+    );
+    assert_eq!(
+        shapemorph::workflow::sweep::worker_count(1_000_000, 100_000),
+        cores
+    );
+    assert_eq!(shapemorph::workflow::sweep::worker_count(0, 5), 1);
+    assert_eq!(shapemorph::workflow::sweep::worker_count(3, 0), 1);
     remove_dir(&dir);
 }
 

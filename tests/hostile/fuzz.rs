@@ -10,13 +10,13 @@ use std::path::{Path, PathBuf};
 
 use glam::{DVec2, DVec3};
 use proptest::prelude::*;
-use shapemorph::obj::{ObjTemplate, parse_pair, read_obj, read_obj3};
-use shapemorph::outline::OutlinePair;
-use shapemorph::pair::{Pair, Pair3, dimension_of};
-use shapemorph::runfile::{Flag, parse};
-use shapemorph::svg::{DEFAULT_CORNER_ANGLE, read_shape};
-use shapemorph::sweep::SweepFile;
-use shapemorph::trajectory;
+use shapemorph::input::obj::{ObjTemplate, parse_pair, read_obj, read_obj3};
+use shapemorph::input::outline::OutlinePair;
+use shapemorph::input::svg::{DEFAULT_CORNER_ANGLE, read_shape};
+use shapemorph::mesh::pair::{Pair, Pair3, dimension_of};
+use shapemorph::record::trajectory;
+use shapemorph::workflow::sweep::SweepFile;
+use shapemorph::write::runfile::{Flag, parse};
 
 use crate::common::{fresh_dir, morph};
 
@@ -212,7 +212,7 @@ proptest! {
     #[test]
     fn outline_files_never_panic(bytes in input(vec![repo("examples/outlines/blob-to-star.json")])) {
         let t = text(&bytes);
-        let _ = shapemorph::outline::is_outline_json(&t);
+        let _ = shapemorph::input::outline::is_outline_json(&t);
         if let Ok(o) = OutlinePair::from_json(&t) {
             prop_assert!(OutlinePair::from_json(&o.to_json()).is_ok());
         }
@@ -243,8 +243,8 @@ proptest! {
         let _ = read_obj(&a);
         let _ = read_obj3(&a);
         let _ = parse_pair(&a, &b);
-        let _ = shapemorph::obj::obj_pair(&a, &b, None);
-        let _ = shapemorph::obj::obj_pair3(&a, &b, None);
+        let _ = shapemorph::input::obj::obj_pair(&a, &b, None);
+        let _ = shapemorph::input::obj::obj_pair3(&a, &b, None);
     }
 
     #[test]

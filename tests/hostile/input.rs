@@ -151,9 +151,9 @@ fn files_over_the_limit_are_refused_before_reading() {
         let file = std::fs::File::create(dir.join(name)).expect("create");
         file.set_len(len).expect("a sparse file");
     };
-    sparse("big.json", shapemorph::read::MAX_INPUT_BYTES + 1);
-    sparse("big.svg", shapemorph::read::MAX_INPUT_BYTES + 1);
-    sparse("big.toml", shapemorph::read::MAX_RUN_FILE_BYTES + 1);
+    sparse("big.json", shapemorph::input::read::MAX_INPUT_BYTES + 1);
+    sparse("big.svg", shapemorph::input::read::MAX_INPUT_BYTES + 1);
+    sparse("big.toml", shapemorph::input::read::MAX_RUN_FILE_BYTES + 1);
     std::fs::write(dir.join("b.svg"), DISK_SVG).expect("svg");
     let start = Instant::now();
     refused(

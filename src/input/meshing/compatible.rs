@@ -1,0 +1,195 @@
+//! The whole meshing of a pair of shapes: every part through the guaranteed overlay and the
+//! quality stage, the parts' meshes joined into one.
+//!
+//! A shape of several parts (an icon of two blobs, a glyph like `i`) is meshed part by part:
+//! part k of the source with part k of the target, each with its own holes. The wanted vertex
+//! count is shared out by area (the mean of the part's share of the source's and of the
+//! target's area), and every part gets at least [`VERTICES_PER_BOUNDARY_POINT`] times its
+//! boundary count: boundary points never move and boundary edges are never split, so a part
+//! with fewer interior vertices than boundary points is meshed with fans from a few interior
+//! vertices to long runs of boundary points, whose angles shrink as the sampling gets denser
+//! (a heart ↔ star sampled with 2,000 points per outline into 600 vertices had a smallest
+//! angle of 0.04°). The joined mesh numbers every
+//! part's boundary first, part after part and ring after ring, then the Steiner vertices, so
+//! the outlines of the end frames are exactly the input rings in their given order.
+
+use crate::input::meshing::improve::{ImproveOptions, improve};
+use crate::input::meshing::{CompatibleMesh, MeshError, OverlayOptions, Region, initial_mesh_with};
+
+/// Options of [`compatible_mesh`]: the overlay's and the quality stage's.
+#[derive(Clone, Debug, Default, PartialEq)]
+pub struct MeshOptions {
+    /// How the guaranteed initial mesh is built.
+    pub overlay: OverlayOptions,
+    /// How it is improved; `improve.vertices` is the wanted total over all parts.
+    pub improve: ImproveOptions,
+}
+
+/// Least vertex count of a part's mesh per boundary point (all its rings): the wanted count
+/// is raised to this multiple of the boundary where it is smaller, so that the quality stage
+/// has interior vertices to grade from the boundary's spacing to the interior's (see the
+/// module docs).
+pub const VERTICES_PER_BOUNDARY_POINT: usize = 2;
+
+/// Boundary points of a region (all its rings).
+fn boundary_len(region: &Region) -> usize {
+    region.outer.len() + region.holes.iter().map(Vec::len).sum::<usize>()
+}
+
+/// One compatible mesh of corresponding parts, valid in both shapes, improved to the wanted
+/// density (see the module docs). Errors name the part when there are several.
+pub fn compatible_mesh(
+    parts: &[(Region, Region)],
+    options: &MeshOptions,
+) -> Result<CompatibleMesh, MeshError> {
+    if parts.is_empty() {
+        return Err(MeshError::NoParts);
+    }
+    let total = |side: usize| -> f64 {
+        parts
+            .iter()
+            .map(|p| (if side == 0 { &p.0 } else { &p.1 }).area().abs())
+            .sum()
+    };
+    let (total_s, total_t) = (total(0), total(1));
+    let mut meshes = Vec::with_capacity(parts.len());
+    for (k, (source, target)) in parts.iter().enumerate() {
+        let blame = |e: MeshError| {
+            if parts.len() == 1 {
+                e
+            } else {
+                MeshError::InPart {
+                    part: k,
+                    defect: Box::new(e),
+                }
+            }
+        };
+        let (mut mesh, _) = initial_mesh_with(source, target, &options.overlay).map_err(blame)?;
+        let share = 0.5 * (source.area().abs() / total_s + target.area().abs() / total_t);
+        let wanted = (options.improve.vertices as f64 * share).round() as usize;
+        let improve_options = ImproveOptions {
+            vertices: wanted.max(VERTICES_PER_BOUNDARY_POINT.saturating_mul(boundary_len(source))),
+            ..options.improve.clone()
+        };
+        improve(&mut mesh, &improve_options).map_err(|e| blame(MeshError::Improve(e)))?;
+        meshes.push(mesh);
+    }
+    Ok(join(meshes))
+}
+
+/// Joins meshes of disjoint parts: all boundaries first (part order), then all Steiner
+/// vertices (part order).
+fn join(meshes: Vec<CompatibleMesh>) -> CompatibleMesh {
+    let boundary: usize = meshes.iter().map(|m| m.boundary).sum();
+    let mut out = CompatibleMesh {
+        source: Vec::new(),
+        target: Vec::new(),
+        triangles: Vec::new(),
+        boundary,
+    };
+    let (mut next_boundary, mut next_steiner) = (0, boundary);
+    let mut offsets = Vec::with_capacity(meshes.len());
+    for m in &meshes {
+        offsets.push((next_boundary, next_steiner));
+        next_boundary += m.boundary;
+        next_steiner += m.source.len() - m.boundary;
+    }
+    out.source.resize(next_steiner, glam::DVec2::ZERO);
+    out.target.resize(next_steiner, glam::DVec2::ZERO);
+    for (m, &(b0, s0)) in meshes.iter().zip(&offsets) {
+        let index = |v: usize| {
+            if v < m.boundary {
+                b0 + v
+            } else {
+                s0 + v - m.boundary
+            }
+        };
+        for v in 0..m.source.len() {
+            out.source[index(v)] = m.source[v];
+            out.target[index(v)] = m.target[v];
+        }
+        out.triangles
+            .extend(m.triangles.iter().map(|t| t.map(index)));
+    }
+    out
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::input::meshing::check_mesh;
+    use crate::input::meshing::testkit::{circle, region_pair, simple};
+    use glam::dvec2;
+
+    #[test]
+    fn parts_are_joined_boundaries_first_and_each_part_stays_valid() {
+        let a = simple(circle(40, dvec2(0.0, 0.0), 1.0, 0.0));
+        let b = simple(circle(24, dvec2(5.0, 0.0), 0.5, 0.3));
+        let a2 = simple(circle(40, dvec2(0.0, 1.0), 2.0, 0.1));
+        let b2 = simple(circle(24, dvec2(7.0, 1.0), 0.4, 0.0));
+        let (glyph_s, glyph_t) = region_pair("glyph-O", "glyph-D", 80, 40);
+        let parts = vec![
+            (a.clone(), a2.clone()),
+            (b.clone(), b2.clone()),
+            (glyph_s, glyph_t),
+        ];
+        let options = MeshOptions {
+            improve: ImproveOptions {
+                vertices: 600,
+                ..ImproveOptions::default()
+            },
+            ..MeshOptions::default()
+        };
+        let mesh = compatible_mesh(&parts, &options).expect("meshes");
+        // Boundaries first, in part order, bit for bit.
+        let rings: Vec<glam::DVec2> = parts
+            .iter()
+            .flat_map(|(s, _)| s.outer.iter().chain(s.holes.iter().flatten()).copied())
+            .collect();
+        assert_eq!(mesh.boundary, rings.len());
+        assert_eq!(&mesh.source[..mesh.boundary], &rings[..]);
+        // The triangles cover every part exactly: the areas add up in both shapes.
+        for (pos, side) in [(&mesh.source, 0), (&mesh.target, 1)] {
+            let covered: f64 = mesh
+                .triangles
+                .iter()
+                .map(|t| 0.5 * (pos[t[1]] - pos[t[0]]).perp_dot(pos[t[2]] - pos[t[0]]))
+                .sum();
+            let want: f64 = parts
+                .iter()
+                .map(|p| (if side == 0 { &p.0 } else { &p.1 }).area())
+                .sum();
+            assert!((covered - want).abs() < 1e-9 * want, "{covered} vs {want}");
+        }
+        // The whole is valid as one mesh of all parts: every triangle positive in both.
+        for t in &mesh.triangles {
+            for pos in [&mesh.source, &mesh.target] {
+                assert!((pos[t[1]] - pos[t[0]]).perp_dot(pos[t[2]] - pos[t[0]]) > 0.0);
+            }
+        }
+        // More area gets more vertices: the vertex count is near the wanted total.
+        assert!(
+            mesh.source.len() > 400 && mesh.source.len() < 800,
+            "{}",
+            mesh.source.len()
+        );
+        // A part on its own checks out with the independent checker.
+        let single = compatible_mesh(&parts[2..], &options).expect("one part");
+        check_mesh(&single, &parts[2].0, &parts[2].1).expect("valid");
+    }
+
+    #[test]
+    fn a_defect_names_its_part() {
+        let a = simple(circle(20, dvec2(0.0, 0.0), 1.0, 0.0));
+        let mut bad = circle(20, dvec2(0.0, 0.0), 1.0, 0.0);
+        bad.reverse();
+        let parts = vec![(a.clone(), a.clone()), (a, simple(bad))];
+        let e = compatible_mesh(&parts, &MeshOptions::default()).expect_err("clockwise");
+        assert!(matches!(e, MeshError::InPart { part: 1, .. }), "{e}");
+        assert!(e.to_string().starts_with("part 1: "), "{e}");
+        assert_eq!(
+            compatible_mesh(&[], &MeshOptions::default()),
+            Err(MeshError::NoParts)
+        );
+    }
+}

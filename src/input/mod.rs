@@ -1,0 +1,14 @@
+//! The input layer: every way a pair comes in (pair files, outlines, SVG, OBJ, the built-in
+//! examples) and the compatible meshing that turns two outlines into one pair.
+
+pub mod builtin;
+pub mod builtin3;
+pub mod correspond;
+pub mod meshing;
+pub mod obj;
+pub mod outline;
+pub mod prepare;
+pub mod read;
+pub mod sample;
+pub mod svg;
+pub mod triangulate;

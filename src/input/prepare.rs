@@ -1,0 +1,325 @@
+//! Turning real shapes into pairs: outline pairs, SVG files and OBJ meshes become the pair
+//! format of conventions §5, which every method then runs on unchanged.
+//!
+//! * an outline pair (two closed polygons with corresponding points) gets a compatible mesh
+//!   with interior Steiner vertices ([`crate::input::meshing::compatible_mesh`]: valid in both shapes
+//!   for every valid pair, improved to `vertices` vertices with good angles in both), then is
+//!   optionally refined K times (each triangle into four through its edge midpoints);
+//! * two SVG files are read whole and sampled jointly into matched regions
+//!   ([`crate::input::sample::region_pairs`]: parts, holes, corners kept) and meshed the same way;
+//! * two OBJ meshes with the same faces give the pair directly: a plane pair (z ignored) when
+//!   every vertex of both files has one z, else a pair in space ([`load_any`]).
+//!
+//! Errors name the file at fault and what is wrong with it.
+
+use std::path::{Path, PathBuf};
+
+use tiny_skia::Pixmap;
+
+use crate::error::{Error, Result};
+use crate::input::correspond::MatchMode;
+use crate::input::meshing::improve::ImproveOptions;
+use crate::input::meshing::{CompatibleMesh, MeshOptions, Region, compatible_mesh};
+use crate::input::obj::{ObjError, ObjTemplate, obj_pair, parse_pair, plane_pair, space_pair};
+use crate::input::outline::{OutlinePair, is_outline_json};
+use crate::input::sample::{SampleOptions, region_pairs};
+use crate::input::triangulate::refine;
+use crate::math::geometry::Bounds;
+use crate::mesh::pair::{Pair, Pair3, PairError, Side, dimension_of};
+use crate::render::plane::{Style, Viewport, render_frame, strip};
+use crate::write::output::RenderOptions;
+
+/// How outlines become a pair.
+#[derive(Clone, Debug, PartialEq)]
+pub struct PrepareOptions {
+    /// Points per SVG ring (`None`: as many as the tolerance needs).
+    pub points: Option<usize>,
+    /// SVG sampling tolerance, a fraction of the shape's bounding-box diagonal.
+    pub tolerance: f64,
+    /// How SVG rings are put in correspondence.
+    pub match_mode: MatchMode,
+    /// Source path node I ↔ target path node J (SVG only).
+    pub start: Option<(usize, usize)>,
+    /// Vertices wanted in the compatible mesh (boundary included; a dense boundary can force
+    /// more).
+    pub vertices: usize,
+    /// Times each triangle is split into four after meshing.
+    pub refine: u32,
+    /// The id of the SVG path to use (default: the first closed path).
+    pub path_id: Option<String>,
+}
+
+impl PrepareOptions {
+    /// Default refinement: none (the mesh already has interior vertices at `vertices`).
+    pub const DEFAULT_REFINE: u32 = 0;
+    /// Default vertex count of the compatible mesh: fine enough for an icon to bend.
+    pub const DEFAULT_VERTICES: usize = crate::input::meshing::improve::DEFAULT_VERTICES;
+    /// Most vertices accepted for `vertices` (checked before any work).
+    pub const MAX_VERTICES: usize = 200_000;
+    /// The most refinement steps accepted (each multiplies the triangles by four).
+    pub const MAX_REFINE: u32 = 6;
+
+    /// Checks the values; errors name the CLI flag.
+    pub fn validate(&self) -> Result<()> {
+        if let Err(crate::input::sample::ShapeError::Option { flag, message }) =
+            self.sample_options().validate()
+        {
+            return Err(Error::option(flag, message));
+        }
+        if !(3..=Self::MAX_VERTICES).contains(&self.vertices) {
+            return Err(Error::option(
+                "--vertices",
+                format!("{} is outside 3..={}", self.vertices, Self::MAX_VERTICES),
+            ));
+        }
+        if self.refine > Self::MAX_REFINE {
+            return Err(Error::option(
+                "--refine",
+                format!(
+                    "{} is more than {} (each step makes four times the triangles)",
+                    self.refine,
+                    Self::MAX_REFINE
+                ),
+            ));
+        }
+        Ok(())
+    }
+}
+
+impl PrepareOptions {
+    /// The SVG sampling options these stand for.
+    pub fn sample_options(&self) -> SampleOptions {
+        SampleOptions {
+            tolerance: self.tolerance,
+            match_mode: self.match_mode,
+            start: self.start,
+            points: self.points,
+            path_id: self.path_id.clone(),
+            ..SampleOptions::default()
+        }
+    }
+}
+
+impl Default for PrepareOptions {
+    fn default() -> Self {
+        PrepareOptions {
+            points: crate::input::sample::DEFAULT_POINTS,
+            tolerance: crate::input::sample::DEFAULT_TOLERANCE,
+            match_mode: crate::input::sample::DEFAULT_MATCH,
+            start: crate::input::sample::DEFAULT_START,
+            vertices: Self::DEFAULT_VERTICES,
+            refine: Self::DEFAULT_REFINE,
+            path_id: None,
+        }
+    }
+}
+
+/// An error about one input file.
+fn bad(path: &Path, message: impl ToString) -> Error {
+    Error::BadFile {
+        path: path.to_owned(),
+        message: message.to_string(),
+    }
+}
+
+/// Reads a file's text; errors name it.
+fn read(path: &Path) -> Result<String> {
+    crate::input::read::read_input(path, crate::input::read::MAX_INPUT_BYTES)
+}
+
+impl PrepareOptions {
+    /// The meshing options these stand for.
+    pub fn mesh_options(&self) -> MeshOptions {
+        MeshOptions {
+            improve: ImproveOptions {
+                vertices: self.vertices,
+                ..ImproveOptions::default()
+            },
+            ..MeshOptions::default()
+        }
+    }
+}
+
+/// The pair of matched regions: one compatible mesh of all parts, then `refine`
+/// subdivisions. Errors are reported against `path`.
+pub fn pair_from_regions(
+    name: Option<String>,
+    parts: &[(Region, Region)],
+    options: &PrepareOptions,
+    path: &Path,
+) -> Result<Pair> {
+    let CompatibleMesh {
+        source,
+        target,
+        triangles,
+        ..
+    } = compatible_mesh(parts, &options.mesh_options()).map_err(|e| bad(path, e))?;
+    let (source, target, triangles) = refine(&source, &target, &triangles, options.refine);
+    Pair::new(name, source, target, triangles).map_err(|defect| Error::Input {
+        path: path.to_owned(),
+        defect,
+    })
+}
+
+/// The pair of an outline pair (see the module docs). Errors are reported against `path`.
+pub fn pair_from_outlines(
+    outlines: &OutlinePair,
+    options: &PrepareOptions,
+    path: &Path,
+) -> Result<Pair> {
+    let region = |ring: &[glam::DVec2]| Region {
+        outer: ring.to_vec(),
+        holes: Vec::new(),
+    };
+    let parts = [(region(&outlines.source), region(&outlines.target))];
+    pair_from_regions(outlines.name.clone(), &parts, options, path)
+}
+
+/// The pair of two SVG files (see the module docs).
+pub fn pair_from_svgs(source: &Path, target: &Path, options: &PrepareOptions) -> Result<Pair> {
+    options.validate()?;
+    let (a, b) = (read(source)?, read(target)?);
+    let parts = region_pairs(&a, &b, &options.sample_options()).map_err(|e| {
+        let path = if e.side() == Some(Side::Target) {
+            target
+        } else {
+            source
+        };
+        bad(path, e)
+    })?;
+    let name = source
+        .file_stem()
+        .zip(target.file_stem())
+        .map(|(a, b)| format!("{}-to-{}", a.to_string_lossy(), b.to_string_lossy()));
+    pair_from_regions(name, &parts, options, source)
+}
+
+/// The pair of two OBJ meshes with the same faces, in the plane (z ignored).
+pub fn pair_from_objs(source: &Path, target: &Path) -> Result<Pair> {
+    let (s, t) = (read(source)?, read(target)?);
+    let name = source.file_stem().map(|a| a.to_string_lossy().into_owned());
+    obj_pair(&s, &t, name).map_err(|e| blame_obj(source, target, e))
+}
+
+/// An OBJ pair's error against the file at fault: a defect of one file names that file, extra
+/// faces name the file that has them; another mismatch between them names the source.
+fn blame_obj(source: &Path, target: &Path, e: ObjError) -> Error {
+    let side = match &e {
+        ObjError::In { side, .. }
+        | ObjError::FaceCountMismatch { side, .. }
+        | ObjError::Pair(PairError::NonFinite { side, .. })
+        | ObjError::Pair(PairError::TooLarge { side, .. })
+        | ObjError::Pair(PairError::Degenerate { side, .. }) => *side,
+        _ => Side::Source,
+    };
+    bad(if side == Side::Target { target } else { source }, e)
+}
+
+/// A file name's extension in lower case.
+fn extension(path: &Path) -> String {
+    path.extension()
+        .map(|e| e.to_string_lossy().to_lowercase())
+        .unwrap_or_default()
+}
+
+/// Where a pair comes from.
+#[derive(Clone, Debug, PartialEq)]
+pub enum Source {
+    /// One JSON file: a pair file or an outline pair.
+    File(PathBuf),
+    /// Two shape files (SVG or OBJ, told by their extension).
+    Files(PathBuf, PathBuf),
+}
+
+/// Loads a pair from a pair file, an outline file, two SVG files or two OBJ files.
+pub fn load(source: &Source, options: &PrepareOptions) -> Result<Pair> {
+    match source {
+        Source::File(path) => {
+            let text = read(path)?;
+            if is_outline_json(&text) {
+                options.validate()?;
+                let outlines = OutlinePair::from_json(&text).map_err(|e| bad(path, e))?;
+                pair_from_outlines(&outlines, options, path)
+            } else {
+                Pair::from_json(&text).map_err(|defect| Error::Input {
+                    path: path.clone(),
+                    defect,
+                })
+            }
+        }
+        Source::Files(a, b) => match (extension(a).as_str(), extension(b).as_str()) {
+            ("svg", "svg") => pair_from_svgs(a, b, options),
+            ("obj", "obj") => pair_from_objs(a, b),
+            (x, y) => Err(bad(
+                a,
+                format!(
+                    "--source and --target must both be .svg or both be .obj (got .{x} and .{y})"
+                ),
+            )),
+        },
+    }
+}
+
+/// A validated pair in the plane or in space, as an input file turned out to hold.
+#[derive(Clone, Debug, PartialEq)]
+pub enum AnyPair {
+    /// Two plane shapes.
+    Plane(Pair),
+    /// Two poses of a triangle mesh in space.
+    Space(Pair3),
+}
+
+/// Loads a pair of either dimension: a pair file with three coordinates per point gives a
+/// [`AnyPair::Space`]; everything else loads as [`load`] does.
+pub fn load_any(source: &Source, options: &PrepareOptions) -> Result<AnyPair> {
+    load_with_obj(source, options).map(|(pair, _)| pair)
+}
+
+/// [`load_any`], and for two OBJ files the source file parsed ([`ObjTemplate`]), so a run's
+/// frames can be written as OBJ files like it. Each file is read and parsed once.
+pub fn load_with_obj(
+    source: &Source,
+    options: &PrepareOptions,
+) -> Result<(AnyPair, Option<ObjTemplate>)> {
+    if let Source::Files(a, b) = source
+        && [a, b].iter().all(|p| extension(p) == "obj")
+    {
+        let (s, t) = (read(a)?, read(b)?);
+        let (s, t) = parse_pair(&s, &t).map_err(|e| blame_obj(a, b, e))?;
+        let name = a.file_stem().map(|a| a.to_string_lossy().into_owned());
+        // A plane pair when every vertex of both files has one z, else a pair in space.
+        let pair = if s.is_flat() && t.is_flat() {
+            plane_pair(&s, &t, name).map(AnyPair::Plane)
+        } else {
+            space_pair(&s, &t, name).map(AnyPair::Space)
+        };
+        return pair.map(|p| (p, Some(s))).map_err(|e| blame_obj(a, b, e));
+    }
+    if let Source::File(path) = source {
+        let text = read(path)?;
+        if !is_outline_json(&text) && dimension_of(&text) == Some(3) {
+            return Pair3::from_json(&text)
+                .map(|p| (AnyPair::Space(p), None))
+                .map_err(|defect| Error::Input {
+                    path: path.clone(),
+                    defect,
+                });
+        }
+    }
+    load(source, options).map(|p| (AnyPair::Plane(p), None))
+}
+
+/// A picture of both triangulated shapes side by side (source left, target right), each
+/// framed on its own, for `morph prepare`.
+pub fn picture(pair: &Pair, render: &RenderOptions) -> std::result::Result<Pixmap, String> {
+    let style = Style { ..render.style };
+    let cells: Vec<Pixmap> = [pair.source(), pair.target()]
+        .iter()
+        .map(|shape| {
+            let viewport =
+                Viewport::fit(Bounds::of(shape), render.width, render.height, style.margin);
+            render_frame(shape, pair.triangles(), None, &viewport, &style)
+        })
+        .collect();
+    strip(&cells, crate::write::output::STRIP_GAP, style.background)
+}

@@ -1,0 +1,1332 @@
+//! Two SVG shapes sampled jointly into matched regions whose end frames are the input shapes.
+//!
+//! [`region_pairs`] reads both files whole ([`crate::input::svg::read_shape`]), matches the source's
+//! parts to the target's and the holes of matched parts ([`crate::input::correspond::assign`], by
+//! position and size after normalising each whole shape by its boundary centroid and RMS
+//! radius), chooses each matched ring pair's cyclic correspondence, then samples each pair of
+//! rings *jointly*:
+//!
+//! * **Correspondence.** Both rings are given a provisional uniform arc-length parametrisation
+//!   ([`PROVISIONAL_SAMPLES`] points from their starting points). By default
+//!   ([`MatchMode::Placed`]) the start offset is the one that best matches the shapes as placed
+//!   ([`crate::input::correspond::placed_shift`]: no rotation, so upright shapes stay upright);
+//!   [`MatchMode::Rotation`] keeps the rotation-invariant Procrustes match. `start = (I, J)` fixes
+//!   it instead for the first ring pair: path node I of the source's first part's outer ring
+//!   corresponds to path node J of the outer ring of the target part matched to it (0-based, in
+//!   drawing order from the subpath's start). The correspondence is then a monotone
+//!   piecewise-linear map between arc-length fractions; a corner of one ring within
+//!   [`CORNER_SNAP`] of the perimeter of a corner of the other is pinned onto it.
+//! * **Samples.** Every corner of either ring is a sample (in its own ring, and its image in the
+//!   other), so both end frames keep their corners. The rest is added by splitting, at the middle
+//!   of its parameter range, the interval whose chord strays furthest from the dense curve in
+//!   either ring (relative to that ring's tolerance), until every chord is within tolerance:
+//!   `tolerance` × the bounding-box diagonal of the whole shape (default [`DEFAULT_TOLERANCE`],
+//!   i.e. 0.1 %), measured against the dense flattening, which is ten times finer. With
+//!   `points = Some(N)` splitting stops at exactly N samples on *every* ring (outer rings and
+//!   holes alike), worst interval first.
+//! * **Validity.** A sampled ring must be simple and must not touch the other rings of its shape:
+//!   intervals whose chords touch are split until none do (the samples converge to the dense
+//!   rings, which do not touch). With a fixed N this cannot add points, so it is an error.
+//!
+//! Work is bounded: at most [`MAX_POINTS`] samples per shape, checked before sampling when N is
+//! given and during refinement otherwise.
+
+use std::collections::BinaryHeap;
+
+use glam::DVec2;
+
+use crate::input::correspond::{MatchMode, Placement, assign, best_correspondence, placed_shift};
+use crate::input::meshing::Region;
+use crate::input::svg::{Contour, Shape, SvgError, read_shape, touching_segments};
+use crate::mesh::pair::Side;
+
+/// Default sampling tolerance, as a fraction of the bounding-box diagonal of the whole shape.
+pub const DEFAULT_TOLERANCE: f64 = 1e-3;
+/// The smallest tolerance accepted.
+pub const MIN_TOLERANCE: f64 = 1e-5;
+/// Default corner angle in degrees ([`crate::input::svg::DEFAULT_CORNER_ANGLE`]).
+pub const DEFAULT_CORNER_ANGLE: f64 = crate::input::svg::DEFAULT_CORNER_ANGLE;
+/// Default correspondence: as placed.
+pub const DEFAULT_MATCH: MatchMode = MatchMode::Placed;
+/// Default start: chosen by the match.
+pub const DEFAULT_START: Option<(usize, usize)> = None;
+/// Default point count: from the tolerance.
+pub const DEFAULT_POINTS: Option<usize> = None;
+/// Most samples per shape (all rings together).
+pub const MAX_POINTS: usize = 5000;
+/// Points of the provisional uniform parametrisation used to choose the correspondence.
+pub const PROVISIONAL_SAMPLES: usize = 256;
+/// Corners of the two rings this close (fraction of the perimeter) are made to correspond.
+pub const CORNER_SNAP: f64 = 0.02;
+/// Rounds of splitting to remove touching chords before giving up.
+const REPAIR_ROUNDS: usize = 40;
+
+/// How two SVG shapes are read, matched and sampled.
+#[derive(Clone, Debug, PartialEq)]
+pub struct SampleOptions {
+    /// Largest distance of a sampled chord from the curve, as a fraction of the shape's
+    /// bounding-box diagonal.
+    pub tolerance: f64,
+    /// A path node where the tangent turns by more than this (degrees) is a corner.
+    pub corner_angle: f64,
+    /// How each ring pair's cyclic correspondence is chosen.
+    pub match_mode: MatchMode,
+    /// Source path node I ↔ target path node J on the first ring pair (see the module docs).
+    pub start: Option<(usize, usize)>,
+    /// Exactly this many samples on every ring, instead of the tolerance's count.
+    pub points: Option<usize>,
+    /// Read only the element with this id, in both files.
+    pub path_id: Option<String>,
+}
+
+impl Default for SampleOptions {
+    fn default() -> Self {
+        SampleOptions {
+            tolerance: DEFAULT_TOLERANCE,
+            corner_angle: DEFAULT_CORNER_ANGLE,
+            match_mode: DEFAULT_MATCH,
+            start: DEFAULT_START,
+            points: DEFAULT_POINTS,
+            path_id: None,
+        }
+    }
+}
+
+/// Why two SVG shapes could not be made into matched regions.
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+pub enum ShapeError {
+    /// One file could not be read.
+    #[error("{error}")]
+    Read {
+        /// The file at fault.
+        side: Side,
+        /// What is wrong with it.
+        error: SvgError,
+    },
+    /// The shapes have different numbers of parts.
+    #[error(
+        "the source has {source_count} separate part(s) but the target has {target_count}; both shapes need the same number of parts"
+    )]
+    PartCount {
+        /// Parts of the source.
+        source_count: usize,
+        /// Parts of the target.
+        target_count: usize,
+    },
+    /// Matched parts have different numbers of holes.
+    #[error(
+        "source part {part} has {source_count} hole(s) but the target part matched to it ({target_part}) has {target_count}; matched parts need the same number of holes"
+    )]
+    HoleCount {
+        /// The source part (0-based, document order).
+        part: usize,
+        /// The target part matched to it.
+        target_part: usize,
+        /// Holes of the source part.
+        source_count: usize,
+        /// Holes of the target part.
+        target_count: usize,
+    },
+    /// `--start` names a path node that does not exist.
+    #[error("--start: the {side}'s first outline has {count} path nodes (0..{count}), not {index}")]
+    StartOutOfRange {
+        /// The file.
+        side: Side,
+        /// The node asked for.
+        index: usize,
+        /// How many nodes there are.
+        count: usize,
+    },
+    /// `--points` is too small for the corners of a ring pair.
+    #[error(
+        "--points {points} is too few: ring pair {ring} has {needed} corners and start points that must be samples"
+    )]
+    TooFewPoints {
+        /// The point count asked for.
+        points: usize,
+        /// The ring pair (numbered over all parts: outer ring, then holes).
+        ring: usize,
+        /// The samples needed at least.
+        needed: usize,
+    },
+    /// More samples than [`MAX_POINTS`] would be needed.
+    #[error(
+        "the shapes need more than {limit} points in all ({what}); use a larger --tolerance or a smaller --points"
+    )]
+    TooManyPoints {
+        /// What asked for them.
+        what: String,
+        /// The limit.
+        limit: usize,
+    },
+    /// With a fixed count, a sampled ring crosses itself or another ring.
+    #[error(
+        "with --points {points} the sampled {side} outline crosses itself or another outline; use more points or leave --points out"
+    )]
+    NotSimple {
+        /// The file.
+        side: Side,
+        /// The point count asked for.
+        points: usize,
+    },
+    /// An option is out of range.
+    #[error("{flag}: {message}")]
+    Option {
+        /// The CLI flag.
+        flag: &'static str,
+        /// What is wrong.
+        message: String,
+    },
+}
+
+impl ShapeError {
+    /// The file at fault, when it is one file's defect.
+    pub fn side(&self) -> Option<Side> {
+        match self {
+            ShapeError::Read { side, .. }
+            | ShapeError::StartOutOfRange { side, .. }
+            | ShapeError::NotSimple { side, .. } => Some(*side),
+            _ => None,
+        }
+    }
+}
+
+impl SampleOptions {
+    /// Checks the values; errors name the CLI flag.
+    pub fn validate(&self) -> Result<(), ShapeError> {
+        if !(self.tolerance >= MIN_TOLERANCE && self.tolerance <= 0.1) {
+            return Err(ShapeError::Option {
+                flag: "--tolerance",
+                message: format!("{} is outside {MIN_TOLERANCE}..=0.1", self.tolerance),
+            });
+        }
+        if !(self.corner_angle > 0.0 && self.corner_angle < 180.0) {
+            return Err(ShapeError::Option {
+                flag: "corner angle",
+                message: format!("{} is outside (0, 180) degrees", self.corner_angle),
+            });
+        }
+        if let Some(n) = self.points
+            && !(3..=MAX_POINTS).contains(&n)
+        {
+            return Err(ShapeError::Option {
+                flag: "--points",
+                message: format!("{n} is outside 3..={MAX_POINTS}"),
+            });
+        }
+        Ok(())
+    }
+}
+
+/// Reads two SVG texts and returns their matched regions: pair k is source part k with the
+/// target part matched to it, ring r ↔ ring r (outer, then holes in matched order), point i ↔
+/// point i, equal counts, outer rings counter-clockwise and holes clockwise in both.
+pub fn region_pairs(
+    source_svg: &str,
+    target_svg: &str,
+    options: &SampleOptions,
+) -> Result<Vec<(Region, Region)>, ShapeError> {
+    options.validate()?;
+    let read = |text: &str, side: Side| {
+        read_shape(text, options.path_id.as_deref(), options.corner_angle)
+            .map_err(|error| ShapeError::Read { side, error })
+    };
+    let a = read(source_svg, Side::Source)?;
+    let b = read(target_svg, Side::Target)?;
+    shape_pairs(&a, &b, options)
+}
+
+/// [`region_pairs`] on shapes already read.
+pub fn shape_pairs(
+    source: &Shape,
+    target: &Shape,
+    options: &SampleOptions,
+) -> Result<Vec<(Region, Region)>, ShapeError> {
+    options.validate()?;
+    let (pa, pb) = (placement(source), placement(target));
+    let (na, nb) = (source.parts.len(), target.parts.len());
+    if na != nb {
+        return Err(ShapeError::PartCount {
+            source_count: na,
+            target_count: nb,
+        });
+    }
+    let part_of = assign(&cost_matrix(
+        &source.parts.iter().map(|p| &p.outer).collect::<Vec<_>>(),
+        &target.parts.iter().map(|p| &p.outer).collect::<Vec<_>>(),
+        &pa,
+        &pb,
+    ));
+    // Ring pairs, part by part: outer ring then matched holes.
+    let mut pairs: Vec<(&Contour, &Contour)> = Vec::new();
+    let mut groups: Vec<usize> = Vec::new(); // rings per part
+    for (i, part) in source.parts.iter().enumerate() {
+        let j = part_of[i];
+        let other = &target.parts[j];
+        if part.holes.len() != other.holes.len() {
+            return Err(ShapeError::HoleCount {
+                part: i,
+                target_part: j,
+                source_count: part.holes.len(),
+                target_count: other.holes.len(),
+            });
+        }
+        pairs.push((&part.outer, &other.outer));
+        let hole_of = assign(&cost_matrix(
+            &part.holes.iter().collect::<Vec<_>>(),
+            &other.holes.iter().collect::<Vec<_>>(),
+            &pa,
+            &pb,
+        ));
+        for (h, hole) in part.holes.iter().enumerate() {
+            pairs.push((hole, &other.holes[hole_of[h]]));
+        }
+        groups.push(1 + part.holes.len());
+    }
+    if let Some(n) = options.points
+        && n.saturating_mul(pairs.len()) > MAX_POINTS
+    {
+        return Err(ShapeError::TooManyPoints {
+            what: format!("--points {n} on each of {} rings", pairs.len()),
+            limit: MAX_POINTS,
+        });
+    }
+    let (tol_a, tol_b) = (
+        options.tolerance * source.diagonal(),
+        options.tolerance * target.diagonal(),
+    );
+    let mut rings: Vec<RingPair> = Vec::with_capacity(pairs.len());
+    for (r, &(ca, cb)) in pairs.iter().enumerate() {
+        let start = if r == 0 { options.start } else { None };
+        let mut rp = RingPair::new(ca, cb, &pa, &pb, options.match_mode, start, tol_a, tol_b)?;
+        rp.floor = (crate::input::svg::DENSE_TOLERANCE / options.tolerance).min(1.0);
+        if let Some(n) = options.points
+            && rp.us.len() > n
+        {
+            return Err(ShapeError::TooFewPoints {
+                points: n,
+                ring: r,
+                needed: rp.us.len(),
+            });
+        }
+        rings.push(rp);
+    }
+    let mut total: usize = rings.iter().map(|r| r.us.len()).sum();
+    for rp in rings.iter_mut() {
+        let before = rp.us.len();
+        rp.refine(options.points, MAX_POINTS.saturating_sub(total - before))?;
+        total += rp.us.len() - before;
+    }
+    repair(&mut rings, options.points)?;
+    let mut out = Vec::with_capacity(groups.len());
+    let mut k = 0;
+    for g in groups {
+        let slice = &rings[k..k + g];
+        k += g;
+        let (sa, sb): (Vec<_>, Vec<_>) = slice.iter().map(|rp| rp.sampled()).unzip();
+        let region = |mut v: Vec<Vec<DVec2>>| {
+            let outer = v.remove(0);
+            Region { outer, holes: v }
+        };
+        out.push((region(sa), region(sb)));
+    }
+    Ok(out)
+}
+
+/// Splits touching chords until no sampled ring touches itself or another ring of its shape.
+fn repair(rings: &mut [RingPair], points: Option<usize>) -> Result<(), ShapeError> {
+    for _ in 0..REPAIR_ROUNDS {
+        let mut marks: Vec<(usize, usize)> = Vec::new();
+        for side in [Side::Source, Side::Target] {
+            let sampled: Vec<Vec<DVec2>> = rings
+                .iter()
+                .map(|rp| {
+                    let (a, b) = rp.sampled();
+                    if side == Side::Source { a } else { b }
+                })
+                .collect();
+            let refs: Vec<&[DVec2]> = sampled.iter().map(|v| v.as_slice()).collect();
+            let hits = touching_segments(&refs, 10_000);
+            if !hits.is_empty() {
+                if let Some(n) = points {
+                    return Err(ShapeError::NotSimple { side, points: n });
+                }
+                for (p, q) in hits {
+                    marks.push(p);
+                    marks.push(q);
+                }
+            }
+        }
+        if marks.is_empty() {
+            return Ok(());
+        }
+        marks.sort_unstable();
+        marks.dedup();
+        let extra = marks.len();
+        let total: usize = rings.iter().map(|r| r.us.len()).sum();
+        if total + extra > MAX_POINTS {
+            return Err(ShapeError::TooManyPoints {
+                what: "keeping the sampled outlines from crossing".into(),
+                limit: MAX_POINTS,
+            });
+        }
+        for (r, k) in marks.into_iter().rev() {
+            rings[r].split(k);
+        }
+    }
+    Err(ShapeError::NotSimple {
+        side: Side::Source,
+        points: rings.first().map_or(0, |r| r.us.len()),
+    })
+}
+
+/// Normalised position and size cost of matching contours `a[i]` to `b[j]`.
+fn cost_matrix(a: &[&Contour], b: &[&Contour], pa: &Placement, pb: &Placement) -> Vec<Vec<f64>> {
+    let feature = |c: &Contour, p: &Placement| {
+        let (centre, area) = area_centroid(&c.points);
+        (p.apply(centre), area.abs().sqrt() / p.scale)
+    };
+    let fb: Vec<_> = b.iter().map(|c| feature(c, pb)).collect();
+    a.iter()
+        .map(|c| {
+            let (ca, sa) = feature(c, pa);
+            fb.iter()
+                .map(|&(cb, sb)| (ca - cb).length_squared() + (sa - sb).powi(2))
+                .collect()
+        })
+        .collect()
+}
+
+/// The area centroid and signed area of a polygon (its first point when the area is zero).
+fn area_centroid(points: &[DVec2]) -> (DVec2, f64) {
+    let n = points.len();
+    let Some(&o) = points.first() else {
+        return (DVec2::ZERO, 0.0);
+    };
+    let (mut sum, mut twice) = (DVec2::ZERO, 0.0);
+    for i in 0..n {
+        let (p, q) = (points[i] - o, points[(i + 1) % n] - o);
+        let c = p.perp_dot(q);
+        twice += c;
+        sum += (p + q) * c;
+    }
+    if twice == 0.0 {
+        return (o, 0.0);
+    }
+    (o + sum / (3.0 * twice), 0.5 * twice)
+}
+
+/// A shape's normalisation: the length-weighted centroid and RMS radius of all its boundaries.
+pub fn placement(shape: &Shape) -> Placement {
+    let (mut w, mut c) = (0.0, DVec2::ZERO);
+    let edges = || {
+        shape.contours().flat_map(|k| {
+            let n = k.points.len();
+            (0..n).map(move |i| (k.points[i], k.points[(i + 1) % n]))
+        })
+    };
+    for (p, q) in edges() {
+        let l = (q - p).length();
+        w += l;
+        c += 0.5 * (p + q) * l;
+    }
+    if w <= 0.0 {
+        return Placement {
+            centre: DVec2::ZERO,
+            scale: 1.0,
+        };
+    }
+    c /= w;
+    let mut m = 0.0;
+    for (p, q) in edges() {
+        m += (0.5 * (p + q) - c).length_squared() * (q - p).length();
+    }
+    let scale = (m / w).sqrt();
+    Placement {
+        centre: c,
+        scale: if scale > 0.0 && scale.is_finite() {
+            scale
+        } else {
+            1.0
+        },
+    }
+}
+
+/// A closed polyline parametrised by arc length.
+struct ArcLength<'a> {
+    points: &'a [DVec2],
+    /// `cum[i]`: arc length from point 0 to point i (`cum[n]` = the perimeter).
+    cum: Vec<f64>,
+}
+
+impl<'a> ArcLength<'a> {
+    fn new(points: &'a [DVec2]) -> Self {
+        let n = points.len();
+        let mut cum = Vec::with_capacity(n + 1);
+        cum.push(0.0);
+        for i in 0..n {
+            let l = (points[(i + 1) % n] - points[i]).length();
+            cum.push(cum[i] + l);
+        }
+        ArcLength { points, cum }
+    }
+
+    fn total(&self) -> f64 {
+        self.cum.last().copied().unwrap_or(0.0)
+    }
+
+    /// Arc-length fraction of point i.
+    fn fraction(&self, i: usize) -> f64 {
+        self.cum[i] / self.total()
+    }
+
+    /// The point at arc-length fraction `f` (any real; wraps).
+    fn at(&self, f: f64) -> DVec2 {
+        let n = self.points.len();
+        let s = (f.rem_euclid(1.0) * self.total()).clamp(0.0, self.total());
+        let i = self.cum[..n].partition_point(|&c| c <= s).clamp(1, n) - 1;
+        let l = self.cum[i + 1] - self.cum[i];
+        let t = if l > 0.0 {
+            ((s - self.cum[i]) / l).clamp(0.0, 1.0)
+        } else {
+            0.0
+        };
+        self.points[i].lerp(self.points[(i + 1) % n], t)
+    }
+
+    /// Largest distance of the points strictly between fractions `f0 < f1` from chord ab.
+    fn deviation(&self, f0: f64, f1: f64, a: DVec2, b: DVec2) -> f64 {
+        let n = self.points.len();
+        let total = self.total();
+        let s0 = f0.rem_euclid(1.0) * total;
+        let s1 = s0 + (f1 - f0) * total;
+        let mut i = self.cum[..n].partition_point(|&c| c <= s0);
+        let mut base = 0.0;
+        let mut worst: f64 = 0.0;
+        for _ in 0..n {
+            if i >= n {
+                i -= n;
+                base += total;
+            }
+            let s = self.cum[i] + base;
+            if s >= s1 {
+                break;
+            }
+            worst = worst.max(crate::math::geometry::point_segment_distance(
+                self.points[i],
+                a,
+                b,
+            ));
+            i += 1;
+        }
+        worst
+    }
+}
+
+/// A monotone piecewise-linear map from the source ring's arc-length fraction u ∈ [0, 1] to
+/// the target's (v, unwrapped: v(1) = v(0) + 1).
+struct Warp {
+    knots: Vec<(f64, f64)>,
+}
+
+impl Warp {
+    fn eval(&self, u: f64) -> f64 {
+        let turns = u.floor();
+        let u = u - turns;
+        turns + self.eval_unit(u)
+    }
+
+    /// [`Warp::eval`] for u in [0, 1].
+    fn eval_unit(&self, u: f64) -> f64 {
+        let k = &self.knots;
+        let i = k.partition_point(|&(x, _)| x <= u).clamp(1, k.len() - 1);
+        let ((u0, v0), (u1, v1)) = (k[i - 1], k[i]);
+        if u1 > u0 {
+            v0 + (v1 - v0) * (u - u0) / (u1 - u0)
+        } else {
+            v0
+        }
+    }
+
+    /// The u with eval(u) = v, for v in [v(0), v(0) + 1].
+    fn inverse(&self, v: f64) -> f64 {
+        let k = &self.knots;
+        let i = k.partition_point(|&(_, y)| y <= v).clamp(1, k.len() - 1);
+        let ((u0, v0), (u1, v1)) = (k[i - 1], k[i]);
+        if v1 > v0 {
+            u0 + (u1 - u0) * (v - v0) / (v1 - v0)
+        } else {
+            u0
+        }
+    }
+
+    /// Pins u ↦ v when that keeps the map strictly increasing (with a margin).
+    fn pin(&mut self, u: f64, v: f64) -> bool {
+        let m = 1e-9;
+        let last = self.knots.len() - 1;
+        if u <= m {
+            // At the starting point: move the ends (u = 0 and u = 1) together.
+            let v0 = self.knots[0].1;
+            let v = if v > v0 + 0.5 { v - 1.0 } else { v };
+            let (next, before_end) = (self.knots[1].1, self.knots[last - 1].1);
+            let inner = last > 1;
+            if (!inner || (v < next - m && v + 1.0 > before_end + m)) && (v - v0).abs() < 0.5 {
+                self.knots[0].1 = v;
+                self.knots[last].1 = v + 1.0;
+                return true;
+            }
+            return false;
+        }
+        let i = self.knots.partition_point(|&(x, _)| x < u);
+        if i == 0 || i >= self.knots.len() {
+            return false;
+        }
+        let ((u0, v0), (u1, v1)) = (self.knots[i - 1], self.knots[i]);
+        if u > u0 + m && u < u1 - m && v > v0 + m && v < v1 - m {
+            self.knots.insert(i, (u, v));
+            true
+        } else {
+            false
+        }
+    }
+}
+
+/// One matched pair of rings being sampled.
+struct RingPair<'a> {
+    a: ArcLength<'a>,
+    b: ArcLength<'a>,
+    warp: Warp,
+    tol_a: f64,
+    tol_b: f64,
+    /// Errors (in tolerances) at or below this count as zero: the dense rings are only
+    /// within [`crate::input::svg::DENSE_TOLERANCE`] of the true curves, so smaller deviations
+    /// carry no information (see [`RingPair::error`]).
+    floor: f64,
+    /// The samples' source fractions, ascending in [0, 1).
+    us: Vec<f64>,
+}
+
+/// An interval of a ring pair in the refinement queue, worst first.
+struct Item {
+    err: f64,
+    u0: f64,
+    u1: f64,
+}
+
+impl PartialEq for Item {
+    fn eq(&self, other: &Self) -> bool {
+        self.cmp(other) == std::cmp::Ordering::Equal
+    }
+}
+impl Eq for Item {}
+impl PartialOrd for Item {
+    fn partial_cmp(&self, other: &Self) -> Option<std::cmp::Ordering> {
+        Some(self.cmp(other))
+    }
+}
+impl Ord for Item {
+    fn cmp(&self, other: &Self) -> std::cmp::Ordering {
+        self.err
+            .total_cmp(&other.err)
+            .then((self.u1 - self.u0).total_cmp(&(other.u1 - other.u0)))
+            .then(other.u0.total_cmp(&self.u0))
+    }
+}
+
+impl<'a> RingPair<'a> {
+    /// The correspondence and the compulsory samples (corners, start) of two rings.
+    #[allow(clippy::too_many_arguments)]
+    fn new(
+        ca: &'a Contour,
+        cb: &'a Contour,
+        pa: &Placement,
+        pb: &Placement,
+        mode: MatchMode,
+        start: Option<(usize, usize)>,
+        tol_a: f64,
+        tol_b: f64,
+    ) -> Result<Self, ShapeError> {
+        let (a, b) = (ArcLength::new(&ca.points), ArcLength::new(&cb.points));
+        // The compulsory samples: corners of both, and the start nodes; u = 0 (the source's
+        // starting point) only when there is nothing else.
+        let mut us = Vec::new();
+        let offset = match start {
+            Some((i, j)) => {
+                let node = |c: &Contour, k: usize, side| {
+                    c.nodes.get(k).copied().ok_or(ShapeError::StartOutOfRange {
+                        side,
+                        index: k,
+                        count: c.nodes.len(),
+                    })
+                };
+                let ui = a.fraction(node(ca, i, Side::Source)?);
+                let vj = b.fraction(node(cb, j, Side::Target)?);
+                us.push(ui);
+                vj - ui
+            }
+            None => {
+                let m = PROVISIONAL_SAMPLES;
+                let sa: Vec<DVec2> = (0..m).map(|i| a.at(i as f64 / m as f64)).collect();
+                let sb: Vec<DVec2> = (0..m).map(|i| b.at(i as f64 / m as f64)).collect();
+                let k = match mode {
+                    MatchMode::Placed => placed_shift(&sa, &sb, pa, pb),
+                    MatchMode::Rotation => best_correspondence(&sa, &sb, false).shift,
+                };
+                k as f64 / m as f64
+            }
+        };
+        let mut warp = Warp {
+            knots: vec![(0.0, offset), (1.0, offset + 1.0)],
+        };
+        // Pin close corner pairs, closest first.
+        let fa: Vec<f64> = ca.corners.iter().map(|&i| a.fraction(i)).collect();
+        let fb: Vec<f64> = cb.corners.iter().map(|&i| b.fraction(i)).collect();
+        let lift = |v: f64| offset + (v - offset).rem_euclid(1.0);
+        let mut close: Vec<(f64, usize, usize)> = Vec::new();
+        for (i, &u) in fa.iter().enumerate() {
+            let v = warp.eval(u);
+            for (j, &w) in fb.iter().enumerate() {
+                let w = lift(w);
+                let d = (w - v).abs().min(1.0 - (w - v).abs());
+                if d < CORNER_SNAP {
+                    close.push((d, i, j));
+                }
+            }
+        }
+        close.sort_by(|x, y| x.0.total_cmp(&y.0).then((x.1, x.2).cmp(&(y.1, y.2))));
+        let (mut used_a, mut used_b) = (vec![false; fa.len()], vec![false; fb.len()]);
+        for (_, i, j) in close {
+            let base = warp.knots[0].1;
+            let v = base + (fb[j] - base).rem_euclid(1.0);
+            if !used_a[i] && !used_b[j] && warp.pin(fa[i], v) {
+                used_a[i] = true;
+                used_b[j] = true;
+            }
+        }
+        us.extend(fa.iter().copied());
+        let base = warp.knots[0].1;
+        us.extend(fb.iter().map(|&w| {
+            warp.inverse(base + (w - base).rem_euclid(1.0))
+                .rem_euclid(1.0)
+        }));
+        if us.is_empty() {
+            us.push(0.0);
+        }
+        let mut rp = RingPair {
+            a,
+            b,
+            warp,
+            tol_a,
+            tol_b,
+            floor: 0.0,
+            us,
+        };
+        rp.normalise();
+        Ok(rp)
+    }
+
+    /// Sorts the fractions into [0, 1) and drops near-duplicates.
+    fn normalise(&mut self) {
+        for u in self.us.iter_mut() {
+            *u = u.rem_euclid(1.0);
+            if *u >= 1.0 {
+                *u = 0.0;
+            }
+        }
+        self.us.sort_by(f64::total_cmp);
+        self.us.dedup_by(|x, y| (*x - *y).abs() < 1e-12);
+        let first = self.us.first().copied().unwrap_or(0.0);
+        if self.us.len() > 1 && self.us.last().is_some_and(|&u| first + 1.0 - u < 1e-12) {
+            self.us.pop();
+        }
+    }
+
+    /// Error of the interval [u0, u1]: its chords' largest deviation, in tolerances; zero when
+    /// that is within the dense rings' own accuracy ([`RingPair::floor`]).
+    ///
+    /// Without that floor a fixed `points` count far above what the tolerance needs keeps
+    /// splitting the intervals around the dense rings' vertices (whose chord deviation
+    /// halves with every split but never vanishes) and around rounding noise on straight
+    /// runs, down to spacings of 1e-9 of the outline next to spacings a million times longer;
+    /// with it, the count beyond the tolerance's goes to the longest intervals (the queue's
+    /// tie-break), so dense samplings are near-uniform.
+    fn error(&self, u0: f64, u1: f64) -> f64 {
+        let (v0, v1) = (self.warp.eval(u0), self.warp.eval(u1));
+        let ea = self.a.deviation(u0, u1, self.a.at(u0), self.a.at(u1)) / self.tol_a;
+        let eb = self.b.deviation(v0, v1, self.b.at(v0), self.b.at(v1)) / self.tol_b;
+        let e = ea.max(eb);
+        if e.is_finite() && e > self.floor {
+            e
+        } else {
+            0.0
+        }
+    }
+
+    /// Adds samples: worst interval first, to `count` samples or until within tolerance.
+    fn refine(&mut self, count: Option<usize>, budget: usize) -> Result<(), ShapeError> {
+        let n = self.us.len();
+        let mut heap: BinaryHeap<Item> = (0..n)
+            .map(|k| {
+                let (u0, u1) = (
+                    self.us[k],
+                    if k + 1 < n {
+                        self.us[k + 1]
+                    } else {
+                        self.us[0] + 1.0
+                    },
+                );
+                Item {
+                    err: self.error(u0, u1),
+                    u0,
+                    u1,
+                }
+            })
+            .collect();
+        loop {
+            let len = self.us.len();
+            match count {
+                Some(c) if len >= c => break,
+                None if heap.peek().is_none_or(|t| t.err <= 1.0) => break,
+                _ => {}
+            }
+            if count.is_none() && len >= budget {
+                return Err(ShapeError::TooManyPoints {
+                    what: "the tolerance".into(),
+                    limit: MAX_POINTS,
+                });
+            }
+            let Some(top) = heap.pop() else { break };
+            let mid = 0.5 * (top.u0 + top.u1);
+            if !(mid > top.u0 && mid < top.u1) {
+                heap.push(Item { err: 0.0, ..top });
+                if heap.iter().all(|t| t.u1 - t.u0 <= 1e-12) {
+                    break;
+                }
+                continue;
+            }
+            self.us.push(mid);
+            for (u0, u1) in [(top.u0, mid), (mid, top.u1)] {
+                heap.push(Item {
+                    err: self.error(u0, u1),
+                    u0,
+                    u1,
+                });
+            }
+        }
+        self.normalise();
+        Ok(())
+    }
+
+    /// Splits interval k (from sample k to the next) at its middle.
+    fn split(&mut self, k: usize) {
+        let n = self.us.len();
+        if k < n {
+            let u1 = if k + 1 < n {
+                self.us[k + 1]
+            } else {
+                self.us[0] + 1.0
+            };
+            self.us.push(0.5 * (self.us[k] + u1));
+            self.normalise();
+        }
+    }
+
+    /// The sampled rings of both shapes.
+    fn sampled(&self) -> (Vec<DVec2>, Vec<DVec2>) {
+        self.us
+            .iter()
+            .map(|&u| (self.a.at(u), self.b.at(self.warp.eval(u))))
+            .unzip()
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::math::geometry::{point_segment_distance, polygon_area};
+    use crate::math::procrustes::fit_rigid;
+
+    fn svg(body: &str) -> String {
+        format!(r#"<svg xmlns="http://www.w3.org/2000/svg" viewBox="0 0 200 200">{body}</svg>"#)
+    }
+
+    const SQUARE: &str = r#"<rect x="20" y="20" width="100" height="100"/>"#;
+    const CIRCLE: &str = r#"<circle cx="100" cy="100" r="60"/>"#;
+    const STAR: &str = include_str!("../../examples/svg/star.svg");
+    const BLOB: &str = include_str!("../../examples/svg/blob.svg");
+    const HEART: &str = include_str!("../../tests/fixtures/svg/heart-fill.svg");
+    const CLOUD: &str = include_str!("../../tests/fixtures/svg/cloud-fill.svg");
+    const MOON: &str = include_str!("../../tests/fixtures/svg/moon-fill.svg");
+
+    fn pairs(a: &str, b: &str, o: &SampleOptions) -> Vec<(Region, Region)> {
+        region_pairs(a, b, o).unwrap_or_else(|e| panic!("{e}"))
+    }
+
+    fn rings(r: &Region) -> Vec<&Vec<DVec2>> {
+        std::iter::once(&r.outer).chain(&r.holes).collect()
+    }
+
+    /// Distance from q to a closed polyline.
+    fn dist_to_ring(q: DVec2, ring: &[DVec2]) -> f64 {
+        let n = ring.len();
+        (0..n)
+            .map(|i| point_segment_distance(q, ring[i], ring[(i + 1) % n]))
+            .fold(f64::INFINITY, f64::min)
+    }
+
+    /// Every sample lies on the dense curve, and every dense point is within `tol` of the
+    /// sampled polygon (a Hausdorff bound, checked from both sides independently).
+    fn check_close(shape: &Shape, regions: &[Region], tol: f64) {
+        let dense: Vec<&Contour> = shape.contours().collect();
+        let sampled: Vec<&Vec<DVec2>> = regions.iter().flat_map(rings).collect();
+        assert_eq!(dense.len(), sampled.len());
+        let mut worst: f64 = 0.0;
+        for s in &sampled {
+            for q in s.iter() {
+                let d = dense
+                    .iter()
+                    .map(|c| dist_to_ring(*q, &c.points))
+                    .fold(f64::INFINITY, f64::min);
+                assert!(
+                    d < 1e-9 * shape.diagonal(),
+                    "sample {q} off the curve by {d}"
+                );
+            }
+        }
+        for c in &dense {
+            for q in &c.points {
+                let d = sampled
+                    .iter()
+                    .map(|s| dist_to_ring(*q, s))
+                    .fold(f64::INFINITY, f64::min);
+                worst = worst.max(d);
+            }
+        }
+        assert!(
+            worst <= tol * (1.0 + 1e-9),
+            "dense point {worst} > {tol} from the samples"
+        );
+    }
+
+    fn check_valid(regions: &[Region]) {
+        let all: Vec<&[DVec2]> = regions
+            .iter()
+            .flat_map(|r| {
+                rings(r)
+                    .into_iter()
+                    .map(|v| v.as_slice())
+                    .collect::<Vec<_>>()
+            })
+            .collect();
+        assert!(touching_segments(&all, 1).is_empty(), "sampled rings touch");
+        for r in regions {
+            assert!(polygon_area(&r.outer) > 0.0);
+            assert!(r.holes.iter().all(|h| polygon_area(h) < 0.0));
+        }
+    }
+
+    #[test]
+    fn a_square_keeps_its_corners_against_a_circle() {
+        let (a, b) = (svg(SQUARE), svg(CIRCLE));
+        let o = SampleOptions::default();
+        let p = pairs(&a, &b, &o);
+        assert_eq!(p.len(), 1);
+        let (s, t) = &p[0];
+        assert_eq!(s.outer.len(), t.outer.len());
+        for corner in [
+            (20.0, -20.0),
+            (120.0, -20.0),
+            (120.0, -120.0),
+            (20.0, -120.0),
+        ] {
+            let c = DVec2::new(corner.0, corner.1);
+            assert!(s.outer.contains(&c), "corner {c} is not a sample");
+        }
+        let (sa, sb) = (
+            read_shape(&a, None, 30.0).expect("a"),
+            read_shape(&b, None, 30.0).expect("b"),
+        );
+        check_close(&sa, std::slice::from_ref(s), o.tolerance * sa.diagonal());
+        check_close(&sb, std::slice::from_ref(t), o.tolerance * sb.diagonal());
+        check_valid(std::slice::from_ref(s));
+        check_valid(std::slice::from_ref(t));
+        // The circle needs many points, which the square's sides share.
+        assert!(s.outer.len() > 40, "{}", s.outer.len());
+        // Alone against itself, a square is its four corners.
+        let q = pairs(&a, &a, &o);
+        assert_eq!(q[0].0.outer.len(), 4);
+    }
+
+    #[test]
+    fn star_tips_are_kept_with_a_fixed_count() {
+        let star = read_shape(STAR, None, 30.0).expect("star");
+        let corners: Vec<DVec2> = star.parts[0]
+            .outer
+            .corners
+            .iter()
+            .map(|&i| star.parts[0].outer.points[i])
+            .collect();
+        assert_eq!(corners.len(), 10);
+        for n in [40, 64] {
+            let o = SampleOptions {
+                points: Some(n),
+                ..SampleOptions::default()
+            };
+            let p = pairs(STAR, BLOB, &o);
+            let (s, t) = &p[0];
+            assert_eq!((s.outer.len(), t.outer.len()), (n, n));
+            for c in &corners {
+                assert!(s.outer.contains(c), "tip {c} lost at {n} points");
+            }
+            check_valid(std::slice::from_ref(s));
+            check_valid(std::slice::from_ref(t));
+        }
+        let few = SampleOptions {
+            points: Some(8),
+            ..SampleOptions::default()
+        };
+        let e = region_pairs(STAR, BLOB, &few).expect_err("too few");
+        assert!(
+            matches!(e, ShapeError::TooFewPoints { points: 8, .. }),
+            "{e}"
+        );
+    }
+
+    /// The turn (degrees) of the rigid fit from the source samples to the target samples.
+    fn turn(s: &[DVec2], t: &[DVec2]) -> f64 {
+        fit_rigid(s, t).angle.to_degrees()
+    }
+
+    #[test]
+    fn upright_shapes_stay_upright() {
+        let o = SampleOptions::default();
+        let p = pairs(HEART, CLOUD, &o);
+        let (s, t) = &p[0];
+        // The heart's topmost sample maps into the cloud's upper half; no turn.
+        let top = (0..s.outer.len())
+            .max_by(|&i, &j| s.outer[i].y.total_cmp(&s.outer[j].y))
+            .expect("points");
+        let b = crate::math::geometry::Bounds::of(&t.outer);
+        assert!(
+            t.outer[top].y > b.center().y,
+            "{} below {}",
+            t.outer[top].y,
+            b.center().y
+        );
+        assert!(
+            turn(&s.outer, &t.outer).abs() < 45.0,
+            "{}",
+            turn(&s.outer, &t.outer)
+        );
+        // Moon → heart as placed: no turn either.
+        let p = pairs(MOON, HEART, &o);
+        assert!(turn(&p[0].0.outer, &p[0].1.outer).abs() < 45.0);
+    }
+
+    #[test]
+    fn the_rotation_option_finds_a_rotated_match() {
+        // The moon against itself turned by 100° about (8, 8): with rotation allowed each
+        // sample maps to its own image; as placed it does not.
+        let turned = MOON.replace("<path ", r#"<path transform="rotate(100 8 8)" "#);
+        let o = SampleOptions {
+            match_mode: MatchMode::Rotation,
+            ..SampleOptions::default()
+        };
+        let p = pairs(MOON, &turned, &o);
+        let (s, t) = &p[0];
+        let r = crate::math::map2::rotation(-100f64.to_radians()); // y up: SVG's +100° is −100°
+        let c = DVec2::new(8.0, -8.0);
+        let worst = s
+            .outer
+            .iter()
+            .zip(&t.outer)
+            .map(|(a, b)| (r * (*a - c) + c - *b).length())
+            .fold(0.0, f64::max);
+        // Within the provisional parametrisation's step (perimeter / 256 ≈ 0.2).
+        assert!(worst < 0.25, "{worst}");
+        assert!((turn(&s.outer, &t.outer) + 100.0).abs() < 2.0);
+        let placed = pairs(MOON, &turned, &SampleOptions::default());
+        assert!((turn(&placed[0].0.outer, &placed[0].1.outer) + 100.0).abs() > 20.0);
+    }
+
+    #[test]
+    fn start_fixes_the_first_correspondence() {
+        let (a, b) = (
+            svg(SQUARE),
+            svg(r#"<path d="M 20 20 L 150 40 L 60 150 Z"/>"#),
+        );
+        for (i, j) in [(0, 0), (2, 1), (3, 2)] {
+            let o = SampleOptions {
+                start: Some((i, j)),
+                ..SampleOptions::default()
+            };
+            let p = pairs(&a, &b, &o);
+            let (s, t) = &p[0];
+            let sa = read_shape(&a, None, 30.0).expect("a");
+            let sb = read_shape(&b, None, 30.0).expect("b");
+            let ni = sa.parts[0].outer.points[sa.parts[0].outer.nodes[i]];
+            let nj = sb.parts[0].outer.points[sb.parts[0].outer.nodes[j]];
+            let k = s
+                .outer
+                .iter()
+                .position(|q| *q == ni)
+                .expect("node I is a sample");
+            assert!(
+                (t.outer[k] - nj).length() < 1e-9,
+                "{i},{j}: {} vs {nj}",
+                t.outer[k]
+            );
+        }
+        let o = SampleOptions {
+            start: Some((0, 3)),
+            ..SampleOptions::default()
+        };
+        let e = region_pairs(&a, &b, &o).expect_err("no node 3");
+        assert_eq!(
+            e,
+            ShapeError::StartOutOfRange {
+                side: Side::Target,
+                index: 3,
+                count: 3
+            }
+        );
+    }
+
+    #[test]
+    fn parts_and_holes_are_matched_by_place() {
+        // Two parts listed in opposite orders, the left one with a hole: matched by position.
+        let left = "M 10 10 L 80 10 L 80 80 L 10 80 Z M 30 30 L 30 60 L 60 60 L 60 30 Z";
+        let right = "M 110 10 L 190 10 L 150 90 Z";
+        let a = svg(&format!(r#"<path d="{left}"/><path d="{right}"/>"#));
+        let b = svg(
+            r#"<path d="M 120 20 L 180 20 L 180 80 L 120 80 Z"/><circle cx="45" cy="45" r="35"/><circle cx="45" cy="45" r="12" fill="white"/>"#,
+        );
+        // The white circle is still a filled element: the union has no hole.
+        let e = region_pairs(&a, &b, &SampleOptions::default()).expect_err("holes differ");
+        assert_eq!(
+            e.to_string(),
+            "source part 0 has 1 hole(s) but the target part matched to it (1) has 0; matched parts need the same number of holes"
+        );
+        let b = svg(
+            r#"<path d="M 120 20 L 180 20 L 180 80 L 120 80 Z"/><path fill-rule="evenodd" d="M 45 10 A 35 35 0 1 1 45 80 A 35 35 0 1 1 45 10 Z M 40 40 L 55 40 L 55 55 Z"/>"#,
+        );
+        let p = pairs(&a, &b, &SampleOptions::default());
+        assert_eq!(p.len(), 2);
+        let (s0, t0) = &p[0];
+        assert_eq!((s0.holes.len(), t0.holes.len()), (1, 1));
+        assert!(
+            t0.outer.iter().all(|q| q.x < 100.0),
+            "the left part maps to the left"
+        );
+        let (s1, t1) = &p[1];
+        assert!(s1.outer.iter().all(|q| q.x > 100.0) && t1.outer.iter().all(|q| q.x > 100.0));
+        for (s, t) in &p {
+            for (x, y) in rings(s).iter().zip(rings(t)) {
+                assert_eq!(x.len(), y.len());
+            }
+            check_valid(std::slice::from_ref(s));
+        }
+        // Part counts differ.
+        let e = region_pairs(&a, &svg(SQUARE), &SampleOptions::default()).expect_err("parts");
+        assert_eq!(
+            e,
+            ShapeError::PartCount {
+                source_count: 2,
+                target_count: 1
+            }
+        );
+        assert!(e.to_string().contains("source has 2") && e.to_string().contains("target has 1"));
+        // With --points, exactly N on every ring.
+        let o = SampleOptions {
+            points: Some(30),
+            ..SampleOptions::default()
+        };
+        for (s, t) in pairs(&a, &b, &o) {
+            for (x, y) in rings(&s).iter().zip(rings(&t)) {
+                assert_eq!((x.len(), y.len()), (30, 30));
+            }
+        }
+    }
+
+    #[test]
+    fn limits_are_checked_first() {
+        let o = SampleOptions {
+            points: Some(3000),
+            ..SampleOptions::default()
+        };
+        let two = svg(r#"<rect width="5" height="5"/><rect x="10" width="5" height="5"/>"#);
+        assert!(matches!(
+            region_pairs(&two, &two, &o),
+            Err(ShapeError::TooManyPoints { .. })
+        ));
+        for (tolerance, points) in [(0.0, None), (f64::NAN, None), (0.5, None), (1e-3, Some(2))] {
+            let o = SampleOptions {
+                tolerance,
+                points,
+                ..SampleOptions::default()
+            };
+            assert!(matches!(
+                region_pairs(&two, &two, &o),
+                Err(ShapeError::Option { .. })
+            ));
+        }
+        // A finer tolerance needs more points, each still on the curve.
+        let fine = SampleOptions {
+            tolerance: 1e-4,
+            ..SampleOptions::default()
+        };
+        let n_fine = pairs(HEART, CLOUD, &fine)[0].0.outer.len();
+        let n = pairs(HEART, CLOUD, &SampleOptions::default())[0]
+            .0
+            .outer
+            .len();
+        assert!(n_fine > 2 * n, "{n_fine} vs {n}");
+        let e = region_pairs(&svg("<g/>"), &two, &SampleOptions::default()).expect_err("empty");
+        assert_eq!(e.side(), Some(Side::Source));
+    }
+
+    #[test]
+    fn tolerance_holds_on_glyphs_with_holes() {
+        let b = include_str!("../../tests/fixtures/svg/glyph-B.svg");
+        let e8 = include_str!("../../tests/fixtures/svg/glyph-8.svg");
+        let o = SampleOptions::default();
+        let p = pairs(b, e8, &o);
+        let (s, t): (Vec<Region>, Vec<Region>) = p.into_iter().unzip();
+        let (sa, sb) = (
+            read_shape(b, None, 30.0).expect("B"),
+            read_shape(e8, None, 30.0).expect("8"),
+        );
+        check_close(&sa, &s, o.tolerance * sa.diagonal());
+        check_close(&sb, &t, o.tolerance * sb.diagonal());
+        check_valid(&s);
+        check_valid(&t);
+    }
+
+    proptest::proptest! {
+            #![proptest_config(proptest::prelude::ProptestConfig::with_cases(64))]
+
+            /// Random star-shaped polygons (sharp and curved) against a glyph with a hole removed
+            /// and a circle: valid matched rings or a named error, never a panic.
+            #[test]
+            fn random_outlines_sample_to_valid_rings(
+                radii in proptest::collection::vec(0.2f64..1.0, 3..24),
+                curved in proptest::prelude::any::<bool>(),
+                points in proptest::option::of(12usize..80),
+                rotation in proptest::prelude::any::<bool>(),
+            ) {
+                let n = radii.len();
+                let at = |k: usize| {
+                    let a = std::f64::consts::TAU * k as f64 / n as f64;
+                    (100.0 + 80.0 * radii[k % n] * a.cos(), 100.0 + 80.0 * radii[k % n] * a.sin())
+                };
+                let mut d = format!("M {:.3} {:.3}", at(0).0, at(0).1);
+                for k in 1..=n {
+                    let (x, y) = at(k);
+                    if curved {
+                        let (px, py) = at(k - 1);
+                        d += &format!(" Q {:.3} {:.3} {x:.3} {y:.3}", 0.5 * (px + x) + 5.0, 0.5 * (py + y));
+                    } else {
+                        d += &format!(" L {x:.3} {y:.3}");
+                    }
+                }
+                let a = svg(&format!(r#"<path d="{d}"/>"#));
+                let o = SampleOptions {
+                    points,
+                    match_mode: if rotation { MatchMode::Rotation } else { MatchMode::Placed },
+                    ..SampleOptions::default()
+                };
+                for b in [svg(CIRCLE), HEART.to_string()] {
+                    match region_pairs(&a, &b, &o) {
+                        Ok(p) => {
+                            proptest::prop_assert_eq!(p.len(), 1);
+                            let (s, t) = &p[0];
+                            proptest::prop_assert_eq!(s.outer.len(), t.outer.len());
+                            if let Some(n) = points {
+                                proptest::prop_assert_eq!(s.outer.len(), n);
+                            }
+                            check_valid(std::slice::from_ref(s));
+                            check_valid(std::slice::from_ref(t));
+                        }
+                        Err(e) => {
+                            // Self-crossing random polygons (curved ones may) and too few points.
+                            let named = matches!(
+                                &e,
+                                ShapeError::Read { error: SvgError::Crossing { .. }, .. }
+                                    | ShapeError::TooFewPoints { .. }
+                                    | ShapeError::NotSimple { .. }
+                            );
+                            proptest::prop_assert!(named, "{}", e);
+                        }
+                    }
+                }
+            }
+
+            /// Mutated real icons (lock: a hole; house: two paths) never panic in the whole
+            /// pipeline, and what comes out is valid.
+            #[test]
+            fn mutated_icons_never_panic(
+                edits in proptest::collection::vec((proptest::prelude::any::<u16>(), 0u8..3, proptest::prelude::any::<u8>()), 1..6),
+                which in 0usize..2,
+            ) {
+                let seeds = [
+                    include_str!("../../tests/fixtures/svg/lock-fill.svg"),
+                    include_str!("../../tests/fixtures/svg/house-fill.svg"),
+                ];
+                let bytes = crate::mesh::pair::testing::mutate_bytes(
+                    seeds[which].as_bytes(),
+                    &edits,
+                    b" -.0123456789eEMmLlCcQqAaZzHhVvSsTt<>/\"=",
+                );
+                let text = String::from_utf8_lossy(&bytes);
+                if let Ok(p) = region_pairs(&text, seeds[which], &SampleOptions::default()) {
+                    for (s, t) in &p {
+                        check_valid(std::slice::from_ref(s));
+                        check_valid(std::slice::from_ref(t));
+                    }
+                }
+            }
+    }
+
+    /// Spacing of consecutive samples along every ring: (shortest, longest).
+    fn spacing(regions: &[Region]) -> (f64, f64) {
+        let mut out = (f64::INFINITY, 0.0f64);
+        for r in regions {
+            for ring in rings(r) {
+                let n = ring.len();
+                for i in 0..n {
+                    let l = (ring[(i + 1) % n] - ring[i]).length();
+                    out = (out.0.min(l), out.1.max(l));
+                }
+            }
+        }
+        out
+    }
+
+    #[test]
+    fn dense_point_counts_are_spread_evenly() {
+        // 5,000 points per outline is far beyond what the tolerance needs on an icon: the
+        // extra points go to the longest intervals, so no two consecutive samples end up a
+        // hair apart (they were 1e-8 of the outline apart next to chords of 0.6 when the
+        // rounding noise of straight runs still ordered the splits).
+        let star = include_str!("../../tests/fixtures/svg/star-fill.svg");
+        for n in [2000, 5000] {
+            let o = SampleOptions {
+                points: Some(n),
+                ..SampleOptions::default()
+            };
+            let parts = pairs(HEART, star, &o);
+            let (sa, sb): (Vec<Region>, Vec<Region>) = parts.into_iter().unzip();
+            for side in [&sa, &sb] {
+                assert_eq!(side[0].outer.len(), n);
+                let (lo, hi) = spacing(side);
+                assert!(hi < 4.0 * lo, "{n} points: spacing {lo} .. {hi}");
+            }
+        }
+        // The tolerance's own count is unchanged by the floor: every chord within tolerance.
+        let shape = read_shape(HEART, None, DEFAULT_CORNER_ANGLE).expect("heart");
+        let o = SampleOptions::default();
+        let parts = pairs(HEART, star, &o);
+        let sa: Vec<Region> = parts.into_iter().map(|p| p.0).collect();
+        check_close(&shape, &sa, o.tolerance * shape.diagonal());
+    }
+}

@@ -1,0 +1,117 @@
+//! The signed-area term (conventions §4): E_area = (1/m) Σₖ ((aₖ(X) − aₖ(Q)) / aₖ(Q))², with signed
+//! areas aₖ and triangles oriented so that aₖ(Q) > 0; a flipped triangle costs more than a
+//! squashed one.
+//!
+//! Gradient: for aₖ = ½ u × v with u = x_j − x_i, v = x_l − x_i:
+//! ∂a/∂x_j = ½ (v_y, −v_x), ∂a/∂x_l = ½ (−u_y, u_x), ∂a/∂x_i = −(∂a/∂x_j + ∂a/∂x_l);
+//! each scaled by (2/m)(aₖ − aₖ(Q))/aₖ(Q)².
+
+use glam::DVec2;
+
+use crate::math::geometry::signed_area;
+use crate::mesh::pair::Triangle;
+
+/// E_area for one target.
+#[derive(Clone, Debug)]
+pub struct AreaTerm {
+    /// The triangles (i, j, l), positively oriented on the target.
+    pub(super) triangles: Vec<[u32; 3]>,
+    /// 1/aₖ(Q).
+    inv_areas: Vec<f64>,
+}
+
+impl AreaTerm {
+    /// Records the target's signed areas (expected positive).
+    pub fn new(target: &[DVec2], triangles: &[Triangle]) -> AreaTerm {
+        let inv_areas = triangles
+            .iter()
+            .map(|t| 1.0 / signed_area(target[t[0]], target[t[1]], target[t[2]]))
+            .collect();
+        AreaTerm {
+            triangles: triangles.iter().map(|t| t.map(|i| i as u32)).collect(),
+            inv_areas,
+        }
+    }
+
+    /// The number of triangles m.
+    pub fn len(&self) -> usize {
+        self.triangles.len()
+    }
+
+    /// True when there are no triangles.
+    pub fn is_empty(&self) -> bool {
+        self.triangles.is_empty()
+    }
+
+    /// Triangle `k`'s vertices, its squared relative error and that error²'s gradient with
+    /// respect to each of its three vertices.
+    #[inline(always)]
+    pub fn element(&self, k: usize, x: &[DVec2]) -> ([usize; 3], f64, [DVec2; 3]) {
+        let (t, value, g, _) = self.element_with_area(k, x);
+        (t, value, g)
+    }
+
+    /// [`element`](AreaTerm::element) and twice the triangle's signed area 2aₖ(X) (in the
+    /// term's orientation), which the energy's pass reuses to watch for inversions.
+    #[inline(always)]
+    pub fn element_with_area(&self, k: usize, x: &[DVec2]) -> ([usize; 3], f64, [DVec2; 3], f64) {
+        let t = self.triangles[k].map(|i| i as usize);
+        let inv = self.inv_areas[k];
+        let (u, v) = (x[t[1]] - x[t[0]], x[t[2]] - x[t[0]]);
+        let doubled = u.x * v.y - u.y * v.x;
+        let rel = 0.5 * doubled * inv - 1.0;
+        // d(rel²)/da = 2 rel / a₀, times da/dx (whose ½ cancels the 2).
+        let c = rel * inv;
+        let gj = DVec2::new(v.y, -v.x) * c;
+        let gl = DVec2::new(-u.y, u.x) * c;
+        (t, rel * rel, [-(gj + gl), gj, gl], doubled)
+    }
+
+    /// Twice the signed area of triangle `k` on `x`, in the term's orientation.
+    #[inline(always)]
+    pub fn doubled_area(&self, k: usize, x: &[DVec2]) -> f64 {
+        let t = self.triangles[k].map(|i| i as usize);
+        let (u, v) = (x[t[1]] - x[t[0]], x[t[2]] - x[t[0]]);
+        u.x * v.y - u.y * v.x
+    }
+
+    /// E_area(X).
+    pub fn value(&self, x: &[DVec2]) -> f64 {
+        crate::method::energy::element_mean(self.len(), |k| self.element(k, x).1)
+    }
+
+    /// ∇E_area(X) (the reference implementation).
+    pub fn gradient(&self, x: &[DVec2]) -> Vec<DVec2> {
+        crate::method::energy::element_mean_gradient(x.len(), self.len(), |k| {
+            let (t, _, g) = self.element(k, x);
+            (t, g)
+        })
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::method::energy::testing::{gradient_error, mesh};
+
+    #[test]
+    fn gradient_matches_finite_differences() {
+        let (target, x, triangles) = mesh();
+        let term = AreaTerm::new(&target, &triangles);
+        let grad = term.gradient(&x);
+        assert!(gradient_error(&x, &grad, |y| term.value(y)) < 1e-6);
+    }
+
+    #[test]
+    fn a_mirror_image_costs_four_per_triangle() {
+        let (target, _, triangles) = mesh();
+        let term = AreaTerm::new(&target, &triangles);
+        // Mirroring negates every signed area: relative error −2, squared 4.
+        let x: Vec<DVec2> = target.iter().map(|q| DVec2::new(-q.x, q.y)).collect();
+        assert!((term.value(&x) - 4.0).abs() < 1e-12);
+        // A rotation keeps every area.
+        let r = crate::math::map2::rotation(0.8);
+        let y: Vec<DVec2> = target.iter().map(|q| r * *q).collect();
+        assert!(term.value(&y) < 1e-24);
+    }
+}

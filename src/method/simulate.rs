@@ -1,0 +1,1167 @@
+//! The shape-matching simulator (conventions §4; report §2.2): gradient descent on the energy of
+//! [`crate::method::energy`] from X = P until X has Q's shape.
+//!
+//! [`Simulation`] is the stepping API: it hands back each iterate, so a caller can watch a run
+//! or drive it. [`simulate`] runs it to the end, chooses the frames as it goes (bounded memory,
+//! see [`crate::record::frames`]) and returns a [`Run`]: the [`Trajectory`] and the per-iteration
+//! energy log.
+//!
+//! The energy log is bounded: one row per `log_every`-th iteration while the run is short, and
+//! once [`MAX_LOG_ROWS`] rows are held, every other row is dropped and the stride doubled, so
+//! a run of any length keeps at most [`MAX_LOG_ROWS`] rows: those at the multiples of
+//! `log_every × 2ᵏ` for the smallest k that fits, plus the last iterate (where the stop
+//! reason was decided). The first row (iteration 0) is always kept.
+//!
+//! Stop reasons (conventions §4) say what happened: `stalled` only at a stationary point (the
+//! gradient is tiny relative to the energy scale, [`STALL_GRADIENT`], or the energy cannot
+//! resolve a smaller step), `step-failed` when the adaptive stepper ran out of step sizes
+//! while the gradient still promised a decrease (huge weights), `diverged` when the energy
+//! became non-finite or grew without bound. A start whose energy or gradient is already
+//! non-finite is refused by [`Simulation::new`], naming the weight(s) responsible.
+//!
+//! All work is in normalised units: X̂ = (X − mean Q) / s with s the RMS radius of Q; frames are
+//! mapped back to input units. Triangles are re-oriented (for the energy only) so that every
+//! target triangle has positive signed area.
+
+use glam::DVec2;
+use serde::{Deserialize, Serialize};
+
+use crate::error::{Error, Result};
+use crate::math::geometry::{centroid, rms_radius, triangle_area};
+use crate::math::point::Point;
+use crate::math::procrustes::procrustes_distance;
+use crate::mesh::align::align;
+use crate::mesh::crossing::crossing_frames;
+use crate::mesh::pair::{Pair, Triangle};
+use crate::method::energy::{Energy, Evaluation, Terms, Weights};
+use crate::method::stepper::{Advance, Stepper, StepperKind};
+use crate::record::frames::{FrameSelector, FrameSpacing};
+use crate::record::trajectory::{Flips, Frame, Inversions, Summary, Trajectory};
+
+/// Everything that defines a simulation run.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct SimulateOptions {
+    /// The term weights.
+    pub weights: Weights,
+    /// The stepper.
+    pub stepper: StepperKind,
+    /// Step size δ (the initial step for `adaptive`).
+    pub step: f64,
+    /// Momentum μ in [0, 1) for the `momentum` stepper.
+    pub momentum: f64,
+    /// The iteration limit.
+    pub max_iters: usize,
+    /// Convergence tolerance on the Procrustes distance (normalised units).
+    pub tol: f64,
+    /// Run the shape-matching alignment pre-pass first (conventions §3).
+    pub align: bool,
+    /// How many frames to keep (≥ 2).
+    pub frames: usize,
+    /// What the frames are spaced evenly along.
+    pub spacing: FrameSpacing,
+    /// Log every N-th iteration to the energy log (the last one is always logged).
+    pub log_every: usize,
+}
+
+impl SimulateOptions {
+    /// Default step δ: stable for `gd` on the built-in examples, and the starting step of
+    /// `adaptive`.
+    pub const DEFAULT_STEP: f64 = 0.05;
+    /// Default momentum μ.
+    pub const DEFAULT_MOMENTUM: f64 = 0.9;
+    /// Default iteration limit.
+    pub const DEFAULT_MAX_ITERS: usize = 50_000;
+    /// Default Procrustes tolerance (conventions §4).
+    pub const DEFAULT_TOL: f64 = 1e-3;
+    /// Default number of frames.
+    pub const DEFAULT_FRAMES: usize = 60;
+    /// The most frames a run may keep ([`crate::record::frames::MAX_FRAMES`]).
+    pub const MAX_FRAMES: usize = crate::record::frames::MAX_FRAMES;
+    /// The largest iteration limit accepted (10⁹: days of work on a large mesh, and far below
+    /// where any count could overflow; memory does not grow with it, see [`MAX_LOG_ROWS`]).
+    pub const MAX_MAX_ITERS: usize = 1_000_000_000;
+
+    /// Checks every value; the error names the CLI flag.
+    pub fn validate(&self) -> Result<()> {
+        let w = self.weights;
+        for (flag, v) in [
+            ("--w-shape", w.shape),
+            ("--w-edge", w.edge),
+            ("--w-area", w.area),
+            ("--w-centroid", w.centroid),
+        ] {
+            if !(v.is_finite() && v >= 0.0) {
+                return Err(Error::option(
+                    flag,
+                    format!("{v} is not a finite weight ≥ 0"),
+                ));
+            }
+        }
+        if w.shape + w.edge + w.area + w.centroid == 0.0 {
+            return Err(Error::option(
+                "--w-shape",
+                "every weight is 0: there is nothing to minimise",
+            ));
+        }
+        if !(self.step.is_finite() && self.step > 0.0) {
+            return Err(Error::option(
+                "--step",
+                format!("{} is not a finite step > 0", self.step),
+            ));
+        }
+        if !(self.momentum.is_finite() && (0.0..1.0).contains(&self.momentum)) {
+            return Err(Error::option(
+                "--momentum",
+                format!("{} is not in [0, 1)", self.momentum),
+            ));
+        }
+        if !(self.tol.is_finite() && self.tol >= 0.0) {
+            return Err(Error::option(
+                "--tol",
+                format!("{} is not a finite tolerance ≥ 0", self.tol),
+            ));
+        }
+        crate::record::frames::check_frames(self.frames)?;
+        if self.max_iters > Self::MAX_MAX_ITERS {
+            return Err(Error::option(
+                "--max-iters",
+                format!("{} is above {}", self.max_iters, Self::MAX_MAX_ITERS),
+            ));
+        }
+        if self.log_every == 0 {
+            return Err(Error::option("--log-every", "must be at least 1"));
+        }
+        Ok(())
+    }
+}
+
+impl Default for SimulateOptions {
+    fn default() -> Self {
+        SimulateOptions {
+            weights: Weights::default(),
+            stepper: StepperKind::default(),
+            step: Self::DEFAULT_STEP,
+            momentum: Self::DEFAULT_MOMENTUM,
+            max_iters: Self::DEFAULT_MAX_ITERS,
+            tol: Self::DEFAULT_TOL,
+            align: false,
+            frames: Self::DEFAULT_FRAMES,
+            spacing: FrameSpacing::default(),
+            log_every: 1,
+        }
+    }
+}
+
+/// Why a run ended.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub enum Stop {
+    /// The Procrustes distance fell below the tolerance.
+    Converged,
+    /// The iteration limit was reached first (a valid result, as in the report's top row).
+    IterationLimit,
+    /// The state stopped short of the target at a stationary point of the energy: the
+    /// gradient's largest component is below [`STALL_GRADIENT`] × the energy scale, or the
+    /// adaptive stepper's smallest step would lower E by less than E's rounding.
+    Stalled,
+    /// The adaptive stepper found no step that lowers the energy although the gradient is not
+    /// small (typically huge weights make the energy too stiff for its step range): the state
+    /// is not a stationary point and the run gave up.
+    StepFailed {
+        /// The iteration at which it gave up.
+        iteration: usize,
+        /// The last (smallest) step size tried.
+        step: f64,
+    },
+    /// The energy became non-finite or grew without bound at `iteration`.
+    Diverged {
+        /// The iteration at which divergence was detected.
+        iteration: usize,
+        /// The step size in use.
+        step: f64,
+    },
+}
+
+impl Stop {
+    /// The name used in `trajectory.json`.
+    pub fn name(&self) -> &'static str {
+        match self {
+            Stop::Converged => "converged",
+            Stop::IterationLimit => "iteration-limit",
+            Stop::Stalled => "stalled",
+            Stop::StepFailed { .. } => "step-failed",
+            Stop::Diverged { .. } => "diverged",
+        }
+    }
+
+    /// For a run that failed (`diverged`, `step-failed`), what happened and what to change,
+    /// as the CLI prints it; `None` for a run that ended well (converged, iteration limit,
+    /// stalled).
+    pub fn failure(&self) -> Option<String> {
+        match *self {
+            Stop::Diverged { iteration, step } => Some(format!(
+                "the simulation diverged at iteration {iteration} (the energy became non-finite \
+                 or grew without bound) with step {step}; try a smaller step, e.g. --step {:.3e}, \
+                 or --stepper adaptive",
+                step / 4.0
+            )),
+            Stop::StepFailed { iteration, step } => Some(format!(
+                "the adaptive stepper found no step that lowers the energy at iteration \
+                 {iteration} (it gave up at step {step:.3e}, {:e} of the initial step, although \
+                 the gradient is not small): the energy is too stiff for its steps; try weights \
+                 nearer 1 (--w-shape, --w-edge, --w-area, --w-centroid) or a much smaller --step",
+                crate::method::stepper::Stepper::<DVec2>::MIN_STEP_RATIO
+            )),
+            _ => None,
+        }
+    }
+}
+
+impl std::fmt::Display for Stop {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.write_str(self.name())
+    }
+}
+
+/// The energy is said to grow without bound once it exceeds this factor times
+/// max(E(P), 1).
+pub const DIVERGENCE_FACTOR: f64 = 1e6;
+
+/// A gradient whose largest component is below this times the energy scale
+/// max(E(X), smallest non-zero weight) marks a stationary point: the run has stalled. With the
+/// default weights and E ≤ 1 that is an absolute 1e-12 (normalised units); scaling every
+/// weight by c scales E, its gradient and the threshold alike, so the verdict does not change.
+pub const STALL_GRADIENT: f64 = 1e-12;
+
+/// The most rows an energy log keeps (see the module docs): 10,000 rows are about 800 kB in
+/// memory and 1 MB of `energy.csv`, whatever the run's length.
+pub const MAX_LOG_ROWS: usize = 10_000;
+
+/// Procrustes distances estimated below this (plus twice the tolerance) are recomputed from
+/// the residuals rather than trusted to the closed form.
+pub const ACCURATE_BELOW: f64 = 1e-6;
+
+/// The state of a simulation after some iterations, as handed to observers.
+#[derive(Clone, Copy, Debug)]
+pub struct Iterate<'a> {
+    /// Iterations done so far (0 for the start).
+    pub iteration: usize,
+    /// The weighted energy terms.
+    pub terms: Terms,
+    /// The Procrustes distance to the target (normalised units).
+    pub procrustes: f64,
+    /// The step size the stepper will try next.
+    pub step: f64,
+    /// The vertices, normalised.
+    pub normalised: &'a [DVec2],
+}
+
+/// One row of the energy log (`energy.csv`).
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+pub struct LogRow {
+    /// The iteration.
+    pub iteration: usize,
+    /// The weighted energy terms.
+    pub terms: Terms,
+    /// The Procrustes distance to the target.
+    pub procrustes: f64,
+}
+
+/// The map between input units and normalised units: X̂ = (X − center) / scale, in the plane
+/// or in space.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Normalisation<P = DVec2> {
+    /// mean(Q).
+    pub center: P,
+    /// s, the RMS radius of Q.
+    pub scale: f64,
+}
+
+impl<P: Point> Normalisation<P> {
+    /// The normalisation of conventions §4 for target `q`.
+    pub fn of(q: &[P]) -> Normalisation<P> {
+        Normalisation {
+            center: centroid(q),
+            scale: rms_radius(q),
+        }
+    }
+
+    /// Input units to normalised.
+    pub fn forward(&self, points: &[P]) -> Vec<P> {
+        points
+            .iter()
+            .map(|p| (*p - self.center) / self.scale)
+            .collect()
+    }
+
+    /// Normalised to input units.
+    pub fn inverse(&self, points: &[P]) -> Vec<P> {
+        points
+            .iter()
+            .map(|p| *p * self.scale + self.center)
+            .collect()
+    }
+}
+
+/// A running simulation: call [`step`](Simulation::step) until it returns a [`Stop`].
+#[derive(Clone, Debug)]
+pub struct Simulation {
+    energy: Energy,
+    stepper: Stepper,
+    norm: Normalisation,
+    target: Vec<DVec2>,
+    x: Vec<DVec2>,
+    grad: Vec<DVec2>,
+    eval: Evaluation,
+    procrustes: f64,
+    /// Σᵢ ‖Δxᵢ‖² of the last step (normalised units).
+    last_displacement_squared: f64,
+    iteration: usize,
+    max_iters: usize,
+    tol: f64,
+    bound: f64,
+    /// The smallest non-zero weight: the floor of the energy scale of the stall test.
+    floor: f64,
+    stop: Option<Stop>,
+    /// The run's first frame in input units: P, or P' after alignment.
+    start: Vec<DVec2>,
+}
+
+impl Simulation {
+    /// Starts a run from the pair's source (aligned first if the options say so).
+    pub fn new(pair: &Pair, options: &SimulateOptions) -> Result<Simulation> {
+        options.validate()?;
+        let pair = if options.align {
+            align(pair)
+        } else {
+            pair.clone()
+        };
+        let norm = Normalisation::of(pair.target());
+        let target = norm.forward(pair.target());
+        let triangles = oriented_on(&target, pair.triangles());
+        let mut energy = Energy::new(&target, &triangles, options.weights);
+        let x = norm.forward(pair.source());
+        // Every iterate's triangles are measured against the start's, in the energy's pass.
+        energy.watch_inversions(&x);
+        crate::record::frames::check_held(
+            FrameSelector::<()>::held_at_most(options.frames),
+            x.len(),
+            options.frames,
+        )?;
+        let mut grad = vec![DVec2::ZERO; x.len()];
+        let eval = energy.evaluate(&x, Some(&mut grad));
+        if !(eval.terms.total.is_finite() && eval.gradient_max.is_finite()) {
+            let named = options.weights.named();
+            return Err(non_finite_start(&named, |k| {
+                let alone = options.weights.only(k);
+                let mut grad = vec![DVec2::ZERO; x.len()];
+                let e = Energy::new(&target, &triangles, alone).evaluate(&x, Some(&mut grad));
+                (e.terms.total, e.gradient_max)
+            }));
+        }
+        let procrustes = procrustes_distance(&x, &target);
+        let mut sim = Simulation {
+            stepper: Stepper::new(options.stepper, options.step, options.momentum, x.len()),
+            energy,
+            norm,
+            target,
+            bound: DIVERGENCE_FACTOR * eval.terms.total.max(1.0),
+            x,
+            grad,
+            eval,
+            procrustes,
+            last_displacement_squared: 0.0,
+            iteration: 0,
+            max_iters: options.max_iters,
+            tol: options.tol,
+            floor: options.weights.smallest(),
+            stop: None,
+            start: pair.source().to_vec(),
+        };
+        sim.stop = sim.check(None);
+        Ok(sim)
+    }
+
+    /// The current iterate.
+    pub fn current(&self) -> Iterate<'_> {
+        Iterate {
+            iteration: self.iteration,
+            terms: self.eval.terms,
+            procrustes: self.procrustes,
+            step: self.stepper.step_size(),
+            normalised: &self.x,
+        }
+    }
+
+    /// The current vertices in input units.
+    pub fn vertices(&self) -> Vec<DVec2> {
+        self.norm.inverse(&self.x)
+    }
+
+    /// The normalisation in use.
+    pub fn normalisation(&self) -> Normalisation {
+        self.norm
+    }
+
+    /// Why the run ended, once it has.
+    pub fn stop(&self) -> Option<Stop> {
+        self.stop
+    }
+
+    /// The current iterate's triangles relative to the start's: the smallest signed-area
+    /// ratio aₖ(X) / aₖ(P) and how many are ≤ 0.
+    pub fn inversions(&self) -> Inversions {
+        self.energy.inversions(&self.x, &self.eval)
+    }
+
+    /// Advances one iteration (unless the run has ended) and returns the stop reason once the
+    /// run is over.
+    pub fn step(&mut self) -> Option<Stop> {
+        if self.stop.is_some() {
+            return self.stop;
+        }
+        let advance = self.stepper.advance(
+            &mut self.energy,
+            &mut self.x,
+            &mut self.grad,
+            &mut self.eval,
+        );
+        self.iteration += 1;
+        self.last_displacement_squared = match advance {
+            Advance::Moved {
+                displacement_squared,
+            } => displacement_squared,
+            Advance::Stuck | Advance::Failed { .. } => 0.0,
+        };
+        // The closed form from the evaluation's moments is accurate to ~1e-8; near the
+        // tolerance (or below what it resolves) the distance is recomputed from residuals.
+        let estimate = self.eval.moments.procrustes_estimate();
+        self.procrustes = if estimate < 2.0 * self.tol + ACCURATE_BELOW {
+            procrustes_distance(&self.x, &self.target)
+        } else {
+            estimate
+        };
+        self.stop = self.check(Some(advance));
+        self.stop
+    }
+
+    /// The stopping rules of conventions §4, in order of precedence.
+    fn check(&self, advance: Option<Advance>) -> Option<Stop> {
+        StopRule {
+            bound: self.bound,
+            tol: self.tol,
+            max_iters: self.max_iters,
+            floor: self.floor,
+        }
+        .check(
+            self.iteration,
+            self.eval.terms.total,
+            self.procrustes,
+            &self.grad,
+            advance,
+            self.stepper.step_size(),
+        )
+    }
+}
+
+/// The stopping rules of conventions §4, shared by the 2D and 3D simulators.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct StopRule {
+    /// The energy above which the run has diverged ([`DIVERGENCE_FACTOR`] × the first).
+    pub bound: f64,
+    /// The Procrustes tolerance.
+    pub tol: f64,
+    /// The iteration limit.
+    pub max_iters: usize,
+    /// The floor of the energy scale in the stall test: the smallest non-zero weight.
+    pub floor: f64,
+}
+
+impl StopRule {
+    /// Why the run ends after `iteration` with energy `total`, Procrustes distance `procrustes`
+    /// and gradient `grad` (`advance`: what the last step did, `None` at the start; `step`: the
+    /// stepper's step size), or `None` to go on. Diverged before converged before stalled
+    /// (the gradient below [`STALL_GRADIENT`] × max(`total`, `floor`), or [`Advance::Stuck`])
+    /// before step-failed ([`Advance::Failed`]) before the iteration limit.
+    pub fn check<P: Point>(
+        &self,
+        iteration: usize,
+        total: f64,
+        procrustes: f64,
+        grad: &[P],
+        advance: Option<Advance>,
+        step: f64,
+    ) -> Option<Stop> {
+        if !total.is_finite() || total > self.bound || !procrustes.is_finite() {
+            return Some(Stop::Diverged { iteration, step });
+        }
+        if procrustes < self.tol {
+            return Some(Stop::Converged);
+        }
+        let threshold = STALL_GRADIENT * total.max(self.floor);
+        if advance == Some(Advance::Stuck) || grad.iter().all(|g| g.max_abs() < threshold) {
+            return Some(Stop::Stalled);
+        }
+        if let Some(Advance::Failed { step }) = advance {
+            return Some(Stop::StepFailed { iteration, step });
+        }
+        if iteration >= self.max_iters {
+            return Some(Stop::IterationLimit);
+        }
+        None
+    }
+}
+
+/// The option error for a start whose energy or gradient is non-finite: `named` are the
+/// weights by term name (as [`Weights::named`]), `alone(k)` the energy and largest gradient
+/// component at the start with term k alone. Blames the terms non-finite alone, or, when only
+/// their sum overflows, every term with a non-zero weight; the error names the CLI flags.
+pub(crate) fn non_finite_start(
+    named: &[(&'static str, f64)],
+    mut alone: impl FnMut(usize) -> (f64, f64),
+) -> Error {
+    let used: Vec<usize> = (0..named.len()).filter(|&k| named[k].1 != 0.0).collect();
+    let mut blamed: Vec<(usize, f64, f64)> = Vec::new();
+    for &k in &used {
+        let (value, gradient) = alone(k);
+        if !(value.is_finite() && gradient.is_finite()) {
+            blamed.push((k, value, gradient));
+        }
+    }
+    let alone_blamed = !blamed.is_empty();
+    if !alone_blamed {
+        blamed = used.iter().map(|&k| (k, f64::NAN, f64::NAN)).collect();
+    }
+    let flag = |k: usize| weight_flag(named[k].0);
+    let number = |w: f64| {
+        if (1e-4..1e6).contains(&w) {
+            w.to_string()
+        } else {
+            format!("{w:e}")
+        }
+    };
+    let list: Vec<String> = blamed
+        .iter()
+        .map(|&(k, value, gradient)| {
+            if alone_blamed {
+                format!(
+                    "{} {} (its term is {value:.3e}, its gradient up to {gradient:.3e})",
+                    flag(k),
+                    number(named[k].1)
+                )
+            } else {
+                format!("{} {}", flag(k), number(named[k].1))
+            }
+        })
+        .collect();
+    let reason = if alone_blamed {
+        format!(
+            "the energy at the start is not finite: {}; use a smaller weight",
+            list.join(", ")
+        )
+    } else {
+        format!(
+            "the energy at the start is not finite: the weighted terms overflow when added \
+             ({}); use smaller weights",
+            list.join(", ")
+        )
+    };
+    Error::option(flag(blamed.first().map_or(0, |b| b.0)), reason)
+}
+
+/// The CLI flag of the weight of term `name`.
+fn weight_flag(name: &str) -> &'static str {
+    match name {
+        "shape" => "--w-shape",
+        "edge" => "--w-edge",
+        "area" => "--w-area",
+        "volume" => "--w-volume",
+        _ => "--w-centroid",
+    }
+}
+
+/// The energy log of a run, bounded to [`MAX_LOG_ROWS`] rows (see the module docs).
+#[derive(Clone, Debug)]
+pub(crate) struct EnergyLog {
+    rows: Vec<LogRow>,
+    stride: usize,
+}
+
+impl EnergyLog {
+    /// An empty log of every `log_every`-th iteration (at least 1).
+    pub(crate) fn new(log_every: usize) -> EnergyLog {
+        EnergyLog {
+            rows: Vec::new(),
+            stride: log_every.max(1),
+        }
+    }
+
+    /// Offers an iterate's row (iterations increasing): kept when its iteration is a multiple
+    /// of the stride; when [`MAX_LOG_ROWS`] − 1 rows would be exceeded, the stride doubles and
+    /// the rows off it are dropped (iteration 0 is on every stride).
+    pub(crate) fn offer(&mut self, row: LogRow) {
+        if !row.iteration.is_multiple_of(self.stride) {
+            return;
+        }
+        self.rows.push(row);
+        if self.rows.len() >= MAX_LOG_ROWS {
+            self.stride = self.stride.saturating_mul(2);
+            let stride = self.stride;
+            self.rows.retain(|r| r.iteration.is_multiple_of(stride));
+        }
+    }
+
+    /// The stride rows are kept at now.
+    #[cfg(test)]
+    pub(crate) fn stride(&self) -> usize {
+        self.stride
+    }
+
+    /// Ends the log with the last iterate's row (always kept) and returns the rows.
+    pub(crate) fn finish(mut self, last: LogRow) -> Vec<LogRow> {
+        if self.rows.last().map(|r| r.iteration) != Some(last.iteration) {
+            self.rows.push(last);
+        }
+        self.rows
+    }
+}
+
+/// The triangles with each one's corners ordered so that its area on `target` is positive.
+pub fn oriented_on(target: &[DVec2], triangles: &[Triangle]) -> Vec<Triangle> {
+    triangles
+        .iter()
+        .map(|&t| {
+            if triangle_area(target, t) < 0.0 {
+                [t[0], t[2], t[1]]
+            } else {
+                t
+            }
+        })
+        .collect()
+}
+
+/// What the shared run loop needs of a simulation, in the plane ([`Simulation`]) or in space
+/// ([`crate::method::simulate3::Simulation3`]).
+pub(crate) trait Stepping {
+    /// The vertex type of its frames.
+    type Point: Point;
+    /// What an observer is shown of each iterate.
+    type Iterate<'a>
+    where
+        Self: 'a;
+    /// The current iterate, for observers.
+    fn current(&self) -> Self::Iterate<'_>;
+    /// Why the run ended, once it has.
+    fn stop(&self) -> Option<Stop>;
+    /// Advances one iteration.
+    fn step(&mut self) -> Option<Stop>;
+    /// The energy log's row of the current iterate.
+    fn row(&self) -> LogRow;
+    /// The current iteration's frame (its vertices in input units: the start itself at
+    /// iteration 0, not its round trip through normalised units), numbered later.
+    fn frame(&self) -> Frame<Self::Point>;
+    /// sqrt(mean ‖Δx‖²) of the last step over every unknown: the displacement spacing's key.
+    fn rms_displacement(&self) -> f64;
+    /// The current iterate's elements relative to the start's (from the energy's pass).
+    fn inversions(&self) -> Inversions;
+}
+
+/// Runs `sim` to its end, choosing `frames` frames along `spacing` as it goes (in bounded
+/// memory) and logging every `log_every`-th iteration and the last (bounded by
+/// [`MAX_LOG_ROWS`], see the module docs): the loop both simulators share. Returns the numbered
+/// frames, the log, why the run stopped, and the inversions of every iterate (kept as a frame
+/// or not). Frames with a non-finite vertex (the iterate a run diverged at) are left out, so
+/// every written frame can be drawn; a non-finite displacement adds nothing to the progress.
+pub(crate) fn run_loop<S: Stepping>(
+    sim: &mut S,
+    frames: usize,
+    log_every: usize,
+    spacing: FrameSpacing,
+    mut observe: impl FnMut(&S::Iterate<'_>),
+) -> (Vec<Frame<S::Point>>, Vec<LogRow>, Stop, Flips) {
+    let mut selector = FrameSelector::new(frames);
+    let mut log = EnergyLog::new(log_every);
+    let mut progress = 0.0;
+    let mut flips = Flips::NONE;
+    let stop = loop {
+        observe(&sim.current());
+        flips.record(sim.row().iteration, sim.inversions());
+        if let Some(stop) = sim.stop() {
+            break stop;
+        }
+        log.offer(sim.row());
+        selector.offer(progress, || sim.frame());
+        sim.step();
+        let advance = match spacing {
+            FrameSpacing::Iterations => 1.0,
+            FrameSpacing::Displacement => sim.rms_displacement(),
+        };
+        if advance.is_finite() {
+            progress += advance;
+        }
+    };
+    let log = log.finish(sim.row());
+    let last = sim.frame();
+    let mut frames = selector.finish(progress, last);
+    frames.retain(|f| f.vertices.iter().all(|p| p.is_finite()));
+    for (i, f) in frames.iter_mut().enumerate() {
+        f.index = i;
+    }
+    (frames, log, stop, flips)
+}
+
+impl Stepping for Simulation {
+    type Point = DVec2;
+    type Iterate<'a> = Iterate<'a>;
+
+    fn current(&self) -> Iterate<'_> {
+        Simulation::current(self)
+    }
+
+    fn stop(&self) -> Option<Stop> {
+        self.stop
+    }
+
+    fn step(&mut self) -> Option<Stop> {
+        Simulation::step(self)
+    }
+
+    fn row(&self) -> LogRow {
+        LogRow {
+            iteration: self.iteration,
+            terms: self.eval.terms,
+            procrustes: self.procrustes,
+        }
+    }
+
+    fn frame(&self) -> Frame {
+        Frame {
+            index: 0,
+            t: None,
+            iteration: Some(self.iteration),
+            energy: Some(self.eval.terms),
+            vertices: if self.iteration == 0 {
+                self.start.clone()
+            } else {
+                self.vertices()
+            },
+        }
+    }
+
+    fn rms_displacement(&self) -> f64 {
+        (self.last_displacement_squared / self.x.len() as f64).sqrt()
+    }
+
+    fn inversions(&self) -> Inversions {
+        self.energy.inversions(&self.x, &self.eval)
+    }
+}
+
+/// A finished simulation: the trajectory, the energy log and why it stopped.
+#[derive(Clone, Debug)]
+pub struct Run {
+    /// The frames and summary.
+    pub trajectory: Trajectory,
+    /// One row per logged iteration.
+    pub log: Vec<LogRow>,
+    /// Why the run ended.
+    pub stop: Stop,
+}
+
+/// Runs a simulation to its end, calling `observe` on every iterate (including the first).
+///
+/// The loop runs on a thread of rayon's pool, so the parallel passes of every iteration start
+/// from inside the pool rather than being handed over to it (a wake-up each).
+pub fn simulate(
+    pair: &Pair,
+    options: &SimulateOptions,
+    observe: impl FnMut(&Iterate) + Send,
+) -> Result<Run> {
+    let mut result = None;
+    rayon::scope(|_| result = Some(run_to_end(pair, options, observe)));
+    result.unwrap_or_else(|| Err(Error::option("simulate", "the run did not start")))
+}
+
+/// The body of [`simulate`].
+fn run_to_end(
+    pair: &Pair,
+    options: &SimulateOptions,
+    observe: impl FnMut(&Iterate),
+) -> Result<Run> {
+    let mut sim = Simulation::new(pair, options)?;
+    let (frames, log, stop, flips) = run_loop(
+        &mut sim,
+        options.frames,
+        options.log_every,
+        options.spacing,
+        observe,
+    );
+    let crossing = crossing_frames(
+        pair.triangles(),
+        frames.iter().map(|f| f.vertices.as_slice()),
+    );
+    let trajectory = Trajectory {
+        command: "simulate".to_owned(),
+        params: serde_json::to_value(options).unwrap_or_default(),
+        triangles: pair.triangles().to_vec(),
+        target: pair.target().to_vec(),
+        frames,
+        summary: Summary {
+            converged: stop == Stop::Converged,
+            iterations: sim.iteration,
+            procrustes: sim.procrustes,
+            min_area_ratio: flips.worst_ratio,
+            flips,
+            crossing_frames: Some(crossing),
+            stop: stop.name().to_owned(),
+        },
+    };
+    Ok(Run {
+        trajectory,
+        log,
+        stop,
+    })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::input::builtin::example;
+
+    fn options(edit: impl FnOnce(&mut SimulateOptions)) -> SimulateOptions {
+        let mut o = SimulateOptions::default();
+        edit(&mut o);
+        o
+    }
+
+    fn run(name: &str, edit: impl FnOnce(&mut SimulateOptions)) -> Result<Run> {
+        let pair = example(name).expect("a built-in pair");
+        simulate(&pair, &options(edit), |_| {})
+    }
+
+    #[test]
+    fn iteration_limits_are_bounded() {
+        let at = |n| options(|o| o.max_iters = n).validate();
+        assert!(at(SimulateOptions::MAX_MAX_ITERS).is_ok());
+        for n in [SimulateOptions::MAX_MAX_ITERS + 1, usize::MAX] {
+            let message = at(n).expect_err("refused").to_string();
+            assert!(message.contains("--max-iters"), "{message}");
+        }
+    }
+
+    /// A row at iteration `i` with made-up figures.
+    fn row(i: usize) -> LogRow {
+        LogRow {
+            iteration: i,
+            terms: Terms::default(),
+            procrustes: i as f64,
+        }
+    }
+
+    /// Checks a log of a run whose last iteration is `last`: bounded, increasing, first and
+    /// last present, the rest on one power-of-two stride (times `base`).
+    fn check_log(log: &[LogRow], last: usize, base: usize) {
+        assert!(log.len() <= MAX_LOG_ROWS, "{} rows", log.len());
+        assert_eq!(log[0].iteration, 0);
+        assert_eq!(log[log.len() - 1].iteration, last);
+        assert!(log.windows(2).all(|w| w[0].iteration < w[1].iteration));
+        let stride = log[1].iteration;
+        assert!(
+            stride.is_multiple_of(base) && (stride / base).is_power_of_two(),
+            "{stride}"
+        );
+        for (k, r) in log[..log.len() - 1].iter().enumerate() {
+            assert_eq!(r.iteration, k * stride, "row {k}");
+        }
+        // The stride is the smallest that fits: half of it would have needed too many rows.
+        if stride > base {
+            assert!(
+                last / (stride / 2) + 2 > MAX_LOG_ROWS - 1,
+                "{stride} for {last}"
+            );
+        }
+    }
+
+    #[test]
+    fn the_log_of_five_million_iterations_stays_bounded() {
+        for (last, base) in [(5_000_000, 1), (5_000_000, 3), (9_998, 1), (12_345, 7)] {
+            let mut log = EnergyLog::new(base);
+            for i in 0..last {
+                log.offer(row(i));
+                assert!(log.rows.len() < MAX_LOG_ROWS);
+            }
+            let stride = log.stride();
+            let rows = log.finish(row(last));
+            check_log(&rows, last, base);
+            if rows.len() > 2 {
+                assert_eq!(rows[1].iteration, stride);
+            }
+        }
+        // A short log keeps every row, and a stride of usize::MAX keeps iteration 0 and the last.
+        let mut log = EnergyLog::new(1);
+        (0..5).for_each(|i| log.offer(row(i)));
+        assert_eq!(log.finish(row(5)).len(), 6);
+        let mut log = EnergyLog::new(usize::MAX);
+        (0..50).for_each(|i| log.offer(row(i)));
+        let rows: Vec<usize> = log.finish(row(50)).iter().map(|r| r.iteration).collect();
+        assert_eq!(rows, vec![0, 50]);
+    }
+
+    #[test]
+    fn a_long_run_keeps_a_bounded_log() {
+        // A tiny gd step with tolerance 0: the run goes to its limit, far past MAX_LOG_ROWS.
+        let last = 3 * MAX_LOG_ROWS + 17;
+        let pair = example("bar-bend-90").expect("a pair");
+        let o = options(|o| {
+            o.stepper = StepperKind::Gd;
+            o.step = 1e-9;
+            o.tol = 0.0;
+            o.max_iters = last;
+        });
+        let r = simulate(&pair, &o, |_| {}).expect("a run");
+        assert_eq!(r.stop, Stop::IterationLimit);
+        check_log(&r.log, last, 1);
+        assert_eq!(
+            r.log[1].iteration, 4,
+            "30,017 iterations need a stride of 4"
+        );
+        assert_eq!(r.log.len(), last / 4 + 2);
+    }
+
+    #[test]
+    fn huge_weights_make_the_step_fail_not_stall() {
+        for flag in ["area", "edge", "shape"] {
+            let r = run("bar-bend-90", |o| match flag {
+                "area" => o.weights.area = 1e16,
+                "edge" => o.weights.edge = 1e16,
+                _ => o.weights.shape = 1e16,
+            })
+            .expect("a run");
+            let Stop::StepFailed { iteration, step } = r.stop else {
+                panic!("{flag}: {:?}", r.stop);
+            };
+            assert_eq!(r.trajectory.summary.stop, "step-failed");
+            assert_eq!(iteration, r.trajectory.summary.iterations);
+            // The last step tried: one halving above where the stepper stops trying.
+            assert!(step < 2e-14 * SimulateOptions::DEFAULT_STEP, "{step}");
+            let message = r.stop.failure().expect("a failure");
+            assert!(
+                message.contains("--step") && message.contains("weights"),
+                "{message}"
+            );
+            assert_eq!(r.stop.to_string(), "step-failed");
+        }
+    }
+
+    #[test]
+    fn stalled_means_stationary_at_any_weight_scale() {
+        // Tolerance 0 on a reachable target: the run ends where the gradient vanishes.
+        let r = run("bar-bend-90", |o| o.tol = 0.0).expect("a run");
+        assert_eq!(r.stop, Stop::Stalled);
+        assert!(r.trajectory.summary.procrustes < 1e-9);
+        assert_eq!(r.stop.failure(), None);
+        // Every weight × 1e-30 and the gd step × 1e30: the same descent, and so the same
+        // verdict (an absolute gradient threshold called it stalled at iteration 0).
+        let limit = |scale: f64| {
+            run("bar-bend-90", |o| {
+                o.stepper = StepperKind::Gd;
+                o.step = 0.01 / scale;
+                o.max_iters = 40;
+                o.weights = Weights {
+                    shape: scale,
+                    edge: scale,
+                    area: scale,
+                    centroid: scale,
+                };
+            })
+            .expect("a run")
+        };
+        let (plain, tiny) = (limit(1.0), limit(1e-30));
+        assert_eq!(plain.stop, Stop::IterationLimit);
+        assert_eq!(tiny.stop, Stop::IterationLimit);
+        assert!(
+            (plain.trajectory.summary.procrustes - tiny.trajectory.summary.procrustes).abs() < 1e-9
+        );
+    }
+
+    #[test]
+    fn the_stop_rule_orders_its_verdicts() {
+        let rule = StopRule {
+            bound: 1e6,
+            tol: 1e-3,
+            max_iters: 10,
+            floor: 1.0,
+        };
+        let grad = |g: f64| vec![DVec2::new(g, -g)];
+        let moved = Some(Advance::Moved {
+            displacement_squared: 1.0,
+        });
+        let failed = Some(Advance::Failed { step: 1e-16 });
+        let check = |total, d, g, advance, it| rule.check(it, total, d, &grad(g), advance, 0.1);
+        assert_eq!(
+            check(f64::NAN, 0.5, 1.0, moved, 1),
+            Some(Stop::Diverged {
+                iteration: 1,
+                step: 0.1
+            })
+        );
+        assert_eq!(
+            check(2e6, 0.5, 1.0, moved, 1),
+            Some(Stop::Diverged {
+                iteration: 1,
+                step: 0.1
+            })
+        );
+        assert_eq!(check(1.0, 1e-4, 1.0, failed, 1), Some(Stop::Converged));
+        assert_eq!(check(1.0, 0.5, 1.0, moved, 1), None);
+        assert_eq!(
+            check(1.0, 0.5, 1.0, failed, 1),
+            Some(Stop::StepFailed {
+                iteration: 1,
+                step: 1e-16
+            })
+        );
+        assert_eq!(
+            check(1.0, 0.5, 1.0, Some(Advance::Stuck), 1),
+            Some(Stop::Stalled)
+        );
+        assert_eq!(check(1.0, 0.5, 1.0, moved, 10), Some(Stop::IterationLimit));
+        // The gradient threshold scales with max(E, floor): 1e-12 at E ≤ 1, 1e-6 at E = 1e6.
+        assert_eq!(check(0.5, 0.5, 0.9e-12, moved, 1), Some(Stop::Stalled));
+        assert_eq!(check(0.5, 0.5, 1.1e-12, moved, 1), None);
+        assert_eq!(check(9e5, 0.5, 0.8e-6, failed, 1), Some(Stop::Stalled));
+        assert_eq!(
+            check(9e5, 0.5, 1e-6, failed, 1),
+            Some(Stop::StepFailed {
+                iteration: 1,
+                step: 1e-16
+            })
+        );
+    }
+
+    #[test]
+    fn a_non_finite_start_is_refused_naming_the_weight() {
+        let pair = example("bar-bend-180").expect("a pair");
+        let refuse = |weights: Weights| {
+            let o = options(|o| o.weights = weights);
+            let e = Simulation::new(&pair, &o).expect_err("refused");
+            assert!(e.is_bad_input());
+            e.to_string()
+        };
+        let w = Weights::default();
+        let area = refuse(Weights { area: 1e308, ..w });
+        assert!(
+            area.contains("--w-area") && area.contains("1e308"),
+            "{area}"
+        );
+        assert!(
+            !area.contains("--w-shape") && !area.contains("--w-edge"),
+            "{area}"
+        );
+        let two = refuse(Weights {
+            area: 1e308,
+            edge: 1e308,
+            ..w
+        });
+        assert!(
+            two.contains("--w-area") && two.contains("--w-edge"),
+            "{two}"
+        );
+        assert!(!two.contains("--w-centroid"), "{two}");
+        // Each term finite alone, their sum not: every used weight is named.
+        // (w_shape E_shape = 1.797e308, just below f64::MAX, and w_centroid E_centroid = 1.2e306.)
+        let sum = refuse(Weights {
+            shape: 1.5035e308,
+            centroid: 1e307,
+            edge: 0.0,
+            area: 0.0,
+        });
+        assert!(
+            sum.contains("overflow") && sum.contains("--w-shape") && sum.contains("--w-centroid"),
+            "{sum}"
+        );
+        // Huge but finite weights start (and fail their step instead).
+        assert!(Simulation::new(&pair, &options(|o| o.weights.area = 1e300)).is_ok());
+    }
+
+    #[test]
+    fn frame_counts_are_bounded_before_any_work() {
+        for frames in [
+            0,
+            1,
+            MAX_FRAMES_PLUS_ONE,
+            1 << 62,
+            (1 << 62) + 1,
+            usize::MAX,
+        ] {
+            let e = options(|o| o.frames = frames)
+                .validate()
+                .expect_err("refused");
+            assert!(e.to_string().contains("--frames"), "{e}");
+        }
+        assert!(
+            options(|o| o.frames = SimulateOptions::MAX_FRAMES)
+                .validate()
+                .is_ok()
+        );
+        // Other counts of any size do not overflow: they only bound the run.
+        let r = run("bar-bend-90", |o| {
+            o.frames = SimulateOptions::MAX_FRAMES;
+            o.log_every = usize::MAX;
+            o.max_iters = SimulateOptions::MAX_MAX_ITERS;
+        })
+        .expect("a run");
+        assert_eq!(r.stop, Stop::Converged);
+        let n = r.trajectory.summary.iterations;
+        assert_eq!(
+            r.trajectory.frames.len(),
+            n + 1,
+            "fewer iterates than frames: all kept"
+        );
+        let logged: Vec<usize> = r.log.iter().map(|l| l.iteration).collect();
+        assert_eq!(logged, vec![0, n]);
+    }
+
+    const MAX_FRAMES_PLUS_ONE: usize = SimulateOptions::MAX_FRAMES + 1;
+
+    #[test]
+    fn a_diverged_run_reads_back() {
+        let r = run("bar-bend-180", |o| {
+            o.stepper = StepperKind::Gd;
+            o.weights.edge = 1e300;
+        })
+        .expect("a run");
+        assert!(matches!(r.stop, Stop::Diverged { .. }), "{:?}", r.stop);
+        let s = &r.trajectory.summary;
+        assert!(!s.procrustes.is_finite(), "{s:?}");
+        let last = r.log.last().expect("a row");
+        assert!(!last.terms.total.is_finite());
+        // Only finite frames are kept; the diverged iterate had non-finite vertices.
+        assert!(
+            r.trajectory
+                .frames
+                .iter()
+                .all(|f| f.vertices.iter().all(|p| p.is_finite()))
+        );
+        let json = r.trajectory.to_json();
+        assert!(json.contains("\"procrustes\":\"inf\""), "{json:.300}");
+        assert!(
+            !json.contains("null"),
+            "serde_json's null for non-finite numbers"
+        );
+        let dir = tempfile::tempdir().expect("a temp dir");
+        let path = dir.path().join("trajectory.json");
+        std::fs::write(&path, &json).expect("write");
+        let back: Trajectory = crate::record::trajectory::load(&path).expect("reads back");
+        assert_eq!(back.summary.stop, "diverged");
+        assert_eq!(back.summary.procrustes, f64::INFINITY);
+        assert_eq!(back.frames.len(), r.trajectory.frames.len());
+        assert!(
+            back.frames[1]
+                .energy
+                .is_some_and(|e| e.total.is_nan() && e.shape == f64::INFINITY)
+        );
+        // What is read back writes the same bytes (NaN ≠ NaN, so compare the files).
+        assert_eq!(back.to_json(), json);
+    }
+}

@@ -1,0 +1,9 @@
+//! The render layer: pictures in memory — the plane and space renderers, distortion colours,
+//! energy plots, labels and GIF encoding.
+
+pub mod animation;
+pub mod distortion;
+pub mod label;
+pub mod plane;
+pub mod plot;
+pub mod space;

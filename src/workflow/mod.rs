@@ -1,0 +1,5 @@
+//! The workflow layer: the multi-run jobs the command line offers — compare, demo, sweep.
+
+pub mod compare;
+pub mod demo;
+pub mod sweep;
