@@ -11,7 +11,7 @@ use glam::{DVec2, DVec3};
 use serde::Serialize;
 use serde::de::DeserializeOwned;
 
-use crate::mesh::pair::Triangle;
+use crate::math::dim::Triangle;
 
 /// A point of the plane (`DVec2`) or of space (`DVec3`), in `f64`.
 pub trait Point:

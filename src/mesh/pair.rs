@@ -20,8 +20,7 @@ use crate::error::{Error, Result};
 use crate::math::geometry::rms_radius;
 use crate::math::point::Point;
 
-/// A triangle as three 0-based vertex indices.
-pub type Triangle = [usize; 3];
+pub use crate::math::dim::Triangle;
 
 /// Coordinates larger than this in magnitude are refused: they are almost surely a unit or
 /// parsing mistake, and squaring them in the energies would lose all precision.

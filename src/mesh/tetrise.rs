@@ -28,9 +28,7 @@ use glam::DVec3;
 
 use crate::mesh::pair::Triangle;
 
-/// A tetrahedron as four 0-based indices into the extended vertex list (mesh vertices, then
-/// ghosts), positively oriented: det [v₁ − v₀, v₂ − v₀, v₃ − v₀] > 0.
-pub type Tet = [usize; 4];
+pub use crate::math::dim::Tet;
 
 /// Which ghost vertices tetrisation adds.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Default, serde::Serialize, serde::Deserialize)]

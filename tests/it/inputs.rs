@@ -1,7 +1,7 @@
 //! Real shapes in (issue 4, through the `morph` binary): outline pairs, SVG and OBJ files,
 //! `morph prepare`, and bad inputs that exit 2 naming the file and write nothing.
 
-mod common;
+use crate::common;
 
 use std::path::Path;
 

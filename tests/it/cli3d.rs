@@ -2,7 +2,7 @@
 //! their files decode back, a run file repeats a 3D run, and bad meshes exit 2 naming the
 //! defect.
 
-mod common;
+use crate::common;
 
 use std::path::Path;
 use std::process::Output;

@@ -3,7 +3,7 @@
 //! energy log and option checking. Every expected value is recomputed here from the frames
 //! (see `common`), never copied from an earlier run of the code under test.
 
-mod common;
+use crate::common;
 
 use common::{area, close, mean, min_ratio, normalise, procrustes_normalised, rms_distance};
 use glam::DVec2;

@@ -2,7 +2,7 @@
 //! to the byte under `--config`, flags on the command line override the file, and bad run
 //! files exit 2 naming the file and the defect.
 
-mod common;
+use crate::common;
 
 use std::path::Path;
 use std::process::Output;

@@ -2,18 +2,12 @@
 //! Aronov–Seidel–Souvaine style overlay): non-star-shaped pairs, glyphs with holes, icons.
 //! Every result is checked with that crate's independent invariant checker as well as ours.
 
-/// The library's mesh module under the path the shared test kit expects (`crate::input::meshing`).
-mod input {
-    pub mod meshing {
-        pub use shapemorph::input::meshing::*;
-    }
-}
 #[allow(dead_code)]
-#[path = "../src/input/meshing/testkit.rs"]
+#[path = "../../src/input/meshing/testkit.rs"]
 mod testkit;
 
-use input::meshing::CompatibleMesh;
-use input::meshing::quality::{Quality, quality};
+use crate::input::meshing::CompatibleMesh;
+use crate::input::meshing::quality::{Quality, quality};
 use shapemorph::input::meshing::improve::{ImproveOptions, improve};
 use testkit::*;
 

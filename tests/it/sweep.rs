@@ -3,7 +3,7 @@
 //! into the unsharded sweep, bad ranges and bad shard sets exit 2, and sweep.png decodes to
 //! the grid's size with its cells marked by outcome.
 
-mod common;
+use crate::common;
 
 use std::collections::BTreeSet;
 use std::path::Path;

@@ -2,7 +2,7 @@
 //! GIF is deterministic), frames stable and in one fixed view, distortion colouring, and the
 //! 3D comparison with one shared camera.
 
-mod common;
+use crate::common;
 
 use std::fs;
 

@@ -3,7 +3,7 @@
 //! folder under cargo's integration-test temp dir, which is also the process's working
 //! directory, so a stray default `out/` would be seen.
 
-mod common;
+use crate::common;
 
 use std::path::Path;
 use std::process::Output;
