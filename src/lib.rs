@@ -54,8 +54,8 @@
 //! # Ok::<(), shapemorph::Error>(())
 //! ```
 //!
-//! The command-line tool `morph` (`src/main.rs`) only parses arguments and calls this library;
-//! [`runfile`](mod@crate::write::runfile) gives it TOML run files.
+//! The command-line tool `morph` (`src/bin/morph/`, behind the default `cli` feature) only
+//! parses arguments, reads run files and calls this library.
 
 #![warn(missing_docs)]
 

@@ -29,11 +29,20 @@ use crate::math::procrustes::procrustes_distance;
 
 /// How the cyclic correspondence of two rings is chosen.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Default)]
+#[cfg_attr(feature = "cli", derive(clap::ValueEnum))]
 pub enum MatchMode {
     /// As placed: translation and uniform scale allowed, rotation not ([`placed_shift`]).
     #[default]
+    #[cfg_attr(
+        feature = "cli",
+        value(help = "As placed: translation and scale allowed, rotation not")
+    )]
     Placed,
     /// Rotation-invariant: least Procrustes distance ([`best_correspondence`]).
+    #[cfg_attr(
+        feature = "cli",
+        value(help = "Any rotation: least Procrustes distance")
+    )]
     Rotation,
 }
 

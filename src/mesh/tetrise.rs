@@ -33,6 +33,7 @@ pub use crate::math::dim::Tet;
 /// Which ghost vertices tetrisation adds.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Default, serde::Serialize, serde::Deserialize)]
 #[serde(rename_all = "lowercase")]
+#[cfg_attr(feature = "cli", derive(clap::ValueEnum))]
 pub enum TetMode {
     /// One ghost per face, one tetrahedron per face (faces are independent).
     #[default]

@@ -50,6 +50,7 @@ use crate::record::trajectory::{Flips, Frame, Summary, Trajectory, area_inversio
 /// The local interpolation function A(t), A(0) = I, A(1) = A.
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Serialize, Deserialize)]
 #[serde(rename_all = "lowercase")]
+#[cfg_attr(feature = "cli", derive(clap::ValueEnum))]
 pub enum Interp {
     /// (1 − t) I + t A.
     Linear,
@@ -63,11 +64,22 @@ pub enum Interp {
 /// The local error function E(A, B).
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Serialize, Deserialize)]
 #[serde(rename_all = "lowercase")]
+#[cfg_attr(feature = "cli", derive(clap::ValueEnum))]
 pub enum ErrorKind {
     /// ‖A − B‖²_F.
     #[default]
+    #[cfg_attr(
+        feature = "cli",
+        value(
+            help = "‖A − B‖²: quadratic, one factorisation and two back-substitutions per frame"
+        )
+    )]
     Frobenius,
     /// ‖S(A) − S(B)‖²_F, rotation-invariant.
+    #[cfg_attr(
+        feature = "cli",
+        value(help = "‖S(A) − S(B)‖²: rotation-invariant, iterated from the Frobenius solution")
+    )]
     Symmetric,
 }
 

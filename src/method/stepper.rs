@@ -66,13 +66,25 @@ pub trait Objective<P: Point> {
 /// Which stepper to use.
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Serialize, Deserialize)]
 #[serde(rename_all = "lowercase")]
+#[cfg_attr(feature = "cli", derive(clap::ValueEnum))]
 pub enum StepperKind {
     /// Accelerated descent with restarts and a step that backs off and grows (the default).
     #[default]
+    #[cfg_attr(
+        feature = "cli",
+        value(
+            help = "Accelerated descent that never lets the energy rise: momentum restarts and the step backs off when it would, and grows while it falls"
+        )
+    )]
     Adaptive,
     /// Fixed-step gradient descent (the report's algorithm).
+    #[cfg_attr(
+        feature = "cli",
+        value(help = "Fixed-step gradient descent X ← X − δ∇E (the report's algorithm)")
+    )]
     Gd,
     /// Fixed-step heavy-ball momentum.
+    #[cfg_attr(feature = "cli", value(help = "Heavy ball: v ← μv − δ∇E, X ← X + v"))]
     Momentum,
 }
 

@@ -40,11 +40,19 @@ pub fn check_frames(frames: usize) -> Result<()> {
 /// What frames are spaced evenly along.
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Serialize, Deserialize)]
 #[serde(rename_all = "lowercase")]
+#[cfg_attr(feature = "cli", derive(clap::ValueEnum))]
 pub enum FrameSpacing {
     /// Cumulative RMS vertex displacement: the shape moves at a constant apparent speed.
     #[default]
+    #[cfg_attr(
+        feature = "cli",
+        value(
+            help = "Evenly along the cumulative RMS vertex displacement (constant apparent speed)"
+        )
+    )]
     Displacement,
     /// Iteration number.
+    #[cfg_attr(feature = "cli", value(help = "Evenly spaced iterations"))]
     Iterations,
 }
 

@@ -2,4 +2,3 @@
 
 pub mod outdir;
 pub mod output;
-pub mod runfile;

@@ -12,9 +12,12 @@
 //! command-line text in `trajectory.json` under `params.flags`; [`write()`] turns that record
 //! into TOML whose values parse back to the same text, so the run repeats to the byte.
 
-use std::path::Path;
+use std::ffi::OsString;
+use std::path::{Path, PathBuf};
 
-use crate::error::{Error, Result};
+use shapemorph::{Error, Result};
+
+use crate::args::command;
 
 /// What a run file needs to know of one flag of the command it configures.
 #[derive(Clone, Debug, PartialEq, Eq)]
@@ -39,11 +42,12 @@ pub struct Setting {
 /// Reads the run file at `path` for `command`, whose flags are `flags`; errors name the file
 /// and the key at fault (an unknown key, a value of the wrong kind, another command's file).
 pub fn read(path: &Path, command: &str, flags: &[Flag]) -> Result<Vec<Setting>> {
-    let text = crate::input::read::read_text(path, crate::input::read::MAX_RUN_FILE_BYTES)
-        .map_err(|e| Error::BadFile {
-            path: path.to_owned(),
-            message: format!("run file: {e}"),
-        })?;
+    let text =
+        shapemorph::input::read::read_text(path, shapemorph::input::read::MAX_RUN_FILE_BYTES)
+            .map_err(|e| Error::BadFile {
+                path: path.to_owned(),
+                message: format!("run file: {e}"),
+            })?;
     parse(&text, command, flags).map_err(|message| Error::BadFile {
         path: path.to_owned(),
         message,
@@ -203,6 +207,121 @@ fn typed(text: &str) -> toml::Value {
         "false" => toml::Value::Boolean(false),
         _ => toml::Value::String(text.into()),
     }
+}
+
+/// The value of `--config` among the words, if given.
+pub fn config_path(words: &[OsString]) -> Option<PathBuf> {
+    let mut it = words.iter().skip(1).map(|w| w.to_string_lossy());
+    while let Some(word) = it.next() {
+        if word == "--" {
+            return None;
+        }
+        if word == "--config" {
+            return it.next().map(|p| PathBuf::from(p.as_ref()));
+        }
+        if let Some(path) = word.strip_prefix("--config=") {
+            return Some(PathBuf::from(path));
+        }
+    }
+    None
+}
+
+/// The words with a run file's flags inserted after the (sub)command's name, and the
+/// command's name. Flags of the file that the command line gives, or that conflict with one it
+/// gives (`--input` against the file's `example`), are dropped: the command line wins.
+pub fn with_run_file(words: Vec<OsString>, path: &Path) -> anyhow::Result<Vec<OsString>> {
+    let mut root = command();
+    root.build();
+    // Find the subcommand chain: the first word that is not a flag (or the value of
+    // --config) names the command; a nested one (`sweep merge`) may follow.
+    let (mut at, mut insert_at) = (1, 1);
+    let mut current = &root;
+    let mut name = String::new();
+    while at < words.len() {
+        let word = words[at].to_string_lossy();
+        if word == "--config" {
+            at += 2;
+            continue;
+        }
+        if word.starts_with('-') {
+            at += 1;
+            continue;
+        }
+        match current.find_subcommand(word.as_ref()) {
+            Some(sub) => {
+                name = if name.is_empty() {
+                    word.into_owned()
+                } else {
+                    format!("{name} {word}")
+                };
+                current = sub;
+                at += 1;
+                insert_at = at;
+                if current.get_subcommands().next().is_none() {
+                    break;
+                }
+            }
+            None => break,
+        }
+    }
+    let at = insert_at;
+    if name.is_empty() {
+        // No command: let clap say what is missing.
+        return Ok(words);
+    }
+    let flags: Vec<Flag> = current
+        .get_arguments()
+        .filter(|a| !a.is_positional())
+        .filter_map(|a| {
+            let long = a.get_long()?;
+            // A run file may hold any flag but the run file itself (and help and version).
+            (!["config", "help", "version"].contains(&long)).then(|| Flag {
+                long: long.to_owned(),
+                takes_value: a.get_action().takes_values(),
+                delimiter: a.get_value_delimiter(),
+            })
+        })
+        .collect();
+    let settings = read(path, &name, &flags)?;
+    let given: Vec<String> = words[at..]
+        .iter()
+        .filter_map(|w| {
+            let w = w.to_string_lossy();
+            let flag = w.strip_prefix("--")?;
+            Some(flag.split('=').next().unwrap_or(flag).to_owned())
+        })
+        .collect();
+    let by_long = |long: &str| current.get_arguments().find(|a| a.get_long() == Some(long));
+    // Conflicts are declared on one side of a pair only, so look both ways.
+    let conflict = |a: &clap::Arg, b: &clap::Arg| {
+        current
+            .get_arg_conflicts_with(a)
+            .iter()
+            .any(|c| c.get_id() == b.get_id())
+            || current
+                .get_arg_conflicts_with(b)
+                .iter()
+                .any(|c| c.get_id() == a.get_id())
+    };
+    let overridden = |long: &str| {
+        given.iter().any(|g| g == long)
+            || by_long(long).is_some_and(|arg| {
+                given
+                    .iter()
+                    .filter_map(|g| by_long(g))
+                    .any(|g| conflict(arg, g))
+            })
+    };
+    let inserted: Vec<OsString> = settings
+        .into_iter()
+        .filter(|s| !overridden(&s.long))
+        .flat_map(|s| s.words)
+        .map(OsString::from)
+        .collect();
+    let mut out = words[..at].to_vec();
+    out.extend(inserted);
+    out.extend_from_slice(&words[at..]);
+    Ok(out)
 }
 
 #[cfg(test)]

@@ -1,0 +1,58 @@
+//! `morph render`: a finished run drawn again from its trajectory.json (another size, frame
+//! rate or strip) without recomputing it.
+
+use std::path::Path;
+
+use shapemorph::Error;
+use shapemorph::write::outdir::OutDir;
+use shapemorph::write::output::{ObjFrames, RUN_FILES, Scene, Scene3, write_run_into};
+
+use super::Outcome;
+use crate::args::RenderArgs;
+use crate::fields;
+use crate::print::Voice;
+
+/// Runs `morph render TRAJECTORY --out DIR`.
+pub fn run(path: &Path, out: &Path, render: &RenderArgs, voice: Voice) -> anyhow::Result<Outcome> {
+    let camera = render.camera()?;
+    let render = render.options();
+    render.validate()?;
+    // A trajectory's frame count is not a flag of `render`: only --size can make it fit.
+    let fits = |frames: usize| {
+        render.check_frames(frames).map_err(|e| match e {
+            // Said as flags already, so that the advice to use fewer frames can go (whether
+            // the library spells it `frames` or --frames).
+            Error::Option { reason, .. } => Error::option(
+                "size",
+                format!("{}: {}", path.display(), fields::render(&reason))
+                    .replace("fewer frames or ", "")
+                    .replace("fewer --frames or ", ""),
+            ),
+            e => e,
+        })
+    };
+    let dir = OutDir::claim(out)?;
+    let staging = dir.staging();
+    let off = ObjFrames::Off;
+    let frames = if shapemorph::record::trajectory::dimension(path)? == 3 {
+        let trajectory = shapemorph::record::trajectory::load::<glam::DVec3>(path)?;
+        fits(trajectory.frames.len())?;
+        let scene = Scene3::new(&trajectory, &render, &camera);
+        write_run_into(staging, &scene, None, true, off)?;
+        trajectory.frames.len()
+    } else {
+        let trajectory = shapemorph::record::trajectory::load(path)?;
+        fits(trajectory.frames.len())?;
+        write_run_into(staging, &Scene::new(&trajectory, &render), None, true, off)?;
+        trajectory.frames.len()
+    };
+    dir.commit(&RUN_FILES)?;
+    voice.report(&serde_json::json!({ "frames": frames, "out": out }))?;
+    voice.say(format_args!(
+        "rendered {} frames of {}; wrote {}",
+        frames,
+        path.display(),
+        out.display()
+    ));
+    Ok(Outcome::Done)
+}

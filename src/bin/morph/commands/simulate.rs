@@ -1,0 +1,74 @@
+//! `morph simulate`: the shape-matching simulator on a pair in the plane or in space, written
+//! as a run folder; a diverged or step-failed run is written and then exits 3.
+//!
+//! The plane/space dispatch below calls today's `simulate`/`simulate3`; once the library has
+//! one `Simulation<D>`, the two arms become one generic call.
+
+use shapemorph::method::simulate::simulate;
+use shapemorph::method::simulate3::simulate3;
+use shapemorph::write::output::{Scene, Scene3};
+
+use super::{Outcome, finish_run, start_run};
+use crate::args::{Flags, SimulateArgs};
+use crate::input::AnyInput;
+use crate::print::Voice;
+use crate::progress::{show_iterate, simulation_bar};
+
+/// Runs `morph simulate`.
+pub fn run(args: &SimulateArgs, voice: Voice, flags: &Flags) -> anyhow::Result<Outcome> {
+    let options = args.options();
+    options.validate()?;
+    let (input, out, camera, render) = start_run(
+        &args.input,
+        &args.render,
+        &args.output,
+        options.frames,
+        "simulate",
+    )?;
+    let bar = simulation_bar(voice, options.max_iters);
+    let stop = match input {
+        AnyInput::Plane(input) => {
+            let mut run = simulate(&input.pair, &options, |it| {
+                show_iterate(&bar, it.iteration, it.terms.total, it.procrustes)
+            })?;
+            bar.finish_and_clear();
+            input.record_in(&mut run.trajectory, flags);
+            let scene = Scene::new(&run.trajectory, &render);
+            finish_run(
+                &input.name,
+                "simulate",
+                &scene,
+                Some(&run.log),
+                &args.output,
+                out,
+                input.obj.as_ref(),
+                voice,
+            )?;
+            run.stop
+        }
+        AnyInput::Space(input) => {
+            let options = args.options3();
+            options.validate()?;
+            let mut run = simulate3(&input.pair, &options, |it| {
+                show_iterate(&bar, it.iteration, it.terms.total, it.procrustes)
+            })
+            .map_err(|e| input.blame(e))?;
+            bar.finish_and_clear();
+            input.record_in(&mut run.trajectory, flags);
+            let scene = Scene3::new(&run.trajectory, &render, &camera);
+            finish_run(
+                &input.name,
+                "simulate",
+                &scene,
+                Some(&run.log),
+                &args.output,
+                out,
+                input.obj.as_ref(),
+                voice,
+            )?;
+            run.stop
+        }
+    };
+    // A diverged or step-failed run is written, then exits 3 with what to change.
+    Ok(stop.failure().map_or(Outcome::Done, Outcome::Failed))
+}

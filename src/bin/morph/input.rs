@@ -1,0 +1,165 @@
+//! Where a command's pair comes from: a pair or outline file, two SVG or OBJ files, or a
+//! built-in example, loaded in the plane or in space, with the record of it kept in
+//! `trajectory.json`.
+
+use std::path::PathBuf;
+
+use shapemorph::input::prepare::{self, AnyPair, Source};
+use shapemorph::input::{builtin, builtin3};
+use shapemorph::{Error, Pair, Trajectory};
+
+use crate::args::{Flags, InputArgs};
+
+/// The pair and where it came from; `P` is `DVec2` for plane shapes, `DVec3` for meshes.
+pub struct Input<P = glam::DVec2> {
+    pub pair: Pair<P>,
+    /// The name for default output folders.
+    pub name: String,
+    /// Where the pair came from, as recorded in trajectory.json.
+    pub record: serde_json::Value,
+    /// The pair file, if it came from one.
+    pub path: Option<PathBuf>,
+    /// The source OBJ file, parsed, when the pair came from two OBJ files (for `--obj`).
+    pub obj: Option<shapemorph::input::obj::ObjTemplate>,
+}
+
+/// An input of either dimension.
+pub enum AnyInput {
+    /// A pair of plane shapes.
+    Plane(Input),
+    /// A pair of meshes in space.
+    Space(Input<glam::DVec3>),
+}
+
+impl AnyInput {
+    /// The input's name, for default output folders.
+    pub fn name(&self) -> &str {
+        match self {
+            AnyInput::Plane(i) => &i.name,
+            AnyInput::Space(i) => &i.name,
+        }
+    }
+
+    /// Loads the pair named by the arguments, in the plane or in space.
+    pub fn load(input: &InputArgs) -> Result<AnyInput, Error> {
+        let mut obj = None;
+        let (pair, name, record, path) = if let (Some(a), Some(b)) = (&input.source, &input.target)
+        {
+            let pair;
+            (pair, obj) = prepare::load_with_obj(
+                &Source::Files(a.clone(), b.clone()),
+                &input.prepare_options(),
+            )?;
+            let record = serde_json::json!({ "source": a, "target": b, "points": input.points, "vertices": input.vertices, "refine": input.refine });
+            (pair, None, record, Some(a.clone()))
+        } else if let Some(path) = &input.input {
+            let pair = prepare::load_any(&Source::File(path.clone()), &input.prepare_options())?;
+            let stem = path
+                .file_stem()
+                .map(|s| s.to_string_lossy().into_owned())
+                .unwrap_or_else(|| "pair".into());
+            (
+                pair,
+                Some(stem),
+                serde_json::json!({ "file": path }),
+                Some(path.clone()),
+            )
+        } else {
+            let name = input.example.as_deref().unwrap_or_default();
+            let pair = match (builtin::example(name), builtin3::example3(name)) {
+                (Some(pair), _) => AnyPair::Plane(pair),
+                (None, Some(pair)) => AnyPair::Space(pair),
+                (None, None) => {
+                    let names: Vec<&str> = builtin::names().chain(builtin3::names3()).collect();
+                    return Err(Error::option(
+                        "example",
+                        format!(
+                            "no built-in pair '{name}' (there are: {})",
+                            names.join(", ")
+                        ),
+                    ));
+                }
+            };
+            (
+                pair,
+                Some(name.to_owned()),
+                serde_json::json!({ "example": name }),
+                None,
+            )
+        };
+        Ok(match pair {
+            AnyPair::Plane(pair) => AnyInput::Plane(Input {
+                obj,
+                ..Input::named(pair, name, record, path)
+            }),
+            AnyPair::Space(pair) => AnyInput::Space(Input {
+                obj,
+                ..Input::named(pair, name, record, path)
+            }),
+        })
+    }
+}
+
+impl Input {
+    /// Loads a pair in the plane; a mesh in space is refused, for the commands that are 2D only.
+    pub fn load(input: &InputArgs) -> Result<Input, Error> {
+        match AnyInput::load(input)? {
+            AnyInput::Plane(input) => Ok(input),
+            AnyInput::Space(_) => {
+                let field = if input.example.is_some() {
+                    "example"
+                } else if input.source.is_some() {
+                    "source"
+                } else {
+                    "input"
+                };
+                Err(Error::option(
+                    field,
+                    "this is a 3D pair (a mesh in space), and this command works on 2D pairs only",
+                ))
+            }
+        }
+    }
+}
+
+impl<P: shapemorph::Point> Input<P> {
+    /// The input of `pair`: named by the pair's own name, else `fallback`, else "pair".
+    pub fn named(
+        pair: Pair<P>,
+        fallback: Option<String>,
+        record: serde_json::Value,
+        path: Option<PathBuf>,
+    ) -> Input<P> {
+        let name = pair
+            .name()
+            .map(str::to_owned)
+            .or(fallback)
+            .unwrap_or_else(|| "pair".into());
+        Input {
+            pair,
+            name,
+            record,
+            path,
+            obj: None,
+        }
+    }
+
+    /// A method's complaint about the pair, naming the pair file when there is one.
+    pub fn blame(&self, error: Error) -> Error {
+        match (error, &self.path) {
+            (Error::Pair { defect, .. }, Some(path)) => Error::Input {
+                path: path.clone(),
+                defect,
+            },
+            (error, _) => error,
+        }
+    }
+
+    /// Records the input and the flags in effect in a trajectory's params.
+    pub fn record_in(&self, trajectory: &mut Trajectory<P>, flags: &Flags) {
+        if let serde_json::Value::Object(map) = &mut trajectory.params {
+            map.insert("input".into(), self.record.clone());
+            map.insert("flags".into(), serde_json::Value::Object(flags.clone()));
+        }
+    }
+}
