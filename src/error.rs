@@ -1,8 +1,18 @@
 //! The library's error type.
 //!
-//! Every failure a user can cause is an [`Error::Input`] or [`Error::Option`]: the CLI maps both
-//! to exit status 2. A diverged simulation is not an error of the library (its partial result is
-//! still worth writing); see [`crate::method::simulate::Stop::Diverged`].
+//! Every failure a user can cause is an [`Error::Input`], [`Error::BadFile`], [`Error::Pair`]
+//! or [`Error::Option`] ([`Error::is_bad_input`]; the CLI exits with status 2 for them). A
+//! diverged simulation is not an error of the library (its partial result is still worth
+//! writing); see [`crate::method::simulate::Stop::Diverged`].
+//!
+//! # Options are named by their fields
+//!
+//! The library knows no command line. A message about an option names it as the field of the
+//! option struct that holds it, as written in Rust: [`Error::Option`]'s `option` is that field
+//! (`"step"`, `"max_iters"`, `"frames"`, `"size"`; a nested one with a dot, `"weights.area"`),
+//! and any other option a reason or a hint mentions is that field in backticks ("try a smaller
+//! `` `step` ``, or `` `stepper` `` adaptive"). A front end says them in its own terms: the
+//! `morph` binary turns each into the flag that sets it (`--step`, `--max-iters`, `--w-area`).
 
 use std::path::PathBuf;
 
@@ -36,11 +46,12 @@ pub enum Error {
         defect: PairError,
     },
     /// An option has a value that cannot work (a negative weight, zero frames, ...).
-    #[error("invalid option {option}: {reason}")]
+    #[error("invalid option `{option}`: {reason}")]
     Option {
-        /// The option's name as the CLI spells it, e.g. `--step`.
+        /// The option's field name, e.g. `step`, `max_iters` or `weights.area` (see the module
+        /// documentation: options are named by their fields, never by a command line's flags).
         option: &'static str,
-        /// Why the value is refused.
+        /// Why the value is refused; other options it mentions are field names in backticks.
         reason: String,
     },
     /// Reading or writing a file failed.
@@ -73,7 +84,7 @@ impl Error {
         )
     }
 
-    /// Shorthand for an [`Error::Option`].
+    /// Shorthand for an [`Error::Option`] about the option field `option` (e.g. `"step"`).
     pub fn option(option: &'static str, reason: impl Into<String>) -> Self {
         Error::Option {
             option,

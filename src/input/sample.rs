@@ -127,8 +127,8 @@ pub enum ShapeError {
         /// Holes of the target part.
         target_count: usize,
     },
-    /// `--start` names a path node that does not exist.
-    #[error("--start: the {side}'s first outline has {count} path nodes (0..{count}), not {index}")]
+    /// `start` names a path node that does not exist.
+    #[error("`start`: the {side}'s first outline has {count} path nodes (0..{count}), not {index}")]
     StartOutOfRange {
         /// The file.
         side: Side,
@@ -137,9 +137,9 @@ pub enum ShapeError {
         /// How many nodes there are.
         count: usize,
     },
-    /// `--points` is too small for the corners of a ring pair.
+    /// `points` is too small for the corners of a ring pair.
     #[error(
-        "--points {points} is too few: ring pair {ring} has {needed} corners and start points that must be samples"
+        "`points` {points} is too few: ring pair {ring} has {needed} corners and start points that must be samples"
     )]
     TooFewPoints {
         /// The point count asked for.
@@ -151,7 +151,7 @@ pub enum ShapeError {
     },
     /// More samples than [`MAX_POINTS`] would be needed.
     #[error(
-        "the shapes need more than {limit} points in all ({what}); use a larger --tolerance or a smaller --points"
+        "the shapes need more than {limit} points in all ({what}); use a larger `tolerance` or a smaller `points`"
     )]
     TooManyPoints {
         /// What asked for them.
@@ -161,7 +161,7 @@ pub enum ShapeError {
     },
     /// With a fixed count, a sampled ring crosses itself or another ring.
     #[error(
-        "with --points {points} the sampled {side} outline crosses itself or another outline; use more points or leave --points out"
+        "with `points` {points} the sampled {side} outline crosses itself or another outline; use more points or leave `points` out"
     )]
     NotSimple {
         /// The file.
@@ -170,9 +170,9 @@ pub enum ShapeError {
         points: usize,
     },
     /// An option is out of range.
-    #[error("{flag}: {message}")]
+    #[error("`{flag}`: {message}")]
     Option {
-        /// The CLI flag.
+        /// The option's field name in [`SampleOptions`], e.g. `points`.
         flag: &'static str,
         /// What is wrong.
         message: String,
@@ -192,17 +192,17 @@ impl ShapeError {
 }
 
 impl SampleOptions {
-    /// Checks the values; errors name the CLI flag.
+    /// Checks the values; errors name the option's field (`tolerance`, `points`).
     pub fn validate(&self) -> Result<(), ShapeError> {
         if !(self.tolerance >= MIN_TOLERANCE && self.tolerance <= 0.1) {
             return Err(ShapeError::Option {
-                flag: "--tolerance",
+                flag: "tolerance",
                 message: format!("{} is outside {MIN_TOLERANCE}..=0.1", self.tolerance),
             });
         }
         if !(self.corner_angle > 0.0 && self.corner_angle < 180.0) {
             return Err(ShapeError::Option {
-                flag: "corner angle",
+                flag: "corner_angle",
                 message: format!("{} is outside (0, 180) degrees", self.corner_angle),
             });
         }
@@ -210,7 +210,7 @@ impl SampleOptions {
             && !(3..=MAX_POINTS).contains(&n)
         {
             return Err(ShapeError::Option {
-                flag: "--points",
+                flag: "points",
                 message: format!("{n} is outside 3..={MAX_POINTS}"),
             });
         }
@@ -287,7 +287,7 @@ pub fn shape_pairs(
         && n.saturating_mul(pairs.len()) > MAX_POINTS
     {
         return Err(ShapeError::TooManyPoints {
-            what: format!("--points {n} on each of {} rings", pairs.len()),
+            what: format!("`points` {n} on each of {} rings", pairs.len()),
             limit: MAX_POINTS,
         });
     }

@@ -1476,3 +1476,100 @@ fn flipped_morphs_warn_on_stderr_and_exit_0() {
     );
     remove_dir(&dir);
 }
+
+/// Every command's `--help` (long and short) names each of its flags, and its value choices
+/// keep their descriptions now that the library's enums are the flags' value types.
+#[test]
+fn help_of_every_command_names_every_flag() {
+    const GLOBAL: &str = "--quiet --json --config --help";
+    const INPUT: &str = "--input --example --source --target --points --tolerance --match \
+                         --start --vertices --refine --path-id";
+    const RENDER: &str = "--size --fps --no-wireframe --no-target-outline --strip-frames \
+                          --strip-height --colour-by --view --perspective --fov";
+    const INTERPOLATION: &str = "--error --pin --area-weights --turns --no-consistency --align \
+                                 --frames --tets";
+    const OUTPUT: &str = "--out --no-images --no-write --obj";
+    let commands: [(&[&str], String); 10] = [
+        (&[], "--version".into()),
+        (&["demo"], format!("--out {RENDER}")),
+        (
+            &["simulate"],
+            format!(
+                "{INPUT} --step --stepper --momentum --w-shape --w-edge --w-area --w-centroid \
+                 --w-volume --tets --max-iters --tol --align --frames --spacing --log-every \
+                 {OUTPUT} {RENDER}"
+            ),
+        ),
+        (
+            &["interpolate"],
+            format!("{INPUT} --interp {INTERPOLATION} {OUTPUT} {RENDER}"),
+        ),
+        (
+            &["compare"],
+            format!("{INPUT} --methods {INTERPOLATION} --out {RENDER}"),
+        ),
+        (&["prepare"], format!("{INPUT} --out {RENDER}")),
+        (&["render"], format!("--out {RENDER}")),
+        (&["config"], String::new()),
+        (&["examples"], "--write".into()),
+        (
+            &["sweep"],
+            format!(
+                "{INPUT} --stepper --step --momentum --w-shape --w-edge --w-area --w-centroid \
+                 --max-iters --tol --align --frames --spacing --shard --out --size --jobs"
+            ),
+        ),
+    ];
+    let dir = fresh_dir("cli-help");
+    let mut all = commands.to_vec();
+    all.push((&["sweep", "merge"], "--out --size".into()));
+    for (words, flags) in all {
+        for help in ["--help", "-h"] {
+            let mut args: Vec<&str> = words.to_vec();
+            args.push(help);
+            let out = morph(&dir, &args);
+            assert_eq!(code(&out), 0, "morph {args:?}: {}", stderr(&out));
+            let text = stdout(&out);
+            // Each flag as a whole word of the help (`--step` is not `--step-…`).
+            let named = |flag: &str| {
+                text.match_indices(flag).any(|(at, _)| {
+                    text[at + flag.len()..]
+                        .chars()
+                        .next()
+                        .is_none_or(|c| !(c.is_ascii_alphanumeric() || c == '-'))
+                })
+            };
+            for flag in flags.split_whitespace().chain(GLOBAL.split_whitespace()) {
+                assert!(named(flag), "morph {args:?} does not list {flag}:\n{text}");
+            }
+        }
+    }
+    // The value choices are described in the long help, as before the enums moved.
+    let long = stdout(&morph(&dir, &["simulate", "--help"]));
+    for choice in [
+        "- adaptive: Accelerated descent that never lets the energy rise",
+        "- gd:       Fixed-step gradient descent X ← X − δ∇E (the report's algorithm)",
+        "- momentum: Heavy ball: v ← μv − δ∇E, X ← X + v",
+        "- displacement: Evenly along the cumulative RMS vertex displacement",
+        "- placed:   As placed: translation and scale allowed, rotation not",
+        "- face: One ghost per face",
+    ] {
+        assert!(
+            long.contains(choice),
+            "simulate --help lost {choice:?}:\n{long}"
+        );
+    }
+    let long = stdout(&morph(&dir, &["interpolate", "--help"]));
+    for choice in [
+        "- linear: (1 − t) I + t A",
+        "- exp:    R(tθ) S^t (Kaji et al. 2012)",
+        "- frobenius: ‖A − B‖²: quadratic, one factorisation",
+        "- symmetric: ‖S(A) − S(B)‖²: rotation-invariant",
+    ] {
+        assert!(
+            long.contains(choice),
+            "interpolate --help lost {choice:?}:\n{long}"
+        );
+    }
+    remove_dir(&dir);
+}

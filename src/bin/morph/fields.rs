@@ -27,14 +27,18 @@ pub const RENAMED: [(&str, &str); 11] = [
     ("fov_degrees", "fov"),
 ];
 
-/// Every (argument id, long name) of morph's commands, global flags included.
-fn longs() -> &'static [(String, String)] {
-    static LONGS: OnceLock<Vec<(String, String)>> = OnceLock::new();
-    LONGS.get_or_init(|| {
+/// Every (argument id, spelling) of morph's commands, global flags included: `--long` for a
+/// flag, the value name (`SHARD_DIR`) for a positional argument.
+fn spellings() -> &'static [(String, String)] {
+    static SPELLINGS: OnceLock<Vec<(String, String)>> = OnceLock::new();
+    SPELLINGS.get_or_init(|| {
         fn walk(command: &clap::Command, into: &mut Vec<(String, String)>) {
             for arg in command.get_arguments() {
+                let id = arg.get_id().as_str().to_owned();
                 if let Some(long) = arg.get_long() {
-                    into.push((arg.get_id().as_str().to_owned(), long.to_owned()));
+                    into.push((id, format!("--{long}")));
+                } else if let Some(name) = arg.get_value_names().and_then(|n| n.first()) {
+                    into.push((id, name.to_string()));
                 }
             }
             for sub in command.get_subcommands() {
@@ -61,19 +65,17 @@ fn arg_id(field: &str) -> Cow<'_, str> {
 }
 
 /// The flag (`--max-iters`) that sets the option field `field` (`max_iters`), if morph has
-/// one; a field already spelt as one of morph's flags (`--step`) is that flag.
+/// one (or the value name of the positional argument, `SHARD_DIR` for `shards`); a field
+/// already spelt as one of morph's flags or value names (`--step`) is itself.
 pub fn flag(field: &str) -> Option<String> {
-    if let Some(long) = field.strip_prefix("--") {
-        return longs()
-            .iter()
-            .any(|(_, l)| l == long)
-            .then(|| field.to_owned());
+    if spellings().iter().any(|(_, s)| s == field) {
+        return Some(field.to_owned());
     }
     let id = arg_id(field);
-    longs()
+    spellings()
         .iter()
         .find(|(i, _)| *i == id)
-        .map(|(_, long)| format!("--{long}"))
+        .map(|(_, spelt)| spelt.clone())
 }
 
 /// The flag of `field`, or the field itself when no flag sets it.
@@ -139,6 +141,8 @@ mod tests {
             ("constraint", "--pin"),
             ("fov_degrees", "--fov"),
             ("--step", "--step"),
+            ("shards", "SHARD_DIR"),
+            ("SHARD_DIR", "SHARD_DIR"),
         ] {
             assert_eq!(flag(field).as_deref(), Some(expected), "{field}");
         }

@@ -480,4 +480,53 @@ mod tests {
             assert!(e.contains("is not a flag of morph"), "{name:?}: {e}");
         }
     }
+
+    /// A valid run file, the seed of the fuzzing below.
+    const RUN_FILE: &str = "command = \"simulate\"\nstep = 0.05\nw_area = 2\nalign = true\nexample = \"bar-bend-90\"\nmethods = [\"polar\", \"exp\"]\nmax-iters = 100\n";
+
+    /// `seed` with a few edits: (position, byte) replacements, then a cut at `keep` bytes.
+    fn mutate(seed: &[u8], edits: &[(usize, u8)], keep: usize) -> Vec<u8> {
+        let mut bytes = seed.to_vec();
+        for &(at, byte) in edits {
+            let len = bytes.len().max(1);
+            if let Some(b) = bytes.get_mut(at % len) {
+                *b = byte;
+            }
+        }
+        bytes.truncate(keep);
+        bytes
+    }
+
+    proptest::proptest! {
+        #![proptest_config(proptest::prelude::ProptestConfig::with_cases(2000))]
+
+        /// Hostile run files (random bytes, printable text, or a valid file with bytes
+        /// replaced and cut) give settings or an error, never a panic, and every setting is at
+        /// most the flag and one value.
+        #[test]
+        fn run_files_never_panic(
+            random in proptest::collection::vec(proptest::prelude::any::<u8>(), 0..512),
+            printable in "[ -~\n]{0,300}",
+            edits in proptest::collection::vec((0..200usize, proptest::prelude::any::<u8>()), 1..6),
+            keep in 0..200usize,
+            which in 0..4u8,
+        ) {
+            let bytes = match which {
+                0 => random,
+                1 => printable.into_bytes(),
+                _ => mutate(RUN_FILE.as_bytes(), &edits, keep),
+            };
+            if let Ok(settings) = parse(&String::from_utf8_lossy(&bytes), "simulate", &flags()) {
+                for s in settings {
+                    proptest::prop_assert!(s.words.len() <= 2);
+                    let dashed = format!("--{}", s.long);
+                    proptest::prop_assert!(
+                        s.words.first().is_none_or(|w| *w == dashed),
+                        "{:?}",
+                        s.words
+                    );
+                }
+            }
+        }
+    }
 }

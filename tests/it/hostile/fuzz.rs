@@ -1,10 +1,11 @@
 //! Proptest fuzzing of every reader (pair files in 2D and 3D, outline pairs, OBJ, SVG,
-//! trajectories, sweep files, TOML run files): random bytes, and mutations of valid files
+//! trajectories, sweep files): random bytes, and mutations of valid files
 //! (byte flips, truncation, duplicated slices, numbers swapped for NaN, 1e309, -0 or huge
 //! integers). Each case must give `Ok` or an ordinary error — never a panic — and the readers
 //! that take a path must blame bad input (exit status 2) for every failure.
 //!
-//! 10,400 cases in all, called through the library (not the binary) so they run in seconds.
+//! 8,400 cases in all, called through the library (not the binary) so they run in seconds. TOML
+//! run files are the binary's: their reader is fuzzed beside it (`src/bin/morph/runfile.rs`).
 
 use std::path::{Path, PathBuf};
 
@@ -16,7 +17,6 @@ use shapemorph::input::svg::{DEFAULT_CORNER_ANGLE, read_shape};
 use shapemorph::mesh::pair::{Pair, Pair3, dimension_of};
 use shapemorph::record::trajectory;
 use shapemorph::workflow::sweep::SweepFile;
-use shapemorph::write::runfile::{Flag, parse};
 
 use crate::common::{fresh_dir, morph};
 
@@ -134,8 +134,6 @@ const PAIR3: &str = r#"{"source": [[0,0,0],[1,0,0],[0,1,0],[0,0,1]],
 const OBJ2: &str = "# a square\nv 0 0 0\nv 1 0 0\nv 1 1 0\nv 0 1 0\nvt 0 0\nf 1/1 2/1 3/1 4/1\n";
 const OBJ3: &str = "v 0 0 0\nv 1 0 0\nv 0 1 0\nv 0 0 1\nf 1 3 2\nf 1 2 4\nf 1 4 3\nf 2 3 4\n";
 
-const RUN_FILE: &str = "command = \"simulate\"\nstep = 0.05\nw_area = 2\nalign = true\nexample = \"bar-bend-90\"\nmethods = [\"polar\", \"exp\"]\nmax-iters = 100\n";
-
 fn repo(path: &str) -> Vec<u8> {
     std::fs::read(Path::new(env!("CARGO_MANIFEST_DIR")).join(path)).expect("a shipped file")
 }
@@ -245,25 +243,6 @@ proptest! {
         let _ = parse_pair(&a, &b);
         let _ = shapemorph::input::obj::obj_pair(&a, &b, None);
         let _ = shapemorph::input::obj::obj_pair3(&a, &b, None);
-    }
-
-    #[test]
-    fn run_files_never_panic(bytes in input(vec![RUN_FILE.into()])) {
-        let flag = |long: &str, takes_value, delimiter| Flag {
-            long: long.into(), takes_value, delimiter,
-        };
-        let flags = [
-            flag("step", true, None), flag("w-area", true, None), flag("align", false, None),
-            flag("example", true, None), flag("methods", true, Some(',')),
-            flag("max-iters", true, None),
-        ];
-        if let Ok(settings) = parse(&text(&bytes), "simulate", &flags) {
-            for s in settings {
-                prop_assert!(s.words.len() <= 2);
-                let dashed = format!("--{}", s.long);
-                prop_assert!(s.words.first().is_none_or(|w| *w == dashed), "{:?}", s.words);
-            }
-        }
     }
 }
 
