@@ -53,6 +53,7 @@ pub struct Cli {
     pub config: Option<PathBuf>,
 }
 
+/// The commands.
 #[derive(Subcommand)]
 pub enum Command {
     /// Figure 1 of the report: the 180° bar simulated with the shape term alone (stalls) and
@@ -207,6 +208,7 @@ pub fn parse_start(text: &str) -> std::result::Result<(usize, usize), String> {
     Ok((num(i)?, num(j)?))
 }
 
+/// `morph simulate`: the input, the simulator's options, the output and the pictures.
 #[derive(Args)]
 #[command(allow_negative_numbers = true)]
 pub struct SimulateArgs {
@@ -332,6 +334,7 @@ impl InterpolationArgs {
     }
 }
 
+/// `morph interpolate`: the input, the interpolation function and options, the output.
 #[derive(Args)]
 pub struct InterpolateArgs {
     #[command(flatten)]
@@ -347,6 +350,7 @@ pub struct InterpolateArgs {
     pub render: RenderArgs,
 }
 
+/// `morph compare`: the input, the methods, their shared options and the pictures.
 #[derive(Args)]
 pub struct CompareArgs {
     #[command(flatten)]
@@ -367,6 +371,7 @@ pub struct CompareArgs {
     pub render: RenderArgs,
 }
 
+/// Where and whether a run is written.
 #[derive(Args)]
 pub struct OutputArgs {
     /// Output folder [default: out/<name>-<command>].
@@ -385,6 +390,7 @@ pub struct OutputArgs {
     pub obj: bool,
 }
 
+/// How frames, strips and animations are drawn.
 #[derive(Args)]
 pub struct RenderArgs {
     /// Frame size in pixels.
@@ -526,6 +532,7 @@ pub struct SweepArgs {
     pub run: SweepRunArgs,
 }
 
+/// The subcommands of `morph sweep`.
 #[derive(Subcommand)]
 pub enum SweepCommand {
     /// Join the shards' sweep.json files into the four files of the whole sweep (the same as
@@ -536,6 +543,7 @@ pub enum SweepCommand {
     Merge(SweepMergeArgs),
 }
 
+/// `morph sweep merge`: the shards to join and where.
 #[derive(Args)]
 pub struct SweepMergeArgs {
     /// The shards' output folders (or their sweep.json files).
@@ -549,6 +557,7 @@ pub struct SweepMergeArgs {
     pub size: Option<(u32, u32)>,
 }
 
+/// `morph sweep`: the grid's value lists and what every run shares.
 #[derive(Args)]
 pub struct SweepRunArgs {
     #[command(flatten)]
