@@ -13,7 +13,9 @@ use std::borrow::Cow;
 use std::sync::OnceLock;
 
 /// Library fields whose flag's argument id is not the field's own name: `(field, arg id)`.
-pub const RENAMED: [(&str, &str); 11] = [
+pub const RENAMED: [(&str, &str); 12] = [
+    // The weights as a whole ("every weight is 0") are said as the first weight's flag.
+    ("weights", "w_shape"),
     ("constraint", "pin"),
     ("consistent_rotations", "no_consistency"),
     ("width", "size"),
@@ -249,7 +251,7 @@ mod tests {
     }
 
     #[test]
-    fn sampling_messages_of_svg_files_name_flags() {
+    fn messages_about_options_name_flags_and_file_contents_stay() {
         use shapemorph::input::sample::ShapeError;
         let few = ShapeError::TooFewPoints {
             points: 4,
@@ -271,6 +273,26 @@ mod tests {
             message: "missing field `frames`".into(),
         };
         assert_eq!(said(json), "run/trajectory.json: missing field `frames`");
+        let pair = Error::Input {
+            path: "pair.json".into(),
+            defect: shapemorph::PairError::Json(
+                "unknown field `tirangles`, expected one of `name`, `source`, `target`".into(),
+            ),
+        };
+        assert_eq!(
+            said(pair),
+            "pair.json: not a valid pair file: unknown field `tirangles`, expected one of \
+             `name`, `source`, `target`"
+        );
+        // Other messages about files and pairs say fields as flags.
+        let kinds = Error::BadFile {
+            path: "a.png".into(),
+            message: "`source` and `target` must both be .svg or both be .obj".into(),
+        };
+        assert_eq!(
+            said(kinds),
+            "a.png: --source and --target must both be .svg or both be .obj"
+        );
     }
 
     /// The string literals that follow `marker` (after any white space, line breaks too) in
@@ -347,6 +369,40 @@ mod tests {
             }
         }
         assert!(checked > 20, "found the library's option names ({checked})");
+    }
+
+    /// Messages of the library that still spell a flag (`"--step"`) instead of a field.
+    fn spelt_flags() -> Vec<String> {
+        let mut found = Vec::new();
+        for (path, text) in library_sources() {
+            let code = text.split("#[cfg(test)]").next().unwrap_or_default();
+            for (n, line) in code.lines().enumerate() {
+                let code_part = line.split("//").next().unwrap_or_default();
+                let mut quoted = code_part.split('"').skip(1).step_by(2);
+                if quoted.any(|q| {
+                    q.match_indices("--").any(|(at, _)| {
+                        q[at + 2..]
+                            .chars()
+                            .next()
+                            .is_some_and(|c| c.is_ascii_lowercase())
+                    })
+                }) {
+                    found.push(format!("{}:{}: {}", path.display(), n + 1, line.trim()));
+                }
+            }
+        }
+        found
+    }
+
+    #[test]
+    #[ignore = "issue 12: passes once every module's messages name option fields"]
+    fn the_library_spells_no_flags() {
+        let found = spelt_flags();
+        assert!(
+            found.is_empty(),
+            "messages that spell flags:\n{}",
+            found.join("\n")
+        );
     }
 
     #[test]

@@ -7,7 +7,7 @@
 
 use std::process::ExitCode;
 
-use shapemorph::{Error, Summary};
+use shapemorph::{Error, PairError, Summary};
 
 use crate::fields;
 
@@ -137,6 +137,41 @@ pub fn flip_warning(
     Some(format!("{}.\n  To avoid it, try {hint}.", what.join("; ")))
 }
 
+/// A library error as morph says it: option fields as flags ([`fields::render`]) in every
+/// message the library writes about options (an option's own error, a pair the chosen method
+/// cannot follow, the sampler's complaint about an SVG file). Messages that quote a data file's
+/// own words are kept as they are: serde's "missing field `frames`" about a JSON file is about
+/// the file's field, not the option.
+fn said(error: &Error) -> String {
+    /// A JSON or TOML file, whose messages may quote its fields in backticks.
+    fn is_data_file(path: &std::path::Path) -> bool {
+        path.extension()
+            .is_some_and(|x| x.eq_ignore_ascii_case("json") || x.eq_ignore_ascii_case("toml"))
+    }
+    let parsed = |defect: &PairError| matches!(defect, PairError::Json(_));
+    match error {
+        Error::Option { option, reason } => format!(
+            "invalid option {}: {}",
+            fields::flag_or_field(option),
+            fields::render(reason)
+        ),
+        Error::Input { path, defect } if !parsed(defect) => {
+            format!(
+                "{}: {}",
+                path.display(),
+                fields::render(&defect.to_string())
+            )
+        }
+        Error::Pair { name, defect } if !parsed(defect) => {
+            format!("pair '{name}': {}", fields::render(&defect.to_string()))
+        }
+        Error::BadFile { path, message } if !is_data_file(path) => {
+            format!("{}: {}", path.display(), fields::render(message))
+        }
+        other => other.to_string(),
+    }
+}
+
 /// The error's message with each cause in its chain appended once: a cause whose text the
 /// message already holds (an I/O error's "path: cause") is not repeated. Option fields in an
 /// option's message are said as flags ([`fields::render`]).
@@ -144,22 +179,8 @@ pub fn message(e: &anyhow::Error) -> String {
     // An option error names the option's field: say it as the flag (conventions: the library
     // knows no flags).
     let mut text = match e.downcast_ref::<Error>() {
-        Some(Error::Option { option, reason }) => format!(
-            "invalid option {}: {}",
-            fields::flag_or_field(option),
-            fields::render(reason)
-        ),
-        // The sampler's complaints about an SVG file name its options (`points`). Messages
-        // about other files are not rendered: there a backticked word quotes the file's own
-        // field (serde's "missing field `frames`").
-        Some(Error::BadFile { path, message })
-            if path
-                .extension()
-                .is_some_and(|x| x.eq_ignore_ascii_case("svg")) =>
-        {
-            format!("{}: {}", path.display(), fields::render(message))
-        }
-        _ => e.to_string(),
+        Some(error) => said(error),
+        None => e.to_string(),
     };
     for cause in e.chain().skip(1) {
         let cause = cause.to_string();
