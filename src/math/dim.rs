@@ -8,11 +8,14 @@
 //! rather than a cargo feature (docs/ARCHITECTURE.md, "2D and 3D once").
 
 use std::fmt::Debug;
+use std::ops::Mul;
 
 use glam::{DMat2, DMat3, DVec2, DVec3};
 
+use crate::math::geometry::centroid;
+use crate::math::parallel::sum_chunks;
 use crate::math::point::Point;
-use crate::math::procrustes::{fit_rigid, fit_rigid3, procrustes_distance, procrustes_distance3};
+use crate::math::procrustes::{plane_angle, space_rotation};
 
 /// A triangle as three 0-based vertex indices (counter-clockwise in the plane).
 pub type Triangle = [usize; 3];
@@ -26,7 +29,7 @@ pub trait Dim: Copy + Debug + Default + PartialEq + Eq + Send + Sync + 'static {
     /// A point or vector: `DVec2` or `DVec3`.
     type Point: Point;
     /// A linear map: `DMat2` or `DMat3`.
-    type Map: Copy + Debug + PartialEq + Send + Sync;
+    type Map: Copy + Debug + PartialEq + Send + Sync + Mul<Self::Point, Output = Self::Point>;
     /// A rotation's coordinates: an angle in radians (plane) or a rotation vector (space).
     type Rotation: Copy + Debug + PartialEq + Send + Sync;
     /// The element the maps live on: a triangle (plane) or a tetrahedron (space).
@@ -36,13 +39,91 @@ pub trait Dim: Copy + Debug + Default + PartialEq + Eq + Send + Sync + 'static {
     /// "2D" or "3D", as the summaries print it.
     const NAME: &'static str;
 
-    /// The Procrustes distance of `x` to `q` over proper rotations and translations:
-    /// sqrt(mean ‖R xᵢ + u − qᵢ‖²), from the fitted residuals.
-    fn procrustes_distance(x: &[Self::Point], q: &[Self::Point]) -> f64;
+    /// The proper rotation R maximising Σ q̃ᵢ·R x̃ᵢ over the sets centred on `cx` and `cq`
+    /// (Kabsch, summed in a fixed order): [`plane_angle`] or [`space_rotation`].
+    fn best_rotation(
+        x: &[Self::Point],
+        q: &[Self::Point],
+        cx: Self::Point,
+        cq: Self::Point,
+    ) -> Self::Map;
+
+    /// The proper rigid motion minimising Σ ‖R(xᵢ − mean x) + mean q − qᵢ‖² (conventions §3).
+    ///
+    /// `x` and `q` must have the same length. Degenerate inputs (all points equal) give the
+    /// identity rotation in the plane.
+    fn fit_rigid(x: &[Self::Point], q: &[Self::Point]) -> RigidMotion<Self> {
+        debug_assert_eq!(x.len(), q.len());
+        let (cx, cq) = (centroid(x), centroid(q));
+        RigidMotion {
+            rotation: Self::best_rotation(x, q, cx, cq),
+            from: cx,
+            to: cq,
+        }
+    }
+
+    /// The Procrustes distance d(X, Q) = min over proper rotations R and translations u of
+    /// sqrt(mean ‖R xᵢ + u − qᵢ‖²) (conventions §4), computed from the fitted residuals (not
+    /// from the cancellation-prone closed form), so it is accurate down to rounding of the
+    /// coordinates.
+    fn procrustes_distance(x: &[Self::Point], q: &[Self::Point]) -> f64 {
+        if x.is_empty() {
+            return 0.0;
+        }
+        let fit = Self::fit_rigid(x, q);
+        let sum = sum_chunks(x.len(), |range| {
+            range.fold(0.0, |s, i| s + (fit.apply(x[i]) - q[i]).length_squared())
+        });
+        (sum / x.len() as f64).sqrt()
+    }
 
     /// `points` moved by the proper rigid motion that best matches `x` onto `q` (Kabsch).
-    fn align_onto(x: &[Self::Point], q: &[Self::Point], points: &[Self::Point])
-    -> Vec<Self::Point>;
+    fn align_onto(
+        x: &[Self::Point],
+        q: &[Self::Point],
+        points: &[Self::Point],
+    ) -> Vec<Self::Point> {
+        Self::fit_rigid(x, q).apply_all(points)
+    }
+}
+
+/// A rigid motion p ↦ R(p − from) + to, R a proper rotation, in the plane or in space.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct RigidMotion<D: Dim> {
+    /// The rotation R (det R = +1).
+    pub rotation: D::Map,
+    /// The point that is rotated about (and moved to `to`).
+    pub from: D::Point,
+    /// Where `from` ends up.
+    pub to: D::Point,
+}
+
+impl<D: Dim> RigidMotion<D> {
+    /// Applies the motion to one point.
+    pub fn apply(&self, p: D::Point) -> D::Point {
+        self.rotation * (p - self.from) + self.to
+    }
+
+    /// Applies the motion to every point.
+    pub fn apply_all(&self, points: &[D::Point]) -> Vec<D::Point> {
+        points.iter().map(|&p| self.apply(p)).collect()
+    }
+}
+
+impl RigidMotion<Plane> {
+    /// The plane motion p ↦ R(angle)(p − from) + to, R built by [`crate::math::map2::rotation`].
+    pub fn from_angle(angle: f64, from: DVec2, to: DVec2) -> Self {
+        RigidMotion {
+            rotation: crate::math::map2::rotation(angle),
+            from,
+            to,
+        }
+    }
+
+    /// The rotation's angle in radians, in (−π, π].
+    pub fn angle(&self) -> f64 {
+        self.rotation.x_axis.y.atan2(self.rotation.x_axis.x)
+    }
 }
 
 /// The plane: points `DVec2`, maps `DMat2`, rotations by an angle, triangles.
@@ -60,12 +141,8 @@ impl Dim for Plane {
     type Element = Triangle;
     const NAME: &'static str = "2D";
 
-    fn procrustes_distance(x: &[DVec2], q: &[DVec2]) -> f64 {
-        procrustes_distance(x, q)
-    }
-
-    fn align_onto(x: &[DVec2], q: &[DVec2], points: &[DVec2]) -> Vec<DVec2> {
-        fit_rigid(x, q).apply_all(points)
+    fn best_rotation(x: &[DVec2], q: &[DVec2], cx: DVec2, cq: DVec2) -> DMat2 {
+        crate::math::map2::rotation(plane_angle(x, q, cx, cq))
     }
 }
 
@@ -76,12 +153,8 @@ impl Dim for Space {
     type Element = Tet;
     const NAME: &'static str = "3D";
 
-    fn procrustes_distance(x: &[DVec3], q: &[DVec3]) -> f64 {
-        procrustes_distance3(x, q)
-    }
-
-    fn align_onto(x: &[DVec3], q: &[DVec3], points: &[DVec3]) -> Vec<DVec3> {
-        fit_rigid3(x, q).apply_all(points)
+    fn best_rotation(x: &[DVec3], q: &[DVec3], cx: DVec3, cq: DVec3) -> DMat3 {
+        space_rotation(x, q, cx, cq)
     }
 }
 

@@ -117,7 +117,7 @@ pub fn point_in_polygon(q: DVec2, poly: &[DVec2]) -> bool {
 /// Signed area of triangle `t` of the vertex list `points`.
 #[inline]
 pub fn triangle_area(points: &[DVec2], t: [usize; 3]) -> f64 {
-    signed_area(points[t[0]], points[t[1]], points[t[2]])
+    <DVec2 as Point>::triangle_area(points, t)
 }
 
 /// An axis-aligned bounding box.

@@ -11,7 +11,7 @@ use glam::{DVec2, DVec3};
 use serde::Serialize;
 use serde::de::DeserializeOwned;
 
-use crate::math::dim::Triangle;
+use crate::math::dim::{Dim, Plane, Space, Triangle};
 
 /// A point of the plane (`DVec2`) or of space (`DVec3`), in `f64`.
 pub trait Point:
@@ -33,6 +33,9 @@ pub trait Point:
     + IndexMut<usize>
     + 'static
 {
+    /// The dimension this point lives in ([`Plane`] or [`Space`]), so that code generic over
+    /// the point type reaches the dimension's maps and rigid fits (`P::Dim::fit_rigid`).
+    type Dim: Dim<Point = Self>;
     /// The number of coordinates: 2 or 3.
     const DIM: usize;
     /// The origin.
@@ -55,6 +58,7 @@ pub trait Point:
 }
 
 impl Point for DVec2 {
+    type Dim = Plane;
     const DIM: usize = 2;
     const ZERO: Self = DVec2::ZERO;
     fn dot(self, other: Self) -> f64 {
@@ -70,11 +74,16 @@ impl Point for DVec2 {
         self.to_array().to_vec()
     }
     fn triangle_area(points: &[Self], t: Triangle) -> f64 {
-        crate::math::geometry::triangle_area(points, t)
+        // The formula of `geometry::signed_area`, written here so that the point type does not
+        // depend on the geometry helpers (which depend on it).
+        let [a, b, c] = t.map(|i| points[i]);
+        let (u, v) = (b - a, c - a);
+        0.5 * (u.x * v.y - u.y * v.x)
     }
 }
 
 impl Point for DVec3 {
+    type Dim = Space;
     const DIM: usize = 3;
     const ZERO: Self = DVec3::ZERO;
     fn dot(self, other: Self) -> f64 {
