@@ -22,10 +22,11 @@ use crate::input::meshing::improve::ImproveOptions;
 use crate::input::meshing::{CompatibleMesh, MeshOptions, Region, compatible_mesh};
 use crate::input::obj::{ObjError, ObjTemplate, obj_pair, parse_pair, plane_pair, space_pair};
 use crate::input::outline::{OutlinePair, is_outline_json};
+use crate::input::pair_file::{self, dimension_of};
 use crate::input::sample::{SampleOptions, region_pairs};
 use crate::input::triangulate::refine;
 use crate::math::geometry::Bounds;
-use crate::mesh::pair::{Pair, Pair3, PairError, Side, dimension_of};
+use crate::mesh::pair::{Pair, PairError, Side};
 use crate::render::plane::{Style, Viewport, render_frame, strip};
 use crate::write::output::RenderOptions;
 
@@ -241,7 +242,7 @@ pub fn load(source: &Source, options: &PrepareOptions) -> Result<Pair> {
                 let outlines = OutlinePair::from_json(&text).map_err(|e| bad(path, e))?;
                 pair_from_outlines(&outlines, options, path)
             } else {
-                Pair::from_json(&text).map_err(|defect| Error::Input {
+                pair_file::parse(&text).map_err(|defect| Error::Input {
                     path: path.clone(),
                     defect,
                 })
@@ -260,14 +261,8 @@ pub fn load(source: &Source, options: &PrepareOptions) -> Result<Pair> {
     }
 }
 
-/// A validated pair in the plane or in space, as an input file turned out to hold.
-#[derive(Clone, Debug, PartialEq)]
-pub enum AnyPair {
-    /// Two plane shapes.
-    Plane(Pair),
-    /// Two poses of a triangle mesh in space.
-    Space(Pair3),
-}
+#[doc(hidden)]
+pub use crate::mesh::pair::AnyPair; // SHIM(issue12)
 
 /// Loads a pair of either dimension: a pair file with three coordinates per point gives a
 /// [`AnyPair::Space`]; everything else loads as [`load`] does.
@@ -298,7 +293,7 @@ pub fn load_with_obj(
     if let Source::File(path) = source {
         let text = read(path)?;
         if !is_outline_json(&text) && dimension_of(&text) == Some(3) {
-            return Pair3::from_json(&text)
+            return pair_file::parse(&text)
                 .map(|p| (AnyPair::Space(p), None))
                 .map_err(|defect| Error::Input {
                     path: path.clone(),

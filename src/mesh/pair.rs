@@ -11,16 +11,16 @@
 
 use std::collections::HashMap;
 use std::fmt;
-use std::path::Path;
 
 use glam::{DVec2, DVec3};
-use serde::{Deserialize, Serialize};
 
-use crate::error::{Error, Result};
 use crate::math::geometry::rms_radius;
 use crate::math::point::Point;
 
 pub use crate::math::dim::Triangle;
+
+#[doc(hidden)]
+pub use crate::input::pair_file::dimension_of; // SHIM(issue12)
 
 /// Coordinates larger than this in magnitude are refused: they are almost surely a unit or
 /// parsing mistake, and squaring them in the energies would lose all precision.
@@ -182,6 +182,15 @@ pub enum PairError {
     },
 }
 
+/// A validated pair in the plane or in space, as an input turned out to hold.
+#[derive(Clone, Debug, PartialEq)]
+pub enum AnyPair {
+    /// Two plane shapes.
+    Plane(Pair),
+    /// Two poses of a triangle mesh in space.
+    Space(Pair3),
+}
+
 /// A validated morph input: source P, target Q and their shared triangles T, in the plane
 /// (`P = DVec2`, the default) or in space (`P = DVec3`, see [`Pair3`]).
 #[derive(Clone, Debug, PartialEq)]
@@ -195,50 +204,25 @@ pub struct Pair<P = DVec2> {
 /// Two poses of a triangle mesh in space: the input of the 3D methods.
 pub type Pair3 = Pair<DVec3>;
 
-/// The on-disk pair format of conventions §5 (before validation); unknown keys are refused.
-#[derive(Serialize, Deserialize)]
-#[serde(bound(deserialize = "P: Point"), deny_unknown_fields)]
-struct PairFile<P> {
-    #[serde(default, skip_serializing_if = "Option::is_none")]
-    name: Option<String>,
-    source: Vec<P>,
-    target: Vec<P>,
-    triangles: Vec<[i64; 3]>,
-}
-
-/// The number of coordinates of the first source point of a pair file's JSON text (2 or 3),
-/// or `None` when the text is not a pair file with a first point; for choosing between
-/// [`Pair::from_json`] and [`Pair3::from_json`] before parsing.
-pub fn dimension_of(text: &str) -> Option<usize> {
-    #[derive(Deserialize)]
-    struct Head {
-        source: Vec<serde_json::Value>,
-    }
-    let head: Head = serde_json::from_str(text).ok()?;
-    head.source.first()?.as_array().map(Vec::len)
-}
-
-/// Refuses JSON text that is not an object: serde reads a struct from an array too, and a
-/// pair file has one documented form.
-fn json_object(text: &str) -> Result<(), PairError> {
-    let found = match text
-        .trim_start_matches([' ', '\t', '\n', '\r'])
-        .chars()
-        .next()
-    {
-        Some('{') | None => return Ok(()),
-        Some('[') => "an array",
-        Some('"') => "a string",
-        Some('t' | 'f') => "a boolean",
-        Some('n') => "null",
-        Some('-' | '0'..='9') => "a number",
-        // Not JSON at all: the parser names the defect and its place.
-        Some(_) => return Ok(()),
-    };
-    Err(PairError::NotObject { found })
-}
-
 impl<P: Point> Pair<P> {
+    /// Validates and builds a pair whose triangle indices are as a file wrote them (possibly
+    /// negative or out of range, which the checks name): the constructor the pair-file parser
+    /// ([`crate::input::pair_file`]) uses.
+    pub fn from_raw(
+        name: Option<String>,
+        source: Vec<P>,
+        target: Vec<P>,
+        triangles: &[[i64; 3]],
+    ) -> Result<Pair<P>, PairError> {
+        let triangles = check(&source, &target, triangles)?;
+        Ok(Pair {
+            name,
+            source,
+            target,
+            triangles,
+        })
+    }
+
     /// Validates and builds a pair.
     pub fn new(
         name: Option<String>,
@@ -257,41 +241,6 @@ impl<P: Point> Pair<P> {
             target,
             triangles,
         })
-    }
-
-    /// Parses and validates a pair from the JSON text of a pair file.
-    pub fn from_json(text: &str) -> Result<Pair<P>, PairError> {
-        json_object(text)?;
-        let file: PairFile<P> =
-            serde_json::from_str(text).map_err(|e| PairError::Json(e.to_string()))?;
-        let triangles = check(&file.source, &file.target, &file.triangles)?;
-        Ok(Pair {
-            name: file.name,
-            source: file.source,
-            target: file.target,
-            triangles,
-        })
-    }
-
-    /// Reads a pair file; errors name the file.
-    pub fn load(path: &Path) -> Result<Pair<P>> {
-        let text = crate::input::read::read_input(path, crate::input::read::MAX_INPUT_BYTES)?;
-        Pair::from_json(&text).map_err(|defect| Error::Input {
-            path: path.to_owned(),
-            defect,
-        })
-    }
-
-    /// The pair as pair-file JSON (pretty-printed, one vertex per line is not attempted).
-    pub fn to_json(&self) -> String {
-        let file = PairFile {
-            name: self.name.clone(),
-            source: self.source.clone(),
-            target: self.target.clone(),
-            triangles: self.triangles.iter().map(|t| t.map(|i| i as i64)).collect(),
-        };
-        // Serialising plain numbers and strings cannot fail.
-        serde_json::to_string(&file).unwrap_or_default()
     }
 
     /// The pair's name, if it has one.
@@ -484,6 +433,7 @@ pub(crate) mod testing {
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::input::pair_file::parse;
 
     const SQUARE: &str = r#"{"name": "sq",
         "source": [[0,0],[1,0],[1,1],[0,1]],
@@ -491,16 +441,7 @@ mod tests {
         "triangles": [[0,1,2],[0,2,3]]}"#;
 
     fn defect(text: &str) -> PairError {
-        <Pair>::from_json(text).expect_err("should be refused")
-    }
-
-    #[test]
-    fn parses_and_round_trips() {
-        let p = <Pair>::from_json(SQUARE).expect("valid");
-        assert_eq!(p.name(), Some("sq"));
-        assert_eq!(p.vertex_count(), 4);
-        assert_eq!(p.target()[1], DVec2::new(2.0, 0.0));
-        assert_eq!(Pair::from_json(&p.to_json()).expect("round trip"), p);
+        parse::<DVec2>(text).expect_err("should be refused")
     }
 
     #[test]
@@ -605,29 +546,6 @@ mod tests {
         ));
     }
 
-    #[test]
-    fn a_mesh_in_space_is_the_same_format_with_three_coordinates() {
-        let text = r#"{"source": [[0,0,0],[1,0,0],[0,1,0],[0,0,1]],
-            "target": [[0,0,0],[2,0,0],[0,2,0],[0,0,2]],
-            "triangles": [[0,2,1],[0,1,3],[0,3,2],[1,2,3]]}"#;
-        assert_eq!(dimension_of(text), Some(3));
-        assert_eq!(dimension_of(SQUARE), Some(2));
-        let p = Pair3::from_json(text).expect("a tetrahedron's surface");
-        assert_eq!(p.target()[3], DVec3::new(0.0, 0.0, 2.0));
-        assert_eq!(Pair3::from_json(&p.to_json()).expect("round trip"), p);
-        assert!(matches!(<Pair>::from_json(text), Err(PairError::Json(_))));
-        // Collinear points make a degenerate face in space too.
-        let flat = r#"{"source": [[0,0,0],[1,1,1],[2,2,2]], "target": [[0,0,0],[1,0,0],[0,1,0]],
-            "triangles": [[0,1,2]]}"#;
-        assert_eq!(
-            Pair3::from_json(flat),
-            Err(PairError::Degenerate {
-                side: Side::Source,
-                triangle: 0
-            })
-        );
-    }
-
     /// A unit square fanned around (0.5, h); the target stretched 2× in x with its apex at
     /// 2h, so the fan's bottom triangle has thinness h in both shapes.
     fn fan(h: f64) -> String {
@@ -637,33 +555,6 @@ mod tests {
                 "triangles": [[0,1,4],[1,2,4],[2,3,4],[3,0,4]]}}"#,
             2.0 * h
         )
-    }
-
-    #[test]
-    fn unknown_keys_and_other_forms_are_refused() {
-        let typo = SQUARE.replace("\"triangles\"", "\"triangles\": [[0,1,2]], \"tirangles\"");
-        let message = defect(&typo).to_string();
-        assert!(
-            message.contains("unknown field `tirangles`")
-                && message.contains("`name`, `source`, `target`, `triangles`"),
-            "{message}"
-        );
-        // serde reads a struct from an array of its fields: the array form is refused.
-        let array = r#" [ "sq", [[0,0],[1,0],[1,1],[0,1]], [[0,0],[2,0],[2,1],[0,1]],
-            [[0,1,2],[0,2,3]] ]"#;
-        assert_eq!(defect(array), PairError::NotObject { found: "an array" });
-        assert!(
-            defect(array)
-                .to_string()
-                .contains("a pair file is a JSON object")
-        );
-        assert_eq!(defect("42"), PairError::NotObject { found: "a number" });
-        assert_eq!(defect("\n null"), PairError::NotObject { found: "null" });
-        assert!(matches!(defect(""), PairError::Json(_)));
-        assert!(matches!(
-            Pair3::from_json(&array.replace("[0,0]", "[0,0,0]")),
-            Err(PairError::NotObject { .. })
-        ));
     }
 
     #[test]
@@ -686,7 +577,7 @@ mod tests {
         );
         // Two triangles on an edge are fine.
         let two = text.replace(",[0,1,4]]", "]").replace(",[0.5,2]]", "]");
-        assert!(<Pair>::from_json(&two).is_ok(), "{two}");
+        assert!(parse::<DVec2>(&two).is_ok(), "{two}");
     }
 
     #[test]
@@ -728,7 +619,7 @@ mod tests {
             }
         ));
         // Just above the threshold: both methods run without a numerical failure.
-        let pair = <Pair>::from_json(&fan(1.05 * MIN_THINNESS)).expect("accepted");
+        let pair = parse::<DVec2>(&fan(1.05 * MIN_THINNESS)).expect("accepted");
         let run = crate::method::interpolate::interpolate(
             &pair,
             &crate::method::interpolate::InterpolateOptions::default(),

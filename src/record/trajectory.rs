@@ -292,67 +292,8 @@ impl<P: Point> Trajectory<P> {
     }
 }
 
-/// Reads a `trajectory.json` back, checking what rendering relies on: every frame has a vertex
-/// per target vertex, every triangle's indices are in range, every coordinate is finite.
-///
-/// `P` says the dimension expected; [`dimension`] tells which one a file holds.
-pub fn load<P: Point>(path: &std::path::Path) -> crate::Result<Trajectory<P>> {
-    let bad = |message: String| crate::Error::BadFile {
-        path: path.to_owned(),
-        message,
-    };
-    let text = crate::input::read::read_input(path, crate::input::read::MAX_INPUT_BYTES)?;
-    let t: Trajectory<P> =
-        serde_json::from_str(&text).map_err(|e| bad(format!("not a trajectory file: {e}")))?;
-    if t.frames.is_empty() {
-        return Err(bad("the trajectory has no frames".into()));
-    }
-    let n = t.target.len();
-    for f in &t.frames {
-        if f.vertices.len() != n {
-            return Err(bad(format!(
-                "frame {} has {} vertices but the target has {n}",
-                f.index,
-                f.vertices.len()
-            )));
-        }
-        if let Some(v) = f.vertices.iter().position(|p| !p.is_finite()) {
-            return Err(bad(format!("frame {} vertex {v} is not finite", f.index)));
-        }
-    }
-    if let Some((k, _)) = t
-        .triangles
-        .iter()
-        .enumerate()
-        .find(|(_, tri)| tri.iter().any(|&i| i >= n))
-    {
-        return Err(bad(format!(
-            "triangle {k} has an index out of range 0..{n}"
-        )));
-    }
-    Ok(t)
-}
-
-/// The number of coordinates per vertex (2 or 3) of the trajectory file at `path`, read from its
-/// target's first vertex; errors name the file.
-pub fn dimension(path: &std::path::Path) -> crate::Result<usize> {
-    #[derive(Deserialize)]
-    struct Head {
-        target: Vec<Vec<f64>>,
-    }
-    let bad = |message: String| crate::Error::BadFile {
-        path: path.to_owned(),
-        message,
-    };
-    let text = crate::input::read::read_input(path, crate::input::read::MAX_INPUT_BYTES)?;
-    let head: Head =
-        serde_json::from_str(&text).map_err(|e| bad(format!("not a trajectory file: {e}")))?;
-    match head.target.first().map(Vec::len) {
-        Some(d @ (2 | 3)) => Ok(d),
-        Some(d) => Err(bad(format!("vertices have {d} coordinates, not 2 or 3"))),
-        None => Err(bad("the trajectory's target has no vertices".into())),
-    }
-}
+#[doc(hidden)]
+pub use crate::input::trajectory_file::{dimension, load}; // SHIM(issue12)
 
 /// The inversions of one frame `frame` of triangles relative to `source` (2D, signed areas).
 pub fn area_inversions(source: &[DVec2], triangles: &[Triangle], frame: &[DVec2]) -> Inversions {

@@ -1,0 +1,77 @@
+//! Reading a `trajectory.json` back (docs/formats.md, "trajectory.json"): the file a run
+//! writes and `morph render` redraws from.
+//!
+//! The record itself ([`Trajectory`]) lives in [`crate::record::trajectory`] and reads no
+//! files; this module reads one through [`crate::input::read`] and checks what rendering relies
+//! on. Errors name the file.
+
+use std::path::Path;
+
+use serde::Deserialize;
+
+use crate::error::{Error, Result};
+use crate::input::read::{MAX_INPUT_BYTES, read_input};
+use crate::math::point::Point;
+use crate::record::trajectory::Trajectory;
+
+/// Reads a `trajectory.json` back, checking what rendering relies on: every frame has a vertex
+/// per target vertex, every triangle's indices are in range, every coordinate is finite.
+///
+/// `P` says the dimension expected; [`dimension`] tells which one a file holds.
+pub fn load<P: Point>(path: &Path) -> Result<Trajectory<P>> {
+    let bad = |message: String| Error::BadFile {
+        path: path.to_owned(),
+        message,
+    };
+    let text = read_input(path, MAX_INPUT_BYTES)?;
+    let t: Trajectory<P> =
+        serde_json::from_str(&text).map_err(|e| bad(format!("not a trajectory file: {e}")))?;
+    if t.frames.is_empty() {
+        return Err(bad("the trajectory has no frames".into()));
+    }
+    let n = t.target.len();
+    for f in &t.frames {
+        if f.vertices.len() != n {
+            return Err(bad(format!(
+                "frame {} has {} vertices but the target has {n}",
+                f.index,
+                f.vertices.len()
+            )));
+        }
+        if let Some(v) = f.vertices.iter().position(|p| !p.is_finite()) {
+            return Err(bad(format!("frame {} vertex {v} is not finite", f.index)));
+        }
+    }
+    if let Some((k, _)) = t
+        .triangles
+        .iter()
+        .enumerate()
+        .find(|(_, tri)| tri.iter().any(|&i| i >= n))
+    {
+        return Err(bad(format!(
+            "triangle {k} has an index out of range 0..{n}"
+        )));
+    }
+    Ok(t)
+}
+
+/// The number of coordinates per vertex (2 or 3) of the trajectory file at `path`, read from its
+/// target's first vertex; errors name the file.
+pub fn dimension(path: &Path) -> Result<usize> {
+    #[derive(Deserialize)]
+    struct Head {
+        target: Vec<Vec<f64>>,
+    }
+    let bad = |message: String| Error::BadFile {
+        path: path.to_owned(),
+        message,
+    };
+    let text = read_input(path, MAX_INPUT_BYTES)?;
+    let head: Head =
+        serde_json::from_str(&text).map_err(|e| bad(format!("not a trajectory file: {e}")))?;
+    match head.target.first().map(Vec::len) {
+        Some(d @ (2 | 3)) => Ok(d),
+        Some(d) => Err(bad(format!("vertices have {d} coordinates, not 2 or 3"))),
+        None => Err(bad("the trajectory's target has no vertices".into())),
+    }
+}
