@@ -57,7 +57,8 @@
 //! The command-line tool `morph` (`src/main.rs`) only parses arguments and calls this library;
 //! [`runfile`](mod@crate::write::runfile) gives it TOML run files.
 
-#![warn(missing_docs)]
+// Lints shared by every target are in Cargo.toml's [lints] table.
+#![deny(unsafe_code)]
 
 pub mod error;
 pub mod input;

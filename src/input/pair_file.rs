@@ -1,7 +1,7 @@
 //! The pair file (conventions §5): JSON text ↔ a validated [`Pair`] of the plane or of space.
 //!
 //! The model and its checks live in [`crate::mesh::pair`] and read no files; this module is the
-//! file format on top of them: the serde form ([`PairFile`], unknown keys refused, an object
+//! file format on top of them: the serde form (`PairFile`, unknown keys refused, an object
 //! and nothing else), the dimension sniffing ([`dimension_of`]) and bounded reading through
 //! [`crate::input::read`]. Parse errors are [`PairError::Json`] and [`PairError::NotObject`];
 //! everything after parsing is the model's own validation ([`Pair::from_raw`]).

@@ -160,6 +160,7 @@ mod tests {
     use std::os::unix::ffi::OsStrExt;
     use std::time::{Duration, Instant};
 
+    #[allow(unsafe_code, reason = "a test fixture: the C call that makes a FIFO")]
     fn mkfifo(path: &Path) {
         let c = CString::new(path.as_os_str().as_bytes()).expect("no NUL");
         // SAFETY: `c` is a valid NUL-terminated path.

@@ -843,8 +843,8 @@ impl<'a> RingPair<'a> {
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::math::dim::{Dim, Plane};
     use crate::math::geometry::{point_segment_distance, polygon_area};
-    use crate::math::procrustes::fit_rigid;
 
     fn svg(body: &str) -> String {
         format!(r#"<svg xmlns="http://www.w3.org/2000/svg" viewBox="0 0 200 200">{body}</svg>"#)
@@ -994,7 +994,7 @@ mod tests {
 
     /// The turn (degrees) of the rigid fit from the source samples to the target samples.
     fn turn(s: &[DVec2], t: &[DVec2]) -> f64 {
-        fit_rigid(s, t).angle.to_degrees()
+        Plane::fit_rigid(s, t).angle().to_degrees()
     }
 
     #[test]

@@ -989,6 +989,7 @@ mod tests {
         assert!(read_shape(&svg(ok), None, 30.0).is_ok());
     }
 
+    #[allow(unsafe_code, reason = "a test fixture: the C call that makes a FIFO")]
     #[test]
     fn images_are_never_opened() {
         use std::os::unix::ffi::OsStrExt;

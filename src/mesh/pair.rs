@@ -435,11 +435,6 @@ mod tests {
     use super::*;
     use crate::input::pair_file::parse;
 
-    const SQUARE: &str = r#"{"name": "sq",
-        "source": [[0,0],[1,0],[1,1],[0,1]],
-        "target": [[0,0],[2,0],[2,1],[0,1]],
-        "triangles": [[0,1,2],[0,2,3]]}"#;
-
     fn defect(text: &str) -> PairError {
         parse::<DVec2>(text).expect_err("should be refused")
     }

@@ -1,4 +1,4 @@
-//! Real shapes in (issue 4, through the `morph` binary): outline pairs, SVG and OBJ files,
+//! Real shapes in, through the `morph` binary (docs/formats.md): outline pairs, SVG and OBJ files,
 //! `morph prepare`, and bad inputs that exit 2 naming the file and write nothing.
 
 use crate::common;
@@ -7,6 +7,7 @@ use std::path::Path;
 
 use common::{fresh_dir, morph, remove_dir};
 use shapemorph::Pair;
+use shapemorph::input::pair_file;
 use shapemorph::math::geometry::triangle_area;
 
 fn code(out: &std::process::Output) -> i32 {
@@ -27,7 +28,7 @@ fn example(path: &str) -> String {
 /// The pair morph prepare wrote is valid, positively oriented in both shapes (a compatible
 /// triangulation) and has a picture.
 fn check_prepared(dir: &Path) -> Pair {
-    let pair = <Pair>::load(&dir.join("pair.json")).expect("a valid pair file");
+    let pair: Pair = pair_file::load(&dir.join("pair.json")).expect("a valid pair file");
     for &t in pair.triangles() {
         assert!(triangle_area(pair.source(), t) > 0.0 && triangle_area(pair.target(), t) > 0.0);
     }

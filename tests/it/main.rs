@@ -24,6 +24,7 @@ mod hostile;
 mod inputs;
 mod interpolate;
 mod interpolate3;
+mod layers;
 mod mesh_quality;
 mod render3;
 mod runfile;

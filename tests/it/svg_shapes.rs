@@ -286,9 +286,10 @@ fn measure_all_fixtures() {
                         shortest = shortest.min(e);
                     }
                 }
-                let angle = shapemorph::math::procrustes::fit_rigid(s, t)
-                    .angle
-                    .to_degrees();
+                let angle =
+                    <shapemorph::math::dim::Plane as shapemorph::math::dim::Dim>::fit_rigid(s, t)
+                        .angle()
+                        .to_degrees();
                 if angle.abs() > 45.0 {
                     turned += 1;
                 }

@@ -1,9 +1,10 @@
-//! The built-in example pairs: small, deterministic meshes whose target is the source passed
-//! through a known smooth, orientation-preserving map.
+//! The built-in plane examples: small, deterministic meshes whose target is the source passed
+//! through a known smooth, orientation-preserving map (listed in the registry of
+//! [`crate::input::builtin`]).
 //!
 //! Every example is built from scratch on each call (no caching) and is identical between
 //! calls. Their validity (every triangle counter-clockwise in both shapes, every vertex used, one
-//! connected mesh) is an invariant checked by this module's tests, so [`example`] builds with
+//! connected mesh) is an invariant checked by this module's tests, so `validated` builds with
 //! `expect`: a failure there is a bug in this file, never a user error.
 
 use std::collections::{BTreeMap, BTreeSet};
@@ -14,83 +15,58 @@ use glam::DVec2;
 
 use crate::mesh::pair::{Pair, Triangle};
 
-/// A built-in example: its name (as the CLI accepts it) and a one-line description.
-#[derive(Clone, Copy, Debug, PartialEq, Eq)]
-pub struct Example {
-    /// The name [`example`] accepts; also the built pair's name.
-    pub name: &'static str,
-    /// What the example shows, in one line.
-    pub description: &'static str,
+/// A plane example before validation: (source, triangles, target).
+pub(super) type Shapes = (Vec<DVec2>, Vec<Triangle>, Vec<DVec2>);
+
+/// `bar-bend-90`.
+pub(super) fn bar_bend_90() -> Shapes {
+    bar_bend(90f64.to_radians())
 }
 
-/// Every built-in example, simplest first.
-pub const EXAMPLES: &[Example] = &[
-    Example {
-        name: "bar-bend-90",
-        description: "a 10×2 bar (20×4 cells) bent into a quarter circle, centre line keeping its length",
-    },
-    Example {
-        name: "bar-bend-180",
-        description: "the bar bent into a half circle (a U), centre line keeping its length",
-    },
-    Example {
-        name: "bar-bend-300",
-        description: "the bar bent 300°, nearly closing into a ring of inner radius ≈ 0.91",
-    },
-    Example {
-        name: "disk-twist",
-        description: "a ring-meshed unit disk twisted by 90°·r about its centre (area-preserving)",
-    },
-    Example {
-        name: "disk-squash",
-        description: "the unit disk squashed into an ellipse: x × 1.6, y × 0.55, turned by 10°",
-    },
-    Example {
-        name: "figure-arm",
-        description: "a gingerbread figure raising its right arm by 100° at the shoulder",
-    },
-    Example {
-        name: "square-rotate-150",
-        description: "a 2×2 square turned rigidly by 150° (no deformation: a sanity check)",
-    },
-];
-
-/// The names of [`EXAMPLES`], in order.
-pub fn names() -> impl Iterator<Item = &'static str> {
-    EXAMPLES.iter().map(|e| e.name)
+/// `bar-bend-180`.
+pub(super) fn bar_bend_180() -> Shapes {
+    bar_bend(PI)
 }
 
-/// Builds the named example (the pair's name is set to `name`), or `None` for an unknown name.
-pub fn example(name: &str) -> Option<Pair> {
-    let (source, triangles, target): (Vec<DVec2>, Vec<Triangle>, Vec<DVec2>) = match name {
-        "bar-bend-90" => bar_bend(90f64.to_radians()),
-        "bar-bend-180" => bar_bend(PI),
-        "bar-bend-300" => bar_bend(300f64.to_radians()),
-        "disk-twist" => {
-            let m = disk_mesh(DISK_RINGS);
-            let target = m.points.iter().map(|&p| twist(p)).collect();
-            (m.points, m.triangles, target)
-        }
-        "disk-squash" => {
-            let m = disk_mesh(DISK_RINGS);
-            let target = m.points.iter().map(|&p| squash(p)).collect();
-            (m.points, m.triangles, target)
-        }
-        "figure-arm" => {
-            let m = figure_mesh();
-            let target = m.points.iter().map(|&p| raise_arm(p)).collect();
-            (m.points, m.triangles, target)
-        }
-        "square-rotate-150" => {
-            let m = grid_mesh(0..6, 0..6, DVec2::splat(-1.0), 1.0 / 3.0, |_, _| true);
-            let turn = DVec2::from_angle(SQUARE_TURN);
-            let target = m.points.iter().map(|&p| turn.rotate(p)).collect();
-            (m.points, m.triangles, target)
-        }
-        _ => return None,
-    };
+/// `bar-bend-300`.
+pub(super) fn bar_bend_300() -> Shapes {
+    bar_bend(300f64.to_radians())
+}
+
+/// `disk-twist`.
+pub(super) fn disk_twist() -> Shapes {
+    let m = disk_mesh(DISK_RINGS);
+    let target = m.points.iter().map(|&p| twist(p)).collect();
+    (m.points, m.triangles, target)
+}
+
+/// `disk-squash`.
+pub(super) fn disk_squash() -> Shapes {
+    let m = disk_mesh(DISK_RINGS);
+    let target = m.points.iter().map(|&p| squash(p)).collect();
+    (m.points, m.triangles, target)
+}
+
+/// `figure-arm`.
+pub(super) fn figure_arm() -> Shapes {
+    let m = figure_mesh();
+    let target = m.points.iter().map(|&p| raise_arm(p)).collect();
+    (m.points, m.triangles, target)
+}
+
+/// `square-rotate-150`.
+pub(super) fn square_rotate_150() -> Shapes {
+    let m = grid_mesh(0..6, 0..6, DVec2::splat(-1.0), 1.0 / 3.0, |_, _| true);
+    let turn = DVec2::from_angle(SQUARE_TURN);
+    let target = m.points.iter().map(|&p| turn.rotate(p)).collect();
+    (m.points, m.triangles, target)
+}
+
+/// The validated pair of a plane example called `name`; the examples' validity is this
+/// module's tested invariant, so a failure is a bug here, never a user error.
+pub(super) fn validated(name: &str, (source, triangles, target): Shapes) -> Pair {
     let pair = Pair::new(Some(name.to_owned()), source, target, triangles);
-    Some(pair.unwrap_or_else(|e| panic!("built-in example '{name}' is invalid: {e}")))
+    pair.unwrap_or_else(|e| panic!("built-in example '{name}' is invalid: {e}"))
 }
 
 /// A triangle mesh in the plane (one shape, before a target is made from it).
@@ -345,6 +321,12 @@ mod tests {
     use std::collections::{HashMap, HashSet};
 
     use super::*;
+    use crate::input::builtin::{ALL, example};
+
+    /// The plane examples' names, in order.
+    fn names() -> impl Iterator<Item = &'static str> {
+        ALL.iter().filter(|e| e.dimension() == 2).map(|e| e.name)
+    }
     use crate::math::geometry::triangle_area;
 
     fn build(name: &str) -> Pair {
@@ -384,7 +366,6 @@ mod tests {
                 "square-rotate-150"
             ]
         );
-        assert!(EXAMPLES.iter().all(|e| !e.description.is_empty()));
         assert!(example("no-such-example").is_none());
         assert!(example("").is_none());
     }

@@ -1,52 +1,35 @@
-//! The built-in 3D example pairs: two poses of one triangle mesh, the target being the source
-//! passed through a known smooth, orientation-preserving map.
+//! The built-in examples in space: two poses of one triangle mesh, the target being the source
+//! passed through a known smooth, orientation-preserving map (listed in the registry of
+//! [`crate::input::builtin`]).
 //!
-//! As in [`crate::input::builtin`], every example is built from scratch on each call, identical between
+//! As in the plane, every example is built from scratch on each call, identical between
 //! calls, with faces oriented outward (counter-clockwise seen from outside) in both poses; this
-//! module's tests check that, so [`example3`] builds with `expect`.
+//! module's tests check that, so the registry builds them with `expect`.
 
 use std::f64::consts::PI;
 
 use glam::DVec3;
 
-use crate::input::builtin::Example;
-use crate::mesh::pair::{Pair3, Triangle};
+use crate::mesh::pair::{Pair3, PairError, Triangle};
 
-/// Every built-in 3D example, simplest first.
-pub const EXAMPLES3: &[Example] = &[
-    Example {
-        name: "tube-bend-90",
-        description: "an open tube (length 4, radius 0.3; 24×12 quads) bent by 90°, its axis keeping its length",
-    },
-    Example {
-        name: "tube-bend-270",
-        description: "the tube bent by 270° into three quarters of a ring",
-    },
-    Example {
-        name: "box-twist-90",
-        description: "a closed box (4 × 1 × 1; 16×4×4 cells) twisted by 90° about its long axis, linearly along its length",
-    },
-    Example {
-        name: "arm-raise-90",
-        description: "a closed block with an arm (0.5 × 0.5, 2.5 long) that bends up by 90° at an elbow; the block and upper arm stay put",
-    },
-];
-
-/// The names of [`EXAMPLES3`], in order.
-pub fn names3() -> impl Iterator<Item = &'static str> {
-    EXAMPLES3.iter().map(|e| e.name)
+/// `tube-bend-90`.
+pub(super) fn tube_bend_90() -> Result<Pair3, PairError> {
+    bent_tube(TUBE_RINGS, TUBE_SIDES, 90.0)
 }
 
-/// Builds the built-in 3D pair called `name`, or `None` if there is none.
-pub fn example3(name: &str) -> Option<Pair3> {
-    let pair = match name {
-        "tube-bend-90" => bent_tube(TUBE_RINGS, TUBE_SIDES, 90.0),
-        "tube-bend-270" => bent_tube(TUBE_RINGS, TUBE_SIDES, 270.0),
-        "box-twist-90" => twisted_box(BOX_CELLS, 90.0),
-        "arm-raise-90" => raised_arm(90.0),
-        _ => return None,
-    };
-    Some(pair.expect("the built-in 3D examples are valid (checked by builtin3's tests)"))
+/// `tube-bend-270`.
+pub(super) fn tube_bend_270() -> Result<Pair3, PairError> {
+    bent_tube(TUBE_RINGS, TUBE_SIDES, 270.0)
+}
+
+/// `box-twist-90`.
+pub(super) fn box_twist_90() -> Result<Pair3, PairError> {
+    twisted_box(BOX_CELLS, 90.0)
+}
+
+/// `arm-raise-90`.
+pub(super) fn arm_raise_90() -> Result<Pair3, PairError> {
+    raised_arm(90.0)
 }
 
 /// Rings of vertices along the built-in tubes.
@@ -61,7 +44,7 @@ pub const TUBE_RADIUS: f64 = 0.3;
 /// An open tube along x (`rings` rings of `sides` vertices, length [`TUBE_LENGTH`], radius
 /// [`TUBE_RADIUS`]) as source; as target the same tube bent in the xy-plane by `degrees` about
 /// a circle whose arc keeps the axis's length, every ring staying perpendicular to the axis.
-pub fn bent_tube(rings: usize, sides: usize, degrees: f64) -> Result<Pair3, crate::PairError> {
+pub fn bent_tube(rings: usize, sides: usize, degrees: f64) -> Result<Pair3, PairError> {
     let angle = degrees.to_radians();
     let mut source = Vec::with_capacity(rings * sides);
     let mut target = Vec::with_capacity(rings * sides);
@@ -184,7 +167,7 @@ pub fn voxel_surface(
 /// voxels, as source; as target the same box twisted about the x axis by `degrees` · x / L
 /// at each x (the end at x = 0 stays, the end at x = L turns by `degrees`; every cross-section
 /// turns rigidly, so the volume is kept).
-pub fn twisted_box(cells: [usize; 3], degrees: f64) -> Result<Pair3, crate::PairError> {
+pub fn twisted_box(cells: [usize; 3], degrees: f64) -> Result<Pair3, PairError> {
     let size = DVec3::new(
         BOX_LENGTH / cells[0] as f64,
         1.0 / cells[1] as f64,
@@ -216,7 +199,7 @@ pub const ARM_AXIS_Y: f64 = 0.75;
 /// moves, the next [`ARM_ELBOW_LENGTH`] of the arm follows a circular arc (of radius
 /// length / angle, each cross-section staying perpendicular to the arc, as the bent tube),
 /// and the forearm beyond turns rigidly with the arc's end.
-pub fn raised_arm(degrees: f64) -> Result<Pair3, crate::PairError> {
+pub fn raised_arm(degrees: f64) -> Result<Pair3, PairError> {
     // Voxel (i, j, k) of a 16 × 6 × 4 grid spans [i, i+1] · 0.25 and so on.
     let block = |[i, j, _]: [usize; 3]| i < 6 && j < 6;
     let arm = |[_, j, k]: [usize; 3]| (2..4).contains(&j) && (1..3).contains(&k);
@@ -253,6 +236,11 @@ pub fn raised_arm(degrees: f64) -> Result<Pair3, crate::PairError> {
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::input::builtin::{ALL, find};
+
+    fn space_example(name: &str) -> Option<Pair3> {
+        find(name)?.pair3()
+    }
     use crate::math::geometry::centroid;
 
     /// The signed volume enclosed by a closed surface (positive when its faces are wound
@@ -284,7 +272,7 @@ mod tests {
 
     #[test]
     fn the_twisted_box_is_closed_outward_and_keeps_its_volume() {
-        let pair = example3("box-twist-90").expect("built");
+        let pair = space_example("box-twist-90").expect("built");
         assert_eq!(pair.name(), Some("box-twist-90"));
         assert!(closed_and_consistent(pair.triangles()));
         // the box's surface lattice: all points of the 17×5×5 grid but the interior 15×3×3
@@ -311,7 +299,7 @@ mod tests {
 
     #[test]
     fn the_arm_bends_at_the_elbow_and_the_rest_stays() {
-        let pair = example3("arm-raise-90").expect("built");
+        let pair = space_example("arm-raise-90").expect("built");
         assert!(closed_and_consistent(pair.triangles()));
         let (p, q) = (pair.source(), pair.target());
         // block 1.5 × 1.5 × 1 plus arm 2.5 × 0.5 × 0.5
@@ -362,8 +350,8 @@ mod tests {
 
     #[test]
     fn every_example_builds_with_outward_faces() {
-        for name in names3() {
-            let pair = example3(name).expect("listed examples exist");
+        for name in ALL.iter().filter(|e| e.dimension() == 3).map(|e| e.name) {
+            let pair = space_example(name).expect("listed examples exist");
             assert_eq!(pair.name(), Some(name));
             if name.starts_with("tube-") {
                 // (the closed examples are checked by their enclosed volume below)
@@ -376,7 +364,7 @@ mod tests {
                 assert!(volume(pair.target(), pair.triangles()) > 0.0, "{name}");
             }
         }
-        assert!(example3("nothing").is_none());
+        assert!(space_example("nothing").is_none());
     }
 
     #[test]
