@@ -60,7 +60,8 @@ impl PrepareOptions {
     /// The most refinement steps accepted (each multiplies the triangles by four).
     pub const MAX_REFINE: u32 = 6;
 
-    /// Checks the values; errors name the CLI flag.
+    /// Checks the values; errors name the option field (`vertices`, `refine`, the sampling
+    /// fields), which the command line maps to its flags.
     pub fn validate(&self) -> Result<()> {
         if let Err(crate::input::sample::ShapeError::Option { flag, message }) =
             self.sample_options().validate()
@@ -69,13 +70,13 @@ impl PrepareOptions {
         }
         if !(3..=Self::MAX_VERTICES).contains(&self.vertices) {
             return Err(Error::option(
-                "--vertices",
+                "vertices",
                 format!("{} is outside 3..={}", self.vertices, Self::MAX_VERTICES),
             ));
         }
         if self.refine > Self::MAX_REFINE {
             return Err(Error::option(
-                "--refine",
+                "refine",
                 format!(
                     "{} is more than {} (each step makes four times the triangles)",
                     self.refine,

@@ -163,7 +163,7 @@ pub enum PairError {
     /// Target triangles are oriented opposite to their source (det A_k ≤ 0), which a method
     /// that interpolates rotations cannot follow.
     #[error(
-        "{} target triangle(s) are oriented opposite to the source (det A ≤ 0), which {method} interpolation cannot follow: triangles {}{}; use --interp linear",
+        "{} target triangle(s) are oriented opposite to the source (det A ≤ 0), which {method} interpolation cannot follow: triangles {}{}; use `interp` linear",
         triangles.len(),
         triangles.iter().take(12).map(|k| k.to_string()).collect::<Vec<_>>().join(", "),
         if triangles.len() > 12 { format!(" and {} more", triangles.len() - 12) } else { String::new() }
