@@ -57,7 +57,8 @@
 //! The command-line tool `morph` (`src/bin/morph/`, behind the default `cli` feature) only
 //! parses arguments, reads run files and calls this library.
 
-#![warn(missing_docs)]
+// Lints shared by every target are in Cargo.toml's [lints] table.
+#![deny(unsafe_code)]
 
 pub mod error;
 pub mod input;
