@@ -3,6 +3,7 @@
 
 pub mod align;
 pub mod crossing;
+pub mod normalisation;
 pub mod pair;
 pub mod tetrise;
 pub mod topology;

@@ -27,7 +27,7 @@ use glam::DVec2;
 use serde::{Deserialize, Serialize};
 
 use crate::error::{Error, Result};
-use crate::math::geometry::{centroid, rms_radius, triangle_area};
+use crate::math::geometry::triangle_area;
 use crate::math::point::Point;
 use crate::math::procrustes::procrustes_distance;
 use crate::mesh::align::align;
@@ -256,52 +256,10 @@ pub struct Iterate<'a> {
     pub normalised: &'a [DVec2],
 }
 
-/// One row of the energy log (`energy.csv`).
-#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
-pub struct LogRow {
-    /// The iteration.
-    pub iteration: usize,
-    /// The weighted energy terms.
-    pub terms: Terms,
-    /// The Procrustes distance to the target.
-    pub procrustes: f64,
-}
-
-/// The map between input units and normalised units: X̂ = (X − center) / scale, in the plane
-/// or in space.
-#[derive(Clone, Copy, Debug, PartialEq)]
-pub struct Normalisation<P = DVec2> {
-    /// mean(Q).
-    pub center: P,
-    /// s, the RMS radius of Q.
-    pub scale: f64,
-}
-
-impl<P: Point> Normalisation<P> {
-    /// The normalisation of conventions §4 for target `q`.
-    pub fn of(q: &[P]) -> Normalisation<P> {
-        Normalisation {
-            center: centroid(q),
-            scale: rms_radius(q),
-        }
-    }
-
-    /// Input units to normalised.
-    pub fn forward(&self, points: &[P]) -> Vec<P> {
-        points
-            .iter()
-            .map(|p| (*p - self.center) / self.scale)
-            .collect()
-    }
-
-    /// Normalised to input units.
-    pub fn inverse(&self, points: &[P]) -> Vec<P> {
-        points
-            .iter()
-            .map(|p| *p * self.scale + self.center)
-            .collect()
-    }
-}
+#[doc(hidden)]
+pub use crate::mesh::normalisation::Normalisation;
+#[doc(hidden)]
+pub use crate::record::log::LogRow; // SHIM(issue12) // SHIM(issue12)
 
 /// A running simulation: call [`step`](Simulation::step) until it returns a [`Stop`].
 #[derive(Clone, Debug)]

@@ -17,7 +17,7 @@ use serde::{Deserialize, Serialize};
 
 use crate::math::point::Point;
 use crate::mesh::pair::Triangle;
-use crate::method::energy::Terms;
+use crate::record::terms::Terms;
 
 /// f64 in JSON that survives non-finite values: a number when finite, else the string
 /// `"NaN"`, `"inf"` or `"-inf"`. Reading accepts those (and `"Infinity"`, `"-Infinity"`) and

@@ -21,7 +21,7 @@ use tiny_skia::{
     Transform,
 };
 
-use crate::method::simulate::LogRow;
+use crate::record::log::LogRow;
 use crate::render::label::{draw_text, text_height, text_width};
 
 /// Default picture size (width, height) in pixels.
@@ -591,7 +591,7 @@ pub fn write_energy_plot(path: &Path, log: &[LogRow]) -> crate::Result<()> {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::method::energy::Terms;
+    use crate::record::terms::Terms;
 
     fn row(
         iteration: usize,

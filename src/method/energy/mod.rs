@@ -136,36 +136,8 @@ impl Default for Weights {
     }
 }
 
-/// The energy's value split by term, each already multiplied by its weight (so they sum to
-/// `total`), in normalised units. In files, a non-finite value (a diverged run's) is written
-/// as `"NaN"`, `"inf"` or `"-inf"` ([`crate::record::trajectory::lenient`]).
-#[derive(Clone, Copy, Debug, Default, PartialEq, Serialize, Deserialize)]
-pub struct Terms {
-    /// E, the weighted sum.
-    #[serde(with = "crate::record::trajectory::lenient")]
-    pub total: f64,
-    /// w_shape E_shape.
-    #[serde(with = "crate::record::trajectory::lenient")]
-    pub shape: f64,
-    /// w_edge E_edge.
-    #[serde(with = "crate::record::trajectory::lenient")]
-    pub edge: f64,
-    /// w_area E_area.
-    #[serde(with = "crate::record::trajectory::lenient")]
-    pub area: f64,
-    /// w_centroid E_centroid.
-    #[serde(with = "crate::record::trajectory::lenient")]
-    pub centroid: f64,
-    /// w_volume E_volume, the signed tetrahedron-volume term of the 3D energy
-    /// ([`crate::method::energy3`]); `None` in 2D, and then left out of files, so 2D outputs are
-    /// unchanged.
-    #[serde(
-        default,
-        skip_serializing_if = "Option::is_none",
-        with = "crate::record::trajectory::lenient::option"
-    )]
-    pub volume: Option<f64>,
-}
+#[doc(hidden)]
+pub use crate::record::terms::Terms; // SHIM(issue12)
 
 /// Sums over the vertices taken in the fused pass, from which the shape fit, the centroid and
 /// the Procrustes distance follow without another pass. Offsets are taken from x₀ (the first

@@ -16,8 +16,14 @@
 //! figures.
 //!
 //! The steppers are written once for the plane and for space: [`Stepper`] is generic over the
-//! point type ([`Point`]) and descends any [`Objective`], the 2D [`crate::method::energy::Energy`] or
-//! the 3D [`crate::method::energy3::Energy3`].
+//! point type ([`Point`]) and descends any [`Objective`] (the energy of
+//! [`crate::method::energy`] in either dimension). Each stepper is one file (`gd.rs`,
+//! `momentum.rs`, `adaptive.rs`) with its `advance`; a new one is a file, a [`StepperKind`]
+//! variant with its name, and its arm in [`Stepper::advance`].
+
+mod adaptive;
+mod gd;
+mod momentum;
 
 use std::fmt;
 use std::str::FromStr;
@@ -25,9 +31,7 @@ use std::str::FromStr;
 use glam::DVec2;
 use serde::{Deserialize, Serialize};
 
-use crate::math::parallel::CHUNK;
 use crate::math::point::Point;
-use rayon::prelude::*;
 
 /// What a stepper descends: an energy of the state X (a list of points) with its gradient, whose
 /// evaluation can be fused with the step that leads to the new state.
@@ -194,31 +198,6 @@ impl<P: Point> Stepper<P> {
         self.kind
     }
 
-    /// trial = x + v', v' = βv − δ∇E (the adaptive stepper's momentum step), in one pass over
-    /// fixed chunks; returns Σ‖v'‖² summed in chunk order.
-    fn trial_velocity_from(&mut self, x: &[P], grad: &[P], d: f64, beta: f64) -> f64 {
-        let velocity = &self.velocity;
-        let partials: Vec<f64> = self
-            .trial
-            .par_chunks_mut(CHUNK)
-            .zip(self.trial_velocity.par_chunks_mut(CHUNK))
-            .enumerate()
-            .with_min_len(if x.len() > CHUNK { 1 } else { usize::MAX })
-            .map(|(c, (ts, tvs))| {
-                let first = c * CHUNK;
-                let mut sum = 0.0;
-                for (k, (t, tv)) in ts.iter_mut().zip(tvs.iter_mut()).enumerate() {
-                    let i = first + k;
-                    *tv = velocity[i] * beta - grad[i] * d;
-                    *t = x[i] + *tv;
-                    sum += tv.length_squared();
-                }
-                sum
-            })
-            .collect();
-        partials.iter().fold(0.0, |a, b| a + b)
-    }
-
     /// Moves `x` one iteration downhill. On entry `grad` and `eval` hold ∇E(x) and the
     /// evaluation of x; on return they hold those of the new `x`.
     pub fn advance<O: Objective<P>>(
@@ -229,98 +208,9 @@ impl<P: Point> Stepper<P> {
         eval: &mut O::Evaluation,
     ) -> Advance {
         match self.kind {
-            StepperKind::Gd => {
-                let d = self.step;
-                let displacement_squared = d * d * O::gradient_norm_squared(eval);
-                *eval = energy.step_and_evaluate(x, grad, d);
-                Advance::Moved {
-                    displacement_squared,
-                }
-            }
-            StepperKind::Momentum => {
-                let (d, mu) = (self.step, self.momentum);
-                let g: &[P] = grad;
-                // v ← μv − δ∇E and X ← X + v in one pass; Σ‖v‖² summed in chunk order.
-                let partials: Vec<f64> = x
-                    .par_chunks_mut(CHUNK)
-                    .zip(self.velocity.par_chunks_mut(CHUNK))
-                    .enumerate()
-                    .map(|(c, (xs, vs))| {
-                        let mut sum = 0.0;
-                        for (k, (p, v)) in xs.iter_mut().zip(vs.iter_mut()).enumerate() {
-                            *v = *v * mu - g[c * CHUNK + k] * d;
-                            *p += *v;
-                            sum += v.length_squared();
-                        }
-                        sum
-                    })
-                    .collect();
-                let displacement_squared = partials.iter().fold(0.0, |a, b| a + b);
-                *eval = energy.evaluate_with_gradient(x, grad);
-                Advance::Moved {
-                    displacement_squared,
-                }
-            }
-            StepperKind::Adaptive => loop {
-                let d = self.step;
-                // β = k/(k + 3) after k accepted steps since the last restart (Nesterov's
-                // schedule), capped; a restart (or the first step) is a plain gradient step.
-                let k = self.since_restart as f64;
-                let beta = (k / (k + 3.0)).min(Self::MAX_BETA);
-                let mut moved = 0.0;
-                let tried = if beta > 0.0 {
-                    moved = self.trial_velocity_from(x, grad, d, beta);
-                    energy.evaluate_with_gradient(&self.trial, &mut self.trial_grad)
-                } else {
-                    energy.evaluate_trial(x, grad, d, &mut self.trial, &mut self.trial_grad)
-                };
-                let slope = O::gradient_norm_squared(eval);
-                // A gradient step must decrease the energy sufficiently (Armijo, c = ½, which on
-                // a quadratic refuses any overshoot along −∇E); a momentum step must decrease it.
-                let (now, then) = (O::total(&tried), O::total(eval));
-                let accepted = if beta > 0.0 {
-                    now < then
-                } else {
-                    now <= then - Self::ARMIJO * d * slope
-                };
-                if accepted {
-                    let displacement_squared = if beta > 0.0 {
-                        std::mem::swap(&mut self.velocity, &mut self.trial_velocity);
-                        moved
-                    } else {
-                        for ((v, t), p) in self.velocity.iter_mut().zip(&self.trial).zip(x.iter()) {
-                            *v = *t - *p;
-                        }
-                        d * d * slope
-                    };
-                    std::mem::swap(x, &mut self.trial);
-                    std::mem::swap(grad, &mut self.trial_grad);
-                    *eval = tried;
-                    if beta == 0.0 {
-                        self.step *= Self::GROWTH;
-                    }
-                    self.since_restart += 1;
-                    return Advance::Moved {
-                        displacement_squared,
-                    };
-                }
-                if beta > 0.0 {
-                    // The momentum overshot: drop it and retry downhill from here.
-                    self.since_restart = 0;
-                    continue;
-                }
-                self.step *= Self::BACKOFF;
-                if self.step < Self::MIN_STEP_RATIO * self.initial_step {
-                    // The last refused step d promised a decrease ½d‖∇E‖²: one E cannot
-                    // resolve means a stationary point, one it can means the step failed.
-                    let promised = Self::ARMIJO * d * slope;
-                    return if promised <= Self::RESOLUTION * then.abs() {
-                        Advance::Stuck
-                    } else {
-                        Advance::Failed { step: d }
-                    };
-                }
-            },
+            StepperKind::Gd => gd::advance(self, energy, x, grad, eval),
+            StepperKind::Momentum => momentum::advance(self, energy, x, grad, eval),
+            StepperKind::Adaptive => adaptive::advance(self, energy, x, grad, eval),
         }
     }
 }
