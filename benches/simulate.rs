@@ -6,7 +6,9 @@ use std::time::{Duration, Instant};
 
 use criterion::{BenchmarkId, Criterion, Throughput, criterion_group, criterion_main};
 use shapemorph::input::builtin::bent_bar;
-use shapemorph::method::simulate::{SimulateOptions, Simulation};
+use shapemorph::math::dim::Plane;
+use shapemorph::method::simulate::Simulation;
+use shapemorph::method::simulate::options::SimulateOptions;
 use shapemorph::method::stepper::StepperKind;
 
 fn iteration(c: &mut Criterion) {
@@ -28,7 +30,7 @@ fn iteration(c: &mut Criterion) {
                 tol: 0.0,
                 ..Default::default()
             };
-            let mut sim = Simulation::new(&pair, &options).expect("valid options");
+            let mut sim = Simulation::<Plane>::new(&pair, &options).expect("valid options");
             // Steps run on a pool thread, as `simulate` runs them.
             group.bench_with_input(BenchmarkId::new(kind.name(), n), &n, |b, _| {
                 b.iter_custom(|iters| {

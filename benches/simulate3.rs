@@ -7,7 +7,9 @@ use std::time::{Duration, Instant};
 
 use criterion::{BenchmarkId, Criterion, Throughput, criterion_group, criterion_main};
 use shapemorph::input::builtin3::bent_tube;
-use shapemorph::method::simulate3::{SimulateOptions3, Simulation3};
+use shapemorph::math::dim::Space;
+use shapemorph::method::simulate::Simulation;
+use shapemorph::method::simulate::options::SimulateOptions;
 use shapemorph::method::stepper::StepperKind;
 
 fn iteration(c: &mut Criterion) {
@@ -23,14 +25,14 @@ fn iteration(c: &mut Criterion) {
         group.throughput(Throughput::Elements(n));
         for kind in [StepperKind::Gd, StepperKind::Adaptive] {
             // A fixed step small enough for gd to stay stable at every size benched.
-            let options = SimulateOptions3 {
+            let options = SimulateOptions {
                 stepper: kind,
                 step: 1e-4,
                 max_iters: usize::MAX,
                 tol: 0.0,
                 ..Default::default()
             };
-            let mut sim = Simulation3::new(&pair, &options).expect("valid options");
+            let mut sim = Simulation::<Space>::new(&pair, &options).expect("valid options");
             group.bench_with_input(BenchmarkId::new(kind.name(), n), &n, |b, _| {
                 b.iter_custom(|iters| {
                     let mut elapsed = Duration::ZERO;

@@ -10,7 +10,8 @@ use std::time::Duration;
 
 use criterion::{Criterion, criterion_group, criterion_main};
 use shapemorph::input::builtin;
-use shapemorph::method::simulate::{SimulateOptions, simulate};
+use shapemorph::method::simulate::options::SimulateOptions;
+use shapemorph::method::simulate::simulate;
 use shapemorph::workflow::sweep::{Axes, Grid, Param, Shard, Shared, run_grid};
 
 fn sweep(c: &mut Criterion) {

@@ -17,7 +17,7 @@ fn main() -> Result<(), shapemorph::Error> {
                 max_iters: 5_000,
                 ..SimulateOptions::default()
             };
-            let mut sim = Simulation::new(&pair, &options)?;
+            let mut sim: Simulation = Simulation::new(&pair, &options)?;
             let stop = loop {
                 if let Some(stop) = sim.step() {
                     break stop;

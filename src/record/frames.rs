@@ -16,21 +16,21 @@ use serde::{Deserialize, Serialize};
 
 use crate::error::{Error, Result};
 
-/// The most frames a morph may have (`--frames`, simulate and interpolate, 2D and 3D): 10,000
+/// The most frames a morph may have (`frames`, simulate and interpolate, 2D and 3D): 10,000
 /// frames are over 6 minutes of GIF at 25 frames per second.
 pub const MAX_FRAMES: usize = 10_000;
 
-/// Checks a frame count: at least 2 and at most [`MAX_FRAMES`]; the error names `--frames`.
+/// Checks a frame count: at least 2 and at most [`MAX_FRAMES`]; the error names `frames`.
 pub fn check_frames(frames: usize) -> Result<()> {
     if frames < 2 {
         return Err(Error::option(
-            "--frames",
+            "frames",
             format!("{frames} frames: a morph needs at least 2"),
         ));
     }
     if frames > MAX_FRAMES {
         return Err(Error::option(
-            "--frames",
+            "frames",
             format!("{frames} frames: at most {MAX_FRAMES} are allowed"),
         ));
     }
@@ -61,12 +61,12 @@ pub const MAX_HELD_VERTICES: usize = 1 << 26;
 
 /// Checks that `frames` payloads of `vertices` vertices each (a selector holds
 /// [`FrameSelector::held_at_most`] of them) fit in [`MAX_HELD_VERTICES`]; the error names
-/// `--frames` and the figures.
+/// `frames` and the figures.
 pub fn check_held(payloads: usize, vertices: usize, frames: usize) -> Result<()> {
     let held = payloads.saturating_mul(vertices);
     if held > MAX_HELD_VERTICES {
         return Err(Error::option(
-            "--frames",
+            "frames",
             format!(
                 "{frames} frames of {vertices} vertices would hold {held} vertices at once (at \
                  most {MAX_HELD_VERTICES}); ask for fewer frames"
@@ -242,7 +242,7 @@ mod tests {
         for bad in [0, 1, MAX_FRAMES + 1, 1 << 62, (1 << 62) + 1, usize::MAX] {
             let e = check_frames(bad).expect_err("refused");
             assert!(
-                e.to_string().contains("--frames") && e.is_bad_input(),
+                e.to_string().contains("invalid option frames:") && e.is_bad_input(),
                 "{e}"
             );
         }
@@ -269,7 +269,8 @@ mod tests {
         ] {
             let e = check_held(payloads, vertices, 10_000).expect_err("refused");
             assert!(
-                e.to_string().contains("--frames") && e.to_string().contains("fewer frames"),
+                e.to_string().contains("invalid option frames:")
+                    && e.to_string().contains("fewer frames"),
                 "{e}"
             );
         }

@@ -21,7 +21,9 @@ use tiny_skia::{
     Transform,
 };
 
+use crate::method::energy::TERMS;
 use crate::record::log::LogRow;
+use crate::record::terms::Terms;
 use crate::render::label::{draw_text, text_height, text_width};
 
 /// Default picture size (width, height) in pixels.
@@ -45,18 +47,20 @@ const GRID: [u8; 3] = [232, 232, 232];
 
 /// Colour of the total line.
 pub const TOTAL_COLOUR: [u8; 3] = [0, 0, 0];
-/// Colour of the shape term.
-pub const SHAPE_COLOUR: [u8; 3] = [31, 119, 180];
-/// Colour of the edge term.
-pub const EDGE_COLOUR: [u8; 3] = [255, 127, 14];
-/// Colour of the area term.
-pub const AREA_COLOUR: [u8; 3] = [44, 160, 44];
-/// Colour of the (3D) volume term.
-pub const VOLUME_COLOUR: [u8; 3] = [140, 86, 75];
-/// Colour of the centroid term.
-pub const CENTROID_COLOUR: [u8; 3] = [214, 39, 40];
 /// Colour of the Procrustes distance.
 pub const PROCRUSTES_COLOUR: [u8; 3] = [148, 103, 189];
+
+/// What a series plots.
+#[derive(Clone, Copy)]
+enum Quantity {
+    /// A weighted energy term, from the registry ([`crate::method::energy::TERMS`]); 0 where
+    /// it does not apply.
+    Term(fn(&Terms) -> Option<f64>),
+    /// The Procrustes distance.
+    Procrustes,
+    /// The total energy.
+    Total,
+}
 
 /// One plotted quantity.
 struct Series {
@@ -70,80 +74,67 @@ struct Series {
     dashed: bool,
     /// Whether it is drawn even without drawable values.
     always: bool,
-    /// The value of a row.
-    value: fn(&LogRow) -> f64,
+    /// What it plots.
+    quantity: Quantity,
 }
 
-/// Every series in drawing order (the total last, on top), legend order follows.
-const SERIES: [Series; 7] = [
-    Series {
-        name: "shape",
-        colour: SHAPE_COLOUR,
-        width: 1.5,
-        dashed: false,
-        always: false,
-        value: |r| r.terms.shape,
-    },
-    Series {
-        name: "edge",
-        colour: EDGE_COLOUR,
-        width: 1.5,
-        dashed: false,
-        always: false,
-        value: |r| r.terms.edge,
-    },
-    Series {
-        name: "area",
-        colour: AREA_COLOUR,
-        width: 1.5,
-        dashed: false,
-        always: false,
-        value: |r| r.terms.area,
-    },
-    Series {
-        name: "volume",
-        colour: VOLUME_COLOUR,
-        width: 1.5,
-        dashed: false,
-        always: false,
-        value: |r| r.terms.volume.unwrap_or(0.0),
-    },
-    Series {
-        name: "centroid",
-        colour: CENTROID_COLOUR,
-        width: 1.5,
-        dashed: false,
-        always: false,
-        value: |r| r.terms.centroid,
-    },
-    Series {
-        name: "procrustes",
-        colour: PROCRUSTES_COLOUR,
-        width: 1.5,
-        dashed: true,
-        always: true,
-        value: |r| r.procrustes,
-    },
-    Series {
-        name: "total",
-        colour: TOTAL_COLOUR,
-        width: 2.5,
-        dashed: false,
-        always: true,
-        value: |r| r.terms.total,
-    },
-];
+impl Series {
+    /// The value of a row.
+    fn value(&self, r: &LogRow) -> f64 {
+        match self.quantity {
+            Quantity::Term(f) => f(&r.terms).unwrap_or(0.0),
+            Quantity::Procrustes => r.procrustes,
+            Quantity::Total => r.terms.total,
+        }
+    }
+}
 
-/// Legend order of the series names.
-const LEGEND_ORDER: [&str; 7] = [
-    "total",
-    "shape",
-    "edge",
-    "area",
-    "volume",
-    "centroid",
-    "procrustes",
-];
+/// Every series in drawing order: the registry's terms, the Procrustes distance, and the total
+/// last, on top. The legend lists the total first, then the terms, then the Procrustes
+/// distance.
+fn all_series() -> Vec<Series> {
+    let terms = TERMS.iter().map(|t| Series {
+        name: t.label,
+        colour: t.colour,
+        width: 1.5,
+        dashed: false,
+        always: false,
+        quantity: Quantity::Term(t.value),
+    });
+    terms
+        .chain([
+            Series {
+                name: "procrustes",
+                colour: PROCRUSTES_COLOUR,
+                width: 1.5,
+                dashed: true,
+                always: true,
+                quantity: Quantity::Procrustes,
+            },
+            Series {
+                name: "total",
+                colour: TOTAL_COLOUR,
+                width: 2.5,
+                dashed: false,
+                always: true,
+                quantity: Quantity::Total,
+            },
+        ])
+        .collect()
+}
+
+/// A series' place in the legend: the total, the terms in the registry's order, the
+/// Procrustes distance.
+fn legend_rank(name: &str) -> usize {
+    match name {
+        "total" => 0,
+        "procrustes" => TERMS.len() + 1,
+        _ => TERMS
+            .iter()
+            .position(|t| t.label == name)
+            .map_or(TERMS.len() + 2, |k| k + 1),
+    }
+}
 
 /// Whether `v` can be drawn on a log scale.
 fn drawable(v: f64) -> bool {
@@ -191,7 +182,7 @@ impl Ranges {
     fn of(log: &[LogRow], series: &[&Series]) -> Ranges {
         let (mut lo, mut hi) = (f64::INFINITY, f64::NEG_INFINITY);
         for s in series {
-            for v in log.iter().map(s.value).filter(|&v| drawable(v)) {
+            for v in log.iter().map(|r| s.value(r)).filter(|&v| drawable(v)) {
                 lo = lo.min(v);
                 hi = hi.max(v);
             }
@@ -252,7 +243,7 @@ fn legend_rows(
     let mut out = Vec::new();
     let (mut x, mut row) = (first_row_start, 0);
     let mut order: Vec<usize> = (0..series.len()).collect();
-    order.sort_by_key(|&i| LEGEND_ORDER.iter().position(|n| *n == series[i].name));
+    order.sort_by_key(|&i| legend_rank(series[i].name));
     for i in order {
         let se = series[i];
         let w = sample + gap + i64::from(text_width(se.name, scale));
@@ -301,9 +292,10 @@ pub fn energy_plot(log: &[LogRow], width: u32, height: u32) -> Result<Pixmap, St
         BACKGROUND[2],
         255,
     ));
-    let series: Vec<&Series> = SERIES
+    let all = all_series();
+    let series: Vec<&Series> = all
         .iter()
-        .filter(|s| s.always || log.iter().any(|r| drawable((s.value)(r))))
+        .filter(|s| s.always || log.iter().any(|r| drawable(s.value(r))))
         .collect();
 
     // Layout: y title and legend in rows above the plot, tick labels left and below.
@@ -448,7 +440,7 @@ fn draw_series(
         run.clear();
     };
     for r in log {
-        let v = (se.value)(r);
+        let v = se.value(r);
         if drawable(v) {
             any = true;
             run.push((lay.x(ranges, r.iteration as f64), lay.y(ranges, v)));
@@ -590,6 +582,14 @@ pub fn write_energy_plot(path: &Path, log: &[LogRow]) -> crate::Result<()> {
 
 #[cfg(test)]
 mod tests {
+    /// The plot colour of the registry's term `name`.
+    fn term_colour(name: &str) -> [u8; 3] {
+        TERMS
+            .iter()
+            .find(|t| t.name == name)
+            .map_or([0; 3], |t| t.colour)
+    }
+
     use super::*;
     use crate::record::terms::Terms;
 
@@ -661,14 +661,18 @@ mod tests {
         assert_eq!((p.width(), p.height()), (w, h));
         let inked = (w * h) as usize - pixels_of(&p, BACKGROUND).len();
         assert!(inked > 5000, "only {inked} pixels drawn");
+        let colour = |name| TERMS.iter().find(|t| t.name == name).map(|t| t.colour);
         for c in [
-            TOTAL_COLOUR,
-            SHAPE_COLOUR,
-            EDGE_COLOUR,
-            AREA_COLOUR,
-            CENTROID_COLOUR,
-            PROCRUSTES_COLOUR,
-        ] {
+            Some(TOTAL_COLOUR),
+            colour("shape"),
+            colour("edge"),
+            colour("area"),
+            colour("centroid"),
+            Some(PROCRUSTES_COLOUR),
+        ]
+        .into_iter()
+        .flatten()
+        {
             assert!(pixels_of(&p, c).len() > 20, "{c:?} missing");
         }
         let big = energy_plot(&decay(true), 1300, 800).expect("plot");
@@ -680,16 +684,16 @@ mod tests {
         let (w, h) = DEFAULT_SIZE;
         let with = energy_plot(&decay(true), w, h).expect("plot");
         let without = energy_plot(&decay(false), w, h).expect("plot");
-        assert!(pixels_of(&with, AREA_COLOUR).len() > 50);
-        assert!(pixels_of(&without, AREA_COLOUR).is_empty());
-        assert!(pixels_of(&without, SHAPE_COLOUR).len() > 50);
+        assert!(pixels_of(&with, term_colour("area")).len() > 50);
+        assert!(pixels_of(&without, term_colour("area")).is_empty());
+        assert!(pixels_of(&without, term_colour("shape")).len() > 50);
     }
 
     #[test]
     fn a_volume_term_is_drawn_only_when_present() {
         let (w, h) = DEFAULT_SIZE;
         let plain = energy_plot(&decay(true), w, h).expect("plot");
-        assert!(pixels_of(&plain, VOLUME_COLOUR).is_empty());
+        assert!(pixels_of(&plain, term_colour("volume")).is_empty());
         let with: Vec<LogRow> = decay(true)
             .into_iter()
             .map(|r| LogRow {
@@ -701,7 +705,7 @@ mod tests {
             })
             .collect();
         let p = energy_plot(&with, w, h).expect("plot");
-        assert!(pixels_of(&p, VOLUME_COLOUR).len() > 50);
+        assert!(pixels_of(&p, term_colour("volume")).len() > 50);
     }
 
     #[test]
@@ -718,7 +722,9 @@ mod tests {
             .collect();
         let (w, h) = DEFAULT_SIZE;
         let p = energy_plot(&log, w, h).expect("plot");
-        let ranges = Ranges::of(&log, &[&SERIES[5], &SERIES[6]]);
+        let all = all_series();
+        let n = all.len();
+        let ranges = Ranges::of(&log, &[&all[n - 2], &all[n - 1]]);
         assert_eq!((ranges.y_lo, ranges.y_hi), (-5, -1));
         let total = pixels_of(&p, TOTAL_COLOUR);
         // The plot columns a quarter and three quarters of the way along.

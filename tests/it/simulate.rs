@@ -8,9 +8,12 @@ use crate::common;
 use common::{area, close, mean, min_ratio, normalise, procrustes_normalised, rms_distance};
 use glam::DVec2;
 use shapemorph::input::builtin;
+use shapemorph::math::dim::Plane;
 use shapemorph::math::procrustes::procrustes_distance;
-use shapemorph::method::energy::{Energy, Weights};
-use shapemorph::method::simulate::{Run, SimulateOptions, Simulation, Stop, oriented_on, simulate};
+use shapemorph::method::energy::Energy;
+use shapemorph::method::energy::weights::Weights;
+use shapemorph::method::simulate::options::SimulateOptions;
+use shapemorph::method::simulate::{Run, Simulation, Stop, oriented_on, simulate};
 use shapemorph::method::stepper::StepperKind;
 use shapemorph::record::frames::FrameSpacing;
 use shapemorph::{Error, Pair};
@@ -31,7 +34,7 @@ fn last_vertices(run: &Run) -> &[DVec2] {
 /// its vertices in input units: (iteration, smallest area ratio to the start, triangles with
 /// a ratio ≤ 0). Iteration 0 is the source itself.
 fn every_iterate(pair: &Pair, options: &SimulateOptions) -> Vec<(usize, f64, usize)> {
-    let mut sim = Simulation::new(pair, options).expect("valid options");
+    let mut sim = Simulation::<Plane>::new(pair, options).expect("valid options");
     let measure = |iteration: usize, v: &[DVec2]| {
         let ratios: Vec<f64> = pair
             .triangles()
@@ -206,7 +209,7 @@ fn small_gd_steps_never_raise_the_energy() {
             max_iters: 400,
             ..SimulateOptions::default()
         };
-        let mut sim = Simulation::new(&pair, &options).expect("valid options");
+        let mut sim = Simulation::<Plane>::new(&pair, &options).expect("valid options");
         let start = sim.current().terms.total;
         assert_eq!(sim.current().iteration, 0);
         let mut stop = None;
@@ -566,6 +569,7 @@ fn frame_energies_follow_the_spec_formulas() {
                 shape: w[0],
                 edge: w[1],
                 area: w[2],
+                volume: 0.0,
                 centroid: w[3],
             },
             frames: 8,
@@ -604,9 +608,10 @@ fn energy_gradient_matches_finite_differences() {
             shape: w[0],
             edge: w[1],
             area: w[2],
+            volume: 0.0,
             centroid: w[3],
         };
-        let mut energy = Energy::new(&q, &triangles, weights);
+        let mut energy = Energy::<Plane>::new(&q, &triangles, weights);
         // The source, normalised, with a deterministic wobble so no term is at a kink.
         let x: Vec<DVec2> = normalise(pair.source(), pair.target())
             .iter()
@@ -755,7 +760,7 @@ fn momentum_reaches_the_target() {
     assert_eq!(r.log.len(), r.trajectory.summary.iterations + 1);
 }
 
-/// Invalid options are refused with `Error::Option` naming the CLI flag.
+/// Invalid options are refused with `Error::Option` naming the option field.
 #[test]
 fn bad_options_name_their_flag() {
     let pair = example("bar-bend-90");
@@ -766,81 +771,81 @@ fn bad_options_name_their_flag() {
         o
     };
     let cases: Vec<(SimulateOptions, &str)> = vec![
-        (weights(|w| w.shape = -1.0), "--w-shape"),
-        (weights(|w| w.edge = -0.5), "--w-edge"),
-        (weights(|w| w.area = -1e-9), "--w-area"),
-        (weights(|w| w.centroid = -2.0), "--w-centroid"),
-        (weights(|w| w.edge = f64::NAN), "--w-edge"),
-        (weights(|w| w.area = f64::INFINITY), "--w-area"),
+        (weights(|w| w.shape = -1.0), "weights.shape"),
+        (weights(|w| w.edge = -0.5), "weights.edge"),
+        (weights(|w| w.area = -1e-9), "weights.area"),
+        (weights(|w| w.centroid = -2.0), "weights.centroid"),
+        (weights(|w| w.edge = f64::NAN), "weights.edge"),
+        (weights(|w| w.area = f64::INFINITY), "weights.area"),
         (
             SimulateOptions {
                 frames: 0,
                 ..base.clone()
             },
-            "--frames",
+            "frames",
         ),
         (
             SimulateOptions {
                 frames: 1,
                 ..base.clone()
             },
-            "--frames",
+            "frames",
         ),
         (
             SimulateOptions {
                 step: 0.0,
                 ..base.clone()
             },
-            "--step",
+            "step",
         ),
         (
             SimulateOptions {
                 step: -0.1,
                 ..base.clone()
             },
-            "--step",
+            "step",
         ),
         (
             SimulateOptions {
                 step: f64::NAN,
                 ..base.clone()
             },
-            "--step",
+            "step",
         ),
         (
             SimulateOptions {
                 momentum: 1.0,
                 ..base.clone()
             },
-            "--momentum",
+            "momentum",
         ),
         (
             SimulateOptions {
                 momentum: 1.5,
                 ..base.clone()
             },
-            "--momentum",
+            "momentum",
         ),
         (
             SimulateOptions {
                 momentum: -0.1,
                 ..base.clone()
             },
-            "--momentum",
+            "momentum",
         ),
         (
             SimulateOptions {
                 tol: -1.0,
                 ..base.clone()
             },
-            "--tol",
+            "tol",
         ),
         (
             SimulateOptions {
                 log_every: 0,
                 ..base.clone()
             },
-            "--log-every",
+            "log_every",
         ),
     ];
     for (options, flag) in cases {
@@ -854,7 +859,7 @@ fn bad_options_name_their_flag() {
             Ok(_) => panic!("{flag}: accepted {what}"),
         }
         assert!(
-            matches!(Simulation::new(&pair, &options), Err(Error::Option { option, .. }) if option == flag),
+            matches!(Simulation::<Plane>::new(&pair, &options), Err(Error::Option { option, .. }) if option == flag),
             "Simulation::new, {flag}"
         );
     }
@@ -868,4 +873,94 @@ fn bad_options_name_their_flag() {
         ..base
     };
     assert!(simulate(&pair, &ok, |_| {}).is_ok());
+}
+
+/// The energy-term registry agrees with what a run writes and what a sweep varies: every term
+/// of a dimension has its `energy.csv` column holding its value (and no other term has one),
+/// its weight is checked under its option field, it is a key of a frame's energy in
+/// `trajectory.json`, and every plane weight is a sweep axis with the registry's column and
+/// default.
+#[test]
+fn the_term_registry_matches_the_files_the_checks_and_the_sweep() {
+    use shapemorph::math::dim::{Dim, Space};
+    use shapemorph::method::energy::TERMS;
+    use shapemorph::record::log::LogRow;
+    use shapemorph::workflow::sweep::Param;
+    use shapemorph::write::output::energy_csv;
+
+    /// The columns of `energy.csv` and its rows parsed back.
+    fn csv(log: &[LogRow]) -> (Vec<String>, Vec<Vec<f64>>) {
+        let text = energy_csv(log);
+        let mut lines = text.lines();
+        let header = lines.next().expect("a header");
+        let rows = lines
+            .map(|l| l.split(',').map(|v| v.parse().expect("a number")).collect())
+            .collect();
+        (header.split(',').map(str::to_owned).collect(), rows)
+    }
+
+    fn check<D: Dim>(log: &[LogRow], json: &str, options: &SimulateOptions) {
+        let (header, rows) = csv(log);
+        assert_eq!(rows.len(), log.len());
+        for t in TERMS {
+            let at = header.iter().position(|c| c == t.column);
+            if !t.applies_in(D::DIM) {
+                assert_eq!(at, None, "{}: {} is not a {} term", t.name, t.column, D::NAME);
+                continue;
+            }
+            let at = at.unwrap_or_else(|| panic!("{} has no column in {header:?}", t.name));
+            for (row, r) in rows.iter().zip(log) {
+                let want = (t.value)(&r.terms).expect("a value where the term applies");
+                assert_eq!(row[at], want, "{} at iteration {}", t.name, r.iteration);
+            }
+            assert!(
+                json.contains(&format!("\"{}\":", t.name)),
+                "{}: not in trajectory.json",
+                t.name
+            );
+            // A bad weight is refused under the registry's field.
+            let mut bad = options.clone();
+            *(t.weight_mut)(&mut bad.weights) = -1.0;
+            match bad.validate_in::<D>() {
+                Err(Error::Option { option, .. }) => assert_eq!(option, t.field),
+                other => panic!("{}: {other:?}", t.name),
+            }
+        }
+        // The columns are the iteration, the total, the terms in the registry's order and the
+        // Procrustes distance.
+        let terms: Vec<&str> = TERMS
+            .iter()
+            .filter(|t| t.applies_in(D::DIM))
+            .map(|t| t.column)
+            .collect();
+        let mut want = vec!["iteration", "total"];
+        want.extend(terms);
+        want.push("procrustes");
+        assert_eq!(header, want);
+    }
+
+    let options = SimulateOptions {
+        max_iters: 20,
+        frames: 3,
+        ..SimulateOptions::default()
+    };
+    let plane = simulate(&example("bar-bend-90"), &options, |_| {}).expect("a run");
+    check::<Plane>(&plane.log, &plane.trajectory.to_json(), &options);
+    let tube = shapemorph::input::builtin3::example3("tube-bend-90").expect("built in");
+    let space = simulate(&tube, &options, |_| {}).expect("a run");
+    check::<Space>(&space.log, &space.trajectory.to_json(), &options);
+
+    // Every plane weight is a sweep axis named by the registry.
+    for t in TERMS.iter().filter(|t| t.applies_in(2)) {
+        let p = Param::ALL
+            .into_iter()
+            .find(|p| p.term().is_some_and(|pt| pt.name == t.name))
+            .unwrap_or_else(|| panic!("{} is not a sweep axis", t.name));
+        assert_eq!(
+            (p.column(), p.short(), p.field()),
+            (t.sweep_column, t.sweep_short, t.field)
+        );
+        assert_eq!(p.default_value(), (t.weight)(&Weights::default()));
+        assert_eq!(p.default_value(), t.default);
+    }
 }

@@ -5,19 +5,20 @@
 use glam::DVec3;
 use nalgebra::{Matrix3, Vector3};
 use shapemorph::input::builtin3::{bent_tube, example3};
+use shapemorph::math::dim::Space;
 use shapemorph::mesh::pair::Pair3;
 use shapemorph::mesh::tetrise::TetMode;
-use shapemorph::method::energy3::Weights3;
-use shapemorph::method::simulate::Stop;
-use shapemorph::method::simulate3::{Run3, SimulateOptions3, simulate3};
+use shapemorph::method::energy::weights::Weights;
+use shapemorph::method::simulate::options::SimulateOptions;
+use shapemorph::method::simulate::{Run, Simulation, Stop, simulate};
 use shapemorph::method::stepper::StepperKind;
 use shapemorph::write::output::energy_csv;
 
-fn run(pair: &Pair3, options: &SimulateOptions3) -> Run3 {
-    simulate3(pair, options, |_| {}).expect("valid options")
+fn run(pair: &Pair3, options: &SimulateOptions) -> Run<Space> {
+    simulate(pair, options, |_| {}).expect("valid options")
 }
 
-fn last(run: &Run3) -> &[DVec3] {
+fn last(run: &Run<Space>) -> &[DVec3] {
     &run.trajectory.frames.last().expect("frames").vertices
 }
 
@@ -51,7 +52,7 @@ fn procrustes(x: &[DVec3], q: &[DVec3]) -> f64 {
 #[test]
 fn tube_reaches_the_target_with_all_terms_and_stalls_with_the_shape_term_alone() {
     let pair = example3("tube-bend-90").expect("built-in");
-    let all = run(&pair, &SimulateOptions3::default());
+    let all = run(&pair, &SimulateOptions::default());
     let s = &all.trajectory.summary;
     assert!(s.converged, "{s:?}");
     let d = procrustes(last(&all), pair.target());
@@ -64,8 +65,8 @@ fn tube_reaches_the_target_with_all_terms_and_stalls_with_the_shape_term_alone()
 
     let alone = run(
         &pair,
-        &SimulateOptions3 {
-            weights: Weights3::SHAPE_ONLY,
+        &SimulateOptions {
+            weights: Weights::SHAPE_ONLY,
             max_iters: 3000,
             ..Default::default()
         },
@@ -85,7 +86,7 @@ fn tube_reaches_the_target_with_all_terms_and_stalls_with_the_shape_term_alone()
 #[test]
 fn the_270_degree_tube_reaches_its_target_without_inverting() {
     let pair = example3("tube-bend-270").expect("built-in");
-    let r = run(&pair, &SimulateOptions3::default());
+    let r = run(&pair, &SimulateOptions::default());
     let s = &r.trajectory.summary;
     assert!(s.converged, "{s:?}");
     assert!(procrustes(last(&r), pair.target()) < 1e-3);
@@ -97,7 +98,7 @@ fn face_tetrisation_reaches_the_target_too() {
     let pair = bent_tube(9, 8, 120.0).expect("tube");
     let r = run(
         &pair,
-        &SimulateOptions3 {
+        &SimulateOptions {
             tets: TetMode::Face,
             ..Default::default()
         },
@@ -112,7 +113,7 @@ fn face_tetrisation_reaches_the_target_too() {
 fn defaults_reach_the_target_on_every_built_in_3d_example() {
     for name in shapemorph::input::builtin3::names3() {
         let pair = shapemorph::input::builtin3::example3(name).expect("built in");
-        let r = run(&pair, &SimulateOptions3::default());
+        let r = run(&pair, &SimulateOptions::default());
         let summary = &r.trajectory.summary;
         assert!(summary.converged, "{name}: {summary:?}");
         assert!(
@@ -130,11 +131,11 @@ fn every_stepper_reports_the_same_figures() {
     let pair = bent_tube(9, 8, 90.0).expect("tube");
     let start = procrustes(pair.source(), pair.target());
     for (stepper, step) in [
-        (StepperKind::Adaptive, SimulateOptions3::DEFAULT_STEP),
+        (StepperKind::Adaptive, SimulateOptions::DEFAULT_STEP),
         (StepperKind::Gd, 0.1),
         (StepperKind::Momentum, 0.01),
     ] {
-        let options = SimulateOptions3 {
+        let options = SimulateOptions {
             stepper,
             step,
             max_iters: 3000,
@@ -208,7 +209,7 @@ fn every_stepper_reports_the_same_figures() {
 #[test]
 fn runs_are_deterministic() {
     let pair = bent_tube(9, 8, 150.0).expect("tube");
-    let options = SimulateOptions3::default();
+    let options = SimulateOptions::default();
     let (a, b) = (run(&pair, &options), run(&pair, &options));
     assert_eq!(a.trajectory.to_json(), b.trajectory.to_json());
     assert_eq!(a.log, b.log);
@@ -218,7 +219,7 @@ fn runs_are_deterministic() {
 fn thread_count_does_not_change_the_result() {
     // Big enough (2,220 vertices and 4,320 ghosts) that the passes split into parallel chunks.
     let pair = bent_tube(37, 60, 90.0).expect("tube");
-    let options = SimulateOptions3 {
+    let options = SimulateOptions {
         max_iters: 40,
         ..Default::default()
     };
@@ -235,7 +236,7 @@ fn thread_count_does_not_change_the_result() {
 #[test]
 fn input_scale_and_position_do_not_matter() {
     let pair = bent_tube(9, 8, 90.0).expect("tube");
-    let base = run(&pair, &SimulateOptions3::default());
+    let base = run(&pair, &SimulateOptions::default());
     let moved = |p: &[DVec3]| -> Vec<DVec3> {
         p.iter()
             .map(|v| *v * 25.0 + DVec3::new(100.0, -40.0, 7.0))
@@ -248,7 +249,7 @@ fn input_scale_and_position_do_not_matter() {
         pair.triangles().to_vec(),
     )
     .expect("valid");
-    let scaled = run(&big, &SimulateOptions3::default());
+    let scaled = run(&big, &SimulateOptions::default());
     let (a, b) = (&base.trajectory.summary, &scaled.trajectory.summary);
     assert!(a.converged && b.converged);
     assert!((a.iterations as i64 - b.iterations as i64).abs() <= a.iterations as i64 / 20 + 2);
@@ -267,7 +268,7 @@ fn alignment_starts_from_the_best_rigid_image() {
     let pair = pair.with_source(turned).expect("valid");
     let aligned = run(
         &pair,
-        &SimulateOptions3 {
+        &SimulateOptions {
             align: true,
             ..Default::default()
         },
@@ -299,18 +300,18 @@ fn bad_options_name_their_flag() {
     let pair = bent_tube(4, 5, 90.0).expect("tube");
     let cases = [
         (
-            SimulateOptions3 {
-                weights: Weights3 {
+            SimulateOptions {
+                weights: Weights {
                     volume: -1.0,
                     ..Default::default()
                 },
                 ..Default::default()
             },
-            "--w-volume",
+            "option weights.volume:",
         ),
         (
-            SimulateOptions3 {
-                weights: Weights3 {
+            SimulateOptions {
+                weights: Weights {
                     shape: 0.0,
                     edge: 0.0,
                     area: 0.0,
@@ -319,31 +320,31 @@ fn bad_options_name_their_flag() {
                 },
                 ..Default::default()
             },
-            "--w-shape",
+            "option weights.shape:",
         ),
         (
-            SimulateOptions3 {
+            SimulateOptions {
                 step: f64::NAN,
                 ..Default::default()
             },
-            "--step",
+            "option step:",
         ),
         (
-            SimulateOptions3 {
+            SimulateOptions {
                 frames: 1,
                 ..Default::default()
             },
-            "--frames",
+            "option frames:",
         ),
     ];
     for (options, flag) in cases {
-        let err = simulate3(&pair, &options, |_| {}).expect_err("bad options");
+        let err = simulate(&pair, &options, |_| {}).expect_err("bad options");
         assert!(err.is_bad_input(), "{err}");
         assert!(err.to_string().contains(flag), "{err} should name {flag}");
     }
     // The volume term alone is a valid (if odd) energy.
-    let only_volume = SimulateOptions3 {
-        weights: Weights3 {
+    let only_volume = SimulateOptions {
+        weights: Weights {
             shape: 0.0,
             edge: 0.0,
             area: 0.0,
@@ -353,7 +354,7 @@ fn bad_options_name_their_flag() {
         max_iters: 5,
         ..Default::default()
     };
-    assert!(simulate3(&pair, &only_volume, |_| {}).is_ok());
+    assert!(simulate(&pair, &only_volume, |_| {}).is_ok());
 }
 
 /// `summary.min_area_ratio` and `summary.flips` come from every iterate: driven step by step
@@ -362,28 +363,27 @@ fn bad_options_name_their_flag() {
 /// term alone (no volume term: the separate pass), on the 270° tube.
 #[test]
 fn the_volume_ratio_is_the_minimum_over_every_iterate() {
-    use shapemorph::method::simulate3::Simulation3;
     let pair = example3("tube-bend-270").expect("built in");
     let volume = |v: &[DVec3], t: [usize; 4]| {
         (v[t[1]] - v[t[0]]).dot((v[t[2]] - v[t[0]]).cross(v[t[3]] - v[t[0]]))
     };
-    let shape_only = Weights3 {
+    let shape_only = Weights {
         shape: 1.0,
         edge: 0.0,
         area: 0.0,
         volume: 0.0,
         centroid: 0.0,
     };
-    for (weights, step) in [(Weights3::default(), 0.05), (shape_only, 1.0)] {
-        let options = SimulateOptions3 {
+    for (weights, step) in [(Weights::default(), 0.05), (shape_only, 1.0)] {
+        let options = SimulateOptions {
             weights,
             stepper: StepperKind::Gd,
             step,
             max_iters: 150,
             frames: 5,
-            ..SimulateOptions3::default()
+            ..SimulateOptions::default()
         };
-        let mut sim = Simulation3::new(&pair, &options).expect("valid");
+        let mut sim = Simulation::<Space>::new(&pair, &options).expect("valid");
         let tets = sim.tetrisation().tets().to_vec();
         let start = sim.tetrisation().extend(pair.source(), pair.triangles());
         let measure = |v: &[DVec3]| {

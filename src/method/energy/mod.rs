@@ -1,696 +1,472 @@
-//! The simulator's energy E = w_shape E_shape + w_edge E_edge + w_area E_area +
-//! w_centroid E_centroid (conventions §4), each term with its value and analytic gradient.
+//! The simulator's energy (conventions §4), in the plane and in space:
+//! E = Σ w_term E_term over the terms of the registry [`TERMS`] that apply in the dimension
+//! (plane: shape, edge, area, centroid; space: shape, edge, area, volume, centroid), each
+//! term with its value and analytic gradient in its own file (`shape.rs`, `edge.rs`,
+//! `area.rs`, `volume.rs`, `centroid.rs`; plane and space side by side).
 //!
 //! Every term is evaluated on normalised shapes (input divided by s, the RMS radius of Q), so
-//! weights and step sizes mean the same at any input scale. Triangles are expected oriented so
-//! that every target triangle has positive signed area.
+//! weights and step sizes mean the same at any input scale. [`Energy`] evaluates all terms and
+//! the gradient in a few fused passes (`plane.rs`, `space.rs`), because at 50,000 vertices the
+//! cost is memory traffic, not arithmetic; each term's file keeps its per-element formula and a
+//! plain reference implementation that the tests compare with.
 //!
 //! Every sum runs in an order fixed by the mesh alone (fixed vertex chunks, fixed element
 //! partitions), so the energy and its gradient have the same bits whatever the thread count.
+//!
+//! A new term is one file here plus one line of [`TERMS`] (its name, weight field, `energy.csv`
+//! column, plot label and colour, sweep column, dimensions), a field in [`Weights`] and
+//! [`Terms`], and its element loop in the fused pass of its dimension.
 
 mod area;
 mod centroid;
 mod edge;
+mod plane;
 mod shape;
+mod space;
+mod volume;
+pub mod weights;
 
 pub use area::AreaTerm;
 pub use centroid::CentroidTerm;
 pub use edge::EdgeTerm;
 pub use shape::ShapeTerm;
+pub use volume::VolumeTerm;
 
-use glam::DVec2;
-use serde::{Deserialize, Serialize};
+use std::fmt::Debug;
 
-use std::ops::Range;
+use glam::{DMat2, DMat3, DVec2, DVec3};
 
-use glam::DMat2;
-use rayon::prelude::*;
-
-use crate::math::parallel::{CHUNK, chunks_mut_map, sum_chunks_from};
+use crate::math::dim::{Dim, Plane, Space, Triangle};
 use crate::math::point::Point;
-use crate::mesh::pair::Triangle;
+use crate::mesh::tetrise::Tetrisation;
 use crate::method::stepper::Objective;
+#[doc(hidden)]
+pub use crate::record::terms::Terms; // SHIM(issue12): Terms lives in record::terms
 use crate::record::trajectory::Inversions;
 
-/// The weights of the four terms; every weight is ≥ 0.
-#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
-#[serde(deny_unknown_fields)]
-pub struct Weights {
-    /// Weight of the shape-matching term ‖AᵀA − I‖².
-    pub shape: f64,
-    /// Weight of the relative edge-length term.
-    pub edge: f64,
-    /// Weight of the relative signed-area term.
-    pub area: f64,
-    /// Weight of the distance-from-centroid term.
-    pub centroid: f64,
-}
-
-impl Weights {
-    /// Default weight of the shape term.
-    pub const DEFAULT_SHAPE: f64 = 1.0;
-    /// Default weight of the edge term.
-    pub const DEFAULT_EDGE: f64 = 1.0;
-    /// Default weight of the area term.
-    pub const DEFAULT_AREA: f64 = 1.0;
-    /// Default weight of the centroid term.
-    pub const DEFAULT_CENTROID: f64 = 1.0;
-
-    /// The shape term alone: the report's original algorithm (figure 1, top row).
-    pub const SHAPE_ONLY: Weights = Weights {
-        shape: 1.0,
-        edge: 0.0,
-        area: 0.0,
-        centroid: 0.0,
-    };
-
-    /// The weights with their names, in the order of the terms.
-    pub fn named(&self) -> [(&'static str, f64); 4] {
-        [
-            ("shape", self.shape),
-            ("edge", self.edge),
-            ("area", self.area),
-            ("centroid", self.centroid),
-        ]
-    }
-
-    /// These weights with every term but the `k`-th (in the order of [`Weights::named`]) set to 0:
-    /// the energy of one term alone, to blame a term.
-    pub fn only(&self, k: usize) -> Weights {
-        let w = self.named()[k.min(3)].1;
-        let mut only = Weights {
-            shape: 0.0,
-            edge: 0.0,
-            area: 0.0,
-            centroid: 0.0,
-        };
-        match k {
-            0 => only.shape = w,
-            1 => only.edge = w,
-            2 => only.area = w,
-            _ => only.centroid = w,
-        }
-        only
-    }
-
-    /// The smallest non-zero weight (the floor of the energy scale in the stall test of
-    /// [`crate::method::simulate::STALL_GRADIENT`]); 0 when every weight is 0.
-    pub fn smallest(&self) -> f64 {
-        smallest_weight(&self.named())
-    }
-
-    /// The names of the terms with a non-zero weight, joined by `+`.
-    pub fn describe(&self) -> String {
-        let names = self.named();
-        let used: Vec<&str> = names
-            .iter()
-            .filter(|(_, w)| *w != 0.0)
-            .map(|(n, _)| *n)
-            .collect();
-        if used.is_empty() {
-            "none".to_owned()
-        } else {
-            used.join("+")
-        }
-    }
-}
-
-/// The smallest non-zero weight of `named` (0 when there is none).
-pub(crate) fn smallest_weight(named: &[(&'static str, f64)]) -> f64 {
-    let m = named
-        .iter()
-        .map(|&(_, w)| w)
-        .filter(|&w| w > 0.0)
-        .fold(f64::INFINITY, f64::min);
-    if m.is_finite() { m } else { 0.0 }
-}
-
-impl Default for Weights {
-    fn default() -> Self {
-        Weights {
-            shape: Self::DEFAULT_SHAPE,
-            edge: Self::DEFAULT_EDGE,
-            area: Self::DEFAULT_AREA,
-            centroid: Self::DEFAULT_CENTROID,
-        }
-    }
-}
+use weights::Weights as TermWeights;
 
 #[doc(hidden)]
-pub use crate::record::terms::Terms; // SHIM(issue12)
+pub use weights::PlaneWeights as Weights; // SHIM(issue12): the old 2D weights; use weights::Weights
+#[doc(hidden)]
 
-/// Sums over the vertices taken in the fused pass, from which the shape fit, the centroid and
-/// the Procrustes distance follow without another pass. Offsets are taken from x₀ (the first
-/// vertex) so the sums stay small whatever the shape's position.
+/// One energy term as the rest of the crate sees it: its names in options, files and pictures,
+/// its weight and value, and the dimensions it applies in. One line of [`TERMS`] per term.
+#[derive(Clone, Copy, Debug)]
+pub struct TermInfo {
+    /// The term's name: its field in [`weights::Weights`] and [`Terms`], as in `describe`.
+    pub name: &'static str,
+    /// The option field of its weight, as errors name it (`weights.area`).
+    pub field: &'static str,
+    /// Its column in `energy.csv`.
+    pub column: &'static str,
+    /// Its series name in the energy plot's legend.
+    pub label: &'static str,
+    /// Its line colour in the energy plot.
+    pub colour: [u8; 3],
+    /// Its weight's column in `sweep.csv` and `sweep.json` (`w_area`).
+    pub sweep_column: &'static str,
+    /// Its weight's short name in `sweep.png`'s cell labels (`wa`).
+    pub sweep_short: &'static str,
+    /// One line on what it measures (for help texts).
+    pub summary: &'static str,
+    /// Whether it is a term of the plane's energy.
+    pub plane: bool,
+    /// Whether it is a term of the energy in space.
+    pub space: bool,
+    /// Its default weight.
+    pub default: f64,
+    /// Its weight in a set of weights.
+    pub weight: fn(&TermWeights) -> f64,
+    /// Its weight, to set it.
+    pub weight_mut: fn(&mut TermWeights) -> &mut f64,
+    /// Its weighted value in a set of terms (`None` where it does not apply).
+    pub value: fn(&Terms) -> Option<f64>,
+}
+
+impl TermInfo {
+    /// Whether the term is part of the energy in dimension `dim` (2 or 3).
+    pub fn applies_in(&self, dim: usize) -> bool {
+        if dim == 2 { self.plane } else { self.space }
+    }
+
+    /// The registry's line of the term named `name`.
+    pub fn named(name: &str) -> Option<&'static TermInfo> {
+        TERMS.iter().find(|t| t.name == name)
+    }
+}
+
+/// Every energy term, in the order of `energy.csv`'s columns and the energy plot's lines.
+pub const TERMS: &[TermInfo] = &[
+    TermInfo {
+        name: "shape",
+        field: "weights.shape",
+        column: "shape",
+        label: "shape",
+        colour: [31, 119, 180],
+        sweep_column: "w_shape",
+        sweep_short: "ws",
+        summary: "shape matching ‖AᵀA − I‖² of the best affine fit",
+        plane: true,
+        space: true,
+        default: TermWeights::DEFAULT_SHAPE,
+        weight: |w| w.shape,
+        weight_mut: |w| &mut w.shape,
+        value: |t| Some(t.shape),
+    },
+    TermInfo {
+        name: "edge",
+        field: "weights.edge",
+        column: "edge",
+        label: "edge",
+        colour: [255, 127, 14],
+        sweep_column: "w_edge",
+        sweep_short: "we",
+        summary: "relative edge lengths",
+        plane: true,
+        space: true,
+        default: TermWeights::DEFAULT_EDGE,
+        weight: |w| w.edge,
+        weight_mut: |w| &mut w.edge,
+        value: |t| Some(t.edge),
+    },
+    TermInfo {
+        name: "area",
+        field: "weights.area",
+        column: "area",
+        label: "area",
+        colour: [44, 160, 44],
+        sweep_column: "w_area",
+        sweep_short: "wa",
+        summary: "relative triangle areas (signed in the plane)",
+        plane: true,
+        space: true,
+        default: TermWeights::DEFAULT_AREA,
+        weight: |w| w.area,
+        weight_mut: |w| &mut w.area,
+        value: |t| Some(t.area),
+    },
+    TermInfo {
+        name: "volume",
+        field: "weights.volume",
+        column: "volume",
+        label: "volume",
+        colour: [140, 86, 75],
+        sweep_column: "w_volume",
+        sweep_short: "wv",
+        summary: "relative signed tetrahedron volumes (space)",
+        plane: false,
+        space: true,
+        default: TermWeights::DEFAULT_VOLUME,
+        weight: |w| w.volume,
+        weight_mut: |w| &mut w.volume,
+        value: |t| t.volume,
+    },
+    TermInfo {
+        name: "centroid",
+        field: "weights.centroid",
+        column: "centroid",
+        label: "centroid",
+        colour: [214, 39, 40],
+        sweep_column: "w_centroid",
+        sweep_short: "wc",
+        summary: "distances from the centroid",
+        plane: true,
+        space: true,
+        default: TermWeights::DEFAULT_CENTROID,
+        weight: |w| w.centroid,
+        weight_mut: |w| &mut w.centroid,
+        value: |t| Some(t.centroid),
+    },
+];
+
+/// What the energy needs of a dimension: its fused evaluation (`plane.rs`, `space.rs`) and the
+/// closed-form Procrustes distance of its moments.
+pub trait EnergyDim: Dim {
+    /// The fused evaluation of the dimension's terms.
+    type Fused: Clone + Debug + Send + Sync;
+    /// The mesh an energy is built on besides its target: the (positively oriented) triangles
+    /// in the plane; the faces and their tetrisation in space.
+    type Mesh<'a>: Copy;
+
+    /// Builds the fused energy for a normalised target.
+    fn build(target: &[Self::Point], mesh: Self::Mesh<'_>, weights: TermWeights) -> Self::Fused;
+    /// See [`Energy::evaluate`].
+    fn evaluate(
+        f: &mut Self::Fused,
+        x: &[Self::Point],
+        grad: Option<&mut [Self::Point]>,
+    ) -> Evaluation<Self>;
+    /// See [`Objective::step_and_evaluate`].
+    fn step_and_evaluate(
+        f: &mut Self::Fused,
+        x: &mut [Self::Point],
+        grad: &mut [Self::Point],
+        delta: f64,
+    ) -> Evaluation<Self>;
+    /// See [`Objective::evaluate_trial`].
+    fn evaluate_trial(
+        f: &mut Self::Fused,
+        base: &[Self::Point],
+        grad: &[Self::Point],
+        delta: f64,
+        trial: &mut [Self::Point],
+        trial_grad: &mut [Self::Point],
+    ) -> Evaluation<Self>;
+    /// See [`Energy::watch_inversions`].
+    fn watch_inversions(f: &mut Self::Fused, reference: &[Self::Point]);
+    /// See [`Energy::inversions`].
+    fn inversions(f: &Self::Fused, x: &[Self::Point], eval: &Evaluation<Self>) -> Inversions;
+    /// The weights in use.
+    fn weights(f: &Self::Fused) -> TermWeights;
+    /// The Procrustes distance from the moments, by the dimension's closed form.
+    fn procrustes_estimate(m: &Moments<Self>) -> f64;
+}
+
+impl EnergyDim for Plane {
+    type Fused = plane::PlaneEnergy;
+    type Mesh<'a> = &'a [Triangle];
+
+    fn build(target: &[DVec2], triangles: &[Triangle], weights: TermWeights) -> Self::Fused {
+        plane::PlaneEnergy::new(target, triangles, weights)
+    }
+    #[inline]
+    fn evaluate(f: &mut Self::Fused, x: &[DVec2], grad: Option<&mut [DVec2]>) -> Evaluation {
+        f.evaluate(x, grad)
+    }
+    #[inline]
+    fn step_and_evaluate(
+        f: &mut Self::Fused,
+        x: &mut [DVec2],
+        grad: &mut [DVec2],
+        delta: f64,
+    ) -> Evaluation {
+        f.step_and_evaluate(x, grad, delta)
+    }
+    #[inline]
+    fn evaluate_trial(
+        f: &mut Self::Fused,
+        base: &[DVec2],
+        grad: &[DVec2],
+        delta: f64,
+        trial: &mut [DVec2],
+        trial_grad: &mut [DVec2],
+    ) -> Evaluation {
+        f.evaluate_trial(base, grad, delta, trial, trial_grad)
+    }
+    fn watch_inversions(f: &mut Self::Fused, reference: &[DVec2]) {
+        f.watch_inversions(reference)
+    }
+    fn inversions(f: &Self::Fused, x: &[DVec2], eval: &Evaluation) -> Inversions {
+        f.inversions(x, eval)
+    }
+    fn weights(f: &Self::Fused) -> TermWeights {
+        f.weights()
+    }
+    /// d² = (Σ‖x̃‖² + Σ‖q̃‖² − 2 sqrt((Σ x̃·q̃)² + (Σ x̃ × q̃)²)) / n.
+    fn procrustes_estimate(m: &Moments<Plane>) -> f64 {
+        let c: DMat2 = m.cross;
+        let dot = c.x_axis.x + c.y_axis.y;
+        let cross = c.y_axis.x - c.x_axis.y;
+        let d2 = (m.spread + m.target_spread - 2.0 * dot.hypot(cross)) / m.n as f64;
+        d2.max(0.0).sqrt()
+    }
+}
+
+impl EnergyDim for Space {
+    type Fused = space::SpaceEnergy;
+    type Mesh<'a> = (&'a [Triangle], &'a Tetrisation);
+
+    fn build(
+        target: &[DVec3],
+        (faces, tets): (&[Triangle], &Tetrisation),
+        weights: TermWeights,
+    ) -> Self::Fused {
+        space::SpaceEnergy::new(target, faces, tets, weights)
+    }
+    #[inline]
+    fn evaluate(f: &mut Self::Fused, x: &[DVec3], grad: Option<&mut [DVec3]>) -> Evaluation<Space> {
+        f.evaluate(x, grad)
+    }
+    #[inline]
+    fn step_and_evaluate(
+        f: &mut Self::Fused,
+        x: &mut [DVec3],
+        grad: &mut [DVec3],
+        delta: f64,
+    ) -> Evaluation<Space> {
+        f.step_and_evaluate(x, grad, delta)
+    }
+    #[inline]
+    fn evaluate_trial(
+        f: &mut Self::Fused,
+        base: &[DVec3],
+        grad: &[DVec3],
+        delta: f64,
+        trial: &mut [DVec3],
+        trial_grad: &mut [DVec3],
+    ) -> Evaluation<Space> {
+        f.evaluate_trial(base, grad, delta, trial, trial_grad)
+    }
+    fn watch_inversions(f: &mut Self::Fused, reference: &[DVec3]) {
+        f.watch_inversions(reference)
+    }
+    fn inversions(f: &Self::Fused, x: &[DVec3], eval: &Evaluation<Space>) -> Inversions {
+        f.inversions(x, eval)
+    }
+    fn weights(f: &Self::Fused) -> TermWeights {
+        f.weights()
+    }
+    /// d² = (Σ‖x̃‖² + Σ‖q̃‖² − 2 (σ₀ + σ₁ + σ₂)) / n with σ the signed singular values of H
+    /// (the best proper rotation's tr(R H)).
+    fn procrustes_estimate(m: &Moments<Space>) -> f64 {
+        let c: DMat3 = m.cross;
+        let (_, sigma, _) = crate::math::map3::signed_svd(c);
+        let d2 = (m.spread + m.target_spread - 2.0 * (sigma.x + sigma.y + sigma.z)) / m.n as f64;
+        d2.max(0.0).sqrt()
+    }
+}
+
+/// Sums over the (mesh) vertices taken in the fused pass, from which the shape fit, the
+/// centroid and the Procrustes distance follow without another pass. Offsets are taken from x₀
+/// (the first vertex) so the sums stay small whatever the shape's position.
 #[derive(Clone, Copy, Debug, PartialEq)]
-pub struct Moments {
-    /// The number of vertices n.
+pub struct Moments<D: Dim = Plane> {
+    /// The number of (mesh) vertices n.
     pub n: usize,
-    /// mean(X).
-    pub mean: DVec2,
-    /// Σᵢ (xᵢ − x₀) q̃ᵢᵀ (equal to Σᵢ x̃ᵢ q̃ᵢᵀ, as Σ q̃ᵢ = 0).
-    pub cross: DMat2,
-    /// Σᵢ ‖xᵢ − mean(X)‖².
+    /// mean(X) over the mesh vertices.
+    pub mean: D::Point,
+    /// H = Σᵢ (xᵢ − x₀) q̃ᵢᵀ over the mesh vertices (equal to Σᵢ x̃ᵢ q̃ᵢᵀ, as Σ q̃ᵢ = 0).
+    pub cross: D::Map,
+    /// Σᵢ ‖xᵢ − mean(X)‖² over the mesh vertices.
     pub spread: f64,
-    /// Σᵢ ‖q̃ᵢ‖² of the target.
+    /// Σᵢ ‖q̃ᵢ‖² of the target's mesh vertices.
     pub target_spread: f64,
 }
 
-impl Moments {
-    /// The Procrustes distance from the moments, by the closed form
-    /// d² = (Σ‖x̃‖² + Σ‖q̃‖² − 2 sqrt((Σ x̃·q̃)² + (Σ x̃ × q̃)²)) / n. It loses accuracy to
-    /// cancellation below d ≈ 1e-7; use [`crate::math::procrustes::procrustes_distance`] there.
+impl<D: EnergyDim> Moments<D> {
+    /// The Procrustes distance of the mesh vertices from the moments, by the closed form of the
+    /// dimension. It loses accuracy to cancellation below d ≈ 1e-7; use
+    /// [`Dim::procrustes_distance`] there.
     pub fn procrustes_estimate(&self) -> f64 {
-        let c = self.cross;
-        let dot = c.x_axis.x + c.y_axis.y;
-        let cross = c.y_axis.x - c.x_axis.y;
-        let d2 = (self.spread + self.target_spread - 2.0 * dot.hypot(cross)) / self.n as f64;
-        d2.max(0.0).sqrt()
+        D::procrustes_estimate(self)
     }
 }
 
 /// One evaluation of the energy at X.
 #[derive(Clone, Copy, Debug, PartialEq)]
-pub struct Evaluation {
-    /// E(X) by term.
+pub struct Evaluation<D: Dim = Plane> {
+    /// E(X) by term (`volume` is `Some` in space, `None` in the plane).
     pub terms: Terms,
     /// The vertex sums of the pass.
-    pub moments: Moments,
+    pub moments: Moments<D>,
     /// ‖∇E(X)‖² (0 when the gradient was not asked for).
     pub gradient_norm_squared: f64,
     /// The largest |component| of ∇E(X) (0 when the gradient was not asked for).
     pub gradient_max: f64,
-    /// The smallest ratio of a triangle's signed area at X to its area on the watched reference
-    /// ([`Energy::watch_inversions`]); ∞ when nothing is watched. [`Energy::inversions`] counts
-    /// the inverted triangles when it is ≤ 0.
+    /// The smallest ratio of an element's signed measure (triangle area in the plane,
+    /// tetrahedron volume in space) at X to its measure on the watched reference
+    /// ([`Energy::watch_inversions`]); ∞ when nothing is watched. [`Energy::inversions`]
+    /// counts the inverted elements when it is ≤ 0.
     pub min_ratio: f64,
 }
 
-/// A contiguous share of the edges and triangles, with a scatter buffer covering the vertex
-/// window its elements touch. Partitions are fixed by the mesh alone, and each scatters its
-/// elements in order, so the gradient does not depend on how threads are scheduled.
+/// The whole energy of conventions §4 for one target, in the plane or in space.
 #[derive(Clone, Debug)]
-struct Partition {
-    edges: Range<usize>,
-    triangles: Range<usize>,
-    /// The first vertex of the window.
-    lo: usize,
-    /// Gradient contributions to vertices lo..lo + buffer.len().
-    buffer: Vec<DVec2>,
+pub struct Energy<D: EnergyDim = Plane> {
+    fused: D::Fused,
 }
 
-/// The whole energy of conventions §4 for one target.
-///
-/// [`Energy::evaluate`] computes every term and the gradient in a few fused passes (vertex
-/// sums; centroid residuals; edges and triangles scattered per partition; one final
-/// per-vertex pass), because at 50,000 vertices the cost is memory traffic, not arithmetic.
-/// Each term's own file holds its per-element formula and a plain reference implementation.
-#[derive(Clone, Debug)]
-pub struct Energy {
-    weights: Weights,
-    shape: ShapeTerm,
-    edge: EdgeTerm,
-    area: AreaTerm,
-    centroid: CentroidTerm,
-    target_spread: f64,
-    partitions: Vec<Partition>,
-    /// For each vertex chunk, the partitions whose window meets it, in partition order.
-    chunk_partitions: Vec<Vec<usize>>,
-    /// 1 / (2 aₖ(reference)) per triangle of the area term, when inversions are watched (else
-    /// empty).
-    reference: Vec<f64>,
-}
-
-/// Elements per partition (at least): fewer would cost more in handing work to threads than
-/// they save.
-const PARTITION_SIZE: usize = 4 * CHUNK;
-
-/// The most partitions the edges and triangles are split into.
-const MAX_PARTITIONS: usize = 16;
-
-/// The sums of pass 2: Σ residual² and Σ residual direction.
-#[derive(Clone, Copy, Default)]
-struct ValueAndDirection(f64, DVec2);
-
-impl std::ops::Add for ValueAndDirection {
-    type Output = ValueAndDirection;
-    fn add(self, o: ValueAndDirection) -> ValueAndDirection {
-        ValueAndDirection(self.0 + o.0, self.1 + o.1)
-    }
-}
-
-/// The sums of pass 1.
-#[derive(Clone, Copy)]
-struct VertexSums {
-    offset: DVec2,
-    cross: DMat2,
-    square: f64,
-}
-
-impl VertexSums {
-    const ZERO: VertexSums = VertexSums {
-        offset: DVec2::ZERO,
-        cross: DMat2::ZERO,
-        square: 0.0,
-    };
-
-    /// The sums over one chunk of vertices, offsets taken from `origin`.
-    #[inline(always)]
-    fn over(x: &[DVec2], q: &[DVec2], origin: DVec2) -> VertexSums {
-        let (mut offset, mut square) = (DVec2::ZERO, 0.0);
-        let (mut c0, mut c1) = (DVec2::ZERO, DVec2::ZERO);
-        for (xi, qi) in x.iter().zip(q) {
-            let d = *xi - origin;
-            offset += d;
-            c0 += d * qi.x;
-            c1 += d * qi.y;
-            square += d.length_squared();
-        }
-        VertexSums {
-            offset,
-            cross: DMat2::from_cols(c0, c1),
-            square,
-        }
-    }
-}
-
-impl std::ops::Add for VertexSums {
-    type Output = VertexSums;
-    fn add(self, o: VertexSums) -> VertexSums {
-        VertexSums {
-            offset: self.offset + o.offset,
-            cross: self.cross + o.cross,
-            square: self.square + o.square,
-        }
-    }
-}
-
-impl Energy {
-    /// Builds the energy for a normalised target and triangles oriented positively on it.
-    pub fn new(target: &[DVec2], triangles: &[Triangle], weights: Weights) -> Energy {
-        let shape = ShapeTerm::new(target);
-        let edge = EdgeTerm::new(target, triangles);
-        let area = AreaTerm::new(target, triangles);
-        let centroid = CentroidTerm::new(target);
-        let target_spread = shape.centred.iter().map(|q| q.length_squared()).sum();
-        let count = edge
-            .len()
-            .max(area.len())
-            .div_ceil(PARTITION_SIZE)
-            .clamp(1, MAX_PARTITIONS);
-        let share = |len: usize, p: usize| len * p / count..len * (p + 1) / count;
-        let mut partitions: Vec<Partition> = (0..count)
-            .map(|p| {
-                let edges = share(edge.len(), p);
-                let tris = share(area.len(), p);
-                let (lo, hi) = edge.edges[edges.clone()]
-                    .iter()
-                    .flatten()
-                    .chain(area.triangles[tris.clone()].iter().flatten())
-                    .map(|&v| v as usize)
-                    .fold((usize::MAX, 0), |(lo, hi), v| (lo.min(v), hi.max(v + 1)));
-                let lo = lo.min(hi);
-                Partition {
-                    edges,
-                    triangles: tris,
-                    lo,
-                    buffer: vec![DVec2::ZERO; hi - lo],
-                }
-            })
-            .collect();
-        partitions.retain(|p| !p.buffer.is_empty());
-        let chunk_partitions = (0..target.len().div_ceil(CHUNK))
-            .map(|c| {
-                let (a, b) = (c * CHUNK, ((c + 1) * CHUNK).min(target.len()));
-                (0..partitions.len())
-                    .filter(|&p| {
-                        partitions[p].lo < b && a < partitions[p].lo + partitions[p].buffer.len()
-                    })
-                    .collect()
-            })
-            .collect();
+impl<D: EnergyDim> Energy<D> {
+    /// Builds the energy for a normalised target: in the plane Q with triangles oriented
+    /// positively on it; in space the extended target Q̂ (mesh vertices, then the ghosts of
+    /// the tetrisation) with the faces and their tetrisation.
+    pub fn new(target: &[D::Point], mesh: D::Mesh<'_>, weights: TermWeights) -> Energy<D> {
         Energy {
-            weights,
-            shape,
-            edge,
-            area,
-            centroid,
-            target_spread,
-            partitions,
-            chunk_partitions,
-            reference: Vec::new(),
+            fused: D::build(target, mesh, weights),
         }
     }
 
-    /// From now on, every evaluation also measures each triangle's signed area at X relative
-    /// to its signed area on `reference` (a state with X's vertices, normalised like X: the
-    /// run's start); [`Evaluation::min_ratio`] is the smallest. The ratio is taken inside the
-    /// triangle pass the area term already makes (a separate lightweight pass when
-    /// `w_area` = 0): a load, a multiply and a comparison per triangle.
-    pub fn watch_inversions(&mut self, reference: &[DVec2]) {
-        self.reference = (0..self.area.len())
-            .map(|k| 1.0 / self.area.doubled_area(k, reference))
-            .collect();
+    /// From now on, every evaluation also measures each element's signed measure at X
+    /// relative to its measure on `reference` (a state with X's unknowns, normalised like X:
+    /// the run's start); [`Evaluation::min_ratio`] is the smallest. Taken inside the pass of
+    /// the area (plane) or volume (space) term (a separate lightweight pass when that weight
+    /// is 0).
+    pub fn watch_inversions(&mut self, reference: &[D::Point]) {
+        D::watch_inversions(&mut self.fused, reference)
     }
 
-    /// The inverted triangles of X (ratio to the watched reference ≤ 0), given its evaluation:
-    /// counted by a pass over the triangles only when `eval.min_ratio` ≤ 0 — the rare states
-    /// with a flip — so the evaluation's pass carries just a minimum.
-    pub fn inversions(&self, x: &[DVec2], eval: &Evaluation) -> Inversions {
-        let count = if eval.min_ratio <= 0.0 {
-            self.reference
-                .iter()
-                .enumerate()
-                .filter(|&(k, r)| self.area.doubled_area(k, x) * r <= 0.0)
-                .count()
-        } else {
-            0
-        };
-        Inversions {
-            min_ratio: eval.min_ratio,
-            count,
-        }
+    /// The inverted elements of X (ratio to the watched reference ≤ 0), given its evaluation:
+    /// counted by a pass only when `eval.min_ratio` ≤ 0, the rare states with a flip.
+    pub fn inversions(&self, x: &[D::Point], eval: &Evaluation<D>) -> Inversions {
+        D::inversions(&self.fused, x, eval)
     }
 
     /// The weights in use.
-    pub fn weights(&self) -> Weights {
-        self.weights
+    pub fn weights(&self) -> TermWeights {
+        D::weights(&self.fused)
     }
 
     /// E(X) by term, without the gradient.
-    pub fn value(&mut self, x: &[DVec2]) -> Terms {
+    pub fn value(&mut self, x: &[D::Point]) -> Terms {
         self.evaluate(x, None).terms
     }
 
     /// E(X) by term, writing ∇E(X) into `grad` (overwritten; same length as `x`).
-    pub fn value_and_gradient(&mut self, x: &[DVec2], grad: &mut [DVec2]) -> Terms {
+    pub fn value_and_gradient(&mut self, x: &[D::Point], grad: &mut [D::Point]) -> Terms {
         self.evaluate(x, Some(grad)).terms
     }
 
     /// The energy at X, its vertex moments and (when `grad` is given) its gradient. Terms of
     /// weight 0 are skipped and reported as 0.
-    pub fn evaluate(&mut self, x: &[DVec2], grad: Option<&mut [DVec2]>) -> Evaluation {
-        let origin = x.first().copied().unwrap_or(DVec2::ZERO);
-        let q = &self.shape.centred;
-        let sums = sum_chunks_from(VertexSums::ZERO, x.len(), |r| {
-            VertexSums::over(&x[r.clone()], &q[r], origin)
-        });
-        self.finish(x, sums, grad)
+    #[inline]
+    pub fn evaluate(&mut self, x: &[D::Point], grad: Option<&mut [D::Point]>) -> Evaluation<D> {
+        D::evaluate(&mut self.fused, x, grad)
     }
 
-    /// Takes the gradient step X ← X − δ∇E in place and evaluates the energy and gradient at
-    /// the new X, the step fused into the first pass. `grad` holds ∇E(X) on entry and
-    /// ∇E(X − δ∇E) on return; the result has the same bits as stepping, then [`evaluate`].
-    ///
-    /// [`evaluate`]: Energy::evaluate
-    pub fn step_and_evaluate(
-        &mut self,
-        x: &mut [DVec2],
-        grad: &mut [DVec2],
-        delta: f64,
-    ) -> Evaluation {
-        let origin = match (x.first(), grad.first()) {
-            (Some(p), Some(g)) => *p - delta * *g,
-            _ => DVec2::ZERO,
-        };
-        let q = &self.shape.centred;
-        let g: &[DVec2] = grad;
-        let partials = chunks_mut_map(x, |first, chunk| {
-            for (p, gi) in chunk.iter_mut().zip(&g[first..]) {
-                *p -= delta * *gi;
-            }
-            VertexSums::over(chunk, &q[first..first + chunk.len()], origin)
-        });
-        let sums = partials.into_iter().fold(VertexSums::ZERO, |a, b| a + b);
-        self.finish(x, sums, Some(grad))
-    }
-
-    /// Evaluates the energy and gradient at the trial point `trial` = `base` − δ `grad`
-    /// (written into `trial`), the step fused into the first pass; the same bits as writing the
-    /// trial point, then [`evaluate`](Energy::evaluate).
-    pub fn evaluate_trial(
-        &mut self,
-        base: &[DVec2],
-        grad: &[DVec2],
-        delta: f64,
-        trial: &mut [DVec2],
-        trial_grad: &mut [DVec2],
-    ) -> Evaluation {
-        let origin = match (base.first(), grad.first()) {
-            (Some(p), Some(g)) => *p - delta * *g,
-            _ => DVec2::ZERO,
-        };
-        let q = &self.shape.centred;
-        let partials = chunks_mut_map(trial, |first, chunk| {
-            let end = first + chunk.len();
-            for ((t, p), gi) in chunk
-                .iter_mut()
-                .zip(&base[first..end])
-                .zip(&grad[first..end])
-            {
-                *t = *p - delta * *gi;
-            }
-            VertexSums::over(chunk, &q[first..end], origin)
-        });
-        let sums = partials.into_iter().fold(VertexSums::ZERO, |a, b| a + b);
-        self.finish(trial, sums, Some(trial_grad))
-    }
-
-    /// Passes 2–4 of an evaluation, given the vertex sums of pass 1.
-    fn finish(&mut self, x: &[DVec2], sums: VertexSums, grad: Option<&mut [DVec2]>) -> Evaluation {
-        let n = x.len();
-        let nf = n as f64;
-        let w = self.weights;
-        let q = &self.shape.centred;
-        let origin = x.first().copied().unwrap_or(DVec2::ZERO);
-        let shift = sums.offset / nf;
-        let mean = origin + shift;
-        let moments = Moments {
-            n,
-            mean,
-            cross: sums.cross,
-            spread: (sums.square - nf * shift.length_squared()).max(0.0),
-            target_spread: self.target_spread,
-        };
-        let (shape_value, shape_coefficient) = if w.shape != 0.0 {
-            let (v, c) = self
-                .shape
-                .value_and_coefficient(self.shape.fit_from(sums.cross));
-            (v, c * w.shape)
-        } else {
-            (0.0, DMat2::ZERO)
-        };
-
-        // Pass 2: the centroid residuals and their mean direction.
-        let centroid = &self.centroid;
-        let residuals = || {
-            if w.centroid == 0.0 {
-                return (0.0, DVec2::ZERO);
-            }
-            let s = sum_chunks_from(ValueAndDirection::default(), n, |r| {
-                r.fold(ValueAndDirection::default(), |s, i| {
-                    let (v, g) = centroid.element(i, x[i] - mean);
-                    s + ValueAndDirection(v, g)
-                })
-            });
-            (s.0, s.1 / nf)
-        };
-
-        // Pass 3: edges and triangles, scattered into each partition's window; run beside
-        // pass 2.
-        let want = grad.is_some();
-        let (edge, area) = (&self.edge, &self.area);
-        let edge_scale = if edge.is_empty() {
-            0.0
-        } else {
-            w.edge / edge.len() as f64
-        };
-        let area_scale = if area.is_empty() {
-            0.0
-        } else {
-            w.area / area.len() as f64
-        };
-        let reference = &self.reference;
-        let watch = !reference.is_empty();
-        let scatter = |part: &mut Partition| -> (f64, f64, f64) {
-            let lo = part.lo;
-            let buf = &mut part.buffer;
-            if want {
-                buf.fill(DVec2::ZERO);
-            }
-            let mut edge_sum = 0.0;
-            if w.edge != 0.0 {
-                for e in part.edges.clone() {
-                    let (a, b, v, g) = edge.element(e, x);
-                    edge_sum += v;
-                    if want {
-                        buf[a - lo] += g * edge_scale;
-                        buf[b - lo] -= g * edge_scale;
-                    }
-                }
-            }
-            let mut area_sum = 0.0;
-            // The smallest ratio (NaN ratios never win the comparison).
-            let mut min_ratio = f64::INFINITY;
-            if w.area != 0.0 && watch {
-                let refs = &reference[part.triangles.clone()];
-                for (k, &rk) in part.triangles.clone().zip(refs) {
-                    let (t, v, g, doubled) = area.element_with_area(k, x);
-                    area_sum += v;
-                    let r = doubled * rk;
-                    min_ratio = if r < min_ratio { r } else { min_ratio };
-                    if want {
-                        for c in 0..3 {
-                            buf[t[c] - lo] += g[c] * area_scale;
-                        }
-                    }
-                }
-            } else if w.area != 0.0 {
-                for k in part.triangles.clone() {
-                    let (t, v, g) = area.element(k, x);
-                    area_sum += v;
-                    if want {
-                        for c in 0..3 {
-                            buf[t[c] - lo] += g[c] * area_scale;
-                        }
-                    }
-                }
-            } else if watch {
-                let refs = &reference[part.triangles.clone()];
-                for (k, &rk) in part.triangles.clone().zip(refs) {
-                    let r = area.doubled_area(k, x) * rk;
-                    min_ratio = if r < min_ratio { r } else { min_ratio };
-                }
-            }
-            (edge_sum, area_sum, min_ratio)
-        };
-        let partitions = &mut self.partitions;
-        let mut scatter_all = || -> Vec<(f64, f64, f64)> {
-            if partitions.len() > 1 {
-                partitions.par_iter_mut().map(scatter).collect()
-            } else {
-                partitions.iter_mut().map(scatter).collect()
-            }
-        };
-        let ((centroid_sum, mean_dir), partials) = if n > CHUNK {
-            rayon::join(residuals, scatter_all)
-        } else {
-            (residuals(), scatter_all())
-        };
-        let (edge_sum, area_sum, min_ratio) = partials
-            .iter()
-            .fold((0.0, 0.0, f64::INFINITY), |(a, b, m), (c, d, r)| {
-                (a + c, b + d, m.min(*r))
-            });
-
-        let terms = terms(
-            w.shape * shape_value,
-            if edge.is_empty() {
-                0.0
-            } else {
-                w.edge * edge_sum / edge.len() as f64
-            },
-            if area.is_empty() {
-                0.0
-            } else {
-                w.area * area_sum / area.len() as f64
-            },
-            w.centroid * centroid_sum / nf,
-        );
-        let Some(grad) = grad else {
-            return Evaluation {
-                terms,
-                moments,
-                gradient_norm_squared: 0.0,
-                gradient_max: 0.0,
-                min_ratio,
-            };
-        };
-
-        // Pass 4: per vertex, shape + centroid + the partitions' scattered contributions.
-        let centroid_scale = 2.0 * w.centroid / nf;
-        let (partitions, chunk_partitions) = (&self.partitions, &self.chunk_partitions);
-        let norms: Vec<(f64, f64)> = chunks_mut_map(grad, |first, chunk| {
-            let qs = &q[first..first + chunk.len()];
-            if w.centroid != 0.0 {
-                let xs = &x[first..first + chunk.len()];
-                for (k, ((out, qi), xi)) in chunk.iter_mut().zip(qs).zip(xs).enumerate() {
-                    let dir = centroid.element(first + k, *xi - mean).1;
-                    *out = shape_coefficient * *qi + (dir - mean_dir) * centroid_scale;
-                }
-            } else {
-                for (out, qi) in chunk.iter_mut().zip(qs) {
-                    *out = shape_coefficient * *qi;
-                }
-            }
-            // Each overlapping partition's window adds one contiguous slice.
-            let end = first + chunk.len();
-            for &p in &chunk_partitions[first / CHUNK] {
-                let part = &partitions[p];
-                let (a, b) = (part.lo.max(first), (part.lo + part.buffer.len()).min(end));
-                if a < b {
-                    let window = &part.buffer[a - part.lo..b - part.lo];
-                    for (out, c) in chunk[a - first..b - first].iter_mut().zip(window) {
-                        *out += *c;
-                    }
-                }
-            }
-            chunk.iter().fold((0.0f64, 0.0f64), |(sq, max), g| {
-                (sq + g.length_squared(), max.max(g.x.abs()).max(g.y.abs()))
-            })
-        });
-        let (gradient_norm_squared, gradient_max) = norms
-            .iter()
-            .fold((0.0, 0.0f64), |(s, m), (a, b)| (s + a, m.max(*b)));
-        Evaluation {
-            terms,
-            moments,
-            gradient_norm_squared,
-            gradient_max,
-            min_ratio,
-        }
+    /// The fused energy of the dimension (for the tests).
+    #[cfg(test)]
+    pub(crate) fn fused(&self) -> &D::Fused {
+        &self.fused
     }
 }
 
-fn terms(shape: f64, edge: f64, area: f64, centroid: f64) -> Terms {
-    Terms {
-        total: shape + edge + area + centroid,
-        shape,
-        edge,
-        area,
-        centroid,
-        volume: None,
-    }
-}
+impl<D: EnergyDim> Objective<D::Point> for Energy<D> {
+    type Evaluation = Evaluation<D>;
 
-impl Objective<DVec2> for Energy {
-    type Evaluation = Evaluation;
-
-    fn total(eval: &Evaluation) -> f64 {
+    fn total(eval: &Evaluation<D>) -> f64 {
         eval.terms.total
     }
 
-    fn gradient_norm_squared(eval: &Evaluation) -> f64 {
+    fn gradient_norm_squared(eval: &Evaluation<D>) -> f64 {
         eval.gradient_norm_squared
     }
 
-    fn evaluate_with_gradient(&mut self, x: &[DVec2], grad: &mut [DVec2]) -> Evaluation {
-        self.evaluate(x, Some(grad))
+    #[inline]
+    fn evaluate_with_gradient(&mut self, x: &[D::Point], grad: &mut [D::Point]) -> Evaluation<D> {
+        D::evaluate(&mut self.fused, x, Some(grad))
     }
 
-    fn step_and_evaluate(&mut self, x: &mut [DVec2], grad: &mut [DVec2], delta: f64) -> Evaluation {
-        Energy::step_and_evaluate(self, x, grad, delta)
+    #[inline]
+    fn step_and_evaluate(
+        &mut self,
+        x: &mut [D::Point],
+        grad: &mut [D::Point],
+        delta: f64,
+    ) -> Evaluation<D> {
+        D::step_and_evaluate(&mut self.fused, x, grad, delta)
     }
 
+    #[inline]
     fn evaluate_trial(
         &mut self,
-        base: &[DVec2],
-        grad: &[DVec2],
+        base: &[D::Point],
+        grad: &[D::Point],
         delta: f64,
-        trial: &mut [DVec2],
-        trial_grad: &mut [DVec2],
-    ) -> Evaluation {
-        Energy::evaluate_trial(self, base, grad, delta, trial, trial_grad)
+        trial: &mut [D::Point],
+        trial_grad: &mut [D::Point],
+    ) -> Evaluation<D> {
+        D::evaluate_trial(&mut self.fused, base, grad, delta, trial, trial_grad)
     }
 }
 
@@ -719,13 +495,14 @@ pub fn element_mean_gradient<P: Point, const N: usize>(
     grad
 }
 
-/// Test helpers shared by the terms' gradient checks.
+/// Test helpers shared by the terms' gradient checks, in the plane and in space.
 #[cfg(test)]
 pub(crate) mod testing {
     use super::Point;
-    use glam::DVec2;
+    use glam::{DVec2, DVec3};
 
-    use crate::mesh::pair::Triangle;
+    use crate::math::dim::Triangle;
+    use crate::mesh::tetrise::{Tet, TetMode, Tetrisation};
 
     /// A small irregular mesh (a 3×2 grid, jittered) and a deformed copy to evaluate at.
     pub fn mesh() -> (Vec<DVec2>, Vec<DVec2>, Vec<Triangle>) {
@@ -789,18 +566,79 @@ pub(crate) mod testing {
         }
         worst
     }
+
+    /// A small tetrised mesh: extended target, a deformed extended state, and its parts.
+    #[allow(dead_code)]
+    pub struct Mesh3 {
+        /// The number of mesh vertices.
+        pub real: usize,
+        /// Q̂, normalised, with ghosts.
+        pub target: Vec<DVec3>,
+        /// An irregular deformation of Q̂ to evaluate at.
+        pub x: Vec<DVec3>,
+        pub faces: Vec<Triangle>,
+        pub tets: Vec<Tet>,
+        pub tetrisation: Tetrisation,
+        /// The unique edges of the tetrahedra.
+        pub edges: Vec<[usize; 2]>,
+    }
+
+    /// A short bent tube (4 rings of 5), tetrised by `mode`, and a deformed copy.
+    pub fn mesh3_with(mode: TetMode) -> Mesh3 {
+        let pair = crate::input::builtin3::bent_tube(4, 5, 70.0).expect("tube");
+        let q = pair.target();
+        let c = crate::math::geometry::centroid(q);
+        let s = crate::math::geometry::rms_radius(q);
+        let q: Vec<DVec3> = q.iter().map(|p| (*p - c) / s).collect();
+        let faces = pair.triangles().to_vec();
+        let tetrisation = Tetrisation::new(&faces, q.len(), mode);
+        let target = tetrisation.extend(&q, &faces);
+        let x = target
+            .iter()
+            .enumerate()
+            .map(|(i, p)| {
+                let t = i as f64;
+                DVec3::new(
+                    1.2 * p.x + 0.2 * p.y + 0.05 * t.sin(),
+                    0.9 * p.y - 0.1 * p.z + 0.04 * (2.0 * t).cos(),
+                    1.1 * p.z + 0.1 * p.x + 0.03 * (3.0 * t).sin(),
+                )
+            })
+            .collect();
+        let tet_faces: Vec<Triangle> = tetrisation
+            .tets()
+            .iter()
+            .flat_map(|&[a, b, c, d]| [[a, b, c], [a, b, d], [a, c, d], [b, c, d]])
+            .collect();
+        Mesh3 {
+            real: q.len(),
+            target,
+            x,
+            tets: tetrisation.tets().to_vec(),
+            faces,
+            edges: crate::mesh::topology::unique_edges(&tet_faces),
+            tetrisation,
+        }
+    }
+
+    /// [`mesh3_with`] the default (face) tetrisation.
+    pub fn mesh3() -> Mesh3 {
+        mesh3_with(TetMode::Face)
+    }
 }
 
 #[cfg(test)]
-mod tests {
+mod plane_tests {
     use super::testing::*;
     use super::*;
+    use glam::DVec2;
 
     /// Weights that tell the terms apart.
-    const UNEVEN: Weights = Weights {
+    const UNEVEN: TermWeights = TermWeights {
         shape: 0.7,
         edge: 2.0,
         area: 1.5,
+        volume: 0.8,
         centroid: 0.3,
     };
 
@@ -808,7 +646,7 @@ mod tests {
     fn total_gradient_matches_finite_differences_and_terms_sum() {
         let (target, x, triangles) = mesh();
         let weights = UNEVEN;
-        let mut energy = Energy::new(&target, &triangles, weights);
+        let mut energy = Energy::<Plane>::new(&target, &triangles, weights);
         let mut grad = vec![DVec2::ZERO; x.len()];
         let t = energy.value_and_gradient(&x, &mut grad);
         assert_eq!(t, energy.value(&x));
@@ -821,7 +659,7 @@ mod tests {
     #[test]
     fn energy_vanishes_on_rigid_motions_of_the_target() {
         let (target, _, triangles) = mesh();
-        let mut energy = Energy::new(&target, &triangles, Weights::default());
+        let mut energy = Energy::<Plane>::new(&target, &triangles, TermWeights::default());
         let m = crate::math::procrustes::RigidMotion {
             angle: 2.0,
             from: DVec2::ZERO,
@@ -838,13 +676,13 @@ mod tests {
     fn fused_evaluation_matches_the_reference_terms() {
         let (target, x, triangles) = mesh();
         let weights = UNEVEN;
-        let mut energy = Energy::new(&target, &triangles, weights);
+        let mut energy = Energy::<Plane>::new(&target, &triangles, weights);
         let mut grad = vec![DVec2::ZERO; x.len()];
         let e = energy.evaluate(&x, Some(&mut grad));
-        let s = ShapeTerm::new(&target);
-        let ed = EdgeTerm::new(&target, &triangles);
-        let a = AreaTerm::new(&target, &triangles);
-        let c = CentroidTerm::new(&target);
+        let s = ShapeTerm::<Plane>::new(&target);
+        let ed = EdgeTerm::<Plane>::new(&target, &triangles);
+        let a = AreaTerm::<Plane>::new(&target, &triangles);
+        let c = CentroidTerm::<Plane>::new(&target);
         let close = |u: f64, v: f64| (u - v).abs() <= 1e-13 * v.abs().max(1.0);
         assert!(close(e.terms.shape, 0.7 * s.value(&x)));
         assert!(close(e.terms.edge, 2.0 * ed.value(&x)));
@@ -872,19 +710,19 @@ mod tests {
     fn large_meshes_split_into_partitions_with_the_same_result() {
         // A bar of 200 × 40 cells: 24,000+ edges, so several partitions run in parallel.
         let pair = crate::input::builtin::bent_bar(200, 180.0).expect("bar");
-        let norm = crate::method::simulate::Normalisation::of(pair.target());
+        let norm = crate::mesh::normalisation::Normalisation::of(pair.target());
         let q = norm.forward(pair.target());
         let x = norm.forward(pair.source());
         let tris = crate::method::simulate::oriented_on(&q, pair.triangles());
-        let mut energy = Energy::new(&q, &tris, Weights::default());
-        assert!(energy.partitions.len() > 1);
+        let mut energy = Energy::<Plane>::new(&q, &tris, TermWeights::default());
+        assert!(energy.fused().partitions.len() > 1);
         let mut grad = vec![DVec2::ZERO; x.len()];
         let e = energy.evaluate(&x, Some(&mut grad));
         let parts = [
-            ShapeTerm::new(&q).gradient(&x),
-            EdgeTerm::new(&q, &tris).gradient(&x),
-            AreaTerm::new(&q, &tris).gradient(&x),
-            CentroidTerm::new(&q).gradient(&x),
+            ShapeTerm::<Plane>::new(&q).gradient(&x),
+            EdgeTerm::<Plane>::new(&q, &tris).gradient(&x),
+            AreaTerm::<Plane>::new(&q, &tris).gradient(&x),
+            CentroidTerm::<Plane>::new(&q).gradient(&x),
         ];
         let scale = grad.iter().map(|g| g.length()).fold(0.0, f64::max);
         for i in 0..x.len() {
@@ -897,6 +735,160 @@ mod tests {
         }
         // The same bits with one thread.
         let mut again = vec![DVec2::ZERO; x.len()];
+        let pool = rayon::ThreadPoolBuilder::new()
+            .num_threads(1)
+            .build()
+            .expect("pool");
+        let e1 = pool.install(|| energy.evaluate(&x, Some(&mut again)));
+        assert_eq!(e, e1);
+        assert_eq!(grad, again);
+    }
+}
+
+#[cfg(test)]
+mod space_tests {
+    use super::testing::*;
+    use super::*;
+    use crate::math::parallel::CHUNK;
+    use crate::mesh::tetrise::TetMode;
+    use glam::DVec3;
+
+    /// Weights that tell the terms apart.
+    const UNEVEN: TermWeights = TermWeights {
+        shape: 0.7,
+        edge: 2.0,
+        area: 1.5,
+        volume: 0.8,
+        centroid: 0.3,
+    };
+
+    #[test]
+    fn total_gradient_matches_finite_differences_in_both_modes() {
+        for mode in [TetMode::Face, TetMode::Edge] {
+            let m = mesh3_with(mode);
+            let mut energy = Energy::<Space>::new(&m.target, (&m.faces, &m.tetrisation), UNEVEN);
+            let mut grad = vec![DVec3::ZERO; m.x.len()];
+            let t = energy.value_and_gradient(&m.x, &mut grad);
+            assert_eq!(t, energy.value(&m.x));
+            let v = t.volume.expect("3D terms have a volume");
+            assert!((t.shape + t.edge + t.area + v + t.centroid - t.total).abs() < 1e-15);
+            assert!(t.shape > 0.0 && t.edge > 0.0 && t.area > 0.0 && v > 0.0 && t.centroid > 0.0);
+            let err = gradient_error(&m.x, &grad, |y| energy.value(y).total);
+            assert!(err < 1e-6, "{mode}: relative gradient error {err}");
+        }
+    }
+
+    #[test]
+    fn fused_evaluation_matches_the_reference_terms() {
+        let m = mesh3();
+        let mut energy = Energy::<Space>::new(&m.target, (&m.faces, &m.tetrisation), UNEVEN);
+        let mut grad = vec![DVec3::ZERO; m.x.len()];
+        let e = energy.evaluate(&m.x, Some(&mut grad));
+        let s = ShapeTerm::<Space>::new(&m.target);
+        let ed = EdgeTerm::<Space>::new(&m.target, &m.edges);
+        let a = AreaTerm::<Space>::new(&m.target[..m.real], &m.faces);
+        let v = VolumeTerm::new(&m.target, &m.tets);
+        let c = CentroidTerm::<Space>::new(&m.target[..m.real]);
+        let close = |u: f64, w: f64| (u - w).abs() <= 1e-13 * w.abs().max(1.0);
+        assert!(close(e.terms.shape, 0.7 * s.value(&m.x)));
+        assert!(close(e.terms.edge, 2.0 * ed.value(&m.x)));
+        assert!(close(e.terms.area, 1.5 * a.value(&m.x)));
+        assert!(close(
+            e.terms.volume.unwrap_or(f64::NAN),
+            0.8 * v.value(&m.x)
+        ));
+        assert!(close(e.terms.centroid, 0.3 * c.value(&m.x)));
+        let parts = [
+            s.gradient(&m.x),
+            ed.gradient(&m.x),
+            a.gradient(&m.x),
+            v.gradient(&m.x),
+            c.gradient(&m.x),
+        ];
+        for i in 0..m.x.len() {
+            let want = parts[0][i] * 0.7
+                + parts[1][i] * 2.0
+                + parts[2][i] * 1.5
+                + parts[3][i] * 0.8
+                + parts[4][i] * 0.3;
+            assert!((grad[i] - want).length() < 1e-13, "unknown {i}");
+        }
+        let sq: f64 = grad.iter().map(|g| g.length_squared()).sum();
+        assert!(close(e.gradient_norm_squared, sq));
+        // The moments give the Procrustes distance and centroid of the mesh vertices.
+        let (x, q) = (&m.x[..m.real], &m.target[..m.real]);
+        let d = crate::math::procrustes::procrustes_distance3(x, q);
+        assert!((e.moments.procrustes_estimate() - d).abs() < 1e-12);
+        assert!((e.moments.mean - crate::math::geometry::centroid(x)).length() < 1e-15);
+    }
+
+    #[test]
+    fn energy_and_gradient_vanish_on_rigid_motions_of_the_target() {
+        let m = mesh3_with(TetMode::Edge);
+        let mut energy = Energy::<Space>::new(
+            &m.target,
+            (&m.faces, &m.tetrisation),
+            TermWeights::default(),
+        );
+        let r = DMat3::from_axis_angle(DVec3::new(1.0, 0.5, -0.3).normalize(), 2.0);
+        let x: Vec<DVec3> = m
+            .target
+            .iter()
+            .map(|q| r * *q + DVec3::new(3.0, -1.0, 2.0))
+            .collect();
+        let mut grad = vec![DVec3::ZERO; x.len()];
+        let t = energy.value_and_gradient(&x, &mut grad);
+        assert!(t.total < 1e-24, "{t:?}");
+        assert!(grad.iter().all(|g| g.length() < 1e-12));
+    }
+
+    #[test]
+    fn zero_weights_skip_their_terms() {
+        let m = mesh3();
+        let mut energy = Energy::<Space>::new(
+            &m.target,
+            (&m.faces, &m.tetrisation),
+            TermWeights::SHAPE_ONLY,
+        );
+        let mut grad = vec![DVec3::ZERO; m.x.len()];
+        let t = energy.value_and_gradient(&m.x, &mut grad);
+        assert_eq!(
+            (t.edge, t.area, t.volume, t.centroid),
+            (0.0, 0.0, Some(0.0), 0.0)
+        );
+        let want = ShapeTerm::<Space>::new(&m.target).gradient(&m.x);
+        assert!(
+            grad.iter()
+                .zip(&want)
+                .all(|(g, w)| (*g - *w).length() < 1e-14)
+        );
+    }
+
+    #[test]
+    fn large_meshes_give_the_same_bits_on_one_thread() {
+        // 60 × 60 quads: 7,200 faces and ghosts, so every pass splits into chunks.
+        let pair = crate::input::builtin3::bent_tube(61, 60, 120.0).expect("tube");
+        let tets = Tetrisation::new(pair.triangles(), pair.vertex_count(), TetMode::Face);
+        let q = tets.extend(pair.target(), pair.triangles());
+        let x = tets.extend(pair.source(), pair.triangles());
+        let mut energy =
+            Energy::<Space>::new(&q, (pair.triangles(), &tets), TermWeights::default());
+        assert!(x.len() > 2 * CHUNK);
+        let mut grad = vec![DVec3::ZERO; x.len()];
+        let e = energy.evaluate(&x, Some(&mut grad));
+        let reference = [
+            ShapeTerm::<Space>::new(&q).gradient(&x),
+            EdgeTerm::<Space>::new(&q, &energy.fused().edges()).gradient(&x),
+            AreaTerm::<Space>::new(&q[..pair.vertex_count()], pair.triangles()).gradient(&x),
+            VolumeTerm::new(&q, tets.tets()).gradient(&x),
+            CentroidTerm::<Space>::new(&q[..pair.vertex_count()]).gradient(&x),
+        ];
+        let scale = grad.iter().map(|g| g.length()).fold(0.0, f64::max);
+        for i in 0..x.len() {
+            let want: DVec3 = reference.iter().map(|r| r[i]).sum();
+            assert!((grad[i] - want).length() <= 1e-12 * scale, "unknown {i}");
+        }
+        let mut again = vec![DVec3::ZERO; x.len()];
         let pool = rayon::ThreadPoolBuilder::new()
             .num_threads(1)
             .build()

@@ -218,11 +218,13 @@ impl<P: Point> Stepper<P> {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::method::energy::{Energy, Weights, testing::mesh};
+    use crate::math::dim::{Plane, Space};
+    use crate::method::energy::weights::Weights;
+    use crate::method::energy::{Energy, testing::mesh};
 
     fn descend(kind: StepperKind, step: f64, iterations: usize) -> Vec<f64> {
         let (target, x0, triangles) = mesh();
-        let mut energy = Energy::new(&target, &triangles, Weights::default());
+        let mut energy = Energy::<Plane>::new(&target, &triangles, Weights::default());
         let mut x = x0;
         let mut grad = vec![DVec2::ZERO; x.len()];
         let mut eval = energy.evaluate(&x, Some(&mut grad));
@@ -278,11 +280,12 @@ mod tests {
 
     #[test]
     fn the_same_steppers_descend_the_3d_energy() {
-        use crate::method::energy3::{Energy3, Weights3, testing::mesh};
+        use crate::method::energy::testing::mesh3;
         use glam::DVec3;
-        let m = mesh();
+        let m = mesh3();
         for kind in StepperKind::ALL {
-            let mut energy = Energy3::new(&m.target, &m.faces, &m.tetrisation, Weights3::default());
+            let mut energy =
+                Energy::<Space>::new(&m.target, (&m.faces, &m.tetrisation), Weights::default());
             let mut x = m.x.clone();
             let mut grad = vec![DVec3::ZERO; x.len()];
             let mut eval = energy.evaluate(&x, Some(&mut grad));
@@ -305,7 +308,7 @@ mod tests {
         let (target, x0, triangles) = mesh();
         let w = Weights::default();
         let stiff = Weights { area: 1e16, ..w };
-        let mut energy = Energy::new(&target, &triangles, stiff);
+        let mut energy = Energy::<Plane>::new(&target, &triangles, stiff);
         let mut x = x0.clone();
         let mut grad = vec![DVec2::ZERO; x.len()];
         let mut eval = energy.evaluate(&x, Some(&mut grad));

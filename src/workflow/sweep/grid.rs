@@ -14,8 +14,8 @@ use std::fmt;
 use serde::{Deserialize, Serialize};
 
 use crate::error::{Error, Result};
-use crate::method::energy::Weights;
-use crate::method::simulate::SimulateOptions;
+use crate::method::energy::weights::{PlaneWeights, Weights};
+use crate::method::simulate::options::SimulateOptions;
 use crate::method::stepper::StepperKind;
 use crate::record::frames::FrameSpacing;
 
@@ -133,8 +133,8 @@ pub struct Params {
     pub step: f64,
     /// Momentum μ.
     pub momentum: f64,
-    /// The four term weights.
-    pub weights: Weights,
+    /// The plane's term weights.
+    pub weights: PlaneWeights,
 }
 
 impl Params {
@@ -143,10 +143,9 @@ impl Params {
         match p {
             Param::Step => self.step,
             Param::Momentum => self.momentum,
-            Param::WShape => self.weights.shape,
-            Param::WEdge => self.weights.edge,
-            Param::WArea => self.weights.area,
-            Param::WCentroid => self.weights.centroid,
+            _ => p
+                .term()
+                .map_or(0.0, |t| (t.weight)(&Weights::from(self.weights))),
         }
     }
 }
@@ -185,11 +184,11 @@ impl Grid {
     pub fn validate(&self) -> Result<()> {
         let lengths = self.axes.lengths();
         if lengths[0] == 0 {
-            return Err(Error::option("--stepper", "the list of steppers is empty"));
+            return Err(Error::option("stepper", "the list of steppers is empty"));
         }
         for (p, &n) in Param::ALL.iter().zip(&lengths[1..]) {
             if n == 0 {
-                return Err(Error::option(p.flag(), "the list of values is empty"));
+                return Err(Error::option(p.field(), "the list of values is empty"));
             }
         }
         let total = lengths
@@ -198,12 +197,14 @@ impl Grid {
             .filter(|&t| t <= MAX_VALUES);
         let Some(total) = total else {
             return Err(Error::option(
-                "--step",
+                "step",
                 format!("the lists make more than {MAX_VALUES} runs"),
             ));
         };
         for r in 0..total {
-            if let Err(Error::Option { option, reason }) = self.options(r).validate() {
+            if let Err(Error::Option { option, reason }) =
+                self.options(r).validate_in::<crate::math::dim::Plane>()
+            {
                 return Err(Error::option(
                     option,
                     format!("{reason} (run {r}: {})", self.params(r)),
@@ -243,7 +244,7 @@ impl Grid {
             stepper: a.stepper[d[0]],
             step: a.step[d[1]],
             momentum: a.momentum[d[2]],
-            weights: Weights {
+            weights: PlaneWeights {
                 shape: a.w_shape[d[3]],
                 edge: a.w_edge[d[4]],
                 area: a.w_area[d[5]],
@@ -257,7 +258,8 @@ impl Grid {
     pub fn options(&self, r: usize) -> SimulateOptions {
         let p = self.params(r);
         SimulateOptions {
-            weights: p.weights,
+            weights: p.weights.into(),
+            tets: SimulateOptions::DEFAULT_TETS,
             stepper: p.stepper,
             step: p.step,
             momentum: p.momentum,
@@ -305,7 +307,7 @@ impl Shard {
     pub fn new(index: usize, count: usize) -> Result<Shard> {
         if count == 0 || index == 0 || index > count {
             return Err(Error::option(
-                "--shard",
+                "shard",
                 format!("'{index}/{count}': I/N needs 1 ≤ I ≤ N (I is 1-based)"),
             ));
         }
@@ -316,7 +318,7 @@ impl Shard {
     pub fn parse(text: &str) -> Result<Shard> {
         let bad = || {
             Error::option(
-                "--shard",
+                "shard",
                 format!("'{text}' is not I/N with whole numbers 1 ≤ I ≤ N (I is 1-based)"),
             )
         };
@@ -377,7 +379,7 @@ mod tests {
             assert_eq!(p.momentum, SimulateOptions::DEFAULT_MOMENTUM);
             let o = g.options(r);
             assert_eq!(
-                (o.step, o.weights, o.stepper),
+                (o.step, PlaneWeights::from(o.weights), o.stepper),
                 (p.step, p.weights, p.stepper)
             );
             seen.push((p.stepper.name(), p.step.to_bits(), p.weights.area.to_bits()));
@@ -415,7 +417,10 @@ mod tests {
         assert_eq!(shards[1].to_string(), "2/3");
         for bad in ["0/3", "4/3", "1/0", "3", "a/b", "1/3/4", "-1/3", ""] {
             let e = Shard::parse(bad).unwrap_err();
-            assert!(e.is_bad_input() && e.to_string().contains("--shard"), "{e}");
+            assert!(
+                e.is_bad_input() && e.to_string().contains("option shard:"),
+                "{e}"
+            );
         }
     }
 }

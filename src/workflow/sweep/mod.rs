@@ -9,7 +9,7 @@
 //!   parameter's domain; values print back in a canonical form ([`canonical`]).
 //! * [`grid`] — the cartesian product of the lists ([`Grid`]), numbered 0..R−1 with the
 //!   stepper changing slowest and `w-centroid` fastest, every run a
-//!   [`SimulateOptions`](crate::method::simulate::SimulateOptions) sharing max-iters, tol, align,
+//!   [`SimulateOptions`](crate::method::simulate::options::SimulateOptions) sharing max-iters, tol, align,
 //!   frames and spacing; and [`Shard`] I/N (1-based), the runs r with r mod N = I − 1.
 //! * [`run`] — the runs in parallel (one per core, each sequential inside), each reduced to
 //!   its [`RunRow`] as soon as it ends, collected in run order: results do not depend on the
@@ -87,7 +87,7 @@ pub fn write_sweep_into(dir: &Path, file: &SweepFile) -> Result<Vec<PathBuf>> {
     let path = |name: &str| dir.join(name);
     // Draw first: a bad cell size must fail before anything is written.
     let picture = sweep_picture(file, cell, &Style::default())
-        .map_err(|reason| Error::option("--size", reason))?;
+        .map_err(|reason| Error::option("size", reason))?;
     fs::create_dir_all(dir).map_err(|source| Error::Io {
         path: dir.to_owned(),
         source,

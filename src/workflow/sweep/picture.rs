@@ -189,7 +189,7 @@ pub fn picture_cells(grid: &Grid, cell: (u32, u32)) -> Result<(usize, usize), St
     if width > u64::from(MAX_SIDE) || height > u64::from(MAX_SIDE) {
         return Err(format!(
             "{cols}×{rows} cells of {}x{} px make a {width}×{height} picture, larger than \
-             {MAX_SIDE} px per side; use a smaller --size",
+             {MAX_SIDE} px per side; use a smaller `size`",
             cell.0, cell.1
         ));
     }

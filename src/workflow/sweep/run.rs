@@ -235,7 +235,7 @@ pub fn run_grid(
 ) -> Result<Vec<RunRow>> {
     grid.validate()?;
     if jobs == 0 {
-        return Err(Error::option("--jobs", "must be at least 1"));
+        return Err(Error::option("jobs", "must be at least 1"));
     }
     let runs: Vec<usize> = shard.runs(grid.len()).collect();
     let total = runs.len();

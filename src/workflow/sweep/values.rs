@@ -9,13 +9,13 @@
 //!
 //! Both endpoints are exactly a and b (not the rounded formula). N = 1 is accepted only when
 //! a = b; N = 0, an empty item or list, a value outside the parameter's domain, and a value
-//! given twice are errors naming the flag and the text.
+//! given twice are errors naming the option field and the text.
 
 use std::fmt;
 
 use crate::error::{Error, Result};
-use crate::method::energy::Weights;
-use crate::method::simulate::SimulateOptions;
+use crate::method::energy::TermInfo;
+use crate::method::simulate::options::SimulateOptions;
 use crate::method::stepper::StepperKind;
 
 /// The most values one flag may expand to (and the most runs a grid may have): beyond this a
@@ -51,51 +51,57 @@ impl Param {
         Param::WCentroid,
     ];
 
-    /// The CLI flag, e.g. `--w-area`.
-    pub fn flag(self) -> &'static str {
-        match self {
-            Param::Step => "--step",
-            Param::Momentum => "--momentum",
-            Param::WShape => "--w-shape",
-            Param::WEdge => "--w-edge",
-            Param::WArea => "--w-area",
-            Param::WCentroid => "--w-centroid",
+    /// The energy term whose weight the parameter is, from the registry
+    /// ([`crate::method::energy::TERMS`]); `None` for the step and the momentum.
+    pub fn term(self) -> Option<&'static TermInfo> {
+        let name = match self {
+            Param::Step | Param::Momentum => return None,
+            Param::WShape => "shape",
+            Param::WEdge => "edge",
+            Param::WArea => "area",
+            Param::WCentroid => "centroid",
+        };
+        TermInfo::named(name)
+    }
+
+    /// The option field errors name, e.g. `step` or `weights.area` (the CLI maps it to its
+    /// flag).
+    pub fn field(self) -> &'static str {
+        match (self, self.term()) {
+            (Param::Step, _) => "step",
+            (Param::Momentum, _) => "momentum",
+            (_, Some(t)) => t.field,
+            (_, None) => "weights",
         }
     }
 
     /// The name in `sweep.csv`'s header and `sweep.json`, e.g. `w_area`.
     pub fn column(self) -> &'static str {
-        match self {
-            Param::Step => "step",
-            Param::Momentum => "momentum",
-            Param::WShape => "w_shape",
-            Param::WEdge => "w_edge",
-            Param::WArea => "w_area",
-            Param::WCentroid => "w_centroid",
+        match (self, self.term()) {
+            (Param::Step, _) => "step",
+            (Param::Momentum, _) => "momentum",
+            (_, Some(t)) => t.sweep_column,
+            (_, None) => "w",
         }
     }
 
     /// The short name in `sweep.png`'s cell labels, e.g. `wa`.
     pub fn short(self) -> &'static str {
-        match self {
-            Param::Step => "s",
-            Param::Momentum => "m",
-            Param::WShape => "ws",
-            Param::WEdge => "we",
-            Param::WArea => "wa",
-            Param::WCentroid => "wc",
+        match (self, self.term()) {
+            (Param::Step, _) => "s",
+            (Param::Momentum, _) => "m",
+            (_, Some(t)) => t.sweep_short,
+            (_, None) => "w",
         }
     }
 
     /// The `simulate` default: the list a sweep uses when the flag is not given.
     pub fn default_value(self) -> f64 {
-        match self {
-            Param::Step => SimulateOptions::DEFAULT_STEP,
-            Param::Momentum => SimulateOptions::DEFAULT_MOMENTUM,
-            Param::WShape => Weights::DEFAULT_SHAPE,
-            Param::WEdge => Weights::DEFAULT_EDGE,
-            Param::WArea => Weights::DEFAULT_AREA,
-            Param::WCentroid => Weights::DEFAULT_CENTROID,
+        match (self, self.term()) {
+            (Param::Step, _) => SimulateOptions::DEFAULT_STEP,
+            (Param::Momentum, _) => SimulateOptions::DEFAULT_MOMENTUM,
+            (_, Some(t)) => t.default,
+            (_, None) => 0.0,
         }
     }
 
@@ -114,10 +120,11 @@ impl Param {
         })
     }
 
-    /// Parses the flag's value list (see the module docs); errors name the flag and the text.
+    /// Parses the flag's value list (see the module docs); errors name the option field and
+    /// the text.
     pub fn parse(self, text: &str) -> Result<Vec<f64>> {
-        let flag = self.flag();
-        let bad = |reason: String| Error::option(flag, format!("'{text}': {reason}"));
+        let field = self.field();
+        let bad = |reason: String| Error::option(field, format!("'{text}': {reason}"));
         if text.trim().is_empty() {
             return Err(bad("an empty list".into()));
         }
@@ -153,7 +160,10 @@ impl Param {
 
 impl fmt::Display for Param {
     fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
-        f.write_str(self.flag().trim_start_matches('-'))
+        match self.term() {
+            Some(t) => write!(f, "w-{}", t.name),
+            None => f.write_str(self.column()),
+        }
     }
 }
 
@@ -216,7 +226,7 @@ fn expand_range(item: &str) -> std::result::Result<Vec<f64>, String> {
 
 /// Parses a `--stepper` list such as `gd,momentum,adaptive` (no repeats, not empty).
 pub fn parse_steppers(text: &str) -> Result<Vec<StepperKind>> {
-    let bad = |reason: String| Error::option("--stepper", format!("'{text}': {reason}"));
+    let bad = |reason: String| Error::option("stepper", format!("'{text}': {reason}"));
     if text.trim().is_empty() {
         return Err(bad("an empty list".into()));
     }
@@ -331,7 +341,7 @@ mod tests {
         ] {
             let text_owned = text.to_string();
             let m = message(param.parse(text).unwrap_err());
-            assert!(m.contains(param.flag()), "{m}");
+            assert!(m.contains(&format!("option {}:", param.field())), "{m}");
             assert!(m.contains(&format!("'{text_owned}'")), "{m}");
         }
     }
@@ -347,7 +357,7 @@ mod tests {
             ]
         );
         for text in ["", "gd,gd", "newton", "gd,"] {
-            assert!(message(parse_steppers(text).unwrap_err()).contains("--stepper"));
+            assert!(message(parse_steppers(text).unwrap_err()).contains("option stepper:"));
         }
     }
 

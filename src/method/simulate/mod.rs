@@ -1,10 +1,16 @@
-//! The shape-matching simulator (conventions §4; report §2.2): gradient descent on the energy of
-//! [`crate::method::energy`] from X = P until X has Q's shape.
+//! The shape-matching simulator (conventions §4; report §2.2), in the plane and in space:
+//! gradient descent on the energy of [`crate::method::energy`] from X = P until X has Q's
+//! shape.
 //!
 //! [`Simulation`] is the stepping API: it hands back each iterate, so a caller can watch a run
 //! or drive it. [`simulate`] runs it to the end, chooses the frames as it goes (bounded memory,
 //! see [`crate::record::frames`]) and returns a [`Run`]: the [`Trajectory`] and the per-iteration
-//! energy log.
+//! energy log. Both are written once over the dimension (`D: SimulateDim`, [`Plane`] or
+//! [`Space`]); what truly differs sits in `plane.rs` and `space.rs` behind [`SimulateDim`]: how
+//! the unknowns and the energy are set up (in space the mesh vertices are followed by the
+//! ghosts of the tetrisation, [`crate::mesh::tetrise`], and the energy compares them with the
+//! target's extended pose), how a run is aligned first, what its `trajectory.json` records of
+//! the options, and whether frame crossings are counted (plane only).
 //!
 //! The energy log is bounded: one row per `log_every`-th iteration while the run is short, and
 //! once [`MAX_LOG_ROWS`] rows are held, every other row is dropped and the stride doubled, so
@@ -19,138 +25,100 @@
 //! became non-finite or grew without bound. A start whose energy or gradient is already
 //! non-finite is refused by [`Simulation::new`], naming the weight(s) responsible.
 //!
-//! All work is in normalised units: X̂ = (X − mean Q) / s with s the RMS radius of Q; frames are
-//! mapped back to input units. Triangles are re-oriented (for the energy only) so that every
-//! target triangle has positive signed area.
+//! All work is in normalised units ([`Normalisation`]): X̂ = (X − mean Q) / s with s the RMS
+//! radius of Q's mesh vertices; frames are mapped back to input units and hold the mesh
+//! vertices only. The Procrustes distance (progress and convergence) is over the mesh
+//! vertices, with the best proper rotation. In the plane, triangles are re-oriented (for the
+//! energy only) so that every target triangle has positive signed area. In space,
+//! `summary.min_area_ratio` is min over every iterate and tetrahedron of vₜ(X) / vₜ(source)
+//! with signed volumes (each iterate with its own ghosts), and `summary.crossing_frames` is
+//! `None` (not measured for surfaces).
+
+pub mod options;
+mod plane;
+mod space;
+
+pub use plane::oriented_on;
+pub use space::min_volume_ratio;
+
+use std::borrow::Cow;
+use std::fmt::Debug;
 
 use glam::DVec2;
 use serde::{Deserialize, Serialize};
 
 use crate::error::{Error, Result};
-use crate::math::geometry::triangle_area;
+use crate::math::dim::{Dim, Plane, Space, Triangle};
 use crate::math::point::Point;
-use crate::math::procrustes::procrustes_distance;
-use crate::mesh::align::align;
-use crate::mesh::crossing::crossing_frames;
-use crate::mesh::pair::{Pair, Triangle};
-use crate::method::energy::{Energy, Evaluation, Terms, Weights};
+use crate::mesh::pair::Pair;
+use crate::method::energy::weights::{PlaneWeights, Weights};
+use crate::method::energy::{Energy, EnergyDim, Evaluation};
 use crate::method::stepper::{Advance, Stepper, StepperKind};
 use crate::record::frames::{FrameSelector, FrameSpacing};
+use crate::record::terms::Terms;
 use crate::record::trajectory::{Flips, Frame, Inversions, Summary, Trajectory};
 
-/// Everything that defines a simulation run.
-#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
-#[serde(deny_unknown_fields)]
-pub struct SimulateOptions {
-    /// The term weights.
-    pub weights: Weights,
-    /// The stepper.
-    pub stepper: StepperKind,
-    /// Step size δ (the initial step for `adaptive`).
-    pub step: f64,
-    /// Momentum μ in [0, 1) for the `momentum` stepper.
-    pub momentum: f64,
-    /// The iteration limit.
-    pub max_iters: usize,
-    /// Convergence tolerance on the Procrustes distance (normalised units).
-    pub tol: f64,
-    /// Run the shape-matching alignment pre-pass first (conventions §3).
-    pub align: bool,
-    /// How many frames to keep (≥ 2).
-    pub frames: usize,
-    /// What the frames are spaced evenly along.
-    pub spacing: FrameSpacing,
-    /// Log every N-th iteration to the energy log (the last one is always logged).
-    pub log_every: usize,
+use options::SimulateOptions as Options;
+
+/// What the simulator needs of a dimension beyond its energy: the setup of a run's unknowns
+/// and energy, the alignment pre-pass, the options it records and the crossing count.
+/// Implemented in `plane.rs` and `space.rs`.
+pub trait SimulateDim: EnergyDim {
+    /// What a run keeps of its setup: the oriented triangles (plane) or the tetrisation
+    /// (space).
+    type Extra: Clone + Debug + Send + Sync;
+
+    /// The pair with its source moved by the best proper rigid motion onto the target.
+    fn align(pair: &Pair<Self::Point>) -> Pair<Self::Point>;
+
+    /// The unknowns, targets and start of a run on `pair` in units of `norm`.
+    fn setup(
+        pair: &Pair<Self::Point>,
+        norm: &Normalisation<Self::Point>,
+        options: &Options,
+    ) -> Setup<Self>;
+
+    /// The energy of a set-up run with `weights`.
+    fn energy(setup: &Setup<Self>, faces: &[Triangle], weights: Weights) -> Energy<Self>;
+
+    /// The options as `trajectory.json` records them (`params`).
+    fn params(options: &Options) -> serde_json::Value;
+
+    /// How many consecutive frame pairs have crossing edges (plane), or `None` (space).
+    fn crossing_frames(triangles: &[Triangle], frames: &[Frame<Self::Point>]) -> Option<usize>;
 }
 
-impl SimulateOptions {
-    /// Default step δ: stable for `gd` on the built-in examples, and the starting step of
-    /// `adaptive`.
-    pub const DEFAULT_STEP: f64 = 0.05;
-    /// Default momentum μ.
-    pub const DEFAULT_MOMENTUM: f64 = 0.9;
-    /// Default iteration limit.
-    pub const DEFAULT_MAX_ITERS: usize = 50_000;
-    /// Default Procrustes tolerance (conventions §4).
-    pub const DEFAULT_TOL: f64 = 1e-3;
-    /// Default number of frames.
-    pub const DEFAULT_FRAMES: usize = 60;
-    /// The most frames a run may keep ([`crate::record::frames::MAX_FRAMES`]).
-    pub const MAX_FRAMES: usize = crate::record::frames::MAX_FRAMES;
-    /// The largest iteration limit accepted (10⁹: days of work on a large mesh, and far below
-    /// where any count could overflow; memory does not grow with it, see [`MAX_LOG_ROWS`]).
-    pub const MAX_MAX_ITERS: usize = 1_000_000_000;
-
-    /// Checks every value; the error names the CLI flag.
-    pub fn validate(&self) -> Result<()> {
-        let w = self.weights;
-        for (flag, v) in [
-            ("--w-shape", w.shape),
-            ("--w-edge", w.edge),
-            ("--w-area", w.area),
-            ("--w-centroid", w.centroid),
-        ] {
-            if !(v.is_finite() && v >= 0.0) {
-                return Err(Error::option(
-                    flag,
-                    format!("{v} is not a finite weight ≥ 0"),
-                ));
-            }
-        }
-        if w.shape + w.edge + w.area + w.centroid == 0.0 {
-            return Err(Error::option(
-                "--w-shape",
-                "every weight is 0: there is nothing to minimise",
-            ));
-        }
-        if !(self.step.is_finite() && self.step > 0.0) {
-            return Err(Error::option(
-                "--step",
-                format!("{} is not a finite step > 0", self.step),
-            ));
-        }
-        if !(self.momentum.is_finite() && (0.0..1.0).contains(&self.momentum)) {
-            return Err(Error::option(
-                "--momentum",
-                format!("{} is not in [0, 1)", self.momentum),
-            ));
-        }
-        if !(self.tol.is_finite() && self.tol >= 0.0) {
-            return Err(Error::option(
-                "--tol",
-                format!("{} is not a finite tolerance ≥ 0", self.tol),
-            ));
-        }
-        crate::record::frames::check_frames(self.frames)?;
-        if self.max_iters > Self::MAX_MAX_ITERS {
-            return Err(Error::option(
-                "--max-iters",
-                format!("{} is above {}", self.max_iters, Self::MAX_MAX_ITERS),
-            ));
-        }
-        if self.log_every == 0 {
-            return Err(Error::option("--log-every", "must be at least 1"));
-        }
-        Ok(())
-    }
+/// A run's setup, in normalised units unless said otherwise.
+#[derive(Clone, Debug)]
+pub struct Setup<D: SimulateDim> {
+    /// The target's mesh vertices.
+    pub target: Vec<D::Point>,
+    /// The target the energy compares with: Q̂, the mesh vertices and then the ghosts (the
+    /// mesh vertices alone in the plane).
+    pub target_extended: Vec<D::Point>,
+    /// The unknowns at the start: the mesh vertices, then the ghosts.
+    pub x: Vec<D::Point>,
+    /// The run's first state in input units: P (or P' after alignment) with its ghosts.
+    pub start: Vec<D::Point>,
+    /// The number of mesh vertices n.
+    pub n: usize,
+    /// What the dimension keeps (oriented triangles, or the tetrisation).
+    pub extra: D::Extra,
 }
 
-impl Default for SimulateOptions {
-    fn default() -> Self {
-        SimulateOptions {
-            weights: Weights::default(),
-            stepper: StepperKind::default(),
-            step: Self::DEFAULT_STEP,
-            momentum: Self::DEFAULT_MOMENTUM,
-            max_iters: Self::DEFAULT_MAX_ITERS,
-            tol: Self::DEFAULT_TOL,
-            align: false,
-            frames: Self::DEFAULT_FRAMES,
-            spacing: FrameSpacing::default(),
-            log_every: 1,
-        }
-    }
+/// The point type of a dimension the simulator runs in, so that [`simulate`] infers the
+/// dimension from the pair.
+pub trait SimulatePoint: Point {
+    /// The dimension of the point.
+    type Dim: SimulateDim<Point = Self>;
+}
+
+impl SimulatePoint for DVec2 {
+    type Dim = Plane;
+}
+
+impl SimulatePoint for glam::DVec3 {
+    type Dim = Space;
 }
 
 /// Why a run ended.
@@ -195,22 +163,23 @@ impl Stop {
     }
 
     /// For a run that failed (`diverged`, `step-failed`), what happened and what to change,
-    /// as the CLI prints it; `None` for a run that ended well (converged, iteration limit,
+    /// naming option fields in backticks; `None` for a run that ended well (converged, iteration limit,
     /// stalled).
     pub fn failure(&self) -> Option<String> {
         match *self {
             Stop::Diverged { iteration, step } => Some(format!(
                 "the simulation diverged at iteration {iteration} (the energy became non-finite \
-                 or grew without bound) with step {step}; try a smaller step, e.g. --step {:.3e}, \
-                 or --stepper adaptive",
+                 or grew without bound) with step {step}; try a smaller step, e.g. `step` {:.3e}, \
+                 or `stepper` adaptive",
                 step / 4.0
             )),
             Stop::StepFailed { iteration, step } => Some(format!(
                 "the adaptive stepper found no step that lowers the energy at iteration \
                  {iteration} (it gave up at step {step:.3e}, {:e} of the initial step, although \
                  the gradient is not small): the energy is too stiff for its steps; try weights \
-                 nearer 1 (--w-shape, --w-edge, --w-area, --w-centroid) or a much smaller --step",
-                crate::method::stepper::Stepper::<DVec2>::MIN_STEP_RATIO
+                 nearer 1 (`weights.shape`, `weights.edge`, `weights.area`, `weights.centroid`) or a much \
+                 smaller `step`",
+                Stepper::<DVec2>::MIN_STEP_RATIO
             )),
             _ => None,
         }
@@ -243,36 +212,35 @@ pub const ACCURATE_BELOW: f64 = 1e-6;
 
 /// The state of a simulation after some iterations, as handed to observers.
 #[derive(Clone, Copy, Debug)]
-pub struct Iterate<'a> {
+pub struct Iterate<'a, D: Dim = Plane> {
     /// Iterations done so far (0 for the start).
     pub iteration: usize,
-    /// The weighted energy terms.
+    /// The weighted energy terms (`volume` set in space).
     pub terms: Terms,
-    /// The Procrustes distance to the target (normalised units).
+    /// The Procrustes distance of the mesh vertices to the target (normalised units).
     pub procrustes: f64,
     /// The step size the stepper will try next.
     pub step: f64,
-    /// The vertices, normalised.
-    pub normalised: &'a [DVec2],
+    /// The mesh vertices, normalised (without the ghosts).
+    pub normalised: &'a [D::Point],
 }
-
-#[doc(hidden)]
-pub use crate::mesh::normalisation::Normalisation;
-#[doc(hidden)]
-pub use crate::record::log::LogRow; // SHIM(issue12) // SHIM(issue12)
 
 /// A running simulation: call [`step`](Simulation::step) until it returns a [`Stop`].
 #[derive(Clone, Debug)]
-pub struct Simulation {
-    energy: Energy,
-    stepper: Stepper,
-    norm: Normalisation,
-    target: Vec<DVec2>,
-    x: Vec<DVec2>,
-    grad: Vec<DVec2>,
-    eval: Evaluation,
+pub struct Simulation<D: SimulateDim = Plane> {
+    energy: Energy<D>,
+    stepper: Stepper<D::Point>,
+    norm: Normalisation<D::Point>,
+    /// The oriented triangles (plane) or the tetrisation (space).
+    extra: D::Extra,
+    /// The target's mesh vertices, normalised.
+    target: Vec<D::Point>,
+    /// The unknowns: mesh vertices, then ghosts (normalised).
+    x: Vec<D::Point>,
+    grad: Vec<D::Point>,
+    eval: Evaluation<D>,
     procrustes: f64,
-    /// Σᵢ ‖Δxᵢ‖² of the last step (normalised units).
+    /// Σᵢ ‖Δxᵢ‖² over every unknown of the last step (normalised units).
     last_displacement_squared: f64,
     iteration: usize,
     max_iters: usize,
@@ -281,48 +249,52 @@ pub struct Simulation {
     /// The smallest non-zero weight: the floor of the energy scale of the stall test.
     floor: f64,
     stop: Option<Stop>,
-    /// The run's first frame in input units: P, or P' after alignment.
-    start: Vec<DVec2>,
+    /// The run's first state in input units: P (or P' after alignment) with its ghosts.
+    start: Vec<D::Point>,
+    /// The number of mesh vertices n.
+    n: usize,
 }
 
-impl Simulation {
+impl<D: SimulateDim> Simulation<D> {
     /// Starts a run from the pair's source (aligned first if the options say so).
-    pub fn new(pair: &Pair, options: &SimulateOptions) -> Result<Simulation> {
-        options.validate()?;
+    pub fn new(pair: &Pair<D::Point>, options: &impl AsOptions) -> Result<Simulation<D>> {
+        let options: &Options = &options.as_options();
+        options.validate_in::<D>()?;
         let pair = if options.align {
-            align(pair)
+            D::align(pair)
         } else {
             pair.clone()
         };
         let norm = Normalisation::of(pair.target());
-        let target = norm.forward(pair.target());
-        let triangles = oriented_on(&target, pair.triangles());
-        let mut energy = Energy::new(&target, &triangles, options.weights);
-        let x = norm.forward(pair.source());
-        // Every iterate's triangles are measured against the start's, in the energy's pass.
+        let setup = D::setup(&pair, &norm, options);
+        let mut energy = D::energy(&setup, pair.triangles(), options.weights);
+        let x = setup.x.clone();
+        // Every iterate's elements are measured against the start's, in the energy's pass.
         energy.watch_inversions(&x);
         crate::record::frames::check_held(
             FrameSelector::<()>::held_at_most(options.frames),
             x.len(),
             options.frames,
         )?;
-        let mut grad = vec![DVec2::ZERO; x.len()];
+        let mut grad = vec![D::Point::ZERO; x.len()];
         let eval = energy.evaluate(&x, Some(&mut grad));
         if !(eval.terms.total.is_finite() && eval.gradient_max.is_finite()) {
-            let named = options.weights.named();
+            let named = options.weights.named::<D>();
             return Err(non_finite_start(&named, |k| {
-                let alone = options.weights.only(k);
-                let mut grad = vec![DVec2::ZERO; x.len()];
-                let e = Energy::new(&target, &triangles, alone).evaluate(&x, Some(&mut grad));
+                let alone = options.weights.only::<D>(k);
+                let mut grad = vec![D::Point::ZERO; x.len()];
+                let e = D::energy(&setup, pair.triangles(), alone).evaluate(&x, Some(&mut grad));
                 (e.terms.total, e.gradient_max)
             }));
         }
-        let procrustes = procrustes_distance(&x, &target);
+        let n = setup.n;
+        let procrustes = D::procrustes_distance(&x[..n], &setup.target);
         let mut sim = Simulation {
             stepper: Stepper::new(options.stepper, options.step, options.momentum, x.len()),
             energy,
             norm,
-            target,
+            extra: setup.extra,
+            target: setup.target,
             bound: DIVERGENCE_FACTOR * eval.terms.total.max(1.0),
             x,
             grad,
@@ -332,32 +304,43 @@ impl Simulation {
             iteration: 0,
             max_iters: options.max_iters,
             tol: options.tol,
-            floor: options.weights.smallest(),
+            floor: options.weights.smallest::<D>(),
             stop: None,
-            start: pair.source().to_vec(),
+            start: setup.start,
+            n,
         };
         sim.stop = sim.check(None);
         Ok(sim)
     }
 
+    /// The number of mesh vertices n.
+    pub fn vertex_count(&self) -> usize {
+        self.n
+    }
+
     /// The current iterate.
-    pub fn current(&self) -> Iterate<'_> {
+    pub fn current(&self) -> Iterate<'_, D> {
         Iterate {
             iteration: self.iteration,
             terms: self.eval.terms,
             procrustes: self.procrustes,
             step: self.stepper.step_size(),
-            normalised: &self.x,
+            normalised: &self.x[..self.n],
         }
     }
 
-    /// The current vertices in input units.
-    pub fn vertices(&self) -> Vec<DVec2> {
+    /// The current mesh vertices in input units.
+    pub fn vertices(&self) -> Vec<D::Point> {
+        self.norm.inverse(&self.x[..self.n])
+    }
+
+    /// The current mesh vertices and ghosts in input units (the mesh vertices in the plane).
+    pub fn extended_vertices(&self) -> Vec<D::Point> {
         self.norm.inverse(&self.x)
     }
 
     /// The normalisation in use.
-    pub fn normalisation(&self) -> Normalisation {
+    pub fn normalisation(&self) -> Normalisation<D::Point> {
         self.norm
     }
 
@@ -366,8 +349,8 @@ impl Simulation {
         self.stop
     }
 
-    /// The current iterate's triangles relative to the start's: the smallest signed-area
-    /// ratio aₖ(X) / aₖ(P) and how many are ≤ 0.
+    /// The current iterate's elements relative to the start's: the smallest signed-area
+    /// (plane) or signed-volume (space) ratio and how many are ≤ 0.
     pub fn inversions(&self) -> Inversions {
         self.energy.inversions(&self.x, &self.eval)
     }
@@ -395,7 +378,7 @@ impl Simulation {
         // tolerance (or below what it resolves) the distance is recomputed from residuals.
         let estimate = self.eval.moments.procrustes_estimate();
         self.procrustes = if estimate < 2.0 * self.tol + ACCURATE_BELOW {
-            procrustes_distance(&self.x, &self.target)
+            D::procrustes_distance(&self.x[..self.n], &self.target)
         } else {
             estimate
         };
@@ -420,9 +403,48 @@ impl Simulation {
             self.stepper.step_size(),
         )
     }
+
+    /// The energy log's row of the current iterate.
+    fn row(&self) -> LogRow {
+        LogRow {
+            iteration: self.iteration,
+            terms: self.eval.terms,
+            procrustes: self.procrustes,
+        }
+    }
+
+    /// The current iteration's frame, with the ghosts (the volume ratios need them; the run
+    /// drops them afterwards): the start itself at iteration 0, not its round trip through
+    /// normalised units; numbered later.
+    fn frame(&self) -> Frame<D::Point> {
+        Frame {
+            index: 0,
+            t: None,
+            iteration: Some(self.iteration),
+            energy: Some(self.eval.terms),
+            vertices: if self.iteration == 0 {
+                self.start.clone()
+            } else {
+                self.extended_vertices()
+            },
+        }
+    }
+
+    /// sqrt(mean ‖Δx‖²) of the last step over every unknown, ghosts included (they move with
+    /// the mesh): the displacement spacing's key.
+    fn rms_displacement(&self) -> f64 {
+        (self.last_displacement_squared / self.x.len() as f64).sqrt()
+    }
 }
 
-/// The stopping rules of conventions §4, shared by the 2D and 3D simulators.
+impl Simulation<Space> {
+    /// The tetrisation in use.
+    pub fn tetrisation(&self) -> &crate::mesh::tetrise::Tetrisation {
+        &self.extra
+    }
+}
+
+/// The stopping rules of conventions §4, in the plane and in space.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct StopRule {
     /// The energy above which the run has diverged ([`DIVERGENCE_FACTOR`] × the first).
@@ -473,7 +495,7 @@ impl StopRule {
 /// The option error for a start whose energy or gradient is non-finite: `named` are the
 /// weights by term name (as [`Weights::named`]), `alone(k)` the energy and largest gradient
 /// component at the start with term k alone. Blames the terms non-finite alone, or, when only
-/// their sum overflows, every term with a non-zero weight; the error names the CLI flags.
+/// their sum overflows, every term with a non-zero weight; the error names the weights' option fields.
 pub(crate) fn non_finite_start(
     named: &[(&'static str, f64)],
     mut alone: impl FnMut(usize) -> (f64, f64),
@@ -490,7 +512,7 @@ pub(crate) fn non_finite_start(
     if !alone_blamed {
         blamed = used.iter().map(|&k| (k, f64::NAN, f64::NAN)).collect();
     }
-    let flag = |k: usize| weight_flag(named[k].0);
+    let flag = |k: usize| weight_field(named[k].0);
     let number = |w: f64| {
         if (1e-4..1e6).contains(&w) {
             w.to_string()
@@ -503,12 +525,12 @@ pub(crate) fn non_finite_start(
         .map(|&(k, value, gradient)| {
             if alone_blamed {
                 format!(
-                    "{} {} (its term is {value:.3e}, its gradient up to {gradient:.3e})",
+                    "`{}` {} (its term is {value:.3e}, its gradient up to {gradient:.3e})",
                     flag(k),
                     number(named[k].1)
                 )
             } else {
-                format!("{} {}", flag(k), number(named[k].1))
+                format!("`{}` {}", flag(k), number(named[k].1))
             }
         })
         .collect();
@@ -527,15 +549,9 @@ pub(crate) fn non_finite_start(
     Error::option(flag(blamed.first().map_or(0, |b| b.0)), reason)
 }
 
-/// The CLI flag of the weight of term `name`.
-fn weight_flag(name: &str) -> &'static str {
-    match name {
-        "shape" => "--w-shape",
-        "edge" => "--w-edge",
-        "area" => "--w-area",
-        "volume" => "--w-volume",
-        _ => "--w-centroid",
-    }
+/// The option field of the weight of term `name` (`weights.area`), from the registry.
+fn weight_field(name: &str) -> &'static str {
+    crate::method::energy::TermInfo::named(name).map_or("weights", |t| t.field)
 }
 
 /// The energy log of a run, bounded to [`MAX_LOG_ROWS`] rows (see the module docs).
@@ -584,59 +600,19 @@ impl EnergyLog {
     }
 }
 
-/// The triangles with each one's corners ordered so that its area on `target` is positive.
-pub fn oriented_on(target: &[DVec2], triangles: &[Triangle]) -> Vec<Triangle> {
-    triangles
-        .iter()
-        .map(|&t| {
-            if triangle_area(target, t) < 0.0 {
-                [t[0], t[2], t[1]]
-            } else {
-                t
-            }
-        })
-        .collect()
-}
-
-/// What the shared run loop needs of a simulation, in the plane ([`Simulation`]) or in space
-/// ([`crate::method::simulate3::Simulation3`]).
-pub(crate) trait Stepping {
-    /// The vertex type of its frames.
-    type Point: Point;
-    /// What an observer is shown of each iterate.
-    type Iterate<'a>
-    where
-        Self: 'a;
-    /// The current iterate, for observers.
-    fn current(&self) -> Self::Iterate<'_>;
-    /// Why the run ended, once it has.
-    fn stop(&self) -> Option<Stop>;
-    /// Advances one iteration.
-    fn step(&mut self) -> Option<Stop>;
-    /// The energy log's row of the current iterate.
-    fn row(&self) -> LogRow;
-    /// The current iteration's frame (its vertices in input units: the start itself at
-    /// iteration 0, not its round trip through normalised units), numbered later.
-    fn frame(&self) -> Frame<Self::Point>;
-    /// sqrt(mean ‖Δx‖²) of the last step over every unknown: the displacement spacing's key.
-    fn rms_displacement(&self) -> f64;
-    /// The current iterate's elements relative to the start's (from the energy's pass).
-    fn inversions(&self) -> Inversions;
-}
-
 /// Runs `sim` to its end, choosing `frames` frames along `spacing` as it goes (in bounded
 /// memory) and logging every `log_every`-th iteration and the last (bounded by
-/// [`MAX_LOG_ROWS`], see the module docs): the loop both simulators share. Returns the numbered
+/// [`MAX_LOG_ROWS`], see the module docs): the loop of both dimensions. Returns the numbered
 /// frames, the log, why the run stopped, and the inversions of every iterate (kept as a frame
 /// or not). Frames with a non-finite vertex (the iterate a run diverged at) are left out, so
 /// every written frame can be drawn; a non-finite displacement adds nothing to the progress.
-pub(crate) fn run_loop<S: Stepping>(
-    sim: &mut S,
+pub(crate) fn run_loop<D: SimulateDim>(
+    sim: &mut Simulation<D>,
     frames: usize,
     log_every: usize,
     spacing: FrameSpacing,
-    mut observe: impl FnMut(&S::Iterate<'_>),
-) -> (Vec<Frame<S::Point>>, Vec<LogRow>, Stop, Flips) {
+    mut observe: impl FnMut(&Iterate<'_, D>),
+) -> (Vec<Frame<D::Point>>, Vec<LogRow>, Stop, Flips) {
     let mut selector = FrameSelector::new(frames);
     let mut log = EnergyLog::new(log_every);
     let mut progress = 0.0;
@@ -668,99 +644,56 @@ pub(crate) fn run_loop<S: Stepping>(
     (frames, log, stop, flips)
 }
 
-impl Stepping for Simulation {
-    type Point = DVec2;
-    type Iterate<'a> = Iterate<'a>;
-
-    fn current(&self) -> Iterate<'_> {
-        Simulation::current(self)
-    }
-
-    fn stop(&self) -> Option<Stop> {
-        self.stop
-    }
-
-    fn step(&mut self) -> Option<Stop> {
-        Simulation::step(self)
-    }
-
-    fn row(&self) -> LogRow {
-        LogRow {
-            iteration: self.iteration,
-            terms: self.eval.terms,
-            procrustes: self.procrustes,
-        }
-    }
-
-    fn frame(&self) -> Frame {
-        Frame {
-            index: 0,
-            t: None,
-            iteration: Some(self.iteration),
-            energy: Some(self.eval.terms),
-            vertices: if self.iteration == 0 {
-                self.start.clone()
-            } else {
-                self.vertices()
-            },
-        }
-    }
-
-    fn rms_displacement(&self) -> f64 {
-        (self.last_displacement_squared / self.x.len() as f64).sqrt()
-    }
-
-    fn inversions(&self) -> Inversions {
-        self.energy.inversions(&self.x, &self.eval)
-    }
-}
-
 /// A finished simulation: the trajectory, the energy log and why it stopped.
 #[derive(Clone, Debug)]
-pub struct Run {
-    /// The frames and summary.
-    pub trajectory: Trajectory,
-    /// One row per logged iteration.
+pub struct Run<D: Dim = Plane> {
+    /// The frames (mesh vertices only) and summary.
+    pub trajectory: Trajectory<D::Point>,
+    /// One row per logged iteration (`terms.volume` set in space).
     pub log: Vec<LogRow>,
     /// Why the run ended.
     pub stop: Stop,
 }
 
-/// Runs a simulation to its end, calling `observe` on every iterate (including the first).
+/// Runs a simulation to its end, calling `observe` on every iterate (including the first); the
+/// dimension follows from the pair's point type.
 ///
 /// The loop runs on a thread of rayon's pool, so the parallel passes of every iteration start
 /// from inside the pool rather than being handed over to it (a wake-up each).
-pub fn simulate(
-    pair: &Pair,
-    options: &SimulateOptions,
-    observe: impl FnMut(&Iterate) + Send,
-) -> Result<Run> {
+pub fn simulate<P: SimulatePoint>(
+    pair: &Pair<P>,
+    options: &impl AsOptions,
+    observe: impl FnMut(&Iterate<'_, P::Dim>) + Send,
+) -> Result<Run<P::Dim>> {
+    let options = options.as_options();
     let mut result = None;
-    rayon::scope(|_| result = Some(run_to_end(pair, options, observe)));
+    rayon::scope(|_| result = Some(run_to_end::<P::Dim>(pair, &options, observe)));
     result.unwrap_or_else(|| Err(Error::option("simulate", "the run did not start")))
 }
 
 /// The body of [`simulate`].
-fn run_to_end(
-    pair: &Pair,
-    options: &SimulateOptions,
-    observe: impl FnMut(&Iterate),
-) -> Result<Run> {
-    let mut sim = Simulation::new(pair, options)?;
-    let (frames, log, stop, flips) = run_loop(
+fn run_to_end<D: SimulateDim>(
+    pair: &Pair<D::Point>,
+    options: &Options,
+    observe: impl FnMut(&Iterate<'_, D>),
+) -> Result<Run<D>> {
+    let mut sim = Simulation::<D>::new(pair, options)?;
+    let n = sim.vertex_count();
+    // Frames carry the ghosts out of the run loop (the frame API gives extended states).
+    let (mut frames, log, stop, flips) = run_loop(
         &mut sim,
         options.frames,
         options.log_every,
         options.spacing,
         observe,
     );
-    let crossing = crossing_frames(
-        pair.triangles(),
-        frames.iter().map(|f| f.vertices.as_slice()),
-    );
+    for f in &mut frames {
+        f.vertices.truncate(n);
+    }
+    let crossing = D::crossing_frames(pair.triangles(), &frames);
     let trajectory = Trajectory {
         command: "simulate".to_owned(),
-        params: serde_json::to_value(options).unwrap_or_default(),
+        params: D::params(options),
         triangles: pair.triangles().to_vec(),
         target: pair.target().to_vec(),
         frames,
@@ -770,7 +703,7 @@ fn run_to_end(
             procrustes: sim.procrustes,
             min_area_ratio: flips.worst_ratio,
             flips,
-            crossing_frames: Some(crossing),
+            crossing_frames: crossing,
             stop: stop.name().to_owned(),
         },
     };
@@ -781,18 +714,132 @@ fn run_to_end(
     })
 }
 
+/// Options [`simulate`] accepts: [`options::SimulateOptions`] (and, until the callers move,
+/// the plane's old options).
+// SHIM(issue12): once the old 2D options are gone, `simulate` takes `&SimulateOptions`.
+#[doc(hidden)]
+pub trait AsOptions: Sync {
+    /// The options of every dimension.
+    fn as_options(&self) -> Cow<'_, Options>;
+}
+
+impl AsOptions for Options {
+    fn as_options(&self) -> Cow<'_, Options> {
+        Cow::Borrowed(self)
+    }
+}
+
+/// The old 2D options: the unified [`options::SimulateOptions`] without `tets` and with
+/// [`PlaneWeights`].
+#[doc(hidden)]
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct SimulateOptions {
+    // SHIM(issue12): use options::SimulateOptions.
+    /// The term weights.
+    pub weights: PlaneWeights,
+    /// The stepper.
+    pub stepper: StepperKind,
+    /// Step size δ.
+    pub step: f64,
+    /// Momentum μ.
+    pub momentum: f64,
+    /// The iteration limit.
+    pub max_iters: usize,
+    /// Convergence tolerance.
+    pub tol: f64,
+    /// Align first.
+    pub align: bool,
+    /// How many frames to keep.
+    pub frames: usize,
+    /// What the frames are spaced along.
+    pub spacing: FrameSpacing,
+    /// Log every N-th iteration.
+    pub log_every: usize,
+}
+
+// SHIM(issue12): the old 2D options' constants and conversions.
+#[doc(hidden)]
+impl SimulateOptions {
+    /// See [`options::SimulateOptions::DEFAULT_STEP`].
+    pub const DEFAULT_STEP: f64 = Options::DEFAULT_STEP;
+    /// See [`options::SimulateOptions::DEFAULT_MOMENTUM`].
+    pub const DEFAULT_MOMENTUM: f64 = Options::DEFAULT_MOMENTUM;
+    /// See [`options::SimulateOptions::DEFAULT_MAX_ITERS`].
+    pub const DEFAULT_MAX_ITERS: usize = Options::DEFAULT_MAX_ITERS;
+    /// See [`options::SimulateOptions::DEFAULT_TOL`].
+    pub const DEFAULT_TOL: f64 = Options::DEFAULT_TOL;
+    /// See [`options::SimulateOptions::DEFAULT_FRAMES`].
+    pub const DEFAULT_FRAMES: usize = Options::DEFAULT_FRAMES;
+    /// See [`options::SimulateOptions::MAX_FRAMES`].
+    pub const MAX_FRAMES: usize = Options::MAX_FRAMES;
+    /// See [`options::SimulateOptions::MAX_MAX_ITERS`].
+    pub const MAX_MAX_ITERS: usize = Options::MAX_MAX_ITERS;
+
+    /// The unified options (the volume weight and `tets` at their defaults).
+    pub fn unified(&self) -> Options {
+        Options {
+            weights: self.weights.into(),
+            tets: Options::DEFAULT_TETS,
+            stepper: self.stepper,
+            step: self.step,
+            momentum: self.momentum,
+            max_iters: self.max_iters,
+            tol: self.tol,
+            align: self.align,
+            frames: self.frames,
+            spacing: self.spacing,
+            log_every: self.log_every,
+        }
+    }
+
+    /// Checks every value as the plane uses them.
+    pub fn validate(&self) -> Result<()> {
+        self.unified().validate_in::<Plane>()
+    }
+}
+
+impl Default for SimulateOptions {
+    fn default() -> Self {
+        let o = Options::default();
+        SimulateOptions {
+            weights: o.weights.into(),
+            stepper: o.stepper,
+            step: o.step,
+            momentum: o.momentum,
+            max_iters: o.max_iters,
+            tol: o.tol,
+            align: o.align,
+            frames: o.frames,
+            spacing: o.spacing,
+            log_every: o.log_every,
+        }
+    }
+}
+
+impl AsOptions for SimulateOptions {
+    fn as_options(&self) -> Cow<'_, Options> {
+        Cow::Owned(self.unified())
+    }
+}
+
+#[doc(hidden)]
+pub use crate::mesh::normalisation::Normalisation; // SHIM(issue12)
+#[doc(hidden)]
+pub use crate::record::log::LogRow; // SHIM(issue12)
+
 #[cfg(test)]
 mod tests {
     use super::*;
     use crate::input::builtin::example;
 
-    fn options(edit: impl FnOnce(&mut SimulateOptions)) -> SimulateOptions {
-        let mut o = SimulateOptions::default();
+    fn options(edit: impl FnOnce(&mut Options)) -> Options {
+        let mut o = Options::default();
         edit(&mut o);
         o
     }
 
-    fn run(name: &str, edit: impl FnOnce(&mut SimulateOptions)) -> Result<Run> {
+    fn run(name: &str, edit: impl FnOnce(&mut Options)) -> Result<Run> {
         let pair = example(name).expect("a built-in pair");
         simulate(&pair, &options(edit), |_| {})
     }
@@ -800,10 +847,10 @@ mod tests {
     #[test]
     fn iteration_limits_are_bounded() {
         let at = |n| options(|o| o.max_iters = n).validate();
-        assert!(at(SimulateOptions::MAX_MAX_ITERS).is_ok());
-        for n in [SimulateOptions::MAX_MAX_ITERS + 1, usize::MAX] {
+        assert!(at(Options::MAX_MAX_ITERS).is_ok());
+        for n in [Options::MAX_MAX_ITERS + 1, usize::MAX] {
             let message = at(n).expect_err("refused").to_string();
-            assert!(message.contains("--max-iters"), "{message}");
+            assert!(message.contains("option max_iters:"), "{message}");
         }
     }
 
@@ -901,10 +948,10 @@ mod tests {
             assert_eq!(r.trajectory.summary.stop, "step-failed");
             assert_eq!(iteration, r.trajectory.summary.iterations);
             // The last step tried: one halving above where the stepper stops trying.
-            assert!(step < 2e-14 * SimulateOptions::DEFAULT_STEP, "{step}");
+            assert!(step < 2e-14 * Options::DEFAULT_STEP, "{step}");
             let message = r.stop.failure().expect("a failure");
             assert!(
-                message.contains("--step") && message.contains("weights"),
+                message.contains("`step`") && message.contains("weights"),
                 "{message}"
             );
             assert_eq!(r.stop.to_string(), "step-failed");
@@ -929,6 +976,7 @@ mod tests {
                     shape: scale,
                     edge: scale,
                     area: scale,
+                    volume: scale,
                     centroid: scale,
                 };
             })
@@ -1002,18 +1050,18 @@ mod tests {
         let pair = example("bar-bend-180").expect("a pair");
         let refuse = |weights: Weights| {
             let o = options(|o| o.weights = weights);
-            let e = Simulation::new(&pair, &o).expect_err("refused");
+            let e = Simulation::<Plane>::new(&pair, &o).expect_err("refused");
             assert!(e.is_bad_input());
             e.to_string()
         };
         let w = Weights::default();
         let area = refuse(Weights { area: 1e308, ..w });
         assert!(
-            area.contains("--w-area") && area.contains("1e308"),
+            area.contains("`weights.area`") && area.contains("1e308"),
             "{area}"
         );
         assert!(
-            !area.contains("--w-shape") && !area.contains("--w-edge"),
+            !area.contains("`weights.shape`") && !area.contains("`weights.edge`"),
             "{area}"
         );
         let two = refuse(Weights {
@@ -1022,24 +1070,25 @@ mod tests {
             ..w
         });
         assert!(
-            two.contains("--w-area") && two.contains("--w-edge"),
+            two.contains("`weights.area`") && two.contains("`weights.edge`"),
             "{two}"
         );
-        assert!(!two.contains("--w-centroid"), "{two}");
+        assert!(!two.contains("`weights.centroid`"), "{two}");
         // Each term finite alone, their sum not: every used weight is named.
         // (w_shape E_shape = 1.797e308, just below f64::MAX, and w_centroid E_centroid = 1.2e306.)
         let sum = refuse(Weights {
             shape: 1.5035e308,
             centroid: 1e307,
-            edge: 0.0,
-            area: 0.0,
+            ..Weights::ZERO
         });
         assert!(
-            sum.contains("overflow") && sum.contains("--w-shape") && sum.contains("--w-centroid"),
+            sum.contains("overflow")
+                && sum.contains("`weights.shape`")
+                && sum.contains("`weights.centroid`"),
             "{sum}"
         );
         // Huge but finite weights start (and fail their step instead).
-        assert!(Simulation::new(&pair, &options(|o| o.weights.area = 1e300)).is_ok());
+        assert!(Simulation::<Plane>::new(&pair, &options(|o| o.weights.area = 1e300)).is_ok());
     }
 
     #[test]
@@ -1055,18 +1104,18 @@ mod tests {
             let e = options(|o| o.frames = frames)
                 .validate()
                 .expect_err("refused");
-            assert!(e.to_string().contains("--frames"), "{e}");
+            assert!(e.to_string().contains("option frames:"), "{e}");
         }
         assert!(
-            options(|o| o.frames = SimulateOptions::MAX_FRAMES)
+            options(|o| o.frames = Options::MAX_FRAMES)
                 .validate()
                 .is_ok()
         );
         // Other counts of any size do not overflow: they only bound the run.
         let r = run("bar-bend-90", |o| {
-            o.frames = SimulateOptions::MAX_FRAMES;
+            o.frames = Options::MAX_FRAMES;
             o.log_every = usize::MAX;
-            o.max_iters = SimulateOptions::MAX_MAX_ITERS;
+            o.max_iters = Options::MAX_MAX_ITERS;
         })
         .expect("a run");
         assert_eq!(r.stop, Stop::Converged);
@@ -1080,7 +1129,7 @@ mod tests {
         assert_eq!(logged, vec![0, n]);
     }
 
-    const MAX_FRAMES_PLUS_ONE: usize = SimulateOptions::MAX_FRAMES + 1;
+    const MAX_FRAMES_PLUS_ONE: usize = Options::MAX_FRAMES + 1;
 
     #[test]
     fn a_diverged_run_reads_back() {

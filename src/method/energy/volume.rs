@@ -77,12 +77,12 @@ impl VolumeTerm {
 
     /// E_volume(X).
     pub fn value(&self, x: &[DVec3]) -> f64 {
-        crate::method::energy::element_mean(self.len(), |t| self.element(t, x).1)
+        super::element_mean(self.len(), |t| self.element(t, x).1)
     }
 
     /// ∇E_volume(X) (the reference implementation).
     pub fn gradient(&self, x: &[DVec3]) -> Vec<DVec3> {
-        crate::method::energy::element_mean_gradient(x.len(), self.len(), |t| {
+        super::element_mean_gradient(x.len(), self.len(), |t| {
             let (v, _, g) = self.element(t, x);
             (v, g)
         })
@@ -92,7 +92,7 @@ impl VolumeTerm {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::method::energy3::testing::{gradient_error, mesh};
+    use crate::method::energy::testing::{gradient_error, mesh3 as mesh};
 
     #[test]
     fn gradient_matches_finite_differences() {
