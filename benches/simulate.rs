@@ -26,7 +26,7 @@ fn iteration(c: &mut Criterion) {
             let options = SimulateOptions {
                 stepper: kind,
                 step: 1e-3,
-                max_iters: usize::MAX,
+                max_iters: SimulateOptions::MAX_MAX_ITERS,
                 tol: 0.0,
                 ..Default::default()
             };
