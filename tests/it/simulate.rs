@@ -905,7 +905,14 @@ fn the_term_registry_matches_the_files_the_checks_and_the_sweep() {
         for t in TERMS {
             let at = header.iter().position(|c| c == t.column);
             if !t.applies_in(D::DIM) {
-                assert_eq!(at, None, "{}: {} is not a {} term", t.name, t.column, D::NAME);
+                assert_eq!(
+                    at,
+                    None,
+                    "{}: {} is not a {} term",
+                    t.name,
+                    t.column,
+                    D::NAME
+                );
                 continue;
             }
             let at = at.unwrap_or_else(|| panic!("{} has no column in {header:?}", t.name));
