@@ -48,7 +48,6 @@ use weights::Weights as TermWeights;
 
 #[doc(hidden)]
 pub use weights::PlaneWeights as Weights; // SHIM(issue12): the old 2D weights; use weights::Weights
-#[doc(hidden)]
 
 /// One energy term as the rest of the crate sees it: its names in options, files and pictures,
 /// its weight and value, and the dimensions it applies in. One line of [`TERMS`] per term.
