@@ -106,21 +106,6 @@ pub struct Setup<D: SimulateDim> {
     pub extra: D::Extra,
 }
 
-/// The point type of a dimension the simulator runs in, so that [`simulate`] infers the
-/// dimension from the pair.
-pub trait SimulatePoint: Point {
-    /// The dimension of the point.
-    type Dim: SimulateDim<Point = Self>;
-}
-
-impl SimulatePoint for DVec2 {
-    type Dim = Plane;
-}
-
-impl SimulatePoint for glam::DVec3 {
-    type Dim = Space;
-}
-
 /// Why a run ended.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub enum Stop {
@@ -660,11 +645,14 @@ pub struct Run<D: Dim = Plane> {
 ///
 /// The loop runs on a thread of rayon's pool, so the parallel passes of every iteration start
 /// from inside the pool rather than being handed over to it (a wake-up each).
-pub fn simulate<P: SimulatePoint>(
+pub fn simulate<P: Point>(
     pair: &Pair<P>,
     options: &impl AsOptions,
     observe: impl FnMut(&Iterate<'_, P::Dim>) + Send,
-) -> Result<Run<P::Dim>> {
+) -> Result<Run<P::Dim>>
+where
+    P::Dim: SimulateDim,
+{
     let options = options.as_options();
     let mut result = None;
     rayon::scope(|_| result = Some(run_to_end::<P::Dim>(pair, &options, observe)));
