@@ -2,8 +2,8 @@
 //! `polar` + `frobenius`, on the 270° bent tube: the built-in `tube-bend-270` (576 faces) and about 3,000, 12,000 and
 //! 50,000 faces, for
 //! face and edge tetrisation: alone, and amortised over 16 frames computed in parallel (as
-//! `interpolate3` does). The factorisation (tetrisation, local maps, the walk and the sparse
-//! Cholesky of K, i.e. `Interpolator3::new`) is timed separately.
+//! `interpolate` does in space). The factorisation (tetrisation, local maps, the walk and the sparse
+//! Cholesky of K, i.e. `Interpolator::new`) is timed separately.
 
 use std::hint::black_box;
 use std::time::Duration;
@@ -12,7 +12,7 @@ use criterion::{BenchmarkId, Criterion, Throughput, criterion_group, criterion_m
 use rayon::prelude::*;
 use shapemorph::input::builtin3::bent_tube;
 use shapemorph::mesh::tetrise::TetMode;
-use shapemorph::method::interpolate3::{InterpolateOptions3, Interpolator3};
+use shapemorph::method::interpolate::{InterpolateOptions, Interpolator};
 
 fn frames(c: &mut Criterion) {
     let mut group = c.benchmark_group("interpolate3_frame");
@@ -25,16 +25,16 @@ fn frames(c: &mut Criterion) {
         let pair = bent_tube(rings, sides, 270.0).expect("tube");
         let faces = pair.triangles().len();
         for tets in [TetMode::Face, TetMode::Edge] {
-            let options = InterpolateOptions3 {
+            let options = InterpolateOptions {
                 tets,
-                ..InterpolateOptions3::default()
+                ..InterpolateOptions::default()
             };
             let id = |what: &str| BenchmarkId::new(format!("{what}_{tets}"), faces);
             group.throughput(Throughput::Elements(1));
             group.bench_function(id("factor"), |b| {
-                b.iter(|| black_box(Interpolator3::new(&pair, &options).expect("valid")));
+                b.iter(|| black_box(Interpolator::new(&pair, &options).expect("valid")));
             });
-            let interpolator = Interpolator3::new(&pair, &options).expect("valid");
+            let interpolator = Interpolator::new(&pair, &options).expect("valid");
             group.bench_function(id("one"), |b| {
                 b.iter(|| black_box(interpolator.frame(black_box(0.37))));
             });

@@ -475,6 +475,8 @@ impl InterpolationArgs {
             consistent_rotations: !self.no_consistency,
             align: self.align,
             frames: self.frames,
+            // issue12 (interp): one options type for both dimensions; set by options3 in 3D.
+            tets: TetMode::default(),
         }
     }
 }

@@ -185,14 +185,14 @@ fn the_consistency_walk_makes_the_far_end_turn_the_long_way() {
     // inner side): the walk keeps that, atan2 alone gives about −70°.
     let k = pair.triangles().len() - 1;
     assert!(
-        (with.angles()[k].to_degrees() - 290.0).abs() < 15.0,
+        (with.rotations()[k].to_degrees() - 290.0).abs() < 15.0,
         "{}",
-        with.angles()[k].to_degrees()
+        with.rotations()[k].to_degrees()
     );
     assert!(
-        (without.angles()[k].to_degrees() + 70.0).abs() < 15.0,
+        (without.rotations()[k].to_degrees() + 70.0).abs() < 15.0,
         "{}",
-        without.angles()[k].to_degrees()
+        without.rotations()[k].to_degrees()
     );
     // Neighbouring triangles agree to within 90° with the walk, not without it.
     let neighbours = shapemorph::mesh::topology::triangle_neighbours(pair.triangles());
@@ -203,8 +203,8 @@ fn the_consistency_walk_makes_the_far_end_turn_the_long_way() {
             .flat_map(|(k, list)| list.iter().map(move |&j| (a[k] - a[j]).abs()))
             .fold(0.0, f64::max)
     };
-    assert!(spread(&with.angles()) < std::f64::consts::FRAC_PI_2);
-    assert!(spread(&without.angles()) > std::f64::consts::PI);
+    assert!(spread(&with.rotations()) < std::f64::consts::FRAC_PI_2);
+    assert!(spread(&without.rotations()) > std::f64::consts::PI);
     // Without the walk the morph tears: triangles flip mid-way.
     let torn = without.frame(0.5);
     assert!(min_ratio(pair.source(), &torn, &pair) < 0.0);
@@ -222,7 +222,7 @@ fn symmetric_error(
     let (p, q) = (pair.source(), pair.target());
     pair.triangles()
         .iter()
-        .zip(interpolator.angles())
+        .zip(interpolator.rotations())
         .map(|(tr, theta)| {
             let e = |x: &[DVec2]| glam::DMat2::from_cols(x[tr[1]] - x[tr[0]], x[tr[2]] - x[tr[0]]);
             let inv = e(p).inverse();
@@ -331,7 +331,7 @@ fn a_pinned_vertex_follows_its_straight_path() {
     assert!(matches!(
         bad,
         Err(Error::Option {
-            option: "--pin",
+            option: "constraint",
             ..
         })
     ));

@@ -5,21 +5,22 @@ use glam::{DMat3, DVec3};
 use shapemorph::input::builtin3::{TUBE_RINGS, TUBE_SIDES, bent_tube, example3};
 use shapemorph::math::geometry::{centroid, rms_radius};
 use shapemorph::mesh::tetrise::{TetMode, Tetrisation, signed_volume};
-use shapemorph::method::interpolate::{Constraint, ErrorKind, Interp};
-use shapemorph::method::interpolate3::{InterpolateOptions3, Interpolator3, interpolate3};
+use shapemorph::method::interpolate::{
+    Constraint, ErrorKind, Interp, InterpolateOptions, Interpolator, interpolate,
+};
 use shapemorph::{Error, Pair3, PairError, Triangle};
 
 const INTERPS: [Interp; 3] = [Interp::Linear, Interp::Polar, Interp::Exp];
 const ERRORS: [ErrorKind; 2] = [ErrorKind::Frobenius, ErrorKind::Symmetric];
 const MODES: [TetMode; 2] = [TetMode::Face, TetMode::Edge];
 
-fn options(interp: Interp, error: ErrorKind, tets: TetMode) -> InterpolateOptions3 {
-    InterpolateOptions3 {
+fn options(interp: Interp, error: ErrorKind, tets: TetMode) -> InterpolateOptions {
+    InterpolateOptions {
         interp,
         error,
         tets,
         frames: 5,
-        ..InterpolateOptions3::default()
+        ..InterpolateOptions::default()
     }
 }
 
@@ -92,12 +93,12 @@ fn endpoints_are_exact_for_every_method_and_tetrisation() {
             for error in ERRORS {
                 for tets in MODES {
                     for constraint in [Constraint::Centroid, Constraint::Pin(3)] {
-                        let opts = InterpolateOptions3 {
+                        let opts = InterpolateOptions {
                             constraint,
                             frames: 3,
                             ..options(interp, error, tets)
                         };
-                        let run = interpolate3(pair, &opts).expect("interpolates");
+                        let run = interpolate(pair, &opts).expect("interpolates");
                         let frames = &run.trajectory.frames;
                         let what = format!("{interp} {error} {tets} {constraint:?}");
                         assert_eq!(frames.len(), 3);
@@ -118,8 +119,8 @@ fn endpoints_are_exact_for_every_method_and_tetrisation() {
 
 /// Checks every frame of a run on [`rigid_pair`] against the rigid motion turned by
 /// t·`degrees` about [`axis`] about the moving centroid.
-fn assert_rigid_frames(pair: &Pair3, opts: &InterpolateOptions3, degrees: f64) {
-    let run = interpolate3(pair, opts).expect("interpolates");
+fn assert_rigid_frames(pair: &Pair3, opts: &InterpolateOptions, degrees: f64) {
+    let run = interpolate(pair, opts).expect("interpolates");
     let (p, q) = (pair.source(), pair.target());
     let (cp, cq) = (centroid(p), centroid(q));
     for frame in &run.trajectory.frames {
@@ -149,14 +150,14 @@ fn a_rigid_turn_of_200_degrees_is_the_short_way_by_default_and_the_long_way_with
     for interp in [Interp::Polar, Interp::Exp] {
         for error in ERRORS {
             for tets in MODES {
-                let opts = InterpolateOptions3 {
+                let opts = InterpolateOptions {
                     frames: 7,
                     ..options(interp, error, tets)
                 };
                 assert_rigid_frames(&pair, &opts, -160.0);
                 assert_rigid_frames(
                     &pair,
-                    &InterpolateOptions3 {
+                    &InterpolateOptions {
                         turns: 1,
                         ..opts.clone()
                     },
@@ -164,7 +165,7 @@ fn a_rigid_turn_of_200_degrees_is_the_short_way_by_default_and_the_long_way_with
                 );
                 assert_rigid_frames(
                     &pair,
-                    &InterpolateOptions3 {
+                    &InterpolateOptions {
                         turns: -1,
                         ..opts.clone()
                     },
@@ -174,23 +175,23 @@ fn a_rigid_turn_of_200_degrees_is_the_short_way_by_default_and_the_long_way_with
         }
     }
     // The rotation vectors the run uses are those of the motion.
-    let interpolator = Interpolator3::new(
+    let interpolator = Interpolator::new(
         &pair,
-        &InterpolateOptions3 {
+        &InterpolateOptions {
             turns: 1,
-            ..InterpolateOptions3::default()
+            ..InterpolateOptions::default()
         },
     )
     .expect("valid");
-    for w in interpolator.rotation_vectors() {
+    for w in interpolator.rotations() {
         assert!((w - axis() * 200f64.to_radians()).length() < 1e-12, "{w}");
     }
 }
 
 /// Every tetrahedron's signed volume in every frame over its source volume, from the solved
 /// frames with their ghosts (computed here with the tetrisation's own volume function).
-fn min_volume_ratio(pair: &Pair3, opts: &InterpolateOptions3) -> f64 {
-    let interpolator = Interpolator3::new(pair, opts).expect("valid");
+fn min_volume_ratio(pair: &Pair3, opts: &InterpolateOptions) -> f64 {
+    let interpolator = Interpolator::new(pair, opts).expect("valid");
     let tets = interpolator.tetrisation().tets();
     let source = interpolator.source_extended();
     (0..opts.frames)
@@ -222,13 +223,13 @@ fn the_270_degree_tube_keeps_every_tetrahedron_positive_under_exp() {
     let pair = example3("tube-bend-270").expect("built in");
     let (rings, sides) = (TUBE_RINGS, TUBE_SIDES);
     for tets in MODES {
-        let opts = InterpolateOptions3 {
+        let opts = InterpolateOptions {
             frames: 11,
             ..options(Interp::Exp, ErrorKind::Frobenius, tets)
         };
         let ratio = min_volume_ratio(&pair, &opts);
         assert!(ratio > 0.0, "{tets}: a tetrahedron inverts (ratio {ratio})");
-        let run = interpolate3(&pair, &opts).expect("interpolates");
+        let run = interpolate(&pair, &opts).expect("interpolates");
         assert_eq!(run.trajectory.summary.min_area_ratio, ratio);
         // The tube's end turns steadily the long way, t·270° (within the bend's slack).
         for frame in &run.trajectory.frames {
@@ -241,9 +242,9 @@ fn the_270_degree_tube_keeps_every_tetrahedron_positive_under_exp() {
         }
         // Without the walk the tetrahedra turned beyond 180° go the other way round: the
         // end swings the short way (−90° at t = 1) and is a quarter turn or more off midway.
-        let unwalked = interpolate3(
+        let unwalked = interpolate(
             &pair,
-            &InterpolateOptions3 {
+            &InterpolateOptions {
                 consistent_rotations: false,
                 ..opts
             },
@@ -262,18 +263,18 @@ fn constraints_hold_exactly_in_every_frame() {
     for error in ERRORS {
         for tets in MODES {
             let base = options(Interp::Exp, error, tets);
-            let run = interpolate3(&pair, &base).expect("centroid");
+            let run = interpolate(&pair, &base).expect("centroid");
             for frame in &run.trajectory.frames {
                 let t = frame.t.expect("t");
                 let path = centroid(p) * (1.0 - t) + centroid(q) * t;
                 assert!((centroid(&frame.vertices) - path).length() < 1e-12);
             }
-            let pinned = InterpolateOptions3 {
+            let pinned = InterpolateOptions {
                 constraint: Constraint::Pin(17),
                 area_weights: true,
                 ..base
             };
-            let run = interpolate3(&pair, &pinned).expect("pin");
+            let run = interpolate(&pair, &pinned).expect("pin");
             for frame in &run.trajectory.frames {
                 let t = frame.t.expect("t");
                 let path = p[17] * (1.0 - t) + q[17] * t;
@@ -306,7 +307,7 @@ fn an_inverted_target_tetrahedron_is_refused_by_polar_and_exp_but_not_by_linear(
         .collect();
     assert_eq!(signs, [true, false]);
     for interp in [Interp::Polar, Interp::Exp] {
-        let err = interpolate3(&pair, &options(interp, ErrorKind::Frobenius, TetMode::Edge))
+        let err = interpolate(&pair, &options(interp, ErrorKind::Frobenius, TetMode::Edge))
             .expect_err("inverted");
         assert!(err.is_bad_input());
         match &err {
@@ -322,7 +323,7 @@ fn an_inverted_target_tetrahedron_is_refused_by_polar_and_exp_but_not_by_linear(
         }
     }
     let opts = options(Interp::Linear, ErrorKind::Frobenius, TetMode::Edge);
-    let linear = interpolate3(&pair, &opts).expect("linear follows an inversion");
+    let linear = interpolate(&pair, &opts).expect("linear follows an inversion");
     let s = &linear.trajectory.summary;
     assert!(s.min_area_ratio < 0.0);
     // Face 1's tetrahedron, the only one of opposite signs, is inverted from some frame on
@@ -333,23 +334,23 @@ fn an_inverted_target_tetrahedron_is_refused_by_polar_and_exp_but_not_by_linear(
     assert_eq!(s.crossing_frames, None);
     // Face tetrahedra are built from each face alone: positive in both poses.
     let opts = options(Interp::Polar, ErrorKind::Frobenius, TetMode::Face);
-    assert!(interpolate3(&pair, &opts).is_ok());
+    assert!(interpolate(&pair, &opts).is_ok());
 }
 
 #[test]
 fn bad_options_are_bad_input() {
     let pair = rigid_pair(30.0);
     for opts in [
-        InterpolateOptions3 {
+        InterpolateOptions {
             frames: 1,
-            ..InterpolateOptions3::default()
+            ..InterpolateOptions::default()
         },
-        InterpolateOptions3 {
+        InterpolateOptions {
             constraint: Constraint::Pin(6),
-            ..InterpolateOptions3::default()
+            ..InterpolateOptions::default()
         },
     ] {
-        let err = interpolate3(&pair, &opts).expect_err("refused");
+        let err = interpolate(&pair, &opts).expect_err("refused");
         assert!(err.is_bad_input(), "{err}");
     }
 }
@@ -358,21 +359,21 @@ fn bad_options_are_bad_input() {
 fn runs_are_deterministic_and_independent_of_the_thread_count() {
     let pair = bent_tube(10, 8, 270.0).expect("tube");
     for error in ERRORS {
-        let opts = InterpolateOptions3 {
+        let opts = InterpolateOptions {
             frames: 6,
             tets: TetMode::Edge,
             error,
-            ..InterpolateOptions3::default()
+            ..InterpolateOptions::default()
         };
-        let a = interpolate3(&pair, &opts).expect("runs").trajectory;
-        let b = interpolate3(&pair, &opts).expect("runs").trajectory;
+        let a = interpolate(&pair, &opts).expect("runs").trajectory;
+        let b = interpolate(&pair, &opts).expect("runs").trajectory;
         assert_eq!(a.to_json(), b.to_json());
         let pool = rayon::ThreadPoolBuilder::new()
             .num_threads(1)
             .build()
             .expect("a pool");
         let c = pool
-            .install(|| interpolate3(&pair, &opts))
+            .install(|| interpolate(&pair, &opts))
             .expect("runs")
             .trajectory;
         assert_eq!(a.to_json(), c.to_json());
@@ -386,11 +387,11 @@ fn alignment_removes_a_rigid_motion_entirely() {
     // Aligned, a rigidly moved mesh morphs from P' = Q to Q: every frame is the target.
     let pair = rigid_pair(200.0);
     for tets in MODES {
-        let opts = InterpolateOptions3 {
+        let opts = InterpolateOptions {
             align: true,
             ..options(Interp::Exp, ErrorKind::Frobenius, tets)
         };
-        let run = interpolate3(&pair, &opts).expect("interpolates");
+        let run = interpolate(&pair, &opts).expect("interpolates");
         for frame in &run.trajectory.frames {
             let gap = relative_gap(&frame.vertices, pair.target());
             assert!(gap < 1e-9, "{tets} t = {:?}: {gap:e}", frame.t);
