@@ -4,7 +4,8 @@
 //! Morphing methods are judged by looking at them together: [`compare_image`] stacks one strip
 //! per trajectory (`compare.png`), [`compare_frames`] animates all rows at once
 //! (`compare.gif`), and [`write_compare`] writes both with a `legend.txt` of each row's
-//! summary. The trajectories are computed elsewhere; this module only draws them.
+//! summary. [`compare`] runs the methods of a [`CompareOptions`] on one pair, in the plane or
+//! in space ([`CompareDim`]), and [`Comparison::write_into`] writes the files.
 //!
 //! Rows of meshes in space ([`Row3`]) are compared the same way by [`compare_image3`],
 //! [`compare_frames3`] and [`write_compare3`], all rows seen through one camera and one view
@@ -22,7 +23,15 @@ use glam::{DVec2, DVec3};
 use tiny_skia::Pixmap;
 
 use crate::error::{Error, Result};
-use crate::record::trajectory::Trajectory;
+use crate::math::dim::{Plane, Space};
+use crate::mesh::pair::{Pair, Pair3};
+use crate::mesh::tetrise::TetMode;
+use crate::method::interpolate::{
+    Interp, InterpolateDim, InterpolateOptions, PointDim, interpolate,
+};
+use crate::method::simulate::{SimulateOptions, simulate};
+use crate::method::simulate3::{SimulateOptions3, simulate3};
+use crate::record::trajectory::{Summary, Trajectory};
 use crate::render::animation::encode_gif;
 use crate::render::label::{draw_text, text_height, text_width};
 use crate::render::plane::canvas;
@@ -499,6 +508,195 @@ fn write_pictures(
     Ok(vec![png, gif, txt])
 }
 
+/// What a comparison runs: an interpolation function, or the simulator.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Method {
+    /// The affine-map interpolation with this local function.
+    Interpolate(Interp),
+    /// The shape-matching simulator with its default options.
+    Simulate,
+}
+
+impl Method {
+    /// The name used in `methods` lists and as the row's label.
+    pub fn name(self) -> &'static str {
+        match self {
+            Method::Interpolate(interp) => interp.name(),
+            Method::Simulate => "simulate",
+        }
+    }
+
+    /// Parses one entry of the `methods` option: an interpolation name or `simulate`; errors
+    /// name the option field.
+    pub fn parse(method: &str) -> Result<Method> {
+        if method == "simulate" {
+            return Ok(Method::Simulate);
+        }
+        method
+            .parse()
+            .map(Method::Interpolate)
+            .map_err(|reason: String| Error::option("methods", format!("{reason}, or simulate")))
+    }
+}
+
+/// Everything that defines a comparison run.
+#[derive(Clone, Debug, PartialEq)]
+pub struct CompareOptions {
+    /// The rows, top to bottom: each method's row is labelled with its name.
+    pub methods: Vec<Method>,
+    /// The interpolations' options (each row sets its own `interp`); the simulator takes its
+    /// `frames` and `align` from here.
+    pub interpolation: InterpolateOptions,
+    /// Space only: the simulator's tetrisation (the interpolations use `interpolation.tets`).
+    pub simulate_tets: TetMode,
+}
+
+impl Default for CompareOptions {
+    fn default() -> Self {
+        CompareOptions {
+            methods: vec![
+                Method::Interpolate(Interp::Linear),
+                Method::Interpolate(Interp::Polar),
+                Method::Interpolate(Interp::Exp),
+                Method::Simulate,
+            ],
+            interpolation: InterpolateOptions::default(),
+            simulate_tets: SimulateOptions3::DEFAULT_TETS,
+        }
+    }
+}
+
+/// What a comparison needs of a dimension: running the simulator and writing the pictures.
+pub trait CompareDim: InterpolateDim {
+    /// The element measure the summaries compare: "area" or "volume".
+    const RATIO: &'static str;
+
+    /// The simulator's trajectory for a comparison row.
+    fn simulate(
+        pair: &Pair<Self::Point>,
+        options: &CompareOptions,
+    ) -> Result<Trajectory<Self::Point>>;
+
+    /// Writes the comparison's files into `dir` (a claimed folder's staging); the plane
+    /// ignores `camera`.
+    fn write_into(
+        dir: &Path,
+        rows: &[Row<Self::Point>],
+        render: &RenderOptions,
+        camera: &Camera,
+    ) -> Result<Vec<PathBuf>>;
+}
+
+impl CompareDim for Plane {
+    const RATIO: &'static str = "area";
+
+    fn simulate(pair: &Pair, options: &CompareOptions) -> Result<Trajectory> {
+        let simulate_options = SimulateOptions {
+            frames: options.interpolation.frames,
+            align: options.interpolation.align,
+            ..SimulateOptions::default()
+        };
+        Ok(simulate(pair, &simulate_options, |_| {})?.trajectory)
+    }
+
+    fn write_into(
+        dir: &Path,
+        rows: &[Row],
+        render: &RenderOptions,
+        _camera: &Camera,
+    ) -> Result<Vec<PathBuf>> {
+        write_compare_into(dir, rows, render)
+    }
+}
+
+impl CompareDim for Space {
+    const RATIO: &'static str = "volume";
+
+    fn simulate(pair: &Pair3, options: &CompareOptions) -> Result<Trajectory<DVec3>> {
+        let simulate_options = SimulateOptions3 {
+            frames: options.interpolation.frames,
+            align: options.interpolation.align,
+            tets: options.simulate_tets,
+            ..SimulateOptions3::default()
+        };
+        Ok(simulate3(pair, &simulate_options, |_| {})?.trajectory)
+    }
+
+    fn write_into(
+        dir: &Path,
+        rows: &[Row3],
+        render: &RenderOptions,
+        camera: &Camera,
+    ) -> Result<Vec<PathBuf>> {
+        write_compare3_into(dir, rows, render, camera)
+    }
+}
+
+/// A finished comparison: one labelled trajectory per method, in the order asked.
+#[derive(Clone, Debug)]
+pub struct Comparison<D: CompareDim = Plane> {
+    /// Each row's label (its method's name) and trajectory.
+    pub trajectories: Vec<(String, Trajectory<D::Point>)>,
+}
+
+impl<D: CompareDim> Comparison<D> {
+    /// The rows to draw, borrowing the trajectories.
+    pub fn rows(&self) -> Vec<Row<'_, D::Point>> {
+        self.trajectories
+            .iter()
+            .map(|(label, t)| Row::new(label, t))
+            .collect()
+    }
+
+    /// Each row's label and summary.
+    pub fn summaries(&self) -> Vec<(String, Summary)> {
+        self.trajectories
+            .iter()
+            .map(|(label, t)| (label.clone(), t.summary.clone()))
+            .collect()
+    }
+
+    /// The element measure the summaries' `min_area_ratio` is of: "area" or "volume".
+    pub fn ratio(&self) -> &'static str {
+        D::RATIO
+    }
+
+    /// Writes `compare.png`, `compare.gif` and `legend.txt` into `dir` (a claimed folder's
+    /// staging; see [`write_compare_into`]), through `camera` in space.
+    pub fn write_into(
+        &self,
+        dir: &Path,
+        render: &RenderOptions,
+        camera: &Camera,
+    ) -> Result<Vec<PathBuf>> {
+        D::write_into(dir, &self.rows(), render, camera)
+    }
+}
+
+/// Runs every method of `options` on `pair`, in order, and collects the trajectories; the
+/// dimension follows from the pair. The first failing method's error is returned.
+pub fn compare<P>(pair: &Pair<P>, options: &CompareOptions) -> Result<Comparison<P::Dim>>
+where
+    P: PointDim,
+    P::Dim: CompareDim,
+{
+    let mut trajectories = Vec::with_capacity(options.methods.len());
+    for method in &options.methods {
+        let trajectory = match method {
+            Method::Simulate => P::Dim::simulate(pair, options)?,
+            Method::Interpolate(interp) => {
+                let interpolation = InterpolateOptions {
+                    interp: *interp,
+                    ..options.interpolation.clone()
+                };
+                interpolate(pair, &interpolation)?.trajectory
+            }
+        };
+        trajectories.push((method.name().to_owned(), trajectory));
+    }
+    Ok(Comparison { trajectories })
+}
+
 #[cfg(test)]
 mod tests {
     use glam::DVec2;
@@ -824,5 +1022,66 @@ mod tests {
         assert_eq!(fs::read_dir(&nested).expect("dir").count(), 4);
         assert!(nested.join(crate::write::outdir::LOCK).is_file());
         fs::remove_dir_all(&dir).expect("cleanup");
+    }
+
+    /// The library's compare runs each method in order, labels rows by method name and gives
+    /// the trajectories a direct run gives, in the plane and in space.
+    #[test]
+    fn compare_runs_the_methods_in_order_in_both_dimensions() {
+        let pair = crate::input::builtin::example("bar-bend-90").expect("built in");
+        let options = CompareOptions {
+            methods: vec![Method::Interpolate(Interp::Exp), Method::Simulate],
+            interpolation: InterpolateOptions {
+                frames: 4,
+                ..InterpolateOptions::default()
+            },
+            ..CompareOptions::default()
+        };
+        let plane = compare(&pair, &options).expect("compares");
+        let labels: Vec<&str> = plane.trajectories.iter().map(|(l, _)| l.as_str()).collect();
+        assert_eq!(labels, ["exp", "simulate"]);
+        assert_eq!(plane.ratio(), "area");
+        let direct = interpolate(
+            &pair,
+            &InterpolateOptions {
+                interp: Interp::Exp,
+                ..options.interpolation.clone()
+            },
+        )
+        .expect("interpolates");
+        assert_eq!(plane.trajectories[0].1, direct.trajectory);
+        assert_eq!(plane.trajectories[1].1.frames.len(), 4);
+
+        let tube = crate::input::builtin3::example3("tube-bend-90").expect("built in");
+        let options = CompareOptions {
+            methods: vec![Method::Interpolate(Interp::Linear)],
+            ..options
+        };
+        let space = compare(&tube, &options).expect("compares");
+        assert_eq!(space.ratio(), "volume");
+        assert_eq!(space.summaries().len(), 1);
+        assert_eq!(space.summaries()[0].0, "linear");
+    }
+
+    /// `methods` entries parse by name; an unknown one names the option field.
+    #[test]
+    fn methods_parse_by_name() {
+        assert_eq!(Method::parse("simulate").ok(), Some(Method::Simulate));
+        assert_eq!(
+            Method::parse("polar").ok(),
+            Some(Method::Interpolate(Interp::Polar))
+        );
+        let e = Method::parse("cubic").expect_err("unknown");
+        assert!(
+            matches!(
+                e,
+                Error::Option {
+                    option: "methods",
+                    ..
+                }
+            ),
+            "{e}"
+        );
+        assert!(e.to_string().contains("or simulate"), "{e}");
     }
 }
