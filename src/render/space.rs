@@ -146,11 +146,16 @@ impl Camera {
         }
     }
 
-    /// Checks the values; errors name the CLI flag (`--view`, `--fov`).
+    /// Checks the values; errors name the option field (`azimuth`, `elevation`,
+    /// `projection.fov_degrees`).
     pub fn validate(&self) -> Result<()> {
         if !self.azimuth.is_finite() || !(-90.0..=90.0).contains(&self.elevation) {
             return Err(Error::option(
-                "--view",
+                if self.azimuth.is_finite() {
+                    "elevation"
+                } else {
+                    "azimuth"
+                },
                 format!(
                     "{},{}: the azimuth must be finite and the elevation in -90..=90 degrees",
                     self.azimuth, self.elevation
@@ -161,7 +166,7 @@ impl Camera {
             && !(fov_degrees > 0.0 && fov_degrees <= MAX_FOV)
         {
             return Err(Error::option(
-                "--fov",
+                "projection.fov_degrees",
                 format!("{fov_degrees} is not in (0, {MAX_FOV}] degrees"),
             ));
         }

@@ -89,17 +89,17 @@ impl RenderOptions {
     pub const MAX_RUN_PIXELS: u64 = 4_000_000_000;
 
     /// Refuses `frames` frames at this size when they exceed [`Self::MAX_RUN_PIXELS`] (naming
-    /// `--frames` and `--size`); call it before the run.
+    /// the option fields `frames` and `size`); call it before the run.
     pub fn check_frames(&self, frames: usize) -> Result<()> {
         let per_frame = u64::from(self.width) * u64::from(self.height);
         let total = (frames as u64).checked_mul(per_frame);
         if total.is_none_or(|t| t > Self::MAX_RUN_PIXELS) {
             let most = Self::MAX_RUN_PIXELS / per_frame.max(1);
             return Err(Error::option(
-                "--frames",
+                "frames",
                 format!(
                     "{frames} frames of {}x{} px exceed the limit of {} px drawn per run \
-                     (at most {most} frames at this --size); use fewer frames or a smaller --size",
+                     (at most {most} frames at this `size`); use fewer frames or a smaller `size`",
                     self.width,
                     self.height,
                     Self::MAX_RUN_PIXELS
@@ -109,12 +109,12 @@ impl RenderOptions {
         Ok(())
     }
 
-    /// Checks the values; errors name the CLI flag.
+    /// Checks the values; errors name the option field (`size` for `width` and `height`).
     pub fn validate(&self) -> Result<()> {
         let side = 1..=Self::MAX_FRAME_SIDE;
         if !side.contains(&self.width) || !side.contains(&self.height) {
             return Err(Error::option(
-                "--size",
+                "size",
                 format!(
                     "{}x{} is outside 1..={} px per side",
                     self.width,
@@ -125,16 +125,16 @@ impl RenderOptions {
         }
         if !(self.fps.is_finite() && self.fps > 0.0 && self.fps <= 100.0) {
             return Err(Error::option(
-                "--fps",
+                "fps",
                 format!("{} is not in (0, 100]", self.fps),
             ));
         }
         if self.strip_frames == 0 {
-            return Err(Error::option("--strip-frames", "must be at least 1"));
+            return Err(Error::option("strip_frames", "must be at least 1"));
         }
         if !side.contains(&self.strip_height) {
             return Err(Error::option(
-                "--strip-height",
+                "strip_height",
                 format!(
                     "{} is outside 1..={}",
                     self.strip_height,
@@ -146,7 +146,7 @@ impl RenderOptions {
         let strip_width = (self.strip_frames as u64) * u64::from(cell + STRIP_GAP);
         if strip_width > u64::from(crate::render::plane::MAX_SIDE) {
             return Err(Error::option(
-                "--strip-frames",
+                "strip_frames",
                 format!(
                     "{} cells of {cell} px make a strip wider than {} px; use fewer or lower ones",
                     self.strip_frames,
@@ -1194,7 +1194,7 @@ mod tests {
         assert!(o.check_frames(most).is_ok());
         let err = o.check_frames(most + 1).expect_err("over");
         assert!(
-            err.is_bad_input() && err.to_string().contains("--frames"),
+            err.is_bad_input() && err.to_string().contains("frames"),
             "{err}"
         );
         assert!(o.check_frames(usize::MAX).is_err());
