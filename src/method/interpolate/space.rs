@@ -10,7 +10,7 @@
 //! * A_k = E_Q E_P⁻¹ and B_k(V) = E_V E_P⁻¹ = Σ_c v_c g_cᵀ (g₁, g₂, g₃ the rows of E_P⁻¹,
 //!   g₀ = −(g₁ + g₂ + g₃)); A_k = R_k S_k by the polar decomposition ([`map3::polar`],
 //!   det R = +1), R_k = exp(\[ω_k\]×) with the rotation vector ω_k = θ_k u_k.
-//! * A_k(t) ([`Interp`](super::Interp)): linear (1 − t)I + tA; polar R(t)((1 − t)I + tS); exp R(t) S^t, with
+//! * A_k(t) ([`Interp`]): linear (1 − t)I + tA; polar R(t)((1 − t)I + tS); exp R(t) S^t, with
 //!   R(t) = exp(t·\[ω_k\]×) and S^t through S's Jacobi eigen-decomposition ([`map3::sym_eigen`]).
 //! * **Rotation consistency** ([`consistent_rotation_vectors`]): the principal log has
 //!   θ ∈ [0, π], so two neighbouring tetrahedra turned by 179° and 181° about z get vectors
