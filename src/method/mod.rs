@@ -3,7 +3,6 @@
 
 pub mod energy;
 pub mod interpolate;
-pub mod interpolate3;
 pub mod simulate;
 pub mod stepper;
 
@@ -53,5 +52,31 @@ pub mod simulate3 {
         observe: impl FnMut(&Iterate3<'_>) + Send,
     ) -> crate::error::Result<Run3> {
         crate::method::simulate::simulate(pair, options, observe)
+    }
+}
+
+/// The 3D interpolation's old names, now [`interpolate`] over [`crate::math::dim::Space`].
+#[doc(hidden)]
+pub mod interpolate3 {
+    // SHIM(issue12): the whole module; callers move to `method::interpolate`.
+    use crate::error::Result;
+    use crate::math::dim::Space;
+    use crate::mesh::pair::Pair3;
+
+    pub use super::interpolate::{
+        DEGENERATE_VOLUME_RATIO, add_turns, consistent_rotation_vectors, reference_axis,
+        tet_neighbours,
+    };
+
+    /// SHIM(issue12): the options are one type for both dimensions.
+    pub type InterpolateOptions3 = super::interpolate::InterpolateOptions;
+    /// SHIM(issue12).
+    pub type Interpolator3 = super::interpolate::Interpolator<Space>;
+    /// SHIM(issue12).
+    pub type InterpolationRun3 = super::interpolate::InterpolationRun<Space>;
+
+    /// SHIM(issue12): `interpolate` over a 3D pair.
+    pub fn interpolate3(pair: &Pair3, options: &InterpolateOptions3) -> Result<InterpolationRun3> {
+        super::interpolate::interpolate(pair, options)
     }
 }

@@ -330,6 +330,7 @@ impl InterpolationArgs {
             consistent_rotations: !self.no_consistency,
             align: self.align,
             frames: self.frames,
+            tets: self.tets.unwrap_or(InterpolateOptions::default().tets),
         }
     }
 }
