@@ -1,5 +1,6 @@
 //! Unit tests of the shared interpolation and the plane's walk.
 
+use crate::math::dim::Space;
 use std::f64::consts::TAU;
 
 use glam::{DMat2, DVec2};
