@@ -25,11 +25,10 @@ use tiny_skia::Pixmap;
 use crate::error::{Error, Result};
 use crate::math::dim::{Plane, Space};
 use crate::math::point::Point;
-use crate::mesh::pair::{Pair, Pair3};
+use crate::mesh::pair::Pair;
 use crate::mesh::tetrise::TetMode;
 use crate::method::interpolate::{Interp, InterpolateDim, InterpolateOptions, interpolate};
-use crate::method::simulate::{SimulateOptions, simulate};
-use crate::method::simulate3::{SimulateOptions3, simulate3};
+use crate::method::simulate::{SimulateDim, SimulateOptions, simulate};
 use crate::record::trajectory::{Summary, Trajectory};
 use crate::render::animation::encode_gif;
 use crate::render::label::{draw_text, text_height, text_width};
@@ -560,21 +559,15 @@ impl Default for CompareOptions {
                 Method::Simulate,
             ],
             interpolation: InterpolateOptions::default(),
-            simulate_tets: SimulateOptions3::DEFAULT_TETS,
+            simulate_tets: SimulateOptions::DEFAULT_TETS,
         }
     }
 }
 
 /// What a comparison needs of a dimension: running the simulator and writing the pictures.
-pub trait CompareDim: InterpolateDim {
+pub trait CompareDim: InterpolateDim + SimulateDim {
     /// The element measure the summaries compare: "area" or "volume".
     const RATIO: &'static str;
-
-    /// The simulator's trajectory for a comparison row.
-    fn simulate(
-        pair: &Pair<Self::Point>,
-        options: &CompareOptions,
-    ) -> Result<Trajectory<Self::Point>>;
 
     /// Writes the comparison's files into `dir` (a claimed folder's staging); the plane
     /// ignores `camera`.
@@ -589,15 +582,6 @@ pub trait CompareDim: InterpolateDim {
 impl CompareDim for Plane {
     const RATIO: &'static str = "area";
 
-    fn simulate(pair: &Pair, options: &CompareOptions) -> Result<Trajectory> {
-        let simulate_options = SimulateOptions {
-            frames: options.interpolation.frames,
-            align: options.interpolation.align,
-            ..SimulateOptions::default()
-        };
-        Ok(simulate(pair, &simulate_options, |_| {})?.trajectory)
-    }
-
     fn write_into(
         dir: &Path,
         rows: &[Row],
@@ -610,16 +594,6 @@ impl CompareDim for Plane {
 
 impl CompareDim for Space {
     const RATIO: &'static str = "volume";
-
-    fn simulate(pair: &Pair3, options: &CompareOptions) -> Result<Trajectory<DVec3>> {
-        let simulate_options = SimulateOptions3 {
-            frames: options.interpolation.frames,
-            align: options.interpolation.align,
-            tets: options.simulate_tets,
-            ..SimulateOptions3::default()
-        };
-        Ok(simulate3(pair, &simulate_options, |_| {})?.trajectory)
-    }
 
     fn write_into(
         dir: &Path,
@@ -682,7 +656,15 @@ where
     let mut trajectories = Vec::with_capacity(options.methods.len());
     for method in &options.methods {
         let trajectory = match method {
-            Method::Simulate => P::Dim::simulate(pair, options)?,
+            Method::Simulate => {
+                let simulate_options = SimulateOptions {
+                    frames: options.interpolation.frames,
+                    align: options.interpolation.align,
+                    tets: options.simulate_tets,
+                    ..SimulateOptions::default()
+                };
+                simulate(pair, &simulate_options, |_| {})?.trajectory
+            }
             Method::Interpolate(interp) => {
                 let interpolation = InterpolateOptions {
                     interp: *interp,

@@ -151,7 +151,7 @@ pub fn demo_into(out: &Path, render: &RenderOptions) -> Result<DemoReport> {
         .iter()
         .map(|(label, weights, run)| DemoRow {
             label,
-            terms: weights.describe(),
+            terms: weights.describe::<crate::math::dim::Plane>(),
             summary: run.trajectory.summary.clone(),
         })
         .collect();

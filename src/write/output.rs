@@ -1000,7 +1000,7 @@ mod tests {
     fn csv_has_a_header_and_a_row_per_entry() {
         let row = LogRow {
             iteration: 3,
-            terms: crate::method::energy::Terms {
+            terms: crate::record::terms::Terms {
                 total: 1.5,
                 shape: 1.0,
                 edge: 0.5,
@@ -1028,7 +1028,7 @@ mod tests {
         );
         // A 3D log has a volume column.
         let row3 = LogRow {
-            terms: crate::method::energy::Terms {
+            terms: crate::record::terms::Terms {
                 volume: Some(0.125),
                 ..row.terms
             },

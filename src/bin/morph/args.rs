@@ -15,11 +15,8 @@ use shapemorph::input::correspond::MatchMode;
 use shapemorph::input::prepare::PrepareOptions;
 use shapemorph::mesh::tetrise::TetMode;
 use shapemorph::method::energy::Weights;
-use shapemorph::method::energy3::Weights3;
 use shapemorph::method::interpolate::{Constraint, ErrorKind, Interp, InterpolateOptions};
-use shapemorph::method::interpolate3::InterpolateOptions3;
 use shapemorph::method::simulate::SimulateOptions;
-use shapemorph::method::simulate3::SimulateOptions3;
 use shapemorph::method::stepper::StepperKind;
 use shapemorph::record::frames::FrameSpacing;
 use shapemorph::render::distortion::Measure;
@@ -237,7 +234,7 @@ pub struct SimulateArgs {
     pub w_centroid: f64,
     /// 3D: weight of the relative signed-volume term of the tetrahedra (keeps the surface from
     /// turning inside out).
-    #[arg(long, default_value_t = Weights3::DEFAULT_VOLUME)]
+    #[arg(long, default_value_t = Weights::DEFAULT_VOLUME)]
     pub w_volume: f64,
     /// 3D: the tetrisation's ghost vertices, one per face or one per interior edge (edge
     /// ghosts couple neighbouring faces, which the descent needs to bend a mesh far).
@@ -304,22 +301,7 @@ pub struct InterpolationArgs {
 }
 
 impl InterpolationArgs {
-    /// The options of a 3D interpolation: the same, plus the tetrisation.
-    pub fn options3(&self, interp: Interp) -> InterpolateOptions3 {
-        let o = self.options(interp);
-        InterpolateOptions3 {
-            interp: o.interp,
-            error: o.error,
-            constraint: o.constraint,
-            area_weights: o.area_weights,
-            turns: o.turns,
-            consistent_rotations: o.consistent_rotations,
-            align: o.align,
-            frames: o.frames,
-            tets: self.tets.unwrap_or(InterpolateOptions3::default().tets),
-        }
-    }
-
+    /// The interpolation's options, in the plane and in space (the plane ignores `tets`).
     pub fn options(&self, interp: Interp) -> InterpolateOptions {
         InterpolateOptions {
             interp,
@@ -473,15 +455,18 @@ impl RenderArgs {
 }
 
 impl SimulateArgs {
-    /// The 2D simulator's options.
+    /// The simulator's options, in the plane and in space (the plane ignores the volume
+    /// weight and the tetrisation).
     pub fn options(&self) -> SimulateOptions {
         SimulateOptions {
             weights: Weights {
                 shape: self.w_shape,
                 edge: self.w_edge,
                 area: self.w_area,
+                volume: self.w_volume,
                 centroid: self.w_centroid,
             },
+            tets: self.tets,
             stepper: self.stepper,
             step: self.step,
             momentum: self.momentum,
@@ -491,30 +476,6 @@ impl SimulateArgs {
             frames: self.frames,
             spacing: self.spacing,
             log_every: self.log_every,
-        }
-    }
-
-    /// The 3D simulator's options: the same, plus the volume weight and the tetrisation.
-    pub fn options3(&self) -> SimulateOptions3 {
-        let o = self.options();
-        SimulateOptions3 {
-            weights: Weights3 {
-                shape: o.weights.shape,
-                edge: o.weights.edge,
-                area: o.weights.area,
-                volume: self.w_volume,
-                centroid: o.weights.centroid,
-            },
-            tets: self.tets,
-            stepper: o.stepper,
-            step: o.step,
-            momentum: o.momentum,
-            max_iters: o.max_iters,
-            tol: o.tol,
-            align: o.align,
-            frames: o.frames,
-            spacing: o.spacing,
-            log_every: o.log_every,
         }
     }
 }

@@ -40,14 +40,12 @@ use crate::math::dim::{Dim, Plane, Space, Triangle};
 use crate::math::point::Point;
 use crate::mesh::tetrise::Tetrisation;
 use crate::method::stepper::Objective;
-#[doc(hidden)]
-pub use crate::record::terms::Terms; // SHIM(issue12): Terms lives in record::terms
+use crate::record::terms::Terms;
 use crate::record::trajectory::Inversions;
 
 use weights::Weights as TermWeights;
 
-#[doc(hidden)]
-pub use weights::PlaneWeights as Weights; // SHIM(issue12): the old 2D weights; use weights::Weights
+pub use weights::Weights;
 
 /// One energy term as the rest of the crate sees it: its names in options, files and pictures,
 /// its weight and value, and the dimensions it applies in. One line of [`TERMS`] per term.

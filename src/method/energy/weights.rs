@@ -129,31 +129,6 @@ pub struct PlaneWeights {
     pub centroid: f64,
 }
 
-// SHIM(issue12): the old 2D `Weights` is `PlaneWeights`; these keep its constants compiling.
-#[doc(hidden)]
-impl PlaneWeights {
-    /// Default weight of the shape term.
-    pub const DEFAULT_SHAPE: f64 = Weights::DEFAULT_SHAPE;
-    /// Default weight of the edge term.
-    pub const DEFAULT_EDGE: f64 = Weights::DEFAULT_EDGE;
-    /// Default weight of the area term.
-    pub const DEFAULT_AREA: f64 = Weights::DEFAULT_AREA;
-    /// Default weight of the centroid term.
-    pub const DEFAULT_CENTROID: f64 = Weights::DEFAULT_CENTROID;
-    /// The shape term alone.
-    pub const SHAPE_ONLY: PlaneWeights = PlaneWeights {
-        shape: 1.0,
-        edge: 0.0,
-        area: 0.0,
-        centroid: 0.0,
-    };
-
-    /// The names of the terms with a non-zero weight, joined by `+`.
-    pub fn describe(&self) -> String {
-        Weights::from(*self).describe::<crate::math::dim::Plane>()
-    }
-}
-
 impl Default for PlaneWeights {
     fn default() -> Self {
         Weights::default().into()

@@ -41,23 +41,24 @@ mod space;
 pub use plane::oriented_on;
 pub use space::min_volume_ratio;
 
-use std::borrow::Cow;
 use std::fmt::Debug;
 
 use glam::DVec2;
-use serde::{Deserialize, Serialize};
 
 use crate::error::{Error, Result};
 use crate::math::dim::{Dim, Plane, Space, Triangle};
 use crate::math::point::Point;
 use crate::mesh::pair::Pair;
-use crate::method::energy::weights::{PlaneWeights, Weights};
+use crate::method::energy::weights::Weights;
 use crate::method::energy::{Energy, EnergyDim, Evaluation};
-use crate::method::stepper::{Advance, Stepper, StepperKind};
+use crate::method::stepper::{Advance, Stepper};
 use crate::record::frames::{FrameSelector, FrameSpacing};
 use crate::record::terms::Terms;
 use crate::record::trajectory::{Flips, Frame, Inversions, Summary, Trajectory};
 
+pub use crate::mesh::normalisation::Normalisation;
+pub use crate::record::log::LogRow;
+pub use options::SimulateOptions;
 use options::SimulateOptions as Options;
 
 /// What the simulator needs of a dimension beyond its energy: the setup of a run's unknowns
@@ -242,8 +243,7 @@ pub struct Simulation<D: SimulateDim = Plane> {
 
 impl<D: SimulateDim> Simulation<D> {
     /// Starts a run from the pair's source (aligned first if the options say so).
-    pub fn new(pair: &Pair<D::Point>, options: &impl AsOptions) -> Result<Simulation<D>> {
-        let options: &Options = &options.as_options();
+    pub fn new(pair: &Pair<D::Point>, options: &SimulateOptions) -> Result<Simulation<D>> {
         options.validate_in::<D>()?;
         let pair = if options.align {
             D::align(pair)
@@ -647,13 +647,12 @@ pub struct Run<D: Dim = Plane> {
 /// from inside the pool rather than being handed over to it (a wake-up each).
 pub fn simulate<P: Point>(
     pair: &Pair<P>,
-    options: &impl AsOptions,
+    options: &SimulateOptions,
     observe: impl FnMut(&Iterate<'_, P::Dim>) + Send,
 ) -> Result<Run<P::Dim>>
 where
     P::Dim: SimulateDim,
 {
-    let options = options.as_options();
     let mut result = None;
     rayon::scope(|_| result = Some(run_to_end::<P::Dim>(pair, &options, observe)));
     result.unwrap_or_else(|| Err(Error::option("simulate", "the run did not start")))
@@ -702,124 +701,11 @@ fn run_to_end<D: SimulateDim>(
     })
 }
 
-/// Options [`simulate`] accepts: [`options::SimulateOptions`] (and, until the callers move,
-/// the plane's old options).
-// SHIM(issue12): once the old 2D options are gone, `simulate` takes `&SimulateOptions`.
-#[doc(hidden)]
-pub trait AsOptions: Sync {
-    /// The options of every dimension.
-    fn as_options(&self) -> Cow<'_, Options>;
-}
-
-impl AsOptions for Options {
-    fn as_options(&self) -> Cow<'_, Options> {
-        Cow::Borrowed(self)
-    }
-}
-
-/// The old 2D options: the unified [`options::SimulateOptions`] without `tets` and with
-/// [`PlaneWeights`].
-#[doc(hidden)]
-#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
-#[serde(deny_unknown_fields)]
-pub struct SimulateOptions {
-    // SHIM(issue12): use options::SimulateOptions.
-    /// The term weights.
-    pub weights: PlaneWeights,
-    /// The stepper.
-    pub stepper: StepperKind,
-    /// Step size δ.
-    pub step: f64,
-    /// Momentum μ.
-    pub momentum: f64,
-    /// The iteration limit.
-    pub max_iters: usize,
-    /// Convergence tolerance.
-    pub tol: f64,
-    /// Align first.
-    pub align: bool,
-    /// How many frames to keep.
-    pub frames: usize,
-    /// What the frames are spaced along.
-    pub spacing: FrameSpacing,
-    /// Log every N-th iteration.
-    pub log_every: usize,
-}
-
-// SHIM(issue12): the old 2D options' constants and conversions.
-#[doc(hidden)]
-impl SimulateOptions {
-    /// See [`options::SimulateOptions::DEFAULT_STEP`].
-    pub const DEFAULT_STEP: f64 = Options::DEFAULT_STEP;
-    /// See [`options::SimulateOptions::DEFAULT_MOMENTUM`].
-    pub const DEFAULT_MOMENTUM: f64 = Options::DEFAULT_MOMENTUM;
-    /// See [`options::SimulateOptions::DEFAULT_MAX_ITERS`].
-    pub const DEFAULT_MAX_ITERS: usize = Options::DEFAULT_MAX_ITERS;
-    /// See [`options::SimulateOptions::DEFAULT_TOL`].
-    pub const DEFAULT_TOL: f64 = Options::DEFAULT_TOL;
-    /// See [`options::SimulateOptions::DEFAULT_FRAMES`].
-    pub const DEFAULT_FRAMES: usize = Options::DEFAULT_FRAMES;
-    /// See [`options::SimulateOptions::MAX_FRAMES`].
-    pub const MAX_FRAMES: usize = Options::MAX_FRAMES;
-    /// See [`options::SimulateOptions::MAX_MAX_ITERS`].
-    pub const MAX_MAX_ITERS: usize = Options::MAX_MAX_ITERS;
-
-    /// The unified options (the volume weight and `tets` at their defaults).
-    pub fn unified(&self) -> Options {
-        Options {
-            weights: self.weights.into(),
-            tets: Options::DEFAULT_TETS,
-            stepper: self.stepper,
-            step: self.step,
-            momentum: self.momentum,
-            max_iters: self.max_iters,
-            tol: self.tol,
-            align: self.align,
-            frames: self.frames,
-            spacing: self.spacing,
-            log_every: self.log_every,
-        }
-    }
-
-    /// Checks every value as the plane uses them.
-    pub fn validate(&self) -> Result<()> {
-        self.unified().validate_in::<Plane>()
-    }
-}
-
-impl Default for SimulateOptions {
-    fn default() -> Self {
-        let o = Options::default();
-        SimulateOptions {
-            weights: o.weights.into(),
-            stepper: o.stepper,
-            step: o.step,
-            momentum: o.momentum,
-            max_iters: o.max_iters,
-            tol: o.tol,
-            align: o.align,
-            frames: o.frames,
-            spacing: o.spacing,
-            log_every: o.log_every,
-        }
-    }
-}
-
-impl AsOptions for SimulateOptions {
-    fn as_options(&self) -> Cow<'_, Options> {
-        Cow::Owned(self.unified())
-    }
-}
-
-#[doc(hidden)]
-pub use crate::mesh::normalisation::Normalisation; // SHIM(issue12)
-#[doc(hidden)]
-pub use crate::record::log::LogRow; // SHIM(issue12)
-
 #[cfg(test)]
 mod tests {
     use super::*;
     use crate::input::builtin::example;
+    use crate::method::stepper::StepperKind;
 
     fn options(edit: impl FnOnce(&mut Options)) -> Options {
         let mut o = Options::default();

@@ -21,8 +21,8 @@ use serde::{Deserialize, Serialize};
 
 use crate::error::{Error, Result};
 use crate::mesh::pair::Pair;
-use crate::method::energy::Terms;
 use crate::method::simulate::simulate;
+use crate::record::terms::Terms;
 
 use super::grid::{Grid, Params, Shard};
 
@@ -302,7 +302,7 @@ mod tests {
             assert_eq!(timeless(a), timeless(b));
             // The same figures as simulate() called directly with those options.
             let o = SimulateOptions {
-                weights: a.params.weights,
+                weights: a.params.weights.into(),
                 step: a.params.step,
                 max_iters: 150,
                 ..SimulateOptions::default()

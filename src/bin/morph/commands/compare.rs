@@ -1,34 +1,15 @@
 //! `morph compare`: one strip per method (interpolations and the simulator) stacked in one
-//! picture and one GIF, and the methods' summaries side by side.
-//!
-//! The orchestration (running each method, in the plane or in space) is here against today's
-//! API; it is meant to move into `shapemorph::workflow::compare`, after which this file keeps
-//! only the parse of `--methods`, the folder claim and the printing.
+//! picture and one GIF, and the methods' summaries side by side. The running and the pictures
+//! are the library's [`compare`]; this file parses `--methods`, claims the folder and prints.
 
-use shapemorph::method::interpolate::{Interp, interpolate};
-use shapemorph::method::interpolate3::interpolate3;
-use shapemorph::method::simulate::{SimulateOptions, simulate};
-use shapemorph::method::simulate3::{SimulateOptions3, simulate3};
-use shapemorph::workflow::compare::{
-    COMPARE_FILES, Row, Row3, write_compare_into, write_compare3_into,
-};
-use shapemorph::{Error, Summary, Trajectory};
+use shapemorph::method::interpolate::Interp;
+use shapemorph::method::simulate::SimulateOptions;
+use shapemorph::workflow::compare::{COMPARE_FILES, CompareOptions, Method, compare};
 
 use super::{Outcome, claim_early, claim_or_default};
 use crate::args::CompareArgs;
 use crate::input::AnyInput;
 use crate::print::{Voice, flip_note};
-
-/// The method of a `--methods` entry: an interpolation function, or `None` for `simulate`.
-pub fn compare_method(method: &str) -> Result<Option<Interp>, Error> {
-    if method == "simulate" {
-        return Ok(None);
-    }
-    method
-        .parse()
-        .map(Some)
-        .map_err(|reason: String| Error::option("methods", format!("{reason}, or simulate")))
-}
 
 /// Runs `morph compare`.
 pub fn run(args: &CompareArgs, voice: Voice) -> anyhow::Result<Outcome> {
@@ -38,66 +19,30 @@ pub fn run(args: &CompareArgs, voice: Voice) -> anyhow::Result<Outcome> {
     let methods = args
         .methods
         .iter()
-        .map(|m| Ok((m.clone(), compare_method(m)?)))
-        .collect::<Result<Vec<_>, Error>>()?;
+        .map(|m| Method::parse(m))
+        .collect::<shapemorph::Result<Vec<_>>>()?;
+    let options = CompareOptions {
+        methods,
+        interpolation: args.interpolation.options(Interp::default()),
+        simulate_tets: args
+            .interpolation
+            .tets
+            .unwrap_or(SimulateOptions::DEFAULT_TETS),
+    };
     let early = claim_early(args.out.as_deref(), false)?;
     let input = AnyInput::load(&args.input)?;
     let out = claim_or_default(early, input.name(), "compare")?;
     let dir = out.path().to_owned();
     let (name, summaries, ratio) = match input {
         AnyInput::Plane(input) => {
-            let mut trajectories = Vec::with_capacity(methods.len());
-            for (label, method) in &methods {
-                let trajectory = match method {
-                    None => {
-                        let options = SimulateOptions {
-                            frames: args.interpolation.frames,
-                            align: args.interpolation.align,
-                            ..SimulateOptions::default()
-                        };
-                        simulate(&input.pair, &options, |_| {})?.trajectory
-                    }
-                    Some(interp) => {
-                        interpolate(&input.pair, &args.interpolation.options(*interp))
-                            .map_err(|e| input.blame(e))?
-                            .trajectory
-                    }
-                };
-                trajectories.push((label.clone(), trajectory));
-            }
-            let rows: Vec<Row> = trajectories.iter().map(|(l, t)| Row::new(l, t)).collect();
-            write_compare_into(out.staging(), &rows, &render)?;
-            (input.name, summaries_of(&trajectories), "area")
+            let c = compare(&input.pair, &options).map_err(|e| input.blame(e))?;
+            c.write_into(out.staging(), &render, &camera)?;
+            (input.name, c.summaries(), c.ratio())
         }
         AnyInput::Space(input) => {
-            let mut trajectories = Vec::with_capacity(methods.len());
-            for (label, method) in &methods {
-                let trajectory = match method {
-                    None => {
-                        let options = SimulateOptions3 {
-                            frames: args.interpolation.frames,
-                            align: args.interpolation.align,
-                            tets: args
-                                .interpolation
-                                .tets
-                                .unwrap_or(SimulateOptions3::DEFAULT_TETS),
-                            ..SimulateOptions3::default()
-                        };
-                        simulate3(&input.pair, &options, |_| {})
-                            .map_err(|e| input.blame(e))?
-                            .trajectory
-                    }
-                    Some(interp) => {
-                        interpolate3(&input.pair, &args.interpolation.options3(*interp))
-                            .map_err(|e| input.blame(e))?
-                            .trajectory
-                    }
-                };
-                trajectories.push((label.clone(), trajectory));
-            }
-            let rows: Vec<Row3> = trajectories.iter().map(|(l, t)| Row::new(l, t)).collect();
-            write_compare3_into(out.staging(), &rows, &render, &camera)?;
-            (input.name, summaries_of(&trajectories), "volume")
+            let c = compare(&input.pair, &options).map_err(|e| input.blame(e))?;
+            c.write_into(out.staging(), &render, &camera)?;
+            (input.name, c.summaries(), c.ratio())
         }
     };
     out.commit(&COMPARE_FILES)?;
@@ -128,12 +73,4 @@ pub fn run(args: &CompareArgs, voice: Voice) -> anyhow::Result<Outcome> {
     }
     voice.say(format_args!("wrote {} ({name})", dir.display()));
     Ok(Outcome::Done)
-}
-
-/// Each row's label and summary.
-pub fn summaries_of<P>(trajectories: &[(String, Trajectory<P>)]) -> Vec<(String, Summary)> {
-    trajectories
-        .iter()
-        .map(|(label, t)| (label.clone(), t.summary.clone()))
-        .collect()
 }

@@ -1,11 +1,7 @@
 //! `morph interpolate`: affine-map interpolation of a pair in the plane or in space, written as
 //! a run folder.
-//!
-//! The plane/space dispatch below calls today's `interpolate`/`interpolate3`; once the library
-//! has one `Interpolator<D>`, the two arms become one generic call.
 
 use shapemorph::method::interpolate::interpolate;
-use shapemorph::method::interpolate3::interpolate3;
 use shapemorph::write::output::{Scene, Scene3};
 
 use super::{Outcome, finish_run, start_run};
@@ -40,8 +36,7 @@ pub fn run(args: &InterpolateArgs, voice: Voice, flags: &Flags) -> anyhow::Resul
             )?;
         }
         AnyInput::Space(input) => {
-            let options = args.interpolation.options3(args.interp);
-            let mut run = interpolate3(&input.pair, &options).map_err(|e| input.blame(e))?;
+            let mut run = interpolate(&input.pair, &options).map_err(|e| input.blame(e))?;
             input.record_in(&mut run.trajectory, flags);
             let scene = Scene3::new(&run.trajectory, &render, &camera);
             finish_run(

@@ -1,11 +1,8 @@
 //! `morph simulate`: the shape-matching simulator on a pair in the plane or in space, written
 //! as a run folder; a diverged or step-failed run is written and then exits 3.
-//!
-//! The plane/space dispatch below calls today's `simulate`/`simulate3`; once the library has
-//! one `Simulation<D>`, the two arms become one generic call.
 
+use shapemorph::math::dim::{Plane, Space};
 use shapemorph::method::simulate::simulate;
-use shapemorph::method::simulate3::simulate3;
 use shapemorph::write::output::{Scene, Scene3};
 
 use super::{Outcome, finish_run, start_run};
@@ -17,7 +14,8 @@ use crate::progress::{show_iterate, simulation_bar};
 /// Runs `morph simulate`.
 pub fn run(args: &SimulateArgs, voice: Voice, flags: &Flags) -> anyhow::Result<Outcome> {
     let options = args.options();
-    options.validate()?;
+    // The shared values are checked before the input is read (bad values exit 2 at once).
+    options.validate_in::<Plane>()?;
     let (input, out, camera, render) = start_run(
         &args.input,
         &args.render,
@@ -47,9 +45,8 @@ pub fn run(args: &SimulateArgs, voice: Voice, flags: &Flags) -> anyhow::Result<O
             run.stop
         }
         AnyInput::Space(input) => {
-            let options = args.options3();
-            options.validate()?;
-            let mut run = simulate3(&input.pair, &options, |it| {
+            options.validate_in::<Space>()?;
+            let mut run = simulate(&input.pair, &options, |it| {
                 show_iterate(&bar, it.iteration, it.terms.total, it.procrustes)
             })
             .map_err(|e| input.blame(e))?;
