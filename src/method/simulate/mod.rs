@@ -654,7 +654,7 @@ where
     P::Dim: SimulateDim,
 {
     let mut result = None;
-    rayon::scope(|_| result = Some(run_to_end::<P::Dim>(pair, &options, observe)));
+    rayon::scope(|_| result = Some(run_to_end::<P::Dim>(pair, options, observe)));
     result.unwrap_or_else(|| Err(Error::option("simulate", "the run did not start")))
 }
 
