@@ -10,7 +10,7 @@ use std::time::Duration;
 
 use criterion::{BenchmarkId, Criterion, Throughput, criterion_group, criterion_main};
 use rayon::prelude::*;
-use shapemorph::input::builtin3::bent_tube;
+use shapemorph::input::builtin::bent_tube;
 use shapemorph::mesh::tetrise::TetMode;
 use shapemorph::method::interpolate::{InterpolateOptions, Interpolator};
 

@@ -6,7 +6,7 @@ use std::hint::black_box;
 use std::time::Duration;
 
 use criterion::{BenchmarkId, Criterion, criterion_group, criterion_main};
-use shapemorph::input::builtin3::bent_tube;
+use shapemorph::input::builtin::bent_tube;
 use shapemorph::render::plane::Style;
 use shapemorph::render::space::{Camera, Shading, View3, render_frame3};
 

@@ -6,7 +6,7 @@ use std::hint::black_box;
 use std::time::{Duration, Instant};
 
 use criterion::{BenchmarkId, Criterion, Throughput, criterion_group, criterion_main};
-use shapemorph::input::builtin3::bent_tube;
+use shapemorph::input::builtin::bent_tube;
 use shapemorph::math::dim::Space;
 use shapemorph::method::simulate::Simulation;
 use shapemorph::method::simulate::options::SimulateOptions;

@@ -47,7 +47,7 @@
 //! use shapemorph::method::interpolate::Interp;
 //! use shapemorph::method::interpolate3::{InterpolateOptions3, interpolate3};
 //!
-//! let tube = shapemorph::input::builtin3::example3("tube-bend-90").expect("a built-in mesh pair");
+//! let tube = shapemorph::input::builtin::space_example("tube-bend-90").expect("a built-in mesh pair");
 //! let options = InterpolateOptions3 { interp: Interp::Exp, ..InterpolateOptions3::default() };
 //! let run = interpolate3(&tube, &options)?;
 //! assert!(run.trajectory.summary.min_area_ratio > 0.0); // no tetrahedron inverted

@@ -2,12 +2,6 @@
 //! examples) and the compatible meshing that turns two outlines into one pair.
 
 pub mod builtin;
-/// The 3D half of the built-in examples under its old path; now [`builtin`].
-#[doc(hidden)]
-pub mod builtin3 {
-    pub use super::builtin::space::*; // SHIM(issue12)
-    pub use super::builtin::{EXAMPLES3, example3, names3}; // SHIM(issue12)
-}
 pub mod correspond;
 pub mod meshing;
 pub mod obj;

@@ -91,25 +91,23 @@ pub fn to_json<P: Point>(pair: &Pair<P>) -> String {
     serde_json::to_string(&file).unwrap_or_default()
 }
 
-// SHIM(issue12): the pair-file methods of `Pair` before the file format left the model.
+/// The pair file as methods of [`Pair`], for callers that start from the model: defined here,
+/// in the input layer, because reading and writing files is input's business.
 impl<P: Point> Pair<P> {
-    #[doc(hidden)]
-    /// Now [`parse`].
+    /// Parses a pair file's text: [`parse`].
     pub fn from_json(text: &str) -> Result<Pair<P>, PairError> {
         parse(text)
-    } // SHIM(issue12)
+    }
 
-    #[doc(hidden)]
-    /// Now [`load`].
+    /// Reads and validates a pair file: [`load`].
     pub fn load(path: &Path) -> Result<Pair<P>> {
         load(path)
-    } // SHIM(issue12)
+    }
 
-    #[doc(hidden)]
-    /// Now [`to_json`].
+    /// The pair as a pair file's text: [`to_json`].
     pub fn to_json(&self) -> String {
         to_json(self)
-    } // SHIM(issue12)
+    }
 }
 
 #[cfg(test)]

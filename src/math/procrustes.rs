@@ -85,18 +85,9 @@ pub fn fit_rigid(x: &[DVec2], q: &[DVec2]) -> RigidMotion {
 } // SHIM(issue12)
 
 #[doc(hidden)]
-pub type RigidMotion3 = crate::math::dim::RigidMotion<Space>; // SHIM(issue12)
-
-#[doc(hidden)]
 /// Now `Space::fit_rigid`.
-pub fn fit_rigid3(x: &[DVec3], q: &[DVec3]) -> RigidMotion3 {
+pub fn fit_rigid3(x: &[DVec3], q: &[DVec3]) -> crate::math::dim::RigidMotion<Space> {
     Space::fit_rigid(x, q)
-} // SHIM(issue12)
-
-#[doc(hidden)]
-/// Now `procrustes_distance` (generic) or `Space::procrustes_distance`.
-pub fn procrustes_distance3(x: &[DVec3], q: &[DVec3]) -> f64 {
-    Space::procrustes_distance(x, q)
 } // SHIM(issue12)
 
 #[cfg(test)]

@@ -25,9 +25,6 @@ pub fn align<P: Point>(pair: &Pair<P>) -> Pair<P> {
         .unwrap_or_else(|_| pair.clone())
 }
 
-#[doc(hidden)]
-pub use align as align3; // SHIM(issue12)
-
 #[cfg(test)]
 mod tests {
     use super::*;

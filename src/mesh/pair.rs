@@ -19,9 +19,6 @@ use crate::math::point::Point;
 
 pub use crate::math::dim::Triangle;
 
-#[doc(hidden)]
-pub use crate::input::pair_file::dimension_of; // SHIM(issue12)
-
 /// Coordinates larger than this in magnitude are refused: they are almost surely a unit or
 /// parsing mistake, and squaring them in the energies would lose all precision.
 pub const MAX_COORDINATE: f64 = 1e12;

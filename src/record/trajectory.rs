@@ -292,9 +292,6 @@ impl<P: Point> Trajectory<P> {
     }
 }
 
-#[doc(hidden)]
-pub use crate::input::trajectory_file::{dimension, load}; // SHIM(issue12)
-
 /// The inversions of one frame `frame` of triangles relative to `source` (2D, signed areas).
 pub fn area_inversions(source: &[DVec2], triangles: &[Triangle], frame: &[DVec2]) -> Inversions {
     Inversions::of(triangles.iter().map(|&t| {

@@ -1033,7 +1033,7 @@ mod tests {
         assert_eq!(plane.trajectories[0].1, direct.trajectory);
         assert_eq!(plane.trajectories[1].1.frames.len(), 4);
 
-        let tube = crate::input::builtin3::example3("tube-bend-90").expect("built in");
+        let tube = crate::input::builtin::space_example("tube-bend-90").expect("built in");
         let options = CompareOptions {
             methods: vec![Method::Interpolate(Interp::Linear)],
             ..options

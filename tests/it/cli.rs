@@ -11,7 +11,7 @@ use std::process::Output;
 use common::{files_under, fresh_dir, hidden_entries, morph, normalise, remove_dir};
 use glam::DVec2;
 use serde_json::Value;
-use shapemorph::input::{builtin, builtin3};
+use shapemorph::input::builtin;
 use shapemorph::write::output::STRIP_GAP;
 use shapemorph::{Pair, Pair3};
 use tiny_skia::Pixmap;
@@ -609,7 +609,7 @@ fn examples_list_and_write() {
     let dir = fresh_dir("examples");
     let out = morph_expect(&dir, &["examples"], 0);
     let listing = stdout(&out);
-    for name in builtin::names().chain(builtin3::names3()) {
+    for name in builtin::ALL.iter().map(|e| e.name) {
         assert!(
             listing
                 .lines()
@@ -620,18 +620,34 @@ fn examples_list_and_write() {
     assert!(files_under(&dir).is_empty(), "listing wrote files");
 
     morph_expect(&dir, &["examples", "--write", "pairs"], 0);
-    let mut want: Vec<String> = builtin::names()
-        .chain(builtin3::names3())
+    let mut want: Vec<String> = builtin::ALL
+        .iter()
+        .filter(|e| e.dimension() == 2)
+        .map(|e| e.name)
+        .chain(
+            builtin::ALL
+                .iter()
+                .filter(|e| e.dimension() == 3)
+                .map(|e| e.name),
+        )
         .map(|n| format!("{n}.json"))
         .collect();
     want.sort();
     assert_eq!(files_under(&dir.join("pairs")), want);
-    for name in builtin3::names3() {
+    for name in builtin::ALL
+        .iter()
+        .filter(|e| e.dimension() == 3)
+        .map(|e| e.name)
+    {
         let loaded = Pair3::load(&dir.join("pairs").join(format!("{name}.json")))
             .unwrap_or_else(|e| panic!("{name}: {e}"));
-        assert_eq!(Some(loaded), builtin3::example3(name), "{name}");
+        assert_eq!(Some(loaded), builtin::space_example(name), "{name}");
     }
-    for name in builtin::names() {
+    for name in builtin::ALL
+        .iter()
+        .filter(|e| e.dimension() == 2)
+        .map(|e| e.name)
+    {
         let loaded = <Pair>::load(&dir.join("pairs").join(format!("{name}.json")))
             .unwrap_or_else(|e| panic!("{name}: {e}"));
         let builtin = builtin::example(name).expect("built-in");
@@ -660,7 +676,11 @@ fn written_examples_load_back_bit_for_bit() {
     let dir = fresh_dir("examples-exact");
     morph_expect(&dir, &["examples", "--write", "pairs"], 0);
     let mut moved = Vec::new();
-    for name in builtin::names() {
+    for name in builtin::ALL
+        .iter()
+        .filter(|e| e.dimension() == 2)
+        .map(|e| e.name)
+    {
         let loaded = <Pair>::load(&dir.join("pairs").join(format!("{name}.json")))
             .unwrap_or_else(|e| panic!("{name}: {e}"));
         let builtin = builtin::example(name).expect("built-in");
@@ -1128,8 +1148,16 @@ fn quiet_and_json_on_every_command() {
         .collect();
     assert_eq!(
         names,
-        builtin::names()
-            .chain(builtin3::names3())
+        builtin::ALL
+            .iter()
+            .filter(|e| e.dimension() == 2)
+            .map(|e| e.name)
+            .chain(
+                builtin::ALL
+                    .iter()
+                    .filter(|e| e.dimension() == 3)
+                    .map(|e| e.name)
+            )
             .collect::<Vec<_>>()
     );
     remove_dir(&dir);

@@ -10,7 +10,7 @@ use std::process::Output;
 use common::{fresh_dir, morph, remove_dir};
 use glam::DVec3;
 use serde_json::Value;
-use shapemorph::input::builtin3;
+use shapemorph::input::builtin;
 
 fn run(cwd: &Path, args: &[&str], want: i32) -> Output {
     let out = morph(cwd, args);
@@ -72,7 +72,7 @@ fn png(path: &Path) -> (u32, u32, bool) {
 #[test]
 fn interpolate_a_mesh_in_space_from_source_to_target() {
     let dir = fresh_dir("cli3d-interpolate");
-    let pair = builtin3::example3("tube-bend-270").expect("built in");
+    let pair = builtin::space_example("tube-bend-270").expect("built in");
     for tets in ["face", "edge"] {
         let out = format!("exp-{tets}");
         run(

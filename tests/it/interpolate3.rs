@@ -2,7 +2,7 @@
 //! the rotation, orientation of the bent tube, constraints, bad input, determinism.
 
 use glam::{DMat3, DVec3};
-use shapemorph::input::builtin3::{TUBE_RINGS, TUBE_SIDES, bent_tube, example3};
+use shapemorph::input::builtin::{TUBE_RINGS, TUBE_SIDES, bent_tube, space_example};
 use shapemorph::math::geometry::{centroid, rms_radius};
 use shapemorph::mesh::tetrise::{TetMode, Tetrisation, signed_volume};
 use shapemorph::method::interpolate::{
@@ -220,7 +220,7 @@ fn angle_gap(a: f64, b: f64) -> f64 {
 
 #[test]
 fn the_270_degree_tube_keeps_every_tetrahedron_positive_under_exp() {
-    let pair = example3("tube-bend-270").expect("built in");
+    let pair = space_example("tube-bend-270").expect("built in");
     let (rings, sides) = (TUBE_RINGS, TUBE_SIDES);
     for tets in MODES {
         let opts = InterpolateOptions {

@@ -8,7 +8,7 @@ use std::fs;
 
 use glam::{DQuat, DVec3};
 use shapemorph::method::simulate::LogRow;
-use shapemorph::record::trajectory::{self, Frame, Summary, Trajectory3};
+use shapemorph::record::trajectory::{Frame, Summary, Trajectory3};
 use shapemorph::render::distortion::Measure;
 use shapemorph::render::space::{Camera, View3};
 use shapemorph::workflow::compare::{COMPARE_GIF_FRAMES, Row3, compare_image3, write_compare3};
@@ -180,10 +180,11 @@ fn a_3d_run_writes_every_file_and_each_decodes() {
     assert_eq!(written.files.len(), expected.len());
     assert!(common::hidden_entries(&dir).is_empty());
 
-    let back: Trajectory3 = trajectory::load(&dir.join("trajectory.json")).expect("loads");
+    let back: Trajectory3 =
+        shapemorph::input::trajectory_file::load(&dir.join("trajectory.json")).expect("loads");
     assert_eq!(back, run);
     assert_eq!(
-        trajectory::dimension(&dir.join("trajectory.json")).expect("dim"),
+        shapemorph::input::trajectory_file::dimension(&dir.join("trajectory.json")).expect("dim"),
         3
     );
     let csv = fs::read_to_string(dir.join("energy.csv")).expect("csv");

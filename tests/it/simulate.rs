@@ -87,7 +87,11 @@ fn shape_term_alone_stalls_on_the_u_bend_but_all_terms_reach_it() {
 #[test]
 fn defaults_reach_the_target_on_every_builtin() {
     let options = SimulateOptions::default();
-    for name in builtin::names() {
+    for name in builtin::ALL
+        .iter()
+        .filter(|e| e.dimension() == 2)
+        .map(|e| e.name)
+    {
         let pair = example(name);
         let r = run(&pair, &options);
         let s = &r.trajectory.summary;
@@ -285,7 +289,11 @@ fn frames_start_at_the_source_and_end_at_the_last_iterate() {
 /// coordinates do not survive the round trip (p − c) / s · s + c through normalised units.
 #[test]
 fn frame_zero_is_the_source_bit_for_bit() {
-    for name in builtin::names() {
+    for name in builtin::ALL
+        .iter()
+        .filter(|e| e.dimension() == 2)
+        .map(|e| e.name)
+    {
         let pair = example(name);
         let r = run(
             &pair,
@@ -953,7 +961,7 @@ fn the_term_registry_matches_the_files_the_checks_and_the_sweep() {
     };
     let plane = simulate(&example("bar-bend-90"), &options, |_| {}).expect("a run");
     check::<Plane>(&plane.log, &plane.trajectory.to_json(), &options);
-    let tube = shapemorph::input::builtin3::example3("tube-bend-90").expect("built in");
+    let tube = shapemorph::input::builtin::space_example("tube-bend-90").expect("built in");
     let space = simulate(&tube, &options, |_| {}).expect("a run");
     check::<Space>(&space.log, &space.trajectory.to_json(), &options);
 

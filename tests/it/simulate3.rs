@@ -4,7 +4,7 @@
 
 use glam::DVec3;
 use nalgebra::{Matrix3, Vector3};
-use shapemorph::input::builtin3::{bent_tube, example3};
+use shapemorph::input::builtin::{bent_tube, space_example};
 use shapemorph::math::dim::Space;
 use shapemorph::mesh::pair::Pair3;
 use shapemorph::mesh::tetrise::TetMode;
@@ -51,7 +51,7 @@ fn procrustes(x: &[DVec3], q: &[DVec3]) -> f64 {
 
 #[test]
 fn tube_reaches_the_target_with_all_terms_and_stalls_with_the_shape_term_alone() {
-    let pair = example3("tube-bend-90").expect("built-in");
+    let pair = space_example("tube-bend-90").expect("built-in");
     let all = run(&pair, &SimulateOptions::default());
     let s = &all.trajectory.summary;
     assert!(s.converged, "{s:?}");
@@ -85,7 +85,7 @@ fn tube_reaches_the_target_with_all_terms_and_stalls_with_the_shape_term_alone()
 
 #[test]
 fn the_270_degree_tube_reaches_its_target_without_inverting() {
-    let pair = example3("tube-bend-270").expect("built-in");
+    let pair = space_example("tube-bend-270").expect("built-in");
     let r = run(&pair, &SimulateOptions::default());
     let s = &r.trajectory.summary;
     assert!(s.converged, "{s:?}");
@@ -111,8 +111,12 @@ fn face_tetrisation_reaches_the_target_too() {
 /// conventions §6: the defaults reach the target on every built-in example, the 3D ones too.
 #[test]
 fn defaults_reach_the_target_on_every_built_in_3d_example() {
-    for name in shapemorph::input::builtin3::names3() {
-        let pair = shapemorph::input::builtin3::example3(name).expect("built in");
+    for name in shapemorph::input::builtin::ALL
+        .iter()
+        .filter(|e| e.dimension() == 3)
+        .map(|e| e.name)
+    {
+        let pair = shapemorph::input::builtin::space_example(name).expect("built in");
         let r = run(&pair, &SimulateOptions::default());
         let summary = &r.trajectory.summary;
         assert!(summary.converged, "{name}: {summary:?}");
@@ -363,7 +367,7 @@ fn bad_options_name_their_flag() {
 /// term alone (no volume term: the separate pass), on the 270° tube.
 #[test]
 fn the_volume_ratio_is_the_minimum_over_every_iterate() {
-    let pair = example3("tube-bend-270").expect("built in");
+    let pair = space_example("tube-bend-270").expect("built in");
     let volume = |v: &[DVec3], t: [usize; 4]| {
         (v[t[1]] - v[t[0]]).dot((v[t[2]] - v[t[0]]).cross(v[t[3]] - v[t[0]]))
     };

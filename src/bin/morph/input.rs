@@ -4,8 +4,8 @@
 
 use std::path::PathBuf;
 
+use shapemorph::input::builtin;
 use shapemorph::input::prepare::{self, AnyPair, Source};
-use shapemorph::input::{builtin, builtin3};
 use shapemorph::{Error, Pair, Trajectory};
 
 use crate::args::{Flags, InputArgs};
@@ -66,11 +66,10 @@ impl AnyInput {
             )
         } else {
             let name = input.example.as_deref().unwrap_or_default();
-            let pair = match (builtin::example(name), builtin3::example3(name)) {
-                (Some(pair), _) => AnyPair::Plane(pair),
-                (None, Some(pair)) => AnyPair::Space(pair),
-                (None, None) => {
-                    let names: Vec<&str> = builtin::names().chain(builtin3::names3()).collect();
+            let pair = match builtin::find(name) {
+                Some(example) => example.build(),
+                None => {
+                    let names: Vec<&str> = builtin::ALL.iter().map(|e| e.name).collect();
                     return Err(Error::option(
                         "example",
                         format!(

@@ -78,9 +78,6 @@ impl Example {
     }
 }
 
-/// The number of plane examples at the head of [`ALL`].
-const PLANE_COUNT: usize = 7;
-
 /// Every built-in example, the plane ones first, each group simplest first.
 pub const ALL: &[Example] = &[
     Example {
@@ -150,31 +147,10 @@ pub fn example(name: &str) -> Option<Pair> {
     find(name)?.pair2()
 }
 
-#[doc(hidden)]
-/// The plane examples; now the head of [`ALL`] (filter by [`Example::dimension`]).
-pub const EXAMPLES: &[Example] = ALL.split_at(PLANE_COUNT).0; // SHIM(issue12)
-
-#[doc(hidden)]
-/// The examples in space; now the tail of [`ALL`].
-pub const EXAMPLES3: &[Example] = ALL.split_at(PLANE_COUNT).1; // SHIM(issue12)
-
-#[doc(hidden)]
-/// The plane examples' names; now `ALL.iter().map(|e| e.name)`.
-pub fn names() -> impl Iterator<Item = &'static str> {
-    EXAMPLES.iter().map(|e| e.name)
-} // SHIM(issue12)
-
-#[doc(hidden)]
-/// The names of the examples in space.
-pub fn names3() -> impl Iterator<Item = &'static str> {
-    EXAMPLES3.iter().map(|e| e.name)
-} // SHIM(issue12)
-
-#[doc(hidden)]
-/// Now `find(name)?.pair3()`.
-pub fn example3(name: &str) -> Option<Pair3> {
+/// The built-in pair in space called `name`, if there is one (as [`example`] in the plane).
+pub fn space_example(name: &str) -> Option<Pair3> {
     find(name)?.pair3()
-} // SHIM(issue12)
+}
 
 #[cfg(test)]
 mod tests {
@@ -187,8 +163,9 @@ mod tests {
         unique.sort_unstable();
         unique.dedup();
         assert_eq!(unique.len(), names.len(), "{names:?}");
-        assert!(ALL[..PLANE_COUNT].iter().all(|e| e.dimension() == 2));
-        assert!(ALL[PLANE_COUNT..].iter().all(|e| e.dimension() == 3));
+        let planes = ALL.iter().take_while(|e| e.dimension() == 2).count();
+        assert_eq!(planes, 7);
+        assert!(ALL[planes..].iter().all(|e| e.dimension() == 3));
         assert!(ALL.iter().all(|e| !e.description.is_empty()));
         for e in ALL {
             let (two, three) = (e.pair2(), e.pair3());

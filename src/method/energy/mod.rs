@@ -582,7 +582,7 @@ pub(crate) mod testing {
 
     /// A short bent tube (4 rings of 5), tetrised by `mode`, and a deformed copy.
     pub fn mesh3_with(mode: TetMode) -> Mesh3 {
-        let pair = crate::input::builtin3::bent_tube(4, 5, 70.0).expect("tube");
+        let pair = crate::input::builtin::bent_tube(4, 5, 70.0).expect("tube");
         let q = pair.target();
         let c = crate::math::geometry::centroid(q);
         let s = crate::math::geometry::rms_radius(q);
@@ -814,7 +814,7 @@ mod space_tests {
         assert!(close(e.gradient_norm_squared, sq));
         // The moments give the Procrustes distance and centroid of the mesh vertices.
         let (x, q) = (&m.x[..m.real], &m.target[..m.real]);
-        let d = crate::math::procrustes::procrustes_distance3(x, q);
+        let d = crate::math::procrustes::procrustes_distance(x, q);
         assert!((e.moments.procrustes_estimate() - d).abs() < 1e-12);
         assert!((e.moments.mean - crate::math::geometry::centroid(x)).length() < 1e-15);
     }
@@ -864,7 +864,7 @@ mod space_tests {
     #[test]
     fn large_meshes_give_the_same_bits_on_one_thread() {
         // 60 × 60 quads: 7,200 faces and ghosts, so every pass splits into chunks.
-        let pair = crate::input::builtin3::bent_tube(61, 60, 120.0).expect("tube");
+        let pair = crate::input::builtin::bent_tube(61, 60, 120.0).expect("tube");
         let tets = Tetrisation::new(pair.triangles(), pair.vertex_count(), TetMode::Face);
         let q = tets.extend(pair.target(), pair.triangles());
         let x = tets.extend(pair.source(), pair.triangles());

@@ -67,7 +67,7 @@ use crate::math::map3::{
     self, frobenius_squared, kabsch, nearest_rotation_vector, oriented_axis, outer, polar,
     rotation_exp, rotation_log, stretch, sym_apply_eigen, sym_eigen,
 };
-use crate::mesh::align::align3;
+use crate::mesh::align::align;
 use crate::mesh::pair::{Pair3, PairError, Side, Triangle};
 use crate::mesh::tetrise::{Ghost, Tet, Tetrisation, edge_matrix, signed_volume};
 use crate::mesh::topology::vertex_components;
@@ -191,7 +191,7 @@ impl InterpolateDim for Space {
     /// Tetrises the pair; degenerate sources and inverted targets are named by their faces.
     fn interpolator(pair: &Pair3, options: &InterpolateOptions) -> Result<Interpolator<Space>> {
         let pair = if options.align {
-            align3(pair)
+            align(pair)
         } else {
             pair.clone()
         };

@@ -1033,7 +1033,7 @@ mod tests {
         let dir = tempfile::tempdir().expect("a temp dir");
         let path = dir.path().join("trajectory.json");
         std::fs::write(&path, &json).expect("write");
-        let back: Trajectory = crate::record::trajectory::load(&path).expect("reads back");
+        let back: Trajectory = crate::input::trajectory_file::load(&path).expect("reads back");
         assert_eq!(back.summary.stop, "diverged");
         assert_eq!(back.summary.procrustes, f64::INFINITY);
         assert_eq!(back.frames.len(), r.trajectory.frames.len());

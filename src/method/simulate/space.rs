@@ -9,7 +9,7 @@
 use glam::DVec3;
 
 use crate::math::dim::{Space, Triangle};
-use crate::mesh::align::align3;
+use crate::mesh::align::align;
 use crate::mesh::normalisation::Normalisation;
 use crate::mesh::pair::Pair;
 use crate::mesh::tetrise::{Tetrisation, signed_volume};
@@ -24,7 +24,7 @@ impl SimulateDim for Space {
     type Extra = Tetrisation;
 
     fn align(pair: &Pair<DVec3>) -> Pair<DVec3> {
-        align3(pair)
+        align(pair)
     }
 
     fn setup(
@@ -88,7 +88,7 @@ pub fn min_volume_ratio<'a>(
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::input::builtin3::bent_tube;
+    use crate::input::builtin::bent_tube;
     use crate::math::geometry::{centroid, rms_radius};
     use crate::mesh::tetrise::TetMode;
 

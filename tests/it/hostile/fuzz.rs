@@ -13,9 +13,10 @@ use glam::{DVec2, DVec3};
 use proptest::prelude::*;
 use shapemorph::input::obj::{ObjTemplate, parse_pair, read_obj, read_obj3};
 use shapemorph::input::outline::OutlinePair;
+use shapemorph::input::pair_file::dimension_of;
 use shapemorph::input::svg::{DEFAULT_CORNER_ANGLE, read_shape};
-use shapemorph::mesh::pair::{Pair, Pair3, dimension_of};
-use shapemorph::record::trajectory;
+use shapemorph::input::trajectory_file as trajectory;
+use shapemorph::mesh::pair::{Pair, Pair3};
 use shapemorph::workflow::sweep::SweepFile;
 
 use crate::common::{fresh_dir, morph};

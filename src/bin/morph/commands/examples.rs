@@ -2,8 +2,8 @@
 
 use std::path::Path;
 
-use anyhow::Context;
-use shapemorph::input::{builtin, builtin3};
+use shapemorph::input::builtin;
+use shapemorph::mesh::pair::AnyPair;
 use shapemorph::write::outdir::OutDir;
 use shapemorph::write::output::write_atomic;
 
@@ -14,16 +14,23 @@ use crate::print::Voice;
 pub fn run(write: Option<&Path>, voice: Voice) -> anyhow::Result<Outcome> {
     // (example, dimension, vertices, triangles, pair file text) for the 2D then the 3D ones.
     let mut all = Vec::new();
-    for example in builtin::EXAMPLES {
-        let pair = builtin::example(example.name).context("a built-in example failed to build")?;
-        let counts = (pair.vertex_count(), pair.triangles().len());
-        all.push((example, 2, counts, pair.to_json()));
-    }
-    for example in builtin3::EXAMPLES3 {
-        let pair =
-            builtin3::example3(example.name).context("a built-in example failed to build")?;
-        let counts = (pair.vertex_count(), pair.triangles().len());
-        all.push((example, 3, counts, pair.to_json()));
+    for example in builtin::ALL {
+        let built = match example.build() {
+            AnyPair::Plane(pair) => (
+                2,
+                pair.vertex_count(),
+                pair.triangles().len(),
+                pair.to_json(),
+            ),
+            AnyPair::Space(pair) => (
+                3,
+                pair.vertex_count(),
+                pair.triangles().len(),
+                pair.to_json(),
+            ),
+        };
+        let (dimension, vertices, triangles, json) = built;
+        all.push((example, dimension, (vertices, triangles), json));
     }
     let claimed = write.map(OutDir::claim).transpose()?;
     let mut names = Vec::new();

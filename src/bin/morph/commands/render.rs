@@ -34,14 +34,14 @@ pub fn run(path: &Path, out: &Path, render: &RenderArgs, voice: Voice) -> anyhow
     let dir = OutDir::claim(out)?;
     let staging = dir.staging();
     let off = ObjFrames::Off;
-    let frames = if shapemorph::record::trajectory::dimension(path)? == 3 {
-        let trajectory = shapemorph::record::trajectory::load::<glam::DVec3>(path)?;
+    let frames = if shapemorph::input::trajectory_file::dimension(path)? == 3 {
+        let trajectory = shapemorph::input::trajectory_file::load::<glam::DVec3>(path)?;
         fits(trajectory.frames.len())?;
         let scene = Scene3::new(&trajectory, &render, &camera);
         write_run_into(staging, &scene, None, true, off)?;
         trajectory.frames.len()
     } else {
-        let trajectory = shapemorph::record::trajectory::load(path)?;
+        let trajectory = shapemorph::input::trajectory_file::load(path)?;
         fits(trajectory.frames.len())?;
         write_run_into(staging, &Scene::new(&trajectory, &render), None, true, off)?;
         trajectory.frames.len()
