@@ -6,6 +6,6 @@ pub mod geometry;
 pub mod map2;
 pub mod map3;
 pub mod parallel;
-pub mod point;
+pub(crate) mod point;
 pub mod procrustes;
 pub mod sparse;

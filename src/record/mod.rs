@@ -3,5 +3,5 @@
 
 pub mod frames;
 pub mod log;
-pub mod terms;
+pub(crate) mod terms;
 pub mod trajectory;

@@ -8,7 +8,7 @@
 //! JSON has no NaN or infinity (serde_json writes `null`), so every number of a summary or a
 //! frame's energy that can be non-finite — a diverged run's — is written by [`lenient`]: a
 //! number when finite, else the string `"NaN"`, `"inf"` or `"-inf"` (the form of the sweep's
-//! `runs.jsonl`); [`load`] reads these back, and `null` as NaN (files written before). Frame
+//! `runs.jsonl`); `load` reads these back, and `null` as NaN (files written before). Frame
 //! vertices are always finite: the simulator leaves out the iterate it diverged at when a
 //! vertex of it is not finite.
 

@@ -1,14 +1,14 @@
 //! The built-in examples: one registry ([`ALL`]) of every example, in the plane and in space,
 //! each with its name, its dimension, a one-line description and its builder.
 //!
-//! The builders live in [`plane`] (bars, disks, a figure, a square: triangle meshes whose target
-//! is the source through a known smooth map) and [`space`] (a tube, a box, an arm: two poses of
+//! The builders live in `plane` (bars, disks, a figure, a square: triangle meshes whose target
+//! is the source through a known smooth map) and `space` (a tube, a box, an arm: two poses of
 //! a closed or open surface mesh). Adding an example is one builder function in one of them and
 //! one entry here; `morph examples`, `--example NAME` and the tests that run every example
 //! follow from the list.
 
-pub mod plane;
-pub mod space;
+pub(crate) mod plane;
+pub(crate) mod space;
 
 use crate::mesh::pair::{AnyPair, Pair, Pair3};
 

@@ -29,7 +29,7 @@
 //! The method is written once over the dimension `D` ([`InterpolateDim`]): the options, the
 //! solve, the constraint, the symmetric iterations and the run are shared; what differs — the
 //! local maps, the rotation walk (angles in the plane, rotation vectors in space, see
-//! [`plane`] and [`space`]), the rigid turn of the symmetric error and the inversion measure —
+//! `plane` and `space`), the rigid turn of the symmetric error and the inversion measure —
 //! lives in `plane.rs` and `space.rs`. The local interpolation functions are in `interp.rs`, one
 //! function per [`Interp`] written once for both dimensions (docs/ARCHITECTURE.md).
 
@@ -80,8 +80,8 @@ macro_rules! names {
 }
 
 mod interp;
-pub mod plane;
-pub mod space;
+pub(crate) mod plane;
+pub(crate) mod space;
 
 pub use interp::Interp;
 pub use plane::consistent_angles;
@@ -195,7 +195,7 @@ impl Default for InterpolateOptions {
 
 /// What the interpolation needs of a dimension beyond [`Dim`]: the local maps and their
 /// algebra, the rotation walk, the rigid turn and the inversion measure. Implemented for
-/// [`Plane`] in `plane.rs` and for [`Space`] in `space.rs`.
+/// [`Plane`] in `plane.rs` and for `Space` in `space.rs`.
 pub trait InterpolateDim:
     Dim<
     Map: Add<Output = Self::Map>
@@ -661,7 +661,7 @@ pub(crate) fn descend_while_falling<T>(
 #[derive(Clone, Debug)]
 pub struct InterpolationRun<D: InterpolateDim = Plane> {
     /// The frames (real vertices) and summary; in space `summary.min_area_ratio` is the minimum
-    /// signed volume ratio over frames and tetrahedra (see [`space`]).
+    /// signed volume ratio over frames and tetrahedra (see `space`).
     pub trajectory: Trajectory<D::Point>,
     /// Factorisations of K done for the run (1).
     pub factorizations: usize,

@@ -50,9 +50,9 @@ pub const CSV_COLUMNS: [&str; 22] = [
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct SweepFile {
-    /// Always [`FORMAT`].
+    /// Always `FORMAT`.
     pub format: String,
-    /// Always [`VERSION`].
+    /// Always `VERSION`.
     pub version: u32,
     /// The pair's name (for titles).
     pub name: String,

@@ -172,7 +172,7 @@ pub struct Grid {
 }
 
 impl Grid {
-    /// A grid after checking it: no axis empty, at most [`MAX_VALUES`] runs, and every run's
+    /// A grid after checking it: no axis empty, at most `MAX_VALUES` runs, and every run's
     /// options valid (errors name the flag and, for a bad combination, the run).
     pub fn new(axes: Axes, shared: Shared) -> Result<Grid> {
         let grid = Grid { axes, shared };

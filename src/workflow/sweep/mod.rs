@@ -4,24 +4,24 @@
 //! Users of the simulator spend their time choosing the step and the weights; a sweep shows
 //! many choices side by side. The pieces, in the order data flows:
 //!
-//! * [`values`] — what a flag's list means: `0.02,0.05,0.1`, `a:b:N` (N values evenly from
+//! * `values` — what a flag's list means: `0.02,0.05,0.1`, `a:b:N` (N values evenly from
 //!   a to b inclusive), `a:b:logN` (geometric, a, b > 0), each checked against its
 //!   parameter's domain; values print back in a canonical form ([`canonical`]).
-//! * [`grid`] — the cartesian product of the lists ([`Grid`]), numbered 0..R−1 with the
+//! * `grid` — the cartesian product of the lists ([`Grid`]), numbered 0..R−1 with the
 //!   stepper changing slowest and `w-centroid` fastest, every run a
 //!   [`SimulateOptions`](crate::method::simulate::options::SimulateOptions) sharing max-iters, tol, align,
 //!   frames and spacing; and [`Shard`] I/N (1-based), the runs r with r mod N = I − 1.
-//! * [`run`] — the runs in parallel (one per core, each sequential inside), each reduced to
+//! * `run` — the runs in parallel (one per core, each sequential inside), each reduced to
 //!   its [`RunRow`] as soon as it ends, collected in run order: results do not depend on the
 //!   thread count. A row's figures are those of `morph simulate` with the same options (the
 //!   smallest area ratio and the flip counts over every iterate, the crossings over the kept
 //!   frames).
-//! * [`files`] — `sweep.json` ([`SweepFile`]: the grid, the shard, the pair, the rows with
+//! * `files` — `sweep.json` ([`SweepFile`]: the grid, the shard, the pair, the rows with
 //!   each run's final vertices — enough to redo every other file), `sweep.csv` and `sweep.md`
 //!   (best first: converged without a flipped triangle in any iterate or a self-crossing
 //!   outline, then Procrustes distance, then iterations, then run number; never wall time),
 //!   and [`merge`] for shards.
-//! * [`picture`] — `sweep.png`, a grid of final frames in one viewport, cells marked by
+//! * `picture` — `sweep.png`, a grid of final frames in one viewport, cells marked by
 //!   outcome.
 //!
 //! [`write_sweep`] writes the four files into a claimed folder ([`crate::write::outdir`]); a merge writes them from the
@@ -44,11 +44,11 @@
 //! # Ok::<(), shapemorph::Error>(())
 //! ```
 
-pub mod files;
-pub mod grid;
-pub mod picture;
-pub mod run;
-pub mod values;
+pub(crate) mod files;
+pub(crate) mod grid;
+pub(crate) mod picture;
+pub(crate) mod run;
+pub(crate) mod values;
 
 use std::fs;
 use std::path::{Path, PathBuf};

@@ -169,7 +169,7 @@ impl CellLayout {
 }
 
 /// The columns and rows of cells of `grid`'s picture at `cell` size, or why it cannot be
-/// drawn: a cell side outside [`MIN_CELL`]..=[`MAX_CELL`] or a picture larger than
+/// drawn: a cell side outside `MIN_CELL`..=`MAX_CELL` or a picture larger than
 /// [`MAX_SIDE`] per side.
 pub fn picture_cells(grid: &Grid, cell: (u32, u32)) -> Result<(usize, usize), String> {
     let sides = MIN_CELL..=MAX_CELL;
@@ -197,7 +197,7 @@ pub fn picture_cells(grid: &Grid, cell: (u32, u32)) -> Result<(usize, usize), St
 }
 
 /// The picture of a sweep file's rows at `cell` size per run; errors for a cell size outside
-/// [`MIN_CELL`]..=[`MAX_CELL`] or a picture larger than [`MAX_SIDE`] per side.
+/// `MIN_CELL`..=`MAX_CELL` or a picture larger than [`MAX_SIDE`] per side.
 pub fn sweep_picture(file: &SweepFile, cell: (u32, u32), style: &Style) -> Result<Pixmap, String> {
     let (cols, rows) = picture_cells(&file.grid, cell)?;
     let total = file.runs.max(1);
