@@ -8,7 +8,7 @@ use std::time::Duration;
 use criterion::{BenchmarkId, Criterion, criterion_group, criterion_main};
 use shapemorph::input::builtin3::bent_tube;
 use shapemorph::render::plane::Style;
-use shapemorph::render::space::{Camera, Shading, View3, render_frame3};
+use shapemorph::render::space::{Camera, Shading, View, render_frame};
 
 const SIZE: u32 = 512;
 
@@ -22,7 +22,7 @@ fn bench(c: &mut Criterion) {
         let pair = bent_tube(rings, sides, 270.0).expect("a valid tube");
         let faces = pair.triangles().len();
         let frames = [pair.source(), pair.target()];
-        let view = View3::fit(&Camera::default(), &frames, &[], SIZE, SIZE, 0.05);
+        let view = View::fit(&Camera::default(), &frames, &[], SIZE, SIZE, 0.05);
         for wireframe in [false, true] {
             let style = Style {
                 wireframe,
@@ -31,7 +31,7 @@ fn bench(c: &mut Criterion) {
             let id = format!("{faces}-faces{}", if wireframe { "-wire" } else { "" });
             group.bench_function(BenchmarkId::new("frame", id), |b| {
                 b.iter(|| {
-                    render_frame3(
+                    render_frame(
                         black_box(pair.target()),
                         pair.triangles(),
                         None,
@@ -45,7 +45,7 @@ fn bench(c: &mut Criterion) {
         }
         group.bench_function(BenchmarkId::new("fit-view", faces), |b| {
             b.iter(|| {
-                View3::fit(
+                View::fit(
                     &Camera::default(),
                     black_box(&frames),
                     &[],

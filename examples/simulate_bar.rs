@@ -3,6 +3,7 @@
 //! `cargo run --release --example simulate_bar` → `out/example-bar-bend-180/`.
 
 use shapemorph::input::builtin;
+use shapemorph::math::dim::Plane;
 use shapemorph::{RenderOptions, Scene, SimulateOptions, simulate, write_run};
 
 fn main() -> Result<(), shapemorph::Error> {
@@ -17,7 +18,7 @@ fn main() -> Result<(), shapemorph::Error> {
         summary.procrustes,
         summary.min_area_ratio
     );
-    let scene = Scene::new(&run.trajectory, &RenderOptions::default());
+    let scene = Scene::<Plane>::new(&run.trajectory, &RenderOptions::default());
     let dir = std::path::Path::new("out/example-bar-bend-180");
     write_run(dir, &scene, Some(&run.log), true)?;
     println!("wrote {}", dir.display());

@@ -79,4 +79,5 @@ pub use method::stepper::StepperKind;
 pub use record::frames::FrameSpacing;
 pub use record::trajectory::{Frame, Summary, Trajectory, Trajectory3};
 pub use render::plane::{Style, Viewport};
-pub use write::output::{RenderOptions, Scene, write_run};
+pub use render::scene::{RenderOptions, Scene};
+pub use write::output::write_run;

@@ -28,7 +28,7 @@ use crate::input::triangulate::refine;
 use crate::math::geometry::Bounds;
 use crate::mesh::pair::{Pair, PairError, Side};
 use crate::render::plane::{Style, Viewport, render_frame, strip};
-use crate::write::output::RenderOptions;
+use crate::render::scene::RenderOptions;
 
 /// How outlines become a pair.
 #[derive(Clone, Debug, PartialEq)]
@@ -317,5 +317,5 @@ pub fn picture(pair: &Pair, render: &RenderOptions) -> std::result::Result<Pixma
             render_frame(shape, pair.triangles(), None, &viewport, &style)
         })
         .collect();
-    strip(&cells, crate::write::output::STRIP_GAP, style.background)
+    strip(&cells, crate::render::scene::STRIP_GAP, style.background)
 }

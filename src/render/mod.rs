@@ -6,4 +6,5 @@ pub mod distortion;
 pub mod label;
 pub mod plane;
 pub mod plot;
+pub mod scene;
 pub mod space;

@@ -14,9 +14,12 @@ use tiny_skia::{
     Color, FillRule, LineCap, LineJoin, Paint, Path, PathBuilder, Pixmap, Stroke, Transform,
 };
 
+use crate::math::dim::Plane;
 use crate::math::geometry::Bounds;
 use crate::mesh::pair::Triangle;
-use crate::mesh::topology::unique_edges;
+use crate::mesh::topology::{boundary_edges, unique_edges};
+use crate::render::distortion::{Measure, distortion, render_distortion_frame, shared_max};
+use crate::render::scene::{RenderDim, Scene};
 
 /// Default background colour: white.
 pub const DEFAULT_BACKGROUND: [u8; 3] = [255, 255, 255];
@@ -463,6 +466,86 @@ pub fn stack(rows: &[Pixmap], gap: u32, background: [u8; 3]) -> Result<Pixmap, S
 /// The pixmap as PNG file bytes.
 pub fn encode_png(pixmap: &Pixmap) -> Result<Vec<u8>, String> {
     pixmap.encode_png().map_err(|e| e.to_string())
+}
+
+impl RenderDim for Plane {
+    type View = Viewport;
+    type Camera = ();
+    type Shading = ();
+
+    fn fit_view(
+        _camera: &(),
+        frames: &[&[DVec2]],
+        extra: &[DVec2],
+        width: u32,
+        height: u32,
+        margin: f64,
+    ) -> Viewport {
+        Viewport::for_frames(frames, extra, width, height, margin)
+    }
+
+    fn viewport(view: &Viewport) -> Viewport {
+        *view
+    }
+
+    fn resized(view: &Viewport, width: u32, height: u32) -> Viewport {
+        view.resized(width, height)
+    }
+
+    /// The placed target's boundary edges (the same in every view).
+    fn overlay(
+        placed: &[DVec2],
+        triangles: &[Triangle],
+        _view: &Viewport,
+    ) -> (Vec<DVec2>, Vec<[usize; 2]>) {
+        (placed.to_vec(), boundary_edges(triangles))
+    }
+
+    fn shared_max(
+        frames: &[&[DVec2]],
+        target: &[DVec2],
+        triangles: &[Triangle],
+        measure: Measure,
+    ) -> f64 {
+        shared_max(frames, target, triangles, measure)
+    }
+
+    /// One colour per frame, or each triangle by its distortion against the target
+    /// ([`render_distortion_frame`]).
+    fn draw(scene: &Scene<'_, Plane>, indices: &[usize], viewport: &Viewport) -> Vec<Pixmap> {
+        let trajectory = scene.trajectory();
+        let style = &scene.options().style;
+        let frames: Vec<&[DVec2]> = indices
+            .iter()
+            .map(|&i| trajectory.frames[i].vertices.as_slice())
+            .collect();
+        if let Some((measure, max)) = scene.distortion_scale() {
+            let (t, triangles) = (trajectory, &trajectory.triangles);
+            let overlay = scene.overlay();
+            return frames
+                .par_iter()
+                .map(|v| {
+                    let values = distortion(v, &t.target, triangles, measure);
+                    render_distortion_frame(
+                        v,
+                        triangles,
+                        &values,
+                        max,
+                        overlay.as_ref(),
+                        viewport,
+                        style,
+                    )
+                })
+                .collect();
+        }
+        render_frames(
+            &frames,
+            &trajectory.triangles,
+            scene.overlay().as_ref(),
+            viewport,
+            style,
+        )
+    }
 }
 
 #[cfg(test)]

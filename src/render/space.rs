@@ -1,5 +1,5 @@
 //! Rasterising triangle meshes in space with tiny-skia: a [`Camera`] (azimuth, elevation,
-//! orthographic or perspective), a [`View3`] fitted once to a whole trajectory, flat
+//! orthographic or perspective), a [`View`] fitted once to a whole trajectory, flat
 //! [`Shading`], and the painter's algorithm.
 //!
 //! **Axes.** The world is y-up (as OBJ files usually are). The camera sits on the unit vector
@@ -15,7 +15,7 @@
 //! R the radius of the sphere about c that holds every point of the run, so that sphere just
 //! fills the field of view; a point is drawn at (x, y) · D / (D − z) (unchanged in the plane
 //! through c, smaller behind it). Either way the projected points of every frame (and the
-//! target) are then fitted into the image once ([`View3::fit`], via the 2D
+//! target) are then fitted into the image once ([`View::fit`], via the 2D
 //! [`Viewport::fit`]), so the camera and the scale stay fixed over the run.
 //!
 //! **Drawing.** Faces are sorted back to front by the depth of their centroid (camera z for
@@ -40,9 +40,12 @@ use rayon::prelude::*;
 use tiny_skia::{FillRule, LineCap, LineJoin, Paint, PathBuilder, Pixmap, Stroke, Transform};
 
 use crate::error::{Error, Result};
+use crate::math::dim::Space;
 use crate::mesh::pair::Triangle;
-use crate::render::distortion::{MIN_MAX, Measure, distortion};
+use crate::record::trajectory::Trajectory;
+use crate::render::distortion::{MIN_MAX, Measure, colour};
 use crate::render::plane::{Overlay, Style, Viewport, background_and_overlay, opaque, project};
+use crate::render::scene::{RenderDim, RenderOptions, Scene};
 
 /// Default camera azimuth in degrees (about the y axis, from +z towards +x).
 pub const DEFAULT_AZIMUTH: f64 = 30.0;
@@ -230,7 +233,7 @@ fn scaled(rgb: [u8; 3], factor: f64) -> [u8; 3] {
 /// A camera fixed over a run: its basis, the centre it looks at, the eye distance (for
 /// perspective) and the 2D viewport the projected points are fitted into.
 #[derive(Clone, Copy, Debug, PartialEq)]
-pub struct View3 {
+pub struct View {
     right: DVec3,
     up: DVec3,
     towards: DVec3,
@@ -240,7 +243,7 @@ pub struct View3 {
     viewport: Viewport,
 }
 
-impl View3 {
+impl View {
     /// Fits the camera to every point of `frames` and `extra` (e.g. the target): it looks at
     /// the centre of their bounding box, and their projections fill a `width × height` image
     /// leaving `margin` free on each side ([`Viewport::fit`]). Non-finite points are ignored;
@@ -252,7 +255,7 @@ impl View3 {
         width: u32,
         height: u32,
         margin: f64,
-    ) -> View3 {
+    ) -> View {
         let finite = || {
             frames
                 .iter()
@@ -289,7 +292,7 @@ impl View3 {
             }
         };
         let (right, up, towards) = camera.basis();
-        let mut view = View3 {
+        let mut view = View {
             right,
             up,
             towards,
@@ -303,8 +306,8 @@ impl View3 {
     }
 
     /// The same view (camera, centre and world window) on an image of another size.
-    pub fn resized(&self, width: u32, height: u32) -> View3 {
-        View3 {
+    pub fn resized(&self, width: u32, height: u32) -> View {
+        View {
             viewport: self.viewport.resized(width, height),
             ..*self
         }
@@ -348,7 +351,7 @@ impl View3 {
         flat.is_finite().then_some(flat)
     }
 
-    /// The pixel position (x right, y down) of `p`, or `None` as for [`View3::to_plane`].
+    /// The pixel position (x right, y down) of `p`, or `None` as for [`View::to_plane`].
     pub fn to_pixel(&self, p: DVec3) -> Option<(f32, f32)> {
         self.to_plane(p).map(|q| self.viewport.to_pixel(q))
     }
@@ -382,7 +385,7 @@ fn plane_area2(a: DVec2, b: DVec2, c: DVec2) -> f64 {
 pub fn silhouette_edges(
     vertices: &[DVec3],
     triangles: &[Triangle],
-    view: &View3,
+    view: &View,
 ) -> Vec<[usize; 2]> {
     let plane: Vec<Option<DVec2>> = vertices.iter().map(|&p| view.to_plane(p)).collect();
     let front = |t: &Triangle| -> bool {
@@ -408,7 +411,7 @@ pub fn silhouette_edges(
 }
 
 /// The picture-plane positions of `vertices` (NaN where undrawable), for an [`Overlay`].
-pub fn plane_points(vertices: &[DVec3], view: &View3) -> Vec<DVec2> {
+pub fn plane_points(vertices: &[DVec3], view: &View) -> Vec<DVec2> {
     vertices
         .iter()
         .map(|&p| view.to_plane(p).unwrap_or(DVec2::NAN))
@@ -450,7 +453,7 @@ fn shaded_faces(
     vertices: &[DVec3],
     triangles: &[Triangle],
     face_colours: Option<&[[u8; 3]]>,
-    view: &View3,
+    view: &View,
     style: &Style,
     shading: &Shading,
 ) -> Vec<Face> {
@@ -495,12 +498,12 @@ fn shaded_faces(
 /// `style.wireframe`. `face_colours`, when given, replaces the front and back base colours
 /// face by face (e.g. a distortion ramp). Faces with a non-finite or undrawable corner, and
 /// degenerate or edge-on faces, are skipped.
-pub fn render_frame3(
+pub fn render_frame(
     vertices: &[DVec3],
     triangles: &[Triangle],
     face_colours: Option<&[[u8; 3]]>,
     overlay: Option<&Overlay>,
-    view: &View3,
+    view: &View,
     style: &Style,
     shading: &Shading,
 ) -> Pixmap {
@@ -543,12 +546,12 @@ pub fn render_frame3(
 
 /// Renders every frame (same triangles, colours, overlay and view) in parallel; the result is
 /// in input order. `face_colours`, when given, holds one colour list per frame.
-pub fn render_frames3(
+pub fn render_frames(
     frames: &[&[DVec3]],
     triangles: &[Triangle],
     face_colours: Option<&[Vec<[u8; 3]>]>,
     overlay: Option<&Overlay>,
-    view: &View3,
+    view: &View,
     style: &Style,
     shading: &Shading,
 ) -> Vec<Pixmap> {
@@ -557,7 +560,7 @@ pub fn render_frames3(
         .enumerate()
         .map(|(i, vertices)| {
             let colours = face_colours.and_then(|c| c.get(i)).map(Vec::as_slice);
-            render_frame3(vertices, triangles, colours, overlay, view, style, shading)
+            render_frame(vertices, triangles, colours, overlay, view, style, shading)
         })
         .collect()
 }
@@ -586,7 +589,7 @@ fn in_plane(p: [DVec3; 3]) -> [DVec2; 3] {
 /// between them (its stretch and area ratio do not depend on how each face was laid flat).
 /// A face in space has no orientation of its own, so nothing counts as flipped; degenerate
 /// faces and faces with an out-of-range or non-finite corner get `+∞` (undefined).
-pub fn distortion3(
+pub fn distortion(
     frame: &[DVec3],
     target: &[DVec3],
     triangles: &[Triangle],
@@ -606,12 +609,12 @@ pub fn distortion3(
     let faces: Vec<Triangle> = (0..triangles.len())
         .map(|k| [3 * k, 3 * k + 1, 3 * k + 2])
         .collect();
-    distortion(&flat(frame), &flat(target), &faces, measure)
+    crate::render::distortion::distortion(&flat(frame), &flat(target), &faces, measure)
 }
 
-/// The largest finite [`distortion3`] over all frames (one colour scale for a run), at least
+/// The largest finite [`distortion`] over all frames (one colour scale for a run), at least
 /// [`MIN_MAX`].
-pub fn shared_max3(
+pub fn shared_max(
     frames: &[&[DVec3]],
     target: &[DVec3],
     triangles: &[Triangle],
@@ -620,12 +623,100 @@ pub fn shared_max3(
     frames
         .par_iter()
         .map(|f| {
-            distortion3(f, target, triangles, measure)
+            distortion(f, target, triangles, measure)
                 .into_iter()
                 .filter(|d| d.is_finite())
                 .fold(MIN_MAX, f64::max)
         })
         .reduce(|| MIN_MAX, f64::max)
+}
+
+impl RenderDim for Space {
+    type View = View;
+    type Camera = Camera;
+    type Shading = Shading;
+
+    fn fit_view(
+        camera: &Camera,
+        frames: &[&[DVec3]],
+        extra: &[DVec3],
+        width: u32,
+        height: u32,
+        margin: f64,
+    ) -> View {
+        View::fit(camera, frames, extra, width, height, margin)
+    }
+
+    fn viewport(view: &View) -> Viewport {
+        view.viewport()
+    }
+
+    fn resized(view: &View, width: u32, height: u32) -> View {
+        view.resized(width, height)
+    }
+
+    /// The placed target's silhouette as the camera sees it ([`silhouette_edges`], boundary
+    /// edges included), in picture-plane coordinates.
+    fn overlay(
+        placed: &[DVec3],
+        triangles: &[Triangle],
+        view: &View,
+    ) -> (Vec<DVec2>, Vec<[usize; 2]>) {
+        let edges = silhouette_edges(placed, triangles, view);
+        (plane_points(placed, view), edges)
+    }
+
+    fn shared_max(
+        frames: &[&[DVec3]],
+        target: &[DVec3],
+        triangles: &[Triangle],
+        measure: Measure,
+    ) -> f64 {
+        shared_max(frames, target, triangles, measure)
+    }
+
+    /// Each frame shaded ([`render_frame`]); with `colour_by`, each face filled by its in-plane
+    /// distortion against the target ([`distortion`]), shaded like the plain fill.
+    fn draw(scene: &Scene<'_, Space>, indices: &[usize], view: &View) -> Vec<Pixmap> {
+        let t = scene.trajectory();
+        let overlay = scene.overlay();
+        let distortion_scale = scene.distortion_scale();
+        indices
+            .par_iter()
+            .map(|&i| {
+                let v = &t.frames[i].vertices;
+                let colours: Option<Vec<[u8; 3]>> = distortion_scale.map(|(measure, max)| {
+                    distortion(v, &t.target, &t.triangles, measure)
+                        .into_iter()
+                        .map(|d| colour(d, max))
+                        .collect()
+                });
+                render_frame(
+                    v,
+                    &t.triangles,
+                    colours.as_deref(),
+                    overlay.as_ref(),
+                    view,
+                    &scene.options().style,
+                    scene.shading(),
+                )
+            })
+            .collect()
+    }
+}
+
+impl<'a> Scene<'a, Space> {
+    /// Frames the whole trajectory (and the target placed rigidly onto the last frame, with
+    /// `target_outline`) in one fixed view of `camera` (check it first with
+    /// [`Camera::validate`]); the target's silhouette is drawn faintly under every frame, so it
+    /// shows only where the target sticks out of the current frame.
+    pub fn new(
+        trajectory: &'a Trajectory<DVec3>,
+        options: &RenderOptions,
+        camera: &Camera,
+    ) -> Scene<'a, Space> {
+        Scene::build(trajectory, options, *camera)
+    }
 }
 
 #[cfg(test)]
@@ -693,7 +784,7 @@ mod tests {
             DVec3::new(4.0, 0.0, 0.0),
             DVec3::new(1.0, 2.0, 0.0),
         ];
-        let view = View3::fit(&Camera::new(0.0, 0.0), &[&v], &[], 200, 100, 0.1);
+        let view = View::fit(&Camera::new(0.0, 0.0), &[&v], &[], 200, 100, 0.1);
         let flat: Vec<DVec2> = v.iter().map(|p| p.truncate()).collect();
         let vp = Viewport::for_frames(&[&flat], &[], 200, 100, 0.1);
         for (p, q) in v.iter().zip(&flat) {
@@ -717,14 +808,14 @@ mod tests {
             Camera::new(0.0, 0.0),
             Camera::new(0.0, 0.0).perspective(40.0),
         ] {
-            let view = View3::fit(&camera, &[&v], &[], 120, 120, 0.05);
+            let view = View::fit(&camera, &[&v], &[], 120, 120, 0.05);
             let probe = DVec3::new(0.3, -0.5, 1.0); // inside both
             let (x, y) = view.to_pixel(probe).expect("drawable");
             for (tris, colours) in [
                 (tris_a, [far_colour, near_colour]),
                 (tris_b, [near_colour, far_colour]),
             ] {
-                let img = render_frame3(
+                let img = render_frame(
                     &v,
                     &tris,
                     Some(&colours),
@@ -758,8 +849,8 @@ mod tests {
             light: DVec3::Z,
             ..Shading::default()
         };
-        let view = View3::fit(&Camera::new(0.0, 0.0), &[&v], &[], 200, 100, 0.05);
-        let img = render_frame3(&v, &tris, None, None, &view, &style, &shading);
+        let view = View::fit(&Camera::new(0.0, 0.0), &[&v], &[], 200, 100, 0.05);
+        let img = render_frame(&v, &tris, None, None, &view, &style, &shading);
         let centre = |t: &[DVec3; 3]| {
             let (x, y) = view.to_pixel((t[0] + t[1] + t[2]) / 3.0).expect("drawable");
             rgb_at(&img, x as u32, y as u32)
@@ -784,10 +875,10 @@ mod tests {
         let back = [front[0], front[2], front[1]]; // the same face wound the other way
         let style = plain_style([100, 150, 200]);
         let shading = head_light();
-        let view = View3::fit(&Camera::new(0.0, 0.0), &[&front], &[], 60, 60, 0.05);
+        let view = View::fit(&Camera::new(0.0, 0.0), &[&front], &[], 60, 60, 0.05);
         let (x, y) = view.to_pixel(DVec3::new(0.0, -0.3, 0.0)).expect("drawable");
-        let f = render_frame3(&front, &[[0, 1, 2]], None, None, &view, &style, &shading);
-        let b = render_frame3(&back, &[[0, 1, 2]], None, None, &view, &style, &shading);
+        let f = render_frame(&front, &[[0, 1, 2]], None, None, &view, &style, &shading);
+        let b = render_frame(&back, &[[0, 1, 2]], None, None, &view, &style, &shading);
         assert_eq!(rgb_at(&f, x as u32, y as u32), style.fill);
         // seen from behind, fully lit (the visible side faces the light)
         assert_eq!(rgb_at(&b, x as u32, y as u32), shading.back_fill);
@@ -806,13 +897,13 @@ mod tests {
         b[3] = DVec3::new(0.5, 0.5, 2.0);
         let tris = [[0, 2, 1], [0, 1, 3], [1, 2, 3], [0, 3, 2]];
         let frames: [&[DVec3]; 3] = [&a, &b, &a];
-        let view = View3::fit(&Camera::default(), &frames, &[], 96, 80, 0.05);
+        let view = View::fit(&Camera::default(), &frames, &[], 96, 80, 0.05);
         let style = Style::default();
         let shading = Shading::default();
-        let imgs = render_frames3(&frames, &tris, None, None, &view, &style, &shading);
+        let imgs = render_frames(&frames, &tris, None, None, &view, &style, &shading);
         assert_eq!(imgs[0].data(), imgs[2].data());
         assert_ne!(imgs[0].data(), imgs[1].data());
-        let again = render_frame3(&a, &tris, None, None, &view, &style, &shading);
+        let again = render_frame(&a, &tris, None, None, &view, &style, &shading);
         assert_eq!(again.data(), imgs[0].data());
         // non-blank: some pixels differ from the background
         let bg = style.background;
@@ -841,7 +932,7 @@ mod tests {
         // outward-wound tetrahedron seen along the diagonal: the slanted face is the only front one
         let tris = [[0, 2, 1], [0, 1, 3], [1, 2, 3], [0, 3, 2]];
         let camera = Camera::new(45.0, 35.264_389_682_754_654);
-        let view = View3::fit(&camera, &[&v], &[], 64, 64, 0.05);
+        let view = View::fit(&camera, &[&v], &[], 64, 64, 0.05);
         let s = silhouette_edges(&v, &tris, &view);
         assert_eq!(s, vec![[1, 2], [1, 3], [2, 3]]);
         // one open triangle: its three edges are the boundary
@@ -859,7 +950,7 @@ mod tests {
         let moved: Vec<DVec3> = target.iter().map(|&p| r * p + DVec3::ONE).collect();
         let tris = [[0, 1, 2]];
         for m in [Measure::Stretch, Measure::AreaRatio] {
-            assert!(distortion3(&moved, &target, &tris, m)[0] < 1e-12);
+            assert!(distortion(&moved, &target, &tris, m)[0] < 1e-12);
         }
         // stretched ×2 along x in its plane, then rotated: area ratio ln 2, and the stretch of
         // M = diag(1/2, 1) is ‖diag(−1/2, 0)‖ = 1/2
@@ -867,16 +958,16 @@ mod tests {
             .iter()
             .map(|&p| r * p)
             .collect();
-        let area = distortion3(&wide, &target, &tris, Measure::AreaRatio)[0];
+        let area = distortion(&wide, &target, &tris, Measure::AreaRatio)[0];
         assert!((area - 2f64.ln()).abs() < 1e-12);
-        let stretch = distortion3(&wide, &target, &tris, Measure::Stretch)[0];
+        let stretch = distortion(&wide, &target, &tris, Measure::Stretch)[0];
         assert!((stretch - 0.5).abs() < 1e-12, "{stretch}");
         // a mirrored face is not flipped in space; a degenerate one is undefined
         let mirrored = [DVec3::ZERO, DVec3::Y, DVec3::X];
-        assert!(distortion3(&mirrored, &target, &tris, Measure::AreaRatio)[0] < 1e-12);
+        assert!(distortion(&mirrored, &target, &tris, Measure::AreaRatio)[0] < 1e-12);
         let flat = [DVec3::ZERO, DVec3::X, 2.0 * DVec3::X];
         assert_eq!(
-            distortion3(&flat, &target, &tris, Measure::Stretch)[0],
+            distortion(&flat, &target, &tris, Measure::Stretch)[0],
             f64::INFINITY
         );
     }

@@ -9,7 +9,7 @@
 //!
 //! Rows of meshes in space ([`Row3`]) are compared the same way by [`compare_image3`],
 //! [`compare_frames3`] and [`write_compare3`], all rows seen through one camera and one view
-//! fitted over every row ([`crate::write::output::shared_view`]).
+//! fitted over every row ([`crate::render::scene::shared_view`]).
 //!
 //! Every row shows the same fractions of its run at the same time: a row with at least as
 //! many frames as asked for is sampled evenly (first and last included, as
@@ -34,12 +34,12 @@ use crate::record::trajectory::{Summary, Trajectory};
 use crate::render::animation::encode_gif;
 use crate::render::label::{draw_text, text_height, text_width};
 use crate::render::plane::canvas;
+use crate::render::scene::{
+    RenderDim, RenderOptions, STRIP_GAP, Scene, shared_view, strip_indices,
+};
 use crate::render::space::Camera;
 use crate::write::outdir::OutDir;
-use crate::write::output::{
-    Film, RenderOptions, STRIP_GAP, Scene, Scene3, shared_view, shared_viewport, strip_indices,
-    write_atomic, write_png,
-};
+use crate::write::output::{write_atomic, write_png};
 
 /// Frames in `compare.gif`.
 pub const COMPARE_GIF_FRAMES: usize = 60;
@@ -244,13 +244,10 @@ fn shared_scenes<'a>(rows: &[Row<'a>], render: &RenderOptions) -> Result<Vec<Sce
     check_rows(rows, render)?;
     let scenes: Vec<Scene<'a>> = rows
         .iter()
-        .map(|r| Scene::new(r.trajectory, render))
+        .map(|r| Scene::<Plane>::new(r.trajectory, render))
         .collect();
-    let viewport = shared_viewport(&scenes, render);
-    Ok(scenes
-        .into_iter()
-        .map(|s| s.with_viewport(viewport))
-        .collect())
+    let viewport = shared_view(&scenes, render, &());
+    Ok(scenes.into_iter().map(|s| s.with_view(viewport)).collect())
 }
 
 /// Scenes of every row of meshes in space through one view of `camera` fitted over all rows'
@@ -259,12 +256,12 @@ fn shared_scenes3<'a>(
     rows: &[Row3<'a>],
     render: &RenderOptions,
     camera: &Camera,
-) -> Result<Vec<Scene3<'a>>, String> {
+) -> Result<Vec<Scene<'a, Space>>, String> {
     check_rows(rows, render)?;
     camera.validate().map_err(|e| e.to_string())?;
-    let scenes: Vec<Scene3<'a>> = rows
+    let scenes: Vec<Scene<'a, Space>> = rows
         .iter()
-        .map(|r| Scene3::new(r.trajectory, render, camera))
+        .map(|r| Scene::<Space>::new(r.trajectory, render, camera))
         .collect();
     let view = shared_view(&scenes, render, camera);
     Ok(scenes.into_iter().map(|s| s.with_view(view)).collect())
@@ -272,7 +269,11 @@ fn shared_scenes3<'a>(
 
 /// Each scene's frames resampled to `count` ([`resample`]), at `cell` size; a frame shown
 /// several times is rendered once and cloned.
-fn resampled_cells<F: Film>(scenes: &[F], count: usize, cell: (u32, u32)) -> Vec<Vec<Pixmap>> {
+fn resampled_cells<D: RenderDim>(
+    scenes: &[Scene<D>],
+    count: usize,
+    cell: (u32, u32),
+) -> Vec<Vec<Pixmap>> {
     scenes
         .iter()
         .map(|s| {
@@ -313,9 +314,9 @@ pub fn compare_image3(
 }
 
 /// The figure of [`compare_image`] from the rows' scenes (one per row, in a shared view).
-fn figure<P, F: Film>(
+fn figure<P, D: RenderDim>(
     rows: &[Row<P>],
-    scenes: &[F],
+    scenes: &[Scene<D>],
     render: &RenderOptions,
 ) -> Result<Pixmap, String> {
     let layout = Layout::new(rows, render, render.strip_frames);
@@ -358,9 +359,9 @@ pub fn compare_frames3(
 }
 
 /// The animation of [`compare_frames`] from the rows' scenes (one per row, in a shared view).
-fn animation<P, F: Film>(
+fn animation<P, D: RenderDim>(
     rows: &[Row<P>],
-    scenes: &[F],
+    scenes: &[Scene<D>],
     render: &RenderOptions,
     frames: usize,
 ) -> Result<Vec<Pixmap>, String> {

@@ -6,14 +6,14 @@ use std::path::{Path, PathBuf};
 
 use crate::error::{Error, Result};
 use crate::input::builtin;
+use crate::math::dim::Plane;
 use crate::method::energy::Weights;
 use crate::method::simulate::{Run, SimulateOptions, simulate};
 use crate::record::trajectory::Summary;
+use crate::render::scene::{RenderOptions, Scene, shared_view};
 use crate::workflow::compare::{Row, compare_frames, compare_image};
 use crate::write::outdir::OutDir;
-use crate::write::output::{
-    ObjFrames, RenderOptions, Scene, shared_viewport, write_atomic, write_png, write_run_into,
-};
+use crate::write::output::{ObjFrames, write_atomic, write_png, write_run_into};
 
 /// The built-in pair the demo morphs.
 pub const DEMO_EXAMPLE: &str = "bar-bend-180";
@@ -102,13 +102,10 @@ pub fn demo_into(out: &Path, render: &RenderOptions) -> Result<DemoReport> {
 
     let scenes: Vec<Scene> = results
         .iter()
-        .map(|(_, _, run)| Scene::new(&run.trajectory, render))
+        .map(|(_, _, run)| Scene::<Plane>::new(&run.trajectory, render))
         .collect();
-    let viewport = shared_viewport(&scenes, render);
-    let scenes: Vec<Scene> = scenes
-        .into_iter()
-        .map(|s| s.with_viewport(viewport))
-        .collect();
+    let viewport = shared_view(&scenes, render, &());
+    let scenes: Vec<Scene> = scenes.into_iter().map(|s| s.with_view(viewport)).collect();
     for ((label, _, run), scene) in results.iter().zip(&scenes) {
         write_run_into(
             &out.join(label),

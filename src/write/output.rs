@@ -2,9 +2,9 @@
 //! `frames/frame_NNNNN.png`, `morph.gif`, `strip.png` and `strip.gif`, and on request
 //! `frames/frame_NNNNN.obj` ([`ObjFrames`]): each frame as an OBJ file like the input's.
 //!
-//! A run in the plane is drawn by a [`Scene`], a mesh in space by a [`Scene3`]; both are a
-//! [`Film`], which is all [`write_run`] and [`crate::workflow::compare`] need, so the files of a 3D run
-//! are written by the same code and in the same way as those of a 2D run.
+//! A run is drawn by a [`Scene`] of the render layer (in the plane or in space), so the files
+//! of a 3D run are written by the same code and in the same way as those of a 2D run; this
+//! module only turns its pictures into bytes and files.
 //!
 //! [`write_run`] claims its folder ([`OutDir`]: locked, files staged in a private folder and
 //! renamed into place at the end, never through a planted symlink), so the folder holds
@@ -23,556 +23,18 @@ use std::fs;
 use std::io::{BufWriter, Write};
 use std::path::{Path, PathBuf};
 
-use glam::{DVec2, DVec3};
 use rayon::prelude::*;
 use tiny_skia::Pixmap;
 
 use crate::error::{Error, Result};
 use crate::input::obj::{ObjTemplate, write_minimal_obj};
 use crate::math::point::Point;
-use crate::math::procrustes::{fit_rigid, fit_rigid3};
-use crate::mesh::topology::boundary_edges;
 use crate::method::simulate::LogRow;
-use crate::record::trajectory::{Trajectory, Trajectory3};
+use crate::record::trajectory::Trajectory;
 use crate::render::animation::{GifWriter, PaletteBuilder, encode_gif};
-use crate::render::distortion::{
-    Measure, colour, colour_bar, distortion, render_distortion_frame, shared_max, with_colour_bar,
-};
-use crate::render::plane::{Overlay, Style, Viewport, encode_png, render_frames, strip};
-use crate::render::space::{
-    Camera, Shading, View3, distortion3, plane_points, render_frame3, shared_max3, silhouette_edges,
-};
+use crate::render::plane::encode_png;
+use crate::render::scene::{RenderDim, Scene};
 use crate::write::outdir::OutDir;
-
-/// How frames, GIFs and strips are drawn.
-#[derive(Clone, Copy, Debug, PartialEq)]
-pub struct RenderOptions {
-    /// Frame width in pixels.
-    pub width: u32,
-    /// Frame height in pixels.
-    pub height: u32,
-    /// GIF frames per second.
-    pub fps: f64,
-    /// Colours, line widths, wireframe on/off, margin.
-    pub style: Style,
-    /// Draw the target's outline faintly under every frame, rigidly fitted onto the last frame
-    /// (the simulator's energies are rigid-invariant, so the run ends at a rigid image of Q).
-    pub target_outline: bool,
-    /// How many evenly chosen frames the strip shows.
-    pub strip_frames: usize,
-    /// Height of one strip cell in pixels (its width follows the frame's aspect).
-    pub strip_height: u32,
-    /// Fill each triangle by its distortion against the target instead of one colour, with a
-    /// colour bar to the right of every frame and of the strip.
-    pub colour_by: Option<Measure>,
-}
-
-impl RenderOptions {
-    /// Default frame width.
-    pub const DEFAULT_WIDTH: u32 = 512;
-    /// Default frame height.
-    pub const DEFAULT_HEIGHT: u32 = 512;
-    /// Default GIF speed.
-    pub const DEFAULT_FPS: f64 = 25.0;
-    /// Default number of strip cells.
-    pub const DEFAULT_STRIP_FRAMES: usize = 8;
-    /// Default strip cell height.
-    pub const DEFAULT_STRIP_HEIGHT: u32 = 160;
-
-    /// The largest frame side accepted (a frame is 4 bytes a pixel, so 64 MiB at this size;
-    /// frames are streamed, a few at a time, so the frame count does not multiply it).
-    pub const MAX_FRAME_SIDE: u32 = 4096;
-
-    /// The most pixels a run may draw over all its frames (frames × width × height): 4·10⁹,
-    /// i.e. 15,258 frames at 512×512 or 238 at 4096×4096. It bounds the run's time and disk
-    /// (its PNGs), not its memory, which streaming bounds.
-    pub const MAX_RUN_PIXELS: u64 = 4_000_000_000;
-
-    /// Refuses `frames` frames at this size when they exceed [`Self::MAX_RUN_PIXELS`] (naming
-    /// the option fields `frames` and `size`); call it before the run.
-    pub fn check_frames(&self, frames: usize) -> Result<()> {
-        let per_frame = u64::from(self.width) * u64::from(self.height);
-        let total = (frames as u64).checked_mul(per_frame);
-        if total.is_none_or(|t| t > Self::MAX_RUN_PIXELS) {
-            let most = Self::MAX_RUN_PIXELS / per_frame.max(1);
-            return Err(Error::option(
-                "frames",
-                format!(
-                    "{frames} frames of {}x{} px exceed the limit of {} px drawn per run \
-                     (at most {most} frames at this `size`); use fewer frames or a smaller `size`",
-                    self.width,
-                    self.height,
-                    Self::MAX_RUN_PIXELS
-                ),
-            ));
-        }
-        Ok(())
-    }
-
-    /// Checks the values; errors name the option field (`size` for `width` and `height`).
-    pub fn validate(&self) -> Result<()> {
-        let side = 1..=Self::MAX_FRAME_SIDE;
-        if !side.contains(&self.width) || !side.contains(&self.height) {
-            return Err(Error::option(
-                "size",
-                format!(
-                    "{}x{} is outside 1..={} px per side",
-                    self.width,
-                    self.height,
-                    Self::MAX_FRAME_SIDE
-                ),
-            ));
-        }
-        if !(self.fps.is_finite() && self.fps > 0.0 && self.fps <= 100.0) {
-            return Err(Error::option(
-                "fps",
-                format!("{} is not in (0, 100]", self.fps),
-            ));
-        }
-        if self.strip_frames == 0 {
-            return Err(Error::option("strip_frames", "must be at least 1"));
-        }
-        if !side.contains(&self.strip_height) {
-            return Err(Error::option(
-                "strip_height",
-                format!(
-                    "{} is outside 1..={}",
-                    self.strip_height,
-                    Self::MAX_FRAME_SIDE
-                ),
-            ));
-        }
-        let (cell, _) = self.strip_cell();
-        let strip_width = (self.strip_frames as u64) * u64::from(cell + STRIP_GAP);
-        if strip_width > u64::from(crate::render::plane::MAX_SIDE) {
-            return Err(Error::option(
-                "strip_frames",
-                format!(
-                    "{} cells of {cell} px make a strip wider than {} px; use fewer or lower ones",
-                    self.strip_frames,
-                    crate::render::plane::MAX_SIDE
-                ),
-            ));
-        }
-        Ok(())
-    }
-
-    /// The GIF frame delay in centiseconds (at least 2: most viewers slow anything faster).
-    pub fn delay_centiseconds(&self) -> u16 {
-        (100.0 / self.fps).round().clamp(2.0, 65535.0) as u16
-    }
-
-    /// The size of one strip cell: `strip_height` tall, the frame's aspect ratio.
-    pub fn strip_cell(&self) -> (u32, u32) {
-        let h = self.strip_height;
-        let w = (f64::from(self.width) * f64::from(h) / f64::from(self.height))
-            .round()
-            .max(1.0) as u32;
-        (w, h)
-    }
-}
-
-impl Default for RenderOptions {
-    fn default() -> Self {
-        RenderOptions {
-            width: Self::DEFAULT_WIDTH,
-            height: Self::DEFAULT_HEIGHT,
-            fps: Self::DEFAULT_FPS,
-            style: Style::default(),
-            target_outline: true,
-            strip_frames: Self::DEFAULT_STRIP_FRAMES,
-            strip_height: Self::DEFAULT_STRIP_HEIGHT,
-            colour_by: None,
-        }
-    }
-}
-
-/// A run ready to draw: what [`write_run`] and [`crate::workflow::compare`] need from a scene, so the 2D
-/// [`Scene`] and the 3D [`Scene3`] share the writer, the strip and the colour-bar code.
-///
-/// Implementors draw every frame in one fixed view (chosen when the scene is built), so
-/// frames, strips and GIFs of one run line up.
-pub trait Film: Sync {
-    /// The trajectory's vertex type (`DVec2` or `DVec3`).
-    type Point: Point;
-
-    /// The trajectory drawn.
-    fn trajectory(&self) -> &Trajectory<Self::Point>;
-
-    /// How it is drawn.
-    fn options(&self) -> &RenderOptions;
-
-    /// The size (width, height) of a full frame, without a colour bar.
-    fn size(&self) -> (u32, u32);
-
-    /// With `colour_by`: the measure and the largest distortion over all frames (one scale).
-    fn distortion_scale(&self) -> Option<(Measure, f64)>;
-
-    /// The frames with the given indices at `size` (width, height), in the scene's fixed view,
-    /// rendered in parallel, without colour bars.
-    fn frames_at(&self, indices: &[usize], size: (u32, u32)) -> Vec<Pixmap>;
-
-    /// The number of frames in the trajectory.
-    fn frame_count(&self) -> usize {
-        self.trajectory().frames.len()
-    }
-
-    /// Every frame at full size (with the colour bar when colouring by distortion); holds
-    /// them all, so prefer [`Film::frames_range`] for long runs.
-    fn frames(&self) -> Vec<Pixmap> {
-        self.frames_range(0..self.frame_count())
-    }
-
-    /// The frames `range` at full size (with the colour bar when colouring by distortion).
-    fn frames_range(&self, range: std::ops::Range<usize>) -> Vec<Pixmap> {
-        let indices: Vec<usize> = range.collect();
-        self.with_bar(self.frames_at(&indices, self.size()))
-    }
-
-    /// With distortion colouring, each image with the colour bar to its right.
-    fn with_bar(&self, images: Vec<Pixmap>) -> Vec<Pixmap> {
-        let Some((measure, max)) = self.distortion_scale() else {
-            return images;
-        };
-        let background = self.options().style.background;
-        images
-            .iter()
-            .map(|image| {
-                with_colour_bar(image, &colour_bar(image.height(), max, measure), background)
-            })
-            .collect()
-    }
-
-    /// A row of `strip_frames` evenly chosen frames (first and last included).
-    fn strip(&self) -> Result<Pixmap, String> {
-        let options = self.options();
-        let cells = self.frames_at(
-            &strip_indices(self.frame_count(), options.strip_frames),
-            options.strip_cell(),
-        );
-        let row = strip(&cells, STRIP_GAP, options.style.background)?;
-        Ok(self.with_bar(vec![row]).remove(0))
-    }
-}
-
-/// A trajectory drawn: the viewport shared by its frames and the faint target outline.
-#[derive(Clone, Debug)]
-pub struct Scene<'a> {
-    trajectory: &'a Trajectory,
-    outline: Option<(Vec<DVec2>, Vec<[usize; 2]>)>,
-    viewport: Viewport,
-    options: RenderOptions,
-    /// With `colour_by`: the measure and the largest distortion over all frames (one scale).
-    distortion: Option<(Measure, f64)>,
-}
-
-impl<'a> Scene<'a> {
-    /// Frames the whole trajectory (and the outline) in one fixed viewport.
-    pub fn new(trajectory: &'a Trajectory, options: &RenderOptions) -> Scene<'a> {
-        let frames = trajectory.frame_vertices();
-        let outline = match (options.target_outline, frames.last()) {
-            (true, Some(last)) if trajectory.target.len() == last.len() => {
-                let placed = fit_rigid(&trajectory.target, last).apply_all(&trajectory.target);
-                Some((placed, boundary_edges(&trajectory.triangles)))
-            }
-            _ => None,
-        };
-        let extra = outline.as_ref().map(|(p, _)| p.as_slice()).unwrap_or(&[]);
-        let viewport = Viewport::for_frames(
-            &frames,
-            extra,
-            options.width,
-            options.height,
-            options.style.margin,
-        );
-        let distortion = options.colour_by.map(|measure| {
-            let max = shared_max(&frames, &trajectory.target, &trajectory.triangles, measure);
-            (measure, max)
-        });
-        Scene {
-            trajectory,
-            outline,
-            viewport,
-            options: *options,
-            distortion,
-        }
-    }
-
-    /// The same scene drawn in another (shared) viewport, e.g. one fitted over several runs.
-    pub fn with_viewport(mut self, viewport: Viewport) -> Scene<'a> {
-        self.viewport = viewport;
-        self
-    }
-
-    /// The viewport every frame is drawn in.
-    pub fn viewport(&self) -> Viewport {
-        self.viewport
-    }
-
-    /// Every point the scene draws (frames and outline), for fitting a shared viewport.
-    pub fn points(&self) -> Vec<DVec2> {
-        let mut all: Vec<DVec2> = self
-            .trajectory
-            .frames
-            .iter()
-            .flat_map(|f| f.vertices.iter().copied())
-            .collect();
-        if let Some((p, _)) = &self.outline {
-            all.extend_from_slice(p);
-        }
-        all
-    }
-
-    fn overlay(&self) -> Option<Overlay<'_>> {
-        self.outline
-            .as_ref()
-            .map(|(vertices, edges)| Overlay { vertices, edges })
-    }
-}
-
-impl Film for Scene<'_> {
-    type Point = DVec2;
-
-    fn trajectory(&self) -> &Trajectory {
-        self.trajectory
-    }
-
-    fn options(&self) -> &RenderOptions {
-        &self.options
-    }
-
-    fn size(&self) -> (u32, u32) {
-        (self.viewport.width(), self.viewport.height())
-    }
-
-    fn distortion_scale(&self) -> Option<(Measure, f64)> {
-        self.distortion
-    }
-
-    fn frames_at(&self, indices: &[usize], size: (u32, u32)) -> Vec<Pixmap> {
-        let viewport = self.viewport.resized(size.0, size.1);
-        let frames: Vec<&[DVec2]> = indices
-            .iter()
-            .map(|&i| self.trajectory.frames[i].vertices.as_slice())
-            .collect();
-        if let Some((measure, max)) = self.distortion {
-            let (t, triangles) = (self.trajectory, &self.trajectory.triangles);
-            let overlay = self.overlay();
-            return frames
-                .par_iter()
-                .map(|v| {
-                    let values = distortion(v, &t.target, triangles, measure);
-                    render_distortion_frame(
-                        v,
-                        triangles,
-                        &values,
-                        max,
-                        overlay.as_ref(),
-                        &viewport,
-                        &self.options.style,
-                    )
-                })
-                .collect();
-        }
-        render_frames(
-            &frames,
-            &self.trajectory.triangles,
-            self.overlay().as_ref(),
-            &viewport,
-            &self.options.style,
-        )
-    }
-}
-
-/// A trajectory of a mesh in space drawn ([`crate::render::space`]): the camera, the [`View3`]
-/// fitted once over every frame and the placed target, and the target's faint silhouette.
-///
-/// With `target_outline`, the target is placed rigidly onto the last frame (as in 2D: the
-/// simulator ends at a rigid image of Q) and its silhouette edges as seen by the camera
-/// ([`silhouette_edges`], boundary edges included) are drawn under the mesh, so they show
-/// only where the target sticks out of the current frame. With `colour_by`, each face is
-/// filled by its in-plane distortion against the target ([`distortion3`]), shaded like the
-/// plain fill, with the colour bar of the 2D renderer.
-#[derive(Clone, Debug)]
-pub struct Scene3<'a> {
-    trajectory: &'a Trajectory3,
-    camera: Camera,
-    shading: Shading,
-    view: View3,
-    /// The target placed onto the last frame (with `target_outline`).
-    placed_target: Option<Vec<DVec3>>,
-    /// The placed target's silhouette in picture-plane coordinates, for `view`.
-    ghost: Option<(Vec<DVec2>, Vec<[usize; 2]>)>,
-    options: RenderOptions,
-    distortion: Option<(Measure, f64)>,
-}
-
-impl<'a> Scene3<'a> {
-    /// Frames the whole trajectory (and the placed target) in one fixed view of `camera`
-    /// (check it first with [`Camera::validate`]).
-    pub fn new(
-        trajectory: &'a Trajectory3,
-        options: &RenderOptions,
-        camera: &Camera,
-    ) -> Scene3<'a> {
-        let frames = trajectory.frame_vertices();
-        let placed_target = match (options.target_outline, frames.last()) {
-            (true, Some(last)) if trajectory.target.len() == last.len() => {
-                Some(fit_rigid3(&trajectory.target, last).apply_all(&trajectory.target))
-            }
-            _ => None,
-        };
-        let view = View3::fit(
-            camera,
-            &frames,
-            placed_target.as_deref().unwrap_or(&[]),
-            options.width,
-            options.height,
-            options.style.margin,
-        );
-        let distortion = options.colour_by.map(|measure| {
-            let max = shared_max3(&frames, &trajectory.target, &trajectory.triangles, measure);
-            (measure, max)
-        });
-        Scene3 {
-            trajectory,
-            camera: *camera,
-            shading: Shading::default(),
-            view,
-            placed_target,
-            ghost: None,
-            options: *options,
-            distortion,
-        }
-        .with_view(view)
-    }
-
-    /// The same scene seen through another (shared) view, e.g. one fitted over several runs.
-    pub fn with_view(mut self, view: View3) -> Scene3<'a> {
-        self.view = view;
-        self.ghost = self.placed_target.as_ref().map(|target| {
-            let edges = silhouette_edges(target, &self.trajectory.triangles, &view);
-            (plane_points(target, &view), edges)
-        });
-        self
-    }
-
-    /// The same scene with other lighting and back-face tint.
-    pub fn with_shading(mut self, shading: Shading) -> Scene3<'a> {
-        self.shading = shading;
-        self
-    }
-
-    /// The view every frame is drawn through.
-    pub fn view(&self) -> View3 {
-        self.view
-    }
-
-    /// The camera the view was fitted for.
-    pub fn camera(&self) -> Camera {
-        self.camera
-    }
-
-    /// Every point the scene draws (frames and the placed target), for fitting a shared view.
-    pub fn points(&self) -> Vec<DVec3> {
-        let mut all: Vec<DVec3> = self
-            .trajectory
-            .frames
-            .iter()
-            .flat_map(|f| f.vertices.iter().copied())
-            .collect();
-        if let Some(p) = &self.placed_target {
-            all.extend_from_slice(p);
-        }
-        all
-    }
-}
-
-impl Film for Scene3<'_> {
-    type Point = DVec3;
-
-    fn trajectory(&self) -> &Trajectory3 {
-        self.trajectory
-    }
-
-    fn options(&self) -> &RenderOptions {
-        &self.options
-    }
-
-    fn size(&self) -> (u32, u32) {
-        let vp = self.view.viewport();
-        (vp.width(), vp.height())
-    }
-
-    fn distortion_scale(&self) -> Option<(Measure, f64)> {
-        self.distortion
-    }
-
-    fn frames_at(&self, indices: &[usize], size: (u32, u32)) -> Vec<Pixmap> {
-        let view = self.view.resized(size.0, size.1);
-        let t = self.trajectory;
-        let overlay = self
-            .ghost
-            .as_ref()
-            .map(|(vertices, edges)| Overlay { vertices, edges });
-        indices
-            .par_iter()
-            .map(|&i| {
-                let v = &t.frames[i].vertices;
-                let colours: Option<Vec<[u8; 3]>> = self.distortion.map(|(measure, max)| {
-                    distortion3(v, &t.target, &t.triangles, measure)
-                        .into_iter()
-                        .map(|d| colour(d, max))
-                        .collect()
-                });
-                render_frame3(
-                    v,
-                    &t.triangles,
-                    colours.as_deref(),
-                    overlay.as_ref(),
-                    &view,
-                    &self.options.style,
-                    &self.shading,
-                )
-            })
-            .collect()
-    }
-}
-
-/// One view of `camera` fitted over every point of several 3D scenes, at `options`' frame
-/// size (the 3D [`shared_viewport`]).
-pub fn shared_view(scenes: &[Scene3], options: &RenderOptions, camera: &Camera) -> View3 {
-    let points: Vec<DVec3> = scenes.iter().flat_map(|s| s.points()).collect();
-    View3::fit(
-        camera,
-        &[&points],
-        &[],
-        options.width,
-        options.height,
-        options.style.margin,
-    )
-}
-
-/// Pixels between strip cells and between stacked rows.
-pub const STRIP_GAP: u32 = 4;
-
-/// `count` indices spread evenly over `0..len`, first and last included (all of them when
-/// `len ≤ count`).
-pub fn strip_indices(len: usize, count: usize) -> Vec<usize> {
-    if len == 0 {
-        return Vec::new();
-    }
-    if len <= count || count < 2 {
-        return if count < 2 {
-            vec![len - 1]
-        } else {
-            (0..len).collect()
-        };
-    }
-    (0..count)
-        .map(|k| (k * (len - 1) + (count - 1) / 2) / (count - 1))
-        .collect()
-}
 
 /// Writes `bytes` to `path` through a temporary file in the same folder and a rename.
 pub fn write_atomic(path: &Path, bytes: &[u8]) -> Result<()> {
@@ -752,11 +214,11 @@ pub const FRAME_BUDGET_BYTES: u64 = 256 << 20;
 /// Writes the output folder of conventions §5 for a finished run: always `trajectory.json` (and
 /// `energy.csv` when a log is given); with `images`, the frames, `morph.gif`, `strip.png`,
 /// `strip.gif` and (with a log) `energy.png`, drawn by `scene` (build it with
-/// [`Scene::new`] for a run in the plane, [`Scene3::new`] for a mesh in space). Claims `dir`
+/// [`Scene::new`], in the plane or in space). Claims `dir`
 /// ([`OutDir`]), so the folder ends holding exactly this run's files.
-pub fn write_run<F: Film>(
+pub fn write_run<D: RenderDim>(
     dir: &Path,
-    scene: &F,
+    scene: &Scene<D>,
     log: Option<&[LogRow]>,
     images: bool,
 ) -> Result<Written> {
@@ -765,9 +227,9 @@ pub fn write_run<F: Film>(
 
 /// [`write_run`], and with `obj` the frames as OBJ files too ([`write_obj_frames`]; written
 /// with or without `images`).
-pub fn write_run_with<F: Film>(
+pub fn write_run_with<D: RenderDim>(
     dir: &Path,
-    scene: &F,
+    scene: &Scene<D>,
     log: Option<&[LogRow]>,
     images: bool,
     obj: ObjFrames,
@@ -796,9 +258,9 @@ impl Written {
 
 /// The files of [`write_run_with`] written straight into `dir`, a fresh folder (a claimed
 /// [`OutDir`]'s staging, or a sub-folder of it); creates `dir`. Returns the paths under `dir`.
-pub fn write_run_into<F: Film>(
+pub fn write_run_into<D: RenderDim>(
     dir: &Path,
-    scene: &F,
+    scene: &Scene<D>,
     log: Option<&[LogRow]>,
     images: bool,
     obj: ObjFrames,
@@ -807,9 +269,9 @@ pub fn write_run_into<F: Film>(
 }
 
 /// [`write_run_into`] holding at most `budget` bytes of frames at once.
-fn write_run_budget<F: Film>(
+fn write_run_budget<D: RenderDim>(
     dir: &Path,
-    scene: &F,
+    scene: &Scene<D>,
     log: Option<&[LogRow]>,
     images: bool,
     obj: ObjFrames,
@@ -867,8 +329,8 @@ fn write_run_budget<F: Film>(
 /// The frames `range` for the GIF's second pass: read back from the PNGs just written (exact
 /// for the opaque frames we draw, and cheaper than drawing), or drawn again when a PNG cannot
 /// be read or holds a translucent pixel (premultiplying those again would not round-trip).
-fn staged_or_rendered<F: Film>(
-    scene: &F,
+fn staged_or_rendered<D: RenderDim>(
+    scene: &Scene<D>,
     names: &[PathBuf],
     range: std::ops::Range<usize>,
 ) -> Vec<Pixmap> {
@@ -885,7 +347,11 @@ fn staged_or_rendered<F: Film>(
 
 /// Writes `dir/frames/frame_NNNNN.png` and `dir/morph.gif`, holding at most `budget` bytes of
 /// frames at once (at least one frame); returns the PNGs' paths then the GIF's.
-fn write_frames_and_gif<F: Film>(dir: &Path, scene: &F, budget: u64) -> Result<Vec<PathBuf>> {
+fn write_frames_and_gif<D: RenderDim>(
+    dir: &Path,
+    scene: &Scene<D>,
+    budget: u64,
+) -> Result<Vec<PathBuf>> {
     let count = scene.frame_count();
     let gif_path = dir.join("morph.gif");
     if count == 0 {
@@ -967,21 +433,11 @@ fn write_frames_and_gif<F: Film>(dir: &Path, scene: &F, budget: u64) -> Result<V
     Ok(files)
 }
 
-/// One viewport fitted over every point of several scenes, at `options`' frame size.
-pub fn shared_viewport(scenes: &[Scene], options: &RenderOptions) -> Viewport {
-    let points: Vec<DVec2> = scenes.iter().flat_map(|s| s.points()).collect();
-    Viewport::for_frames(
-        &[&points],
-        &[],
-        options.width,
-        options.height,
-        options.style.margin,
-    )
-}
-
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::math::dim::Plane;
+    use crate::render::scene::{RenderOptions, strip_indices};
 
     #[test]
     fn strip_indices_spread_evenly_with_both_ends() {
@@ -1094,7 +550,7 @@ mod tests {
     fn streamed_frames_equal_the_one_pass_files_and_the_pixmaps() {
         let trajectory = small_run(11);
         let render = small_render();
-        let scene = Scene::new(&trajectory, &render);
+        let scene = Scene::<Plane>::new(&trajectory, &render);
         let root = tempfile::tempdir().expect("temp");
         let (one, streamed) = (root.path().join("one"), root.path().join("streamed"));
         write_run_budget(&one, &scene, None, true, ObjFrames::Off, u64::MAX).expect("one pass");
@@ -1173,11 +629,11 @@ mod tests {
     fn a_run_folder_holds_exactly_the_last_run() {
         let trajectory = small_run(5);
         let render = small_render();
-        let scene = Scene::new(&trajectory, &render);
+        let scene = Scene::<Plane>::new(&trajectory, &render);
         let root = tempfile::tempdir().expect("temp");
         let dir = root.path().join("run");
         let longer = small_run(9);
-        write_run(&dir, &Scene::new(&longer, &render), None, true).expect("first");
+        write_run(&dir, &Scene::<Plane>::new(&longer, &render), None, true).expect("first");
         fs::write(dir.join("frames/mine.txt"), "foreign").expect("write");
         let written = write_run(&dir, &scene, None, false).expect("second");
         assert_eq!(written.files, [dir.join("trajectory.json")]);

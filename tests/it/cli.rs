@@ -12,7 +12,7 @@ use common::{files_under, fresh_dir, hidden_entries, morph, normalise, remove_di
 use glam::DVec2;
 use serde_json::Value;
 use shapemorph::input::{builtin, builtin3};
-use shapemorph::write::output::STRIP_GAP;
+use shapemorph::render::scene::STRIP_GAP;
 use shapemorph::{Pair, Pair3};
 use tiny_skia::Pixmap;
 

@@ -7,12 +7,14 @@ use crate::common;
 use std::fs;
 
 use glam::{DQuat, DVec3};
+use shapemorph::math::dim::Space;
 use shapemorph::method::simulate::LogRow;
 use shapemorph::record::trajectory::{self, Frame, Summary, Trajectory3};
 use shapemorph::render::distortion::Measure;
-use shapemorph::render::space::{Camera, View3};
+use shapemorph::render::scene::{RenderOptions, STRIP_GAP, Scene};
+use shapemorph::render::space::{Camera, View};
 use shapemorph::workflow::compare::{COMPARE_GIF_FRAMES, Row3, compare_image3, write_compare3};
-use shapemorph::write::output::{Film, RenderOptions, STRIP_GAP, Scene3, write_run};
+use shapemorph::write::output::write_run;
 use shapemorph::{Terms, Triangle};
 use tiny_skia::Pixmap;
 
@@ -144,7 +146,7 @@ fn rgb(p: &Pixmap) -> Vec<u8> {
 fn a_3d_run_writes_every_file_and_each_decodes() {
     let run = twist_run(6);
     let render = small();
-    let scene = Scene3::new(&run, &render, &Camera::default());
+    let scene = Scene::<Space>::new(&run, &render, &Camera::default());
     let log: Vec<LogRow> = (0..3)
         .map(|i| LogRow {
             iteration: i,
@@ -230,7 +232,7 @@ fn a_3d_run_writes_every_file_and_each_decodes() {
     let again = common::fresh_dir("render3-write-run-again");
     write_run(
         &again,
-        &Scene3::new(&run, &render, &Camera::default()),
+        &Scene::<Space>::new(&run, &render, &Camera::default()),
         Some(&log),
         true,
     )
@@ -260,7 +262,7 @@ fn frames_are_non_blank_stable_and_in_one_view() {
         target_outline: false,
         ..small()
     };
-    let scene = Scene3::new(&run, &render, &Camera::default());
+    let scene = Scene::<Space>::new(&run, &render, &Camera::default());
     let all = scene.frames();
     assert_eq!(all[1].data(), all[3].data());
     assert_ne!(all[0].data(), all[4].data());
@@ -280,7 +282,7 @@ fn frames_are_non_blank_stable_and_in_one_view() {
     let ink = rgb(&all[0]).chunks_exact(3).filter(|c| *c != bg).count();
     assert!(ink > 96 * 64 / 10, "{ink}");
     // the same frames through a perspective camera differ but are as stable
-    let persp = Scene3::new(&run, &render, &Camera::default().perspective(40.0));
+    let persp = Scene::<Space>::new(&run, &render, &Camera::default().perspective(40.0));
     let p = persp.frames();
     assert_eq!(p[1].data(), p[3].data());
     assert_ne!(p[0].data(), all[0].data());
@@ -295,8 +297,8 @@ fn target_silhouette_shows_where_the_target_sticks_out() {
         height: 96,
         ..small()
     };
-    let with = Scene3::new(&run, &render, &Camera::default());
-    let without = Scene3::new(
+    let with = Scene::<Space>::new(&run, &render, &Camera::default());
+    let without = Scene::<Space>::new(
         &run,
         &RenderOptions {
             target_outline: false,
@@ -327,7 +329,7 @@ fn colour_by_distortion_in_space() {
         target_outline: false,
         ..small()
     };
-    let scene = Scene3::new(&run, &render, &Camera::default());
+    let scene = Scene::<Space>::new(&run, &render, &Camera::default());
     let (measure, max) = scene.distortion_scale().expect("colouring");
     assert_eq!(measure, Measure::Stretch);
     assert!(max > 0.01, "the twist strains the faces: {max}");
@@ -390,11 +392,11 @@ fn comparison_of_3d_rows_shares_one_camera() {
         .iter()
         .flat_map(|r| r.frames.iter().flat_map(|f| f.vertices.iter().copied()))
         .collect();
-    let fitted = View3::fit(&camera, &[&all], &[], 96, 64, render.style.margin);
-    let shared = shapemorph::write::output::shared_view(
+    let fitted = View::fit(&camera, &[&all], &[], 96, 64, render.style.margin);
+    let shared = shapemorph::render::scene::shared_view(
         &[
-            Scene3::new(&short, &render, &camera),
-            Scene3::new(&wide, &render, &camera),
+            Scene::<Space>::new(&short, &render, &camera),
+            Scene::<Space>::new(&wide, &render, &camera),
         ],
         &render,
         &camera,

@@ -24,8 +24,8 @@ use shapemorph::method::stepper::StepperKind;
 use shapemorph::record::frames::FrameSpacing;
 use shapemorph::render::distortion::Measure;
 use shapemorph::render::plane::Style;
+use shapemorph::render::scene::RenderOptions;
 use shapemorph::render::space::Camera;
-use shapemorph::write::output::RenderOptions;
 
 use crate::runfile;
 

@@ -4,9 +4,10 @@
 //! The plane/space dispatch below calls today's `interpolate`/`interpolate3`; once the library
 //! has one `Interpolator<D>`, the two arms become one generic call.
 
+use shapemorph::math::dim::{Plane, Space};
 use shapemorph::method::interpolate::interpolate;
 use shapemorph::method::interpolate3::interpolate3;
-use shapemorph::write::output::{Scene, Scene3};
+use shapemorph::render::scene::Scene;
 
 use super::{Outcome, finish_run, start_run};
 use crate::args::{Flags, InterpolateArgs};
@@ -27,7 +28,7 @@ pub fn run(args: &InterpolateArgs, voice: Voice, flags: &Flags) -> anyhow::Resul
         AnyInput::Plane(input) => {
             let mut run = interpolate(&input.pair, &options).map_err(|e| input.blame(e))?;
             input.record_in(&mut run.trajectory, flags);
-            let scene = Scene::new(&run.trajectory, &render);
+            let scene = Scene::<Plane>::new(&run.trajectory, &render);
             finish_run(
                 &input.name,
                 "interpolate",
@@ -43,7 +44,7 @@ pub fn run(args: &InterpolateArgs, voice: Voice, flags: &Flags) -> anyhow::Resul
             let options = args.interpolation.options3(args.interp);
             let mut run = interpolate3(&input.pair, &options).map_err(|e| input.blame(e))?;
             input.record_in(&mut run.trajectory, flags);
-            let scene = Scene3::new(&run.trajectory, &render, &camera);
+            let scene = Scene::<Space>::new(&run.trajectory, &render, &camera);
             finish_run(
                 &input.name,
                 "interpolate",

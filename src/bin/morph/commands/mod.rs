@@ -14,10 +14,10 @@ mod sweep;
 use std::path::{Path, PathBuf};
 
 use shapemorph::Error;
-use shapemorph::Point;
+use shapemorph::render::scene::{RenderDim, RenderOptions, Scene};
 use shapemorph::render::space::Camera;
 use shapemorph::write::outdir::{OutDir, safe_name};
-use shapemorph::write::output::{Film, ObjFrames, RUN_FILES, RenderOptions, write_run_into};
+use shapemorph::write::output::{ObjFrames, RUN_FILES, write_run_into};
 
 use crate::args::{Cli, Command, Flags, InputArgs, OutputArgs, RenderArgs};
 use crate::input::AnyInput;
@@ -133,10 +133,10 @@ pub fn start_run(
 /// Writes a finished run into its claimed folder `out` (or prints its summary with
 /// `--no-write`, when `out` is `None`) and says what happened.
 #[allow(clippy::too_many_arguments)]
-pub fn finish_run<F: Film>(
+pub fn finish_run<D: RenderDim>(
     name: &str,
     command: &str,
-    scene: &F,
+    scene: &Scene<D>,
     log: Option<&[shapemorph::method::simulate::LogRow]>,
     output: &OutputArgs,
     out: Option<OutDir>,
@@ -146,13 +146,7 @@ pub fn finish_run<F: Film>(
     let trajectory = scene.trajectory();
     let summary = &trajectory.summary;
     let interp = trajectory.params.get("interp").and_then(|v| v.as_str());
-    let warning = flip_warning(
-        summary,
-        command,
-        F::Point::DIM,
-        trajectory.frames.len(),
-        interp,
-    );
+    let warning = flip_warning(summary, command, D::DIM, trajectory.frames.len(), interp);
     let Some(out) = out else {
         // conventions §6: --no-write prints the summary as JSON, whatever else was asked.
         emit(format_args!("{}", serde_json::to_string_pretty(summary)?));
@@ -176,7 +170,7 @@ pub fn finish_run<F: Film>(
             "frames"
         },
         summary.procrustes,
-        if F::Point::DIM == 3 { "volume" } else { "area" },
+        if D::DIM == 3 { "volume" } else { "area" },
         summary.min_area_ratio,
         dir.display()
     ));

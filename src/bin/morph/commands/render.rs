@@ -4,8 +4,10 @@
 use std::path::Path;
 
 use shapemorph::Error;
+use shapemorph::math::dim::{Plane, Space};
+use shapemorph::render::scene::Scene;
 use shapemorph::write::outdir::OutDir;
-use shapemorph::write::output::{ObjFrames, RUN_FILES, Scene, Scene3, write_run_into};
+use shapemorph::write::output::{ObjFrames, RUN_FILES, write_run_into};
 
 use super::Outcome;
 use crate::args::RenderArgs;
@@ -37,13 +39,19 @@ pub fn run(path: &Path, out: &Path, render: &RenderArgs, voice: Voice) -> anyhow
     let frames = if shapemorph::record::trajectory::dimension(path)? == 3 {
         let trajectory = shapemorph::record::trajectory::load::<glam::DVec3>(path)?;
         fits(trajectory.frames.len())?;
-        let scene = Scene3::new(&trajectory, &render, &camera);
+        let scene = Scene::<Space>::new(&trajectory, &render, &camera);
         write_run_into(staging, &scene, None, true, off)?;
         trajectory.frames.len()
     } else {
         let trajectory = shapemorph::record::trajectory::load(path)?;
         fits(trajectory.frames.len())?;
-        write_run_into(staging, &Scene::new(&trajectory, &render), None, true, off)?;
+        write_run_into(
+            staging,
+            &Scene::<Plane>::new(&trajectory, &render),
+            None,
+            true,
+            off,
+        )?;
         trajectory.frames.len()
     };
     dir.commit(&RUN_FILES)?;

@@ -4,9 +4,10 @@
 //! The plane/space dispatch below calls today's `simulate`/`simulate3`; once the library has
 //! one `Simulation<D>`, the two arms become one generic call.
 
+use shapemorph::math::dim::{Plane, Space};
 use shapemorph::method::simulate::simulate;
 use shapemorph::method::simulate3::simulate3;
-use shapemorph::write::output::{Scene, Scene3};
+use shapemorph::render::scene::Scene;
 
 use super::{Outcome, finish_run, start_run};
 use crate::args::{Flags, SimulateArgs};
@@ -33,7 +34,7 @@ pub fn run(args: &SimulateArgs, voice: Voice, flags: &Flags) -> anyhow::Result<O
             })?;
             bar.finish_and_clear();
             input.record_in(&mut run.trajectory, flags);
-            let scene = Scene::new(&run.trajectory, &render);
+            let scene = Scene::<Plane>::new(&run.trajectory, &render);
             finish_run(
                 &input.name,
                 "simulate",
@@ -55,7 +56,7 @@ pub fn run(args: &SimulateArgs, voice: Voice, flags: &Flags) -> anyhow::Result<O
             .map_err(|e| input.blame(e))?;
             bar.finish_and_clear();
             input.record_in(&mut run.trajectory, flags);
-            let scene = Scene3::new(&run.trajectory, &render, &camera);
+            let scene = Scene::<Space>::new(&run.trajectory, &render, &camera);
             finish_run(
                 &input.name,
                 "simulate",
