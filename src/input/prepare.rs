@@ -14,8 +14,6 @@
 
 use std::path::{Path, PathBuf};
 
-use tiny_skia::Pixmap;
-
 use crate::error::{Error, Result};
 use crate::input::correspond::MatchMode;
 use crate::input::meshing::improve::ImproveOptions;
@@ -25,10 +23,7 @@ use crate::input::outline::{OutlinePair, is_outline_json};
 use crate::input::pair_file::{self, dimension_of};
 use crate::input::sample::{SampleOptions, region_pairs};
 use crate::input::triangulate::refine;
-use crate::math::geometry::Bounds;
 use crate::mesh::pair::{Pair, PairError, Side};
-use crate::render::plane::{Style, Viewport, render_frame, strip};
-use crate::render::scene::RenderOptions;
 
 /// How outlines become a pair.
 #[derive(Clone, Debug, PartialEq)]
@@ -303,19 +298,4 @@ pub fn load_with_obj(
         }
     }
     load(source, options).map(|p| (AnyPair::Plane(p), None))
-}
-
-/// A picture of both triangulated shapes side by side (source left, target right), each
-/// framed on its own, for `morph prepare`.
-pub fn picture(pair: &Pair, render: &RenderOptions) -> std::result::Result<Pixmap, String> {
-    let style = Style { ..render.style };
-    let cells: Vec<Pixmap> = [pair.source(), pair.target()]
-        .iter()
-        .map(|shape| {
-            let viewport =
-                Viewport::fit(Bounds::of(shape), render.width, render.height, style.margin);
-            render_frame(shape, pair.triangles(), None, &viewport, &style)
-        })
-        .collect();
-    strip(&cells, crate::render::scene::STRIP_GAP, style.background)
 }

@@ -16,10 +16,11 @@ use tiny_skia::{
 
 use crate::math::dim::Plane;
 use crate::math::geometry::Bounds;
+use crate::mesh::pair::Pair;
 use crate::mesh::pair::Triangle;
 use crate::mesh::topology::{boundary_edges, unique_edges};
 use crate::render::distortion::{Measure, distortion, render_distortion_frame, shared_max};
-use crate::render::scene::{RenderDim, Scene};
+use crate::render::scene::{RenderDim, RenderOptions, STRIP_GAP, Scene};
 
 /// Default background colour: white.
 pub const DEFAULT_BACKGROUND: [u8; 3] = [255, 255, 255];
@@ -466,6 +467,21 @@ pub fn stack(rows: &[Pixmap], gap: u32, background: [u8; 3]) -> Result<Pixmap, S
 /// The pixmap as PNG file bytes.
 pub fn encode_png(pixmap: &Pixmap) -> Result<Vec<u8>, String> {
     pixmap.encode_png().map_err(|e| e.to_string())
+}
+
+/// A picture of both triangulated shapes side by side (source left, target right), each
+/// framed on its own: the picture `morph prepare` writes.
+pub fn pair_picture(pair: &Pair, render: &RenderOptions) -> Result<Pixmap, String> {
+    let style = Style { ..render.style };
+    let cells: Vec<Pixmap> = [pair.source(), pair.target()]
+        .iter()
+        .map(|shape| {
+            let viewport =
+                Viewport::fit(Bounds::of(shape), render.width, render.height, style.margin);
+            render_frame(shape, pair.triangles(), None, &viewport, &style)
+        })
+        .collect();
+    strip(&cells, STRIP_GAP, style.background)
 }
 
 impl RenderDim for Plane {

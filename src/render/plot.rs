@@ -14,8 +14,6 @@
 //! An empty log (or one without any drawable value) still gives a valid picture: the axes, the
 //! legend of the total and Procrustes distance, and the words "no data".
 
-use std::path::Path;
-
 use tiny_skia::{
     Color, FillRule, LineCap, LineJoin, Mask, Paint, PathBuilder, Pixmap, Rect, Stroke, StrokeDash,
     Transform,
@@ -570,18 +568,8 @@ fn draw_axes(pixmap: &mut Pixmap, lay: &Layout, r: &Ranges) {
     }
 }
 
-/// Writes the energy plot of `log` at [`DEFAULT_SIZE`] to `path` as a PNG.
-pub fn write_energy_plot(path: &Path, log: &[LogRow]) -> crate::Result<()> {
-    let (w, h) = DEFAULT_SIZE;
-    let pixmap = energy_plot(log, w, h).map_err(|message| crate::Error::Encode {
-        path: path.to_owned(),
-        message,
-    })?;
-    crate::write::output::write_png(path, &pixmap)
-}
-
 #[cfg(test)]
-mod tests {
+pub(crate) mod tests {
     /// The plot colour of the registry's term `name`.
     fn term_colour(name: &str) -> [u8; 3] {
         TERMS
@@ -616,7 +604,7 @@ mod tests {
     }
 
     /// 500 rows of geometric decay with all four terms.
-    fn decay(area_on: bool) -> Vec<LogRow> {
+    pub(crate) fn decay(area_on: bool) -> Vec<LogRow> {
         (0..500)
             .map(|i| {
                 let t = i as f64;
@@ -791,19 +779,5 @@ mod tests {
         let a = energy_plot(&log, 640, 400).expect("plot");
         let b = energy_plot(&log, 640, 400).expect("plot");
         assert_eq!(a.data(), b.data());
-    }
-
-    #[test]
-    fn writes_a_png() {
-        let dir = std::env::temp_dir().join(format!("shapemorph-plot-{}", std::process::id()));
-        std::fs::create_dir_all(&dir).expect("dir");
-        let path = dir.join("energy.png");
-        write_energy_plot(&path, &decay(true)).expect("write");
-        let bytes = std::fs::read(&path).expect("read");
-        assert_eq!(&bytes[..8], b"\x89PNG\r\n\x1a\n");
-        if let Ok(out) = std::env::var("SHAPEMORPH_PLOT_OUT") {
-            std::fs::copy(&path, out).expect("copy");
-        }
-        let _ = std::fs::remove_dir_all(&dir);
     }
 }

@@ -33,6 +33,7 @@ use crate::method::simulate::LogRow;
 use crate::record::trajectory::Trajectory;
 use crate::render::animation::{GifWriter, PaletteBuilder, encode_gif};
 use crate::render::plane::encode_png;
+use crate::render::plot::{DEFAULT_SIZE, energy_plot};
 use crate::render::scene::{RenderDim, Scene};
 use crate::write::outdir::OutDir;
 
@@ -136,6 +137,16 @@ pub fn write_png(path: &Path, pixmap: &Pixmap) -> Result<()> {
         message,
     })?;
     write_atomic(path, &bytes)
+}
+
+/// Writes the energy plot of `log` ([`energy_plot`]) at [`DEFAULT_SIZE`] to `path` as a PNG.
+pub fn write_energy_plot(path: &Path, log: &[LogRow]) -> Result<()> {
+    let (w, h) = DEFAULT_SIZE;
+    let pixmap = energy_plot(log, w, h).map_err(|message| Error::Encode {
+        path: path.to_owned(),
+        message,
+    })?;
+    write_png(path, &pixmap)
 }
 
 /// Whether and how a run's frames are also written as OBJ files, `frames/frame_NNNNN.obj`.
@@ -295,7 +306,7 @@ fn write_run_budget<D: RenderDim>(
         written.files.push(path);
         if images {
             let path = dir.join("energy.png");
-            crate::render::plot::write_energy_plot(&path, log)?;
+            write_energy_plot(&path, log)?;
             written.files.push(path);
         }
     }
@@ -665,5 +676,19 @@ mod tests {
         assert_eq!(o.delay_centiseconds(), 4);
         assert_eq!(RenderOptions { fps: 100.0, ..o }.delay_centiseconds(), 2);
         assert!(RenderOptions { fps: 0.0, ..o }.validate().is_err());
+    }
+
+    #[test]
+    fn writes_a_png() {
+        let dir = std::env::temp_dir().join(format!("shapemorph-plot-{}", std::process::id()));
+        std::fs::create_dir_all(&dir).expect("dir");
+        let path = dir.join("energy.png");
+        write_energy_plot(&path, &crate::render::plot::tests::decay(true)).expect("write");
+        let bytes = std::fs::read(&path).expect("read");
+        assert_eq!(&bytes[..8], b"\x89PNG\r\n\x1a\n");
+        if let Ok(out) = std::env::var("SHAPEMORPH_PLOT_OUT") {
+            std::fs::copy(&path, out).expect("copy");
+        }
+        let _ = std::fs::remove_dir_all(&dir);
     }
 }

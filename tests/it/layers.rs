@@ -18,15 +18,8 @@ use std::path::{Path, PathBuf};
 /// (file, higher layer imported): allowed until their branches are merged. The integrator
 /// empties this list after the merge; then it must stay empty.
 const KNOWN_UNTIL_MERGE: &[(&str, &str)] = &[
-    // input::prepare -> render, write: the input layer draws its `morph prepare` picture
-    // (helper "interp" moves the drawing up).
-    ("src/input/prepare.rs", "render"),
-    ("src/input/prepare.rs", "write"),
     // record::trajectory -> method::energy (`Terms`): helper "sim" moves the named terms down.
     ("src/record/trajectory.rs", "method"),
-    // render::plot -> write::output (a renderer that writes files): the `output <-> plot` cycle,
-    // removed with the render/write rework.
-    ("src/render/plot.rs", "write"),
 ];
 
 /// The layer order, lowest first, as docs/ARCHITECTURE.md lists it.

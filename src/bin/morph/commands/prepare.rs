@@ -4,7 +4,7 @@
 use std::path::PathBuf;
 
 use shapemorph::Error;
-use shapemorph::input::prepare;
+use shapemorph::render::plane::pair_picture;
 use shapemorph::write::output::write_atomic;
 
 use super::{Outcome, claim_early, claim_or_default};
@@ -27,7 +27,7 @@ pub fn run(
     let dir = out.path().to_owned();
     let staging = out.staging();
     write_atomic(&staging.join("pair.json"), input.pair.to_json().as_bytes())?;
-    let picture = prepare::picture(&input.pair, &render).map_err(|message| Error::Encode {
+    let picture = pair_picture(&input.pair, &render).map_err(|message| Error::Encode {
         path: dir.join("prepare.png"),
         message,
     })?;
