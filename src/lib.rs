@@ -73,4 +73,5 @@ pub use record::log::LogRow;
 pub use record::terms::Terms;
 pub use record::trajectory::{Frame, Summary, Trajectory, Trajectory3};
 pub use render::plane::{Style, Viewport};
-pub use write::output::{RenderOptions, Scene, write_run};
+pub use render::scene::{RenderOptions, Scene};
+pub use write::output::write_run;

@@ -9,9 +9,9 @@
 
 use glam::{DMat3, DVec2, DVec3};
 
-use crate::math::dim::{Dim, Space};
-use crate::math::geometry::{centroid, cross};
-use crate::math::map2::rotation;
+use crate::math::dim::Dim;
+use crate::math::geometry::cross;
+
 use crate::math::map3::outer;
 use crate::math::parallel::{sum_chunks, sum_chunks_from};
 use crate::math::point::Point;
@@ -44,56 +44,11 @@ pub fn procrustes_distance<P: Point>(x: &[P], q: &[P]) -> f64 {
     P::Dim::procrustes_distance(x, q)
 }
 
-#[doc(hidden)]
-/// The plane motion p ↦ R(angle)(p − from) + to; now `RigidMotion<Plane>` of `math::dim`.
-#[derive(Clone, Copy, Debug, PartialEq)]
-pub struct RigidMotion {
-    /// The rotation angle in radians.
-    pub angle: f64,
-    /// The point that is rotated about (and moved to `to`).
-    pub from: DVec2,
-    /// Where `from` ends up.
-    pub to: DVec2,
-} // SHIM(issue12)
-
-impl RigidMotion {
-    /// Applies the motion to one point.
-    pub fn apply(&self, p: DVec2) -> DVec2 {
-        rotation(self.angle) * (p - self.from) + self.to
-    }
-
-    /// Applies the motion to every point.
-    pub fn apply_all(&self, points: &[DVec2]) -> Vec<DVec2> {
-        let r = rotation(self.angle);
-        points
-            .iter()
-            .map(|&p| r * (p - self.from) + self.to)
-            .collect()
-    }
-} // SHIM(issue12)
-
-#[doc(hidden)]
-/// The plane fit as an angle; now `Plane::fit_rigid`.
-pub fn fit_rigid(x: &[DVec2], q: &[DVec2]) -> RigidMotion {
-    debug_assert_eq!(x.len(), q.len());
-    let (cx, cq) = (centroid(x), centroid(q));
-    RigidMotion {
-        angle: plane_angle(x, q, cx, cq),
-        from: cx,
-        to: cq,
-    }
-} // SHIM(issue12)
-
-#[doc(hidden)]
-/// Now `Space::fit_rigid`.
-pub fn fit_rigid3(x: &[DVec3], q: &[DVec3]) -> crate::math::dim::RigidMotion<Space> {
-    Space::fit_rigid(x, q)
-} // SHIM(issue12)
-
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::math::dim::{Plane, RigidMotion};
+    use crate::math::dim::{Plane, RigidMotion, Space};
+    use crate::math::geometry::centroid;
     use proptest::prelude::*;
 
     fn shape() -> Vec<DVec2> {
@@ -117,20 +72,6 @@ mod tests {
             assert!((*a - *b).length() < 1e-12);
         }
         assert!(procrustes_distance(&x, &q) < 1e-12);
-    }
-
-    /// The old angle-based plane fit (kept for callers until the merge) gives the same bits.
-    #[test]
-    fn the_angle_fit_and_the_generic_fit_agree_bit_for_bit() {
-        let q = shape();
-        let x: Vec<DVec2> = q
-            .iter()
-            .map(|p| DVec2::new(p.y * 1.3, -p.x) + DVec2::X)
-            .collect();
-        let (old, new) = (fit_rigid(&x, &q), Plane::fit_rigid(&x, &q));
-        assert_eq!(old.apply_all(&x), new.apply_all(&x));
-        assert_eq!(old.apply(x[2]), new.apply(x[2]));
-        assert_eq!(rotation(old.angle), new.rotation);
     }
 
     #[test]

@@ -12,7 +12,7 @@ use common::{files_under, fresh_dir, hidden_entries, morph, normalise, remove_di
 use glam::DVec2;
 use serde_json::Value;
 use shapemorph::input::builtin;
-use shapemorph::write::output::STRIP_GAP;
+use shapemorph::render::scene::STRIP_GAP;
 use shapemorph::{Pair, Pair3};
 use tiny_skia::Pixmap;
 
@@ -1392,11 +1392,11 @@ fn flipped_morphs_warn_on_stderr_and_exit_0() {
     // The 300° bar turned by 150°: linear blending inverts triangles mid-way.
     let bar = builtin::example("bar-bend-300").expect("bar");
     let centre = shapemorph::math::geometry::centroid(bar.target());
-    let motion = shapemorph::math::procrustes::RigidMotion {
-        angle: 150f64.to_radians(),
-        from: centre,
-        to: centre,
-    };
+    let motion = shapemorph::RigidMotion::<shapemorph::Plane>::from_angle(
+        150f64.to_radians(),
+        centre,
+        centre,
+    );
     let pair = Pair::new(
         Some("bar-turned".into()),
         bar.source().to_vec(),

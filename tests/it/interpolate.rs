@@ -5,10 +5,11 @@ use glam::DVec2;
 use shapemorph::input::builtin;
 use shapemorph::math::geometry::{centroid, rms_distance, rms_radius, triangle_area};
 use shapemorph::math::map2::{rotation, stretch};
-use shapemorph::math::procrustes::{RigidMotion, fit_rigid, procrustes_distance};
+use shapemorph::math::procrustes::procrustes_distance;
 use shapemorph::method::interpolate::{
     Constraint, ErrorKind, Interp, InterpolateOptions, Interpolator, interpolate,
 };
+use shapemorph::{Dim, Plane, RigidMotion};
 use shapemorph::{Error, Pair, PairError};
 
 const INTERPS: [Interp; 3] = [Interp::Linear, Interp::Polar, Interp::Exp];
@@ -36,11 +37,11 @@ fn min_ratio(source: &[DVec2], frame: &[DVec2], pair: &Pair) -> f64 {
 /// bare atan2 wraps them to negative angles.
 fn bar_300_from_zero() -> Pair {
     let bar = builtin::example("bar-bend-300").expect("bar");
-    let motion = RigidMotion {
-        angle: 150f64.to_radians(),
-        from: centroid(bar.target()),
-        to: centroid(bar.target()),
-    };
+    let motion = RigidMotion::<Plane>::from_angle(
+        150f64.to_radians(),
+        centroid(bar.target()),
+        centroid(bar.target()),
+    );
     Pair::new(
         Some("bar-300-from-zero".into()),
         bar.source().to_vec(),
@@ -81,11 +82,8 @@ fn a_rigid_motion_interpolates_as_rigid_frames() {
         .source()
         .to_vec();
     let turn = 250f64.to_radians();
-    let motion = RigidMotion {
-        angle: turn,
-        from: centroid(&p),
-        to: centroid(&p) + DVec2::new(3.0, -2.0),
-    };
+    let motion =
+        RigidMotion::<Plane>::from_angle(turn, centroid(&p), centroid(&p) + DVec2::new(3.0, -2.0));
     let q = motion.apply_all(&p);
     let tris = builtin::example("disk-squash")
         .expect("disk")
@@ -110,11 +108,11 @@ fn a_rigid_motion_interpolates_as_rigid_frames() {
                         "{interp} {error} t={t}: not rigid"
                     );
                     // The frame is P turned by t·angle about its centroid, moved along the path.
-                    let want = RigidMotion {
-                        angle: t * angle,
-                        from: centroid(&p),
-                        to: centroid(&p) * (1.0 - t) + centroid(&q) * t,
-                    }
+                    let want = RigidMotion::<Plane>::from_angle(
+                        t * angle,
+                        centroid(&p),
+                        centroid(&p) * (1.0 - t) + centroid(&q) * t,
+                    )
                     .apply_all(&p);
                     assert!(
                         rms_distance(v, &want) < 1e-9,
@@ -277,7 +275,7 @@ fn symmetric_error_never_exceeds_frobenius_and_factorises_once() {
             // The symmetric frame keeps the centroid on its path and does not spin away.
             let path = centroid(pair.source()) * (1.0 - t) + centroid(pair.target()) * t;
             assert!((centroid(&vs) - path).length() < 1e-9);
-            assert!(fit_rigid(&vs, &vf).angle.abs() < 1e-6);
+            assert!(Plane::fit_rigid(&vs, &vf).angle().abs() < 1e-6);
         }
         assert!(
             improved || interp == Interp::Linear,
@@ -355,12 +353,8 @@ fn centroid_follows_its_path() {
 #[test]
 fn alignment_starts_from_the_closest_rigid_image() {
     let pair = builtin::example("figure-arm").expect("figure");
-    let moved = RigidMotion {
-        angle: 2.0,
-        from: DVec2::ZERO,
-        to: DVec2::new(30.0, -4.0),
-    }
-    .apply_all(pair.source());
+    let moved = RigidMotion::<Plane>::from_angle(2.0, DVec2::ZERO, DVec2::new(30.0, -4.0))
+        .apply_all(pair.source());
     let pair = Pair::new(
         None,
         moved,

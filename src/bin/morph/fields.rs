@@ -13,7 +13,7 @@ use std::borrow::Cow;
 use std::sync::OnceLock;
 
 /// Library fields whose flag's argument id is not the field's own name: `(field, arg id)`.
-pub const RENAMED: [(&str, &str); 12] = [
+pub const RENAMED: [(&str, &str); 13] = [
     // The weights as a whole ("every weight is 0") are said as the first weight's flag.
     ("weights", "w_shape"),
     ("constraint", "pin"),
@@ -27,6 +27,7 @@ pub const RENAMED: [(&str, &str); 12] = [
     ("elevation", "view"),
     ("projection", "perspective"),
     ("fov_degrees", "fov"),
+    ("projection.fov_degrees", "fov"),
 ];
 
 /// Every (argument id, spelling) of morph's commands, global flags included: `--long` for a
@@ -395,7 +396,6 @@ mod tests {
     }
 
     #[test]
-    #[ignore = "issue 12: passes once every module's messages name option fields"]
     fn the_library_spells_no_flags() {
         let found = spelt_flags();
         assert!(

@@ -4,8 +4,9 @@
 
 use std::path::PathBuf;
 
+use shapemorph::AnyPair;
 use shapemorph::input::builtin;
-use shapemorph::input::prepare::{self, AnyPair, Source};
+use shapemorph::input::prepare::{self, Source};
 use shapemorph::{Error, Pair, Trajectory};
 
 use crate::args::{Flags, InputArgs};

@@ -657,11 +657,11 @@ mod plane_tests {
     fn energy_vanishes_on_rigid_motions_of_the_target() {
         let (target, _, triangles) = mesh();
         let mut energy = Energy::<Plane>::new(&target, &triangles, TermWeights::default());
-        let m = crate::math::procrustes::RigidMotion {
-            angle: 2.0,
-            from: DVec2::ZERO,
-            to: DVec2::new(3.0, -1.0),
-        };
+        let m = crate::math::dim::RigidMotion::<Plane>::from_angle(
+            2.0,
+            DVec2::ZERO,
+            DVec2::new(3.0, -1.0),
+        );
         let x = m.apply_all(&target);
         let mut grad = vec![DVec2::ZERO; x.len()];
         let t = energy.value_and_gradient(&x, &mut grad);

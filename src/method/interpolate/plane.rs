@@ -7,10 +7,9 @@ use glam::{DMat2, DVec2};
 
 use super::{InterpolateDim, InterpolateOptions, Interpolator, Local, assemble};
 use crate::error::{Error, Result};
-use crate::math::dim::{Plane, Triangle};
+use crate::math::dim::{Dim, Plane, RigidMotion, Triangle};
 use crate::math::geometry::triangle_area;
 use crate::math::map2::{polar, rotation, stretch, sym_eigen};
-use crate::math::procrustes::fit_rigid;
 use crate::mesh::align::align;
 use crate::mesh::crossing;
 use crate::mesh::pair::{Pair, PairError};
@@ -186,13 +185,9 @@ impl InterpolateDim for Plane {
                         let (a, b) = (*a - o, *b - r);
                         (d + a.dot(b), x + crate::math::geometry::cross(a, b))
                     });
-                    crate::math::procrustes::RigidMotion {
-                        angle: cross.atan2(dot),
-                        from: o,
-                        to: o,
-                    }
+                    RigidMotion::<Plane>::from_angle(cross.atan2(dot), o, o)
                 }
-                None => fit_rigid(&xs, &rs),
+                None => Plane::fit_rigid(&xs, &rs),
             };
             for (&i, x) in members.iter().zip(&xs) {
                 v[i] = motion.apply(*x);

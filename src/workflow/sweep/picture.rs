@@ -20,7 +20,7 @@ use glam::DVec2;
 use rayon::prelude::*;
 use tiny_skia::{Paint, Pixmap, PixmapPaint, Rect, Transform};
 
-use crate::math::procrustes::fit_rigid;
+use crate::math::dim::{Dim, Plane};
 use crate::mesh::topology::boundary_edges;
 use crate::render::label::{draw_text, text_height, text_width};
 use crate::render::plane::{MAX_SIDE, Overlay, Style, Viewport, render_frame};
@@ -215,7 +215,7 @@ pub fn sweep_picture(file: &SweepFile, cell: (u32, u32), style: &Style) -> Resul
         .map(|row| {
             row.vertices
                 .as_ref()
-                .map(|v| fit_rigid(&file.target, v).apply_all(&file.target))
+                .map(|v| Plane::fit_rigid(&file.target, v).apply_all(&file.target))
         })
         .collect();
     let shapes = |all: bool| -> Vec<&[DVec2]> {

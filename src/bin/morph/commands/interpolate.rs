@@ -1,8 +1,9 @@
 //! `morph interpolate`: affine-map interpolation of a pair in the plane or in space, written as
 //! a run folder.
 
+use shapemorph::math::dim::{Plane, Space};
 use shapemorph::method::interpolate::interpolate;
-use shapemorph::write::output::{Scene, Scene3};
+use shapemorph::render::scene::Scene;
 
 use super::{Outcome, finish_run, start_run};
 use crate::args::{Flags, InterpolateArgs};
@@ -23,7 +24,7 @@ pub fn run(args: &InterpolateArgs, voice: Voice, flags: &Flags) -> anyhow::Resul
         AnyInput::Plane(input) => {
             let mut run = interpolate(&input.pair, &options).map_err(|e| input.blame(e))?;
             input.record_in(&mut run.trajectory, flags);
-            let scene = Scene::new(&run.trajectory, &render);
+            let scene = Scene::<Plane>::new(&run.trajectory, &render);
             finish_run(
                 &input.name,
                 "interpolate",
@@ -38,7 +39,7 @@ pub fn run(args: &InterpolateArgs, voice: Voice, flags: &Flags) -> anyhow::Resul
         AnyInput::Space(input) => {
             let mut run = interpolate(&input.pair, &options).map_err(|e| input.blame(e))?;
             input.record_in(&mut run.trajectory, flags);
-            let scene = Scene3::new(&run.trajectory, &render, &camera);
+            let scene = Scene::<Space>::new(&run.trajectory, &render, &camera);
             finish_run(
                 &input.name,
                 "interpolate",

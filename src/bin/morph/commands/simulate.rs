@@ -3,7 +3,7 @@
 
 use shapemorph::math::dim::{Plane, Space};
 use shapemorph::method::simulate::simulate;
-use shapemorph::write::output::{Scene, Scene3};
+use shapemorph::render::scene::Scene;
 
 use super::{Outcome, finish_run, start_run};
 use crate::args::{Flags, SimulateArgs};
@@ -31,7 +31,7 @@ pub fn run(args: &SimulateArgs, voice: Voice, flags: &Flags) -> anyhow::Result<O
             })?;
             bar.finish_and_clear();
             input.record_in(&mut run.trajectory, flags);
-            let scene = Scene::new(&run.trajectory, &render);
+            let scene = Scene::<Plane>::new(&run.trajectory, &render);
             finish_run(
                 &input.name,
                 "simulate",
@@ -52,7 +52,7 @@ pub fn run(args: &SimulateArgs, voice: Voice, flags: &Flags) -> anyhow::Result<O
             .map_err(|e| input.blame(e))?;
             bar.finish_and_clear();
             input.record_in(&mut run.trajectory, flags);
-            let scene = Scene3::new(&run.trajectory, &render, &camera);
+            let scene = Scene::<Space>::new(&run.trajectory, &render, &camera);
             finish_run(
                 &input.name,
                 "simulate",
