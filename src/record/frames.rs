@@ -250,7 +250,7 @@ mod tests {
         for bad in [0, 1, MAX_FRAMES + 1, 1 << 62, (1 << 62) + 1, usize::MAX] {
             let e = check_frames(bad).expect_err("refused");
             assert!(
-                e.to_string().contains("invalid option frames:") && e.is_bad_input(),
+                e.to_string().contains("invalid option `frames`:") && e.is_bad_input(),
                 "{e}"
             );
         }
@@ -277,7 +277,7 @@ mod tests {
         ] {
             let e = check_held(payloads, vertices, 10_000).expect_err("refused");
             assert!(
-                e.to_string().contains("invalid option frames:")
+                e.to_string().contains("invalid option `frames`:")
                     && e.to_string().contains("fewer frames"),
                 "{e}"
             );

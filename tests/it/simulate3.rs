@@ -300,7 +300,7 @@ fn alignment_starts_from_the_best_rigid_image() {
 }
 
 #[test]
-fn bad_options_name_their_flag() {
+fn bad_options_name_their_field() {
     let pair = bent_tube(4, 5, 90.0).expect("tube");
     let cases = [
         (
@@ -311,7 +311,7 @@ fn bad_options_name_their_flag() {
                 },
                 ..Default::default()
             },
-            "option weights.volume:",
+            "option `weights.volume`:",
         ),
         (
             SimulateOptions {
@@ -324,21 +324,21 @@ fn bad_options_name_their_flag() {
                 },
                 ..Default::default()
             },
-            "option weights.shape:",
+            "option `weights.shape`:",
         ),
         (
             SimulateOptions {
                 step: f64::NAN,
                 ..Default::default()
             },
-            "option step:",
+            "option `step`:",
         ),
         (
             SimulateOptions {
                 frames: 1,
                 ..Default::default()
             },
-            "option frames:",
+            "option `frames`:",
         ),
     ];
     for (options, flag) in cases {

@@ -724,7 +724,7 @@ mod tests {
         assert!(at(Options::MAX_MAX_ITERS).is_ok());
         for n in [Options::MAX_MAX_ITERS + 1, usize::MAX] {
             let message = at(n).expect_err("refused").to_string();
-            assert!(message.contains("option max_iters:"), "{message}");
+            assert!(message.contains("option `max_iters`:"), "{message}");
         }
     }
 
@@ -978,7 +978,7 @@ mod tests {
             let e = options(|o| o.frames = frames)
                 .validate()
                 .expect_err("refused");
-            assert!(e.to_string().contains("option frames:"), "{e}");
+            assert!(e.to_string().contains("option `frames`:"), "{e}");
         }
         assert!(
             options(|o| o.frames = Options::MAX_FRAMES)

@@ -418,7 +418,7 @@ mod tests {
         for bad in ["0/3", "4/3", "1/0", "3", "a/b", "1/3/4", "-1/3", ""] {
             let e = Shard::parse(bad).unwrap_err();
             assert!(
-                e.is_bad_input() && e.to_string().contains("option shard:"),
+                e.is_bad_input() && e.to_string().contains("option `shard`:"),
                 "{e}"
             );
         }

@@ -341,7 +341,7 @@ mod tests {
         ] {
             let text_owned = text.to_string();
             let m = message(param.parse(text).unwrap_err());
-            assert!(m.contains(&format!("option {}:", param.field())), "{m}");
+            assert!(m.contains(&format!("option `{}`:", param.field())), "{m}");
             assert!(m.contains(&format!("'{text_owned}'")), "{m}");
         }
     }
@@ -357,7 +357,7 @@ mod tests {
             ]
         );
         for text in ["", "gd,gd", "newton", "gd,"] {
-            assert!(message(parse_steppers(text).unwrap_err()).contains("option stepper:"));
+            assert!(message(parse_steppers(text).unwrap_err()).contains("option `stepper`:"));
         }
     }
 
