@@ -73,5 +73,6 @@ pub use record::log::LogRow;
 pub use record::terms::Terms;
 pub use record::trajectory::{Frame, Summary, Trajectory, Trajectory3};
 pub use render::plane::{Style, Viewport};
-pub use render::scene::{RenderOptions, Scene};
-pub use write::output::write_run;
+pub use render::scene::{RenderDim, RenderOptions, Scene};
+pub use render::space::Camera;
+pub use write::output::{ObjFrames, write_run, write_run_with};
