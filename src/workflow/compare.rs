@@ -7,8 +7,8 @@
 //! summary. [`compare`] runs the methods of a [`CompareOptions`] on one pair, in the plane or
 //! in space ([`CompareDim`]), and [`Comparison::write_into`] writes the files.
 //!
-//! Rows of meshes in space ([`Row3`]) are compared the same way by [`compare_image3`],
-//! [`compare_frames3`] and [`write_compare3`], all rows seen through one camera and one view
+//! Rows of meshes in space are compared the same way by [`compare_image`] over [`Space`],
+//! [`compare_frames`] and [`write_compare`], all rows seen through one camera and one view
 //! fitted over every row ([`crate::render::scene::shared_view`]).
 //!
 //! Every row shows the same fractions of its run at the same time: a row with at least as
@@ -56,8 +56,6 @@ pub struct Row<'a, P = DVec2> {
     pub trajectory: &'a Trajectory<P>,
 }
 
-/// One row of a comparison of meshes in space.
-pub type Row3<'a> = Row<'a, DVec3>;
 
 impl<'a, P> Row<'a, P> {
     /// A row labelled `label` showing `trajectory`.
@@ -237,30 +235,18 @@ fn check_rows<P>(rows: &[Row<P>], render: &RenderOptions) -> Result<(), String> 
     Ok(())
 }
 
-/// Scenes of every row in one viewport fitted over all rows' points (and target outlines),
-/// after [`check_rows`].
-fn shared_scenes<'a>(rows: &[Row<'a>], render: &RenderOptions) -> Result<Vec<Scene<'a>>, String> {
-    check_rows(rows, render)?;
-    let scenes: Vec<Scene<'a>> = rows
-        .iter()
-        .map(|r| Scene::<Plane>::new(r.trajectory, render))
-        .collect();
-    let viewport = shared_view(&scenes, render, &());
-    Ok(scenes.into_iter().map(|s| s.with_view(viewport)).collect())
-}
-
-/// Scenes of every row of meshes in space through one view of `camera` fitted over all rows'
-/// points (and placed targets), after [`check_rows`] and [`Camera::validate`].
-fn shared_scenes3<'a>(
-    rows: &[Row3<'a>],
+/// Scenes of every row in one view fitted over all rows' points (and target outlines), after
+/// [`check_rows`]; in space through `camera`, checked first.
+fn shared_scenes<'a, D: CompareDim>(
+    rows: &[Row<'a, D::Point>],
     render: &RenderOptions,
-    camera: &Camera,
-) -> Result<Vec<Scene<'a, Space>>, String> {
+    camera: &D::Camera,
+) -> Result<Vec<Scene<'a, D>>, String> {
     check_rows(rows, render)?;
-    camera.validate().map_err(|e| e.to_string())?;
-    let scenes: Vec<Scene<'a, Space>> = rows
+    D::check_camera(camera).map_err(|e| e.to_string())?;
+    let scenes: Vec<Scene<'a, D>> = rows
         .iter()
-        .map(|r| Scene::<Space>::new(r.trajectory, render, camera))
+        .map(|r| D::scene(r.trajectory, render, camera))
         .collect();
     let view = shared_view(&scenes, render, camera);
     Ok(scenes.into_iter().map(|s| s.with_view(view)).collect())
@@ -299,17 +285,15 @@ fn resampled_cells<D: RenderDim>(
 /// column k showing every row at the same fraction k / (strip_frames − 1) of its run; all rows
 /// share one viewport. Errors for no rows, a row without frames, invalid options or a figure
 /// too large.
-pub fn compare_image(rows: &[Row], render: &RenderOptions) -> Result<Pixmap, String> {
-    figure(rows, &shared_scenes(rows, render)?, render)
-}
-
-/// [`compare_image`] for meshes in space, every row seen through `camera` in one shared view.
-pub fn compare_image3(
-    rows: &[Row3],
+///
+/// The dimension is named (`compare_image::<Plane>(&rows, &render, &())`); in space every row
+/// is seen through `camera` in one shared view.
+pub fn compare_image<D: CompareDim>(
+    rows: &[Row<D::Point>],
     render: &RenderOptions,
-    camera: &Camera,
+    camera: &D::Camera,
 ) -> Result<Pixmap, String> {
-    figure(rows, &shared_scenes3(rows, render, camera)?, render)
+    figure(rows, &shared_scenes::<D>(rows, render, camera)?, render)
 }
 
 /// The figure of [`compare_image`] from the rows' scenes (one per row, in a shared view).
@@ -333,28 +317,21 @@ fn figure<P, D: RenderDim>(
 /// `render.strip_cell()` per row stacked top to bottom, every row resampled to `frames`
 /// frames so all start and end together; all rows share one viewport. Errors like
 /// [`compare_image`], and for `frames == 0`. Every frame is held in memory.
-pub fn compare_frames(
-    rows: &[Row],
+pub fn compare_frames<D: CompareDim>(
+    rows: &[Row<D::Point>],
     render: &RenderOptions,
+    camera: &D::Camera,
     frames: usize,
 ) -> Result<Vec<Pixmap>, String> {
     if frames == 0 {
         return Err("an animation needs at least one frame".to_string());
     }
-    animation(rows, &shared_scenes(rows, render)?, render, frames)
-}
-
-/// [`compare_frames`] for meshes in space, every row seen through `camera` in one shared view.
-pub fn compare_frames3(
-    rows: &[Row3],
-    render: &RenderOptions,
-    camera: &Camera,
-    frames: usize,
-) -> Result<Vec<Pixmap>, String> {
-    if frames == 0 {
-        return Err("an animation needs at least one frame".to_string());
-    }
-    animation(rows, &shared_scenes3(rows, render, camera)?, render, frames)
+    animation(
+        rows,
+        &shared_scenes::<D>(rows, render, camera)?,
+        render,
+        frames,
+    )
 }
 
 /// The animation of [`compare_frames`] from the rows' scenes (one per row, in a shared view).
@@ -413,19 +390,14 @@ pub const COMPARE_FILES: [&str; 3] = ["compare.png", "compare.gif", "legend.txt"
 /// [`COMPARE_GIF_FRAMES`] frames, looping) and `dir/legend.txt` ([`legend`]), claiming `dir`
 /// ([`OutDir`]: the folder ends holding exactly these files of the tool's); returns the paths
 /// written, in that order.
-pub fn write_compare(dir: &Path, rows: &[Row], render: &RenderOptions) -> Result<Vec<PathBuf>> {
-    claimed(dir, |staging| write_compare_into(staging, rows, render))
-}
-
-/// [`write_compare`] for meshes in space, every row seen through `camera` in one shared view.
-pub fn write_compare3(
+pub fn write_compare<D: CompareDim>(
     dir: &Path,
-    rows: &[Row3],
+    rows: &[Row<D::Point>],
     render: &RenderOptions,
-    camera: &Camera,
+    camera: &D::Camera,
 ) -> Result<Vec<PathBuf>> {
     claimed(dir, |staging| {
-        write_compare3_into(staging, rows, render, camera)
+        write_compare_into::<D>(staging, rows, render, camera)
     })
 }
 
@@ -442,35 +414,19 @@ fn claimed(dir: &Path, write: impl FnOnce(&Path) -> Result<Vec<PathBuf>>) -> Res
 
 /// The files of [`write_compare`] written straight into `dir` (a claimed folder's staging),
 /// creating it; returns the paths under `dir`.
-pub fn write_compare_into(
+pub fn write_compare_into<D: CompareDim>(
     dir: &Path,
-    rows: &[Row],
+    rows: &[Row<D::Point>],
     render: &RenderOptions,
+    camera: &D::Camera,
 ) -> Result<Vec<PathBuf>> {
     render.validate()?;
+    D::check_camera(camera)?;
     write_pictures(
         dir,
         render,
-        || compare_image(rows, render),
-        || compare_frames(rows, render, COMPARE_GIF_FRAMES),
-        &legend(rows),
-    )
-}
-
-/// [`write_compare_into`] for meshes in space ([`write_compare3`]'s files).
-pub fn write_compare3_into(
-    dir: &Path,
-    rows: &[Row3],
-    render: &RenderOptions,
-    camera: &Camera,
-) -> Result<Vec<PathBuf>> {
-    render.validate()?;
-    camera.validate()?;
-    write_pictures(
-        dir,
-        render,
-        || compare_image3(rows, render, camera),
-        || compare_frames3(rows, render, camera, COMPARE_GIF_FRAMES),
+        || compare_image::<D>(rows, render, camera),
+        || compare_frames::<D>(rows, render, camera, COMPARE_GIF_FRAMES),
         &legend(rows),
     )
 }
@@ -565,44 +521,47 @@ impl Default for CompareOptions {
     }
 }
 
-/// What a comparison needs of a dimension: running the simulator and writing the pictures.
-pub trait CompareDim: InterpolateDim + SimulateDim {
+/// What a comparison needs of a dimension: the methods, the scenes and the camera check.
+pub trait CompareDim: InterpolateDim + SimulateDim + RenderDim {
     /// The element measure the summaries compare: "area" or "volume".
     const RATIO: &'static str;
 
-    /// Writes the comparison's files into `dir` (a claimed folder's staging); the plane
-    /// ignores `camera`.
-    fn write_into(
-        dir: &Path,
-        rows: &[Row<Self::Point>],
+    /// The scene of one row (in space seen through `camera`).
+    fn scene<'a>(
+        trajectory: &'a Trajectory<Self::Point>,
         render: &RenderOptions,
-        camera: &Camera,
-    ) -> Result<Vec<PathBuf>>;
+        camera: &Self::Camera,
+    ) -> Scene<'a, Self>;
+
+    /// Checks the camera before any work (nothing to check in the plane).
+    fn check_camera(camera: &Self::Camera) -> Result<()>;
 }
 
 impl CompareDim for Plane {
     const RATIO: &'static str = "area";
 
-    fn write_into(
-        dir: &Path,
-        rows: &[Row],
-        render: &RenderOptions,
-        _camera: &Camera,
-    ) -> Result<Vec<PathBuf>> {
-        write_compare_into(dir, rows, render)
+    fn scene<'a>(trajectory: &'a Trajectory, render: &RenderOptions, _: &()) -> Scene<'a> {
+        Scene::<Plane>::new(trajectory, render)
+    }
+
+    fn check_camera(_: &()) -> Result<()> {
+        Ok(())
     }
 }
 
 impl CompareDim for Space {
     const RATIO: &'static str = "volume";
 
-    fn write_into(
-        dir: &Path,
-        rows: &[Row3],
+    fn scene<'a>(
+        trajectory: &'a Trajectory<DVec3>,
         render: &RenderOptions,
         camera: &Camera,
-    ) -> Result<Vec<PathBuf>> {
-        write_compare3_into(dir, rows, render, camera)
+    ) -> Scene<'a, Space> {
+        Scene::<Space>::new(trajectory, render, camera)
+    }
+
+    fn check_camera(camera: &Camera) -> Result<()> {
+        camera.validate()
     }
 }
 
@@ -636,14 +595,14 @@ impl<D: CompareDim> Comparison<D> {
     }
 
     /// Writes `compare.png`, `compare.gif` and `legend.txt` into `dir` (a claimed folder's
-    /// staging; see [`write_compare_into`]), through `camera` in space.
+    /// staging; see [`write_compare_into`]), through `camera` in space (`&()` in the plane).
     pub fn write_into(
         &self,
         dir: &Path,
         render: &RenderOptions,
-        camera: &Camera,
+        camera: &D::Camera,
     ) -> Result<Vec<PathBuf>> {
-        D::write_into(dir, &self.rows(), render, camera)
+        write_compare_into::<D>(dir, &self.rows(), render, camera)
     }
 }
 
@@ -785,7 +744,7 @@ mod tests {
         let (a, b) = runs();
         let render = ink_render();
         let rows = [Row::new("slide", &a), Row::new("grow x2", &b)];
-        let figure = compare_image(&rows, &render).expect("figure");
+        let figure = compare_image::<Plane>(&rows, &render, &()).expect("figure");
         let (cw, ch) = render.strip_cell();
         assert_eq!((cw, ch), (60, 40));
         assert_eq!(figure.height(), 2 * ch + STRIP_GAP);
@@ -822,7 +781,7 @@ mod tests {
         let half = ink(1, 2) as f64 / unit;
         assert!((half - 2.25).abs() < 0.25, "halfway ×{half}");
         // Fitted alone, the first frame of the slide would not match the growing square's.
-        let alone = compare_image(&rows[..1], &render).expect("one row");
+        let alone = compare_image::<Plane>(&rows[..1], &render, &()).expect("one row");
         let band_alone = band_width(&alone, &render, 5);
         assert_ne!(
             crop(&alone, band_alone, 0, cw, ch),
@@ -848,7 +807,7 @@ mod tests {
         let (a, b) = runs();
         let render = ink_render();
         let rows = [Row::new("slide", &a), Row::new("grow", &b)];
-        let frames = compare_frames(&rows, &render, 7).expect("frames");
+        let frames = compare_frames::<Plane>(&rows, &render, &(), 7).expect("frames");
         let (cw, ch) = render.strip_cell();
         assert_eq!(frames.len(), 7);
         let (w, h) = (frames[0].width(), frames[0].height());
@@ -868,7 +827,7 @@ mod tests {
         assert!((ink(&frames[6], 0) / unit - 1.0).abs() < 0.15);
         assert_ne!(row(&frames[0], 0), row(&frames[6], 0));
         // The animation's last cells are the figure's last column.
-        let figure = compare_image(&rows, &render).expect("figure");
+        let figure = compare_image::<Plane>(&rows, &render, &()).expect("figure");
         let fb = band_width(&figure, &render, 5);
         let last_x = fb + 4 * (cw + STRIP_GAP);
         for r in 0..2 {
@@ -885,27 +844,28 @@ mod tests {
         let render = ink_render();
         let mut empty = a.clone();
         empty.frames.clear();
-        assert!(compare_image(&[], &render).is_err());
-        assert!(compare_frames(&[], &render, 3).is_err());
-        let err = compare_image(&[Row::new("a", &a), Row::new("none", &empty)], &render)
-            .expect_err("a row without frames");
+        assert!(compare_image::<Plane>(&[], &render, &()).is_err());
+        assert!(compare_frames::<Plane>(&[], &render, &(), 3).is_err());
+        let err =
+            compare_image::<Plane>(&[Row::new("a", &a), Row::new("none", &empty)], &render, &())
+                .expect_err("a row without frames");
         assert!(err.contains("row 2"), "{err}");
-        assert!(compare_frames(&[Row::new("a", &a)], &render, 0).is_err());
+        assert!(compare_frames::<Plane>(&[Row::new("a", &a)], &render, &(), 0).is_err());
         let bad = RenderOptions {
             strip_frames: 0,
             ..render
         };
-        assert!(compare_image(&[Row::new("a", &a)], &bad).is_err());
+        assert!(compare_image::<Plane>(&[Row::new("a", &a)], &bad, &()).is_err());
         // Absurd labels are shortened, odd characters drawn as boxes: still a picture.
         let long = "\u{1F600}\t".repeat(10_000);
-        let figure = compare_image(&[Row::new(&long, &a)], &render).expect("figure");
+        let figure = compare_image::<Plane>(&[Row::new(&long, &a)], &render, &()).expect("figure");
         assert!(figure.width() < 1000);
         // Text taller than a row is cut at the row.
         let tiny = RenderOptions {
             strip_height: 3,
             ..render
         };
-        let figure = compare_image(&[Row::new("ab", &a), Row::new("cd", &a)], &tiny);
+        let figure = compare_image::<Plane>(&[Row::new("ab", &a), Row::new("cd", &a)], &tiny, &());
         assert_eq!(figure.expect("figure").height(), 3 + STRIP_GAP + 3);
     }
 
@@ -917,8 +877,8 @@ mod tests {
             ..RenderOptions::default()
         };
         let rows = [Row::new("slide", &a), Row::new("grow", &b)];
-        let one = compare_image(&rows, &render).expect("figure");
-        let two = compare_image(&rows, &render).expect("figure");
+        let one = compare_image::<Plane>(&rows, &render, &()).expect("figure");
+        let two = compare_image::<Plane>(&rows, &render, &()).expect("figure");
         assert_eq!(one.data(), two.data());
         // the default style draws labels in the text colour, not the mesh colours
         let ink = text_colour(render.style.background);
@@ -940,7 +900,7 @@ mod tests {
         ));
         let _ = fs::remove_dir_all(&dir);
         let nested = dir.join("a/b");
-        let files = write_compare(&nested, &rows, &render).expect("written");
+        let files = write_compare::<Plane>(&nested, &rows, &render, &()).expect("written");
         let names: Vec<String> = files
             .iter()
             .map(|p| p.file_name().expect("name").to_string_lossy().into_owned())
@@ -950,7 +910,7 @@ mod tests {
 
         let png = fs::read(&files[0]).expect("png");
         let decoded = Pixmap::decode_png(&png).expect("decodes");
-        let figure = compare_image(&rows, &render).expect("figure");
+        let figure = compare_image::<Plane>(&rows, &render, &()).expect("figure");
         assert_eq!(decoded.data(), figure.data());
 
         let gif = fs::read(&files[1]).expect("gif");
@@ -997,7 +957,7 @@ mod tests {
         }
 
         // Writing again gives the same bytes and leaves no temporary files.
-        write_compare(&nested, &rows, &render).expect("rewritten");
+        write_compare::<Plane>(&nested, &rows, &render, &()).expect("rewritten");
         assert_eq!(fs::read(&files[0]).expect("png"), png);
         assert_eq!(fs::read(&files[1]).expect("gif"), gif);
         // the three files and the lock file

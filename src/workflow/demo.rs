@@ -123,7 +123,7 @@ pub fn demo_into(out: &Path, render: &RenderOptions) -> Result<DemoReport> {
         .collect();
     let mut files = Vec::new();
     let path = out.join("figure1.png");
-    let figure = compare_image(&rows, render).map_err(|message| Error::Encode {
+    let figure = compare_image::<Plane>(&rows, render, &()).map_err(|message| Error::Encode {
         path: path.clone(),
         message,
     })?;
@@ -132,9 +132,11 @@ pub fn demo_into(out: &Path, render: &RenderOptions) -> Result<DemoReport> {
 
     let path = out.join("figure1.gif");
     let frames =
-        compare_frames(&rows, render, FIGURE_GIF_FRAMES).map_err(|message| Error::Encode {
-            path: path.clone(),
-            message,
+        compare_frames::<Plane>(&rows, render, &(), FIGURE_GIF_FRAMES).map_err(|message| {
+            Error::Encode {
+                path: path.clone(),
+                message,
+            }
         })?;
     let gif = crate::render::animation::encode_gif(&frames, render.delay_centiseconds(), true)
         .map_err(|message| Error::Encode {

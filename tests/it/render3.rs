@@ -13,7 +13,7 @@ use shapemorph::record::trajectory::{Frame, Summary, Trajectory3};
 use shapemorph::render::distortion::Measure;
 use shapemorph::render::scene::{RenderOptions, STRIP_GAP, Scene};
 use shapemorph::render::space::{Camera, View};
-use shapemorph::workflow::compare::{COMPARE_GIF_FRAMES, Row3, compare_image3, write_compare3};
+use shapemorph::workflow::compare::{COMPARE_GIF_FRAMES, Row, compare_image, write_compare};
 use shapemorph::write::output::write_run;
 use shapemorph::{Terms, Triangle};
 use tiny_skia::Pixmap;
@@ -370,8 +370,8 @@ fn comparison_of_3d_rows_shares_one_camera() {
         ..small()
     };
     let camera = Camera::new(20.0, 25.0);
-    let rows = [Row3::new("short", &short), Row3::new("wide", &wide)];
-    let figure = compare_image3(&rows, &render, &camera).expect("figure");
+    let rows = [Row::new("short", &short), Row::new("wide", &wide)];
+    let figure = compare_image::<Space>(&rows, &render, &camera).expect("figure");
     let (cw, ch) = render.strip_cell();
     assert_eq!(figure.height(), 2 * ch + STRIP_GAP);
     let band = figure.width() - 4 * cw - 3 * STRIP_GAP;
@@ -405,7 +405,7 @@ fn comparison_of_3d_rows_shares_one_camera() {
     assert_eq!(shared, fitted);
 
     let dir = common::fresh_dir("render3-compare");
-    let files = write_compare3(&dir, &rows, &render, &camera).expect("written");
+    let files = write_compare::<Space>(&dir, &rows, &render, &camera).expect("written");
     let png = Pixmap::decode_png(&fs::read(&files[0]).expect("png")).expect("decodes");
     assert_eq!(png.data(), figure.data());
     let gif = fs::read(&files[1]).expect("gif");
@@ -417,11 +417,11 @@ fn comparison_of_3d_rows_shares_one_camera() {
     let legend = fs::read_to_string(&files[2]).expect("legend");
     assert_eq!(legend.lines().count(), 2);
     // deterministic: written again, the GIF is the same bytes
-    write_compare3(&dir, &rows, &render, &camera).expect("again");
+    write_compare::<Space>(&dir, &rows, &render, &camera).expect("again");
     assert_eq!(fs::read(&files[1]).expect("gif"), gif);
     // a bad camera is refused as bad input, before anything is written
     let bad = Camera::new(0.0, 120.0);
-    let err = write_compare3(&dir.join("bad"), &rows, &render, &bad).expect_err("refused");
+    let err = write_compare::<Space>(&dir.join("bad"), &rows, &render, &bad).expect_err("refused");
     assert!(err.is_bad_input());
     assert!(!dir.join("bad").exists());
     common::remove_dir(&dir);

@@ -36,7 +36,7 @@ pub fn run(args: &CompareArgs, voice: Voice) -> anyhow::Result<Outcome> {
     let (name, summaries, ratio) = match input {
         AnyInput::Plane(input) => {
             let c = compare(&input.pair, &options).map_err(|e| input.blame(e))?;
-            c.write_into(out.staging(), &render, &camera)?;
+            c.write_into(out.staging(), &render, &())?;
             (input.name, c.summaries(), c.ratio())
         }
         AnyInput::Space(input) => {
