@@ -56,7 +56,6 @@ pub struct Row<'a, P = DVec2> {
     pub trajectory: &'a Trajectory<P>,
 }
 
-
 impl<'a, P> Row<'a, P> {
     /// A row labelled `label` showing `trajectory`.
     pub fn new(label: impl Into<String>, trajectory: &'a Trajectory<P>) -> Row<'a, P> {
