@@ -29,6 +29,7 @@ use tiny_skia::Pixmap;
 use crate::error::{Error, Result};
 use crate::input::obj::{ObjTemplate, write_minimal_obj};
 use crate::math::point::Point;
+use crate::method::energy::{TERMS, TermInfo};
 use crate::method::simulate::LogRow;
 use crate::record::trajectory::Trajectory;
 use crate::render::animation::{GifWriter, PaletteBuilder, encode_gif};
@@ -79,37 +80,30 @@ pub fn write_atomic_with(
     Ok(())
 }
 
-/// `energy.csv`: `iteration,total,shape,edge,area,centroid,procrustes`, one row per log entry;
-/// a 3D log (whose terms have a `volume`) gets a `volume` column after `area`:
-/// `iteration,total,shape,edge,area,volume,centroid,procrustes`.
+/// `energy.csv`: `iteration,total`, one column per term of the registry
+/// ([`crate::method::energy::TERMS`], in its order) that has a value in the log, then
+/// `procrustes`; one row per log entry. A plane log gives
+/// `iteration,total,shape,edge,area,centroid,procrustes`, a space log (whose terms have a
+/// `volume`) `iteration,total,shape,edge,area,volume,centroid,procrustes`.
 pub fn energy_csv(log: &[LogRow]) -> String {
-    let volume = log.iter().any(|r| r.terms.volume.is_some());
-    let mut out = String::from(if volume {
-        "iteration,total,shape,edge,area,volume,centroid,procrustes\n"
-    } else {
-        "iteration,total,shape,edge,area,centroid,procrustes\n"
-    });
+    // A plane term is always a column (an empty log still gets the plane's header); a term of
+    // space only is one when the log has its value.
+    let columns: Vec<&TermInfo> = TERMS
+        .iter()
+        .filter(|t| t.plane || log.iter().any(|r| (t.value)(&r.terms).is_some()))
+        .collect();
+    let mut out = String::from("iteration,total");
+    for t in &columns {
+        out.push(',');
+        out.push_str(t.column);
+    }
+    out.push_str(",procrustes\n");
     for r in log {
-        let t = r.terms;
-        let line = if volume {
-            format!(
-                "{},{},{},{},{},{},{},{}\n",
-                r.iteration,
-                t.total,
-                t.shape,
-                t.edge,
-                t.area,
-                t.volume.unwrap_or(0.0),
-                t.centroid,
-                r.procrustes
-            )
-        } else {
-            format!(
-                "{},{},{},{},{},{},{}\n",
-                r.iteration, t.total, t.shape, t.edge, t.area, t.centroid, r.procrustes
-            )
-        };
-        out.push_str(&line);
+        out.push_str(&format!("{},{}", r.iteration, r.terms.total));
+        for t in &columns {
+            out.push_str(&format!(",{}", (t.value)(&r.terms).unwrap_or(0.0)));
+        }
+        out.push_str(&format!(",{}\n", r.procrustes));
     }
     out
 }
