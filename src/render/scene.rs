@@ -234,12 +234,15 @@ pub struct Scene<'a, D: RenderDim = Plane> {
 }
 
 impl<'a, D: RenderDim> Scene<'a, D> {
-    /// Frames the whole trajectory (and the placed target) in one fixed view of `camera`.
-    pub(crate) fn build(
+    /// Frames the whole trajectory (and the placed target) in one fixed view of `camera`, in
+    /// either dimension (`&()` in the plane): what `Scene::<Plane>::new` and
+    /// `Scene::<Space>::new` call, for code generic over the dimension.
+    pub fn with_camera(
         trajectory: &'a Trajectory<D::Point>,
         options: &RenderOptions,
-        camera: D::Camera,
+        camera: &D::Camera,
     ) -> Scene<'a, D> {
+        let camera = *camera;
         let frames = trajectory.frame_vertices();
         let placed_target = match (options.target_outline, frames.last()) {
             (true, Some(last)) if trajectory.target.len() == last.len() => {
@@ -399,7 +402,7 @@ impl<'a, D: RenderDim> Scene<'a, D> {
 impl<'a> Scene<'a, Plane> {
     /// Frames the whole trajectory (and the outline) in one fixed viewport.
     pub fn new(trajectory: &'a Trajectory, options: &RenderOptions) -> Scene<'a, Plane> {
-        Scene::build(trajectory, options, ())
+        Scene::with_camera(trajectory, options, &())
     }
 }
 

@@ -715,7 +715,7 @@ impl<'a> Scene<'a, Space> {
         options: &RenderOptions,
         camera: &Camera,
     ) -> Scene<'a, Space> {
-        Scene::build(trajectory, options, *camera)
+        Scene::with_camera(trajectory, options, camera)
     }
 }
 

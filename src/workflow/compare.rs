@@ -19,7 +19,7 @@
 use std::fs;
 use std::path::{Path, PathBuf};
 
-use glam::{DVec2, DVec3};
+use glam::DVec2;
 use tiny_skia::Pixmap;
 
 use crate::error::{Error, Result};
@@ -245,7 +245,7 @@ fn shared_scenes<'a, D: CompareDim>(
     D::check_camera(camera).map_err(|e| e.to_string())?;
     let scenes: Vec<Scene<'a, D>> = rows
         .iter()
-        .map(|r| D::scene(r.trajectory, render, camera))
+        .map(|r| Scene::with_camera(r.trajectory, render, camera))
         .collect();
     let view = shared_view(&scenes, render, camera);
     Ok(scenes.into_iter().map(|s| s.with_view(view)).collect())
@@ -520,17 +520,10 @@ impl Default for CompareOptions {
     }
 }
 
-/// What a comparison needs of a dimension: the methods, the scenes and the camera check.
+/// What a comparison needs of a dimension: the methods, the pictures and the camera check.
 pub trait CompareDim: InterpolateDim + SimulateDim + RenderDim {
     /// The element measure the summaries compare: "area" or "volume".
     const RATIO: &'static str;
-
-    /// The scene of one row (in space seen through `camera`).
-    fn scene<'a>(
-        trajectory: &'a Trajectory<Self::Point>,
-        render: &RenderOptions,
-        camera: &Self::Camera,
-    ) -> Scene<'a, Self>;
 
     /// Checks the camera before any work (nothing to check in the plane).
     fn check_camera(camera: &Self::Camera) -> Result<()>;
@@ -539,10 +532,6 @@ pub trait CompareDim: InterpolateDim + SimulateDim + RenderDim {
 impl CompareDim for Plane {
     const RATIO: &'static str = "area";
 
-    fn scene<'a>(trajectory: &'a Trajectory, render: &RenderOptions, _: &()) -> Scene<'a> {
-        Scene::<Plane>::new(trajectory, render)
-    }
-
     fn check_camera(_: &()) -> Result<()> {
         Ok(())
     }
@@ -550,14 +539,6 @@ impl CompareDim for Plane {
 
 impl CompareDim for Space {
     const RATIO: &'static str = "volume";
-
-    fn scene<'a>(
-        trajectory: &'a Trajectory<DVec3>,
-        render: &RenderOptions,
-        camera: &Camera,
-    ) -> Scene<'a, Space> {
-        Scene::<Space>::new(trajectory, render, camera)
-    }
 
     fn check_camera(camera: &Camera) -> Result<()> {
         camera.validate()
