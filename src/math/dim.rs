@@ -7,12 +7,14 @@
 //! `space.rs` files. The dimension is chosen per input at run time, so it is a type parameter
 //! rather than a cargo feature (docs/ARCHITECTURE.md, "2D and 3D once").
 
+use std::f64::consts::TAU;
 use std::fmt::Debug;
 use std::ops::Mul;
 
 use glam::{DMat2, DMat3, DVec2, DVec3};
 
 use crate::math::geometry::centroid;
+use crate::math::map3::{IDENTITY_ANGLE, rotation_exp, rotation_log};
 use crate::math::parallel::sum_chunks;
 use crate::math::point::Point;
 use crate::math::procrustes::{plane_angle, space_rotation};
@@ -76,6 +78,18 @@ pub trait Dim: Copy + Debug + Default + PartialEq + Eq + Send + Sync + 'static {
         });
         (sum / x.len() as f64).sqrt()
     }
+
+    /// The fraction `s` of a proper rotation taken `turns` extra full turns the same way:
+    /// R(s·(φ + 2π·turns)) in the plane, φ ∈ (−π, π] the rotation's angle (the short way);
+    /// exp(s·(θ + 2π·turns)·u) in space, θu the rotation's principal rotation vector (θ ∈ [0, π],
+    /// [`crate::math::map3::rotation_log`]). `s` = 0 gives the identity, `s` = 1 with no turns
+    /// `rotation` to rounding, and a negative `turns` turns the other way about the same axis
+    /// (conventions §4, ending where the target is).
+    ///
+    /// In space the axis of a rotation within [`crate::math::map3::IDENTITY_ANGLE`] of the
+    /// identity is rounding noise; its turns are then taken about z. A half-turn (φ = π, θ = π)
+    /// goes the way the rotation's rounding says.
+    fn rotation_power(rotation: Self::Map, s: f64, turns: i32) -> Self::Map;
 
     /// `points` moved by the proper rigid motion that best matches `x` onto `q` (Kabsch).
     fn align_onto(
@@ -144,6 +158,11 @@ impl Dim for Plane {
     fn best_rotation(x: &[DVec2], q: &[DVec2], cx: DVec2, cq: DVec2) -> DMat2 {
         crate::math::map2::rotation(plane_angle(x, q, cx, cq))
     }
+
+    fn rotation_power(rotation: DMat2, s: f64, turns: i32) -> DMat2 {
+        let phi = rotation.x_axis.y.atan2(rotation.x_axis.x);
+        crate::math::map2::rotation(s * (phi + TAU * f64::from(turns)))
+    }
 }
 
 impl Dim for Space {
@@ -155,6 +174,20 @@ impl Dim for Space {
 
     fn best_rotation(x: &[DVec3], q: &[DVec3], cx: DVec3, cq: DVec3) -> DMat3 {
         space_rotation(x, q, cx, cq)
+    }
+
+    fn rotation_power(rotation: DMat3, s: f64, turns: i32) -> DMat3 {
+        let w = rotation_log(rotation);
+        if turns == 0 {
+            return rotation_exp(w * s);
+        }
+        let theta = w.length();
+        let axis = if theta < IDENTITY_ANGLE {
+            DVec3::Z
+        } else {
+            w / theta
+        };
+        rotation_exp(axis * (s * (theta + TAU * f64::from(turns))))
     }
 }
 
@@ -187,5 +220,64 @@ mod tests {
                 .all(|(a, b)| (*a - *b).length() < 1e-12)
         );
         assert_eq!((Plane::DIM, Space::DIM), (2, 3));
+    }
+
+    /// The largest entry of the difference of two maps given as columns.
+    fn gap3(a: DMat3, b: DMat3) -> f64 {
+        (a - b)
+            .to_cols_array()
+            .iter()
+            .fold(0.0f64, |m, v| m.max(v.abs()))
+    }
+
+    /// In the plane the power is the rotation by s·(φ + 2π·turns), φ taken the short way.
+    #[test]
+    fn plane_rotation_power_takes_the_short_way_and_the_turns() {
+        let deg = std::f64::consts::PI / 180.0;
+        // (the rotation's angle, its short-way angle φ ∈ (−π, π])
+        for (angle, phi) in [(100.0, 100.0), (270.0, -90.0), (-200.0, 160.0), (0.0, 0.0)] {
+            let r = DMat2::from_angle(angle * deg);
+            for s in [0.0, 0.25, 0.5, 1.0] {
+                for turns in [-1, 0, 1, 2] {
+                    let want = DMat2::from_angle(s * (phi * deg + TAU * f64::from(turns)));
+                    let got = Plane::rotation_power(r, s, turns);
+                    let gap = (got - want)
+                        .to_cols_array()
+                        .iter()
+                        .fold(0.0f64, |m, v| m.max(v.abs()));
+                    assert!(gap < 1e-13, "{angle}° s {s} turns {turns}: {gap}");
+                }
+            }
+            assert_eq!(Plane::rotation_power(r, 0.0, 3), DMat2::IDENTITY);
+        }
+    }
+
+    /// In space the power turns by the fraction of the angle (plus turns) about the same axis.
+    #[test]
+    fn space_rotation_power_turns_about_the_rotation_axis() {
+        let axis = DVec3::new(1.0, 2.0, 2.0) / 3.0;
+        for angle in [0.3, 2.0, 3.1] {
+            let r = DMat3::from_axis_angle(axis, angle);
+            for s in [0.0, 0.3, 0.5, 1.0] {
+                for turns in [-1, 0, 1] {
+                    let want = DMat3::from_axis_angle(axis, s * (angle + TAU * f64::from(turns)));
+                    let got = Space::rotation_power(r, s, turns);
+                    assert!(gap3(got, want) < 1e-12, "{angle} s {s} turns {turns}");
+                }
+            }
+        }
+        // An angle beyond π is the short way round about the opposite axis.
+        let r = DMat3::from_axis_angle(axis, 4.0);
+        let half = Space::rotation_power(r, 0.5, 0);
+        assert!(gap3(half, DMat3::from_axis_angle(-axis, 0.5 * (TAU - 4.0))) < 1e-12);
+        // The identity's turns are about z.
+        let quarter = Space::rotation_power(DMat3::IDENTITY, 0.25, 1);
+        assert!(gap3(quarter, DMat3::from_rotation_z(TAU / 4.0)) < 1e-14);
+        assert!(
+            gap3(
+                Space::rotation_power(DMat3::IDENTITY, 0.7, 0),
+                DMat3::IDENTITY
+            ) < 1e-15
+        );
     }
 }

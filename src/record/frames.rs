@@ -196,6 +196,158 @@ impl<T> FrameSelector<T> {
     }
 }
 
+/// One frame placed along the path by [`FrameSelector::finish_along`].
+#[derive(Clone, Debug, PartialEq)]
+pub struct PathFrame<T> {
+    /// Where the frame sits along the path, as a fraction of the run's progress span: k/(F − 1)
+    /// for frame k of F, exactly 0 for the first and exactly 1 for the last.
+    pub fraction: f64,
+    /// The progress key the frame sits at: first + span·k/(F − 1), the final key for the last.
+    pub key: f64,
+    /// The payload: a candidate itself, or the interpolation of the two around `key`.
+    pub payload: T,
+}
+
+/// How an interior frame of [`FrameSelector::finish_along`] is made from the candidates.
+#[derive(Clone, Copy, Debug, PartialEq)]
+enum Source {
+    /// A copy of candidate `i` (its key is the frame's, or the run has no span).
+    Copy(usize),
+    /// lerp(candidate `i`, candidate `i + 1`, λ), 0 < λ < 1.
+    Between(usize, f64),
+}
+
+impl<T: Clone> FrameSelector<T> {
+    /// Ends the run with its final iterate and returns exactly `wanted` frames at exactly
+    /// evenly spaced progress keys, each the interpolation of the two candidates around its key
+    /// (conventions §4): `finish`'s alternative for runs of few iterations, whose iterates alone
+    /// would give too few, unevenly moving frames.
+    ///
+    /// Frame k of F sits at key t = first + span·k/(F − 1), span = `key` − the first key. It is
+    /// `lerp(a, b, λ)` of the candidates a and b = the next one with a.key ≤ t < b.key, λ =
+    /// (t − a.key)/(b.key − a.key) ∈ (0, 1); a candidate whose key is t exactly is cloned
+    /// instead (λ = 0), so `lerp` is only ever called strictly between two candidates. The first
+    /// frame is the first candidate and the last frame the final iterate, both moved, bit for
+    /// bit. A run without a positive, finite span (it stopped at its first iterate, or never
+    /// moved along the key) gives the first candidate, F − 2 clones of it, and the final
+    /// iterate. Fractions are k/(F − 1) in every case.
+    ///
+    /// Memory: before any frame is made, the candidates no frame needs are dropped (each
+    /// interior frame needs at most two), so the selector never holds more than
+    /// [`held_at_most`](Self::held_at_most) payloads, the frames included.
+    pub fn finish_along(
+        mut self,
+        key: f64,
+        payload: T,
+        mut lerp: impl FnMut(&T, &T, f64) -> T,
+    ) -> Vec<PathFrame<T>> {
+        self.candidates.push(Candidate { key, payload });
+        let f = self.wanted;
+        let first = self.candidates[0].key;
+        let span = key - first;
+        let moving = span.is_finite() && span > 0.0 && self.candidates.len() > 1;
+        let last = f - 1;
+        let key_at = |k: usize| {
+            if k == last {
+                key
+            } else if moving {
+                first + span * k as f64 / last as f64
+            } else {
+                first
+            }
+        };
+        // Plan the interior frames on the keys alone: the largest candidate at or before t and
+        // the next one (keys are non-decreasing, and t is too, so one forward scan serves).
+        let n = self.candidates.len();
+        let mut plan = Vec::with_capacity(f.saturating_sub(2));
+        let mut i = 0usize;
+        for k in 1..last {
+            if !moving {
+                plan.push(Source::Copy(0));
+                continue;
+            }
+            let t = key_at(k);
+            while i + 1 < n && self.candidates[i + 1].key <= t {
+                i += 1;
+            }
+            let source = if i + 1 == n {
+                Source::Copy(i)
+            } else {
+                let (a, b) = (self.candidates[i].key, self.candidates[i + 1].key);
+                let lambda = (t - a) / (b - a);
+                if lambda > 0.0 && lambda < 1.0 {
+                    Source::Between(i, lambda)
+                } else {
+                    Source::Copy(i)
+                }
+            };
+            plan.push(source);
+        }
+        // Drop the candidates no frame needs, renumbering the plan.
+        let mut needed = vec![false; n];
+        needed[0] = true;
+        needed[n - 1] = true;
+        for s in &plan {
+            match *s {
+                Source::Copy(i) => needed[i] = true,
+                Source::Between(i, _) => {
+                    needed[i] = true;
+                    needed[i + 1] = true;
+                }
+            }
+        }
+        let mut renumber = vec![0usize; n];
+        let mut kept = 0usize;
+        for (j, &keep) in needed.iter().enumerate() {
+            renumber[j] = kept;
+            kept += usize::from(keep);
+        }
+        let mut keep = needed.into_iter();
+        self.candidates.retain(|_| keep.next().unwrap_or(false));
+        let c = &self.candidates;
+        let mut interior = Vec::with_capacity(plan.len());
+        for (k, s) in plan.into_iter().enumerate() {
+            let payload = match s {
+                Source::Copy(i) => c[renumber[i]].payload.clone(),
+                Source::Between(i, lambda) => {
+                    let j = renumber[i];
+                    lerp(&c[j].payload, &c[j + 1].payload, lambda)
+                }
+            };
+            interior.push(PathFrame {
+                fraction: (k + 1) as f64 / last as f64,
+                key: key_at(k + 1),
+                payload,
+            });
+        }
+        let mut candidates = self.candidates;
+        let end = candidates.pop();
+        let mut frames = Vec::with_capacity(f);
+        // A single candidate is both the first and the last frame: the first is its clone.
+        let start = match (candidates.into_iter().next(), &end) {
+            (Some(c), _) => Some(c.payload),
+            (None, Some(e)) => Some(e.payload.clone()),
+            (None, None) => None,
+        };
+        if let Some(payload) = start {
+            frames.push(PathFrame {
+                fraction: 0.0,
+                key: first,
+                payload,
+            });
+        }
+        frames.extend(interior);
+        if let Some(e) = end {
+            frames.push(PathFrame {
+                fraction: 1.0,
+                key,
+                payload: e.payload,
+            });
+        }
+        frames
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -289,5 +441,165 @@ mod tests {
         assert_eq!(select(60, 3, |i| i as f64), vec![0, 1, 2, 3]);
         // No motion at all after iteration 2: only distinct keys are kept, plus the last.
         assert_eq!(select(5, 100, |i| i.min(2) as f64), vec![0, 1, 2, 100]);
+    }
+
+    /// A payload that knows which iterate it came from (`None`: an interpolation) and carries
+    /// a value linear in the key, so interpolation between iterates is exact.
+    #[derive(Clone, Debug, PartialEq)]
+    struct Linear {
+        iterate: Option<usize>,
+        value: f64,
+    }
+
+    fn value(key: f64) -> f64 {
+        3.0 - 2.0 * key
+    }
+
+    fn lerp(a: &Linear, b: &Linear, lambda: f64) -> Linear {
+        assert!(
+            lambda > 0.0 && lambda < 1.0,
+            "lerp only strictly between: {lambda}"
+        );
+        Linear {
+            iterate: None,
+            value: a.value + (b.value - a.value) * lambda,
+        }
+    }
+
+    /// Runs a selector over keys(i), i = 0..=last, and finishes along the path.
+    fn along(wanted: usize, last: usize, key: impl Fn(usize) -> f64) -> Vec<PathFrame<Linear>> {
+        let payload = |i: usize| Linear {
+            iterate: Some(i),
+            value: value(key(i)),
+        };
+        let mut s = FrameSelector::new(wanted);
+        for i in 0..last {
+            s.offer(key(i), || payload(i));
+        }
+        s.finish_along(key(last), payload(last), lerp)
+    }
+
+    #[test]
+    fn frames_along_sit_at_evenly_spaced_keys_and_interpolate() {
+        // A decaying run (as descent), a short one, and one with a stall at the end.
+        let decay = |i: usize| 1.0 - 0.93f64.powi(i as i32);
+        let stall = |i: usize| (i.min(7) as f64).sqrt();
+        for (wanted, last, key) in [
+            (60, 30, &decay as &dyn Fn(usize) -> f64),
+            (12, 20_000, &decay),
+            (7, 3, &decay),
+            (25, 40, &stall),
+        ] {
+            let frames = along(wanted, last, key);
+            assert_eq!(frames.len(), wanted);
+            let (first, span) = (key(0), key(last) - key(0));
+            for (k, f) in frames.iter().enumerate() {
+                let s = k as f64 / (wanted - 1) as f64;
+                assert_eq!(f.fraction, s);
+                let t = first + span * s;
+                assert!(
+                    (f.key - t).abs() <= 1e-15,
+                    "frame {k}: key {} not {t}",
+                    f.key
+                );
+                assert!((f.payload.value - value(t)).abs() < 1e-12, "frame {k}");
+            }
+            assert_eq!(
+                frames[0].payload,
+                Linear {
+                    iterate: Some(0),
+                    value: value(key(0))
+                }
+            );
+            let end = Linear {
+                iterate: Some(last),
+                value: value(key(last)),
+            };
+            assert_eq!(frames[wanted - 1].payload, end);
+            assert_eq!((frames[0].key, frames[wanted - 1].key), (key(0), key(last)));
+        }
+    }
+
+    #[test]
+    fn a_frame_on_a_candidate_is_that_candidate() {
+        // Keys 0..=10 and 6 frames: every frame's key is an iterate's (lerp would panic if it
+        // were called at λ = 0).
+        let frames = along(6, 10, |i| i as f64);
+        let iterates: Vec<Option<usize>> = frames.iter().map(|f| f.payload.iterate).collect();
+        assert_eq!(iterates, [0, 2, 4, 6, 8, 10].map(Some));
+    }
+
+    #[test]
+    fn every_run_gives_exactly_the_frames_wanted() {
+        for wanted in 2..12 {
+            for last in 0..30 {
+                let frames = along(wanted, last, |i| (i as f64).powf(1.5));
+                assert_eq!(frames.len(), wanted, "{wanted} frames of {last} iterations");
+                assert_eq!(frames[0].payload.iterate, Some(0));
+                assert_eq!(frames[wanted - 1].payload.iterate, Some(last));
+                assert!(frames.windows(2).all(|w| w[0].key < w[1].key || last == 0));
+            }
+        }
+    }
+
+    #[test]
+    fn a_run_without_span_gives_copies_of_its_first_iterate() {
+        for last in [0, 1, 50] {
+            let frames = along(5, last, |_| 2.0);
+            let iterates: Vec<Option<usize>> = frames.iter().map(|f| f.payload.iterate).collect();
+            assert_eq!(iterates, [Some(0), Some(0), Some(0), Some(0), Some(last)]);
+            let fractions: Vec<f64> = frames.iter().map(|f| f.fraction).collect();
+            assert_eq!(fractions, [0.0, 0.25, 0.5, 0.75, 1.0]);
+            assert!(frames.iter().all(|f| f.key == 2.0));
+        }
+    }
+
+    /// A payload that counts how many of its kind are alive.
+    struct Counted {
+        alive: std::rc::Rc<std::cell::Cell<(usize, usize)>>,
+    }
+
+    impl Counted {
+        fn new(alive: &std::rc::Rc<std::cell::Cell<(usize, usize)>>) -> Counted {
+            let (now, peak) = alive.get();
+            alive.set((now + 1, peak.max(now + 1)));
+            Counted {
+                alive: alive.clone(),
+            }
+        }
+    }
+
+    impl Clone for Counted {
+        fn clone(&self) -> Counted {
+            Counted::new(&self.alive)
+        }
+    }
+
+    impl Drop for Counted {
+        fn drop(&mut self) {
+            let (now, peak) = self.alive.get();
+            self.alive.set((now - 1, peak));
+        }
+    }
+
+    #[test]
+    fn finishing_along_holds_no_more_than_the_bound() {
+        for (wanted, last) in [(8, 100_000), (8, 33), (60, 59), (60, 250), (3, 1)] {
+            let alive = std::rc::Rc::new(std::cell::Cell::new((0, 0)));
+            let mut s = FrameSelector::new(wanted);
+            for i in 0..last {
+                s.offer(i as f64, || Counted::new(&alive));
+            }
+            let end = Counted::new(&alive);
+            let frames = s.finish_along(last as f64, end, |a, _, _| Counted::new(&a.alive));
+            assert_eq!(frames.len(), wanted);
+            let (now, peak) = alive.get();
+            assert_eq!(now, wanted, "only the frames are left");
+            let bound = FrameSelector::<Counted>::held_at_most(wanted);
+            assert!(
+                peak <= bound,
+                "{wanted} frames of {last}: peak {peak} > {bound}"
+            );
+        }
     }
 }
