@@ -8,4 +8,5 @@ pub mod map3;
 pub mod parallel;
 pub(crate) mod point;
 pub mod procrustes;
+pub mod roots;
 pub mod sparse;

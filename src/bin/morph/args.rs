@@ -16,7 +16,7 @@ use shapemorph::input::prepare::PrepareOptions;
 use shapemorph::mesh::tetrise::TetMode;
 use shapemorph::method::energy::Weights;
 use shapemorph::method::interpolate::{Constraint, ErrorKind, Interp, InterpolateOptions};
-use shapemorph::method::simulate::SimulateOptions;
+use shapemorph::method::simulate::{End, SimulateOptions};
 use shapemorph::method::stepper::StepperKind;
 use shapemorph::record::frames::FrameSpacing;
 use shapemorph::render::distortion::Measure;
@@ -211,11 +211,12 @@ pub fn parse_start(text: &str) -> std::result::Result<(usize, usize), String> {
 pub struct SimulateArgs {
     #[command(flatten)]
     pub input: InputArgs,
-    /// Step size δ (the initial step of the adaptive stepper).
+    /// Step size δ of `gd` and `momentum`, the initial step of `adaptive` (`lbfgs` finds its
+    /// own by line search).
     #[arg(long, default_value_t = SimulateOptions::DEFAULT_STEP)]
     pub step: f64,
     /// How X moves downhill.
-    #[arg(long, value_enum, default_value = "adaptive")]
+    #[arg(long, value_enum, default_value = "lbfgs")]
     pub stepper: StepperKind,
     /// Momentum μ in [0, 1) of the momentum stepper.
     #[arg(long, default_value_t = SimulateOptions::DEFAULT_MOMENTUM)]
@@ -258,6 +259,14 @@ pub struct SimulateArgs {
     /// Write every N-th iteration to energy.csv (the last one always).
     #[arg(long, default_value_t = 1, value_name = "N")]
     pub log_every: usize,
+    /// Where the morph ends: on the target as placed (the rigid motion from the relaxed shape
+    /// to the target spread over the frames), or where the descent left it.
+    #[arg(long, value_enum, default_value = "target")]
+    pub end: End,
+    /// With `--end target`: extra full turns added to the spread rotation (0 turns the short
+    /// way; negative turns the other way round).
+    #[arg(long, default_value_t = 0, value_name = "K")]
+    pub turns: i32,
     #[command(flatten)]
     pub output: OutputArgs,
     #[command(flatten)]
@@ -476,6 +485,8 @@ impl SimulateArgs {
             frames: self.frames,
             spacing: self.spacing,
             log_every: self.log_every,
+            end: self.end,
+            turns: self.turns,
         }
     }
 }
@@ -525,7 +536,7 @@ pub struct SweepRunArgs {
     #[command(flatten)]
     pub input: InputArgs,
     /// Steppers, e.g. gd,momentum,adaptive.
-    #[arg(long, value_name = "LIST", default_value = "adaptive")]
+    #[arg(long, value_name = "LIST", default_value = "lbfgs")]
     pub stepper: String,
     /// Step sizes δ: a list, a:b:N or a:b:logN.
     #[arg(long, value_name = "LIST", default_value_t = SimulateOptions::DEFAULT_STEP.to_string())]

@@ -23,6 +23,7 @@ mod edge;
 mod plane;
 mod shape;
 mod space;
+pub mod stiffness;
 mod volume;
 pub mod weights;
 
@@ -30,14 +31,17 @@ pub use area::AreaTerm;
 pub use centroid::CentroidTerm;
 pub use edge::EdgeTerm;
 pub use shape::ShapeTerm;
+pub use stiffness::Stiffness;
 pub use volume::VolumeTerm;
 
 use std::fmt::Debug;
+use std::sync::Arc;
 
 use glam::{DMat2, DMat3, DVec2, DVec3};
 
 use crate::math::dim::{Dim, Plane, Space, Triangle};
 use crate::math::point::Point;
+use crate::math::sparse::SparseError;
 use crate::mesh::tetrise::Tetrisation;
 use crate::method::stepper::Objective;
 use crate::record::terms::Terms;
@@ -218,6 +222,14 @@ pub trait EnergyDim: Dim {
     fn weights(f: &Self::Fused) -> TermWeights;
     /// The Procrustes distance from the moments, by the dimension's closed form.
     fn procrustes_estimate(m: &Moments<Self>) -> f64;
+    /// K̄ of [`stiffness`] for the energy built by [`EnergyDim::build`] on the same arguments.
+    fn stiffness(
+        target: &[Self::Point],
+        mesh: Self::Mesh<'_>,
+        weights: TermWeights,
+    ) -> Result<Option<Stiffness>, SparseError>;
+    /// See [`Objective::flip_free_step`].
+    fn flip_free_step(f: &Self::Fused, x: &[Self::Point], dir: &[Self::Point], cap: f64) -> f64;
 }
 
 impl EnergyDim for Plane {
@@ -267,6 +279,16 @@ impl EnergyDim for Plane {
         let cross = c.y_axis.x - c.x_axis.y;
         let d2 = (m.spread + m.target_spread - 2.0 * dot.hypot(cross)) / m.n as f64;
         d2.max(0.0).sqrt()
+    }
+    fn stiffness(
+        target: &[DVec2],
+        triangles: &[Triangle],
+        weights: TermWeights,
+    ) -> Result<Option<Stiffness>, SparseError> {
+        stiffness::plane(target, triangles, weights)
+    }
+    fn flip_free_step(f: &Self::Fused, x: &[DVec2], dir: &[DVec2], cap: f64) -> f64 {
+        f.flip_free_step(x, dir, cap)
     }
 }
 
@@ -322,6 +344,16 @@ impl EnergyDim for Space {
         let d2 = (m.spread + m.target_spread - 2.0 * (sigma.x + sigma.y + sigma.z)) / m.n as f64;
         d2.max(0.0).sqrt()
     }
+    fn stiffness(
+        target: &[DVec3],
+        (faces, tets): (&[Triangle], &Tetrisation),
+        weights: TermWeights,
+    ) -> Result<Option<Stiffness>, SparseError> {
+        stiffness::space(target, faces, tets, weights)
+    }
+    fn flip_free_step(f: &Self::Fused, x: &[DVec3], dir: &[DVec3], cap: f64) -> f64 {
+        f.flip_free_step(x, dir, cap)
+    }
 }
 
 /// Sums over the (mesh) vertices taken in the fused pass, from which the shape fit, the
@@ -372,6 +404,8 @@ pub struct Evaluation<D: Dim = Plane> {
 #[derive(Clone, Debug)]
 pub struct Energy<D: EnergyDim = Plane> {
     fused: D::Fused,
+    /// K̄ factorised, once [`Energy::factor_stiffness`] has been called (shared by clones).
+    stiffness: Option<Arc<Stiffness>>,
 }
 
 impl<D: EnergyDim> Energy<D> {
@@ -381,7 +415,19 @@ impl<D: EnergyDim> Energy<D> {
     pub fn new(target: &[D::Point], mesh: D::Mesh<'_>, weights: TermWeights) -> Energy<D> {
         Energy {
             fused: D::build(target, mesh, weights),
+            stiffness: None,
         }
+    }
+
+    /// Factorises the energy's stiffness K̄ ([`stiffness`]) on the same target and mesh as
+    /// [`Energy::new`], for [`Objective::precondition`]; an error when K̄ is not definite.
+    pub fn factor_stiffness(
+        &mut self,
+        target: &[D::Point],
+        mesh: D::Mesh<'_>,
+    ) -> Result<(), SparseError> {
+        self.stiffness = D::stiffness(target, mesh, self.weights())?.map(Arc::new);
+        Ok(())
     }
 
     /// From now on, every evaluation also measures each element's signed measure at X
@@ -464,6 +510,20 @@ impl<D: EnergyDim> Objective<D::Point> for Energy<D> {
         trial_grad: &mut [D::Point],
     ) -> Evaluation<D> {
         D::evaluate_trial(&mut self.fused, base, grad, delta, trial, trial_grad)
+    }
+
+    fn precondition(&self, v: &mut [D::Point], scratch: &mut Vec<D::Point>) -> bool {
+        match &self.stiffness {
+            Some(k) => {
+                k.solve(v, scratch);
+                true
+            }
+            None => false,
+        }
+    }
+
+    fn flip_free_step(&self, x: &[D::Point], dir: &[D::Point], cap: f64) -> f64 {
+        D::flip_free_step(&self.fused, x, dir, cap)
     }
 }
 

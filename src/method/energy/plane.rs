@@ -204,6 +204,23 @@ impl PlaneEnergy {
         }
     }
 
+    /// The largest α ≤ `cap` such that no triangle oriented as on the target at X loses
+    /// that orientation anywhere on the segment X − α'D, 0 ≤ α' ≤ α (`dir` = D): the first
+    /// root of its measure, over every element (a minimum, exact and order-free, so the same
+    /// whatever the thread count); `cap` when none would invert.
+    pub fn flip_free_step(&self, x: &[DVec2], dir: &[DVec2], cap: f64) -> f64 {
+        let len = self.area.len();
+        let chunks = len.div_ceil(CHUNK);
+        (0..chunks)
+            .into_par_iter()
+            .map(|c| {
+                (c * CHUNK..((c + 1) * CHUNK).min(len))
+                    .filter_map(|k| self.area.first_inversion(k, x, dir, cap))
+                    .fold(cap, f64::min)
+            })
+            .reduce(|| cap, f64::min)
+    }
+
     /// The weights in use.
     pub fn weights(&self) -> Weights {
         self.weights

@@ -75,6 +75,25 @@ impl VolumeTerm {
         (x[v[1]] - x0).dot((x[v[2]] - x0).cross(x[v[3]] - x0))
     }
 
+    /// The smallest α in (0, `cap`] at which tetrahedron `t`, oriented as on the target at X,
+    /// would have zero volume at X − αD (`dir` = D), or `None` if it keeps its orientation (or
+    /// has lost it already at X): with edge columns Aᵢ = x_i − x_0 and Bᵢ = −(d_i − d_0),
+    /// det(A + αB) = det A + α Σ det(A with one column of B) + α² Σ det(B with one column of
+    /// A) + α³ det B is a cubic.
+    #[inline]
+    pub fn first_inversion(&self, t: usize, x: &[DVec3], dir: &[DVec3], cap: f64) -> Option<f64> {
+        let v = self.tets[t].map(|i| i as usize);
+        let sign = self.inv_volumes[t].signum();
+        let a = [1, 2, 3].map(|i| x[v[i]] - x[v[0]]);
+        let b = [1, 2, 3].map(|i| dir[v[0]] - dir[v[i]]);
+        let det = |p: DVec3, q: DVec3, r: DVec3| p.dot(q.cross(r));
+        let c0 = det(a[0], a[1], a[2]);
+        let c1 = det(b[0], a[1], a[2]) + det(a[0], b[1], a[2]) + det(a[0], a[1], b[2]);
+        let c2 = det(a[0], b[1], b[2]) + det(b[0], a[1], b[2]) + det(b[0], b[1], a[2]);
+        let c3 = det(b[0], b[1], b[2]);
+        crate::math::roots::first_root([sign * c0, sign * c1, sign * c2, sign * c3], cap)
+    }
+
     /// E_volume(X).
     pub fn value(&self, x: &[DVec3]) -> f64 {
         super::element_mean(self.len(), |t| self.element(t, x).1)

@@ -51,14 +51,14 @@ use crate::math::point::Point;
 use crate::mesh::pair::Pair;
 use crate::method::energy::weights::Weights;
 use crate::method::energy::{Energy, EnergyDim, Evaluation};
-use crate::method::stepper::{Advance, Stepper};
+use crate::method::stepper::{Advance, Stepper, StepperKind};
 use crate::record::frames::{FrameSelector, FrameSpacing};
 use crate::record::terms::Terms;
 use crate::record::trajectory::{Flips, Frame, Inversions, Summary, Trajectory};
 
 pub use crate::mesh::normalisation::Normalisation;
 pub use crate::record::log::LogRow;
-pub use options::SimulateOptions;
+pub use options::{End, SimulateOptions};
 use options::SimulateOptions as Options;
 
 /// What the simulator needs of a dimension beyond its energy: the setup of a run's unknowns
@@ -79,8 +79,9 @@ pub trait SimulateDim: EnergyDim {
         options: &Options,
     ) -> Setup<Self>;
 
-    /// The energy of a set-up run with `weights`.
-    fn energy(setup: &Setup<Self>, faces: &[Triangle], weights: Weights) -> Energy<Self>;
+    /// The mesh the energy of a set-up run is built on: the oriented triangles (plane), or the
+    /// faces with their tetrisation (space).
+    fn mesh<'a>(setup: &'a Setup<Self>, faces: &'a [Triangle]) -> Self::Mesh<'a>;
 
     /// The options as `trajectory.json` records them (`params`).
     fn params(options: &Options) -> serde_json::Value;
@@ -105,6 +106,11 @@ pub struct Setup<D: SimulateDim> {
     pub n: usize,
     /// What the dimension keeps (oriented triangles, or the tetrisation).
     pub extra: D::Extra,
+}
+
+/// The energy of a set-up run with `weights`.
+fn energy_of<D: SimulateDim>(setup: &Setup<D>, faces: &[Triangle], weights: Weights) -> Energy<D> {
+    Energy::new(&setup.target_extended, D::mesh(setup, faces), weights)
 }
 
 /// Why a run ended.
@@ -252,7 +258,20 @@ impl<D: SimulateDim> Simulation<D> {
         };
         let norm = Normalisation::of(pair.target());
         let setup = D::setup(&pair, &norm, options);
-        let mut energy = D::energy(&setup, pair.triangles(), options.weights);
+        let mut energy = energy_of(&setup, pair.triangles(), options.weights);
+        if options.stepper == StepperKind::Lbfgs {
+            energy
+                .factor_stiffness(&setup.target_extended, D::mesh(&setup, pair.triangles()))
+                .map_err(|e| {
+                    Error::option(
+                        "stepper",
+                        format!(
+                            "the mesh's stiffness matrix could not be factorised ({e}); try \
+                             `stepper` adaptive"
+                        ),
+                    )
+                })?;
+        }
         let x = setup.x.clone();
         // Every iterate's elements are measured against the start's, in the energy's pass.
         energy.watch_inversions(&x);
@@ -268,7 +287,7 @@ impl<D: SimulateDim> Simulation<D> {
             return Err(non_finite_start(&named, |k| {
                 let alone = options.weights.only::<D>(k);
                 let mut grad = vec![D::Point::ZERO; x.len()];
-                let e = D::energy(&setup, pair.triangles(), alone).evaluate(&x, Some(&mut grad));
+                let e = energy_of(&setup, pair.triangles(), alone).evaluate(&x, Some(&mut grad));
                 (e.terms.total, e.gradient_max)
             }));
         }
@@ -412,6 +431,27 @@ impl<D: SimulateDim> Simulation<D> {
             } else {
                 self.extended_vertices()
             },
+        }
+    }
+
+    /// The frame on the path between frames `a` and `b` at λ ∈ (0, 1): the vertices (ghosts
+    /// included) interpolated linearly — the segment the stepper's line search walked, so it
+    /// inverts no element when `a` and `b` are consecutive iterates — with the energy evaluated
+    /// there and the iteration of `a`.
+    fn between(&mut self, a: &Frame<D::Point>, b: &Frame<D::Point>, lambda: f64) -> Frame<D::Point> {
+        let vertices: Vec<D::Point> = a
+            .vertices
+            .iter()
+            .zip(&b.vertices)
+            .map(|(&p, &q)| p + (q - p) * lambda)
+            .collect();
+        let terms = self.energy.value(&self.norm.forward(&vertices));
+        Frame {
+            index: 0,
+            t: None,
+            iteration: a.iteration,
+            energy: Some(terms),
+            vertices,
         }
     }
 
@@ -596,8 +636,9 @@ pub(crate) fn run_loop<D: SimulateDim>(
     frames: usize,
     log_every: usize,
     spacing: FrameSpacing,
+    along: bool,
     mut observe: impl FnMut(&Iterate<'_, D>),
-) -> (Vec<Frame<D::Point>>, Vec<LogRow>, Stop, Flips) {
+) -> (Vec<Frame<D::Point>>, Vec<f64>, Vec<LogRow>, Stop, Flips) {
     let mut selector = FrameSelector::new(frames);
     let mut log = EnergyLog::new(log_every);
     let mut progress = 0.0;
@@ -621,12 +662,27 @@ pub(crate) fn run_loop<D: SimulateDim>(
     };
     let log = log.finish(sim.row());
     let last = sim.frame();
-    let mut frames = selector.finish(progress, last);
-    frames.retain(|f| f.vertices.iter().all(|p| p.is_finite()));
+    let mut placed: Vec<(f64, Frame<D::Point>)> = if along {
+        selector
+            .finish_along(progress, last, |a, b, lambda| sim.between(a, b, lambda))
+            .into_iter()
+            .map(|p| (p.fraction, p.payload))
+            .collect()
+    } else {
+        let chosen = selector.finish(progress, last);
+        let last = chosen.len().saturating_sub(1).max(1) as f64;
+        chosen
+            .into_iter()
+            .enumerate()
+            .map(|(k, f)| (k as f64 / last, f))
+            .collect()
+    };
+    placed.retain(|(_, f)| f.vertices.iter().all(|p| p.is_finite()));
+    let (fractions, mut frames): (Vec<f64>, Vec<Frame<D::Point>>) = placed.into_iter().unzip();
     for (i, f) in frames.iter_mut().enumerate() {
         f.index = i;
     }
-    (frames, log, stop, flips)
+    (frames, fractions, log, stop, flips)
 }
 
 /// A finished simulation: the trajectory, the energy log and why it stopped.
@@ -667,15 +723,30 @@ fn run_to_end<D: SimulateDim>(
     let mut sim = Simulation::<D>::new(pair, options)?;
     let n = sim.vertex_count();
     // Frames carry the ghosts out of the run loop (the frame API gives extended states).
-    let (mut frames, log, stop, flips) = run_loop(
+    // Frames at exactly even progress, interpolated between iterates, unless a legacy stepper
+    // ends relaxed (then the iterates nearest to even progress, as before placement existed).
+    let along = options.stepper == StepperKind::Lbfgs || options.end == End::Target;
+    let (mut frames, fractions, log, stop, flips) = run_loop(
         &mut sim,
         options.frames,
         options.log_every,
         options.spacing,
+        along,
         observe,
     );
     for f in &mut frames {
         f.vertices.truncate(n);
+    }
+    if options.end == End::Target && !matches!(stop, Stop::Diverged { .. }) {
+        let mut vertices: Vec<&mut Vec<D::Point>> =
+            frames.iter_mut().map(|f| &mut f.vertices).collect();
+        crate::record::placement::place::<D, _>(
+            &mut vertices,
+            &fractions,
+            pair.target(),
+            options.turns,
+            stop == Stop::Converged,
+        )?;
     }
     let crossing = D::crossing_frames(pair.triangles(), &frames);
     let trajectory = Trajectory {

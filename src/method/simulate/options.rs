@@ -38,6 +38,64 @@ pub struct SimulateOptions {
     pub spacing: FrameSpacing,
     /// Log every N-th iteration to the energy log (the last one is always logged).
     pub log_every: usize,
+    /// Where the morph ends: on the target as placed (the rigid motion from the relaxed state
+    /// to Q spread over the frames), or on the relaxed state itself. A file without the field
+    /// was made before placement existed, so it reads as `relaxed`; `relaxed` is left out when
+    /// written, so such runs keep the bytes of those files.
+    #[serde(default = "End::relaxed", skip_serializing_if = "End::is_relaxed")]
+    pub end: End,
+    /// Extra full turns added to the spread rotation (with `end` target): 0 turns the short way.
+    #[serde(default, skip_serializing_if = "is_zero")]
+    pub turns: i32,
+}
+
+/// Whether `turns` is 0 (left out of files).
+fn is_zero(turns: &i32) -> bool {
+    *turns == 0
+}
+
+/// Where a simulation's last frame is (conventions §4).
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "lowercase")]
+#[cfg_attr(feature = "cli", derive(clap::ValueEnum))]
+pub enum End {
+    /// On the target Q as placed: the best rigid motion from the relaxed state onto Q is spread
+    /// over the frames, and a converged run's last frame is Q itself.
+    #[default]
+    #[cfg_attr(
+        feature = "cli",
+        value(
+            help = "On the target as placed: the rigid motion from the relaxed shape to the target is spread over the frames"
+        )
+    )]
+    Target,
+    /// Where the energy left it: the target's shape, rigidly moved (the energy does not see
+    /// rotations).
+    #[cfg_attr(
+        feature = "cli",
+        value(help = "Where the descent left it: the target's shape, turned and moved as it came")
+    )]
+    Relaxed,
+}
+
+impl End {
+    /// `Relaxed`: the reading of a file that has no `end`.
+    pub fn relaxed() -> End {
+        End::Relaxed
+    }
+
+    /// Whether this is `Relaxed`.
+    pub fn is_relaxed(&self) -> bool {
+        *self == End::Relaxed
+    }
+
+    /// The name used on the command line and in files.
+    pub fn name(self) -> &'static str {
+        match self {
+            End::Target => "target",
+            End::Relaxed => "relaxed",
+        }
+    }
 }
 
 impl SimulateOptions {
@@ -133,6 +191,8 @@ impl Default for SimulateOptions {
             frames: Self::DEFAULT_FRAMES,
             spacing: FrameSpacing::default(),
             log_every: 1,
+            end: End::default(),
+            turns: 0,
         }
     }
 }

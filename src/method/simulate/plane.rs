@@ -12,13 +12,12 @@ use crate::mesh::align::align;
 use crate::mesh::crossing;
 use crate::mesh::normalisation::Normalisation;
 use crate::mesh::pair::Pair;
-use crate::method::energy::Energy;
-use crate::method::energy::weights::{PlaneWeights, Weights};
+use crate::method::energy::weights::PlaneWeights;
 use crate::method::stepper::StepperKind;
 use crate::record::frames::FrameSpacing;
 use crate::record::trajectory::Frame;
 
-use super::options::SimulateOptions;
+use super::options::{End, SimulateOptions};
 use super::{Setup, SimulateDim};
 
 /// The plane's options as `trajectory.json` records them: no `tets`, no volume weight (the
@@ -35,6 +34,15 @@ struct PlaneParams {
     frames: usize,
     spacing: FrameSpacing,
     log_every: usize,
+    #[serde(skip_serializing_if = "End::is_relaxed")]
+    end: End,
+    #[serde(skip_serializing_if = "is_zero")]
+    turns: i32,
+}
+
+/// Whether `turns` is 0 (left out of the file).
+fn is_zero(turns: &i32) -> bool {
+    *turns == 0
 }
 
 impl SimulateDim for Plane {
@@ -62,8 +70,8 @@ impl SimulateDim for Plane {
         }
     }
 
-    fn energy(setup: &Setup<Plane>, _faces: &[Triangle], weights: Weights) -> Energy<Plane> {
-        Energy::<Plane>::new(&setup.target_extended, &setup.extra, weights)
+    fn mesh<'a>(setup: &'a Setup<Plane>, _faces: &'a [Triangle]) -> &'a [Triangle] {
+        &setup.extra
     }
 
     fn params(o: &SimulateOptions) -> serde_json::Value {
@@ -78,6 +86,8 @@ impl SimulateDim for Plane {
             frames: o.frames,
             spacing: o.spacing,
             log_every: o.log_every,
+            end: o.end,
+            turns: o.turns,
         })
         .unwrap_or_default()
     }

@@ -13,8 +13,6 @@ use crate::mesh::align::align;
 use crate::mesh::normalisation::Normalisation;
 use crate::mesh::pair::Pair;
 use crate::mesh::tetrise::{Tetrisation, signed_volume};
-use crate::method::energy::Energy;
-use crate::method::energy::weights::Weights;
 use crate::record::trajectory::Frame;
 
 use super::options::SimulateOptions;
@@ -49,8 +47,11 @@ impl SimulateDim for Space {
         }
     }
 
-    fn energy(setup: &Setup<Space>, faces: &[Triangle], weights: Weights) -> Energy<Space> {
-        Energy::<Space>::new(&setup.target_extended, (faces, &setup.extra), weights)
+    fn mesh<'a>(
+        setup: &'a Setup<Space>,
+        faces: &'a [Triangle],
+    ) -> (&'a [Triangle], &'a Tetrisation) {
+        (faces, &setup.extra)
     }
 
     fn params(options: &SimulateOptions) -> serde_json::Value {

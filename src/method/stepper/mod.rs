@@ -23,6 +23,7 @@
 
 mod adaptive;
 mod gd;
+pub mod lbfgs;
 mod momentum;
 
 use std::fmt;
@@ -65,6 +66,20 @@ pub trait Objective<P: Point> {
         trial: &mut [P],
         trial_grad: &mut [P],
     ) -> Self::Evaluation;
+
+    /// Overwrites `v` with K⁻¹v (using `scratch` as it likes) for the objective's constant stiffness K (the
+    /// `lbfgs` stepper's initial Hessian) and returns true, or leaves `v` and returns false
+    /// when it has none.
+    fn precondition(&self, _v: &mut [P], _scratch: &mut Vec<P>) -> bool {
+        false
+    }
+
+    /// The largest α ≤ `cap` for which the segment from X to X − αD (`dir` = D) inverts no
+    /// element that is oriented as on the target at X; `cap` when the objective has no
+    /// elements to watch.
+    fn flip_free_step(&self, _x: &[P], _dir: &[P], cap: f64) -> f64 {
+        cap
+    }
 }
 
 /// Which stepper to use.
@@ -72,8 +87,16 @@ pub trait Objective<P: Point> {
 #[serde(rename_all = "lowercase")]
 #[cfg_attr(feature = "cli", derive(clap::ValueEnum))]
 pub enum StepperKind {
-    /// Accelerated descent with restarts and a step that backs off and grows (the default).
+    /// Limited-memory BFGS on the mesh's stiffness, with a flip-free line search (the default).
     #[default]
+    #[cfg_attr(
+        feature = "cli",
+        value(
+            help = "Limited-memory BFGS whose initial Hessian is the mesh's constant stiffness (factorised once), with a line search that never inverts a triangle"
+        )
+    )]
+    Lbfgs,
+    /// Accelerated descent with restarts and a step that backs off and grows.
     #[cfg_attr(
         feature = "cli",
         value(
@@ -94,7 +117,8 @@ pub enum StepperKind {
 
 impl StepperKind {
     /// Every kind, in the order the CLI lists them.
-    pub const ALL: [StepperKind; 3] = [
+    pub const ALL: [StepperKind; 4] = [
+        StepperKind::Lbfgs,
         StepperKind::Adaptive,
         StepperKind::Gd,
         StepperKind::Momentum,
@@ -103,6 +127,7 @@ impl StepperKind {
     /// The name used on the command line and in files.
     pub fn name(self) -> &'static str {
         match self {
+            StepperKind::Lbfgs => "lbfgs",
             StepperKind::Adaptive => "adaptive",
             StepperKind::Gd => "gd",
             StepperKind::Momentum => "momentum",
@@ -122,7 +147,7 @@ impl FromStr for StepperKind {
         StepperKind::ALL
             .into_iter()
             .find(|k| k.name() == s)
-            .ok_or_else(|| format!("unknown stepper '{s}' (expected adaptive, gd or momentum)"))
+            .ok_or_else(|| format!("unknown stepper '{s}' (expected lbfgs, adaptive, gd or momentum)"))
     }
 }
 
@@ -162,6 +187,7 @@ pub struct Stepper<P: Point = DVec2> {
     trial_grad: Vec<P>,
     trial_velocity: Vec<P>,
     since_restart: usize,
+    lbfgs: Option<Box<lbfgs::Lbfgs<P>>>,
 }
 
 impl<P: Point> Stepper<P> {
@@ -197,12 +223,16 @@ impl<P: Point> Stepper<P> {
             trial_grad: scratch(kind == StepperKind::Adaptive),
             trial_velocity: scratch(kind == StepperKind::Adaptive),
             since_restart: 0,
+            lbfgs: (kind == StepperKind::Lbfgs).then(|| Box::new(lbfgs::Lbfgs::new(n))),
         }
     }
 
     /// The step size the next advance will try.
     pub fn step_size(&self) -> f64 {
-        self.step
+        match &self.lbfgs {
+            Some(l) => l.step(),
+            None => self.step,
+        }
     }
 
     /// The kind of this stepper.
@@ -223,6 +253,10 @@ impl<P: Point> Stepper<P> {
             StepperKind::Gd => gd::advance(self, energy, x, grad, eval),
             StepperKind::Momentum => momentum::advance(self, energy, x, grad, eval),
             StepperKind::Adaptive => adaptive::advance(self, energy, x, grad, eval),
+            StepperKind::Lbfgs => match &mut self.lbfgs {
+                Some(l) => l.advance(energy, x, grad, eval),
+                None => Advance::Stuck,
+            },
         }
     }
 }

@@ -16,6 +16,7 @@ use serde::{Deserialize, Serialize};
 use crate::error::{Error, Result};
 use crate::method::energy::weights::{PlaneWeights, Weights};
 use crate::method::simulate::options::SimulateOptions;
+use crate::method::simulate::End;
 use crate::method::stepper::StepperKind;
 use crate::record::frames::FrameSpacing;
 
@@ -269,6 +270,9 @@ impl Grid {
             frames: self.shared.frames,
             spacing: self.shared.spacing,
             log_every: usize::MAX,
+            // Each cell shows the state its run reached, not the target it was placed on.
+            end: End::Relaxed,
+            turns: 0,
         }
     }
 

@@ -1,0 +1,237 @@
+//! `lbfgs` (the default): limited-memory BFGS whose initial Hessian is the energy's constant
+//! stiffness K (conventions §4; Liu, Bouaziz & Kavan 2017), with a line search that never
+//! inverts an element and never lets the energy rise.
+//!
+//! Each iteration:
+//! 1. the direction D = H∇E by the two-loop recursion over the last [`Lbfgs::MEMORY`] pairs
+//!    (sₖ = Xₖ₊₁ − Xₖ, yₖ = ∇Eₖ₊₁ − ∇Eₖ), whose middle step is one solve with K (factorised
+//!    once per run); without a K (every weight but the shape's 0) it is γ∇E with γ = sᵀy/yᵀy
+//!    of the last pair;
+//! 2. the step X − αD starts at α = 1, or at [`Lbfgs::FLIP_MARGIN`] times the first α at which an
+//!    element would invert, when that comes sooner (so the whole segment keeps every element's
+//!    orientation: a flip-free iterate stays flip-free);
+//! 3. α is halved until Armijo's test E(X − αD) ≤ E(X) − c α ∇E·D holds ([`Lbfgs::ARMIJO`]);
+//! 4. the pair (s, y) joins the memory when sᵀy > 0 (curvature), the oldest leaving.
+//!
+//! A direction that does not descend, or a line search that runs out of halvings, drops the
+//! memory and retries from K⁻¹∇E; when that fails too, the verdict is [`Advance::Stuck`] if the
+//! decrease its last step promised is below E's rounding, else [`Advance::Failed`].
+//!
+//! Every dot product is summed over fixed chunks in order, so the iterates have the same bits
+//! whatever the thread count.
+
+use std::collections::VecDeque;
+
+use crate::math::parallel::{for_chunks_mut, sum_chunks};
+use crate::math::point::Point;
+use crate::method::stepper::{Advance, Objective};
+
+/// One remembered pair: s, y and ρ = 1/(sᵀy).
+#[derive(Clone, Debug)]
+struct Pair<P> {
+    s: Vec<P>,
+    y: Vec<P>,
+    rho: f64,
+}
+
+/// The L-BFGS stepper's state: its memory and scratch buffers.
+#[derive(Clone, Debug)]
+pub struct Lbfgs<P: Point> {
+    pairs: VecDeque<Pair<P>>,
+    /// Pairs dropped from the memory, kept to reuse their buffers.
+    spare: Vec<Pair<P>>,
+    direction: Vec<P>,
+    trial: Vec<P>,
+    trial_grad: Vec<P>,
+    coefficients: Vec<f64>,
+    /// The stiffness solve's buffer.
+    scratch: Vec<P>,
+    /// The scale γ of the identity initial Hessian, when the objective has no stiffness.
+    gamma: f64,
+    /// The last accepted α.
+    step: f64,
+}
+
+impl<P: Point> Lbfgs<P> {
+    /// The number of (s, y) pairs remembered.
+    pub const MEMORY: usize = 8;
+    /// Armijo constant c of the sufficient-decrease test.
+    pub const ARMIJO: f64 = 1e-4;
+    /// The fraction of the first inverting α at which the line search starts when that α is
+    /// below 1.
+    pub const FLIP_MARGIN: f64 = 0.9;
+    /// The most halvings of α in one line search.
+    pub const MAX_HALVINGS: usize = 60;
+    /// A decrease below this multiple of |E| is below E's rounding (see [`Advance::Stuck`]).
+    pub const RESOLUTION: f64 = 16.0 * f64::EPSILON;
+
+    /// A stepper for states of `n` points.
+    pub fn new(n: usize) -> Lbfgs<P> {
+        Lbfgs {
+            pairs: VecDeque::with_capacity(Self::MEMORY),
+            spare: Vec::new(),
+            direction: vec![P::ZERO; n],
+            trial: vec![P::ZERO; n],
+            trial_grad: vec![P::ZERO; n],
+            coefficients: vec![0.0; Self::MEMORY],
+            scratch: Vec::with_capacity(n),
+            gamma: 0.0,
+            step: 1.0,
+        }
+    }
+
+    /// The last accepted step α (1 before the first).
+    pub fn step(&self) -> f64 {
+        self.step
+    }
+
+    /// Drops the memory.
+    fn forget(&mut self) {
+        self.spare.extend(self.pairs.drain(..));
+    }
+
+    /// Moves `x` one iteration downhill; on entry `grad` and `eval` are those of `x`, on return
+    /// those of the new `x`.
+    pub fn advance<O: Objective<P>>(
+        &mut self,
+        energy: &mut O,
+        x: &mut Vec<P>,
+        grad: &mut Vec<P>,
+        eval: &mut O::Evaluation,
+    ) -> Advance {
+        let now = O::total(eval);
+        let mut last_promise = f64::INFINITY;
+        let mut last_step = 0.0;
+        for attempt in 0..2 {
+            if attempt == 1 {
+                if self.pairs.is_empty() {
+                    break;
+                }
+                self.forget();
+            }
+            self.direction_from(energy, grad);
+            let slope = dot(grad, &self.direction);
+            if !(slope > 0.0 && slope.is_finite()) {
+                // Not a descent direction (rounding in a stale memory): start afresh.
+                continue;
+            }
+            let cap = energy.flip_free_step(x, &self.direction, 1.0);
+            let mut alpha = if cap < 1.0 {
+                Self::FLIP_MARGIN * cap
+            } else {
+                1.0
+            };
+            for _ in 0..Self::MAX_HALVINGS {
+                let tried = energy.evaluate_trial(
+                    x,
+                    &self.direction,
+                    alpha,
+                    &mut self.trial,
+                    &mut self.trial_grad,
+                );
+                let then = O::total(&tried);
+                let promise = Self::ARMIJO * alpha * slope;
+                last_promise = alpha * slope;
+                last_step = alpha;
+                if then.is_finite() && then <= now - promise {
+                    let moved = alpha * alpha * dot(&self.direction, &self.direction);
+                    self.remember(x, grad);
+                    std::mem::swap(x, &mut self.trial);
+                    std::mem::swap(grad, &mut self.trial_grad);
+                    *eval = tried;
+                    self.step = alpha;
+                    return Advance::Moved {
+                        displacement_squared: moved,
+                    };
+                }
+                if alpha * slope <= Self::RESOLUTION * now.abs() {
+                    break;
+                }
+                alpha *= 0.5;
+            }
+        }
+        if last_promise <= Self::RESOLUTION * now.abs() || last_step == 0.0 {
+            Advance::Stuck
+        } else {
+            Advance::Failed { step: last_step }
+        }
+    }
+
+    /// direction = H∇E by the two-loop recursion.
+    fn direction_from<O: Objective<P>>(&mut self, energy: &O, grad: &[P]) {
+        let q = &mut self.direction;
+        q.copy_from_slice(grad);
+        let m = self.pairs.len();
+        for (i, pair) in self.pairs.iter().enumerate().rev() {
+            let a = pair.rho * dot(&pair.s, q);
+            self.coefficients[i] = a;
+            axpy(q, -a, &pair.y);
+        }
+        if !energy.precondition(q, &mut self.scratch) {
+            let gamma = if self.gamma > 0.0 {
+                self.gamma
+            } else {
+                // No curvature known yet: a first step that moves no point by more than 0.1
+                // (normalised units, where the target's RMS radius is 1).
+                let largest = q.iter().fold(0.0_f64, |a, p| a.max(p.max_abs()));
+                if largest > 0.0 { 0.1 / largest } else { 1.0 }
+            };
+            scale(q, gamma);
+        }
+        for (i, pair) in self.pairs.iter().enumerate().take(m) {
+            let b = pair.rho * dot(&pair.y, q);
+            axpy(q, self.coefficients[i] - b, &pair.s);
+        }
+    }
+
+    /// Adds the pair from `x`, `grad` to the trial state, when its curvature sᵀy is positive.
+    fn remember(&mut self, x: &[P], grad: &[P]) {
+        let mut pair = self.spare.pop().unwrap_or_else(|| Pair {
+            s: vec![P::ZERO; x.len()],
+            y: vec![P::ZERO; x.len()],
+            rho: 0.0,
+        });
+        difference(&mut pair.s, &self.trial, x);
+        difference(&mut pair.y, &self.trial_grad, grad);
+        let sy = dot(&pair.s, &pair.y);
+        let yy = dot(&pair.y, &pair.y);
+        if sy > 0.0 && sy.is_finite() && yy > 0.0 {
+            self.gamma = sy / yy;
+            pair.rho = 1.0 / sy;
+            if self.pairs.len() == Self::MEMORY {
+                self.spare.extend(self.pairs.pop_front());
+            }
+            self.pairs.push_back(pair);
+        } else {
+            self.spare.push(pair);
+        }
+    }
+}
+
+/// Σᵢ aᵢ·bᵢ over fixed chunks, in order.
+fn dot<P: Point>(a: &[P], b: &[P]) -> f64 {
+    sum_chunks(a.len(), |r| r.fold(0.0, |s, i| s + a[i].dot(b[i])))
+}
+
+/// v ← v + c·w.
+fn axpy<P: Point>(v: &mut [P], c: f64, w: &[P]) {
+    for_chunks_mut(v, |first, chunk| {
+        for (k, p) in chunk.iter_mut().enumerate() {
+            *p += w[first + k] * c;
+        }
+    });
+}
+
+/// v ← c·v.
+fn scale<P: Point>(v: &mut [P], c: f64) {
+    for_chunks_mut(v, |_, chunk| chunk.iter_mut().for_each(|p| *p = *p * c));
+}
+
+/// out ← a − b.
+fn difference<P: Point>(out: &mut [P], a: &[P], b: &[P]) {
+    for_chunks_mut(out, |first, chunk| {
+        for (k, p) in chunk.iter_mut().enumerate() {
+            *p = a[first + k] - b[first + k];
+        }
+    });
+}
