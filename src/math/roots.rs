@@ -34,11 +34,7 @@ pub fn first_root(c: [f64; 4], cap: f64) -> Option<f64> {
         if disc >= 0.0 {
             // The stable pair of roots of aα² + bα + k.
             let q = -0.5 * (b + b.signum() * disc.sqrt());
-            let (r1, r2) = if q != 0.0 {
-                (q / a, k / q)
-            } else {
-                (0.0, 0.0)
-            };
+            let (r1, r2) = if q != 0.0 { (q / a, k / q) } else { (0.0, 0.0) };
             let (lo, hi) = if r1 <= r2 { (r1, r2) } else { (r2, r1) };
             push(lo);
             push(hi);
@@ -121,7 +117,11 @@ mod tests {
         assert!((r - 0.5).abs() < 1e-15);
         assert_eq!(first_root([2.0, 4.0, 0.0, 0.0], 1.0), None);
         assert_eq!(first_root([2.0, 0.0, 0.0, 0.0], 1.0), None);
-        assert_eq!(first_root([0.0, -1.0, 0.0, 0.0], 1.0), None, "not positive now");
+        assert_eq!(
+            first_root([0.0, -1.0, 0.0, 0.0], 1.0),
+            None,
+            "not positive now"
+        );
         assert_eq!(first_root([1.0, -1.0, 0.0, 0.0], f64::NAN), None);
     }
 
@@ -131,11 +131,18 @@ mod tests {
         // lie just after the root returned.
         let mut s = 12345u64;
         let mut next = || {
-            s = s.wrapping_mul(6364136223846793005).wrapping_add(1442695040888963407);
+            s = s
+                .wrapping_mul(6364136223846793005)
+                .wrapping_add(1442695040888963407);
             ((s >> 11) as f64 / (1u64 << 53) as f64) * 2.0 - 1.0
         };
         for _ in 0..2000 {
-            let c = [next().abs() + 1e-3, 3.0 * next(), 3.0 * next(), 3.0 * next()];
+            let c = [
+                next().abs() + 1e-3,
+                3.0 * next(),
+                3.0 * next(),
+                3.0 * next(),
+            ];
             let p = |a: f64| c[0] + a * (c[1] + a * (c[2] + a * c[3]));
             let steps = 20_000;
             let sampled = (1..=steps)

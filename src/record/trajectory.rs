@@ -145,6 +145,9 @@ pub struct Summary {
     /// Why the run ended: `converged`, `iteration-limit`, `stalled`, `step-failed`, `diverged`
     /// (simulation, [`crate::method::simulate::Stop`]) or `done` (interpolation).
     pub stop: String,
+    /// For a stalled simulation, which rule found it stationary (left out otherwise).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub reason: Option<String>,
 }
 
 /// The inverted elements of one state: an element is inverted when its signed size relative

@@ -663,6 +663,7 @@ mod tests {
                 },
                 crossing_frames: Some(0),
                 stop: "done".to_string(),
+                reason: None,
             },
         }
     }

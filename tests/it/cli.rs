@@ -401,7 +401,8 @@ fn normal_run_writes_the_whole_output_folder() {
     assert_eq!(traj["command"], "simulate");
     let params = &traj["params"];
     assert_eq!(params["frames"], 12);
-    assert_eq!(params["stepper"], "adaptive");
+    assert_eq!(params["stepper"], "lbfgs");
+    assert_eq!(params["end"], "target");
     assert_eq!(params["input"]["example"], "bar-bend-90");
     let triangles: Vec<[usize; 3]> =
         serde_json::from_value(traj["triangles"].clone()).expect("triangles");
@@ -449,12 +450,14 @@ fn normal_run_writes_the_whole_output_folder() {
         }
         if k == 11 {
             assert_eq!(it, iterations);
-            let d = common::procrustes_normalised(&v, pair.target());
-            assert!(d < 1e-3, "last frame at {d}");
-            assert!((d - num(&summary["procrustes"])).abs() < 1e-9);
+            // A converged run ends on the target as placed (`--end target`, the default).
+            for (a, b) in v.iter().zip(pair.target()) {
+                assert!((*a - *b).length() < 1e-9, "last frame: {a} vs {b}");
+            }
         }
     }
-    assert!(frame_iterations.windows(2).all(|w| w[0] < w[1]));
+    // Frames between two iterates carry the earlier one's number.
+    assert!(frame_iterations.windows(2).all(|w| w[0] <= w[1]));
     assert_eq!(summary["converged"], true);
     assert!(num(&summary["procrustes"]) < 1e-3);
     // Over every iterate: at most the minimum over the kept frames; nothing flipped here.
@@ -482,13 +485,13 @@ fn normal_run_writes_the_whole_output_folder() {
         assert_eq!(r[0], i as f64);
         assert!((r[2] + r[3] + r[4] + r[5] - r[1]).abs() <= 1e-12 * r[1].max(1.0));
     }
-    for (f, &it) in frames.iter().zip(&frame_iterations) {
-        assert!(common::close(
-            rows[it as usize][1],
-            num(&f["energy"]["total"]),
-            1e-12
-        ));
-    }
+    // Frame 0 is iteration 0; the other frames lie between iterates (their energies were
+    // checked against the formulas above).
+    assert!(common::close(
+        rows[0][1],
+        num(&frames[0]["energy"]["total"]),
+        1e-12
+    ));
     let last = rows.last().expect("a row");
     assert!(common::close(last[6], num(&summary["procrustes"]), 1e-12));
 

@@ -104,6 +104,7 @@ fn twist_run(n: usize) -> Trajectory3 {
             },
             crossing_frames: None,
             stop: "done".into(),
+            reason: None,
         },
     }
 }

@@ -13,7 +13,7 @@ use shapemorph::math::procrustes::procrustes_distance;
 use shapemorph::method::energy::Energy;
 use shapemorph::method::energy::weights::Weights;
 use shapemorph::method::simulate::options::SimulateOptions;
-use shapemorph::method::simulate::{Run, Simulation, Stop, oriented_on, simulate};
+use shapemorph::method::simulate::{End, Run, Simulation, Stop, oriented_on, simulate};
 use shapemorph::method::stepper::StepperKind;
 use shapemorph::record::frames::FrameSpacing;
 use shapemorph::{Error, Pair};
@@ -24,6 +24,16 @@ fn example(name: &str) -> Pair {
 
 fn run(pair: &Pair, options: &SimulateOptions) -> Run {
     simulate(pair, options, |_| {}).expect("the run starts")
+}
+
+/// The options of the legacy frame semantics: the `adaptive` stepper (many iterates), frames
+/// picked from the iterates, the last frame the last iterate (`end` relaxed).
+fn legacy(options: SimulateOptions) -> SimulateOptions {
+    SimulateOptions {
+        stepper: StepperKind::Adaptive,
+        end: End::Relaxed,
+        ..options
+    }
 }
 
 fn last_vertices(run: &Run) -> &[DVec2] {
@@ -98,13 +108,20 @@ fn defaults_reach_the_target_on_every_builtin() {
         assert_eq!(r.stop, Stop::Converged, "{name}: {s:?}");
         assert!(s.converged, "{name}");
         assert_eq!(s.stop, "converged", "{name}");
-        let d = procrustes_normalised(last_vertices(&r), pair.target());
-        assert!(d < options.tol, "{name}: final Procrustes distance {d}");
+        assert!(s.procrustes < options.tol, "{name}: {s:?}");
+        // The morph ends on Q as placed, not on a rigid image of it.
+        let scale = common::rms_radius(pair.target());
+        let off = last_vertices(&r)
+            .iter()
+            .zip(pair.target())
+            .map(|(a, b)| (*a - *b).length())
+            .fold(0.0, f64::max);
         assert!(
-            (d - s.procrustes).abs() < 1e-9,
-            "{name}: summary says {} but the last frame is at {d}",
-            s.procrustes
+            off <= 1e-6 * scale,
+            "{name}: the last frame is {off} from Q"
         );
+        // No iterate flipped a triangle (the line search stops short of every inversion).
+        assert_eq!(s.flips.frames, 0, "{name}: {:?}", s.flips);
         let last = min_ratio(pair.source(), last_vertices(&r), pair.triangles());
         assert!(
             last > 0.0,
@@ -254,10 +271,10 @@ fn frames_start_at_the_source_and_end_at_the_last_iterate() {
     for frames in [2, 5, 12, 60] {
         let r = run(
             &pair,
-            &SimulateOptions {
+            &legacy(SimulateOptions {
                 frames,
                 ..SimulateOptions::default()
-            },
+            }),
         );
         let fs = &r.trajectory.frames;
         let n = r.trajectory.summary.iterations;
@@ -332,11 +349,11 @@ fn iteration_spacing_is_even() {
     let frames = 12;
     let r = run(
         &pair,
-        &SimulateOptions {
+        &legacy(SimulateOptions {
             frames,
             spacing: FrameSpacing::Iterations,
             ..SimulateOptions::default()
-        },
+        }),
     );
     let n = r.trajectory.summary.iterations as f64;
     let gap = n / (frames - 1) as f64;
@@ -362,10 +379,10 @@ fn displacement_spacing_is_even() {
     let mut previous: Option<Vec<DVec2>> = None;
     let r = simulate(
         &pair,
-        &SimulateOptions {
+        &legacy(SimulateOptions {
             frames,
             ..SimulateOptions::default()
-        },
+        }),
         |it| {
             seen.push(it.iteration);
             let x = it.normalised.to_vec();
@@ -416,8 +433,10 @@ fn runs_are_deterministic() {
 fn thread_count_does_not_change_the_result() {
     let pair = builtin::bent_bar(200, 90.0).expect("a valid bar");
     assert!(pair.vertex_count() > 2 * shapemorph::math::parallel::CHUNK);
+    // The default stepper, still on its way at iteration 20.
     let options = SimulateOptions {
-        max_iters: 30,
+        max_iters: 20,
+        tol: 0.0,
         frames: 8,
         ..SimulateOptions::default()
     };
@@ -432,7 +451,7 @@ fn thread_count_does_not_change_the_result() {
         })
     };
     let default = run(&pair, &options);
-    assert_eq!(default.trajectory.summary.iterations, 30);
+    assert_eq!(default.trajectory.summary.iterations, 20);
     let json = default.trajectory.to_json();
     for threads in [1, 3] {
         let other = in_pool(threads);
@@ -525,11 +544,11 @@ fn energy_log_rows() {
     let every = |log_every: usize| {
         run(
             &pair,
-            &SimulateOptions {
+            &legacy(SimulateOptions {
                 log_every,
                 frames: 12,
                 ..SimulateOptions::default()
-            },
+            }),
         )
     };
     let full = every(1);
@@ -756,6 +775,7 @@ fn momentum_reaches_the_target() {
             step: 0.01,
             momentum: 0.9,
             frames: 6,
+            end: End::Relaxed,
             ..SimulateOptions::default()
         },
     );

@@ -52,7 +52,13 @@ fn procrustes(x: &[DVec3], q: &[DVec3]) -> f64 {
 #[test]
 fn tube_reaches_the_target_with_all_terms_and_stalls_with_the_shape_term_alone() {
     let pair = space_example("tube-bend-90").expect("built-in");
-    let all = run(&pair, &SimulateOptions::default());
+    let all = run(
+        &pair,
+        &SimulateOptions {
+            end: shapemorph::method::simulate::End::Relaxed,
+            ..SimulateOptions::default()
+        },
+    );
     let s = &all.trajectory.summary;
     assert!(s.converged, "{s:?}");
     let d = procrustes(last(&all), pair.target());
@@ -144,6 +150,7 @@ fn every_stepper_reports_the_same_figures() {
             step,
             max_iters: 3000,
             frames: 12,
+            end: shapemorph::method::simulate::End::Relaxed,
             ..Default::default()
         };
         let r = run(&pair, &options);

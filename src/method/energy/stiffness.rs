@@ -233,7 +233,11 @@ fn barycentric_gram<P: Point, const K: usize>(
         block[0][a] = -row;
     }
     block[0][0] = (1..K).map(|a| -block[a][0]).sum();
-    block.iter().flatten().all(|x| x.is_finite()).then_some(block)
+    block
+        .iter()
+        .flatten()
+        .all(|x| x.is_finite())
+        .then_some(block)
 }
 
 /// K̄ factorised: solves K r = v for the stepper, one coordinate at a time.
@@ -276,7 +280,11 @@ mod tests {
         // The right triangle (0,0), (2,0), (0,1): ∇φ₁ = (1/2, 0), ∇φ₂ = (0, 1), ∇φ₀ = (−1/2, −1).
         let q = [DVec2::ZERO, DVec2::new(2.0, 0.0), DVec2::new(0.0, 1.0)];
         let g = barycentric_gram::<DVec2, 3>([0, 1, 2], &q).expect("a triangle");
-        let grads = [DVec2::new(-0.5, -1.0), DVec2::new(0.5, 0.0), DVec2::new(0.0, 1.0)];
+        let grads = [
+            DVec2::new(-0.5, -1.0),
+            DVec2::new(0.5, 0.0),
+            DVec2::new(0.0, 1.0),
+        ];
         for a in 0..3 {
             for b in 0..3 {
                 assert!((g[a][b] - grads[a].dot(grads[b])).abs() < 1e-15, "{a}{b}");
@@ -292,7 +300,11 @@ mod tests {
             }
         }
         // A triangle in space: the gradients lie in its plane.
-        let s = [DVec3::ZERO, DVec3::new(2.0, 0.0, 0.0), DVec3::new(0.0, 0.0, 1.0)];
+        let s = [
+            DVec3::ZERO,
+            DVec3::new(2.0, 0.0, 0.0),
+            DVec3::new(0.0, 0.0, 1.0),
+        ];
         let g = barycentric_gram::<DVec3, 3>([0, 1, 2], &s).expect("a face");
         assert!((g[1][1] - 0.25).abs() < 1e-15 && (g[2][2] - 1.0).abs() < 1e-15);
         assert!(barycentric_gram::<DVec2, 3>([0, 1, 2], &[DVec2::ZERO; 3]).is_none());
@@ -323,7 +335,8 @@ mod tests {
             if i + 1 < n {
                 kr += (r[i] - r[i + 1]) * c(i);
             }
-            assert!((kr - v[i]).length() < 1e-9, "{i}: {kr} vs {}", v[i]);
+            // The factor is stored in f32 (a preconditioner needs no more): 1e-6 relative.
+            assert!((kr - v[i]).length() < 1e-5, "{i}: {kr} vs {}", v[i]);
         }
     }
 

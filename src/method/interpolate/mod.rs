@@ -722,6 +722,7 @@ where
             flips,
             crossing_frames,
             stop: "done".to_owned(),
+            reason: None,
         },
     };
     Ok(InterpolationRun {

@@ -58,8 +58,8 @@ use crate::record::trajectory::{Flips, Frame, Inversions, Summary, Trajectory};
 
 pub use crate::mesh::normalisation::Normalisation;
 pub use crate::record::log::LogRow;
-pub use options::{End, SimulateOptions};
 use options::SimulateOptions as Options;
+pub use options::{End, SimulateOptions};
 
 /// What the simulator needs of a dimension beyond its energy: the setup of a run's unknowns
 /// and energy, the alignment pre-pass, the options it records and the crossing count.
@@ -194,6 +194,45 @@ pub const DIVERGENCE_FACTOR: f64 = 1e6;
 /// weight by c scales E, its gradient and the threshold alike, so the verdict does not change.
 pub const STALL_GRADIENT: f64 = 1e-12;
 
+/// The window of the frozen-energy stall rule, in iterations: a run whose energy fell by less
+/// than [`STALL_DECREASE`] of itself over the last this many iterations has stalled.
+pub const STALL_WINDOW: usize = 200;
+
+/// The relative decrease of the energy over [`STALL_WINDOW`] iterations below which a run has
+/// stalled: at that rate a 1 % decrease would take over 10⁷ iterations.
+pub const STALL_DECREASE: f64 = 1e-10;
+
+/// Which rule found a stalled run at a stationary point (conventions §4).
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Stall {
+    /// The gradient's largest component is below [`STALL_GRADIENT`] × the energy scale.
+    Gradient,
+    /// The energy fell by less than [`STALL_DECREASE`] of itself over the last
+    /// [`STALL_WINDOW`] iterations.
+    Frozen,
+    /// The stepper's smallest step would lower the energy by less than its rounding.
+    LineSearch,
+}
+
+impl Stall {
+    /// One sentence on the rule, for the summary's `reason`.
+    pub fn describe(self) -> String {
+        match self {
+            Stall::Gradient => format!(
+                "the gradient vanished: its largest component fell below {STALL_GRADIENT:e} of \
+                 the energy scale"
+            ),
+            Stall::Frozen => format!(
+                "the energy stopped changing: it fell by less than {STALL_DECREASE:e} of itself \
+                 over the last {STALL_WINDOW} iterations"
+            ),
+            Stall::LineSearch => "the stepper found no step that lowers the energy by more than \
+                                  its rounding"
+                .to_owned(),
+        }
+    }
+}
+
 /// The most rows an energy log keeps (see the module docs): 10,000 rows are about 800 kB in
 /// memory and 1 MB of `energy.csv`, whatever the run's length.
 pub const MAX_LOG_ROWS: usize = 10_000;
@@ -241,6 +280,10 @@ pub struct Simulation<D: SimulateDim = Plane> {
     /// The smallest non-zero weight: the floor of the energy scale of the stall test.
     floor: f64,
     stop: Option<Stop>,
+    /// Which rule stopped a stalled run.
+    stall: Option<Stall>,
+    /// The energies of the last [`STALL_WINDOW`] + 1 iterates, oldest first.
+    recent: std::collections::VecDeque<f64>,
     /// The run's first state in input units: P (or P' after alignment) with its ghosts.
     start: Vec<D::Point>,
     /// The number of mesh vertices n.
@@ -259,19 +302,6 @@ impl<D: SimulateDim> Simulation<D> {
         let norm = Normalisation::of(pair.target());
         let setup = D::setup(&pair, &norm, options);
         let mut energy = energy_of(&setup, pair.triangles(), options.weights);
-        if options.stepper == StepperKind::Lbfgs {
-            energy
-                .factor_stiffness(&setup.target_extended, D::mesh(&setup, pair.triangles()))
-                .map_err(|e| {
-                    Error::option(
-                        "stepper",
-                        format!(
-                            "the mesh's stiffness matrix could not be factorised ({e}); try \
-                             `stepper` adaptive"
-                        ),
-                    )
-                })?;
-        }
         let x = setup.x.clone();
         // Every iterate's elements are measured against the start's, in the energy's pass.
         energy.watch_inversions(&x);
@@ -290,6 +320,12 @@ impl<D: SimulateDim> Simulation<D> {
                 let e = energy_of(&setup, pair.triangles(), alone).evaluate(&x, Some(&mut grad));
                 (e.terms.total, e.gradient_max)
             }));
+        }
+        if options.stepper == StepperKind::Lbfgs {
+            // A stiffness that cannot be factorised (weights so large that it overflows) leaves
+            // the stepper with the identity initial Hessian, scaled by its memory.
+            let _ =
+                energy.factor_stiffness(&setup.target_extended, D::mesh(&setup, pair.triangles()));
         }
         let n = setup.n;
         let procrustes = D::procrustes_distance(&x[..n], &setup.target);
@@ -310,6 +346,8 @@ impl<D: SimulateDim> Simulation<D> {
             tol: options.tol,
             floor: options.weights.smallest::<D>(),
             stop: None,
+            stall: None,
+            recent: std::collections::VecDeque::from([eval.terms.total]),
             start: setup.start,
             n,
         };
@@ -353,6 +391,11 @@ impl<D: SimulateDim> Simulation<D> {
         self.stop
     }
 
+    /// Which rule stopped the run, when it stalled.
+    pub fn stall(&self) -> Option<Stall> {
+        self.stall
+    }
+
     /// The current iterate's elements relative to the start's: the smallest signed-area
     /// (plane) or signed-volume (space) ratio and how many are ≤ 0.
     pub fn inversions(&self) -> Inversions {
@@ -386,26 +429,48 @@ impl<D: SimulateDim> Simulation<D> {
         } else {
             estimate
         };
+        self.recent.push_back(self.eval.terms.total);
+        if self.recent.len() > STALL_WINDOW + 1 {
+            self.recent.pop_front();
+        }
         self.stop = self.check(Some(advance));
         self.stop
     }
 
-    /// The stopping rules of conventions §4, in order of precedence.
-    fn check(&self, advance: Option<Advance>) -> Option<Stop> {
-        StopRule {
+    /// Whether the energy fell by less than [`STALL_DECREASE`] of itself (or of the floor) over
+    /// the last [`STALL_WINDOW`] iterations.
+    fn frozen(&self) -> bool {
+        match (self.recent.front(), self.recent.back()) {
+            (Some(&old), Some(&now)) if self.recent.len() > STALL_WINDOW => {
+                old - now <= STALL_DECREASE * now.abs().max(self.floor)
+            }
+            _ => false,
+        }
+    }
+
+    /// The stopping rules of conventions §4, in order of precedence; records which rule found a
+    /// stall.
+    fn check(&mut self, advance: Option<Advance>) -> Option<Stop> {
+        let rule = StopRule {
             bound: self.bound,
             tol: self.tol,
             max_iters: self.max_iters,
             floor: self.floor,
-        }
-        .check(
+        };
+        let frozen = self.frozen();
+        let stop = rule.check(
             self.iteration,
             self.eval.terms.total,
             self.procrustes,
             &self.grad,
             advance,
+            frozen,
             self.stepper.step_size(),
-        )
+        );
+        if stop == Some(Stop::Stalled) {
+            self.stall = rule.stall(self.eval.terms.total, &self.grad, advance, frozen);
+        }
+        stop
     }
 
     /// The energy log's row of the current iterate.
@@ -436,23 +501,27 @@ impl<D: SimulateDim> Simulation<D> {
 
     /// The frame on the path between frames `a` and `b` at λ ∈ (0, 1): the vertices (ghosts
     /// included) interpolated linearly — the segment the stepper's line search walked, so it
-    /// inverts no element when `a` and `b` are consecutive iterates — with the energy evaluated
-    /// there and the iteration of `a`.
-    fn between(&mut self, a: &Frame<D::Point>, b: &Frame<D::Point>, lambda: f64) -> Frame<D::Point> {
+    /// inverts no element when `a` and `b` are consecutive iterates — with the iteration of `a`
+    /// and no energy yet (the run evaluates it once the frame is placed).
+    fn between(a: &Frame<D::Point>, b: &Frame<D::Point>, lambda: f64) -> Frame<D::Point> {
         let vertices: Vec<D::Point> = a
             .vertices
             .iter()
             .zip(&b.vertices)
             .map(|(&p, &q)| p + (q - p) * lambda)
             .collect();
-        let terms = self.energy.value(&self.norm.forward(&vertices));
         Frame {
             index: 0,
             t: None,
             iteration: a.iteration,
-            energy: Some(terms),
+            energy: None,
             vertices,
         }
+    }
+
+    /// The energy of the state `vertices` (input units, ghosts included).
+    fn energy_at(&mut self, vertices: &[D::Point]) -> Terms {
+        self.energy.value(&self.norm.forward(vertices))
     }
 
     /// sqrt(mean ‖Δx‖²) of the last step over every unknown, ghosts included (they move with
@@ -488,6 +557,7 @@ impl StopRule {
     /// stepper's step size), or `None` to go on. Diverged before converged before stalled
     /// (the gradient below [`STALL_GRADIENT`] × max(`total`, `floor`), or [`Advance::Stuck`])
     /// before step-failed ([`Advance::Failed`]) before the iteration limit.
+    #[allow(clippy::too_many_arguments)]
     pub fn check<P: Point>(
         &self,
         iteration: usize,
@@ -495,6 +565,7 @@ impl StopRule {
         procrustes: f64,
         grad: &[P],
         advance: Option<Advance>,
+        frozen: bool,
         step: f64,
     ) -> Option<Stop> {
         if !total.is_finite() || total > self.bound || !procrustes.is_finite() {
@@ -503,8 +574,7 @@ impl StopRule {
         if procrustes < self.tol {
             return Some(Stop::Converged);
         }
-        let threshold = STALL_GRADIENT * total.max(self.floor);
-        if advance == Some(Advance::Stuck) || grad.iter().all(|g| g.max_abs() < threshold) {
+        if self.stall(total, grad, advance, frozen).is_some() {
             return Some(Stop::Stalled);
         }
         if let Some(Advance::Failed { step }) = advance {
@@ -514,6 +584,30 @@ impl StopRule {
             return Some(Stop::IterationLimit);
         }
         None
+    }
+}
+
+impl StopRule {
+    /// Which stall rule holds, if any: the stepper's line search gave up below E's rounding
+    /// ([`Advance::Stuck`]), the gradient's largest component is below [`STALL_GRADIENT`] ×
+    /// max(`total`, `floor`), or the energy is `frozen` (see [`STALL_WINDOW`]).
+    pub fn stall<P: Point>(
+        &self,
+        total: f64,
+        grad: &[P],
+        advance: Option<Advance>,
+        frozen: bool,
+    ) -> Option<Stall> {
+        let threshold = STALL_GRADIENT * total.max(self.floor);
+        if advance == Some(Advance::Stuck) {
+            Some(Stall::LineSearch)
+        } else if grad.iter().all(|g| g.max_abs() < threshold) {
+            Some(Stall::Gradient)
+        } else if frozen {
+            Some(Stall::Frozen)
+        } else {
+            None
+        }
     }
 }
 
@@ -625,6 +719,24 @@ impl EnergyLog {
     }
 }
 
+/// When frames are interpolated along the path rather than picked from the iterates.
+#[derive(Clone, Copy, Debug)]
+pub(crate) struct Along {
+    /// The stepper is `lbfgs` (few iterates: always along the path).
+    pub lbfgs: bool,
+    /// The frames will be placed on the target (along the path unless the run diverged).
+    pub placed: bool,
+}
+
+impl Along {
+    /// Frames at exactly even progress, interpolated between iterates, for `lbfgs` and for
+    /// placed runs that did not diverge; otherwise (a legacy stepper ending relaxed, or
+    /// diverged) the iterates nearest to even progress, as before placement existed.
+    fn applies(self, stop: Stop) -> bool {
+        self.lbfgs || (self.placed && !matches!(stop, Stop::Diverged { .. }))
+    }
+}
+
 /// Runs `sim` to its end, choosing `frames` frames along `spacing` as it goes (in bounded
 /// memory) and logging every `log_every`-th iteration and the last (bounded by
 /// [`MAX_LOG_ROWS`], see the module docs): the loop of both dimensions. Returns the numbered
@@ -636,7 +748,7 @@ pub(crate) fn run_loop<D: SimulateDim>(
     frames: usize,
     log_every: usize,
     spacing: FrameSpacing,
-    along: bool,
+    along: Along,
     mut observe: impl FnMut(&Iterate<'_, D>),
 ) -> (Vec<Frame<D::Point>>, Vec<f64>, Vec<LogRow>, Stop, Flips) {
     let mut selector = FrameSelector::new(frames);
@@ -662,9 +774,9 @@ pub(crate) fn run_loop<D: SimulateDim>(
     };
     let log = log.finish(sim.row());
     let last = sim.frame();
-    let mut placed: Vec<(f64, Frame<D::Point>)> = if along {
+    let mut placed: Vec<(f64, Frame<D::Point>)> = if along.applies(stop) {
         selector
-            .finish_along(progress, last, |a, b, lambda| sim.between(a, b, lambda))
+            .finish_along(progress, last, Simulation::<D>::between)
             .into_iter()
             .map(|p| (p.fraction, p.payload))
             .collect()
@@ -723,21 +835,20 @@ fn run_to_end<D: SimulateDim>(
     let mut sim = Simulation::<D>::new(pair, options)?;
     let n = sim.vertex_count();
     // Frames carry the ghosts out of the run loop (the frame API gives extended states).
-    // Frames at exactly even progress, interpolated between iterates, unless a legacy stepper
-    // ends relaxed (then the iterates nearest to even progress, as before placement existed).
-    let along = options.stepper == StepperKind::Lbfgs || options.end == End::Target;
     let (mut frames, fractions, log, stop, flips) = run_loop(
         &mut sim,
         options.frames,
         options.log_every,
         options.spacing,
-        along,
+        Along {
+            lbfgs: options.stepper == StepperKind::Lbfgs,
+            placed: options.end == End::Target,
+        },
         observe,
     );
-    for f in &mut frames {
-        f.vertices.truncate(n);
-    }
-    if options.end == End::Target && !matches!(stop, Stop::Diverged { .. }) {
+    let placed = options.end == End::Target && !matches!(stop, Stop::Diverged { .. });
+    if placed {
+        // The frames still carry the ghosts, which move rigidly with the mesh.
         let mut vertices: Vec<&mut Vec<D::Point>> =
             frames.iter_mut().map(|f| &mut f.vertices).collect();
         crate::record::placement::place::<D, _>(
@@ -747,6 +858,16 @@ fn run_to_end<D: SimulateDim>(
             options.turns,
             stop == Stop::Converged,
         )?;
+    }
+    // A frame's energy is that of its own vertices: interpolated frames have none yet, and a
+    // converged run's placement blends in its residual (rigid motions change no term).
+    for f in frames.iter_mut().skip(1) {
+        if f.energy.is_none() || (placed && stop == Stop::Converged) {
+            f.energy = Some(sim.energy_at(&f.vertices));
+        }
+    }
+    for f in &mut frames {
+        f.vertices.truncate(n);
     }
     let crossing = D::crossing_frames(pair.triangles(), &frames);
     let trajectory = Trajectory {
@@ -763,6 +884,7 @@ fn run_to_end<D: SimulateDim>(
             flips,
             crossing_frames: crossing,
             stop: stop.name().to_owned(),
+            reason: sim.stall().map(Stall::describe),
         },
     };
     Ok(Run {
@@ -881,10 +1003,13 @@ mod tests {
     #[test]
     fn huge_weights_make_the_step_fail_not_stall() {
         for flag in ["area", "edge", "shape"] {
-            let r = run("bar-bend-90", |o| match flag {
-                "area" => o.weights.area = 1e16,
-                "edge" => o.weights.edge = 1e16,
-                _ => o.weights.shape = 1e16,
+            let r = run("bar-bend-90", |o| {
+                o.stepper = StepperKind::Adaptive;
+                match flag {
+                    "area" => o.weights.area = 1e16,
+                    "edge" => o.weights.edge = 1e16,
+                    _ => o.weights.shape = 1e16,
+                }
             })
             .expect("a run");
             let Stop::StepFailed { iteration, step } = r.stop else {
@@ -948,7 +1073,8 @@ mod tests {
             displacement_squared: 1.0,
         });
         let failed = Some(Advance::Failed { step: 1e-16 });
-        let check = |total, d, g, advance, it| rule.check(it, total, d, &grad(g), advance, 0.1);
+        let check =
+            |total, d, g, advance, it| rule.check(it, total, d, &grad(g), advance, false, 0.1);
         assert_eq!(
             check(f64::NAN, 0.5, 1.0, moved, 1),
             Some(Stop::Diverged {
@@ -1061,6 +1187,8 @@ mod tests {
             o.frames = Options::MAX_FRAMES;
             o.log_every = usize::MAX;
             o.max_iters = Options::MAX_MAX_ITERS;
+            o.stepper = StepperKind::Adaptive;
+            o.end = End::Relaxed;
         })
         .expect("a run");
         assert_eq!(r.stop, Stop::Converged);

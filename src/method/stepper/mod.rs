@@ -147,7 +147,9 @@ impl FromStr for StepperKind {
         StepperKind::ALL
             .into_iter()
             .find(|k| k.name() == s)
-            .ok_or_else(|| format!("unknown stepper '{s}' (expected lbfgs, adaptive, gd or momentum)"))
+            .ok_or_else(|| {
+                format!("unknown stepper '{s}' (expected lbfgs, adaptive, gd or momentum)")
+            })
     }
 }
 

@@ -15,8 +15,8 @@ use serde::{Deserialize, Serialize};
 
 use crate::error::{Error, Result};
 use crate::method::energy::weights::{PlaneWeights, Weights};
-use crate::method::simulate::options::SimulateOptions;
 use crate::method::simulate::End;
+use crate::method::simulate::options::SimulateOptions;
 use crate::method::stepper::StepperKind;
 use crate::record::frames::FrameSpacing;
 

@@ -305,6 +305,7 @@ mod tests {
                 weights: a.params.weights.into(),
                 step: a.params.step,
                 max_iters: 150,
+                end: crate::method::simulate::End::Relaxed,
                 ..SimulateOptions::default()
             };
             let run = simulate(&pair, &o, |_| {}).unwrap();

@@ -29,6 +29,8 @@ fn huge_weights_are_step_failed_not_stalled() {
                 "simulate",
                 "--example",
                 "bar-bend-90",
+                "--stepper",
+                "adaptive",
                 flag,
                 "1e16",
                 "--no-write",
@@ -51,6 +53,8 @@ fn huge_weights_are_step_failed_not_stalled() {
             "simulate",
             "--example",
             "bar-bend-90",
+            "--stepper",
+            "adaptive",
             "--w-area",
             "1e16",
             "--no-images",
@@ -62,6 +66,43 @@ fn huge_weights_are_step_failed_not_stalled() {
     assert!(
         format!("{stdout}{stderr}").contains("step-failed after 1 iterations"),
         "{stdout}{stderr}"
+    );
+    remove_dir(&dir);
+}
+
+/// The default stepper on the same stiff weights: its stiffness absorbs a huge edge weight
+/// (it converges); a huge area weight drowns the other terms in the energy's rounding, and the
+/// run says it stalled because its energy froze, within the stall window of the freeze.
+#[test]
+fn the_default_stepper_on_huge_weights_converges_or_says_why_it_stalled() {
+    let dir = fresh_dir("verdicts-lbfgs-stiff");
+    let summary = |flag: &str| -> serde_json::Value {
+        let o = morph(
+            &dir,
+            &[
+                "simulate",
+                "--example",
+                "bar-bend-90",
+                flag,
+                "1e16",
+                "--no-write",
+            ],
+        );
+        let (out, err) = text(&o);
+        assert_eq!(o.status.code(), Some(0), "{flag}: {err}");
+        serde_json::from_str(&out).expect("a JSON summary")
+    };
+    let edge = summary("--w-edge");
+    assert_eq!(edge["stop"], "converged", "{edge}");
+    assert!(edge.get("reason").is_none(), "{edge}");
+    let area = summary("--w-area");
+    assert_eq!(area["stop"], "stalled", "{area}");
+    let reason = area["reason"].as_str().expect("a reason");
+    assert!(reason.contains("energy stopped changing"), "{reason}");
+    // Frozen for at most the window (200 iterations) plus the time it took to freeze.
+    assert!(
+        area["iterations"].as_u64().expect("iterations") < 5_000,
+        "{area}"
     );
     remove_dir(&dir);
 }

@@ -161,8 +161,12 @@ pub fn finish_run<D: RenderDim>(
     out.commit(&RUN_FILES)?;
     voice.report(&serde_json::json!({ "summary": summary, "out": dir }))?;
     voice.say(format_args!(
-        "{name}: {} after {} {}, Procrustes distance {:.3e}, smallest {} ratio {:.3}; wrote {}",
+        "{name}: {}{} after {} {}, Procrustes distance {:.3e}, smallest {} ratio {:.3}; wrote {}",
         summary.stop,
+        summary
+            .reason
+            .as_ref()
+            .map_or(String::new(), |r| format!(" ({r})")),
         summary.iterations,
         if command == "simulate" {
             "iterations"
