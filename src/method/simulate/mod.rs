@@ -212,6 +212,10 @@ pub enum Stall {
     Frozen,
     /// The stepper's smallest step would lower the energy by less than its rounding.
     LineSearch,
+    /// Every way down would turn a triangle (tetrahedron) over: one has collapsed on the path,
+    /// and the flip-free line search cannot pass it (a local minimum of the flip-free states;
+    /// see conventions §4 on hard cases).
+    Blocked,
 }
 
 impl Stall {
@@ -228,6 +232,9 @@ impl Stall {
             ),
             Stall::LineSearch => "the stepper found no step that lowers the energy by more than \
                                   its rounding"
+                .to_owned(),
+            Stall::Blocked => "every way down would turn an element over: one has collapsed on \
+                               the path, and the flip-free line search cannot pass it"
                 .to_owned(),
         }
     }
@@ -419,7 +426,7 @@ impl<D: SimulateDim> Simulation<D> {
             Advance::Moved {
                 displacement_squared,
             } => displacement_squared,
-            Advance::Stuck | Advance::Failed { .. } => 0.0,
+            Advance::Stuck | Advance::Blocked | Advance::Failed { .. } => 0.0,
         };
         // The closed form from the evaluation's moments is accurate to ~1e-8; near the
         // tolerance (or below what it resolves) the distance is recomputed from residuals.
@@ -601,6 +608,8 @@ impl StopRule {
         let threshold = STALL_GRADIENT * total.max(self.floor);
         if advance == Some(Advance::Stuck) {
             Some(Stall::LineSearch)
+        } else if advance == Some(Advance::Blocked) {
+            Some(Stall::Blocked)
         } else if grad.iter().all(|g| g.max_abs() < threshold) {
             Some(Stall::Gradient)
         } else if frozen {

@@ -15,7 +15,9 @@
 //!
 //! A direction that does not descend, or a line search that runs out of halvings, drops the
 //! memory and retries from K⁻¹∇E; when that fails too, the verdict is [`Advance::Stuck`] if the
-//! decrease its last step promised is below E's rounding, else [`Advance::Failed`].
+//! decrease its last step promised is below E's rounding, else [`Advance::Failed`]. When even
+//! K⁻¹∇E would invert an element within [`Lbfgs::BLOCKED`] of X, the element has collapsed in
+//! the way down and the verdict is [`Advance::Blocked`].
 //!
 //! Every dot product is summed over fixed chunks in order, so the iterates have the same bits
 //! whatever the thread count.
@@ -62,6 +64,9 @@ impl<P: Point> Lbfgs<P> {
     pub const FLIP_MARGIN: f64 = 0.9;
     /// The most halvings of α in one line search.
     pub const MAX_HALVINGS: usize = 60;
+    /// A first inverting step below this, with the memory dropped, means an element has
+    /// collapsed in the way down ([`Advance::Blocked`]).
+    pub const BLOCKED: f64 = 1e-12;
     /// A decrease below this multiple of |E| is below E's rounding (see [`Advance::Stuck`]).
     pub const RESOLUTION: f64 = 16.0 * f64::EPSILON;
 
@@ -116,6 +121,12 @@ impl<P: Point> Lbfgs<P> {
                 continue;
             }
             let cap = energy.flip_free_step(x, &self.direction, 1.0);
+            if cap < Self::BLOCKED {
+                if self.pairs.is_empty() {
+                    return Advance::Blocked;
+                }
+                continue;
+            }
             let mut alpha = if cap < 1.0 {
                 Self::FLIP_MARGIN * cap
             } else {

@@ -166,6 +166,10 @@ pub enum Advance {
     /// smallest step it tried would lower E by less than E's own rounding
     /// ([`Stepper::RESOLUTION`] × |E|): X is at a numerical stationary point and did not move.
     Stuck,
+    /// Every descent step the `lbfgs` stepper could take would turn an element over: one has
+    /// collapsed to (nearly) nothing in the way down, its first inverting step below
+    /// [`lbfgs::Lbfgs::BLOCKED`]. X did not move.
+    Blocked,
     /// The adaptive stepper gave up (its step fell below [`Stepper::MIN_STEP_RATIO`] × the
     /// initial step) although the gradient promised a decrease E could resolve: no step in
     /// its range lowers the energy — the energy is too stiff for it (huge weights) — and X did
