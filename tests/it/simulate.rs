@@ -999,3 +999,178 @@ fn the_term_registry_matches_the_files_the_checks_and_the_sweep() {
         assert_eq!(p.default_value(), t.default);
     }
 }
+
+/// The default stepper's iteration count does not grow with the resolution (issue 13): the
+/// 180° and 300° bars at 105, 369 and 2,121 vertices converge within 40 iterations each, the
+/// largest count at most 1.5 times the smallest.
+#[test]
+fn lbfgs_converges_in_a_flat_number_of_iterations() {
+    for degrees in [180.0, 300.0] {
+        let counts: Vec<usize> = [20, 40, 100]
+            .iter()
+            .map(|&cells| {
+                let pair = builtin::bent_bar(cells, degrees).expect("a bar");
+                let r = run(&pair, &SimulateOptions::default());
+                let s = &r.trajectory.summary;
+                assert_eq!(r.stop, Stop::Converged, "{cells} cells, {degrees}°: {s:?}");
+                assert_eq!(
+                    s.flips.frames, 0,
+                    "{cells} cells, {degrees}°: {:?}",
+                    s.flips
+                );
+                s.iterations
+            })
+            .collect();
+        let (lo, hi) = (
+            *counts.iter().min().expect("counts"),
+            *counts.iter().max().expect("counts"),
+        );
+        assert!(hi <= 40, "{degrees}°: {counts:?}");
+        assert!(hi as f64 <= 1.5 * lo as f64, "{degrees}°: {counts:?}");
+    }
+}
+
+/// A pure rotation (square-rotate-150: Q is P turned by 150°) is already converged at the
+/// start; ending on the target turns it rigidly, frame k by 150°·k/(F − 1), every frame
+/// congruent to P.
+#[test]
+fn a_pure_rotation_turns_rigidly() {
+    let pair = example("square-rotate-150");
+    let frames = 7;
+    let r = run(
+        &pair,
+        &SimulateOptions {
+            frames,
+            ..SimulateOptions::default()
+        },
+    );
+    assert_eq!(r.trajectory.summary.iterations, 0);
+    let fs = &r.trajectory.frames;
+    assert_eq!(fs.len(), frames);
+    let p = pair.source();
+    let cp = mean(p);
+    for (k, f) in fs.iter().enumerate() {
+        let v = &f.vertices;
+        // Congruent: every distance from the centroid and between neighbours is kept.
+        let cv = mean(v);
+        for (a, b) in v.iter().zip(p) {
+            assert!(
+                ((*a - cv).length() - (*b - cp).length()).abs() < 1e-9,
+                "frame {k}"
+            );
+        }
+        // Turned by the fraction of 150°: the angle of vertex 0 about the centroid.
+        let angle = |x: DVec2| x.y.atan2(x.x);
+        let mut turned = angle(v[0] - cv) - angle(p[0] - cp);
+        turned = (turned + std::f64::consts::PI).rem_euclid(std::f64::consts::TAU)
+            - std::f64::consts::PI;
+        let want = 150f64.to_radians() * k as f64 / (frames - 1) as f64;
+        let want =
+            (want + std::f64::consts::PI).rem_euclid(std::f64::consts::TAU) - std::f64::consts::PI;
+        assert!(
+            (turned - want).abs() < 1e-9,
+            "frame {k}: {turned} vs {want}"
+        );
+    }
+    for (a, b) in fs[frames - 1].vertices.iter().zip(pair.target()) {
+        assert!((*a - *b).length() < 1e-9, "the last frame is Q");
+    }
+    // --end relaxed keeps the old behaviour: every frame is P.
+    let relaxed = run(
+        &pair,
+        &SimulateOptions {
+            frames,
+            end: End::Relaxed,
+            ..SimulateOptions::default()
+        },
+    );
+    assert!(relaxed.trajectory.frames.iter().all(|f| f.vertices == p));
+}
+
+/// A run whose energy freezes short of the target (a huge area weight drowns the other terms in
+/// the energy's rounding) is reported as stalled by the stall window within 200 iterations of
+/// the freeze, with the reason in the summary.
+#[test]
+fn a_frozen_run_is_stalled_within_its_window() {
+    let pair = example("bar-bend-90");
+    let options = SimulateOptions {
+        weights: Weights {
+            area: 1e16,
+            ..Weights::default()
+        },
+        ..SimulateOptions::default()
+    };
+    let r = run(&pair, &options);
+    assert_eq!(r.stop, Stop::Stalled, "{:?}", r.trajectory.summary);
+    let reason = r.trajectory.summary.reason.as_deref().expect("a reason");
+    assert!(reason.contains("energy stopped changing"), "{reason}");
+    // The freeze: the first iteration from which the energy falls by less than 1e-10 of itself
+    // over the rest of the run.
+    let last = r.log.last().expect("rows").terms.total;
+    let frozen_at = r
+        .log
+        .iter()
+        .find(|row| row.terms.total - last <= 1e-10 * last)
+        .expect("a row")
+        .iteration;
+    let stopped = r.trajectory.summary.iterations;
+    assert!(
+        stopped - frozen_at <= shapemorph::method::simulate::STALL_WINDOW + 1,
+        "froze at {frozen_at}, stalled at {stopped}"
+    );
+    assert!(r.trajectory.summary.procrustes > options.tol);
+}
+
+/// With the default stepper, consecutive frames are evenly spaced along the path: each lies on
+/// the segment between two iterates, at an RMS distance from the previous frame of at most the
+/// spacing (exactly it within one segment).
+#[test]
+fn lbfgs_frames_move_evenly_along_the_path() {
+    let pair = example("bar-bend-180");
+    let frames = 40;
+    let mut key = vec![0.0];
+    let mut previous: Option<Vec<DVec2>> = None;
+    let r = simulate(
+        &pair,
+        &SimulateOptions {
+            frames,
+            end: End::Relaxed,
+            ..SimulateOptions::default()
+        },
+        |it| {
+            let x = it.normalised.to_vec();
+            if let Some(p) = &previous {
+                let step = rms_distance(p, &x);
+                key.push(key.last().copied().unwrap_or(0.0) + step);
+            }
+            previous = Some(x);
+        },
+    )
+    .expect("the run starts");
+    assert!(
+        r.trajectory.summary.iterations < frames,
+        "fewer iterates than frames"
+    );
+    let fs = &r.trajectory.frames;
+    assert_eq!(fs.len(), frames);
+    let gap = key.last().copied().unwrap_or(0.0) / (frames - 1) as f64;
+    let normalised: Vec<Vec<DVec2>> = fs
+        .iter()
+        .map(|f| normalise(&f.vertices, pair.target()))
+        .collect();
+    let mut exact = 0;
+    for w in normalised.windows(2) {
+        let d = rms_distance(&w[0], &w[1]);
+        assert!(d <= gap * (1.0 + 1e-9), "{d} vs {gap}");
+        exact += usize::from((d - gap).abs() < 1e-9 * gap.max(1e-12));
+    }
+    assert!(
+        exact >= (frames - 1) / 2,
+        "{exact} of {} gaps exact",
+        frames - 1
+    );
+    // Every frame is a flip-free state.
+    for f in fs {
+        assert!(min_ratio(pair.source(), &f.vertices, pair.triangles()) > 0.0);
+    }
+}

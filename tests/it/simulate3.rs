@@ -131,6 +131,15 @@ fn defaults_reach_the_target_on_every_built_in_3d_example() {
             "{name}: a tetrahedron inverted"
         );
         assert!(procrustes(last(&r), pair.target()) < 1e-3, "{name}");
+        // The default stepper ends on Q as placed (not a rigid image of it), flip-free.
+        let off = last(&r)
+            .iter()
+            .zip(pair.target())
+            .map(|(a, b)| (*a - *b).length())
+            .fold(0.0, f64::max);
+        assert!(off < 1e-6, "{name}: the last frame is {off} from Q");
+        assert_eq!(summary.flips.frames, 0, "{name}: {:?}", summary.flips);
+        assert!(summary.iterations < 400, "{name}: {summary:?}");
     }
 }
 
