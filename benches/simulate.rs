@@ -71,7 +71,12 @@ fn parts(c: &mut Criterion) {
         .warm_up_time(Duration::from_secs(1));
     let pair = bent_bar(500, 180.0).expect("bar");
     let n = pair.vertex_count();
-    let scale = pair.target().iter().map(|p| p.length_squared()).sum::<f64>() / n as f64;
+    let scale = pair
+        .target()
+        .iter()
+        .map(|p| p.length_squared())
+        .sum::<f64>()
+        / n as f64;
     let target: Vec<DVec2> = pair.target().iter().map(|p| *p / scale.sqrt()).collect();
     let triangles = oriented_on(&target, pair.triangles());
     let mut energy = Energy::<Plane>::new(&target, &triangles, Weights::default());

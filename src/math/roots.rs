@@ -12,7 +12,7 @@
 /// is still > 0. Exact for any coefficients, without the cancellation of closed-form roots.
 pub fn first_root(c: [f64; 4], cap: f64) -> Option<f64> {
     let p = |a: f64| c[0] + a * (c[1] + a * (c[2] + a * c[3]));
-    if !(c[0] > 0.0) || !(cap > 0.0) {
+    if c[0].is_nan() || c[0] <= 0.0 || cap.is_nan() || cap <= 0.0 {
         return None;
     }
     // Roots of p' = c₁ + 2c₂α + 3c₃α² inside (0, cap), in increasing order.

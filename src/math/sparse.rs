@@ -257,9 +257,10 @@ impl SparseCholesky {
                 let idx = symbolic.row_idx();
                 for j in 0..n {
                     inv_diagonal.push(1.0 / self.values[ptr[j]]);
-                    for k in ptr[j] + 1..ptr[j + 1] {
-                        rows.push(idx[k] as u32);
-                        values.push(self.values[k] as f32);
+                    let range = ptr[j] + 1..ptr[j + 1];
+                    for (&i, &l) in idx[range.clone()].iter().zip(&self.values[range]) {
+                        rows.push(i as u32);
+                        values.push(l as f32);
                     }
                     col_ptr.push(rows.len());
                 }

@@ -88,7 +88,7 @@ impl StiffnessBuilder {
     /// term alone, whose curvature is left to the stepper's memory).
     pub fn factor(mut self) -> Result<Option<Stiffness>, SparseError> {
         let mean = self.diagonal.iter().sum::<f64>() / self.n.max(1) as f64;
-        if !(mean > 0.0) {
+        if mean.is_nan() || mean <= 0.0 {
             return Ok(None);
         }
         let ridge = RIDGE * mean;
@@ -176,6 +176,7 @@ pub fn space(
 
 /// ∇φ_a · ∇φ_b for the barycentric coordinates φ of simplex `v` on `target` (K = 3: a
 /// triangle in the plane or in space; K = 4: a tetrahedron), or `None` for a degenerate one.
+#[allow(clippy::needless_range_loop)] // matrix entries by row and column read best indexed
 fn barycentric_gram<P: Point, const K: usize>(
     v: [usize; K],
     target: &[P],
@@ -186,7 +187,8 @@ fn barycentric_gram<P: Point, const K: usize>(
     match K {
         3 => {
             let g = DMat2::from_cols_array(&[gram(0, 0), gram(0, 1), gram(1, 0), gram(1, 1)]);
-            if !(g.determinant().abs() > 0.0) {
+            let det = g.determinant();
+            if det.is_nan() || det == 0.0 {
                 return None;
             }
             let inv = g.inverse();
@@ -208,7 +210,8 @@ fn barycentric_gram<P: Point, const K: usize>(
                 gram(2, 1),
                 gram(2, 2),
             ]);
-            if !(g.determinant().abs() > 0.0) {
+            let det = g.determinant();
+            if det.is_nan() || det == 0.0 {
                 return None;
             }
             let inv = g.inverse();

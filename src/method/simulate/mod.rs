@@ -728,6 +728,10 @@ impl EnergyLog {
     }
 }
 
+/// What [`run_loop`] returns: the numbered frames (ghosts included), each frame's fraction of
+/// the path, the log, why the run stopped, and the inversions of every iterate.
+pub(crate) type Looped<P> = (Vec<Frame<P>>, Vec<f64>, Vec<LogRow>, Stop, Flips);
+
 /// When frames are interpolated along the path rather than picked from the iterates.
 #[derive(Clone, Copy, Debug)]
 pub(crate) struct Along {
@@ -759,7 +763,7 @@ pub(crate) fn run_loop<D: SimulateDim>(
     spacing: FrameSpacing,
     along: Along,
     mut observe: impl FnMut(&Iterate<'_, D>),
-) -> (Vec<Frame<D::Point>>, Vec<f64>, Vec<LogRow>, Stop, Flips) {
+) -> Looped<D::Point> {
     let mut selector = FrameSelector::new(frames);
     let mut log = EnergyLog::new(log_every);
     let mut progress = 0.0;
