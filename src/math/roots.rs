@@ -51,6 +51,21 @@ pub fn first_root(c: [f64; 4], cap: f64) -> Option<f64> {
     None
 }
 
+/// The first α in (0, `cap`] at which an element's measure c₀ + c₁α + c₂α² + c₃α³ (in the
+/// orientation it has on the target) stops being acceptable: reaches 0 when it is positive now
+/// (c₀ > 0: the element must not invert), or falls below its value now when it is not (an
+/// element already inverted, or rounded to a sign it should not have, may open up but must not
+/// invert further; a margin of 1e-6 of |c₀| allows for rounding). `None` when it stays
+/// acceptable on (0, `cap`].
+pub fn first_loss(c: [f64; 4], cap: f64) -> Option<f64> {
+    let floor = if c[0] > 0.0 {
+        0.0
+    } else {
+        c[0] - 1e-6 * c[0].abs() - f64::MIN_POSITIVE
+    };
+    first_root([c[0] - floor, c[1], c[2], c[3]], cap)
+}
+
 /// Bisects p on [lo, hi] with p(lo) > 0 ≥ p(hi), p monotone there; returns the last point
 /// found with p > 0.
 fn bisect(p: &impl Fn(f64) -> f64, mut lo: f64, mut hi: f64) -> f64 {
@@ -109,6 +124,22 @@ mod tests {
         if let Some(r) = first_root(c, 4.0) {
             assert!(p(r) > 0.0 && p(r + 1e-9) <= 1e-6);
         }
+    }
+
+    #[test]
+    fn an_inverted_measure_may_open_but_not_invert_further() {
+        // −1 + 2α: opening up, acceptable all the way.
+        assert_eq!(first_loss([-1.0, 2.0, 0.0, 0.0], 1.0), None);
+        // −1 − α: inverting further at once (beyond the margin of 1e-6).
+        let r = first_loss([-1.0, -1.0, 0.0, 0.0], 1.0).expect("a loss");
+        assert!(r <= 1.1e-6, "{r}");
+        // Positive: the first root, as first_root.
+        assert_eq!(
+            first_loss([1.0, -2.0, 0.0, 0.0], 1.0),
+            first_root([1.0, -2.0, 0.0, 0.0], 1.0)
+        );
+        // Zero now and shrinking: blocked at once.
+        assert!(first_loss([0.0, -1.0, 0.0, 0.0], 1.0).expect("a loss") < 1e-300);
     }
 
     #[test]

@@ -90,9 +90,10 @@ impl AreaTerm<Plane> {
         u.x * v.y - u.y * v.x
     }
 
-    /// The smallest α in (0, `cap`] at which triangle `k`, positively oriented at X, would
-    /// have zero area at X − αD (`dir` = D), or `None` if it stays positive (or is not positive
-    /// at X): 2a(α) = c₀ − α(u × d_v + d_u × v) + α² d_u × d_v is a quadratic.
+    /// The smallest α in (0, `cap`] at which triangle `k` would invert at X − αD (`dir` = D):
+    /// reach zero area if positively oriented at X, or grow more inverted if it is not
+    /// ([`crate::math::roots::first_loss`]); `None` if neither happens. Twice its area
+    /// 2a(α) = c₀ − α(u × d_v + d_u × v) + α² d_u × d_v is a quadratic.
     #[inline]
     pub fn first_inversion(&self, k: usize, x: &[DVec2], dir: &[DVec2], cap: f64) -> Option<f64> {
         let t = self.triangles[k].map(|i| i as usize);
@@ -101,7 +102,7 @@ impl AreaTerm<Plane> {
         let c0 = u.perp_dot(v);
         let c1 = -(u.perp_dot(dv) + du.perp_dot(v));
         let c2 = du.perp_dot(dv);
-        crate::math::roots::first_root([c0, c1, c2, 0.0], cap)
+        crate::math::roots::first_loss([c0, c1, c2, 0.0], cap)
     }
 
     /// E_area(X).

@@ -75,9 +75,9 @@ impl VolumeTerm {
         (x[v[1]] - x0).dot((x[v[2]] - x0).cross(x[v[3]] - x0))
     }
 
-    /// The smallest α in (0, `cap`] at which tetrahedron `t`, oriented as on the target at X,
-    /// would have zero volume at X − αD (`dir` = D), or `None` if it keeps its orientation (or
-    /// has lost it already at X): with edge columns Aᵢ = x_i − x_0 and Bᵢ = −(d_i − d_0),
+    /// The smallest α in (0, `cap`] at which tetrahedron `t` would invert at X − αD (`dir` =
+    /// D): reach zero volume if oriented as on the target at X, or grow more inverted if not
+    /// ([`crate::math::roots::first_loss`]); `None` if neither happens. With edge columns Aᵢ = x_i − x_0 and Bᵢ = −(d_i − d_0),
     /// det(A + αB) = det A + α Σ det(A with one column of B) + α² Σ det(B with one column of
     /// A) + α³ det B is a cubic.
     #[inline]
@@ -91,7 +91,7 @@ impl VolumeTerm {
         let c1 = det(b[0], a[1], a[2]) + det(a[0], b[1], a[2]) + det(a[0], a[1], b[2]);
         let c2 = det(a[0], b[1], b[2]) + det(b[0], a[1], b[2]) + det(b[0], b[1], a[2]);
         let c3 = det(b[0], b[1], b[2]);
-        crate::math::roots::first_root([sign * c0, sign * c1, sign * c2, sign * c3], cap)
+        crate::math::roots::first_loss([sign * c0, sign * c1, sign * c2, sign * c3], cap)
     }
 
     /// E_volume(X).

@@ -107,6 +107,7 @@ impl<P: Point> Lbfgs<P> {
         let now = O::total(eval);
         let mut last_promise = f64::INFINITY;
         let mut last_step = 0.0;
+        let mut blocked = false;
         for attempt in 0..2 {
             if attempt == 1 {
                 if self.pairs.is_empty() {
@@ -122,9 +123,7 @@ impl<P: Point> Lbfgs<P> {
             }
             let cap = energy.flip_free_step(x, &self.direction, 1.0);
             if cap < Self::BLOCKED {
-                if self.pairs.is_empty() {
-                    return Advance::Blocked;
-                }
+                blocked = true;
                 continue;
             }
             let mut alpha = if cap < 1.0 {
@@ -161,7 +160,9 @@ impl<P: Point> Lbfgs<P> {
                 alpha *= 0.5;
             }
         }
-        if last_promise <= Self::RESOLUTION * now.abs() || last_step == 0.0 {
+        if blocked && last_step == 0.0 {
+            Advance::Blocked
+        } else if last_promise <= Self::RESOLUTION * now.abs() || last_step == 0.0 {
             Advance::Stuck
         } else {
             Advance::Failed { step: last_step }
