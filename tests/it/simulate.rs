@@ -1174,3 +1174,83 @@ fn lbfgs_frames_move_evenly_along_the_path() {
         assert!(min_ratio(pair.source(), &f.vertices, pair.triangles()) > 0.0);
     }
 }
+
+/// Real glyphs (DejaVu Sans L and 7, tests/fixtures/svg): one descent is blocked by a triangle
+/// that collapses on the way (the 7's stroke turns the L's foot over), and says so; chasing the
+/// polar interpolation in 4 stages reaches the 7 without inverting anything, and ends on it.
+#[test]
+fn chasing_the_interpolated_path_passes_where_one_descent_is_blocked() {
+    let dir = common::fresh_dir("simulate-chase");
+    let fixtures = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("tests/fixtures/svg");
+    let (l, seven) = (fixtures.join("glyph-L.svg"), fixtures.join("glyph-7.svg"));
+    let summary = |extra: &[&str]| -> serde_json::Value {
+        let mut args = vec![
+            "simulate",
+            "--source",
+            l.to_str().expect("utf-8"),
+            "--target",
+            seven.to_str().expect("utf-8"),
+            "--no-write",
+        ];
+        args.extend_from_slice(extra);
+        let o = common::morph(&dir, &args);
+        assert_eq!(
+            o.status.code(),
+            Some(0),
+            "{}",
+            String::from_utf8_lossy(&o.stderr)
+        );
+        serde_json::from_slice(&o.stdout).expect("a JSON summary")
+    };
+    let one = summary(&[]);
+    assert_eq!(one["stop"], "stalled", "{one}");
+    let reason = one["reason"].as_str().expect("a reason");
+    assert!(reason.contains("turn an element over"), "{reason}");
+    assert_eq!(one["flips"]["frames"], 0, "{one}");
+    let chased = summary(&["--chase", "4"]);
+    assert_eq!(chased["stop"], "converged", "{chased}");
+    assert_eq!(chased["flips"]["frames"], 0, "{chased}");
+    assert!(chased["min_area_ratio"].as_f64().expect("a ratio") > 0.0);
+    common::remove_dir(&dir);
+}
+
+/// The library's chase on a built-in pair: the frames are evenly spaced along the joined path,
+/// the run ends on Q, and the stages' logs join into one increasing log.
+#[test]
+fn a_chased_run_is_one_path_ending_on_the_target() {
+    let pair = example("bar-bend-300");
+    let options = SimulateOptions {
+        frames: 20,
+        chase: Some(shapemorph::method::simulate::Chase {
+            stages: 3,
+            interp: shapemorph::method::interpolate::Interp::Polar,
+        }),
+        ..SimulateOptions::default()
+    };
+    let mut seen = Vec::new();
+    let r = simulate(&pair, &options, |it| seen.push(it.iteration)).expect("a run");
+    assert_eq!(r.stop, Stop::Converged);
+    let s = &r.trajectory.summary;
+    assert_eq!(s.flips.frames, 0);
+    assert_eq!(r.trajectory.frames.len(), 20);
+    // Every iterate once, in order, over all stages; the log likewise.
+    assert_eq!(seen, (0..=s.iterations).collect::<Vec<_>>());
+    let logged: Vec<usize> = r.log.iter().map(|row| row.iteration).collect();
+    assert_eq!(logged, (0..=s.iterations).collect::<Vec<_>>());
+    for (a, b) in r.trajectory.frames[19].vertices.iter().zip(pair.target()) {
+        assert!((*a - *b).length() < 1e-9);
+    }
+    for (a, b) in r.trajectory.frames[0].vertices.iter().zip(pair.source()) {
+        assert!((*a - *b).length() < 1e-12);
+    }
+    // Zero stages are refused, naming the option.
+    let bad = SimulateOptions {
+        chase: Some(shapemorph::method::simulate::Chase {
+            stages: 0,
+            interp: shapemorph::method::interpolate::Interp::Polar,
+        }),
+        ..SimulateOptions::default()
+    };
+    let e = simulate(&pair, &bad, |_| {}).expect_err("refused");
+    assert!(e.to_string().contains("`chase`"), "{e}");
+}

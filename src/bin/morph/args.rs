@@ -16,7 +16,7 @@ use shapemorph::input::prepare::PrepareOptions;
 use shapemorph::mesh::tetrise::TetMode;
 use shapemorph::method::energy::Weights;
 use shapemorph::method::interpolate::{Constraint, ErrorKind, Interp, InterpolateOptions};
-use shapemorph::method::simulate::{End, SimulateOptions};
+use shapemorph::method::simulate::{Chase, End, SimulateOptions};
 use shapemorph::method::stepper::StepperKind;
 use shapemorph::record::frames::FrameSpacing;
 use shapemorph::render::distortion::Measure;
@@ -267,6 +267,13 @@ pub struct SimulateArgs {
     /// way; negative turns the other way round).
     #[arg(long, default_value_t = 0, value_name = "K")]
     pub turns: i32,
+    /// For turns too large for one descent: chase a target that moves from the source to the
+    /// target along the interpolation, in K stages (0: one descent).
+    #[arg(long, default_value_t = 0, value_name = "K")]
+    pub chase: usize,
+    /// The interpolation the chased target follows.
+    #[arg(long, value_enum, default_value = "polar")]
+    pub chase_interp: Interp,
     #[command(flatten)]
     pub output: OutputArgs,
     #[command(flatten)]
@@ -487,6 +494,10 @@ impl SimulateArgs {
             log_every: self.log_every,
             end: self.end,
             turns: self.turns,
+            chase: (self.chase > 0).then_some(Chase {
+                stages: self.chase,
+                interp: self.chase_interp,
+            }),
         }
     }
 }

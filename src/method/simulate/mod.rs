@@ -34,6 +34,7 @@
 //! with signed volumes (each iterate with its own ghosts), and `summary.crossing_frames` is
 //! `None` (not measured for surfaces).
 
+pub mod chase;
 pub mod options;
 mod plane;
 mod space;
@@ -51,6 +52,7 @@ use crate::math::point::Point;
 use crate::mesh::pair::Pair;
 use crate::method::energy::weights::Weights;
 use crate::method::energy::{Energy, EnergyDim, Evaluation};
+use crate::method::interpolate::InterpolateDim;
 use crate::method::stepper::{Advance, Stepper, StepperKind};
 use crate::record::frames::{FrameSelector, FrameSpacing};
 use crate::record::terms::Terms;
@@ -58,6 +60,7 @@ use crate::record::trajectory::{Flips, Frame, Inversions, Summary, Trajectory};
 
 pub use crate::mesh::normalisation::Normalisation;
 pub use crate::record::log::LogRow;
+pub use chase::Chase;
 use options::SimulateOptions as Options;
 pub use options::{End, SimulateOptions};
 
@@ -832,15 +835,22 @@ pub fn simulate<P: Point>(
     observe: impl FnMut(&Iterate<'_, P::Dim>) + Send,
 ) -> Result<Run<P::Dim>>
 where
-    P::Dim: SimulateDim,
+    P::Dim: SimulateDim + InterpolateDim,
 {
     let mut result = None;
-    rayon::scope(|_| result = Some(run_to_end::<P::Dim>(pair, options, observe)));
+    rayon::scope(|_| {
+        result = Some(match options.chase {
+            Some(c) => options
+                .validate_in::<P::Dim>()
+                .and_then(|()| chase::run(pair, options, c, observe)),
+            None => simulate_one::<P::Dim>(pair, options, observe),
+        })
+    });
     result.unwrap_or_else(|| Err(Error::option("simulate", "the run did not start")))
 }
 
-/// The body of [`simulate`].
-fn run_to_end<D: SimulateDim>(
+/// The body of [`simulate`] for one run (no chase).
+fn simulate_one<D: SimulateDim>(
     pair: &Pair<D::Point>,
     options: &Options,
     observe: impl FnMut(&Iterate<'_, D>),

@@ -47,6 +47,10 @@ pub struct SimulateOptions {
     /// Extra full turns added to the spread rotation (with `end` target): 0 turns the short way.
     #[serde(default, skip_serializing_if = "is_zero")]
     pub turns: i32,
+    /// Chase a target moving along the interpolation from P to Q in stages (conventions §4),
+    /// for turns too large for one descent; `None` (the default) runs one descent.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub chase: Option<super::chase::Chase>,
 }
 
 /// Whether `turns` is 0 (left out of files).
@@ -193,6 +197,7 @@ impl Default for SimulateOptions {
             log_every: 1,
             end: End::default(),
             turns: 0,
+            chase: None,
         }
     }
 }

@@ -38,6 +38,8 @@ struct PlaneParams {
     end: End,
     #[serde(skip_serializing_if = "is_zero")]
     turns: i32,
+    #[serde(skip_serializing_if = "Option::is_none")]
+    chase: Option<super::chase::Chase>,
 }
 
 /// Whether `turns` is 0 (left out of the file).
@@ -88,6 +90,7 @@ impl SimulateDim for Plane {
             log_every: o.log_every,
             end: o.end,
             turns: o.turns,
+            chase: o.chase,
         })
         .unwrap_or_default()
     }

@@ -273,6 +273,7 @@ impl Grid {
             // Each cell shows the state its run reached, not the target it was placed on.
             end: End::Relaxed,
             turns: 0,
+            chase: None,
         }
     }
 

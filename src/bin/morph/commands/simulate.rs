@@ -3,6 +3,7 @@
 
 use indicatif::ProgressBar;
 use shapemorph::math::dim::{Plane, Space};
+use shapemorph::method::interpolate::InterpolateDim;
 use shapemorph::method::simulate::{SimulateDim, SimulateOptions, Stop, simulate};
 use shapemorph::render::scene::{RenderDim, RenderOptions, Scene};
 use shapemorph::write::outdir::OutDir;
@@ -59,7 +60,7 @@ impl Run<'_> {
     /// folder, in either dimension (`camera` is `()` in the plane); returns why it stopped.
     fn on<D>(self, input: Input<D::Point>, camera: &D::Camera) -> anyhow::Result<Stop>
     where
-        D: SimulateDim + RenderDim,
+        D: SimulateDim + InterpolateDim + RenderDim,
         D::Point: shapemorph::Point<Dim = D>,
     {
         let mut run = simulate(&input.pair, self.options, |it| {
