@@ -1,6 +1,8 @@
 //! The report's figure 1 from a built-in pair: the same morph simulated twice, with the
 //! shape-matching term alone (it stalls short of the target) and with the shape, edge, area
-//! and centroid terms (it reaches the target).
+//! and centroid terms (it reaches the target). Both runs descend with `adaptive`, accelerated
+//! gradient descent, and end where the descent left them (`end` relaxed): the figure shows the
+//! report's relaxation itself, not the quasi-Newton path of the default `lbfgs` stepper.
 
 use std::path::{Path, PathBuf};
 
@@ -8,7 +10,8 @@ use crate::error::{Error, Result};
 use crate::input::builtin;
 use crate::math::dim::Plane;
 use crate::method::energy::Weights;
-use crate::method::simulate::{Run, SimulateOptions, simulate};
+use crate::method::simulate::{End, Run, SimulateOptions, simulate};
+use crate::method::stepper::StepperKind;
 use crate::record::trajectory::Summary;
 use crate::render::scene::{RenderOptions, Scene, shared_view};
 use crate::workflow::compare::{Row, compare_frames, compare_image};
@@ -94,6 +97,8 @@ pub fn demo_into(out: &Path, render: &RenderOptions) -> Result<DemoReport> {
         .map(|(label, weights)| {
             let options = SimulateOptions {
                 weights,
+                stepper: StepperKind::Adaptive,
+                end: End::Relaxed,
                 ..SimulateOptions::default()
             };
             simulate(&pair, &options, |_| {}).map(|run| (label, weights, run))
