@@ -71,6 +71,24 @@ where
         .collect()
 }
 
+/// min(`cap`, min over i in 0..`len` of `f(i)` where it is `Some`), over the fixed chunks in
+/// parallel: a minimum is exact whatever the order, so the result has the same bits on any
+/// thread count.
+pub fn min_chunks<F>(len: usize, cap: f64, f: F) -> f64
+where
+    F: Fn(usize) -> Option<f64> + Sync,
+{
+    let chunks = len.div_ceil(CHUNK);
+    (0..chunks)
+        .into_par_iter()
+        .map(|c| {
+            (c * CHUNK..((c + 1) * CHUNK).min(len))
+                .filter_map(&f)
+                .fold(cap, f64::min)
+        })
+        .reduce(|| cap, f64::min)
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;

@@ -209,16 +209,9 @@ impl PlaneEnergy {
     /// root of its measure, over every element (a minimum, exact and order-free, so the same
     /// whatever the thread count); `cap` when none would invert.
     pub fn flip_free_step(&self, x: &[DVec2], dir: &[DVec2], cap: f64) -> f64 {
-        let len = self.area.len();
-        let chunks = len.div_ceil(CHUNK);
-        (0..chunks)
-            .into_par_iter()
-            .map(|c| {
-                (c * CHUNK..((c + 1) * CHUNK).min(len))
-                    .filter_map(|k| self.area.first_inversion(k, x, dir, cap))
-                    .fold(cap, f64::min)
-            })
-            .reduce(|| cap, f64::min)
+        crate::math::parallel::min_chunks(self.area.len(), cap, |k| {
+            self.area.first_inversion(k, x, dir, cap)
+        })
     }
 
     /// The weights in use.

@@ -175,16 +175,7 @@ where
     for (i, f) in frames.iter_mut().enumerate() {
         f.index = i;
     }
-    if options.end == End::Target && !matches!(stop, Stop::Diverged { .. }) {
-        let mut vertices: Vec<&mut Vec<P>> = frames.iter_mut().map(|f| &mut f.vertices).collect();
-        crate::record::placement::place::<P::Dim, _>(
-            &mut vertices,
-            &fractions,
-            pair.target(),
-            options.turns,
-            stop == Stop::Converged,
-        )?;
-    }
+    super::place_frames::<P::Dim>(&mut frames, &fractions, pair.target(), options, stop)?;
     let crossing = <P::Dim as SimulateDim>::crossing_frames(pair.triangles(), &frames);
     let trajectory = Trajectory {
         command: "simulate".to_owned(),

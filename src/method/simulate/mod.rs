@@ -849,6 +849,31 @@ where
     result.unwrap_or_else(|| Err(Error::option("simulate", "the run did not start")))
 }
 
+/// Places `frames` on `target` when `options` end there and the run did not diverge
+/// (conventions §4, ending where the target is), snapping a converged run's last frame onto
+/// it; returns whether it placed them.
+fn place_frames<D: Dim>(
+    frames: &mut [Frame<D::Point>],
+    fractions: &[f64],
+    target: &[D::Point],
+    options: &Options,
+    stop: Stop,
+) -> Result<bool> {
+    if options.end != End::Target || matches!(stop, Stop::Diverged { .. }) {
+        return Ok(false);
+    }
+    let mut vertices: Vec<&mut Vec<D::Point>> =
+        frames.iter_mut().map(|f| &mut f.vertices).collect();
+    crate::record::placement::place::<D, _>(
+        &mut vertices,
+        fractions,
+        target,
+        options.turns,
+        stop == Stop::Converged,
+    )?;
+    Ok(true)
+}
+
 /// The body of [`simulate`] for one run (no chase).
 fn simulate_one<D: SimulateDim>(
     pair: &Pair<D::Point>,
@@ -869,19 +894,8 @@ fn simulate_one<D: SimulateDim>(
         },
         observe,
     );
-    let placed = options.end == End::Target && !matches!(stop, Stop::Diverged { .. });
-    if placed {
-        // The frames still carry the ghosts, which move rigidly with the mesh.
-        let mut vertices: Vec<&mut Vec<D::Point>> =
-            frames.iter_mut().map(|f| &mut f.vertices).collect();
-        crate::record::placement::place::<D, _>(
-            &mut vertices,
-            &fractions,
-            pair.target(),
-            options.turns,
-            stop == Stop::Converged,
-        )?;
-    }
+    // The frames still carry the ghosts, which move rigidly with the mesh.
+    let placed = place_frames::<D>(&mut frames, &fractions, pair.target(), options, stop)?;
     // A frame's energy is that of its own vertices: interpolated frames have none yet, and a
     // converged run's placement blends in its residual (rigid motions change no term).
     for f in frames.iter_mut().skip(1) {
