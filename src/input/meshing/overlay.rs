@@ -1247,7 +1247,13 @@ mod tests {
             let grow = |r: Vec<DVec2>| -> Vec<DVec2> { r.into_iter().map(|p| p * 0.6 + p.normalize() * 0.6).collect() };
             let hole = |r: &[DVec2], c: DVec2, k: usize| -> Vec<DVec2> {
                 let mut h: Vec<DVec2> = r.iter().map(|&p| c + p * 0.12).collect();
-                h.reverse();
+                // Holes run clockwise, whichever way the generated star ran.
+                let twice_area: f64 = (0..h.len())
+                    .map(|i| h[i].perp_dot(h[(i + 1) % h.len()]))
+                    .sum();
+                if twice_area > 0.0 {
+                    h.reverse();
+                }
                 shifted(h, k)
             };
             let (o1, o2) = (grow(a), shifted(grow(b), shift));
