@@ -1,4 +1,4 @@
-//! `adaptive` (the default): accelerated gradient descent with Nesterov's schedule, restarts
+//! `adaptive`: accelerated gradient descent with Nesterov's schedule, restarts
 //! when a step would raise the energy, and an Armijo-tested plain step that backs off and
 //! grows (see the module docs of [`crate::method::stepper`]).
 

@@ -2,7 +2,10 @@
 //!
 //! * `gd` — X ← X − δ∇E, the report's algorithm, with a fixed step δ.
 //! * `momentum` — the heavy ball: v ← μv − δ∇E, X ← X + v, a fixed step δ.
-//! * `adaptive` (the default) — accelerated gradient descent that needs no tuning at any
+//! * `lbfgs` (the default) — limited-memory BFGS whose initial Hessian is the energy's constant
+//!   stiffness, factorised once, with a line search that inverts no element (`lbfgs.rs`): a few
+//!   dozen iterations at any resolution.
+//! * `adaptive` — accelerated gradient descent that needs no tuning at any
 //!   resolution. Each step is X ← X + v', v' = βv − δ∇E with Nesterov's schedule
 //!   β = k/(k + 3) after k accepted steps (capped at [`Stepper::MAX_BETA`]). A step that would
 //!   raise the energy is refused: the momentum is dropped (k = 0) and a plain gradient step
@@ -18,7 +21,7 @@
 //! The steppers are written once for the plane and for space: [`Stepper`] is generic over the
 //! point type ([`Point`]) and descends any [`Objective`] (the energy of
 //! [`crate::method::energy`] in either dimension). Each stepper is one file (`gd.rs`,
-//! `momentum.rs`, `adaptive.rs`) with its `advance`; a new one is a file, a [`StepperKind`]
+//! `momentum.rs`, `adaptive.rs`, `lbfgs.rs`) with its `advance`; a new one is a file, a [`StepperKind`]
 //! variant with its name, and its arm in [`Stepper::advance`].
 
 mod adaptive;
