@@ -15,6 +15,11 @@ pub fn first_root(c: [f64; 4], cap: f64) -> Option<f64> {
     if c[0].is_nan() || c[0] <= 0.0 || cap.is_nan() || cap <= 0.0 {
         return None;
     }
+    // Most elements are far from inverting: p(α) ≥ c₀ − cap(|c₁| + cap(|c₂| + cap|c₃|)) on
+    // [0, cap], and a positive bound settles it without the search.
+    if c[0] - cap * (c[1].abs() + cap * (c[2].abs() + cap * c[3].abs())) > 0.0 {
+        return None;
+    }
     // Roots of p' = c₁ + 2c₂α + 3c₃α² inside (0, cap), in increasing order.
     let mut cuts = [cap; 3];
     let mut count = 0;
