@@ -26,7 +26,7 @@ pub fn rms_radius<P: Point>(points: &[P]) -> f64 {
 }
 
 /// sqrt(mean ‖aᵢ − bᵢ‖²): the plain RMS distance between two point lists of one length.
-pub fn rms_distance(a: &[DVec2], b: &[DVec2]) -> f64 {
+pub fn rms_distance<P: Point>(a: &[P], b: &[P]) -> f64 {
     if a.is_empty() {
         return 0.0;
     }

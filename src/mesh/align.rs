@@ -77,15 +77,6 @@ mod tests {
         let pair = Pair::new(None, source.clone(), target.clone(), faces).expect("valid");
         let aligned = align(&pair);
         assert!(procrustes_distance(aligned.source(), &source) < 1e-12);
-        assert!(rms_distance_3(aligned.source(), &target) < 1e-12);
-    }
-
-    fn rms_distance_3(a: &[DVec3], b: &[DVec3]) -> f64 {
-        let sum: f64 = a
-            .iter()
-            .zip(b)
-            .map(|(p, q)| (*p - *q).length_squared())
-            .sum();
-        (sum / a.len() as f64).sqrt()
+        assert!(rms_distance(aligned.source(), &target) < 1e-12);
     }
 }

@@ -165,6 +165,17 @@ impl Tetrisation {
         &self.tets
     }
 
+    /// The unique edges of the tetrahedra (the mesh's own edges and each ghost's edges to the
+    /// corners of its tetrahedra), sorted.
+    pub fn edges(&self) -> Vec<[usize; 2]> {
+        let faces: Vec<Triangle> = self
+            .tets
+            .iter()
+            .flat_map(|&[a, b, c, d]| [[a, b, c], [a, b, d], [a, c, d], [b, c, d]])
+            .collect();
+        crate::mesh::topology::unique_edges(&faces)
+    }
+
     /// The ghost positions for one pose of the mesh (`points` has the n mesh vertices).
     pub fn ghost_positions(&self, points: &[DVec3], triangles: &[Triangle]) -> Vec<DVec3> {
         let normal = |k: usize| {

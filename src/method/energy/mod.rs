@@ -662,18 +662,13 @@ pub(crate) mod testing {
                 )
             })
             .collect();
-        let tet_faces: Vec<Triangle> = tetrisation
-            .tets()
-            .iter()
-            .flat_map(|&[a, b, c, d]| [[a, b, c], [a, b, d], [a, c, d], [b, c, d]])
-            .collect();
         Mesh3 {
             real: q.len(),
             target,
             x,
             tets: tetrisation.tets().to_vec(),
             faces,
-            edges: crate::mesh::topology::unique_edges(&tet_faces),
+            edges: tetrisation.edges(),
             tetrisation,
         }
     }

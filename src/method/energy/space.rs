@@ -14,7 +14,6 @@ use rayon::prelude::*;
 use crate::math::dim::{Space, Triangle};
 use crate::math::parallel::{CHUNK, chunks_mut_map, sum_chunks_from};
 use crate::mesh::tetrise::Tetrisation;
-use crate::mesh::topology::unique_edges;
 use crate::record::terms::Terms;
 use crate::record::trajectory::Inversions;
 
@@ -192,12 +191,7 @@ impl SpaceEnergy {
         let mean = crate::math::geometry::centroid(mesh);
         let mesh_centred: Vec<DVec3> = mesh.iter().map(|q| *q - mean).collect();
         let target_spread = mesh_centred.iter().map(|q| q.length_squared()).sum();
-        let tet_faces: Vec<Triangle> = tets
-            .tets()
-            .iter()
-            .flat_map(|&[a, b, c, d]| [[a, b, c], [a, b, d], [a, c, d], [b, c, d]])
-            .collect();
-        let edge = EdgeTerm::<Space>::new(target, &unique_edges(&tet_faces));
+        let edge = EdgeTerm::<Space>::new(target, &tets.edges());
         let area = AreaTerm::<Space>::new(mesh, faces);
         let volume = VolumeTerm::new(target, tets.tets());
         // The vertex of every slot, in slot order; slots of unweighted terms are left out.
@@ -281,10 +275,11 @@ impl SpaceEnergy {
         }
     }
 
-    /// The largest α ≤ `cap` such that no tetrahedron oriented as on the target at X loses
-    /// that orientation anywhere on the segment X − α'D, 0 ≤ α' ≤ α (`dir` = D): the first
-    /// root of its measure, over every element (a minimum, exact and order-free, so the same
-    /// whatever the thread count); `cap` when none would invert.
+    /// The largest α ≤ `cap` such that no tetrahedron inverts anywhere on the segment X − α'D,
+    /// 0 ≤ α' ≤ α (`dir` = D): none oriented as on the target at X loses that orientation,
+    /// none already inverted inverts further ([`crate::math::roots::first_loss`]); a minimum
+    /// over every element, exact and order-free, so the same whatever the thread count; `cap`
+    /// when none would invert.
     pub fn flip_free_step(&self, x: &[DVec3], dir: &[DVec3], cap: f64) -> f64 {
         crate::math::parallel::min_chunks(self.volume.len(), cap, |k| {
             self.volume.first_inversion(k, x, dir, cap)

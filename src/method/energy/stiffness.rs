@@ -159,12 +159,7 @@ pub fn space(
     weights: Weights,
 ) -> Result<Option<Stiffness>, SparseError> {
     let mut b = StiffnessBuilder::new(target.len());
-    let tet_faces: Vec<Triangle> = tets
-        .tets()
-        .iter()
-        .flat_map(|&[a, b, c, d]| [[a, b, c], [a, b, d], [a, c, d], [b, c, d]])
-        .collect();
-    springs(&mut b, target, &unique_edges(&tet_faces), weights.edge);
+    springs(&mut b, target, &tets.edges(), weights.edge);
     simplices::<DVec3, 3>(&mut b, target, faces, weights.area);
     simplices::<DVec3, 4>(&mut b, target, tets.tets(), weights.volume);
     let n = tets.vertex_count();

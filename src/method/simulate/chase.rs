@@ -11,6 +11,7 @@
 use serde::{Deserialize, Serialize};
 
 use crate::error::{Error, Result};
+use crate::math::geometry::rms_distance;
 use crate::math::point::Point;
 use crate::mesh::pair::Pair;
 use crate::method::interpolate::{Interp, InterpolateDim, InterpolateOptions, interpolate};
@@ -156,14 +157,14 @@ where
     let mut previous: Option<Vec<P>> = None;
     for mut f in frames {
         if let Some(p) = &previous {
-            key += rms(p, &f.vertices);
+            key += rms_distance(p, &f.vertices);
         }
         previous = Some(f.vertices.clone());
         f.energy = None;
         selector.offer(key, || f);
     }
     if let Some(p) = &previous {
-        key += rms(p, &last_frame.vertices);
+        key += rms_distance(p, &last_frame.vertices);
     }
     let last_frame = Frame {
         energy: None,
@@ -196,14 +197,4 @@ where
         log,
         stop,
     })
-}
-
-/// sqrt(mean ‖aᵢ − bᵢ‖²).
-fn rms<P: Point>(a: &[P], b: &[P]) -> f64 {
-    let sum: f64 = a
-        .iter()
-        .zip(b)
-        .map(|(p, q)| (*p - *q).length_squared())
-        .sum();
-    (sum / a.len().max(1) as f64).sqrt()
 }

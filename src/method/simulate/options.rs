@@ -54,7 +54,7 @@ pub struct SimulateOptions {
 }
 
 /// Whether `turns` is 0 (left out of files).
-fn is_zero(turns: &i32) -> bool {
+pub(super) fn is_zero(turns: &i32) -> bool {
     *turns == 0
 }
 

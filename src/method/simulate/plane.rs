@@ -17,7 +17,7 @@ use crate::method::stepper::StepperKind;
 use crate::record::frames::FrameSpacing;
 use crate::record::trajectory::Frame;
 
-use super::options::{End, SimulateOptions};
+use super::options::{End, SimulateOptions, is_zero};
 use super::{Setup, SimulateDim};
 
 /// The plane's options as `trajectory.json` records them: no `tets`, no volume weight (the
@@ -40,11 +40,6 @@ struct PlaneParams {
     turns: i32,
     #[serde(skip_serializing_if = "Option::is_none")]
     chase: Option<super::chase::Chase>,
-}
-
-/// Whether `turns` is 0 (left out of the file).
-fn is_zero(turns: &i32) -> bool {
-    *turns == 0
 }
 
 impl SimulateDim for Plane {

@@ -78,8 +78,8 @@ pub trait Objective<P: Point> {
     }
 
     /// The largest α ≤ `cap` for which the segment from X to X − αD (`dir` = D) inverts no
-    /// element that is oriented as on the target at X; `cap` when the objective has no
-    /// elements to watch.
+    /// element: none oriented as on the target at X loses that orientation, none already
+    /// inverted inverts further; `cap` when the objective has no elements to watch.
     fn flip_free_step(&self, _x: &[P], _dir: &[P], cap: f64) -> f64 {
         cap
     }
