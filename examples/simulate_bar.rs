@@ -4,7 +4,7 @@
 
 use shapemorph::input::builtin;
 use shapemorph::math::dim::Plane;
-use shapemorph::{RenderOptions, Scene, SimulateOptions, simulate, write_run};
+use shapemorph::{Formats, RenderOptions, Scene, SimulateOptions, simulate, write_run};
 
 fn main() -> Result<(), shapemorph::Error> {
     let pair = builtin::example("bar-bend-180").expect("a built-in pair");
@@ -20,7 +20,7 @@ fn main() -> Result<(), shapemorph::Error> {
     );
     let scene = Scene::<Plane>::new(&run.trajectory, &RenderOptions::default());
     let dir = std::path::Path::new("out/example-bar-bend-180");
-    write_run(dir, &scene, Some(&run.log), true)?;
+    write_run(dir, &scene, Some(&run.log), Formats::DEFAULT)?;
     println!("wrote {}", dir.display());
     Ok(())
 }

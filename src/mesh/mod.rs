@@ -2,6 +2,7 @@
 //! tetrisation of surfaces, rigid alignment and frame crossings. No file reading.
 
 pub(crate) mod align;
+pub mod boundary;
 pub(crate) mod crossing;
 pub(crate) mod normalisation;
 pub mod pair;

@@ -15,6 +15,7 @@ use crate::method::stepper::StepperKind;
 use crate::record::trajectory::Summary;
 use crate::render::scene::{RenderOptions, Scene, shared_view};
 use crate::workflow::compare::{Row, compare_frames, compare_image};
+use crate::write::formats::Formats;
 use crate::write::outdir::OutDir;
 use crate::write::output::{ObjFrames, write_atomic, write_png, write_run_into};
 
@@ -116,7 +117,7 @@ pub fn demo_into(out: &Path, render: &RenderOptions) -> Result<DemoReport> {
             &out.join(label),
             scene,
             Some(&run.log),
-            true,
+            Formats::DEFAULT,
             ObjFrames::Off,
         )?;
     }

@@ -36,6 +36,7 @@ use crate::render::animation::{GifWriter, PaletteBuilder, encode_gif};
 use crate::render::plane::encode_png;
 use crate::render::plot::{DEFAULT_SIZE, energy_plot};
 use crate::render::scene::{RenderDim, Scene};
+use crate::write::formats::Formats;
 use crate::write::outdir::OutDir;
 
 /// Writes `bytes` to `path` through a temporary file in the same folder and a rename.
@@ -201,7 +202,7 @@ pub fn write_obj_frames<P: Point>(
 }
 
 /// The names [`write_run`] may write at the top of its folder (what its commit owns).
-pub const RUN_FILES: [&str; 7] = [
+pub const RUN_FILES: [&str; 10] = [
     "trajectory.json",
     "energy.csv",
     "energy.png",
@@ -209,6 +210,9 @@ pub const RUN_FILES: [&str; 7] = [
     "morph.gif",
     "strip.png",
     "strip.gif",
+    "morph.svg",
+    "paths.json",
+    "morph.html",
 ];
 
 /// The most bytes of frame pixmaps held at once while writing a run: 256 MiB (64 frames at
@@ -217,30 +221,30 @@ pub const RUN_FILES: [&str; 7] = [
 pub const FRAME_BUDGET_BYTES: u64 = 256 << 20;
 
 /// Writes the output folder of conventions §5 for a finished run: always `trajectory.json` (and
-/// `energy.csv` when a log is given); with `images`, the frames, `morph.gif`, `strip.png`,
-/// `strip.gif` and (with a log) `energy.png`, drawn by `scene` (build it with
+/// `energy.csv` when a log is given), then the pictures of `formats` ([`Formats`]: PNG frames,
+/// `strip.png` and with a log `energy.png`; `morph.gif` and `strip.gif`), drawn by `scene` (build it with
 /// [`Scene::new`], in the plane or in space). Claims `dir`
 /// ([`OutDir`]), so the folder ends holding exactly this run's files.
 pub fn write_run<D: RenderDim>(
     dir: &Path,
     scene: &Scene<D>,
     log: Option<&[LogRow]>,
-    images: bool,
+    formats: Formats,
 ) -> Result<Written> {
-    write_run_with(dir, scene, log, images, ObjFrames::Off)
+    write_run_with(dir, scene, log, formats, ObjFrames::Off)
 }
 
 /// [`write_run`], and with `obj` the frames as OBJ files too ([`write_obj_frames`]; written
-/// with or without `images`).
+/// whatever the `formats`).
 pub fn write_run_with<D: RenderDim>(
     dir: &Path,
     scene: &Scene<D>,
     log: Option<&[LogRow]>,
-    images: bool,
+    formats: Formats,
     obj: ObjFrames,
 ) -> Result<Written> {
     let out = OutDir::claim(dir)?;
-    let staged = write_run_into(out.staging(), scene, log, images, obj)?;
+    let staged = write_run_into(out.staging(), scene, log, formats, obj)?;
     let written = staged.moved(out.staging(), dir);
     out.commit(&RUN_FILES)?;
     Ok(written)
@@ -267,10 +271,10 @@ pub fn write_run_into<D: RenderDim>(
     dir: &Path,
     scene: &Scene<D>,
     log: Option<&[LogRow]>,
-    images: bool,
+    formats: Formats,
     obj: ObjFrames,
 ) -> Result<Written> {
-    write_run_budget(dir, scene, log, images, obj, FRAME_BUDGET_BYTES)
+    write_run_budget(dir, scene, log, formats, obj, FRAME_BUDGET_BYTES)
 }
 
 /// [`write_run_into`] holding at most `budget` bytes of frames at once.
@@ -278,7 +282,7 @@ fn write_run_budget<D: RenderDim>(
     dir: &Path,
     scene: &Scene<D>,
     log: Option<&[LogRow]>,
-    images: bool,
+    formats: Formats,
     obj: ObjFrames,
     budget: u64,
 ) -> Result<Written> {
@@ -298,7 +302,7 @@ fn write_run_budget<D: RenderDim>(
         let path = dir.join("energy.csv");
         write_atomic(&path, energy_csv(log).as_bytes())?;
         written.files.push(path);
-        if images {
+        if formats.png {
             let path = dir.join("energy.png");
             write_energy_plot(&path, log)?;
             written.files.push(path);
@@ -307,27 +311,31 @@ fn write_run_budget<D: RenderDim>(
     let frames_dir = dir.join("frames");
     let objs = write_obj_frames(&frames_dir, scene.trajectory(), obj)?;
     written.files.extend(objs);
-    if !images {
-        return Ok(written);
+    if formats.raster() {
+        if formats.png {
+            fs::create_dir_all(&frames_dir).map_err(io(&frames_dir))?;
+        }
+        let names = write_frames_and_gif(dir, scene, budget, formats)?;
+        written.files.extend(names);
+        let strip_image = scene.strip().map_err(|message| Error::Encode {
+            path: dir.join("strip.png"),
+            message,
+        })?;
+        if formats.png {
+            let path = dir.join("strip.png");
+            write_png(&path, &strip_image)?;
+            written.files.push(path);
+        }
+        if formats.gif {
+            let path = dir.join("strip.gif");
+            write_gif(
+                &path,
+                std::slice::from_ref(&strip_image),
+                scene.options().delay_centiseconds(),
+            )?;
+            written.files.push(path);
+        }
     }
-    fs::create_dir_all(&frames_dir).map_err(io(&frames_dir))?;
-    let names = write_frames_and_gif(dir, scene, budget)?;
-    written.files.extend(names);
-
-    let strip_image = scene.strip().map_err(|message| Error::Encode {
-        path: dir.join("strip.png"),
-        message,
-    })?;
-    let path = dir.join("strip.png");
-    write_png(&path, &strip_image)?;
-    written.files.push(path);
-    let path = dir.join("strip.gif");
-    write_gif(
-        &path,
-        std::slice::from_ref(&strip_image),
-        scene.options().delay_centiseconds(),
-    )?;
-    written.files.push(path);
     Ok(written)
 }
 
@@ -350,12 +358,14 @@ fn staged_or_rendered<D: RenderDim>(
     read.unwrap_or_else(|| scene.frames_range(range))
 }
 
-/// Writes `dir/frames/frame_NNNNN.png` and `dir/morph.gif`, holding at most `budget` bytes of
-/// frames at once (at least one frame); returns the PNGs' paths then the GIF's.
+/// Writes `dir/frames/frame_NNNNN.png` (with `formats.png`) and `dir/morph.gif` (with
+/// `formats.gif`), holding at most `budget` bytes of frames at once (at least one frame);
+/// returns the PNGs' paths then the GIF's.
 fn write_frames_and_gif<D: RenderDim>(
     dir: &Path,
     scene: &Scene<D>,
     budget: u64,
+    formats: Formats,
 ) -> Result<Vec<PathBuf>> {
     let count = scene.frame_count();
     let gif_path = dir.join("morph.gif");
@@ -378,6 +388,9 @@ fn write_frames_and_gif<D: RenderDim>(
         .map(|i| dir.join("frames").join(format!("frame_{i:05}.png")))
         .collect();
     let write_pngs = |start: usize, pixmaps: &[Pixmap]| -> Result<()> {
+        if !formats.png {
+            return Ok(());
+        }
         pixmaps
             .par_iter()
             .zip(&names[start..start + pixmaps.len()])
@@ -394,8 +407,17 @@ fn write_frames_and_gif<D: RenderDim>(
         // Everything fits: render once.
         let pixmaps = scene.frames_range(0..count);
         write_pngs(0, &pixmaps)?;
-        let bytes = encode_gif(&pixmaps, delay, true).map_err(encode)?;
-        write_atomic(&gif_path, &bytes)?;
+        if formats.gif {
+            let bytes = encode_gif(&pixmaps, delay, true).map_err(encode)?;
+            write_atomic(&gif_path, &bytes)?;
+        }
+    } else if !formats.gif {
+        // PNGs only: a chunk at a time, no palette.
+        let chunk = (4 * rayon::current_num_threads() as u64).clamp(1, fits) as usize;
+        for start in (0..count).step_by(chunk) {
+            let pixmaps = scene.frames_range(start..(start + chunk).min(count));
+            write_pngs(start, &pixmaps)?;
+        }
     } else {
         // A few frames per core, within the budget.
         let chunk = (4 * rayon::current_num_threads() as u64).clamp(1, fits) as usize;
@@ -433,8 +455,10 @@ fn write_frames_and_gif<D: RenderDim>(
         }
         written?;
     }
-    let mut files = names;
-    files.push(gif_path);
+    let mut files = if formats.png { names } else { Vec::new() };
+    if formats.gif {
+        files.push(gif_path);
+    }
     Ok(files)
 }
 
@@ -558,9 +582,18 @@ mod tests {
         let scene = Scene::<Plane>::new(&trajectory, &render);
         let root = tempfile::tempdir().expect("temp");
         let (one, streamed) = (root.path().join("one"), root.path().join("streamed"));
-        write_run_budget(&one, &scene, None, true, ObjFrames::Off, u64::MAX).expect("one pass");
+        write_run_budget(
+            &one,
+            &scene,
+            None,
+            Formats::DEFAULT,
+            ObjFrames::Off,
+            u64::MAX,
+        )
+        .expect("one pass");
         // a budget of one frame: chunks of one, two passes
-        write_run_budget(&streamed, &scene, None, true, ObjFrames::Off, 1).expect("streamed");
+        write_run_budget(&streamed, &scene, None, Formats::DEFAULT, ObjFrames::Off, 1)
+            .expect("streamed");
         let files = contents(&one);
         assert_eq!(files, contents(&streamed));
         assert!(files.iter().any(|(n, _)| n == "morph.gif"));
@@ -638,9 +671,15 @@ mod tests {
         let root = tempfile::tempdir().expect("temp");
         let dir = root.path().join("run");
         let longer = small_run(9);
-        write_run(&dir, &Scene::<Plane>::new(&longer, &render), None, true).expect("first");
+        write_run(
+            &dir,
+            &Scene::<Plane>::new(&longer, &render),
+            None,
+            Formats::DEFAULT,
+        )
+        .expect("first");
         fs::write(dir.join("frames/mine.txt"), "foreign").expect("write");
-        let written = write_run(&dir, &scene, None, false).expect("second");
+        let written = write_run(&dir, &scene, None, Formats::NONE).expect("second");
         assert_eq!(written.files, [dir.join("trajectory.json")]);
         let mut names: Vec<String> = contents(&dir).into_iter().map(|(n, _)| n).collect();
         names.retain(|n| n != crate::write::outdir::LOCK);

@@ -14,6 +14,7 @@ use shapemorph::render::distortion::Measure;
 use shapemorph::render::scene::{RenderOptions, STRIP_GAP, Scene};
 use shapemorph::render::space::{Camera, View};
 use shapemorph::workflow::compare::{COMPARE_GIF_FRAMES, Row, compare_image, write_compare};
+use shapemorph::write::formats::Formats;
 use shapemorph::write::output::write_run;
 use shapemorph::{Terms, Triangle};
 use tiny_skia::Pixmap;
@@ -166,7 +167,7 @@ fn a_3d_run_writes_every_file_and_each_decodes() {
     // a stale frame from a longer earlier run is removed
     fs::create_dir_all(dir.join("frames")).expect("frames dir");
     fs::write(dir.join("frames/frame_00009.png"), b"old").expect("stale frame");
-    let written = write_run(&dir, &scene, Some(&log), true).expect("written");
+    let written = write_run(&dir, &scene, Some(&log), Formats::DEFAULT).expect("written");
     let mut expected: Vec<String> = [
         "trajectory.json",
         "energy.csv",
@@ -236,7 +237,7 @@ fn a_3d_run_writes_every_file_and_each_decodes() {
         &again,
         &Scene::<Space>::new(&run, &render, &Camera::default()),
         Some(&log),
-        true,
+        Formats::DEFAULT,
     )
     .expect("written again");
     for name in [

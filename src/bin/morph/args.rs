@@ -23,6 +23,7 @@ use shapemorph::render::distortion::Measure;
 use shapemorph::render::plane::Style;
 use shapemorph::render::scene::RenderOptions;
 use shapemorph::render::space::Camera;
+use shapemorph::write::formats::Formats;
 
 use crate::runfile;
 
@@ -106,6 +107,8 @@ pub enum Command {
         out: PathBuf,
         #[command(flatten)]
         render: RenderArgs,
+        #[command(flatten)]
+        formats: FormatArgs,
     },
     /// Print the run file (TOML) of a finished run, from its trajectory.json: every flag the
     /// run used, so `morph <command> --config FILE` repeats it to the byte.
@@ -368,6 +371,8 @@ pub struct CompareArgs {
     pub out: Option<PathBuf>,
     #[command(flatten)]
     pub render: RenderArgs,
+    #[command(flatten)]
+    pub formats: FormatArgs,
 }
 
 /// Where and whether a run is written.
@@ -376,9 +381,11 @@ pub struct OutputArgs {
     /// Output folder [default: out/<name>-<command>].
     #[arg(long, value_name = "DIR")]
     pub out: Option<PathBuf>,
-    /// Write trajectory.json and energy.csv only.
-    #[arg(long)]
+    /// Write trajectory.json and energy.csv only (the same as --format none).
+    #[arg(long, conflicts_with = "format")]
     pub no_images: bool,
+    #[command(flatten)]
+    pub formats: FormatArgs,
     /// Compute the whole run and print its summary as JSON; write no file.
     #[arg(long)]
     pub no_write: bool,
@@ -425,6 +432,24 @@ pub struct RenderArgs {
     pub fov: f64,
 }
 
+/// Which pictures a run writes.
+#[derive(Args)]
+pub struct FormatArgs {
+    /// Which pictures to write: a comma-separated list of png (frames, strip.png, energy.png),
+    /// gif (morph.gif, strip.gif), svg (SVG frames, morph.svg, paths.json) and html
+    /// (morph.html), or all, or none.
+    #[arg(long, value_name = "LIST", default_value = "png,gif", value_parser = parse_formats)]
+    pub format: Formats,
+}
+
+/// Parses `--format`'s list ([`Formats::parse`]).
+pub fn parse_formats(s: &str) -> Result<Formats, String> {
+    Formats::parse(s).map_err(|e| match e {
+        Error::Option { reason, .. } => reason,
+        e => e.to_string(),
+    })
+}
+
 /// Parses `WxH`, e.g. `512x384`.
 pub fn parse_size(s: &str) -> Result<(u32, u32), String> {
     let (w, h) = s
@@ -438,6 +463,17 @@ pub fn parse_size(s: &str) -> Result<(u32, u32), String> {
             .ok_or_else(|| format!("'{s}': '{v}' is not a positive whole number"))
     };
     Ok((side(w)?, side(h)?))
+}
+
+impl OutputArgs {
+    /// The pictures to write: none with --no-images, else --format's.
+    pub fn formats(&self) -> Formats {
+        if self.no_images {
+            Formats::NONE
+        } else {
+            self.formats.format
+        }
+    }
 }
 
 impl RenderArgs {

@@ -48,7 +48,8 @@ pub fn process(cli: Cli, flags: &Flags) -> anyhow::Result<Outcome> {
             trajectory,
             out,
             render,
-        } => render::run(&trajectory, &out, &render, voice),
+            formats,
+        } => render::run(&trajectory, &out, &render, formats.format, voice),
         Command::Prepare { input, out, render } => prepare::run(&input, out, &render, voice),
         Command::Sweep(args) => sweep::run(&args, voice),
     }
@@ -121,7 +122,7 @@ pub fn start_run(
     let render = render.options();
     render.validate()?;
     shapemorph::record::frames::check_frames(frames)?;
-    if !output.no_images && !output.no_write {
+    if output.formats().raster() && !output.no_write {
         render.check_frames(frames)?;
     }
     let early = claim_early(output.out.as_deref(), output.no_write)?;
@@ -157,7 +158,7 @@ pub fn finish_run<D: RenderDim>(
     };
     let dir = out.path().to_owned();
     let obj = ObjFrames::new(output.obj, obj);
-    write_run_into(out.staging(), scene, log, !output.no_images, obj)?;
+    write_run_into(out.staging(), scene, log, output.formats(), obj)?;
     out.commit(&RUN_FILES)?;
     voice.report(&serde_json::json!({ "summary": summary, "out": dir }))?;
     voice.say(format_args!(

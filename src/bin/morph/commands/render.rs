@@ -6,6 +6,7 @@ use std::path::Path;
 use shapemorph::Error;
 use shapemorph::math::dim::{Plane, Space};
 use shapemorph::render::scene::Scene;
+use shapemorph::write::formats::Formats;
 use shapemorph::write::outdir::OutDir;
 use shapemorph::write::output::{ObjFrames, RUN_FILES, write_run_into};
 
@@ -15,7 +16,13 @@ use crate::fields;
 use crate::print::Voice;
 
 /// Runs `morph render TRAJECTORY --out DIR`.
-pub fn run(path: &Path, out: &Path, render: &RenderArgs, voice: Voice) -> anyhow::Result<Outcome> {
+pub fn run(
+    path: &Path,
+    out: &Path,
+    render: &RenderArgs,
+    formats: Formats,
+    voice: Voice,
+) -> anyhow::Result<Outcome> {
     let camera = render.camera()?;
     let render = render.options();
     render.validate()?;
@@ -40,7 +47,7 @@ pub fn run(path: &Path, out: &Path, render: &RenderArgs, voice: Voice) -> anyhow
         let trajectory = shapemorph::input::trajectory_file::load::<glam::DVec3>(path)?;
         fits(trajectory.frames.len())?;
         let scene = Scene::<Space>::new(&trajectory, &render, &camera);
-        write_run_into(staging, &scene, None, true, off)?;
+        write_run_into(staging, &scene, None, formats, off)?;
         trajectory.frames.len()
     } else {
         let trajectory = shapemorph::input::trajectory_file::load(path)?;
@@ -49,7 +56,7 @@ pub fn run(path: &Path, out: &Path, render: &RenderArgs, voice: Voice) -> anyhow
             staging,
             &Scene::<Plane>::new(&trajectory, &render),
             None,
-            true,
+            formats,
             off,
         )?;
         trajectory.frames.len()
