@@ -20,7 +20,7 @@
 //!    `owned` names) that this run did not stage, so a folder never mixes two runs' files; then
 //!    renames each staged entry into place. A staged folder (`frames/`, a demo row) replaces a
 //!    symlink or file of its name (the link itself is removed, never followed); into an
-//!    existing real folder it is merged: the tool's names there (`frame_<digits>.png|obj` and
+//!    existing real folder it is merged: the tool's names there (`frame_<digits>.png|svg|obj` and
 //!    [`TOOL_NAMES`]) not staged are deleted, looked at with `symlink_metadata` so nothing is
 //!    reached through a link, foreign names are left alone, and the staged entries are renamed
 //!    in (sub-folders merged the same way). Last the marker and the staging folder go.
@@ -60,8 +60,13 @@ pub const TOOL_NAMES: &[&str] = &[
     "morph.gif",
     "strip.png",
     "strip.gif",
+    "morph.svg",
+    "paths.json",
+    "morph.html",
     "compare.png",
     "compare.gif",
+    "compare.svg",
+    "compare.html",
     "legend.txt",
     "sweep.json",
     "sweep.csv",
@@ -255,10 +260,14 @@ fn names_in(dir: &Path) -> Result<Vec<String>> {
     Ok(names)
 }
 
-/// True for `frame_<digits>.png` and `frame_<digits>.obj`.
+/// True for `frame_<digits>.png`, `frame_<digits>.svg` and `frame_<digits>.obj`.
 pub fn is_frame_name(name: &str) -> bool {
     name.strip_prefix("frame_")
-        .and_then(|s| s.strip_suffix(".png").or_else(|| s.strip_suffix(".obj")))
+        .and_then(|s| {
+            s.strip_suffix(".png")
+                .or_else(|| s.strip_suffix(".svg"))
+                .or_else(|| s.strip_suffix(".obj"))
+        })
         .is_some_and(|digits| !digits.is_empty() && digits.bytes().all(|b| b.is_ascii_digit()))
 }
 
@@ -428,6 +437,7 @@ mod tests {
     fn frame_names_are_recognised() {
         assert!(is_frame_name("frame_00000.png"));
         assert!(is_frame_name("frame_7.obj"));
+        assert!(is_frame_name("frame_00012.svg"));
         for no in [
             "frame_.png",
             "frame_1.gif",
