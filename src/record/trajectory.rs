@@ -99,12 +99,18 @@ pub mod lenient {
 }
 
 /// One frame of a morph.
-#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+///
+/// In `trajectory.json` a frame whose time lies outside [0, 1] (an interpolation extrapolated
+/// with `t_range`, docs/conventions.md §2) also carries `"extrapolated": true`, right after
+/// `t`; the mark follows from `t` ([`Frame::extrapolated`]), so it is not a field here: it is
+/// written for such frames only (files without extrapolated frames are as before) and ignored
+/// on reading.
+#[derive(Clone, Debug, PartialEq, Deserialize)]
 #[serde(bound(deserialize = "P: Point"))]
 pub struct Frame<P = DVec2> {
     /// Position in the frame sequence, from 0.
     pub index: usize,
-    /// Frame time in [0, 1] (interpolation).
+    /// Frame time (interpolation): in [0, 1] from source to target, outside when extrapolated.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub t: Option<f64>,
     /// The simulator iteration this frame shows (simulation).
@@ -115,6 +121,44 @@ pub struct Frame<P = DVec2> {
     pub energy: Option<Terms>,
     /// Vertex positions in input units.
     pub vertices: Vec<P>,
+}
+
+impl<P> Frame<P> {
+    /// True when the frame's time lies outside [0, 1]: an extrapolated interpolation frame
+    /// (never for a simulation's frames, which have no time).
+    pub fn extrapolated(&self) -> bool {
+        self.t.is_some_and(|t| !(0.0..=1.0).contains(&t))
+    }
+}
+
+/// Written by hand only to add the derived `extrapolated` mark; otherwise what
+/// `#[derive(Serialize)]` wrote (same keys, order and skipping), so files are unchanged.
+impl<P: Serialize> Serialize for Frame<P> {
+    fn serialize<S: serde::Serializer>(&self, s: S) -> Result<S::Ok, S::Error> {
+        use serde::ser::SerializeStruct;
+        let mark = self.extrapolated();
+        let len = 2
+            + usize::from(self.t.is_some())
+            + usize::from(mark)
+            + usize::from(self.iteration.is_some())
+            + usize::from(self.energy.is_some());
+        let mut st = s.serialize_struct("Frame", len)?;
+        st.serialize_field("index", &self.index)?;
+        if let Some(t) = &self.t {
+            st.serialize_field("t", t)?;
+        }
+        if mark {
+            st.serialize_field("extrapolated", &true)?;
+        }
+        if let Some(iteration) = &self.iteration {
+            st.serialize_field("iteration", iteration)?;
+        }
+        if let Some(energy) = &self.energy {
+            st.serialize_field("energy", energy)?;
+        }
+        st.serialize_field("vertices", &self.vertices)?;
+        st.end()
+    }
 }
 
 /// The figures that say how a run went (non-finite numbers written by [`lenient`]).
@@ -381,6 +425,77 @@ mod tests {
                 .expect("reads");
         assert_eq!(plane.volume, None);
         assert!(plane.shape.is_nan());
+    }
+
+    /// The mark is written right after `t` for frames outside [0, 1] only, and skipped on
+    /// reading; frames without it serialise as the derived form did (checked against a
+    /// derived copy of the struct).
+    #[test]
+    fn extrapolated_frames_are_marked_and_others_unchanged() {
+        #[derive(Serialize)]
+        struct Derived {
+            index: usize,
+            #[serde(skip_serializing_if = "Option::is_none")]
+            t: Option<f64>,
+            #[serde(skip_serializing_if = "Option::is_none")]
+            iteration: Option<usize>,
+            #[serde(skip_serializing_if = "Option::is_none")]
+            energy: Option<Terms>,
+            vertices: Vec<DVec2>,
+        }
+        let terms = Terms {
+            total: 1.0,
+            shape: 0.5,
+            edge: 0.25,
+            area: 0.0,
+            centroid: f64::NAN,
+            volume: None,
+        };
+        let vertices = vec![DVec2::new(0.5, -1.0), DVec2::X];
+        for (t, iteration, energy) in [
+            (Some(0.0), None, None),
+            (Some(1.0), None, None),
+            (Some(0.25), None, None),
+            (None, Some(7), Some(terms)),
+            (None, None, None),
+        ] {
+            let frame = Frame {
+                index: 3,
+                t,
+                iteration,
+                energy,
+                vertices: vertices.clone(),
+            };
+            assert!(!frame.extrapolated());
+            let derived = Derived {
+                index: 3,
+                t,
+                iteration,
+                energy,
+                vertices: vertices.clone(),
+            };
+            assert_eq!(
+                serde_json::to_string(&frame).expect("writes"),
+                serde_json::to_string(&derived).expect("writes")
+            );
+        }
+        for t in [1.3, -0.2, 1.0 + f64::EPSILON] {
+            let frame = Frame {
+                index: 0,
+                t: Some(t),
+                iteration: None,
+                energy: None,
+                vertices: vertices.clone(),
+            };
+            assert!(frame.extrapolated());
+            let json = serde_json::to_string(&frame).expect("writes");
+            assert!(
+                json.starts_with(&format!("{{\"index\":0,\"t\":{t:?},\"extrapolated\":true,")),
+                "{json}"
+            );
+            let back: Frame = serde_json::from_str(&json).expect("reads back");
+            assert_eq!(back, frame);
+        }
     }
 
     #[test]

@@ -192,6 +192,25 @@ pub fn draw_text(pixmap: &mut Pixmap, text: &str, x: i32, y: i32, scale: u32, rg
     }
 }
 
+/// The tag of a frame at time `t`: `t=1.30` (two decimals).
+pub fn time_tag(t: f64) -> String {
+    format!("t={t:.2}")
+}
+
+/// The font scale of a corner tag on an image `height` pixels tall: 1 below 256 pixels (strip
+/// cells), 2 below 512, and so on.
+pub fn tag_scale(height: u32) -> u32 {
+    (height / 256).max(1)
+}
+
+/// Draws `text` in the top-left corner of `pixmap`, inset by one font pixel, at
+/// [`tag_scale`]: the mark of an extrapolated frame (docs/conventions.md §2).
+pub fn draw_corner_tag(pixmap: &mut Pixmap, text: &str, rgb: [u8; 3]) {
+    let scale = tag_scale(pixmap.height());
+    let inset = i32::try_from(2 * scale).unwrap_or(i32::MAX);
+    draw_text(pixmap, text, inset, inset, scale, rgb);
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;

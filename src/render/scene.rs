@@ -350,10 +350,23 @@ impl<'a, D: RenderDim> Scene<'a, D> {
     }
 
     /// The frames with the given indices at `size` (width, height), in the scene's fixed view,
-    /// rendered in parallel, without colour bars.
+    /// rendered in parallel, without colour bars; an extrapolated frame (time outside [0, 1])
+    /// carries its time in the top-left corner (`t=1.30`, in the wireframe's colour).
     pub fn frames_at(&self, indices: &[usize], size: (u32, u32)) -> Vec<Pixmap> {
         let view = D::resized(&self.view, size.0, size.1);
-        D::draw(self, indices, &view)
+        let mut images = D::draw(self, indices, &view);
+        let ink = self.options().style.stroke;
+        for (image, &i) in images.iter_mut().zip(indices) {
+            if let Some(frame) = self.trajectory.frames.get(i).filter(|f| f.extrapolated()) {
+                let t = frame.t.unwrap_or_default();
+                crate::render::label::draw_corner_tag(
+                    image,
+                    &crate::render::label::time_tag(t),
+                    ink,
+                );
+            }
+        }
+        images
     }
 
     /// The number of frames in the trajectory.

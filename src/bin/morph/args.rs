@@ -15,7 +15,9 @@ use shapemorph::input::correspond::MatchMode;
 use shapemorph::input::prepare::PrepareOptions;
 use shapemorph::mesh::tetrise::TetMode;
 use shapemorph::method::energy::Weights;
-use shapemorph::method::interpolate::{Constraint, ErrorKind, Interp, InterpolateOptions};
+use shapemorph::method::interpolate::{
+    Constraint, Ease, ErrorKind, Interp, InterpolateOptions, TimeRange,
+};
 use shapemorph::method::simulate::{Chase, End, SimulateOptions};
 use shapemorph::method::stepper::StepperKind;
 use shapemorph::record::frames::FrameSpacing;
@@ -310,13 +312,27 @@ pub struct InterpolationArgs {
     /// Remove the best rigid motion between source and target first (shape-matching pre-pass).
     #[arg(long)]
     pub align: bool,
-    /// Number of frames, at t = f / (F − 1).
+    /// Number of frames, at t = f / (F − 1) (before --ease and --t-range).
     #[arg(long, default_value_t = InterpolateOptions::DEFAULT_FRAMES)]
     pub frames: usize,
     /// 3D: the tetrisation's ghost vertices, one per face or one per interior edge [default:
     /// face for the interpolations, edge for the simulator].
     #[arg(long, value_enum)]
     pub tets: Option<TetMode>,
+    /// How the frames' even progress u = f / (F − 1) maps to time, within --t-range [default:
+    /// linear].
+    #[arg(long, value_enum, value_name = "NAME")]
+    pub ease: Option<Ease>,
+    /// The times the frames span, A:B with A < B and |A|, |B| ≤ 10 (e.g. 0:1.3 exaggerates,
+    /// -0.2:1.2 overshoots both ends); frames outside [0, 1] are extrapolated and marked
+    /// [default: 0:1].
+    #[arg(long, value_name = "A:B", allow_hyphen_values = true, value_parser = parse_t_range)]
+    pub t_range: Option<TimeRange>,
+}
+
+/// Parses `--t-range A:B` (the range itself is checked with the other options).
+pub fn parse_t_range(s: &str) -> Result<TimeRange, String> {
+    s.parse()
 }
 
 impl InterpolationArgs {
@@ -332,6 +348,8 @@ impl InterpolationArgs {
             align: self.align,
             frames: self.frames,
             tets: self.tets.unwrap_or(InterpolateOptions::default().tets),
+            ease: self.ease.unwrap_or_default(),
+            t_range: self.t_range.unwrap_or_default(),
         }
     }
 }

@@ -82,6 +82,7 @@ macro_rules! names {
 mod interp;
 pub(crate) mod plane;
 pub(crate) mod space;
+pub mod time;
 
 pub use interp::Interp;
 pub use plane::consistent_angles;
@@ -89,6 +90,7 @@ pub use space::{
     DEGENERATE_VOLUME_RATIO, Tetrised, add_turns, consistent_rotation_vectors, reference_axis,
     tet_neighbours,
 };
+pub use time::{Ease, TimeRange};
 
 /// The local error function E(A, B).
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Serialize, Deserialize)]
@@ -148,11 +150,19 @@ pub struct InterpolateOptions {
     pub consistent_rotations: bool,
     /// Run the shape-matching alignment pre-pass first (conventions §3).
     pub align: bool,
-    /// The number of frames F (2 ≤ F ≤ [`crate::record::frames::MAX_FRAMES`]), at t = f / (F − 1).
+    /// The number of frames F (2 ≤ F ≤ [`crate::record::frames::MAX_FRAMES`]), at
+    /// t = f / (F − 1) with the defaults of `ease` and `t_range` (see [`time`]).
     pub frames: usize,
     /// Space only: which ghost vertices the tetrisation adds (ignored in the plane).
     #[serde(default)]
     pub tets: TetMode,
+    /// How the frames' even progress maps to time ([`time`]); left out of the parameters when
+    /// `linear`.
+    #[serde(default, skip_serializing_if = "Ease::is_linear")]
+    pub ease: Ease,
+    /// The times the frames span, A:B ([`time`]); left out of the parameters when 0:1.
+    #[serde(default, skip_serializing_if = "TimeRange::is_unit")]
+    pub t_range: TimeRange,
 }
 
 impl InterpolateOptions {
@@ -167,6 +177,7 @@ impl InterpolateOptions {
     pub fn validate(&self, vertex_count: usize) -> Result<()> {
         crate::record::frames::check_frames(self.frames)?;
         crate::record::frames::check_held(self.frames, vertex_count, self.frames)?;
+        self.t_range.validate()?;
         match self.constraint {
             Constraint::Pin(i) if i >= vertex_count => Err(Error::option(
                 "constraint",
@@ -189,6 +200,8 @@ impl Default for InterpolateOptions {
             align: false,
             frames: Self::DEFAULT_FRAMES,
             tets: TetMode::default(),
+            ease: Ease::default(),
+            t_range: TimeRange::default(),
         }
     }
 }
@@ -335,6 +348,12 @@ fn assemble<D: InterpolateDim>(
 }
 
 impl InterpolateOptions {
+    /// The time of frame `index` ([`time::frame_time`] with these options' frames, ease and
+    /// range).
+    pub fn frame_time(&self, index: usize) -> f64 {
+        time::frame_time(index, self.frames, self.ease, self.t_range)
+    }
+
     /// The pinned vertex, if any.
     fn pin(&self) -> Option<usize> {
         match self.constraint {
@@ -684,7 +703,7 @@ where
     let computed: Vec<(Frame<P>, Inversions)> = (0..f)
         .into_par_iter()
         .map(|k| {
-            let t = k as f64 / (f - 1) as f64;
+            let t = options.frame_time(k);
             let mut vertices = interpolator.frame_extended(t);
             let ratio = P::Dim::inversions(&interpolator, &vertices);
             vertices.truncate(n);
@@ -704,7 +723,9 @@ where
         .last()
         .map(|fr| fr.vertices.as_slice())
         .unwrap_or(&[]);
-    // The Procrustes distance in normalised units (conventions §4).
+    // The Procrustes distance in normalised units (conventions §4), of the last frame: the
+    // one at t = B of `t_range`, so beyond B = 1 it measures how far the run overshoots the
+    // target (0 only when B = 1).
     let norm = Normalisation::of(pair.target());
     let procrustes = P::Dim::procrustes_distance(&norm.forward(last), &norm.forward(pair.target()));
     let crossing_frames = P::Dim::crossing_frames(pair, &frames);
