@@ -20,6 +20,7 @@ mod input {
 
 mod cli;
 mod cli3d;
+mod ease;
 mod hostile;
 mod inputs;
 mod interpolate;
