@@ -135,7 +135,7 @@ fn a_rotation_in_space_extrapolates_to_the_multiple_of_its_angle() {
             let want: Vec<DVec3> = p.iter().map(|x| r * (*x - c) + c + shift * t).collect();
             let off = gap(&frame.vertices, &want, DVec3::length) / size;
             assert!(off < 1e-8, "{interp} at t = {t}: off by {off:e}");
-            assert_eq!(frame.extrapolated(), t < 0.0 || t > 1.0);
+            assert_eq!(frame.extrapolated(), !(0.0..=1.0).contains(&t));
         }
     }
 }

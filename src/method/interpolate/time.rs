@@ -227,10 +227,13 @@ pub fn is_extrapolated(t: f64) -> bool {
 mod tests {
     use super::*;
 
+    /// A curve and its closed form.
+    type Closed = (Ease, fn(f64) -> f64);
+
     /// Each curve against its closed form written out here, with fixed ends and no descent.
     #[test]
     fn curves_match_their_closed_forms_and_are_monotone() {
-        let closed: [(Ease, fn(f64) -> f64); 6] = [
+        let closed: [Closed; 6] = [
             (Ease::Linear, |u| u),
             (Ease::In, |u| u.powi(3)),
             (Ease::Out, |u| 1.0 - (1.0 - u).powi(3)),
