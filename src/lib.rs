@@ -65,7 +65,8 @@ pub use mesh::pair::{AnyPair, Pair, Pair3, PairError};
 pub use mesh::tetrise::TetMode;
 pub use method::energy::{Energy, TERMS, TermInfo, Weights};
 pub use method::interpolate::{
-    Constraint, ErrorKind, Interp, InterpolateOptions, InterpolationRun, Interpolator, interpolate,
+    Constraint, Ease, ErrorKind, Interp, InterpolateOptions, InterpolationRun, Interpolator,
+    TimeRange, interpolate,
 };
 pub use method::simulate::{Iterate, Run, SimulateOptions, Simulation, Stop, simulate};
 pub use method::stepper::StepperKind;
