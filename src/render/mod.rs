@@ -1,8 +1,9 @@
 //! The render layer: pictures in memory — the plane and space renderers, distortion colours,
-//! energy plots, labels and GIF encoding.
+//! energy plots, labels, GIF encoding and the HTML viewer's page.
 
 pub mod animation;
 pub mod distortion;
+pub mod html;
 pub mod label;
 pub mod plane;
 pub mod plot;

@@ -485,6 +485,10 @@ pub fn pair_picture(pair: &Pair, render: &RenderOptions) -> Result<Pixmap, Strin
 }
 
 impl RenderDim for Plane {
+    fn html_panel(scene: &Scene<'_, Plane>) -> crate::render::html::Panel {
+        crate::render::html::plane_panel(scene)
+    }
+
     type View = Viewport;
     type Camera = ();
     type Shading = ();

@@ -214,6 +214,9 @@ pub trait RenderDim: Dim {
     /// The frames of `scene` with the given indices drawn in `view`, in parallel, without
     /// colour bars.
     fn draw(scene: &Scene<'_, Self>, indices: &[usize], view: &Self::View) -> Vec<Pixmap>;
+
+    /// The HTML viewer's panel of `scene` ([`crate::render::html`]).
+    fn html_panel(scene: &Scene<'_, Self>) -> crate::render::html::Panel;
 }
 
 /// A trajectory drawn: the view shared by its frames, the placed target and its faint overlay,

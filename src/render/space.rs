@@ -66,10 +66,10 @@ pub const DEFAULT_LIGHT: [f64; 3] = [-0.35, 0.55, 1.0];
 
 /// How far each face is grown outward on screen, in pixels, to close the anti-aliasing seams
 /// between faces (the same cover as a 1 px stroke in the face's own colour, in one fill).
-const SEAM_GROWTH: f32 = 0.5;
+pub(crate) const SEAM_GROWTH: f32 = 0.5;
 /// The most a corner moves when a face is grown, in multiples of [`SEAM_GROWTH`] (sharp
 /// corners are moved less than their miter would ask).
-const MAX_MITER: f32 = 4.0;
+pub(crate) const MAX_MITER: f32 = 4.0;
 
 /// How points in space are flattened onto the picture plane.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -442,14 +442,16 @@ fn grown(corners: [(f32, f32); 3], by: f32) -> [(f32, f32); 3] {
     })
 }
 
-/// One mesh face ready to draw: its corners in pixels and its colour.
-struct Face {
-    corners: [(f32, f32); 3],
-    rgb: [u8; 3],
+/// One mesh face ready to draw: its index in the mesh, its corners in pixels and its colour
+/// (the HTML viewer, `crate::render::html`, embeds the index and the colour).
+pub(crate) struct Face {
+    pub(crate) index: usize,
+    pub(crate) corners: [(f32, f32); 3],
+    pub(crate) rgb: [u8; 3],
 }
 
 /// The drawable faces of one frame, back to front, shaded.
-fn shaded_faces(
+pub(crate) fn shaded_faces(
     vertices: &[DVec3],
     triangles: &[Triangle],
     face_colours: Option<&[[u8; 3]]>,
@@ -485,7 +487,15 @@ fn shaded_faces(
             };
             let rgb = scaled(base, shading.brightness(visible, light));
             let depth = view.nearness((a + b + c) / 3.0);
-            Some((depth, k, Face { corners, rgb }))
+            Some((
+                depth,
+                k,
+                Face {
+                    index: k,
+                    corners,
+                    rgb,
+                },
+            ))
         })
         .collect();
     // Far (small nearness) first; ties by face index, so the order is total and deterministic.
@@ -632,6 +642,10 @@ pub fn shared_max(
 }
 
 impl RenderDim for Space {
+    fn html_panel(scene: &Scene<'_, Space>) -> crate::render::html::Panel {
+        crate::render::html::space_panel(scene)
+    }
+
     type View = View;
     type Camera = Camera;
     type Shading = Shading;

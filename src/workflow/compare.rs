@@ -5,7 +5,9 @@
 //! per trajectory (`compare.png`), [`compare_frames`] animates all rows at once
 //! (`compare.gif`), and [`write_compare`] writes both with a `legend.txt` of each row's
 //! summary. [`compare`] runs the methods of a [`CompareOptions`] on one pair, in the plane or
-//! in space ([`CompareDim`]), and [`Comparison::write_into`] writes the files.
+//! in space ([`CompareDim`]), and [`Comparison::write_into`] writes the files; with
+//! `Formats::html`, [`compare_page`] adds `compare.html`, the methods side by side in the HTML
+//! viewer on one time slider ([`crate::render::html`], docs/formats.md).
 //!
 //! Rows of meshes in space are compared the same way by [`compare_image`] over [`Space`],
 //! [`compare_frames`] and [`write_compare`], all rows seen through one camera and one view
@@ -37,8 +39,9 @@ use crate::render::scene::{
     RenderDim, RenderOptions, STRIP_GAP, Scene, shared_view, strip_indices,
 };
 use crate::render::space::Camera;
+use crate::write::formats::Formats;
 use crate::write::outdir::OutDir;
-use crate::write::output::{write_atomic, write_png};
+use crate::write::output::{input_name, write_atomic, write_png};
 
 /// Frames in `compare.gif`.
 pub const COMPARE_GIF_FRAMES: usize = 60;
@@ -383,7 +386,7 @@ pub fn legend<P>(rows: &[Row<P>]) -> String {
 }
 
 /// The names a compare writes at the top of its folder.
-pub const COMPARE_FILES: [&str; 3] = ["compare.png", "compare.gif", "legend.txt"];
+pub const COMPARE_FILES: [&str; 4] = ["compare.png", "compare.gif", "legend.txt", "compare.html"];
 
 /// Writes `dir/compare.png` ([`compare_image`]), `dir/compare.gif` ([`compare_frames`] with
 /// [`COMPARE_GIF_FRAMES`] frames, looping) and `dir/legend.txt` ([`legend`]), claiming `dir`
@@ -419,26 +422,21 @@ pub fn write_compare_into<D: CompareDim>(
     render: &RenderOptions,
     camera: &D::Camera,
 ) -> Result<Vec<PathBuf>> {
-    render.validate()?;
-    D::check_camera(camera)?;
-    write_pictures(
-        dir,
-        render,
-        || compare_image::<D>(rows, render, camera),
-        || compare_frames::<D>(rows, render, camera, COMPARE_GIF_FRAMES),
-        &legend(rows),
-    )
+    write_compare_formats_into::<D>(dir, rows, render, camera, Formats::DEFAULT)
 }
 
-/// Writes `compare.png`, `compare.gif` and `legend.txt` into `dir` from the figure, the
-/// animation frames and the legend text.
-fn write_pictures(
+/// The files of [`write_compare_into`] chosen by `formats`: `compare.png` with `png`,
+/// `compare.gif` with `gif`, `compare.html` ([`compare_page`]) with `html`, and always
+/// `legend.txt`; returns the paths under `dir`, in that order.
+pub fn write_compare_formats_into<D: CompareDim>(
     dir: &Path,
+    rows: &[Row<D::Point>],
     render: &RenderOptions,
-    figure: impl FnOnce() -> Result<Pixmap, String>,
-    animation: impl FnOnce() -> Result<Vec<Pixmap>, String>,
-    legend: &str,
+    camera: &D::Camera,
+    formats: Formats,
 ) -> Result<Vec<PathBuf>> {
+    render.validate()?;
+    D::check_camera(camera)?;
     fs::create_dir_all(dir).map_err(|source| Error::Io {
         path: dir.to_owned(),
         source,
@@ -447,19 +445,59 @@ fn write_pictures(
         let path = path.to_owned();
         move |message| Error::Encode { path, message }
     };
+    let mut files = Vec::new();
 
-    let png = dir.join("compare.png");
-    let figure = figure().map_err(encode(&png))?;
-    write_png(&png, &figure)?;
+    if formats.png {
+        let png = dir.join("compare.png");
+        let figure = compare_image::<D>(rows, render, camera).map_err(encode(&png))?;
+        write_png(&png, &figure)?;
+        files.push(png);
+    }
 
-    let gif = dir.join("compare.gif");
-    let frames = animation().map_err(encode(&gif))?;
-    let bytes = encode_gif(&frames, render.delay_centiseconds(), true).map_err(encode(&gif))?;
-    write_atomic(&gif, &bytes)?;
+    if formats.gif {
+        let gif = dir.join("compare.gif");
+        let frames =
+            compare_frames::<D>(rows, render, camera, COMPARE_GIF_FRAMES).map_err(encode(&gif))?;
+        let bytes =
+            encode_gif(&frames, render.delay_centiseconds(), true).map_err(encode(&gif))?;
+        write_atomic(&gif, &bytes)?;
+        files.push(gif);
+    }
 
     let txt = dir.join("legend.txt");
-    write_atomic(&txt, legend.as_bytes())?;
-    Ok(vec![png, gif, txt])
+    write_atomic(&txt, legend(rows).as_bytes())?;
+    files.push(txt);
+
+    if formats.html {
+        let html = dir.join("compare.html");
+        let page = compare_page::<D>(rows, render, camera).map_err(encode(&html))?;
+        write_atomic(&html, page.as_bytes())?;
+        files.push(html);
+    }
+    Ok(files)
+}
+
+/// `compare.html`: every row as a panel of the HTML viewer ([`crate::render::html::viewer`]),
+/// captioned with its label, all at the full frame size in one view fitted over every row
+/// (as the cells of [`compare_image`], there at strip size), on one time slider: at each step
+/// every row shows the same fraction of its run. Errors like [`compare_image`].
+pub fn compare_page<D: CompareDim>(
+    rows: &[Row<D::Point>],
+    render: &RenderOptions,
+    camera: &D::Camera,
+) -> Result<String, String> {
+    let scenes = shared_scenes::<D>(rows, render, camera)?;
+    let panels: Vec<crate::render::html::Panel> = rows
+        .iter()
+        .zip(&scenes)
+        .map(|(row, scene)| D::html_panel(scene).with_label(row.label.clone()))
+        .collect();
+    let mut title = "morph compare".to_owned();
+    if let Some(name) = rows.first().and_then(|r| input_name(r.trajectory)) {
+        title.push(' ');
+        title.push_str(&name);
+    }
+    Ok(crate::render::html::viewer(&title, &panels, render.fps))
 }
 
 /// What a comparison runs: an interpolation function, or the simulator.
@@ -583,6 +621,18 @@ impl<D: CompareDim> Comparison<D> {
         camera: &D::Camera,
     ) -> Result<Vec<PathBuf>> {
         write_compare_into::<D>(dir, &self.rows(), render, camera)
+    }
+
+    /// The files of [`write_compare_formats_into`] chosen by `formats`, into `dir` (a claimed
+    /// folder's staging).
+    pub fn write_formats_into(
+        &self,
+        dir: &Path,
+        render: &RenderOptions,
+        camera: &D::Camera,
+        formats: Formats,
+    ) -> Result<Vec<PathBuf>> {
+        write_compare_formats_into::<D>(dir, &self.rows(), render, camera, formats)
     }
 }
 

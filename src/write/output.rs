@@ -1,6 +1,7 @@
 //! Writing a run's output folder (conventions §5): `trajectory.json`, `energy.csv`,
 //! `frames/frame_NNNNN.png`, `morph.gif`, `strip.png` and `strip.gif`, and on request
-//! `frames/frame_NNNNN.obj` ([`ObjFrames`]): each frame as an OBJ file like the input's.
+//! `frames/frame_NNNNN.obj` ([`ObjFrames`]): each frame as an OBJ file like the input's, and
+//! `morph.html` (the viewer of [`crate::render::html`], with `Formats::html`).
 //!
 //! A run is drawn by a [`Scene`] of the render layer (in the plane or in space), so the files
 //! of a 3D run are written by the same code and in the same way as those of a 2D run; this
@@ -311,6 +312,11 @@ fn write_run_budget<D: RenderDim>(
     let frames_dir = dir.join("frames");
     let objs = write_obj_frames(&frames_dir, scene.trajectory(), obj)?;
     written.files.extend(objs);
+    if formats.html {
+        let path = dir.join("morph.html");
+        write_atomic(&path, run_page(scene, log).as_bytes())?;
+        written.files.push(path);
+    }
     if formats.raster() {
         if formats.png {
             fs::create_dir_all(&frames_dir).map_err(io(&frames_dir))?;
@@ -337,6 +343,52 @@ fn write_run_budget<D: RenderDim>(
         }
     }
     Ok(written)
+}
+
+/// The title of a run's page: its command, its input (a built-in example's name or a file's)
+/// and, for an interpolation, its function.
+pub fn run_title<P>(trajectory: &Trajectory<P>) -> String {
+    let interp = trajectory.params.get("interp").and_then(|v| v.as_str());
+    let mut title = format!("morph {}", trajectory.command);
+    if let Some(input) = input_name(trajectory) {
+        title.push(' ');
+        title.push_str(&input);
+    }
+    if let Some(interp) = interp {
+        title.push_str(&format!(" ({interp})"));
+    }
+    title
+}
+
+/// The name of a run's input as its parameters record it: a built-in example's name or the
+/// last component of an input file's path.
+pub fn input_name<P>(trajectory: &Trajectory<P>) -> Option<String> {
+    trajectory
+        .params
+        .get("input")
+        .and_then(|i| i.as_object())
+        .and_then(|i| i.values().find_map(|v| v.as_str()))
+        .map(|name| {
+            Path::new(name)
+                .file_name()
+                .map_or(name.to_owned(), |n| n.to_string_lossy().into_owned())
+        })
+}
+
+/// `morph.html` of a run ([`crate::render::html::viewer`]): one panel, with energy curves from
+/// `log`, or without a log from the energies its frames carry (a re-rendered simulation).
+pub fn run_page<D: RenderDim>(scene: &Scene<D>, log: Option<&[LogRow]>) -> String {
+    let trajectory = scene.trajectory();
+    let from_frames;
+    let log = match log {
+        Some(log) => log,
+        None => {
+            from_frames = crate::render::html::frame_energies(trajectory);
+            &from_frames
+        }
+    };
+    let panel = D::html_panel(scene).with_energy(log);
+    crate::render::html::viewer(&run_title(trajectory), &[panel], scene.options().fps)
 }
 
 /// The frames `range` for the GIF's second pass: read back from the PNGs just written (exact

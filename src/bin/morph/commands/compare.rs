@@ -36,12 +36,12 @@ pub fn run(args: &CompareArgs, voice: Voice) -> anyhow::Result<Outcome> {
     let (name, summaries, ratio) = match input {
         AnyInput::Plane(input) => {
             let c = compare(&input.pair, &options).map_err(|e| input.blame(e))?;
-            c.write_into(out.staging(), &render, &())?;
+            c.write_formats_into(out.staging(), &render, &(), args.formats.format)?;
             (input.name, c.summaries(), c.ratio())
         }
         AnyInput::Space(input) => {
             let c = compare(&input.pair, &options).map_err(|e| input.blame(e))?;
-            c.write_into(out.staging(), &render, &camera)?;
+            c.write_formats_into(out.staging(), &render, &camera, args.formats.format)?;
             (input.name, c.summaries(), c.ratio())
         }
     };
