@@ -270,7 +270,10 @@ pub fn space_panel(scene: &Scene<'_, Space>) -> Panel {
                 (r << 16) | (g << 8) | b
             })
             .collect();
-        (pixels(&plane_points(v, &view), &viewport), Some((order, rgb)))
+        (
+            pixels(&plane_points(v, &view), &viewport),
+            Some((order, rgb)),
+        )
     };
     Panel {
         label: String::new(),
@@ -430,6 +433,7 @@ pub fn viewer(title: &str, panels: &[Panel], fps: f64) -> String {
 mod tests {
     use super::*;
     use crate::render::scene::RenderOptions;
+    use serde_json::json;
 
     fn small_run(frames: usize) -> Trajectory {
         let pair = crate::input::builtin::example("bar-bend-90").expect("built-in pair");
@@ -465,7 +469,10 @@ mod tests {
         assert!(page.contains("default-src 'none'"));
         let data = embedded(&page);
         let panel = &data["panels"][0];
-        assert_eq!((panel["width"], panel["height"]), (200.into(), 120.into()));
+        assert_eq!(
+            (&panel["width"], &panel["height"]),
+            (&json!(200), &json!(120))
+        );
         let vp = scene.view();
         for (k, frame) in trajectory.frames.iter().enumerate() {
             let points = panel["frames"][k]["points"].as_array().expect("points");

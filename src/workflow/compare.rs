@@ -458,8 +458,7 @@ pub fn write_compare_formats_into<D: CompareDim>(
         let gif = dir.join("compare.gif");
         let frames =
             compare_frames::<D>(rows, render, camera, COMPARE_GIF_FRAMES).map_err(encode(&gif))?;
-        let bytes =
-            encode_gif(&frames, render.delay_centiseconds(), true).map_err(encode(&gif))?;
+        let bytes = encode_gif(&frames, render.delay_centiseconds(), true).map_err(encode(&gif))?;
         write_atomic(&gif, &bytes)?;
         files.push(gif);
     }

@@ -5,7 +5,7 @@
 //! folders (`hostile`), real input files (`inputs`, `svg_shapes`), the methods against
 //! independent computations (`simulate`, `simulate3`, `interpolate`, `interpolate3`), the
 //! mesher's quality on real outlines (`mesh_quality`), 3D pictures (`render3`), run files
-//! (`runfile`) and sweeps (`sweep`). `common` holds the shared helpers and the independent
+//! (`runfile`), sweeps (`sweep`) and the HTML viewer in a real browser (`browser`). `common` holds the shared helpers and the independent
 //! reference computations.
 
 mod common;
@@ -18,6 +18,7 @@ mod input {
     }
 }
 
+mod browser;
 mod cli;
 mod cli3d;
 mod hostile;
