@@ -666,3 +666,110 @@ fn space_viewer_draws_projected_faces_like_the_pngs() {
     eprintln!("browser 3D test: {:.2} s", started.elapsed().as_secs_f64());
     remove_dir(&dir);
 }
+
+/// The embedded data of a page the binary wrote.
+fn page_data(path: &Path) -> Value {
+    let page = std::fs::read_to_string(path).expect("a page");
+    let start = page.find("id=\"data\">").expect("the data script") + "id=\"data\">".len();
+    let end = start + page[start..].find("</script>").expect("its end");
+    serde_json::from_str(&page[start..end]).expect("JSON data")
+}
+
+#[test]
+fn html_format_writes_the_pages_deterministically_without_a_browser() {
+    let dir = fresh_dir("browser-formats");
+    let sim = [
+        "simulate",
+        "--example",
+        "bar-bend-90",
+        "--frames",
+        "6",
+        "--size",
+        "120x90",
+        "--format",
+        "html",
+        "--quiet",
+        "--out",
+    ];
+    run(&dir, &[&sim[..], &["a"]].concat());
+    run(&dir, &[&sim[..], &["b"]].concat());
+    assert_eq!(
+        common::files_under(&dir.join("a")),
+        ["energy.csv", "morph.html", "trajectory.json"]
+    );
+    let a = std::fs::read(dir.join("a/morph.html")).expect("a");
+    assert_eq!(
+        a,
+        std::fs::read(dir.join("b/morph.html")).expect("b"),
+        "same run, same bytes"
+    );
+    // the energy curves hold the log's rows (energy.csv, read independently)
+    let data = page_data(&dir.join("a/morph.html"));
+    let csv = std::fs::read_to_string(dir.join("a/energy.csv")).expect("csv");
+    let rows: Vec<Vec<f64>> = csv
+        .lines()
+        .skip(1)
+        .map(|l| l.split(',').map(|v| v.parse().expect("a number")).collect())
+        .collect();
+    let energy = &data["panels"][0]["energy"];
+    let iterations = energy["iterations"].as_array().expect("iterations");
+    assert_eq!(iterations.len(), rows.len());
+    for (k, row) in rows.iter().enumerate() {
+        assert_eq!(iterations[k].as_f64(), Some(row[0]));
+        let total = energy["series"][0]["values"][k]
+            .as_f64()
+            .unwrap_or(f64::NAN);
+        assert!((total - row[1]).abs() <= 1e-3 * row[1].abs(), "row {k}");
+    }
+    // morph render of that run: the energies come from the frames
+    run(
+        &dir,
+        &[
+            "render",
+            "a/trajectory.json",
+            "--out",
+            "r",
+            "--size",
+            "120x90",
+            "--format",
+            "html",
+            "--quiet",
+        ],
+    );
+    let rendered = page_data(&dir.join("r/morph.html"));
+    assert_eq!(rendered["panels"][0]["frames"], data["panels"][0]["frames"]);
+    assert!(rendered["panels"][0]["energy"]["series"][0]["values"].is_array());
+    // compare with html only: compare.html and legend.txt, one panel per method
+    run(
+        &dir,
+        &[
+            "compare",
+            "--example",
+            "bar-bend-90",
+            "--frames",
+            "4",
+            "--methods",
+            "linear,polar",
+            "--size",
+            "100x80",
+            "--format",
+            "html",
+            "--out",
+            "c",
+            "--quiet",
+        ],
+    );
+    assert_eq!(
+        common::files_under(&dir.join("c")),
+        ["compare.html", "legend.txt"]
+    );
+    let compared = page_data(&dir.join("c/compare.html"));
+    let labels: Vec<&str> = compared["panels"]
+        .as_array()
+        .expect("panels")
+        .iter()
+        .map(|p| p["label"].as_str().expect("a label"))
+        .collect();
+    assert_eq!(labels, ["linear", "polar"]);
+    remove_dir(&dir);
+}
