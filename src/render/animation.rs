@@ -10,13 +10,21 @@
 //! as `gif::Frame::from_rgba` does, is ~100× slower and flickers between frames.)
 //!
 //! Pixels are read as premultiplied RGBA composited over white: `c + (255 − a)` per channel,
-//! exact in integers and equal to the colour itself for the opaque pixels we render. GIFs
-//! written here carry no transparency.
+//! exact in integers and equal to the colour itself for the opaque pixels we render.
+//!
+//! Frames after the first are written as deltas (docs/formats.md, "How morph.gif is
+//! encoded"): only the tight rectangle of pixels whose palette index changed since the previous
+//! frame, with every unchanged pixel inside it written as a transparent index (long runs for
+//! LZW) and disposal "keep", so a viewer that composites frames shows exactly the whole
+//! indexed frames. The transparent index is chosen per frame among the colour-table indices
+//! that no changed pixel of the rectangle uses (none free: no transparency, the rectangle
+//! written whole), so the palette and every decoded colour are those of the whole frames. A
+//! frame equal to the previous one is a single transparent pixel, keeping the frame count.
 
 use std::collections::HashMap;
 use std::hash::{BuildHasherDefault, Hasher};
 
-use gif::{Encoder, Frame, Repeat};
+use gif::{DisposalMethod, Encoder, Frame, Repeat};
 use rayon::prelude::*;
 use tiny_skia::Pixmap;
 
@@ -336,6 +344,11 @@ pub struct GifWriter<W: std::io::Write> {
     size: (u16, u16),
     delay: u16,
     frames: usize,
+    /// Entries of the colour table as written (the palette padded to a power of two ≥ 2): the
+    /// indices a frame may use, the transparent one included.
+    table_len: usize,
+    /// Palette indices of the last frame written, what a viewer shows after it.
+    previous: Option<Vec<u8>>,
 }
 
 impl<W: std::io::Write> GifWriter<W> {
@@ -358,12 +371,20 @@ impl<W: std::io::Write> GifWriter<W> {
                 .set_repeat(Repeat::Infinite)
                 .map_err(|e| e.to_string())?;
         }
+        // as the gif crate pads the global table: 2^k ≥ max(entries, 2) entries
+        let table_len = palette
+            .colors()
+            .len()
+            .clamp(2, MAX_COLORS)
+            .next_power_of_two();
         Ok(GifWriter {
             encoder,
             palette,
             size: (width, height),
             delay: delay_centiseconds,
             frames: 0,
+            table_len,
+            previous: None,
         })
     }
 
@@ -382,16 +403,20 @@ impl<W: std::io::Write> GifWriter<W> {
                 f.height()
             ));
         }
-        let encoded: Vec<Frame<'static>> = frames
+        let mut indexed: Vec<Vec<u8>> = frames
             .par_iter()
-            .map(|pixmap| {
-                let mut frame = Frame::from_indexed_pixels(
-                    width,
-                    height,
-                    self.palette.index_pixels(pixmap),
-                    None,
-                );
+            .map(|pixmap| self.palette.index_pixels(pixmap))
+            .collect();
+        let encoded: Vec<Frame<'static>> = (0..indexed.len())
+            .into_par_iter()
+            .map(|i| {
+                let previous = match i {
+                    0 => self.previous.as_deref(),
+                    _ => Some(indexed[i - 1].as_slice()),
+                };
+                let mut frame = delta_frame(previous, &indexed[i], self.size, self.table_len);
                 frame.delay = self.delay;
+                frame.dispose = DisposalMethod::Keep;
                 frame.make_lzw_pre_encoded();
                 frame
             })
@@ -402,6 +427,9 @@ impl<W: std::io::Write> GifWriter<W> {
                 .map_err(|e| e.to_string())?;
         }
         self.frames += frames.len();
+        if let Some(last) = indexed.pop() {
+            self.previous = Some(last);
+        }
         Ok(())
     }
 
@@ -412,6 +440,73 @@ impl<W: std::io::Write> GifWriter<W> {
         }
         self.encoder.into_inner().map_err(|e| e.to_string())
     }
+}
+
+/// The smallest rectangle `(left, top, width, height)` holding every pixel where the
+/// `width`-wide images `a` and `b` (row by row, equal lengths) differ; `None` when equal.
+fn changed_rect(a: &[u8], b: &[u8], width: usize) -> Option<(usize, usize, usize, usize)> {
+    let rows = a.chunks_exact(width).zip(b.chunks_exact(width));
+    let differ = |(ra, rb): &(&[u8], &[u8])| ra != rb;
+    let top = rows.clone().position(|r| differ(&r))?;
+    let bottom = a.len() / width - 1 - rows.clone().rev().position(|r| differ(&r))?;
+    let (mut left, mut right) = (width, 0);
+    for (ra, rb) in rows.skip(top).take(bottom + 1 - top) {
+        // only the columns outside the span found so far can widen it
+        if let Some(x) = (0..left).find(|&x| ra[x] != rb[x]) {
+            left = x;
+        }
+        if let Some(x) = (right..width).rev().find(|&x| ra[x] != rb[x]) {
+            right = x;
+        }
+    }
+    Some((left, top, right + 1 - left, bottom + 1 - top))
+}
+
+/// The GIF frame that turns `previous` (the palette indices a viewer shows, `None` before the
+/// first frame) into `current`, for a `w`×`h` canvas and a colour table of `table_len` entries:
+/// the whole frame first; then the changed rectangle, its unchanged pixels transparent when
+/// some table index is used by none of its changed pixels; a single transparent pixel when
+/// nothing changed. Delay and disposal are left to the caller.
+fn delta_frame(
+    previous: Option<&[u8]>,
+    current: &[u8],
+    (w, h): (u16, u16),
+    table_len: usize,
+) -> Frame<'static> {
+    let Some(previous) = previous else {
+        return Frame::from_indexed_pixels(w, h, current.to_vec(), None);
+    };
+    let width = usize::from(w);
+    let Some((left, top, rw, rh)) = changed_rect(previous, current, width) else {
+        return Frame::from_indexed_pixels(1, 1, vec![0], Some(0));
+    };
+    let rows = || {
+        (top..top + rh).map(|y| {
+            let span = y * width + left..y * width + left + rw;
+            (&previous[span.clone()], &current[span])
+        })
+    };
+    let mut used = [false; MAX_COLORS];
+    for (p, c) in rows() {
+        for (&p, &c) in p.iter().zip(c) {
+            if p != c {
+                used[usize::from(c)] = true;
+            }
+        }
+    }
+    let transparent = (0..table_len).find(|&i| !used[i]).map(|i| i as u8);
+    let mut pixels = Vec::with_capacity(rw * rh);
+    for (p, c) in rows() {
+        match transparent {
+            Some(t) => pixels.extend(p.iter().zip(c).map(|(&p, &c)| if p == c { t } else { c })),
+            None => pixels.extend_from_slice(c),
+        }
+    }
+    // sides fit: the rectangle lies within the w×h canvas
+    let mut frame = Frame::from_indexed_pixels(rw as u16, rh as u16, pixels, transparent);
+    frame.left = left as u16;
+    frame.top = top as u16;
+    frame
 }
 
 /// Encodes the frames as a GIF with one global palette, `delay_centiseconds` per frame,
@@ -435,17 +530,151 @@ mod tests {
     use super::*;
     use tiny_skia::Color;
 
-    /// Decoded GIF: (width, height, repeat, RGBA frames).
-    fn decode(bytes: &[u8]) -> (u16, u16, Repeat, Vec<Vec<u8>>) {
+    /// One decoded frame's rectangle `(left, top, width, height)`, transparent index and
+    /// disposal.
+    type Header = ((u16, u16, u16, u16), Option<u8>, gif::DisposalMethod);
+
+    /// A GIF as a viewer shows it: (width, height, repeat, the RGBA canvas after each frame,
+    /// each frame's header). Composited here from the decoder's frames, independently of the
+    /// encoder: a frame's opaque pixels are drawn over the canvas at its offset (transparent
+    /// ones, alpha 0 in the decoder's RGBA, leave it), then its disposal applies.
+    fn decode_full(bytes: &[u8]) -> (u16, u16, Repeat, Vec<Vec<u8>>, Vec<Header>) {
         let mut opts = gif::DecodeOptions::new();
         opts.set_color_output(gif::ColorOutput::RGBA);
         let mut dec = opts.read_info(bytes).expect("header");
-        let mut frames = Vec::new();
+        let (w, h) = (usize::from(dec.width()), usize::from(dec.height()));
+        let mut canvas = vec![0u8; 4 * w * h];
+        let (mut shown, mut headers) = (Vec::new(), Vec::new());
         while let Some(f) = dec.read_next_frame().expect("frame") {
-            assert_eq!((f.left, f.top), (0, 0));
-            frames.push(f.buffer.to_vec());
+            let (l, t, fw, fh) = (
+                usize::from(f.left),
+                usize::from(f.top),
+                usize::from(f.width),
+                usize::from(f.height),
+            );
+            assert!(l + fw <= w && t + fh <= h, "frame inside the canvas");
+            let before = canvas.clone();
+            for y in 0..fh {
+                for x in 0..fw {
+                    let src = &f.buffer[4 * (y * fw + x)..4 * (y * fw + x) + 4];
+                    if src[3] != 0 {
+                        let i = 4 * ((t + y) * w + l + x);
+                        canvas[i..i + 4].copy_from_slice(src);
+                    }
+                }
+            }
+            shown.push(canvas.clone());
+            headers.push(((f.left, f.top, f.width, f.height), f.transparent, f.dispose));
+            match f.dispose {
+                gif::DisposalMethod::Background => {
+                    for y in t..t + fh {
+                        canvas[4 * (y * w + l)..4 * (y * w + l + fw)].fill(0);
+                    }
+                }
+                gif::DisposalMethod::Previous => canvas = before,
+                _ => {}
+            }
         }
-        (dec.width(), dec.height(), dec.repeat(), frames)
+        (dec.width(), dec.height(), dec.repeat(), shown, headers)
+    }
+
+    /// Decoded GIF: (width, height, repeat, RGBA frames as shown).
+    fn decode(bytes: &[u8]) -> (u16, u16, Repeat, Vec<Vec<u8>>) {
+        let (w, h, repeat, shown, _) = decode_full(bytes);
+        (w, h, repeat, shown)
+    }
+
+    /// The palette's colour of every pixel (composited over white, as the encoder reads it),
+    /// as RGBA.
+    fn palette_mapped(palette: &Palette, p: &Pixmap) -> Vec<u8> {
+        p.pixels()
+            .iter()
+            .flat_map(|c| {
+                let lift = 255 - c.alpha();
+                let rgb = [c.red() + lift, c.green() + lift, c.blue() + lift];
+                let [r, g, b] = palette.colors()[usize::from(palette.index_of(rgb))];
+                [r, g, b, 255]
+            })
+            .collect()
+    }
+
+    /// The bounding box `(left, top, width, height)` of the pixels where two RGBA images of
+    /// width `w` differ, by brute force; `None` when they are equal.
+    fn brute_force_box(a: &[u8], b: &[u8], w: usize) -> Option<(u16, u16, u16, u16)> {
+        let mut span: Option<(usize, usize, usize, usize)> = None;
+        for (i, (pa, pb)) in a.chunks_exact(4).zip(b.chunks_exact(4)).enumerate() {
+            if pa != pb {
+                let (x, y) = (i % w, i / w);
+                let s = span.get_or_insert((x, y, x, y));
+                *s = (s.0.min(x), s.1.min(y), s.2.max(x), s.3.max(y));
+            }
+        }
+        span.map(|(x0, y0, x1, y1)| {
+            (
+                x0 as u16,
+                y0 as u16,
+                (x1 + 1 - x0) as u16,
+                (y1 + 1 - y0) as u16,
+            )
+        })
+    }
+
+    /// Encodes `frames` and checks the GIF against the palette-mapped frames: every shown
+    /// canvas equals its frame pixel for pixel, the first frame is whole, each later one is
+    /// the tight box of the change (1×1 and fully transparent when nothing changed), its
+    /// transparent index, if any, is no colour its changed pixels need, every frame keeps
+    /// its predecessor, and the global table is the palette's. Returns the headers.
+    fn check_deltas(frames: &[Pixmap]) -> Vec<Header> {
+        let palette = Palette::from_frames(frames);
+        let bytes = encode_gif(frames, 3, true).expect("encode");
+        let (w, h, _, shown, headers) = decode_full(&bytes);
+        let (w, h) = (usize::from(w), usize::from(h));
+        let want: Vec<Vec<u8>> = frames.iter().map(|f| palette_mapped(&palette, f)).collect();
+        assert_eq!(shown.len(), frames.len());
+        for (k, (got, want)) in shown.iter().zip(&want).enumerate() {
+            assert!(got == want, "frame {k} as shown differs");
+        }
+        assert_eq!(headers[0].0, (0, 0, w as u16, h as u16));
+        assert_eq!(headers[0].1, None);
+        for k in 1..frames.len() {
+            let (rect, transparent, dispose) = headers[k];
+            assert_eq!(dispose, gif::DisposalMethod::Keep, "frame {k}");
+            match brute_force_box(&want[k - 1], &want[k], w) {
+                Some(b) => assert_eq!(rect, b, "frame {k}"),
+                None => {
+                    assert_eq!((rect.2, rect.3), (1, 1), "frame {k}");
+                    assert!(transparent.is_some(), "frame {k}");
+                }
+            }
+        }
+        // the global table: the palette's colours, padded with black to a power of two
+        let dec = gif::DecodeOptions::new()
+            .read_info(&bytes[..])
+            .expect("header");
+        let mut table = palette.to_rgb_bytes();
+        let n = palette.colors().len().clamp(2, 256).next_power_of_two();
+        table.resize(3 * n, 0);
+        assert_eq!(dec.global_palette(), Some(&table[..]));
+        headers
+    }
+
+    /// A `w`×`h` white frame with an opaque `rgb` rectangle `(x, y, rw, rh)`.
+    fn white_with_box(
+        w: u32,
+        h: u32,
+        rgb: [u8; 3],
+        (x, y, rw, rh): (u32, u32, u32, u32),
+    ) -> Pixmap {
+        let mut p = Pixmap::new(w, h).expect("size");
+        p.fill(Color::WHITE);
+        let data = p.data_mut();
+        for yy in y..y + rh {
+            for xx in x..x + rw {
+                let i = 4 * (yy * w + xx) as usize;
+                data[i..i + 4].copy_from_slice(&[rgb[0], rgb[1], rgb[2], 255]);
+            }
+        }
+        p
     }
 
     /// The source pixels as straight RGB.
@@ -610,5 +839,105 @@ mod tests {
         assert!(err.contains("frame 1"), "{err}");
         let wide = Pixmap::new(65536, 1).expect("size");
         assert!(encode_gif(&[wide], 1, true).is_err());
+    }
+
+    #[test]
+    fn small_changes_none_and_all_are_tight_deltas() {
+        let (w, h) = (64, 48);
+        let red = [200, 30, 30];
+        let frames = vec![
+            white_with_box(w, h, red, (10, 10, 5, 5)),
+            // a small move: the union of the two boxes changes
+            white_with_box(w, h, red, (12, 11, 5, 5)),
+            // nothing changes
+            white_with_box(w, h, red, (12, 11, 5, 5)),
+            // a single pixel at a corner
+            {
+                let mut p = white_with_box(w, h, red, (12, 11, 5, 5));
+                p.data_mut()[4 * (64 * 48 - 1)..].copy_from_slice(&[0, 0, 255, 255]);
+                p
+            },
+            // everything changes
+            white_with_box(w, h, [0, 90, 0], (0, 0, w, h)),
+            // and back to the first frame
+            white_with_box(w, h, red, (10, 10, 5, 5)),
+        ];
+        let headers = check_deltas(&frames);
+        assert_eq!(headers[1].0, (10, 10, 7, 6));
+        assert_eq!(headers[3].0, (63, 47, 1, 1));
+        assert_eq!(headers[4].0, (0, 0, 64, 48));
+        // transparency where unchanged pixels sit inside the box
+        assert!(headers[1].1.is_some());
+    }
+
+    #[test]
+    fn full_palettes_choose_a_free_transparent_index_or_none() {
+        // 16×16 frames holding all 256 colours once
+        let colour = |i: usize| [i as u8, (255 - i) as u8, (i * 7) as u8, 255];
+        let frame = |f: &dyn Fn(usize) -> usize| {
+            let mut p = Pixmap::new(16, 16).expect("size");
+            for (i, px) in p.data_mut().chunks_exact_mut(4).enumerate() {
+                px.copy_from_slice(&colour(f(i)));
+            }
+            p
+        };
+        let frames = vec![
+            frame(&|i| i),
+            // every pixel changes and the changed pixels need all 256 colours: no transparency
+            frame(&|i| (i + 1) % 256),
+            // pixel 0 keeps its colour 1, the other 255 change to colours 3..=255, 0, 1: colour
+            // 2 is the one free index, and the unchanged pixel is written with it
+            frame(&|i| if i == 0 { 1 } else { (i + 2) % 256 }),
+            // one pixel changes
+            frame(&|i| match i {
+                0 => 1,
+                5 => 9,
+                _ => (i + 2) % 256,
+            }),
+        ];
+        let palette = Palette::from_frames(&frames);
+        assert_eq!(palette.colors().len(), 256);
+        assert!(palette.is_exact());
+        let headers = check_deltas(&frames);
+        assert_eq!(
+            headers[1],
+            ((0, 0, 16, 16), None, gif::DisposalMethod::Keep)
+        );
+        let two = palette.index_of([2, 253, 14]);
+        assert_eq!(
+            headers[2],
+            ((0, 0, 16, 16), Some(two), gif::DisposalMethod::Keep)
+        );
+        assert_eq!(headers[3].0, (5, 0, 1, 1));
+        assert!(headers[3].1.is_some());
+    }
+
+    #[test]
+    fn frames_of_a_real_render_decode_exactly() {
+        use crate::render::plane::{Style, Viewport, render_frames};
+        use glam::DVec2;
+        // a triangle pair sheared a little more each frame, wireframe and all
+        let rest = [
+            DVec2::new(0.0, 0.0),
+            DVec2::new(1.0, 0.0),
+            DVec2::new(1.0, 1.0),
+            DVec2::new(0.0, 1.0),
+        ];
+        let triangles: Vec<crate::Triangle> = vec![[0, 1, 2], [0, 2, 3]];
+        let frames: Vec<Vec<DVec2>> = (0..8)
+            .map(|k| {
+                let s = 0.05 * (k.min(5) as f64);
+                rest.iter()
+                    .map(|p| DVec2::new(p.x + s * p.y, p.y))
+                    .collect()
+            })
+            .collect();
+        let refs: Vec<&[DVec2]> = frames.iter().map(Vec::as_slice).collect();
+        let style = Style::default();
+        let viewport = Viewport::for_frames(&refs, &[], 96, 80, style.margin);
+        let pixmaps = render_frames(&refs, &triangles, None, &viewport, &style);
+        let headers = check_deltas(&pixmaps);
+        // frames 6 and 7 repeat frame 5
+        assert_eq!((headers[6].0.2, headers[7].0.3), (1, 1));
     }
 }
