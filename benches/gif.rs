@@ -79,6 +79,9 @@ fn benches(c: &mut Criterion) {
         })
     });
     let pixmaps = render_frames(&refs, &triangles, Some(&overlay), &viewport, &style);
+    // the size beside the time: delta frames (docs/formats.md) trade neither for the other
+    let bytes = encode_gif(&pixmaps, 4, true).expect("encodes");
+    eprintln!("gif_60x512: {} bytes", bytes.len());
     group.bench_function("encode_gif", |b| {
         b.iter(|| encode_gif(black_box(&pixmaps), 4, true).expect("encodes"))
     });

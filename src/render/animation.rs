@@ -21,6 +21,7 @@
 //! written whole), so the palette and every decoded colour are those of the whole frames. A
 //! frame equal to the previous one is a single transparent pixel, keeping the frame count.
 
+use std::borrow::Cow;
 use std::collections::HashMap;
 use std::hash::{BuildHasherDefault, Hasher};
 
@@ -417,7 +418,6 @@ impl<W: std::io::Write> GifWriter<W> {
                 let mut frame = delta_frame(previous, &indexed[i], self.size, self.table_len);
                 frame.delay = self.delay;
                 frame.dispose = DisposalMethod::Keep;
-                frame.make_lzw_pre_encoded();
                 frame
             })
             .collect();
@@ -474,11 +474,15 @@ fn delta_frame(
     table_len: usize,
 ) -> Frame<'static> {
     let Some(previous) = previous else {
-        return Frame::from_indexed_pixels(w, h, current.to_vec(), None);
+        let mut whole = Frame::from_indexed_pixels(w, h, current.to_vec(), None);
+        whole.make_lzw_pre_encoded();
+        return whole;
     };
     let width = usize::from(w);
     let Some((left, top, rw, rh)) = changed_rect(previous, current, width) else {
-        return Frame::from_indexed_pixels(1, 1, vec![0], Some(0));
+        let mut still = Frame::from_indexed_pixels(1, 1, vec![0], Some(0));
+        still.make_lzw_pre_encoded();
+        return still;
     };
     let rows = || {
         (top..top + rh).map(|y| {
@@ -496,17 +500,122 @@ fn delta_frame(
     }
     let transparent = (0..table_len).find(|&i| !used[i]).map(|i| i as u8);
     let mut pixels = Vec::with_capacity(rw * rh);
+    let mut free = Vec::with_capacity(rw * rh);
     for (p, c) in rows() {
-        match transparent {
-            Some(t) => pixels.extend(p.iter().zip(c).map(|(&p, &c)| if p == c { t } else { c })),
-            None => pixels.extend_from_slice(c),
-        }
+        pixels.extend_from_slice(c);
+        free.extend(p.iter().zip(c).map(|(p, c)| p == c));
     }
     // sides fit: the rectangle lies within the w×h canvas
-    let mut frame = Frame::from_indexed_pixels(rw as u16, rh as u16, pixels, transparent);
-    frame.left = left as u16;
-    frame.top = top as u16;
-    frame
+    let (rw, rh) = (rw as u16, rh as u16);
+    let buffer = match transparent {
+        Some(t) => Cow::Owned(lzw_with_choices(&pixels, &free, t)),
+        None => {
+            let mut whole = Frame::from_indexed_pixels(rw, rh, pixels, None);
+            whole.make_lzw_pre_encoded();
+            whole.buffer
+        }
+    };
+    Frame {
+        left: left as u16,
+        top: top as u16,
+        width: rw,
+        height: rh,
+        transparent,
+        buffer,
+        ..Frame::default()
+    }
+}
+
+/// Bits of the widest GIF LZW code.
+const MAX_CODE_BITS: u32 = 12;
+
+/// GIF LZW data (the minimum code size byte, then the packed codes, as
+/// `gif::Frame::make_lzw_pre_encoded` gives) of `pixels`, where a pixel marked `free` may be
+/// written as itself or as `alt` (the frame's transparent index): a greedy parse that, at a
+/// free pixel, takes whichever of the two extends the current dictionary string (the kind
+/// chosen at the last free pixel first, and that kind when neither does), so unchanged
+/// pixels join the runs around them. (On our frames this beats writing every unchanged
+/// pixel transparent, which can be larger than the whole frames, and writing none.) Codes follow the GIF rules: a clear code
+/// first and whenever the 4096-entry table fills, widths from min size + 1 to 12 bits
+/// growing as the decoder's table does, an end code last.
+fn lzw_with_choices(pixels: &[u8], free: &[bool], alt: u8) -> Vec<u8> {
+    let top = pixels.iter().fold(alt, |m, &p| m.max(p));
+    let min_size = (u32::from(top) + 1)
+        .max(4)
+        .next_power_of_two()
+        .trailing_zeros();
+    let clear = 1u32 << min_size;
+    // children[code * 256 + byte]: the code of string(code) + byte, 0 for none (no string
+    // code is 0: codes below clear are the single pixels, which are never children)
+    let mut children = vec![0u16; (1 << MAX_CODE_BITS) * 256];
+    let mut added: Vec<usize> = Vec::with_capacity(1 << MAX_CODE_BITS);
+    let mut out = vec![min_size as u8];
+    let (mut acc, mut bits) = (0u64, 0u32);
+    let mut emit = |code: u32, width: u32, out: &mut Vec<u8>| {
+        acc |= u64::from(code) << bits;
+        bits += width;
+        while bits >= 8 {
+            out.push(acc as u8);
+            acc >>= 8;
+            bits -= 8;
+        }
+    };
+    // the width the decoder reads the next code with, its table holding `entries` codes
+    let width_for =
+        |entries: u32| (32 - entries.leading_zeros()).clamp(min_size + 1, MAX_CODE_BITS);
+    let mut next = clear + 2;
+    emit(clear, min_size + 1, &mut out);
+    let Some((&first, rest)) = pixels.split_first() else {
+        emit(clear + 1, min_size + 1, &mut out);
+        if bits > 0 {
+            out.push(acc as u8);
+        }
+        return out;
+    };
+    // the kind of choice last made at a free pixel (true: `alt`), tried first at the next one
+    let mut kind_alt = true;
+    let first = if free[0] { alt } else { first };
+    let mut current = u32::from(first);
+    for (&own, &is_free) in rest.iter().zip(&free[1..]) {
+        let child = |byte: u8| children[current as usize * 256 + usize::from(byte)];
+        let (byte, found) = if is_free {
+            let (a, b) = if kind_alt { (alt, own) } else { (own, alt) };
+            match (child(a), child(b)) {
+                (0, 0) => (a, 0),
+                (0, c) => (b, c),
+                (c, _) => (a, c),
+            }
+        } else {
+            (own, child(own))
+        };
+        if is_free {
+            kind_alt = byte == alt && byte != own;
+        }
+        if found != 0 {
+            current = u32::from(found);
+            continue;
+        }
+        emit(current, width_for(next - 1), &mut out);
+        if next < 1 << MAX_CODE_BITS {
+            let slot = current as usize * 256 + usize::from(byte);
+            children[slot] = next as u16;
+            added.push(slot);
+            next += 1;
+        } else {
+            emit(clear, MAX_CODE_BITS, &mut out);
+            for slot in added.drain(..) {
+                children[slot] = 0;
+            }
+            next = clear + 2;
+        }
+        current = u32::from(byte);
+    }
+    emit(current, width_for(next - 1), &mut out);
+    emit(clear + 1, width_for(next), &mut out);
+    if bits > 0 {
+        out.push(acc as u8);
+    }
+    out
 }
 
 /// Encodes the frames as a GIF with one global palette, `delay_centiseconds` per frame,
@@ -939,5 +1048,37 @@ mod tests {
         let headers = check_deltas(&pixmaps);
         // frames 6 and 7 repeat frame 5
         assert_eq!((headers[6].0.2, headers[7].0.3), (1, 1));
+    }
+
+    #[test]
+    fn noisy_deltas_that_fill_the_code_table_decode_exactly() {
+        // pseudo-random pixels of 200 colours, then half of them changed at random: the
+        // encoder's 4096-code table fills and clears many times, with free pixels throughout
+        let mut state = 0x2545_f491_u32;
+        let mut next = move || {
+            state ^= state << 13;
+            state ^= state >> 17;
+            state ^= state << 5;
+            state
+        };
+        let colour = |i: u32| [(i % 200) as u8, (3 * i % 251) as u8, 90, 255];
+        let (w, h) = (300, 200);
+        let mut frames = Vec::new();
+        let mut pixels: Vec<u32> = (0..w * h).map(|_| next() % 200).collect();
+        for _ in 0..3 {
+            let mut p = Pixmap::new(w, h).expect("size");
+            for (px, &c) in p.data_mut().chunks_exact_mut(4).zip(&pixels) {
+                px.copy_from_slice(&colour(c));
+            }
+            frames.push(p);
+            for c in pixels.iter_mut() {
+                if next() % 2 == 0 {
+                    *c = next() % 200;
+                }
+            }
+        }
+        let headers = check_deltas(&frames);
+        // 200 colours in a 256-entry table: indices are free, so unchanged pixels are free
+        assert!(headers[1].1.is_some() && headers[2].1.is_some());
     }
 }
