@@ -14,8 +14,8 @@
 //!
 //! Frames after the first are written as deltas (docs/formats.md, "How morph.gif is
 //! encoded"): only the tight rectangle of pixels whose palette index changed since the previous
-//! frame, with every unchanged pixel inside it written as a transparent index (long runs for
-//! LZW) and disposal "keep", so a viewer that composites frames shows exactly the whole
+//! frame, with disposal "keep"; inside it each unchanged pixel is written as itself or as a
+//! transparent index, whichever continues the LZW code being built (long runs), so a viewer that composites frames shows exactly the whole
 //! indexed frames. The transparent index is chosen per frame among the colour-table indices
 //! that no changed pixel of the rectangle uses (none free: no transparency, the rectangle
 //! written whole), so the palette and every decoded colour are those of the whole frames. A
@@ -464,9 +464,10 @@ fn changed_rect(a: &[u8], b: &[u8], width: usize) -> Option<(usize, usize, usize
 
 /// The GIF frame that turns `previous` (the palette indices a viewer shows, `None` before the
 /// first frame) into `current`, for a `w`×`h` canvas and a colour table of `table_len` entries:
-/// the whole frame first; then the changed rectangle, its unchanged pixels transparent when
-/// some table index is used by none of its changed pixels; a single transparent pixel when
-/// nothing changed. Delay and disposal are left to the caller.
+/// the whole frame first; then the changed rectangle, its unchanged pixels free to be written
+/// transparent when some table index is used by none of its changed pixels; a single
+/// transparent pixel when nothing changed. LZW-encoded; delay and disposal are left to the
+/// caller.
 fn delta_frame(
     previous: Option<&[u8]>,
     current: &[u8],
