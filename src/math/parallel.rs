@@ -71,20 +71,23 @@ where
         .collect()
 }
 
-/// min(`cap`, min over i in 0..`len` of `f(i)` where it is `Some`), over the fixed chunks in
-/// parallel: a minimum is exact whatever the order, so the result has the same bits on any
-/// thread count.
+/// min(`cap`, min over i in 0..`len` of `f(i, c)` where it is `Some`), over the fixed chunks
+/// in parallel. Within a chunk the items are visited in order and `c` is the smallest value
+/// found so far in that chunk (`cap` at its start), so `f` may stop looking beyond it (a root
+/// search with a shorter interval); the chunks are fixed, so the result has the same bits on
+/// any thread count.
 pub fn min_chunks<F>(len: usize, cap: f64, f: F) -> f64
 where
-    F: Fn(usize) -> Option<f64> + Sync,
+    F: Fn(usize, f64) -> Option<f64> + Sync,
 {
     let chunks = len.div_ceil(CHUNK);
     (0..chunks)
         .into_par_iter()
         .map(|c| {
-            (c * CHUNK..((c + 1) * CHUNK).min(len))
-                .filter_map(&f)
-                .fold(cap, f64::min)
+            (c * CHUNK..((c + 1) * CHUNK).min(len)).fold(cap, |m, i| match f(i, m) {
+                Some(v) if v < m => v,
+                _ => m,
+            })
         })
         .reduce(|| cap, f64::min)
 }

@@ -126,7 +126,71 @@ impl SparseCholesky {
         if has_upper {
             check_symmetric(&matrix, SYMMETRY_TOLERANCE * scale)?;
         }
+        Self::factor_matrix(n, &matrix, &diag)
+    }
 
+    /// Factorises the n×n symmetric matrix whose lower triangle (row ≥ col) is given in
+    /// compressed columns: column j's entries are `row_idx[col_ptr[j]..col_ptr[j + 1]]` (strictly
+    /// increasing, each ≥ j and < n) with `values` alongside. The same factor as
+    /// [`factor`](Self::factor) on the same matrix, without sorting triplets: for callers that
+    /// assemble the matrix themselves (the stepper's stiffness).
+    ///
+    /// Errors: [`SparseError::Invalid`] for a malformed structure or a non-finite value;
+    /// [`SparseError::NotPositiveDefinite`] as for [`factor`](Self::factor).
+    pub fn factor_lower(
+        n: usize,
+        col_ptr: Vec<usize>,
+        row_idx: Vec<usize>,
+        values: Vec<f64>,
+    ) -> Result<SparseCholesky, SparseError> {
+        let invalid = |what: String| Err(SparseError::Invalid(what));
+        if col_ptr.len() != n + 1
+            || col_ptr.first() != Some(&0)
+            || col_ptr.last() != Some(&row_idx.len())
+            || values.len() != row_idx.len()
+        {
+            return invalid(format!(
+                "lower triangle: {} column pointers, {} rows and {} values for a {n}×{n} matrix",
+                col_ptr.len(),
+                row_idx.len(),
+                values.len()
+            ));
+        }
+        let mut diag = vec![0.0; n];
+        for j in 0..n {
+            let (lo, hi) = (col_ptr[j], col_ptr[j + 1]);
+            if lo > hi {
+                return invalid(format!("lower triangle: column {j} ends before it starts"));
+            }
+            let mut previous = None;
+            for (&i, &v) in row_idx[lo..hi].iter().zip(&values[lo..hi]) {
+                if i < j || i >= n || previous.is_some_and(|p| i <= p) {
+                    return invalid(format!(
+                        "lower triangle: row {i} in column {j} is out of order or range"
+                    ));
+                }
+                if !v.is_finite() {
+                    return invalid(format!("entry ({i}, {j}) has the non-finite value {v}"));
+                }
+                if i == j {
+                    diag[j] = v;
+                }
+                previous = Some(i);
+            }
+        }
+        let symbolic =
+            faer::sparse::SymbolicSparseColMat::new_checked(n, n, col_ptr, None, row_idx);
+        let matrix = SparseColMat::new(symbolic, values);
+        Self::factor_matrix(n, &matrix, &diag)
+    }
+
+    /// The symbolic and numeric factorisations of `matrix` (its lower triangle is read) and
+    /// the singularity check against its diagonal `diag`.
+    fn factor_matrix(
+        n: usize,
+        matrix: &SparseColMat<usize, f64>,
+        diag: &[f64],
+    ) -> Result<SparseCholesky, SparseError> {
         let symbolic = factorize_symbolic_cholesky(
             matrix.symbolic(),
             Side::Lower,
@@ -157,7 +221,7 @@ impl SparseCholesky {
             values,
             n,
         };
-        if factor.min_pivot_ratio(&diag) < PIVOT_NOISE_FACTOR * n as f64 * f64::EPSILON {
+        if factor.min_pivot_ratio(diag) < PIVOT_NOISE_FACTOR * n as f64 * f64::EPSILON {
             return Err(SparseError::NotPositiveDefinite);
         }
         Ok(factor)

@@ -207,11 +207,11 @@ impl PlaneEnergy {
     /// The largest α ≤ `cap` such that no triangle inverts anywhere on the segment X − α'D,
     /// 0 ≤ α' ≤ α (`dir` = D): none oriented as on the target at X loses that orientation,
     /// none already inverted inverts further ([`crate::math::roots::first_loss`]); a minimum
-    /// over every element, exact and order-free, so the same whatever the thread count; `cap`
-    /// when none would invert.
+    /// over every element (each searched only below the smallest α found before it in its
+    /// fixed chunk), so the same whatever the thread count; `cap` when none would invert.
     pub fn flip_free_step(&self, x: &[DVec2], dir: &[DVec2], cap: f64) -> f64 {
-        crate::math::parallel::min_chunks(self.area.len(), cap, |k| {
-            self.area.first_inversion(k, x, dir, cap)
+        crate::math::parallel::min_chunks(self.area.len(), cap, |k, below| {
+            self.area.first_inversion(k, x, dir, below)
         })
     }
 

@@ -34,11 +34,13 @@ use super::weights::Weights;
 /// The ridge added to K̄'s diagonal, relative to its mean diagonal.
 pub const RIDGE: f64 = 1e-9;
 
-/// The triplets of K̄ as the terms add them.
+/// The entries of K̄ as the terms add them: the off-diagonal ones of its lower triangle as
+/// (row, column, value) with row > column (duplicates summed when factorising), and the
+/// diagonal.
 #[derive(Clone, Debug, Default)]
 pub struct StiffnessBuilder {
     n: usize,
-    triplets: Vec<(usize, usize, f64)>,
+    lower: Vec<(u32, u32, f64)>,
     diagonal: Vec<f64>,
 }
 
@@ -47,7 +49,7 @@ impl StiffnessBuilder {
     pub fn new(n: usize) -> StiffnessBuilder {
         StiffnessBuilder {
             n,
-            triplets: Vec::new(),
+            lower: Vec::new(),
             diagonal: vec![0.0; n],
         }
     }
@@ -56,8 +58,13 @@ impl StiffnessBuilder {
     pub fn spring(&mut self, a: usize, b: usize, c: f64) {
         self.diagonal[a] += c;
         self.diagonal[b] += c;
-        self.triplets.push((a, b, -c));
-        self.triplets.push((b, a, -c));
+        self.off_diagonal(a, b, -c);
+    }
+
+    /// Adds `value` at (a, b) and (b, a), a ≠ b: one entry of the lower triangle.
+    fn off_diagonal(&mut self, a: usize, b: usize, value: f64) {
+        let (row, col) = if a > b { (a, b) } else { (b, a) };
+        self.lower.push((row as u32, col as u32, value));
     }
 
     /// Adds c on every diagonal entry.
@@ -73,33 +80,76 @@ impl StiffnessBuilder {
             return;
         };
         for a in 0..K {
-            for b in 0..K {
-                let value = c * block[a][b];
-                if a == b {
-                    self.diagonal[v[a]] += value;
-                } else {
-                    self.triplets.push((v[a], v[b], value));
-                }
+            self.diagonal[v[a]] += c * block[a][a];
+            for b in a + 1..K {
+                // The block is symmetric: (a, b) and (b, a) are one entry of each triangle.
+                self.off_diagonal(v[a], v[b], c * block[a][b]);
             }
         }
     }
 
     /// Factorises K̄ (with the ridge); `None` when no term added anything (K̄ = 0: the shape
     /// term alone, whose curvature is left to the stepper's memory).
-    pub fn factor(mut self) -> Result<Option<Stiffness>, SparseError> {
+    pub fn factor(self) -> Result<Option<Stiffness>, SparseError> {
         let mean = self.diagonal.iter().sum::<f64>() / self.n.max(1) as f64;
         if mean.is_nan() || mean <= 0.0 {
             return Ok(None);
         }
         let ridge = RIDGE * mean;
-        for (i, d) in self.diagonal.iter().enumerate() {
-            self.triplets.push((i, i, d + ridge));
-        }
-        let factor = SparseCholesky::factor(self.n, &self.triplets)?;
+        let (col_ptr, row_idx, values) = self.compressed(ridge);
+        let factor = SparseCholesky::factor_lower(self.n, col_ptr, row_idx, values)?;
         Ok(Some(Stiffness {
             flat: factor.flat(),
             mean_diagonal: mean + ridge,
         }))
+    }
+}
+
+impl StiffnessBuilder {
+    /// K̄'s lower triangle in compressed columns, `ridge` added to the diagonal: each column
+    /// holds its diagonal, then its rows in increasing order, duplicates summed in the order
+    /// the terms added them (a counting sort by column, then a sort of each short column).
+    fn compressed(&self, ridge: f64) -> (Vec<usize>, Vec<usize>, Vec<f64>) {
+        let n = self.n;
+        let mut start = vec![0usize; n + 1];
+        for &(_, col, _) in &self.lower {
+            start[col as usize + 1] += 1;
+        }
+        for j in 0..n {
+            start[j + 1] += start[j];
+        }
+        // Entries grouped by column, in the order added (stable).
+        let mut grouped = vec![(0u32, 0.0f64); self.lower.len()];
+        let mut next = start.clone();
+        for &(row, col, value) in &self.lower {
+            let slot = &mut next[col as usize];
+            grouped[*slot] = (row, value);
+            *slot += 1;
+        }
+        let mut col_ptr = Vec::with_capacity(n + 1);
+        let mut row_idx = Vec::with_capacity(n + self.lower.len() / 2);
+        let mut values = Vec::with_capacity(n + self.lower.len() / 2);
+        col_ptr.push(0);
+        for j in 0..n {
+            row_idx.push(j);
+            values.push(self.diagonal[j] + ridge);
+            let column = &mut grouped[start[j]..start[j + 1]];
+            // Stable: equal rows keep the order they were added in, so the sums are fixed.
+            column.sort_by_key(|&(row, _)| row);
+            for &(row, value) in column.iter() {
+                let row = row as usize;
+                if row_idx.last() == Some(&row) {
+                    if let Some(last) = values.last_mut() {
+                        *last += value;
+                    }
+                } else {
+                    row_idx.push(row);
+                    values.push(value);
+                }
+            }
+            col_ptr.push(row_idx.len());
+        }
+        (col_ptr, row_idx, values)
     }
 }
 
@@ -352,8 +402,9 @@ mod tests {
         b.simplex::<DVec2, 3>([1, 3, 2], &q, 1.3);
         b.spring(0, 3, 2.0);
         let mut sums = b.diagonal.clone();
-        for &(i, _, v) in &b.triplets {
-            sums[i] += v;
+        for &(i, j, v) in &b.lower {
+            sums[i as usize] += v;
+            sums[j as usize] += v;
         }
         assert!(sums.iter().all(|s| s.abs() < 1e-12), "{sums:?}");
     }

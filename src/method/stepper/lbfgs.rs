@@ -24,7 +24,9 @@
 
 use std::collections::VecDeque;
 
-use crate::math::parallel::{for_chunks_mut, sum_chunks};
+use rayon::prelude::*;
+
+use crate::math::parallel::{CHUNK, chunks_mut_map, for_chunks_mut, sum_chunks};
 use crate::math::point::Point;
 use crate::method::stepper::{Advance, Objective};
 
@@ -115,8 +117,8 @@ impl<P: Point> Lbfgs<P> {
                 }
                 self.forget();
             }
-            self.direction_from(energy, grad);
-            let slope = dot(grad, &self.direction);
+            // The slope ∇E·D and |D|² come out of the recursion's last pass.
+            let (slope, length_squared) = self.direction_from(energy, grad);
             if !(slope > 0.0 && slope.is_finite()) {
                 // Not a descent direction (rounding in a stale memory): start afresh.
                 continue;
@@ -144,7 +146,7 @@ impl<P: Point> Lbfgs<P> {
                 last_promise = alpha * slope;
                 last_step = alpha;
                 if then.is_finite() && then <= now - promise {
-                    let moved = alpha * alpha * dot(&self.direction, &self.direction);
+                    let moved = alpha * alpha * length_squared;
                     self.remember(x, grad);
                     std::mem::swap(x, &mut self.trial);
                     std::mem::swap(grad, &mut self.trial_grad);
@@ -169,15 +171,24 @@ impl<P: Point> Lbfgs<P> {
         }
     }
 
-    /// direction = H∇E by the two-loop recursion.
-    fn direction_from<O: Objective<P>>(&mut self, energy: &O, grad: &[P]) {
+    /// direction = H∇E by the two-loop recursion; returns (∇E·direction, |direction|²).
+    ///
+    /// Each update q ← q + c·w shares its pass with the dot product the next step needs (the
+    /// next pair's, or at the end ∇E·q and q·q), so every vector is read once per pair.
+    fn direction_from<O: Objective<P>>(&mut self, energy: &O, grad: &[P]) -> (f64, f64) {
         let q = &mut self.direction;
         q.copy_from_slice(grad);
         let m = self.pairs.len();
-        for (i, pair) in self.pairs.iter().enumerate().rev() {
-            let a = pair.rho * dot(&pair.s, q);
-            self.coefficients[i] = a;
-            axpy(q, -a, &pair.y);
+        // First loop, newest pair first: aᵢ = ρᵢ sᵢ·q, q ← q − aᵢ yᵢ.
+        if let Some(newest) = self.pairs.back() {
+            let mut s_dot_q = dot(&newest.s, q);
+            for i in (0..m).rev() {
+                let pair = &self.pairs[i];
+                let a = pair.rho * s_dot_q;
+                self.coefficients[i] = a;
+                let next = i.checked_sub(1).map(|j| self.pairs[j].s.as_slice());
+                s_dot_q = axpy_dot(q, -a, &pair.y, next);
+            }
         }
         if !energy.precondition(q, &mut self.scratch) {
             let gamma = if self.gamma > 0.0 {
@@ -190,10 +201,22 @@ impl<P: Point> Lbfgs<P> {
             };
             scale(q, gamma);
         }
-        for (i, pair) in self.pairs.iter().enumerate().take(m) {
-            let b = pair.rho * dot(&pair.y, q);
-            axpy(q, self.coefficients[i] - b, &pair.s);
+        // Second loop, oldest pair first: bᵢ = ρᵢ yᵢ·q, q ← q + (aᵢ − bᵢ) sᵢ.
+        let Some(oldest) = self.pairs.front() else {
+            return slope_and_length(grad, q);
+        };
+        let mut y_dot_q = dot(&oldest.y, q);
+        for i in 0..m {
+            let pair = &self.pairs[i];
+            let b = pair.rho * y_dot_q;
+            let c = self.coefficients[i] - b;
+            if i + 1 < m {
+                y_dot_q = axpy_dot(q, c, &pair.s, Some(&self.pairs[i + 1].y));
+            } else {
+                return axpy_slope_length(q, c, &pair.s, grad);
+            }
         }
+        slope_and_length(grad, q)
     }
 
     /// Adds the pair from `x`, `grad` to the trial state, when its curvature sᵀy is positive.
@@ -203,10 +226,12 @@ impl<P: Point> Lbfgs<P> {
             y: vec![P::ZERO; x.len()],
             rho: 0.0,
         });
-        difference(&mut pair.s, &self.trial, x);
-        difference(&mut pair.y, &self.trial_grad, grad);
-        let sy = dot(&pair.s, &pair.y);
-        let yy = dot(&pair.y, &pair.y);
+        let (sy, yy) = differences(
+            &mut pair.s,
+            &mut pair.y,
+            (&self.trial, x),
+            (&self.trial_grad, grad),
+        );
         if sy > 0.0 && sy.is_finite() && yy > 0.0 {
             self.gamma = sy / yy;
             pair.rho = 1.0 / sy;
@@ -225,13 +250,52 @@ fn dot<P: Point>(a: &[P], b: &[P]) -> f64 {
     sum_chunks(a.len(), |r| r.fold(0.0, |s, i| s + a[i].dot(b[i])))
 }
 
-/// v ← v + c·w.
-fn axpy<P: Point>(v: &mut [P], c: f64, w: &[P]) {
-    for_chunks_mut(v, |first, chunk| {
-        for (k, p) in chunk.iter_mut().enumerate() {
-            *p += w[first + k] * c;
+/// v ← v + c·w, returning Σᵢ zᵢ·vᵢ of the new v (0 without `z`), in one pass over fixed
+/// chunks whose partial sums are added in order.
+fn axpy_dot<P: Point>(v: &mut [P], c: f64, w: &[P], z: Option<&[P]>) -> f64 {
+    let partials = chunks_mut_map(v, |first, chunk| {
+        let w = &w[first..first + chunk.len()];
+        match z {
+            Some(z) => {
+                let z = &z[first..first + chunk.len()];
+                let mut sum = 0.0;
+                for ((p, &wi), &zi) in chunk.iter_mut().zip(w).zip(z) {
+                    *p += wi * c;
+                    sum += zi.dot(*p);
+                }
+                sum
+            }
+            None => {
+                for (p, &wi) in chunk.iter_mut().zip(w) {
+                    *p += wi * c;
+                }
+                0.0
+            }
         }
     });
+    partials.into_iter().fold(0.0, |a, b| a + b)
+}
+
+/// v ← v + c·w, returning (Σ gᵢ·vᵢ, Σ vᵢ·vᵢ) of the new v in the same pass.
+fn axpy_slope_length<P: Point>(v: &mut [P], c: f64, w: &[P], g: &[P]) -> (f64, f64) {
+    let partials = chunks_mut_map(v, |first, chunk| {
+        let range = first..first + chunk.len();
+        let (mut slope, mut length) = (0.0, 0.0);
+        for ((p, &wi), &gi) in chunk.iter_mut().zip(&w[range.clone()]).zip(&g[range]) {
+            *p += wi * c;
+            slope += gi.dot(*p);
+            length += p.dot(*p);
+        }
+        (slope, length)
+    });
+    partials
+        .into_iter()
+        .fold((0.0, 0.0), |a, b| (a.0 + b.0, a.1 + b.1))
+}
+
+/// (Σ gᵢ·vᵢ, Σ vᵢ·vᵢ) over fixed chunks, in order.
+fn slope_and_length<P: Point>(g: &[P], v: &[P]) -> (f64, f64) {
+    (dot(g, v), dot(v, v))
 }
 
 /// v ← c·v.
@@ -239,11 +303,35 @@ fn scale<P: Point>(v: &mut [P], c: f64) {
     for_chunks_mut(v, |_, chunk| chunk.iter_mut().for_each(|p| *p = *p * c));
 }
 
-/// out ← a − b.
-fn difference<P: Point>(out: &mut [P], a: &[P], b: &[P]) {
-    for_chunks_mut(out, |first, chunk| {
-        for (k, p) in chunk.iter_mut().enumerate() {
-            *p = a[first + k] - b[first + k];
+/// s ← a − b and y ← c − d in one pass, returning (sᵀy, yᵀy) summed over fixed chunks in order.
+fn differences<P: Point>(
+    s: &mut [P],
+    y: &mut [P],
+    (a, b): (&[P], &[P]),
+    (c, d): (&[P], &[P]),
+) -> (f64, f64) {
+    let chunk = |k: usize, sc: &mut [P], yc: &mut [P]| {
+        let first = k * CHUNK;
+        let (mut sy, mut yy) = (0.0, 0.0);
+        for (j, (si, yi)) in sc.iter_mut().zip(yc.iter_mut()).enumerate() {
+            let i = first + j;
+            *si = a[i] - b[i];
+            *yi = c[i] - d[i];
+            sy += si.dot(*yi);
+            yy += yi.dot(*yi);
         }
-    });
+        (sy, yy)
+    };
+    let partials: Vec<(f64, f64)> = if s.len() <= CHUNK {
+        vec![chunk(0, s, y)]
+    } else {
+        s.par_chunks_mut(CHUNK)
+            .zip(y.par_chunks_mut(CHUNK))
+            .enumerate()
+            .map(|(k, (sc, yc))| chunk(k, sc, yc))
+            .collect()
+    };
+    partials
+        .into_iter()
+        .fold((0.0, 0.0), |acc, p| (acc.0 + p.0, acc.1 + p.1))
 }
