@@ -91,10 +91,15 @@ impl SimulateDim for Plane {
     }
 
     fn crossing_frames(triangles: &[Triangle], frames: &[Frame<DVec2>]) -> Option<usize> {
-        Some(crossing::crossing_frames(
-            triangles,
-            frames.iter().map(|f| f.vertices.as_slice()),
-        ))
+        // crossing::crossing_frames, with the frames tested in parallel (a count: any order).
+        use rayon::prelude::*;
+        let edges = crate::mesh::topology::boundary_edges(triangles);
+        Some(
+            frames
+                .par_iter()
+                .filter(|f| crossing::outline_crosses(&f.vertices, &edges))
+                .count(),
+        )
     }
 }
 
