@@ -760,6 +760,69 @@ mod tests {
         }
     }
 
+    /// The lower triangle of the triplets' matrix in compressed columns, built independently
+    /// of `factor_lower` (dense accumulation, then a scan).
+    fn lower_csc(n: usize, triplets: &[(usize, usize, f64)]) -> (Vec<usize>, Vec<usize>, Vec<f64>) {
+        let mut dense = vec![0.0; n * n];
+        for &(i, j, v) in triplets {
+            if i >= j {
+                dense[j * n + i] += v;
+            }
+        }
+        let (mut ptr, mut rows, mut vals) = (vec![0], Vec::new(), Vec::new());
+        for j in 0..n {
+            for i in j..n {
+                if dense[j * n + i] != 0.0 || i == j {
+                    rows.push(i);
+                    vals.push(dense[j * n + i]);
+                }
+            }
+            ptr.push(rows.len());
+        }
+        (ptr, rows, vals)
+    }
+
+    #[test]
+    fn a_lower_triangle_in_columns_factors_like_triplets() {
+        let (n, triplets) = spd(9, 8, 1e-2, 40, 17);
+        let (ptr, rows, vals) = lower_csc(n, &triplets);
+        let factor =
+            SparseCholesky::factor_lower(n, ptr.clone(), rows.clone(), vals.clone()).expect("SPD");
+        let b = rhs(n, 18);
+        let mut x = b.clone();
+        factor.solve_in_place(&mut x);
+        assert!(relative_residual(n, &triplets, &x, &b) < 1e-12);
+        // Malformed structures are refused, not factorised.
+        let mut unsorted = rows.clone();
+        unsorted.swap(1, 2);
+        assert!(matches!(
+            SparseCholesky::factor_lower(n, ptr.clone(), unsorted, vals.clone()),
+            Err(SparseError::Invalid(_))
+        ));
+        let mut upper = rows.clone();
+        upper[ptr[1]] = 0;
+        assert!(matches!(
+            SparseCholesky::factor_lower(n, ptr.clone(), upper, vals.clone()),
+            Err(SparseError::Invalid(_))
+        ));
+        let mut nan = vals.clone();
+        nan[0] = f64::NAN;
+        assert!(matches!(
+            SparseCholesky::factor_lower(n, ptr.clone(), rows.clone(), nan),
+            Err(SparseError::Invalid(_))
+        ));
+        assert!(matches!(
+            SparseCholesky::factor_lower(n + 1, ptr, rows, vals),
+            Err(SparseError::Invalid(_))
+        ));
+        // A singular matrix is caught as by `factor`.
+        let (ptr, rows, vals) = lower_csc(20, &grid_laplacian(5, 4, 0.0));
+        assert!(matches!(
+            SparseCholesky::factor_lower(20, ptr, rows, vals),
+            Err(SparseError::NotPositiveDefinite)
+        ));
+    }
+
     #[test]
     fn matches_dense_cholesky() {
         let (n, triplets) = spd(7, 7, 0.1, 30, 3);
