@@ -257,6 +257,25 @@ pub fn load(source: &Source, options: &PrepareOptions) -> Result<Pair> {
     }
 }
 
+/// The canvas the pair's shapes are drawn on when `source` is two SVG files: the union of
+/// both files' canvases ([`crate::input::svg::canvas`]), `[x, y, width, height]` with y down,
+/// for [`crate::record::trajectory::Trajectory::view_box`]; `None` for any other input.
+/// Errors name the file that does not parse.
+pub fn view_box(source: &Source) -> Result<Option<[f64; 4]>> {
+    let Source::Files(a, b) = source else {
+        return Ok(None);
+    };
+    if extension(a) != "svg" || extension(b) != "svg" {
+        return Ok(None);
+    }
+    let canvas = |path: &Path| crate::input::svg::canvas(&read(path)?).map_err(|e| bad(path, e));
+    let (p, q) = (canvas(a)?, canvas(b)?);
+    let (x0, y0) = (p[0].min(q[0]), p[1].min(q[1]));
+    let x1 = (p[0] + p[2]).max(q[0] + q[2]);
+    let y1 = (p[1] + p[3]).max(q[1] + q[3]);
+    Ok(Some([x0, y0, x1 - x0, y1 - y0]))
+}
+
 #[doc(hidden)]
 use crate::mesh::pair::AnyPair;
 

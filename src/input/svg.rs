@@ -344,6 +344,27 @@ fn check_path_data(xml: &usvg::roxmltree::Document) -> Result<(), SvgError> {
     Ok(())
 }
 
+/// The canvas of an SVG document, `[0, 0, width, height]`: the region its drawing is seen in,
+/// in the coordinates [`read_shape`] gives its points (the root `viewBox` and every transform
+/// flattened, as the SVG library does; y down here, so a shape point `(x, y)` is the canvas
+/// point `(x, −y)`). For the common icon, whose `width` and `height` equal its `viewBox` size
+/// (or are missing), these are the file's own user units.
+pub fn canvas(text: &str) -> Result<[f64; 4], SvgError> {
+    let xml = usvg::roxmltree::Document::parse_with_options(
+        text,
+        usvg::roxmltree::ParsingOptions {
+            allow_dtd: true,
+            ..Default::default()
+        },
+    )
+    .map_err(|e| SvgError::Malformed(e.to_string()))?;
+    check_path_data(&xml)?;
+    let tree = usvg::Tree::from_xmltree(&xml, &usvg_options())
+        .map_err(|e| SvgError::Malformed(e.to_string()))?;
+    let size = tree.size();
+    Ok([0.0, 0.0, f64::from(size.width()), f64::from(size.height())])
+}
+
 /// Reads the filled shape of an SVG document (see the module docs), in y-up coordinates.
 ///
 /// With `path_id = None` every filled element is read; with `Some(id)` only the path with that

@@ -274,6 +274,14 @@ pub struct Trajectory<P = DVec2> {
     pub target: Vec<P>,
     /// The frames, first to last.
     pub frames: Vec<Frame<P>>,
+    /// The canvas of the input SVG files, when the pair came from SVG: `[x, y, width,
+    /// height]` in SVG's orientation (y down), the union of both files' canvases in the
+    /// coordinates the SVG reader gives (transforms and the viewBox flattened, see
+    /// [`crate::input::svg::canvas`]). A vertex `(x, y)` of a frame is the SVG point `(x, −y)`.
+    /// The vector outputs draw in these coordinates when it is set (docs/formats.md, "Vector
+    /// outputs"); left out of `trajectory.json` otherwise.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub view_box: Option<[f64; 4]>,
     /// How the run went.
     pub summary: Summary,
 }

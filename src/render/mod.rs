@@ -1,5 +1,5 @@
 //! The render layer: pictures in memory — the plane and space renderers, distortion colours,
-//! energy plots, labels and GIF encoding.
+//! energy plots, labels, GIF encoding and vector (SVG) pictures.
 
 pub mod animation;
 pub mod distortion;
@@ -8,3 +8,4 @@ pub mod plane;
 pub mod plot;
 pub mod scene;
 pub mod space;
+pub mod vector;

@@ -3,8 +3,8 @@
 //!
 //! Morphing methods are judged by looking at them together: [`compare_image`] stacks one strip
 //! per trajectory (`compare.png`), [`compare_frames`] animates all rows at once
-//! (`compare.gif`), and [`write_compare`] writes both with a `legend.txt` of each row's
-//! summary. [`compare`] runs the methods of a [`CompareOptions`] on one pair, in the plane or
+//! (`compare.gif`), [`compare_svg`] animates them as vector outlines (`compare.svg`, 2D), and
+//! [`write_compare`] writes the pictures with a `legend.txt` of each row's summary. [`compare`] runs the methods of a [`CompareOptions`] on one pair, in the plane or
 //! in space ([`CompareDim`]), and [`Comparison::write_into`] writes the files.
 //!
 //! Rows of meshes in space are compared the same way by [`compare_image`] over [`Space`],
@@ -37,6 +37,8 @@ use crate::render::scene::{
     RenderDim, RenderOptions, STRIP_GAP, Scene, shared_view, strip_indices,
 };
 use crate::render::space::Camera;
+use crate::render::vector::{SvgMap, VectorScene, escape, hex, number};
+use crate::write::formats::Formats;
 use crate::write::outdir::OutDir;
 use crate::write::output::{write_atomic, write_png};
 
@@ -354,6 +356,58 @@ fn animation<P, D: RenderDim>(
         .collect())
 }
 
+/// The comparison as one animated SVG (`compare.svg`, plane runs only): the layout of
+/// [`compare_frames`] — a label band, then one cell per row, stacked — with each cell's
+/// outline animated over `frames` frames resampled as the GIF's are, all rows in one shared
+/// viewport and every cell in the pixels of its PNG cell ([`VectorScene`],
+/// docs/formats.md, "Vector outputs"). Labels are SVG text in a monospace font. Errors like
+/// [`compare_frames`], and for rows in space.
+pub fn compare_svg<D: CompareDim>(
+    rows: &[Row<D::Point>],
+    render: &RenderOptions,
+    camera: &D::Camera,
+    frames: usize,
+) -> Result<String, String> {
+    if frames == 0 {
+        return Err("an animation needs at least one frame".to_string());
+    }
+    let scenes = shared_scenes::<D>(rows, render, camera)?;
+    let layout = Layout::new(rows, render, 1);
+    let width = layout.column_x(1) - u64::from(STRIP_GAP);
+    let height = layout.row_y(rows.len()) - u64::from(STRIP_GAP);
+    let (cw, ch) = layout.cell;
+    let mut out = format!(
+        "<svg xmlns=\"http://www.w3.org/2000/svg\" width=\"{width}\" height=\"{height}\" viewBox=\"0 0 {width} {height}\">\n\
+         <rect x=\"0\" y=\"0\" width=\"{width}\" height=\"{height}\" fill=\"{}\"/>\n",
+        hex(layout.background)
+    );
+    // The bitmap font is 7 font pixels tall, its capitals about 0.7 em: the same height.
+    let size = 10 * layout.scale;
+    let pad = padding(layout.scale);
+    let ink = hex(text_colour(layout.background));
+    let duration = frames as f64 / render.fps;
+    for (r, (text, scene)) in layout.texts.iter().zip(&scenes).enumerate() {
+        let top = layout.row_y(r);
+        let baseline = top as f64 + 0.5 * (f64::from(ch) + 0.7 * f64::from(size));
+        out.push_str(&format!(
+            "<text x=\"{pad}\" y=\"{}\" font-family=\"monospace\" font-size=\"{size}\" fill=\"{ink}\">{}</text>\n",
+            number(baseline, 3),
+            escape(text)
+        ));
+        let view = D::viewport(&D::resized(&scene.view(), cw, ch));
+        let vector = VectorScene::with_map(scene, SvgMap::pixels(&view))?;
+        let indices = resample(scene.frame_count(), frames);
+        out.push_str(&format!(
+            "<svg x=\"{}\" y=\"{top}\" width=\"{cw}\" height=\"{ch}\" viewBox=\"0 0 {cw} {ch}\">\n",
+            layout.column_x(0)
+        ));
+        out.push_str(&vector.animated_body(&indices, duration));
+        out.push_str("</svg>\n");
+    }
+    out.push_str("</svg>\n");
+    Ok(out)
+}
+
 /// `legend.txt`: one line per row, `<number> <label as a quoted string> converged=<bool>
 /// iterations=<n> procrustes=<x> min_area_ratio=<x> flipped=<n> most_flipped=<n>
 /// crossing_frames=<n or -> stop=<reason>`, numbers in full precision (`flipped`: iterates or
@@ -383,7 +437,7 @@ pub fn legend<P>(rows: &[Row<P>]) -> String {
 }
 
 /// The names a compare writes at the top of its folder.
-pub const COMPARE_FILES: [&str; 3] = ["compare.png", "compare.gif", "legend.txt"];
+pub const COMPARE_FILES: [&str; 4] = ["compare.png", "compare.gif", "compare.svg", "legend.txt"];
 
 /// Writes `dir/compare.png` ([`compare_image`]), `dir/compare.gif` ([`compare_frames`] with
 /// [`COMPARE_GIF_FRAMES`] frames, looping) and `dir/legend.txt` ([`legend`]), claiming `dir`
@@ -419,24 +473,57 @@ pub fn write_compare_into<D: CompareDim>(
     render: &RenderOptions,
     camera: &D::Camera,
 ) -> Result<Vec<PathBuf>> {
+    write_compare_formats_into::<D>(dir, rows, render, camera, Formats::DEFAULT)
+}
+
+/// [`write_compare_into`] writing the pictures of `formats`: `compare.png` (png),
+/// `compare.gif` (gif), `compare.svg` ([`compare_svg`], svg; plane rows only, else an error
+/// naming `format`), and always `legend.txt`; returns the paths in that order.
+pub fn write_compare_formats_into<D: CompareDim>(
+    dir: &Path,
+    rows: &[Row<D::Point>],
+    render: &RenderOptions,
+    camera: &D::Camera,
+    formats: Formats,
+) -> Result<Vec<PathBuf>> {
     render.validate()?;
     D::check_camera(camera)?;
+    if formats.svg && D::DIM != 2 {
+        return Err(Error::option(
+            "format",
+            "SVG output is 2D only for now; 3D runs support png, gif and html",
+        ));
+    }
     write_pictures(
         dir,
         render,
-        || compare_image::<D>(rows, render, camera),
-        || compare_frames::<D>(rows, render, camera, COMPARE_GIF_FRAMES),
+        formats,
+        Pictures {
+            figure: &|| compare_image::<D>(rows, render, camera),
+            animation: &|| compare_frames::<D>(rows, render, camera, COMPARE_GIF_FRAMES),
+            vector: &|| compare_svg::<D>(rows, render, camera, COMPARE_GIF_FRAMES),
+        },
         &legend(rows),
     )
 }
 
-/// Writes `compare.png`, `compare.gif` and `legend.txt` into `dir` from the figure, the
-/// animation frames and the legend text.
+/// How each picture of a comparison is made.
+struct Pictures<'a> {
+    /// `compare.png`.
+    figure: &'a dyn Fn() -> Result<Pixmap, String>,
+    /// The frames of `compare.gif`.
+    animation: &'a dyn Fn() -> Result<Vec<Pixmap>, String>,
+    /// `compare.svg`.
+    vector: &'a dyn Fn() -> Result<String, String>,
+}
+
+/// Writes the pictures of `formats` (`compare.png`, `compare.gif`, `compare.svg`) and
+/// `legend.txt` into `dir`.
 fn write_pictures(
     dir: &Path,
     render: &RenderOptions,
-    figure: impl FnOnce() -> Result<Pixmap, String>,
-    animation: impl FnOnce() -> Result<Vec<Pixmap>, String>,
+    formats: Formats,
+    pictures: Pictures,
     legend: &str,
 ) -> Result<Vec<PathBuf>> {
     fs::create_dir_all(dir).map_err(|source| Error::Io {
@@ -448,18 +535,30 @@ fn write_pictures(
         move |message| Error::Encode { path, message }
     };
 
-    let png = dir.join("compare.png");
-    let figure = figure().map_err(encode(&png))?;
-    write_png(&png, &figure)?;
-
-    let gif = dir.join("compare.gif");
-    let frames = animation().map_err(encode(&gif))?;
-    let bytes = encode_gif(&frames, render.delay_centiseconds(), true).map_err(encode(&gif))?;
-    write_atomic(&gif, &bytes)?;
-
+    let mut files = Vec::new();
+    if formats.png {
+        let png = dir.join("compare.png");
+        let figure = (pictures.figure)().map_err(encode(&png))?;
+        write_png(&png, &figure)?;
+        files.push(png);
+    }
+    if formats.gif {
+        let gif = dir.join("compare.gif");
+        let frames = (pictures.animation)().map_err(encode(&gif))?;
+        let bytes = encode_gif(&frames, render.delay_centiseconds(), true).map_err(encode(&gif))?;
+        write_atomic(&gif, &bytes)?;
+        files.push(gif);
+    }
+    if formats.svg {
+        let svg = dir.join("compare.svg");
+        let text = (pictures.vector)().map_err(encode(&svg))?;
+        write_atomic(&svg, text.as_bytes())?;
+        files.push(svg);
+    }
     let txt = dir.join("legend.txt");
     write_atomic(&txt, legend.as_bytes())?;
-    Ok(vec![png, gif, txt])
+    files.push(txt);
+    Ok(files)
 }
 
 /// What a comparison runs: an interpolation function, or the simulator.
@@ -584,6 +683,18 @@ impl<D: CompareDim> Comparison<D> {
     ) -> Result<Vec<PathBuf>> {
         write_compare_into::<D>(dir, &self.rows(), render, camera)
     }
+
+    /// [`Comparison::write_into`] writing the pictures of `formats`
+    /// ([`write_compare_formats_into`]).
+    pub fn write_formats_into(
+        &self,
+        dir: &Path,
+        render: &RenderOptions,
+        camera: &D::Camera,
+        formats: Formats,
+    ) -> Result<Vec<PathBuf>> {
+        write_compare_formats_into::<D>(dir, &self.rows(), render, camera, formats)
+    }
 }
 
 /// Runs every method of `options` on `pair`, in order, and collects the trajectories; the
@@ -652,6 +763,7 @@ mod tests {
             triangles: vec![[0, 1, 2], [0, 2, 3]],
             target: corners.iter().map(|&p| f(1.0, p)).collect(),
             frames,
+            view_box: None,
             summary: Summary {
                 converged: n < 9, // any rule that tells the two test runs apart
                 iterations: n,

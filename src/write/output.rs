@@ -36,6 +36,7 @@ use crate::render::animation::{GifWriter, PaletteBuilder, encode_gif};
 use crate::render::plane::encode_png;
 use crate::render::plot::{DEFAULT_SIZE, energy_plot};
 use crate::render::scene::{RenderDim, Scene};
+use crate::render::vector::VectorScene;
 use crate::write::formats::Formats;
 use crate::write::outdir::OutDir;
 
@@ -336,7 +337,36 @@ fn write_run_budget<D: RenderDim>(
             written.files.push(path);
         }
     }
+    if formats.svg {
+        written.files.extend(write_vector(dir, scene)?);
+    }
     Ok(written)
+}
+
+/// Writes the vector outputs of a plane run into `dir` ([`VectorScene`]):
+/// `frames/frame_NNNNN.svg` (in parallel), `morph.svg` and `paths.json`; returns their paths in
+/// that order. A run in space is refused (an error naming `format`: SVG output is 2D only).
+pub fn write_vector<D: RenderDim>(dir: &Path, scene: &Scene<D>) -> Result<Vec<PathBuf>> {
+    let vector = VectorScene::new(scene).map_err(|reason| Error::option("format", reason))?;
+    let frames_dir = dir.join("frames");
+    fs::create_dir_all(&frames_dir).map_err(|source| Error::Io {
+        path: frames_dir.clone(),
+        source,
+    })?;
+    let mut names: Vec<PathBuf> = (0..vector.frame_count())
+        .map(|i| frames_dir.join(format!("frame_{i:05}.svg")))
+        .collect();
+    names
+        .par_iter()
+        .enumerate()
+        .map(|(i, path)| write_atomic(path, vector.frame_svg(i).as_bytes()))
+        .collect::<Result<Vec<()>>>()?;
+    let morph = dir.join("morph.svg");
+    write_atomic(&morph, vector.morph_svg().as_bytes())?;
+    let paths = dir.join("paths.json");
+    write_atomic(&paths, vector.paths_json().as_bytes())?;
+    names.extend([morph, paths]);
+    Ok(names)
 }
 
 /// The frames `range` for the GIF's second pass: read back from the PNGs just written (exact

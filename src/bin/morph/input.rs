@@ -22,6 +22,9 @@ pub struct Input<P = glam::DVec2> {
     pub path: Option<PathBuf>,
     /// The source OBJ file, parsed, when the pair came from two OBJ files (for `--obj`).
     pub obj: Option<shapemorph::input::obj::ObjTemplate>,
+    /// The canvas of the input SVG files (`Trajectory::view_box`), when the pair came from
+    /// two SVG files.
+    pub view_box: Option<[f64; 4]>,
 }
 
 /// An input of either dimension.
@@ -44,13 +47,13 @@ impl AnyInput {
     /// Loads the pair named by the arguments, in the plane or in space.
     pub fn load(input: &InputArgs) -> Result<AnyInput, Error> {
         let mut obj = None;
+        let mut view_box = None;
         let (pair, name, record, path) = if let (Some(a), Some(b)) = (&input.source, &input.target)
         {
             let pair;
-            (pair, obj) = prepare::load_with_obj(
-                &Source::Files(a.clone(), b.clone()),
-                &input.prepare_options(),
-            )?;
+            let files = Source::Files(a.clone(), b.clone());
+            (pair, obj) = prepare::load_with_obj(&files, &input.prepare_options())?;
+            view_box = prepare::view_box(&files)?;
             let record = serde_json::json!({ "source": a, "target": b, "points": input.points, "vertices": input.vertices, "refine": input.refine });
             (pair, None, record, Some(a.clone()))
         } else if let Some(path) = &input.input {
@@ -90,6 +93,7 @@ impl AnyInput {
         Ok(match pair {
             AnyPair::Plane(pair) => AnyInput::Plane(Input {
                 obj,
+                view_box,
                 ..Input::named(pair, name, record, path)
             }),
             AnyPair::Space(pair) => AnyInput::Space(Input {
@@ -141,6 +145,7 @@ impl<P: shapemorph::Point> Input<P> {
             record,
             path,
             obj: None,
+            view_box: None,
         }
     }
 
@@ -155,8 +160,10 @@ impl<P: shapemorph::Point> Input<P> {
         }
     }
 
-    /// Records the input and the flags in effect in a trajectory's params.
+    /// Records the input and the flags in effect in a trajectory's params, and the input
+    /// SVG files' canvas in its `view_box`.
     pub fn record_in(&self, trajectory: &mut Trajectory<P>, flags: &Flags) {
+        trajectory.view_box = self.view_box;
         if let serde_json::Value::Object(map) = &mut trajectory.params {
             map.insert("input".into(), self.record.clone());
             map.insert("flags".into(), serde_json::Value::Object(flags.clone()));

@@ -714,6 +714,7 @@ where
         triangles: pair.triangles().to_vec(),
         target: pair.target().to_vec(),
         frames,
+        view_box: None,
         summary: Summary {
             converged: true,
             iterations: f,

@@ -184,6 +184,7 @@ where
         triangles: pair.triangles().to_vec(),
         target: pair.target().to_vec(),
         frames,
+        view_box: None,
         summary: Summary {
             iterations: offset,
             min_area_ratio: flips.worst_ratio,

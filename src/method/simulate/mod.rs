@@ -913,6 +913,7 @@ fn simulate_one<D: SimulateDim>(
         triangles: pair.triangles().to_vec(),
         target: pair.target().to_vec(),
         frames,
+        view_box: None,
         summary: Summary {
             converged: stop == Stop::Converged,
             iterations: sim.iteration,

@@ -29,19 +29,21 @@ pub fn run(args: &CompareArgs, voice: Voice) -> anyhow::Result<Outcome> {
             .tets
             .unwrap_or(SimulateOptions::DEFAULT_TETS),
     };
+    let formats = args.formats.format;
     let early = claim_early(args.out.as_deref(), false)?;
     let input = AnyInput::load(&args.input)?;
+    super::check_formats(formats, &input)?;
     let out = claim_or_default(early, input.name(), "compare")?;
     let dir = out.path().to_owned();
     let (name, summaries, ratio) = match input {
         AnyInput::Plane(input) => {
             let c = compare(&input.pair, &options).map_err(|e| input.blame(e))?;
-            c.write_into(out.staging(), &render, &())?;
+            c.write_formats_into(out.staging(), &render, &(), formats)?;
             (input.name, c.summaries(), c.ratio())
         }
         AnyInput::Space(input) => {
             let c = compare(&input.pair, &options).map_err(|e| input.blame(e))?;
-            c.write_into(out.staging(), &render, &camera)?;
+            c.write_formats_into(out.staging(), &render, &camera, formats)?;
             (input.name, c.summaries(), c.ratio())
         }
     };

@@ -127,8 +127,30 @@ pub fn start_run(
     }
     let early = claim_early(output.out.as_deref(), output.no_write)?;
     let input = AnyInput::load(input)?;
+    if !output.no_write {
+        check_formats(output.formats(), &input)?;
+    }
     let out = claim_for(early, output.no_write, input.name(), command)?;
     Ok((input, out, camera, render))
+}
+
+/// Refuses `--format svg` for a pair in space before any work: vector output is 2D only.
+pub fn check_formats(
+    formats: shapemorph::write::formats::Formats,
+    input: &AnyInput,
+) -> Result<(), Error> {
+    match input {
+        AnyInput::Space(_) if formats.svg => Err(svg_is_2d()),
+        _ => Ok(()),
+    }
+}
+
+/// The error of `--format svg` for a 3D run.
+pub fn svg_is_2d() -> Error {
+    Error::option(
+        "format",
+        "svg is for 2D runs only for now (this run is 3D); 3D runs support png,gif,html",
+    )
 }
 
 /// Writes a finished run into its claimed folder `out` (or prints its summary with

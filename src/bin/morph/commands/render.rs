@@ -40,10 +40,14 @@ pub fn run(
             e => e,
         })
     };
+    let space = shapemorph::input::trajectory_file::dimension(path)? == 3;
+    if space && formats.svg {
+        return Err(super::svg_is_2d().into());
+    }
     let dir = OutDir::claim(out)?;
     let staging = dir.staging();
     let off = ObjFrames::Off;
-    let frames = if shapemorph::input::trajectory_file::dimension(path)? == 3 {
+    let frames = if space {
         let trajectory = shapemorph::input::trajectory_file::load::<glam::DVec3>(path)?;
         fits(trajectory.frames.len())?;
         let scene = Scene::<Space>::new(&trajectory, &render, &camera);

@@ -1,0 +1,624 @@
+//! A plane run as vector pictures, in memory: one SVG per frame, the animated `morph.svg`
+//! and the outline paths of `paths.json` (docs/formats.md, "Vector outputs").
+//!
+//! A frame is drawn as its outline rather than its triangles: the loops of
+//! [`Boundary::of`] (found once, on the first frame) filled with the non-zero rule, one path
+//! of `M x y L … Z` loops per part, which is the union of the triangles for as long as the
+//! mesh does not fold over itself — what the PNG's triangle fill shows. Under it the faint
+//! outline of the placed target, over it the wireframe (its unique edges chained into few
+//! polylines), in the colours and widths of the run's [`Style`], so an SVG frame looks like
+//! its PNG. The loops keep their vertices from frame to frame, so every frame's `d` has the
+//! same commands and only the numbers change: the animation swaps whole strings, one per
+//! frame (`calcMode="discrete"`), and a script can tween them itself.
+//!
+//! Coordinates ([`SvgMap`]) are those of the PNG frames (the scene's [`Viewport`], `viewBox`
+//! `0 0 W H`, so an SVG frame rasterises onto its PNG), or, when the run came from SVG files
+//! ([`Trajectory::view_box`]), the input's own coordinates `(x, −y)` in its canvas, so the
+//! morph drops back into the drawing it came from. Numbers are written with a fixed number of
+//! decimals (3 at pixel scale) and trailing zeros trimmed: the same run gives the same bytes.
+//! The render layer writes no files; `crate::write::output` does.
+
+use std::fmt::Write as _;
+
+use glam::DVec2;
+
+use crate::math::point::Point;
+use crate::mesh::boundary::Boundary;
+use crate::mesh::pair::Triangle;
+use crate::mesh::topology::unique_edges;
+use crate::record::trajectory::Trajectory;
+use crate::render::plane::{Style, Viewport};
+use crate::render::scene::{RenderDim, Scene};
+
+/// Decimals of a coordinate at one pixel per unit: a thousandth of a pixel.
+pub const PIXEL_DECIMALS: i32 = 3;
+
+/// The largest magnitude a written coordinate takes (points beyond are clamped; no frame
+/// that is framed at all comes near it).
+pub const MAX_COORDINATE: f64 = 1e9;
+
+/// Which coordinates the vector outputs use (`paths.json`'s `"coordinates"`).
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Coordinates {
+    /// The PNG frames' pixels: x right, y down, `viewBox` `0 0 W H`.
+    Pixels,
+    /// The input SVG files' own coordinates: `(x, −y)` of a vertex, in their canvas.
+    Input,
+}
+
+impl Coordinates {
+    /// The name written in `paths.json`.
+    pub fn name(self) -> &'static str {
+        match self {
+            Coordinates::Pixels => "pixels",
+            Coordinates::Input => "input",
+        }
+    }
+}
+
+/// How world points (y up) become SVG user units (y down), with the `viewBox`, the picture's
+/// size in pixels and the decimals numbers are written with.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct SvgMap {
+    /// Which coordinates these are.
+    coordinates: Coordinates,
+    /// The world point at the centre and pixels per world unit (pixels), or the identity
+    /// with y negated (input).
+    center: DVec2,
+    scale: f64,
+    /// `[x, y, width, height]` of the `viewBox`.
+    view_box: [f64; 4],
+    /// The picture's `width` and `height` attributes, in pixels.
+    size: (u32, u32),
+    /// Decimals of every coordinate written.
+    decimals: usize,
+}
+
+impl SvgMap {
+    /// The coordinates of `viewport`'s pixels, as [`Viewport::to_pixel`] computes them (in
+    /// f64): `viewBox` `0 0 W H` at W × H pixels.
+    pub fn pixels(viewport: &Viewport) -> SvgMap {
+        let (w, h) = (viewport.width(), viewport.height());
+        SvgMap {
+            coordinates: Coordinates::Pixels,
+            center: viewport.center(),
+            scale: viewport.scale(),
+            view_box: [0.0, 0.0, f64::from(w), f64::from(h)],
+            size: (w, h),
+            decimals: PIXEL_DECIMALS as usize,
+        }
+    }
+
+    /// The input's own coordinates `(x, −y)` in `view_box` (`[x, y, width, height]`, y
+    /// down), shown at `size` pixels; a view box that is not finite and positive in size falls
+    /// back to a unit square.
+    pub fn input(view_box: [f64; 4], size: (u32, u32)) -> SvgMap {
+        let usable =
+            view_box.iter().all(|v| v.is_finite()) && view_box[2] > 0.0 && view_box[3] > 0.0;
+        let view_box = if usable {
+            view_box
+        } else {
+            [0.0, 0.0, 1.0, 1.0]
+        };
+        let size = (size.0.max(1), size.1.max(1));
+        SvgMap {
+            coordinates: Coordinates::Input,
+            center: DVec2::ZERO,
+            scale: 1.0,
+            view_box,
+            size,
+            decimals: decimals_at(pixels_per_unit(view_box, size)),
+        }
+    }
+
+    /// The map a trajectory's vector outputs use: its input's coordinates when it has a
+    /// [`Trajectory::view_box`], else `viewport`'s pixels.
+    pub fn for_run<P>(trajectory: &Trajectory<P>, viewport: &Viewport) -> SvgMap {
+        match trajectory.view_box {
+            Some(view_box) => SvgMap::input(view_box, (viewport.width(), viewport.height())),
+            None => SvgMap::pixels(viewport),
+        }
+    }
+
+    /// The SVG point of world point `p`, each coordinate clamped to ±[`MAX_COORDINATE`] (NaN
+    /// to 0).
+    pub fn apply(&self, p: DVec2) -> DVec2 {
+        let q = match self.coordinates {
+            Coordinates::Pixels => {
+                let d = (p - self.center) * self.scale;
+                DVec2::new(0.5 * self.view_box[2] + d.x, 0.5 * self.view_box[3] - d.y)
+            }
+            Coordinates::Input => DVec2::new(p.x, -p.y),
+        };
+        let clamp = |v: f64| {
+            if v.is_nan() {
+                0.0
+            } else {
+                v.clamp(-MAX_COORDINATE, MAX_COORDINATE)
+            }
+        };
+        DVec2::new(clamp(q.x), clamp(q.y))
+    }
+
+    /// Which coordinates these are.
+    pub fn coordinates(&self) -> Coordinates {
+        self.coordinates
+    }
+
+    /// `[x, y, width, height]` of the `viewBox`.
+    pub fn view_box(&self) -> [f64; 4] {
+        self.view_box
+    }
+
+    /// The picture's size in pixels (`width`, `height` attributes).
+    pub fn size(&self) -> (u32, u32) {
+        self.size
+    }
+
+    /// Pixels per user unit when the picture is shown at its size (the `viewBox` fitted in,
+    /// as SVG's default `xMidYMid meet` does).
+    pub fn pixels_per_unit(&self) -> f64 {
+        pixels_per_unit(self.view_box, self.size)
+    }
+
+    /// Decimals every coordinate is written with.
+    pub fn decimals(&self) -> usize {
+        self.decimals
+    }
+
+    /// `v` as written: [`SvgMap::decimals`] decimals, trailing zeros trimmed.
+    pub fn number(&self, v: f64) -> String {
+        number(v, self.decimals)
+    }
+
+    /// A line width of `px` pixels in user units.
+    fn width(&self, px: f32) -> String {
+        number(f64::from(px) / self.pixels_per_unit(), self.decimals + 1)
+    }
+}
+
+/// Pixels per unit of `view_box` shown at `size` (`meet`).
+fn pixels_per_unit(view_box: [f64; 4], size: (u32, u32)) -> f64 {
+    (f64::from(size.0) / view_box[2]).min(f64::from(size.1) / view_box[3])
+}
+
+/// Decimals that keep a thousandth of a pixel at `pixels_per_unit`, within 0..=9.
+fn decimals_at(pixels_per_unit: f64) -> usize {
+    let extra = if pixels_per_unit.is_finite() && pixels_per_unit > 0.0 {
+        pixels_per_unit.log10().ceil()
+    } else {
+        0.0
+    };
+    (f64::from(PIXEL_DECIMALS) + extra).clamp(0.0, 9.0) as usize
+}
+
+/// `v` with `decimals` decimals, trailing zeros (and a trailing point) trimmed, `-0` as `0`:
+/// a valid number in SVG and in JSON.
+pub fn number(v: f64, decimals: usize) -> String {
+    let v = if v.is_finite() { v } else { 0.0 };
+    let mut s = format!("{v:.decimals$}");
+    if s.contains('.') {
+        let trimmed = s.trim_end_matches('0').trim_end_matches('.').len();
+        s.truncate(trimmed);
+    }
+    if s == "-0" {
+        s = "0".into();
+    }
+    s
+}
+
+/// `#rrggbb` of an RGB colour.
+pub fn hex(rgb: [u8; 3]) -> String {
+    format!("#{:02x}{:02x}{:02x}", rgb[0], rgb[1], rgb[2])
+}
+
+/// Text for an XML attribute or element: `&`, `<`, `>`, `"` escaped.
+pub fn escape(text: &str) -> String {
+    let mut out = String::with_capacity(text.len());
+    for c in text.chars() {
+        match c {
+            '&' => out.push_str("&amp;"),
+            '<' => out.push_str("&lt;"),
+            '>' => out.push_str("&gt;"),
+            '"' => out.push_str("&quot;"),
+            _ => out.push(c),
+        }
+    }
+    out
+}
+
+/// The unique edges of `triangles` chained into polylines (vertex index lists, each at least
+/// two long): every edge in exactly one polyline, chains started at odd-degree vertices first
+/// (in vertex order) so there are few of them, each going on along the unused edge to the
+/// smallest vertex. Stroked with round joins and caps, the chains draw what the edges do.
+pub fn edge_chains(triangles: &[Triangle]) -> Vec<Vec<usize>> {
+    let edges = unique_edges(triangles);
+    let n = edges.iter().map(|e| e[1] + 1).max().unwrap_or(0);
+    // Adjacency as (neighbour, edge id), sorted by neighbour.
+    let mut adjacent: Vec<Vec<(usize, usize)>> = vec![Vec::new(); n];
+    for (k, &[a, b]) in edges.iter().enumerate() {
+        adjacent[a].push((b, k));
+        adjacent[b].push((a, k));
+    }
+    for list in &mut adjacent {
+        list.sort_unstable();
+    }
+    let mut used = vec![false; edges.len()];
+    let mut free: Vec<usize> = adjacent.iter().map(Vec::len).collect();
+    let mut next = vec![0usize; n];
+    let mut chains = Vec::new();
+    let odd: Vec<usize> = (0..n).filter(|&v| free[v] % 2 == 1).collect();
+    for start in odd.into_iter().chain(0..n) {
+        while free[start] > 0 {
+            let mut chain = vec![start];
+            let mut at = start;
+            loop {
+                let list = &adjacent[at];
+                while next[at] < list.len() && used[list[next[at]].1] {
+                    next[at] += 1;
+                }
+                let Some(&(to, k)) = list.get(next[at]) else {
+                    break;
+                };
+                used[k] = true;
+                free[at] -= 1;
+                free[to] -= 1;
+                chain.push(to);
+                at = to;
+            }
+            chains.push(chain);
+        }
+    }
+    chains
+}
+
+/// A plane run ready to be written as vector pictures: the outline found on its first frame,
+/// the wireframe's chains, the placed target's outline, the map into SVG coordinates and the
+/// look (module docs).
+#[derive(Clone, Debug)]
+pub struct VectorScene {
+    /// The frames' vertices in world coordinates (y up).
+    frames: Vec<Vec<DVec2>>,
+    /// Each frame's index and its time or iteration.
+    times: Vec<(usize, Option<f64>, Option<usize>)>,
+    /// The outline, oriented and grouped on the first frame.
+    boundary: Boundary,
+    /// The wireframe as polylines (empty without a wireframe).
+    wire: Vec<Vec<usize>>,
+    /// The `d` of the placed target's outline (without one: `None`).
+    ghost: Option<String>,
+    /// World to SVG.
+    map: SvgMap,
+    /// Colours and widths.
+    style: Style,
+    /// Frames per second of the animation.
+    fps: f64,
+}
+
+impl VectorScene {
+    /// The vector form of `scene`, a plane run: in its input's coordinates when the
+    /// trajectory has a [`Trajectory::view_box`], else in the pixels of the scene's view.
+    /// Errors for a run in space (vector outputs are 2D only).
+    pub fn new<D: RenderDim>(scene: &Scene<'_, D>) -> Result<VectorScene, String> {
+        let viewport = D::viewport(&scene.view());
+        VectorScene::with_map(scene, SvgMap::for_run(scene.trajectory(), &viewport))
+    }
+
+    /// The vector form of `scene` in the coordinates of `map` (e.g. the pixels of one cell of
+    /// a comparison, [`SvgMap::pixels`] of the shared view resized). Errors for a run in space.
+    pub fn with_map<D: RenderDim>(
+        scene: &Scene<'_, D>,
+        map: SvgMap,
+    ) -> Result<VectorScene, String> {
+        if D::DIM != 2 {
+            return Err(
+                "SVG output is 2D only for now; 3D runs support png, gif and html".to_string(),
+            );
+        }
+        let trajectory = scene.trajectory();
+        let plane = |v: &[D::Point]| -> Vec<DVec2> {
+            v.iter()
+                .map(|p| {
+                    let c = p.coords();
+                    DVec2::new(
+                        c.first().copied().unwrap_or(0.0),
+                        c.get(1).copied().unwrap_or(0.0),
+                    )
+                })
+                .collect()
+        };
+        let frames: Vec<Vec<DVec2>> = trajectory
+            .frames
+            .iter()
+            .map(|f| plane(&f.vertices))
+            .collect();
+        let times = trajectory
+            .frames
+            .iter()
+            .map(|f| (f.index, f.t, f.iteration))
+            .collect();
+        let triangles = &trajectory.triangles;
+        let boundary = frames
+            .first()
+            .map(|first| Boundary::of(first, triangles))
+            .unwrap_or_default();
+        let style = scene.options().style;
+        let wire = if style.wireframe && drawn(style.stroke_width) {
+            edge_chains(triangles)
+        } else {
+            Vec::new()
+        };
+        let ghost = match scene.overlay() {
+            Some(overlay) if drawn(style.outline_width) => {
+                let outline = Boundary::of(overlay.vertices, triangles);
+                let mut d = String::new();
+                for ring in outline.loops() {
+                    push_loop(&mut d, &map, overlay.vertices, ring, true);
+                }
+                (!d.is_empty()).then_some(d)
+            }
+            _ => None,
+        };
+        Ok(VectorScene {
+            frames,
+            times,
+            boundary,
+            wire,
+            ghost,
+            map,
+            style,
+            fps: scene.options().fps,
+        })
+    }
+
+    /// The map into SVG coordinates.
+    pub fn map(&self) -> &SvgMap {
+        &self.map
+    }
+
+    /// The number of frames.
+    pub fn frame_count(&self) -> usize {
+        self.frames.len()
+    }
+
+    /// The outline the frames are drawn with.
+    pub fn boundary(&self) -> &Boundary {
+        &self.boundary
+    }
+
+    /// The `d` of part `part` at frame `frame`: one `M x y L x y … Z` per loop, outer loop
+    /// first (empty for an index out of range).
+    pub fn part_d(&self, frame: usize, part: usize) -> String {
+        let mut d = String::new();
+        if let (Some(v), Some(p)) = (self.frames.get(frame), self.boundary.parts.get(part)) {
+            for ring in &p.loops {
+                push_loop(&mut d, &self.map, v, ring, true);
+            }
+        }
+        d
+    }
+
+    /// The `d` of every part at frame `frame`, parts one after the other.
+    pub fn frame_d(&self, frame: usize) -> String {
+        let parts: Vec<String> = (0..self.boundary.parts.len())
+            .map(|p| self.part_d(frame, p))
+            .collect();
+        parts.join(" ")
+    }
+
+    /// The points of every loop of part `part` at frame `frame` in SVG coordinates, rounded as
+    /// the `d` strings write them.
+    pub fn part_loops(&self, frame: usize, part: usize) -> Vec<Vec<[String; 2]>> {
+        let (Some(v), Some(p)) = (self.frames.get(frame), self.boundary.parts.get(part)) else {
+            return Vec::new();
+        };
+        p.loops
+            .iter()
+            .map(|ring| {
+                ring.iter()
+                    .map(|&i| {
+                        let q = self.map.apply(v.get(i).copied().unwrap_or(DVec2::ZERO));
+                        [self.map.number(q.x), self.map.number(q.y)]
+                    })
+                    .collect()
+            })
+            .collect()
+    }
+
+    /// The `d` of the wireframe at frame `frame` (empty without one).
+    pub fn wire_d(&self, frame: usize) -> String {
+        let mut d = String::new();
+        if let Some(v) = self.frames.get(frame) {
+            for chain in &self.wire {
+                push_loop(&mut d, &self.map, v, chain, false);
+            }
+        }
+        d
+    }
+
+    /// The `<svg …>` opening tag and the background.
+    fn open(&self, out: &mut String) {
+        let [x, y, w, h] = self.map.view_box.map(|v| self.map.number(v));
+        let (pw, ph) = self.map.size;
+        let _ = writeln!(
+            out,
+            r#"<svg xmlns="http://www.w3.org/2000/svg" width="{pw}" height="{ph}" viewBox="{x} {y} {w} {h}">"#
+        );
+        let _ = writeln!(
+            out,
+            r#"<rect x="{x}" y="{y}" width="{w}" height="{h}" fill="{}"/>"#,
+            hex(self.style.background)
+        );
+    }
+
+    /// The attributes of a stroked line of `rgb` and `px` pixels.
+    fn stroke(&self, rgb: [u8; 3], px: f32) -> String {
+        format!(
+            r#"fill="none" stroke="{}" stroke-width="{}" stroke-linecap="round" stroke-linejoin="round""#,
+            hex(rgb),
+            self.map.width(px)
+        )
+    }
+
+    /// The attributes of the filled shape.
+    fn fill(&self) -> String {
+        format!(r#"fill="{}" fill-rule="nonzero""#, hex(self.style.fill))
+    }
+
+    /// `frames/frame_NNNNN.svg` of frame `frame`: background, target outline, the filled
+    /// outline (all parts in one path), the wireframe.
+    pub fn frame_svg(&self, frame: usize) -> String {
+        let mut out = String::new();
+        self.open(&mut out);
+        if let Some(ghost) = &self.ghost {
+            let stroke = self.stroke(self.style.outline, self.style.outline_width);
+            let _ = writeln!(out, r#"<path {stroke} d="{ghost}"/>"#);
+        }
+        let d = self.frame_d(frame);
+        if !d.is_empty() {
+            let _ = writeln!(out, r#"<path {} d="{d}"/>"#, self.fill());
+        }
+        let wire = self.wire_d(frame);
+        if !wire.is_empty() {
+            let stroke = self.stroke(self.style.stroke, self.style.stroke_width);
+            let _ = writeln!(out, r#"<path {stroke} d="{wire}"/>"#);
+        }
+        out.push_str("</svg>\n");
+        out
+    }
+
+    /// The animation's length in seconds for `count` frames: `count / fps`.
+    pub fn duration(&self, count: usize) -> f64 {
+        count as f64 / self.fps
+    }
+
+    /// The animated elements (no `<svg>` around them) that play the frames `indices` in
+    /// `duration` seconds, looping: the target outline, one path per part, the wireframe,
+    /// each showing frame `indices[0]` until the animation runs (e.g. in a viewer without
+    /// SMIL).
+    pub fn animated_body(&self, indices: &[usize], duration: f64) -> String {
+        let mut out = String::new();
+        if let Some(ghost) = &self.ghost {
+            let stroke = self.stroke(self.style.outline, self.style.outline_width);
+            let _ = writeln!(out, r#"<path {stroke} d="{ghost}"/>"#);
+        }
+        let first = indices.first().copied().unwrap_or(0);
+        let dur = number(duration, 6);
+        let animate = |out: &mut String, attributes: &str, d: &dyn Fn(usize) -> String| {
+            let _ = write!(
+                out,
+                r#"<path {attributes} d="{}"><animate attributeName="d" dur="{dur}s" repeatCount="indefinite" calcMode="discrete" values=""#,
+                d(first)
+            );
+            for (k, &i) in indices.iter().enumerate() {
+                if k > 0 {
+                    out.push(';');
+                }
+                out.push_str(&d(i));
+            }
+            out.push_str("\"/></path>\n");
+        };
+        for part in 0..self.boundary.parts.len() {
+            animate(&mut out, &self.fill(), &|i| self.part_d(i, part));
+        }
+        if !self.wire.is_empty() {
+            let stroke = self.stroke(self.style.stroke, self.style.stroke_width);
+            animate(&mut out, &stroke, &|i| self.wire_d(i));
+        }
+        out
+    }
+
+    /// `morph.svg`: every frame in order at the run's frame rate, looping, with the look of
+    /// the frames (SMIL `<animate>` of each path's `d`, `calcMode="discrete"`: exactly the
+    /// frames, each for 1/fps seconds).
+    pub fn morph_svg(&self) -> String {
+        let indices: Vec<usize> = (0..self.frames.len()).collect();
+        let mut out = String::new();
+        self.open(&mut out);
+        out.push_str(&self.animated_body(&indices, self.duration(indices.len())));
+        out.push_str("</svg>\n");
+        out
+    }
+
+    /// `paths.json`: the coordinates (`"coordinates"`, `"viewBox"`, `"size"`), `"fps"`, and
+    /// per frame its `"index"`, `"t"` or `"iteration"`, and per part its `"d"` and its
+    /// `"loops"` as point lists (the numbers of the `d`), as one line of JSON per frame.
+    pub fn paths_json(&self) -> String {
+        let [x, y, w, h] = self.map.view_box.map(|v| self.map.number(v));
+        let (pw, ph) = self.map.size;
+        let fps = serde_json::to_string(&self.fps).unwrap_or_else(|_| "0".into());
+        let mut out = format!(
+            "{{\"coordinates\":\"{}\",\"viewBox\":[{x},{y},{w},{h}],\"size\":[{pw},{ph}],\"fps\":{fps},\"frames\":[",
+            self.map.coordinates.name()
+        );
+        for (k, &(index, t, iteration)) in self.times.iter().enumerate() {
+            out.push_str(if k == 0 { "\n" } else { ",\n" });
+            let _ = write!(out, "{{\"index\":{index}");
+            if let Some(t) = t.filter(|t| t.is_finite()) {
+                let _ = write!(
+                    out,
+                    ",\"t\":{}",
+                    serde_json::to_string(&t).unwrap_or_else(|_| "0".into())
+                );
+            }
+            if let Some(iteration) = iteration {
+                let _ = write!(out, ",\"iteration\":{iteration}");
+            }
+            out.push_str(",\"parts\":[");
+            for part in 0..self.boundary.parts.len() {
+                if part > 0 {
+                    out.push(',');
+                }
+                let _ = write!(out, "{{\"d\":\"{}\",\"loops\":[", self.part_d(k, part));
+                for (r, ring) in self.part_loops(k, part).iter().enumerate() {
+                    if r > 0 {
+                        out.push(',');
+                    }
+                    out.push('[');
+                    for (j, [px, py]) in ring.iter().enumerate() {
+                        if j > 0 {
+                            out.push(',');
+                        }
+                        let _ = write!(out, "[{px},{py}]");
+                    }
+                    out.push(']');
+                }
+                out.push_str("]}");
+            }
+            out.push_str("]}");
+        }
+        out.push_str("\n]}\n");
+        out
+    }
+}
+
+/// True for a line width that draws something.
+fn drawn(width: f32) -> bool {
+    width > 0.0 && width.is_finite()
+}
+
+/// Appends `M x y L x y …` of `ring`'s points of `vertices` (then `Z` when `close`), after a
+/// space when `d` is not empty.
+fn push_loop(d: &mut String, map: &SvgMap, vertices: &[DVec2], ring: &[usize], close: bool) {
+    if ring.is_empty() {
+        return;
+    }
+    if !d.is_empty() {
+        d.push(' ');
+    }
+    for (k, &i) in ring.iter().enumerate() {
+        let q = map.apply(vertices.get(i).copied().unwrap_or(DVec2::ZERO));
+        d.push_str(match k {
+            0 => "M",
+            1 => " L",
+            _ => " ",
+        });
+        let _ = write!(d, "{} {}", map.number(q.x), map.number(q.y));
+    }
+    if close {
+        d.push_str(" Z");
+    }
+}
+
+#[cfg(test)]
+mod tests;
