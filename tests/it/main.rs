@@ -5,7 +5,7 @@
 //! folders (`hostile`), real input files (`inputs`, `svg_shapes`), the methods against
 //! independent computations (`simulate`, `simulate3`, `interpolate`, `interpolate3`), the
 //! mesher's quality on real outlines (`mesh_quality`), 3D pictures (`render3`), run files
-//! (`runfile`) and sweeps (`sweep`). `common` holds the shared helpers and the independent
+//! (`runfile`), sweeps (`sweep`) and the vector outputs (`vector`). `common` holds the shared helpers and the independent
 //! reference computations.
 
 mod common;
@@ -32,3 +32,4 @@ mod simulate;
 mod simulate3;
 mod svg_shapes;
 mod sweep;
+mod vector;

@@ -94,6 +94,7 @@ fn twist_run(n: usize) -> Trajectory3 {
         triangles,
         target: at(1.0),
         frames,
+        view_box: None,
         summary: Summary {
             converged: true,
             iterations: n,
