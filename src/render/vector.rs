@@ -91,7 +91,8 @@ impl SvgMap {
 
     /// The input's own coordinates `(x, −y)` in `view_box` (`[x, y, width, height]`, y
     /// down), shown at `size` pixels; a view box that is not finite and positive in size falls
-    /// back to a unit square.
+    /// back to a unit square. The picture's size is the view box fitted into `size`, keeping
+    /// its aspect.
     pub fn input(view_box: [f64; 4], size: (u32, u32)) -> SvgMap {
         let usable =
             view_box.iter().all(|v| v.is_finite()) && view_box[2] > 0.0 && view_box[3] > 0.0;
@@ -100,7 +101,10 @@ impl SvgMap {
         } else {
             [0.0, 0.0, 1.0, 1.0]
         };
-        let size = (size.0.max(1), size.1.max(1));
+        // The view box fitted into `size`, keeping its aspect (no letterbox bands).
+        let fit = pixels_per_unit(view_box, (size.0.max(1), size.1.max(1)));
+        let side = |units: f64| (units * fit).round().clamp(1.0, f64::from(u32::MAX)) as u32;
+        let size = (side(view_box[2]), side(view_box[3]));
         SvgMap {
             coordinates: Coordinates::Input,
             center: DVec2::ZERO,
@@ -425,12 +429,56 @@ impl VectorScene {
             .collect()
     }
 
-    /// The `d` of the wireframe at frame `frame` (empty without one).
+    /// The `d` of the wireframe at frame `frame` (empty without one): each chain as
+    /// `M x y l dx dy …`, to keep this, the longest path, short: the steps relative
+    /// (differences of the rounded points, so nothing drifts), a hundredth of a pixel (one
+    /// decimal fewer than the outlines: invisible in a line a pixel wide), leading zeros
+    /// left out (`.25`, `-.5`, as SVG's path grammar allows).
     pub fn wire_d(&self, frame: usize) -> String {
         let mut d = String::new();
-        if let Some(v) = self.frames.get(frame) {
-            for chain in &self.wire {
-                push_loop(&mut d, &self.map, v, chain, false);
+        let Some(v) = self.frames.get(frame) else {
+            return d;
+        };
+        let decimals = self.map.decimals.saturating_sub(1);
+        let scale = 10f64.powi(decimals as i32);
+        // A point in whole units of the last decimal written.
+        let at = |i: usize| {
+            let q = self.map.apply(v.get(i).copied().unwrap_or(DVec2::ZERO));
+            ((q.x * scale).round(), (q.y * scale).round())
+        };
+        let push = |d: &mut String, units: f64| {
+            let text = number(units / scale, decimals);
+            let text = match text.strip_prefix("0.") {
+                Some(rest) => format!(".{rest}"),
+                None => match text.strip_prefix("-0.") {
+                    Some(rest) => format!("-.{rest}"),
+                    None => text,
+                },
+            };
+            if !(text.starts_with('-') || d.ends_with(['M', 'l'])) {
+                d.push(' ');
+            }
+            d.push_str(&text);
+        };
+        for chain in &self.wire {
+            let Some(&first) = chain.first() else {
+                continue;
+            };
+            if !d.is_empty() {
+                d.push(' ');
+            }
+            d.push('M');
+            let mut last = at(first);
+            push(&mut d, last.0);
+            push(&mut d, last.1);
+            for (k, &i) in chain.iter().enumerate().skip(1) {
+                if k == 1 {
+                    d.push('l');
+                }
+                let next = at(i);
+                push(&mut d, next.0 - last.0);
+                push(&mut d, next.1 - last.1);
+                last = next;
             }
         }
         d

@@ -200,6 +200,31 @@ fn paths_json_round_trips_to_the_frames_boundary() {
         }
         edges.sort_unstable();
         assert_eq!(edges, want_edges, "frame {k}: the loops are the boundary");
+        // The wireframe's relative steps land on the frame's vertices too, to half its
+        // hundredth of a pixel on each axis (so nothing drifts along a chain).
+        let wire = vector.wire_d(k);
+        let mut ends = 0;
+        for segment in svgtypes::SimplifyingPathParser::from(wire.as_str()) {
+            let (x, y) = match segment.expect("a valid path") {
+                svgtypes::SimplePathSegment::MoveTo { x, y }
+                | svgtypes::SimplePathSegment::LineTo { x, y } => (x, y),
+                other => panic!("unexpected {other:?}"),
+            };
+            let gap = frame
+                .vertices
+                .iter()
+                .map(|&v| {
+                    let (px, py) = viewport.to_pixel(v);
+                    (f64::from(px) - x).hypot(f64::from(py) - y)
+                })
+                .fold(f64::INFINITY, f64::min);
+            assert!(
+                gap <= 7.2e-3,
+                "frame {k}: wire point ({x}, {y}) is {gap} px off"
+            );
+            ends += 1;
+        }
+        assert!(ends > want_edges.len(), "{ends} points");
     }
 }
 
@@ -326,6 +351,11 @@ fn a_run_from_svg_files_draws_in_the_input_coordinates() {
     let scene = Scene::<Plane>::new(&trajectory, &render);
     let vector = VectorScene::new(&scene).expect("2D");
     assert_eq!(vector.map().coordinates(), Coordinates::Input);
+    if let Ok(dir) = std::env::var("SHAPEMORPH_SVG_OUT") {
+        rasterise(&vector.frame_svg(1))
+            .save_png(format!("{dir}/heart-star-svg.png"))
+            .expect("saved");
+    }
     let frame = vector.frame_svg(0);
     let xml = usvg::roxmltree::Document::parse(&frame).expect("XML");
     let root = xml.root_element();
