@@ -3,11 +3,12 @@
 //!
 //! Morphing methods are judged by looking at them together: [`compare_image`] stacks one strip
 //! per trajectory (`compare.png`), [`compare_frames`] animates all rows at once
-//! (`compare.gif`), and [`write_compare`] writes both with a `legend.txt` of each row's
-//! summary. [`compare`] runs the methods of a [`CompareOptions`] on one pair, in the plane or
-//! in space ([`CompareDim`]), and [`Comparison::write_into`] writes the files; with
-//! `Formats::html`, [`compare_page`] adds `compare.html`, the methods side by side in the HTML
-//! viewer on one time slider ([`crate::render::html`], docs/formats.md).
+//! (`compare.gif`), [`compare_svg`] animates them as vector outlines (`compare.svg`, 2D), and
+//! [`write_compare`] writes the pictures with a `legend.txt` of each row's summary. [`compare`]
+//! runs the methods of a [`CompareOptions`] on one pair, in the plane or in space
+//! ([`CompareDim`]), and [`Comparison::write_into`] writes the files; with `Formats::html`,
+//! [`compare_page`] adds `compare.html`, the methods side by side in the HTML viewer on one
+//! time slider ([`crate::render::html`], docs/formats.md).
 //!
 //! Rows of meshes in space are compared the same way by [`compare_image`] over [`Space`],
 //! [`compare_frames`] and [`write_compare`], all rows seen through one camera and one view
@@ -39,6 +40,7 @@ use crate::render::scene::{
     RenderDim, RenderOptions, STRIP_GAP, Scene, shared_view, strip_indices,
 };
 use crate::render::space::Camera;
+use crate::render::vector::{SvgMap, VectorScene, escape, hex, number};
 use crate::write::formats::Formats;
 use crate::write::outdir::OutDir;
 use crate::write::output::{input_name, write_atomic, write_png};
@@ -357,6 +359,58 @@ fn animation<P, D: RenderDim>(
         .collect())
 }
 
+/// The comparison as one animated SVG (`compare.svg`, plane runs only): the layout of
+/// [`compare_frames`] — a label band, then one cell per row, stacked — with each cell's
+/// outline animated over `frames` frames resampled as the GIF's are, all rows in one shared
+/// viewport and every cell in the pixels of its PNG cell ([`VectorScene`],
+/// docs/formats.md, "Vector outputs"). Labels are SVG text in a monospace font. Errors like
+/// [`compare_frames`], and for rows in space.
+pub fn compare_svg<D: CompareDim>(
+    rows: &[Row<D::Point>],
+    render: &RenderOptions,
+    camera: &D::Camera,
+    frames: usize,
+) -> Result<String, String> {
+    if frames == 0 {
+        return Err("an animation needs at least one frame".to_string());
+    }
+    let scenes = shared_scenes::<D>(rows, render, camera)?;
+    let layout = Layout::new(rows, render, 1);
+    let width = layout.column_x(1) - u64::from(STRIP_GAP);
+    let height = layout.row_y(rows.len()) - u64::from(STRIP_GAP);
+    let (cw, ch) = layout.cell;
+    let mut out = format!(
+        "<svg xmlns=\"http://www.w3.org/2000/svg\" width=\"{width}\" height=\"{height}\" viewBox=\"0 0 {width} {height}\">\n\
+         <rect x=\"0\" y=\"0\" width=\"{width}\" height=\"{height}\" fill=\"{}\"/>\n",
+        hex(layout.background)
+    );
+    // The bitmap font is 7 font pixels tall, its capitals about 0.7 em: the same height.
+    let size = 10 * layout.scale;
+    let pad = padding(layout.scale);
+    let ink = hex(text_colour(layout.background));
+    let duration = frames as f64 / render.fps;
+    for (r, (text, scene)) in layout.texts.iter().zip(&scenes).enumerate() {
+        let top = layout.row_y(r);
+        let baseline = top as f64 + 0.5 * (f64::from(ch) + 0.7 * f64::from(size));
+        out.push_str(&format!(
+            "<text x=\"{pad}\" y=\"{}\" font-family=\"monospace\" font-size=\"{size}\" fill=\"{ink}\">{}</text>\n",
+            number(baseline, 3),
+            escape(text)
+        ));
+        let view = D::viewport(&D::resized(&scene.view(), cw, ch));
+        let vector = VectorScene::with_map(scene, SvgMap::pixels(&view))?;
+        let indices = resample(scene.frame_count(), frames);
+        out.push_str(&format!(
+            "<svg x=\"{}\" y=\"{top}\" width=\"{cw}\" height=\"{ch}\" viewBox=\"0 0 {cw} {ch}\">\n",
+            layout.column_x(0)
+        ));
+        out.push_str(&vector.animated_body(&indices, duration));
+        out.push_str("</svg>\n");
+    }
+    out.push_str("</svg>\n");
+    Ok(out)
+}
+
 /// `legend.txt`: one line per row, `<number> <label as a quoted string> converged=<bool>
 /// iterations=<n> procrustes=<x> min_area_ratio=<x> flipped=<n> most_flipped=<n>
 /// crossing_frames=<n or -> stop=<reason>`, numbers in full precision (`flipped`: iterates or
@@ -386,7 +440,13 @@ pub fn legend<P>(rows: &[Row<P>]) -> String {
 }
 
 /// The names a compare writes at the top of its folder.
-pub const COMPARE_FILES: [&str; 4] = ["compare.png", "compare.gif", "legend.txt", "compare.html"];
+pub const COMPARE_FILES: [&str; 5] = [
+    "compare.png",
+    "compare.gif",
+    "compare.svg",
+    "legend.txt",
+    "compare.html",
+];
 
 /// Writes `dir/compare.png` ([`compare_image`]), `dir/compare.gif` ([`compare_frames`] with
 /// [`COMPARE_GIF_FRAMES`] frames, looping) and `dir/legend.txt` ([`legend`]), claiming `dir`
@@ -426,7 +486,8 @@ pub fn write_compare_into<D: CompareDim>(
 }
 
 /// The files of [`write_compare_into`] chosen by `formats`: `compare.png` with `png`,
-/// `compare.gif` with `gif`, `compare.html` ([`compare_page`]) with `html`, and always
+/// `compare.gif` with `gif`, `compare.svg` ([`compare_svg`], plane rows only, else an
+/// error naming `format`) with `svg`, `compare.html` ([`compare_page`]) with `html`, and always
 /// `legend.txt`; returns the paths under `dir`, in that order.
 pub fn write_compare_formats_into<D: CompareDim>(
     dir: &Path,
@@ -437,6 +498,12 @@ pub fn write_compare_formats_into<D: CompareDim>(
 ) -> Result<Vec<PathBuf>> {
     render.validate()?;
     D::check_camera(camera)?;
+    if formats.svg && D::DIM != 2 {
+        return Err(Error::option(
+            "format",
+            "SVG output is 2D only for now; 3D runs support png, gif and html",
+        ));
+    }
     fs::create_dir_all(dir).map_err(|source| Error::Io {
         path: dir.to_owned(),
         source,
@@ -461,6 +528,14 @@ pub fn write_compare_formats_into<D: CompareDim>(
         let bytes = encode_gif(&frames, render.delay_centiseconds(), true).map_err(encode(&gif))?;
         write_atomic(&gif, &bytes)?;
         files.push(gif);
+    }
+
+    if formats.svg {
+        let svg = dir.join("compare.svg");
+        let text =
+            compare_svg::<D>(rows, render, camera, COMPARE_GIF_FRAMES).map_err(encode(&svg))?;
+        write_atomic(&svg, text.as_bytes())?;
+        files.push(svg);
     }
 
     let txt = dir.join("legend.txt");
@@ -701,6 +776,7 @@ mod tests {
             triangles: vec![[0, 1, 2], [0, 2, 3]],
             target: corners.iter().map(|&p| f(1.0, p)).collect(),
             frames,
+            view_box: None,
             summary: Summary {
                 converged: n < 9, // any rule that tells the two test runs apart
                 iterations: n,

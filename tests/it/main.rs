@@ -5,7 +5,8 @@
 //! folders (`hostile`), real input files (`inputs`, `svg_shapes`), the methods against
 //! independent computations (`simulate`, `simulate3`, `interpolate`, `interpolate3`), the
 //! mesher's quality on real outlines (`mesh_quality`), 3D pictures (`render3`), run files
-//! (`runfile`), sweeps (`sweep`) and the HTML viewer in a real browser (`browser`). `common` holds the shared helpers and the independent
+//! (`runfile`), sweeps (`sweep`), the vector outputs (`vector`) and the HTML viewer in a real
+//! browser (`browser`). `common` holds the shared helpers and the independent
 //! reference computations.
 
 mod common;
@@ -34,3 +35,4 @@ mod simulate;
 mod simulate3;
 mod svg_shapes;
 mod sweep;
+mod vector;
