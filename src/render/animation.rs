@@ -636,19 +636,19 @@ pub fn encode_gif(
 }
 
 #[cfg(test)]
-mod tests {
+pub(crate) mod tests {
     use super::*;
     use tiny_skia::Color;
 
     /// One decoded frame's rectangle `(left, top, width, height)`, transparent index and
     /// disposal.
-    type Header = ((u16, u16, u16, u16), Option<u8>, gif::DisposalMethod);
+    pub(crate) type Header = ((u16, u16, u16, u16), Option<u8>, gif::DisposalMethod);
 
     /// A GIF as a viewer shows it: (width, height, repeat, the RGBA canvas after each frame,
     /// each frame's header). Composited here from the decoder's frames, independently of the
     /// encoder: a frame's opaque pixels are drawn over the canvas at its offset (transparent
     /// ones, alpha 0 in the decoder's RGBA, leave it), then its disposal applies.
-    fn decode_full(bytes: &[u8]) -> (u16, u16, Repeat, Vec<Vec<u8>>, Vec<Header>) {
+    pub(crate) fn decode_full(bytes: &[u8]) -> (u16, u16, Repeat, Vec<Vec<u8>>, Vec<Header>) {
         let mut opts = gif::DecodeOptions::new();
         opts.set_color_output(gif::ColorOutput::RGBA);
         let mut dec = opts.read_info(bytes).expect("header");

@@ -684,34 +684,10 @@ mod tests {
         let pixmaps = scene.frames();
         let palette = crate::render::animation::Palette::from_frames(&pixmaps);
         let gif = fs::read(streamed.join("morph.gif")).expect("gif");
-        let mut options = gif::DecodeOptions::new();
-        options.set_color_output(gif::ColorOutput::RGBA);
-        let mut decoder = options.read_info(gif.as_slice()).expect("header");
-        let width = usize::from(decoder.width());
-        // what a viewer shows: each frame's opaque pixels drawn at its offset over the
-        // canvas (transparent ones, alpha 0, leave it), then its disposal
-        let mut canvas = vec![0u8; 4 * width * usize::from(decoder.height())];
-        let mut k = 0;
-        while let Some(frame) = decoder.read_next_frame().expect("frame") {
-            let (left, top) = (usize::from(frame.left), usize::from(frame.top));
-            let fw = usize::from(frame.width);
-            let before = canvas.clone();
-            for (i, px) in frame.buffer.chunks_exact(4).enumerate() {
-                if px[3] != 0 {
-                    let at = 4 * ((top + i / fw) * width + left + i % fw);
-                    canvas[at..at + 4].copy_from_slice(px);
-                }
-            }
-            let shown = canvas.clone();
-            match frame.dispose {
-                gif::DisposalMethod::Background => {
-                    for y in top..top + usize::from(frame.height) {
-                        canvas[4 * (y * width + left)..4 * (y * width + left + fw)].fill(0);
-                    }
-                }
-                gif::DisposalMethod::Previous => canvas = before,
-                _ => {}
-            }
+        // what a viewer shows, composited independently of the encoder
+        let (_, _, _, screens, _) = crate::render::animation::tests::decode_full(&gif);
+        assert_eq!(screens.len(), 11);
+        for (k, shown) in screens.iter().enumerate() {
             let want: Vec<u8> = pixmaps[k]
                 .pixels()
                 .iter()
@@ -724,13 +700,11 @@ mod tests {
                     [r, g, b, 255]
                 })
                 .collect();
-            assert_eq!(shown, want, "GIF frame {k} as shown");
+            assert_eq!(*shown, want, "GIF frame {k} as shown");
             let png =
                 Pixmap::load_png(streamed.join(format!("frames/frame_{k:05}.png"))).expect("png");
             assert_eq!(png.data(), pixmaps[k].data(), "PNG {k}");
-            k += 1;
         }
-        assert_eq!(k, 11);
     }
 
     #[test]

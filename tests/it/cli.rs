@@ -68,18 +68,12 @@ fn points(v: &Value) -> Vec<DVec2> {
 /// One decoded GIF frame: width, height and RGBA pixels.
 type GifFrame = (u16, u16, Vec<u8>);
 
-/// The decoded frames of a GIF (RGBA) and its logical screen size, checking it loops forever.
+/// The frames of a GIF as shown (RGBA screens, [`common::gif_screens`]) and its logical screen
+/// size, checking it loops forever.
 fn decode_gif(path: &Path) -> ((u16, u16), Vec<GifFrame>) {
-    let file = std::fs::File::open(path).unwrap_or_else(|e| panic!("{}: {e}", path.display()));
-    let mut options = gif::DecodeOptions::new();
-    options.set_color_output(gif::ColorOutput::RGBA);
-    let mut decoder = options.read_info(file).expect("a GIF header");
-    let screen = (decoder.width(), decoder.height());
-    let mut frames = Vec::new();
-    while let Some(frame) = decoder.read_next_frame().expect("a GIF frame") {
-        frames.push((frame.width, frame.height, frame.buffer.to_vec()));
-    }
-    assert_eq!(decoder.repeat(), gif::Repeat::Infinite, "the GIF loops");
+    let bytes = std::fs::read(path).unwrap_or_else(|e| panic!("{}: {e}", path.display()));
+    let (screen, shown) = common::gif_screens(&bytes);
+    let frames = shown.into_iter().map(|s| (screen.0, screen.1, s)).collect();
     (screen, frames)
 }
 

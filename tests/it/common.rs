@@ -217,3 +217,48 @@ pub fn hidden_entries(dir: &Path) -> Vec<PathBuf> {
     }
     out
 }
+
+/// The frames of a GIF as a viewer shows them: each frame's rectangle drawn at its offset onto
+/// the screen left by the previous one (transparent pixels keep what was there; disposal
+/// `Background` clears the rectangle afterwards, `Previous` restores it), as RGBA screens of
+/// the logical size; with the screen size. Checks that the GIF loops forever.
+pub fn gif_screens(bytes: &[u8]) -> ((u16, u16), Vec<Vec<u8>>) {
+    let mut options = gif::DecodeOptions::new();
+    options.set_color_output(gif::ColorOutput::RGBA);
+    let mut decoder = options.read_info(bytes).expect("a GIF header");
+    let (w, h) = (decoder.width(), decoder.height());
+    let mut screen = vec![0u8; 4 * usize::from(w) * usize::from(h)];
+    let mut shown = Vec::new();
+    while let Some(f) = decoder.read_next_frame().expect("a GIF frame") {
+        let before = screen.clone();
+        let (left, top) = (usize::from(f.left), usize::from(f.top));
+        let (fw, fh) = (usize::from(f.width), usize::from(f.height));
+        assert!(
+            left + fw <= usize::from(w) && top + fh <= usize::from(h),
+            "frame inside"
+        );
+        for y in 0..fh {
+            for x in 0..fw {
+                let s = 4 * (y * fw + x);
+                if f.buffer[s + 3] == 0 {
+                    continue;
+                }
+                let d = 4 * ((top + y) * usize::from(w) + left + x);
+                screen[d..d + 4].copy_from_slice(&f.buffer[s..s + 4]);
+            }
+        }
+        shown.push(screen.clone());
+        match f.dispose {
+            gif::DisposalMethod::Background => {
+                for y in 0..fh {
+                    let d = 4 * ((top + y) * usize::from(w) + left);
+                    screen[d..d + 4 * fw].fill(0);
+                }
+            }
+            gif::DisposalMethod::Previous => screen = before,
+            _ => {}
+        }
+    }
+    assert_eq!(decoder.repeat(), gif::Repeat::Infinite, "the GIF loops");
+    ((w, h), shown)
+}

@@ -122,16 +122,10 @@ fn small() -> RenderOptions {
     }
 }
 
+/// The frames of a GIF as shown ([`common::gif_screens`]) with the screen size.
 fn decode_gif(bytes: &[u8]) -> (u16, u16, Vec<Vec<u8>>) {
-    let mut options = gif::DecodeOptions::new();
-    options.set_color_output(gif::ColorOutput::RGBA);
-    let mut decoder = options.read_info(bytes).expect("gif header");
-    assert_eq!(decoder.repeat(), gif::Repeat::Infinite);
-    let mut frames = Vec::new();
-    while let Some(f) = decoder.read_next_frame().expect("gif frame") {
-        frames.push(f.buffer.to_vec());
-    }
-    (decoder.width(), decoder.height(), frames)
+    let ((w, h), frames) = common::gif_screens(bytes);
+    (w, h, frames)
 }
 
 /// The straight RGB bytes of a pixmap.
