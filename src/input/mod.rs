@@ -10,6 +10,7 @@ pub mod pair_file;
 pub mod prepare;
 pub mod read;
 pub mod sample;
+pub mod shapes_file;
 pub mod svg;
 pub mod trajectory_file;
 pub mod triangulate;

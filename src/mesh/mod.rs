@@ -6,5 +6,6 @@ pub mod boundary;
 pub(crate) mod crossing;
 pub(crate) mod normalisation;
 pub mod pair;
+pub mod shapes;
 pub mod tetrise;
 pub mod topology;

@@ -11,6 +11,7 @@ pub(crate) mod plane;
 pub(crate) mod space;
 
 use crate::mesh::pair::{AnyPair, Pair, Pair3};
+use crate::mesh::shapes::{AnyShapes, Shapes};
 
 pub use plane::bent_bar;
 pub use space::{
@@ -136,6 +137,82 @@ pub const ALL: &[Example] = &[
         builder: Builder::Space(space::arm_raise_90),
     },
 ];
+
+/// A built-in key set: several poses of one mesh, for keyframe sequences (`morph interpolate
+/// --keys`) and blends (`morph blend`), as `--keys NAME` / `--shapes NAME` take it.
+#[derive(Clone, Copy, Debug)]
+pub struct KeySet {
+    /// The name [`key_set`] accepts; also the built set's name.
+    pub name: &'static str,
+    /// What the poses are, in one line.
+    pub description: &'static str,
+    /// The dimension, 2 or 3.
+    pub dimension: usize,
+    /// The poses' bend angles after the straight pose (degrees).
+    degrees: &'static [f64],
+}
+
+impl KeySet {
+    /// The key set's shapes, built afresh (identical on every call).
+    pub fn build(&self) -> AnyShapes {
+        let named = |k: usize| {
+            Some(if k == 0 {
+                "straight".to_owned()
+            } else {
+                format!("bend {}", self.degrees[k - 1])
+            })
+        };
+        let message = "the built-in key sets are valid (checked by builtin's tests)";
+        if self.dimension == 2 {
+            let (triangles, poses) = plane::bar_poses(self.degrees);
+            let poses = poses
+                .into_iter()
+                .enumerate()
+                .map(|(k, p)| (named(k), p))
+                .collect();
+            AnyShapes::Plane(
+                Shapes::new(Some(self.name.to_owned()), &triangles, poses).expect(message),
+            )
+        } else {
+            let (triangles, poses) = space::tube_poses(self.degrees).expect(message);
+            let poses = poses
+                .into_iter()
+                .enumerate()
+                .map(|(k, p)| (named(k), p))
+                .collect();
+            AnyShapes::Space(
+                Shapes::new(Some(self.name.to_owned()), &triangles, poses).expect(message),
+            )
+        }
+    }
+}
+
+/// Every built-in key set.
+pub const KEY_SETS: &[KeySet] = &[
+    KeySet {
+        name: "bar-keys",
+        description: "the 10×2 bar straight, bent by 90°, then by 180° (a U): three keys",
+        dimension: 2,
+        degrees: &[90.0, 180.0],
+    },
+    KeySet {
+        name: "bar-four",
+        description: "the bar straight, bent 90° one way, 90° the other way, and 180°: four shapes",
+        dimension: 2,
+        degrees: &[90.0, -90.0, 180.0],
+    },
+    KeySet {
+        name: "tube-keys",
+        description: "the open tube straight, bent by 90° one way, then 90° the other way: three keys",
+        dimension: 3,
+        degrees: &[90.0, -90.0],
+    },
+];
+
+/// The built-in key set called `name`, built.
+pub fn key_set(name: &str) -> Option<AnyShapes> {
+    KEY_SETS.iter().find(|k| k.name == name).map(KeySet::build)
+}
 
 /// The example called `name`, of either dimension.
 pub fn find(name: &str) -> Option<&'static Example> {

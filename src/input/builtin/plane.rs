@@ -597,3 +597,17 @@ mod tests {
         }
     }
 }
+
+// ---------------------------------------------------------------------------------------------
+// Key sets (several poses of one mesh, for keyframe sequences and blends)
+
+/// The bar of the `bar-bend-*` examples straight and then bent by each of `degrees` (non-zero),
+/// as (triangles, poses): the poses of the built-in key sets `bar-keys` and `bar-four`.
+pub(super) fn bar_poses(degrees: &[f64]) -> (Vec<Triangle>, Vec<Vec<DVec2>>) {
+    let (source, triangles, _) = bar_bend(PI / 2.0);
+    let mut poses = vec![source.clone()];
+    for d in degrees {
+        poses.push(source.iter().map(|&p| bend(p, d.to_radians())).collect());
+    }
+    (triangles, poses)
+}

@@ -261,21 +261,21 @@ pub trait InterpolateDim:
     fn params(options: &InterpolateOptions) -> serde_json::Value;
 }
 
-/// One element's precomputed data.
+/// One element's precomputed data (read by the keyframes and blends of `method::blend`).
 #[derive(Clone, Copy, Debug)]
-struct Local<D: InterpolateDim> {
+pub(crate) struct Local<D: InterpolateDim> {
     /// The gradient vectors g_c of the corners.
-    g: D::Gradients,
+    pub(crate) g: D::Gradients,
     /// w_k.
-    weight: f64,
+    pub(crate) weight: f64,
     /// A_k.
-    a: D::Map,
+    pub(crate) a: D::Map,
     /// θ_k or ω_k, made consistent (and turned).
-    rotation: D::Rotation,
+    pub(crate) rotation: D::Rotation,
     /// S_k of A_k = R S.
-    s: D::Map,
+    pub(crate) s: D::Map,
     /// S_k's eigen-decomposition (for S^t).
-    s_eigen: D::Eigen,
+    pub(crate) s_eigen: D::Eigen,
 }
 
 impl<D: InterpolateDim> Local<D> {
@@ -355,7 +355,7 @@ impl InterpolateOptions {
     }
 
     /// The pinned vertex, if any.
-    fn pin(&self) -> Option<usize> {
+    pub(crate) fn pin(&self) -> Option<usize> {
         match self.constraint {
             Constraint::Pin(i) => Some(i),
             Constraint::Centroid => None,
@@ -424,6 +424,39 @@ impl<D: InterpolateDim> Interpolator<D> {
     /// Minimises Σ w_k ‖A'_k − B_k(V)‖² for per-element targets A'_k, then applies the
     /// constraint at time t.
     fn solve(&self, targets: &[D::Map], t: f64) -> Vec<D::Point> {
+        let mut v = self.solve_unplaced(targets, self.pinned(t));
+        self.place_components(&mut v, t);
+        v
+    }
+
+    /// The elements' precomputed data, in element order.
+    pub(crate) fn locals(&self) -> &[Local<D>] {
+        &self.locals
+    }
+
+    /// The elements (triangles, or tetrahedra over the extended vertices).
+    pub(crate) fn elements(&self) -> &[D::Element] {
+        &self.elements
+    }
+
+    /// Each extended vertex's component number.
+    pub(crate) fn components(&self) -> &[usize] {
+        &self.component
+    }
+
+    /// The number of connected components.
+    pub(crate) fn component_count(&self) -> usize {
+        self.component_means.len()
+    }
+
+    /// The global solve of [`Self::solve`] without the centroid placement: Σ w_k ‖A'_k −
+    /// B_k(V)‖² minimised with one anchor per component at 0, or the `pinned` vertex at its
+    /// given place. Shared with `method::blend`, whose placement follows its own paths.
+    pub(crate) fn solve_unplaced(
+        &self,
+        targets: &[D::Map],
+        pinned: Option<(usize, D::Point)>,
+    ) -> Vec<D::Point> {
         let free = self.factor.dim();
         let dim = D::DIM;
         let mut columns = vec![vec![0.0; free]; dim];
@@ -445,7 +478,6 @@ impl<D: InterpolateDim> Interpolator<D> {
                 }
             }
         }
-        let pinned = self.pinned(t);
         if let Some((_, p)) = pinned {
             for &(f, k) in &self.pin_column {
                 for (c, column) in columns.iter_mut().enumerate() {
@@ -471,7 +503,6 @@ impl<D: InterpolateDim> Interpolator<D> {
         if let Some((i, p)) = pinned {
             v[i] = p;
         }
-        self.place_components(&mut v, t);
         v
     }
 
