@@ -76,6 +76,13 @@ pub enum Command {
         after_help = "Examples:\n  morph interpolate --example bar-bend-300 --interp exp\n  morph interpolate --input pair.json --interp polar --error symmetric --pin 0\n  morph interpolate --example square-rotate-150 --turns 1   # go the long way round"
     )]
     Interpolate(InterpolateArgs),
+    /// A weighted blend of N shapes with one connectivity: per triangle, rotations and
+    /// log-stretches blended with the weights, then solved globally (conventions §8); or a
+    /// blend grid of 3 or 4 shapes.
+    #[command(
+        after_help = "Examples:\n  morph blend --shapes bar-keys --weights 0.6,0.3,0.1\n  morph blend --shapes bar-four --grid --steps 3\n  morph blend --shapes a.obj b.obj c.obj --weights 1.2,-0.4,0.2"
+    )]
+    Blend(BlendArgs),
     /// One strip per method stacked in one picture (compare.png), all rows moving together
     /// (compare.gif), and legend.txt.
     #[command(
@@ -140,8 +147,13 @@ pub enum Command {
 pub struct InputArgs {
     /// A pair file (JSON: source, target, triangles) or an outline pair (JSON:
     /// source_outline, target_outline).
-    #[arg(long, value_name = "FILE", required_unless_present_any = ["example", "source"], conflicts_with_all = ["example", "source"])]
+    #[arg(long, value_name = "FILE", required_unless_present_any = ["example", "source", "keys"], conflicts_with_all = ["example", "source", "keys"])]
     pub input: Option<PathBuf>,
+    /// `interpolate` only: a keyframe sequence through several shapes with one connectivity —
+    /// a shapes file, a built-in key set (`bar-keys`, `bar-four`, `tube-keys`) or two or more
+    /// OBJ poses with the same faces (alias --shapes).
+    #[arg(long, alias = "shapes", value_name = "FILE|NAME", num_args = 1.., conflicts_with_all = ["example", "source"])]
+    pub keys: Vec<String>,
     /// A built-in pair (see `morph examples`).
     #[arg(long, value_name = "NAME", conflicts_with = "source")]
     pub example: Option<String>,
@@ -364,8 +376,58 @@ pub struct InterpolateArgs {
     pub interp: Interp,
     #[command(flatten)]
     pub interpolation: InterpolationArgs,
+    /// With --keys: the keys' times, one per key, strictly increasing (e.g. 0,0.3,1) [default:
+    /// evenly spread over 0..1].
+    #[arg(
+        long,
+        value_name = "LIST",
+        value_delimiter = ',',
+        allow_negative_numbers = true,
+        requires = "keys"
+    )]
+    pub key_times: Option<Vec<f64>>,
     #[command(flatten)]
     pub output: OutputArgs,
+    #[command(flatten)]
+    pub render: RenderArgs,
+}
+
+/// `morph blend`: the shapes, the weights or a grid, the output.
+#[derive(Args)]
+#[command(allow_negative_numbers = true)]
+pub struct BlendArgs {
+    /// The shapes: a shapes file, a built-in key set (`bar-keys`, `bar-four`, `tube-keys`) or
+    /// two or more OBJ poses with the same faces.
+    #[arg(long, value_name = "FILE|NAME", num_args = 1.., required = true)]
+    pub shapes: Vec<String>,
+    /// One weight per shape, summing to 1 (weights outside 0..1 extrapolate), e.g. 0.6,0.3,0.1.
+    #[arg(
+        long = "weights",
+        id = "shape_weights",
+        value_name = "LIST",
+        value_delimiter = ',',
+        required_unless_present = "grid"
+    )]
+    pub shape_weights: Option<Vec<f64>>,
+    /// Also (or, without --weights, only) draw blend-grid.png: for 3 shapes a triangle of
+    /// barycentric weights, for 4 a square of bilinear weights.
+    #[arg(long)]
+    pub grid: bool,
+    /// Intervals along a side of the grid (1..=12).
+    #[arg(long, value_name = "N", default_value_t = 4)]
+    pub steps: usize,
+    /// Weight each triangle by its area in the metric shape (relative to the mean).
+    #[arg(long)]
+    pub area_weights: bool,
+    /// Skip the walk that makes rotation angles agree across neighbouring triangles.
+    #[arg(long)]
+    pub no_consistency: bool,
+    /// 3D: the tetrisation's ghost vertices [default: face].
+    #[arg(long, value_enum)]
+    pub tets: Option<TetMode>,
+    /// Output folder [default: out/<name>-blend].
+    #[arg(long, value_name = "DIR")]
+    pub out: Option<PathBuf>,
     #[command(flatten)]
     pub render: RenderArgs,
 }

@@ -43,6 +43,12 @@ impl AnyInput {
 
     /// Loads the pair named by the arguments, in the plane or in space.
     pub fn load(input: &InputArgs) -> Result<AnyInput, Error> {
+        if !input.keys.is_empty() {
+            return Err(Error::option(
+                "keys",
+                "is read by `morph interpolate` only (`morph blend` takes --shapes)",
+            ));
+        }
         let mut obj = None;
         let (pair, name, record, path) = if let (Some(a), Some(b)) = (&input.source, &input.target)
         {
@@ -162,4 +168,55 @@ impl<P: shapemorph::Point> Input<P> {
             map.insert("flags".into(), serde_json::Value::Object(flags.clone()));
         }
     }
+}
+
+/// The shapes `values` name (for `interpolate --keys` and `blend --shapes`, whose flag is
+/// `field`): one shapes file or built-in key set, or two or more OBJ poses with the same faces;
+/// with the name for default output folders.
+pub fn load_shapes(
+    values: &[String],
+    field: &'static str,
+) -> Result<(shapemorph::mesh::shapes::AnyShapes, String), Error> {
+    use shapemorph::input::shapes_file;
+    use shapemorph::mesh::shapes::AnyShapes;
+    let is_obj = |v: &String| {
+        std::path::Path::new(v)
+            .extension()
+            .is_some_and(|e| e.eq_ignore_ascii_case("obj"))
+    };
+    let stem = |v: &str| {
+        std::path::Path::new(v)
+            .file_stem()
+            .map_or("shapes".to_owned(), |s| s.to_string_lossy().into_owned())
+    };
+    let shapes = match values {
+        [one] if !std::path::Path::new(one).exists() && !is_obj(one) => builtin::key_set(one)
+            .ok_or_else(|| {
+                let names: Vec<&str> = builtin::KEY_SETS.iter().map(|k| k.name).collect();
+                Error::option(
+                    field,
+                    format!(
+                        "'{one}' is neither a file nor a built-in key set (there are: {})",
+                        names.join(", ")
+                    ),
+                )
+            })?,
+        [one] if !is_obj(one) => shapes_file::load(std::path::Path::new(one))?,
+        many if many.len() >= 2 && many.iter().all(is_obj) => {
+            let paths: Vec<PathBuf> = many.iter().map(PathBuf::from).collect();
+            shapes_file::load_obj_poses(&paths, Some(stem(&many[0])))?
+        }
+        _ => {
+            return Err(Error::option(
+                field,
+                "give one shapes file or built-in key set, or two or more OBJ poses".to_owned(),
+            ));
+        }
+    };
+    let name = match &shapes {
+        AnyShapes::Plane(s) => s.name().map(str::to_owned),
+        AnyShapes::Space(s) => s.name().map(str::to_owned),
+    }
+    .unwrap_or_else(|| stem(&values[0]));
+    Ok((shapes, name))
 }

@@ -2,6 +2,8 @@
 //! a run folder.
 
 use shapemorph::math::dim::{Plane, Space};
+use shapemorph::mesh::shapes::{AnyShapes, Shapes};
+use shapemorph::method::blend::{BlendDim, KeyTimes, interpolate_keys};
 use shapemorph::method::interpolate::{InterpolateDim, InterpolateOptions, interpolate};
 use shapemorph::render::scene::{RenderDim, RenderOptions, Scene};
 use shapemorph::write::outdir::OutDir;
@@ -14,6 +16,9 @@ use crate::print::Voice;
 /// Runs `morph interpolate`.
 pub fn run(args: &InterpolateArgs, voice: Voice, flags: &Flags) -> anyhow::Result<Outcome> {
     let options = args.interpolation.options(args.interp);
+    if !args.input.keys.is_empty() {
+        return keys(args, &options, voice);
+    }
     let (input, out, camera, render) = start_run(
         &args.input,
         &args.render,
@@ -68,4 +73,76 @@ impl Run<'_> {
             self.voice,
         )
     }
+}
+
+/// `morph interpolate --keys`: a keyframe sequence through the shapes, written as a run folder
+/// like a pair's (conventions §8).
+fn keys(
+    args: &InterpolateArgs,
+    options: &InterpolateOptions,
+    voice: Voice,
+) -> anyhow::Result<Outcome> {
+    let camera = args.render.camera()?;
+    let render = args.render.options();
+    render.validate()?;
+    shapemorph::record::frames::check_frames(options.frames)?;
+    if args.output.formats().raster() && !args.output.no_write {
+        render.check_frames(options.frames)?;
+    }
+    let early = super::claim_early(args.output.out.as_deref(), args.output.no_write)?;
+    let (shapes, name) = crate::input::load_shapes(&args.input.keys, "keys")?;
+    let out = super::claim_for(early, args.output.no_write, &name, "interpolate")?;
+    let times = match &args.key_times {
+        Some(t) => KeyTimes::Given(t.clone()),
+        None => KeyTimes::Even,
+    };
+    match shapes {
+        AnyShapes::Plane(shapes) => keys_on::<Plane, _>(
+            &shapes,
+            options,
+            &times,
+            &render,
+            &(),
+            &name,
+            args,
+            out,
+            voice,
+        ),
+        AnyShapes::Space(shapes) => keys_on::<Space, _>(
+            &shapes, options, &times, &render, &camera, &name, args, out, voice,
+        ),
+    }?;
+    Ok(Outcome::Done)
+}
+
+/// The keyframe run in one dimension.
+#[allow(clippy::too_many_arguments)]
+fn keys_on<D, P>(
+    shapes: &Shapes<P>,
+    options: &InterpolateOptions,
+    times: &KeyTimes,
+    render: &RenderOptions,
+    camera: &D::Camera,
+    name: &str,
+    args: &InterpolateArgs,
+    out: Option<OutDir>,
+    voice: Voice,
+) -> anyhow::Result<()>
+where
+    D: BlendDim + RenderDim + shapemorph::math::dim::Dim<Point = P>,
+    P: shapemorph::Point<Dim = D>,
+{
+    let mut run = interpolate_keys(shapes, options, times)?;
+    run.trajectory.params["input"] = serde_json::json!({ "keys": args.input.keys });
+    let scene = Scene::<D>::with_camera(&run.trajectory, render, camera);
+    finish_run(
+        name,
+        "interpolate",
+        &scene,
+        None,
+        &args.output,
+        out,
+        None,
+        voice,
+    )
 }

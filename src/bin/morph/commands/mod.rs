@@ -1,6 +1,7 @@
 //! The commands, one file each, and what several of them share: claiming the output folder
 //! before any work, checking the render options first, and writing a finished run.
 
+mod blend;
 mod compare;
 mod config;
 mod demo;
@@ -41,6 +42,7 @@ pub fn process(cli: Cli, flags: &Flags) -> anyhow::Result<Outcome> {
         Command::Demo { out, render } => demo::run(&out, &render, voice),
         Command::Simulate(args) => simulate::run(&args, voice, flags),
         Command::Interpolate(args) => interpolate::run(&args, voice, flags),
+        Command::Blend(args) => blend::run(&args, voice),
         Command::Config { trajectory } => config::run(&trajectory),
         Command::Compare(args) => compare::run(&args, voice),
         Command::Examples { write } => examples::run(write.as_deref(), voice),

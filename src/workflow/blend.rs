@@ -1,0 +1,203 @@
+//! Blends as pictures: one blended shape, and blend grids — for three shapes a triangle of
+//! barycentric weights, for four a square of bilinear weights — one labelled cell per weight
+//! combination, every cell in one shared view (docs/cli.md, `morph blend`).
+
+use tiny_skia::Pixmap;
+
+use crate::error::{Error, Result};
+use crate::mesh::shapes::Shapes;
+use crate::method::blend::{Blend, BlendDim};
+use crate::record::trajectory::{Flips, Frame, Summary, Trajectory};
+use crate::render::label::{draw_text, text_height, text_width};
+use crate::render::scene::{RenderDim, RenderOptions, Scene};
+
+/// Gap between grid cells, in pixels.
+const GAP: u32 = 4;
+
+/// A grid cell: its place (row from the top, column from the left, in cells; a triangle's rows
+/// are offset by half a cell per row) and its weights.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Cell {
+    /// Row from the top.
+    pub row: usize,
+    /// Column from the left, in half cells.
+    pub half_column: usize,
+    /// One weight per shape, summing to 1.
+    pub weights: Vec<f64>,
+}
+
+/// The cells of a blend grid of `shapes` (3: a triangle, 4: a square) with `steps` intervals
+/// along a side: for three shapes every (i, j, k)/steps with i + j + k = steps (shape 0 bottom
+/// left, 1 bottom right, 2 at the top); for four, bilinear weights at (u, v) = (i, j)/steps
+/// (shape 0 bottom left, 1 bottom right, 2 top left, 3 top right).
+pub fn grid_cells(shapes: usize, steps: usize) -> Result<Vec<Cell>> {
+    if !(1..=12).contains(&steps) {
+        return Err(Error::option("steps", format!("{steps} is not in 1..=12")));
+    }
+    let n = steps as f64;
+    let mut cells = Vec::new();
+    match shapes {
+        3 => {
+            for k in (0..=steps).rev() {
+                for i in 0..=steps - k {
+                    let (w1, w2) = (i as f64 / n, k as f64 / n);
+                    cells.push(Cell {
+                        row: steps - k,
+                        half_column: k + 2 * i,
+                        weights: vec![(steps - k - i) as f64 / n, w1, w2],
+                    });
+                }
+            }
+        }
+        4 => {
+            for j in (0..=steps).rev() {
+                for i in 0..=steps {
+                    let (u, v) = (i as f64 / n, j as f64 / n);
+                    cells.push(Cell {
+                        row: steps - j,
+                        half_column: 2 * i,
+                        weights: vec![(1.0 - u) * (1.0 - v), u * (1.0 - v), (1.0 - u) * v, u * v],
+                    });
+                }
+            }
+        }
+        n => {
+            return Err(Error::option(
+                "shapes",
+                format!("a blend grid takes 3 shapes (a triangle) or 4 (a square), not {n}"),
+            ));
+        }
+    }
+    Ok(cells)
+}
+
+/// A trajectory holding `frames` as its frames (the blend results), for drawing them in one
+/// view.
+pub fn frames_trajectory<P: Copy>(
+    triangles: &[crate::math::dim::Triangle],
+    frames: Vec<Vec<P>>,
+) -> Trajectory<P> {
+    let target = frames.last().cloned().unwrap_or_default();
+    Trajectory {
+        command: "blend".to_owned(),
+        params: serde_json::Value::Null,
+        triangles: triangles.to_vec(),
+        target,
+        frames: frames
+            .into_iter()
+            .enumerate()
+            .map(|(index, vertices)| Frame {
+                index,
+                t: None,
+                iteration: None,
+                energy: None,
+                vertices,
+            })
+            .collect(),
+        summary: Summary {
+            converged: true,
+            iterations: 0,
+            procrustes: 0.0,
+            min_area_ratio: 1.0,
+            flips: Flips::NONE,
+            crossing_frames: None,
+            stop: "done".to_owned(),
+            reason: None,
+        },
+    }
+}
+
+/// The label of a cell: its weights with two decimals.
+pub fn weights_label(weights: &[f64]) -> String {
+    weights
+        .iter()
+        .map(|w| format!("{w:.2}"))
+        .collect::<Vec<_>>()
+        .join(" ")
+}
+
+/// The blend grid picture of `blend` over `shapes` ([`grid_cells`]), each cell the size of a
+/// strip cell of `options`, labelled with its weights, all in one view.
+pub fn blend_grid<D: BlendDim + RenderDim>(
+    blend: &Blend<D>,
+    shapes: &Shapes<D::Point>,
+    steps: usize,
+    options: &RenderOptions,
+    camera: &D::Camera,
+) -> Result<Pixmap> {
+    let cells = grid_cells(blend.shape_count(), steps)?;
+    let frames = cells
+        .iter()
+        .map(|c| blend.blend(&c.weights))
+        .collect::<Result<Vec<_>>>()?;
+    let trajectory = frames_trajectory(shapes.triangles(), frames);
+    let render = RenderOptions {
+        target_outline: false,
+        ..*options
+    };
+    let scene = Scene::<D>::with_camera(&trajectory, &render, camera);
+    let (w, h) = options.strip_cell();
+    let indices: Vec<usize> = (0..cells.len()).collect();
+    let images = scene.frames_at(&indices, (w, h));
+    let columns = steps + 1;
+    let label = text_height(1) + 4;
+    let width = columns as u32 * (w + GAP) + GAP;
+    let height = (steps as u32 + 1) * (h + label + GAP) + GAP;
+    let mut picture = Pixmap::new(width, height)
+        .ok_or_else(|| Error::option("size", "the grid picture is too large".to_owned()))?;
+    let [r, g, b] = options.style.background;
+    picture.fill(tiny_skia::Color::from_rgba8(r, g, b, 255));
+    for (cell, image) in cells.iter().zip(&images) {
+        let x = GAP + cell.half_column as u32 * (w + GAP) / 2;
+        let y = GAP + cell.row as u32 * (h + label + GAP);
+        picture.draw_pixmap(
+            x as i32,
+            y as i32,
+            image.as_ref(),
+            &tiny_skia::PixmapPaint::default(),
+            tiny_skia::Transform::identity(),
+            None,
+        );
+        let text = weights_label(&cell.weights);
+        let tx = x as i32 + (w as i32 - text_width(&text, 1) as i32) / 2;
+        draw_text(
+            &mut picture,
+            &text,
+            tx,
+            (y + h + 2) as i32,
+            1,
+            options.style.stroke,
+        );
+    }
+    Ok(picture)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn grid_cells_are_barycentric_or_bilinear_and_sum_to_one() {
+        let tri = grid_cells(3, 4).expect("triangle");
+        assert_eq!(tri.len(), 15);
+        let square = grid_cells(4, 3).expect("square");
+        assert_eq!(square.len(), 16);
+        for c in tri.iter().chain(&square) {
+            assert!((c.weights.iter().sum::<f64>() - 1.0).abs() < 1e-12);
+            assert!(c.weights.iter().all(|w| (0.0..=1.0).contains(w)));
+        }
+        // The corners are the shapes themselves.
+        assert_eq!(tri[0].weights, vec![0.0, 0.0, 1.0]);
+        assert_eq!(tri[0].half_column, 4, "the top cell is centred");
+        assert!(
+            tri.iter()
+                .any(|c| c.weights == [1.0, 0.0, 0.0] && c.row == 4 && c.half_column == 0)
+        );
+        assert!(
+            square
+                .iter()
+                .any(|c| c.weights == [0.0, 0.0, 0.0, 1.0] && c.row == 0 && c.half_column == 6)
+        );
+        assert!(grid_cells(5, 3).is_err() && grid_cells(3, 0).is_err());
+    }
+}
