@@ -107,13 +107,13 @@ pub fn frames_trajectory<P: Copy>(
     }
 }
 
-/// The label of a cell: its weights with two decimals.
+/// The label of a cell: its weights in percent, `50/25/25`.
 pub fn weights_label(weights: &[f64]) -> String {
     weights
         .iter()
-        .map(|w| format!("{w:.2}"))
+        .map(|w| format!("{:.0}", (w * 100.0).round() + 0.0))
         .collect::<Vec<_>>()
-        .join(" ")
+        .join("/")
 }
 
 /// The blend grid picture of `blend` over `shapes` ([`grid_cells`]), each cell the size of a
@@ -199,5 +199,7 @@ mod tests {
                 .any(|c| c.weights == [0.0, 0.0, 0.0, 1.0] && c.row == 0 && c.half_column == 6)
         );
         assert!(grid_cells(5, 3).is_err() && grid_cells(3, 0).is_err());
+        assert_eq!(weights_label(&[0.5, 0.25, 0.25]), "50/25/25");
+        assert_eq!(weights_label(&[1.0 / 3.0, 2.0 / 3.0, -0.0]), "33/67/0");
     }
 }

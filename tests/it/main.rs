@@ -18,6 +18,7 @@ mod input {
     }
 }
 
+mod blend;
 mod browser;
 mod cli;
 mod cli3d;

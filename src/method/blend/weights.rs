@@ -205,7 +205,7 @@ impl<D: BlendDim> Blend<D> {
     pub fn check_weights(&self, weights: &[f64]) -> Result<()> {
         if weights.len() != self.shape_count() {
             return Err(Error::option(
-                "weights",
+                "shape_weights",
                 format!(
                     "{} weights given for {} shapes",
                     weights.len(),
@@ -215,14 +215,14 @@ impl<D: BlendDim> Blend<D> {
         }
         if let Some(i) = weights.iter().position(|w| !w.is_finite()) {
             return Err(Error::option(
-                "weights",
+                "shape_weights",
                 format!("weight {i} is not a finite number"),
             ));
         }
         let sum: f64 = weights.iter().sum();
         if (sum - 1.0).abs() > 1e-9 {
             return Err(Error::option(
-                "weights",
+                "shape_weights",
                 format!(
                     "the weights sum to {sum}, not 1 (weights outside [0, 1] extrapolate, but they must sum to 1)"
                 ),
