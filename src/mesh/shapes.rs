@@ -1,5 +1,5 @@
 //! N shapes with one connectivity (docs/formats.md, the shapes file): the input of keyframe
-//! sequences and weighted blends (`method::blend`, docs/conventions.md §8).
+//! sequences and weighted blends (`method::blend`, docs/conventions.md §7).
 //!
 //! A [`Shapes`] that exists is valid: at least two shapes, all with the same vertex count, and
 //! every shape passes the pair checks of conventions §5 against the shared triangles (each

@@ -77,7 +77,7 @@ pub enum Command {
     )]
     Interpolate(InterpolateArgs),
     /// A weighted blend of N shapes with one connectivity: per triangle, rotations and
-    /// log-stretches blended with the weights, then solved globally (conventions §8); or a
+    /// log-stretches blended with the weights, then solved globally (conventions §7); or a
     /// blend grid of 3 or 4 shapes.
     #[command(
         after_help = "Examples:\n  morph blend --shapes bar-keys --weights 0.6,0.3,0.1\n  morph blend --shapes bar-four --grid --steps 3\n  morph blend --shapes a.obj b.obj c.obj --weights 1.2,-0.4,0.2"

@@ -316,6 +316,20 @@ fn raise_arm(p: DVec2) -> DVec2 {
     }
 }
 
+// ---------------------------------------------------------------------------------------------
+// Key sets (several poses of one mesh, for keyframe sequences and blends)
+
+/// The bar of the `bar-bend-*` examples straight and then bent by each of `degrees` (non-zero),
+/// as (triangles, poses): the poses of the built-in key sets `bar-keys` and `bar-four`.
+pub(super) fn bar_poses(degrees: &[f64]) -> (Vec<Triangle>, Vec<Vec<DVec2>>) {
+    let (source, triangles, _) = bar_bend(PI / 2.0);
+    let mut poses = vec![source.clone()];
+    for d in degrees {
+        poses.push(source.iter().map(|&p| bend(p, d.to_radians())).collect());
+    }
+    (triangles, poses)
+}
+
 #[cfg(test)]
 mod tests {
     use std::collections::{HashMap, HashSet};
@@ -596,18 +610,4 @@ mod tests {
             assert!(q.distance(expect) < 1e-12);
         }
     }
-}
-
-// ---------------------------------------------------------------------------------------------
-// Key sets (several poses of one mesh, for keyframe sequences and blends)
-
-/// The bar of the `bar-bend-*` examples straight and then bent by each of `degrees` (non-zero),
-/// as (triangles, poses): the poses of the built-in key sets `bar-keys` and `bar-four`.
-pub(super) fn bar_poses(degrees: &[f64]) -> (Vec<Triangle>, Vec<Vec<DVec2>>) {
-    let (source, triangles, _) = bar_bend(PI / 2.0);
-    let mut poses = vec![source.clone()];
-    for d in degrees {
-        poses.push(source.iter().map(|&p| bend(p, d.to_radians())).collect());
-    }
-    (triangles, poses)
 }

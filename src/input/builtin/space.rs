@@ -233,6 +233,17 @@ pub fn raised_arm(degrees: f64) -> Result<Pair3, PairError> {
     Pair3::new(Some(format!("arm-raise-{degrees}")), source, target, faces)
 }
 
+/// The tube of the `tube-bend-*` examples straight and then bent by each of `degrees` (a
+/// negative angle bends towards −y), as (triangles, poses): the built-in key set `tube-keys`.
+pub(super) fn tube_poses(degrees: &[f64]) -> Result<(Vec<Triangle>, Vec<Vec<DVec3>>), PairError> {
+    let straight = bent_tube(TUBE_RINGS, TUBE_SIDES, 0.0)?;
+    let mut poses = vec![straight.source().to_vec()];
+    for &d in degrees {
+        poses.push(bent_tube(TUBE_RINGS, TUBE_SIDES, d)?.target().to_vec());
+    }
+    Ok((straight.triangles().to_vec(), poses))
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -405,15 +416,4 @@ mod tests {
             }));
         }
     }
-}
-
-/// The tube of the `tube-bend-*` examples straight and then bent by each of `degrees` (a
-/// negative angle bends towards −y), as (triangles, poses): the built-in key set `tube-keys`.
-pub(super) fn tube_poses(degrees: &[f64]) -> Result<(Vec<Triangle>, Vec<Vec<DVec3>>), PairError> {
-    let straight = bent_tube(TUBE_RINGS, TUBE_SIDES, 0.0)?;
-    let mut poses = vec![straight.source().to_vec()];
-    for &d in degrees {
-        poses.push(bent_tube(TUBE_RINGS, TUBE_SIDES, d)?.target().to_vec());
-    }
-    Ok((straight.triangles().to_vec(), poses))
 }

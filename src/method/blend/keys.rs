@@ -1,4 +1,4 @@
-//! Keyframe sequences: one trajectory through K ≥ 2 key shapes (docs/conventions.md §8).
+//! Keyframe sequences: one trajectory through K ≥ 2 key shapes (docs/conventions.md §7).
 
 use rayon::prelude::*;
 
@@ -59,6 +59,9 @@ impl KeyTimes {
     }
 }
 
+/// A pinned vertex, its places at the keys and their tangents.
+type PinPath<P> = (usize, Vec<P>, Vec<P>);
+
 /// One key's coordinates at every element: the rotation and the stretch coordinate (S for
 /// `polar`, log S for `exp`, A itself for `linear`).
 type Coordinates<D> = Vec<(<D as Dim>::Rotation, <D as Dim>::Map)>;
@@ -82,7 +85,7 @@ pub struct Keys<D: BlendDim> {
     centroid_tangents: Vec<Vec<D::Point>>,
     counts: Vec<usize>,
     /// The pinned vertex, its places at the keys and their tangents.
-    pin: Option<(usize, Vec<D::Point>, Vec<D::Point>)>,
+    pin: Option<PinPath<D::Point>>,
     factorizations: usize,
     real: usize,
 }

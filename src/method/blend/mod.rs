@@ -1,5 +1,5 @@
 //! Morphs through several key shapes and weighted blends of N shapes with one connectivity
-//! (docs/conventions.md §8), written once over the dimension like the interpolator
+//! (docs/conventions.md §7), written once over the dimension like the interpolator
 //! ([`crate::method::interpolate`]).
 //!
 //! * [`Keys`] (`keys.rs`): a keyframe sequence through K ≥ 2 shapes. Every key is described
@@ -87,7 +87,7 @@ pub trait BlendDim:
 }
 
 /// A C¹ cubic Hermite spline through values at increasing key times t_0 < … < t_{K−1}
-/// (docs/conventions.md §8): inner tangents are the Catmull–Rom tangents for non-uniform
+/// (docs/conventions.md §7): inner tangents are the Catmull–Rom tangents for non-uniform
 /// times, m_j = (h_{j−1} d_j + h_j d_{j−1}) / (h_{j−1} + h_j) with h_j = t_{j+1} − t_j and the
 /// secants d_j = (p_{j+1} − p_j) / h_j (exact on quadratics), and the end tangents are the
 /// end secants, so that with two keys the curve is the straight line p_0 + s (p_1 − p_0).

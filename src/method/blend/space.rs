@@ -71,7 +71,7 @@ impl BlendDim for Space {
         nearest_rotation_vector(omega, reference)
     }
 
-    /// log of the rotation nearest to Σ exp([ω_i]×).
+    /// log of the rotation nearest to Σ exp(\[ω_i\]×).
     fn mean_rotation(vectors: &[DVec3]) -> DVec3 {
         let sum = vectors
             .iter()

@@ -1,4 +1,4 @@
-//! Weighted blends of N shapes with one connectivity (docs/conventions.md §8).
+//! Weighted blends of N shapes with one connectivity (docs/conventions.md §7).
 
 use super::BlendDim;
 use crate::error::{Error, Result};

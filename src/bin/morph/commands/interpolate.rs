@@ -76,7 +76,7 @@ impl Run<'_> {
 }
 
 /// `morph interpolate --keys`: a keyframe sequence through the shapes, written as a run folder
-/// like a pair's (conventions §8).
+/// like a pair's (conventions §7).
 fn keys(
     args: &InterpolateArgs,
     options: &InterpolateOptions,
