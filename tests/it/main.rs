@@ -19,6 +19,7 @@ mod input {
     }
 }
 
+mod blend;
 mod browser;
 mod cli;
 mod cli3d;
