@@ -344,12 +344,9 @@ fn check_path_data(xml: &usvg::roxmltree::Document) -> Result<(), SvgError> {
     Ok(())
 }
 
-/// The canvas of an SVG document, `[0, 0, width, height]`: the region its drawing is seen in,
-/// in the coordinates [`read_shape`] gives its points (the root `viewBox` and every transform
-/// flattened, as the SVG library does; y down here, so a shape point `(x, y)` is the canvas
-/// point `(x, −y)`). For the common icon, whose `width` and `height` equal its `viewBox` size
-/// (or are missing), these are the file's own user units.
-pub fn canvas(text: &str) -> Result<[f64; 4], SvgError> {
+/// The document as usvg reads it: parsed (DTDs allowed), its path data checked against
+/// [`MAX_PATH_COORDINATE`] before conversion, then converted (one XML parse).
+fn parse_tree(text: &str) -> Result<usvg::Tree, SvgError> {
     let xml = usvg::roxmltree::Document::parse_with_options(
         text,
         usvg::roxmltree::ParsingOptions {
@@ -359,8 +356,16 @@ pub fn canvas(text: &str) -> Result<[f64; 4], SvgError> {
     )
     .map_err(|e| SvgError::Malformed(e.to_string()))?;
     check_path_data(&xml)?;
-    let tree = usvg::Tree::from_xmltree(&xml, &usvg_options())
-        .map_err(|e| SvgError::Malformed(e.to_string()))?;
+    usvg::Tree::from_xmltree(&xml, &usvg_options()).map_err(|e| SvgError::Malformed(e.to_string()))
+}
+
+/// The canvas of an SVG document, `[0, 0, width, height]`: the region its drawing is seen in,
+/// in the coordinates [`read_shape`] gives its points (the root `viewBox` and every transform
+/// flattened, as the SVG library does; y down here, so a shape point `(x, y)` is the canvas
+/// point `(x, −y)`). For the common icon, whose `width` and `height` equal its `viewBox` size
+/// (or are missing), these are the file's own user units.
+pub fn canvas(text: &str) -> Result<[f64; 4], SvgError> {
+    let tree = parse_tree(text)?;
     let size = tree.size();
     Ok([0.0, 0.0, f64::from(size.width()), f64::from(size.height())])
 }
@@ -370,18 +375,7 @@ pub fn canvas(text: &str) -> Result<[f64; 4], SvgError> {
 /// With `path_id = None` every filled element is read; with `Some(id)` only the path with that
 /// id (with all of its subpaths). `corner_angle` is in degrees.
 pub fn read_shape(text: &str, path_id: Option<&str>, corner_angle: f64) -> Result<Shape, SvgError> {
-    // Parsed as usvg parses it, checked, then converted (one XML parse).
-    let xml = usvg::roxmltree::Document::parse_with_options(
-        text,
-        usvg::roxmltree::ParsingOptions {
-            allow_dtd: true,
-            ..Default::default()
-        },
-    )
-    .map_err(|e| SvgError::Malformed(e.to_string()))?;
-    check_path_data(&xml)?;
-    let tree = usvg::Tree::from_xmltree(&xml, &usvg_options())
-        .map_err(|e| SvgError::Malformed(e.to_string()))?;
+    let tree = parse_tree(text)?;
     let mut paths = Vec::new();
     let mut dense = 0usize;
     collect_paths(tree.root(), &mut paths, &mut dense)?;

@@ -435,15 +435,9 @@ mod tests {
     use crate::render::scene::RenderOptions;
     use serde_json::json;
 
+    /// bar-bend-90 interpolated over `frames` frames.
     fn small_run(frames: usize) -> Trajectory {
-        let pair = crate::input::builtin::example("bar-bend-90").expect("built-in pair");
-        let options = crate::method::interpolate::InterpolateOptions {
-            frames,
-            ..Default::default()
-        };
-        crate::method::interpolate::interpolate(&pair, &options)
-            .expect("interpolates")
-            .trajectory
+        crate::method::interpolate::example_run("bar-bend-90", frames)
     }
 
     /// The JSON embedded in a page.

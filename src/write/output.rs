@@ -612,16 +612,9 @@ mod tests {
         );
     }
 
-    /// A small 2D run: bar-bend-90 interpolated over `frames` frames.
+    /// bar-bend-90 interpolated over `frames` frames.
     fn small_run(frames: usize) -> Trajectory {
-        let pair = crate::input::builtin::example("bar-bend-90").expect("built-in pair");
-        let options = crate::method::interpolate::InterpolateOptions {
-            frames,
-            ..Default::default()
-        };
-        crate::method::interpolate::interpolate(&pair, &options)
-            .expect("interpolates")
-            .trajectory
+        crate::method::interpolate::example_run("bar-bend-90", frames)
     }
 
     fn small_render() -> RenderOptions {

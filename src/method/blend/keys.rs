@@ -1,7 +1,5 @@
 //! Keyframe sequences: one trajectory through K ≥ 2 key shapes (docs/conventions.md §7).
 
-use rayon::prelude::*;
-
 use super::{BlendDim, Spline};
 use crate::error::{Error, Result};
 use crate::math::dim::Dim;
@@ -9,9 +7,10 @@ use crate::math::point::Point;
 use crate::mesh::shapes::Shapes;
 use crate::method::interpolate::{
     ErrorKind, Interp, InterpolateOptions, InterpolationRun, Interpolator, follow_centroid_paths,
+    frames_in_parallel,
 };
 use crate::method::simulate::Normalisation;
-use crate::record::trajectory::{Flips, Frame, Inversions, Summary, Trajectory};
+use crate::record::trajectory::{Summary, Trajectory};
 
 /// The times of the keys: evenly spread over [0, 1], or given (K finite, strictly increasing
 /// values; per-segment durations may differ).
@@ -296,28 +295,15 @@ where
     let key_times = keys.key_times().to_vec();
     let (t0, t1) = (key_times[0], key_times[key_times.len() - 1]);
     let n = shapes.vertex_count();
-    let computed: Vec<(Frame<P>, Inversions)> = (0..options.frames)
-        .into_par_iter()
-        .map(|k| {
-            let t = t0 + options.frame_time(k) * (t1 - t0);
-            let mut vertices = keys.frame_extended(t);
-            let ratio = <P::Dim as crate::method::interpolate::InterpolateDim>::inversions(
-                keys.base(),
-                &vertices,
-            );
-            vertices.truncate(n);
-            let frame = Frame {
-                index: k,
-                t: Some(t),
-                iteration: None,
-                energy: None,
-                vertices,
-            };
-            (frame, ratio)
-        })
-        .collect();
-    let flips = Flips::of(computed.iter().map(|(_, r)| *r));
-    let frames: Vec<Frame<P>> = computed.into_iter().map(|(frame, _)| frame).collect();
+    let (frames, flips) = frames_in_parallel(options.frames, n, |k| {
+        let t = t0 + options.frame_time(k) * (t1 - t0);
+        let vertices = keys.frame_extended(t);
+        let state = <P::Dim as crate::method::interpolate::InterpolateDim>::inversions(
+            keys.base(),
+            &vertices,
+        );
+        (t, vertices, state)
+    });
     let last_key = shapes.shape(shapes.len() - 1);
     let last = frames
         .last()

@@ -717,6 +717,37 @@ pub struct InterpolationRun<D: InterpolateDim = Plane> {
     pub factorizations: usize,
 }
 
+/// Frames `0..count` computed in parallel by `frame(k)` → (its time, its vertices with any
+/// ghosts, its inversion state), kept in index order whatever thread computed each, each cut
+/// to the mesh's `real` vertices; with the run's flip record (every frame is kept, so every
+/// frame is measured). Shared by pair interpolation and keyframe sequences.
+pub(crate) fn frames_in_parallel<P: Point>(
+    count: usize,
+    real: usize,
+    frame: impl Fn(usize) -> (f64, Vec<P>, Inversions) + Sync,
+) -> (Vec<Frame<P>>, Flips) {
+    let computed: Vec<(Frame<P>, Inversions)> = (0..count)
+        .into_par_iter()
+        .map(|k| {
+            let (t, mut vertices, state) = frame(k);
+            vertices.truncate(real);
+            let frame = Frame {
+                index: k,
+                t: Some(t),
+                iteration: None,
+                energy: None,
+                vertices,
+            };
+            (frame, state)
+        })
+        .collect();
+    let flips = Flips::of(computed.iter().map(|(_, r)| *r));
+    (
+        computed.into_iter().map(|(frame, _)| frame).collect(),
+        flips,
+    )
+}
+
 /// Interpolates every frame (in parallel) and returns the trajectory; the dimension follows
 /// from the pair's point type.
 pub fn interpolate<P: Point>(
@@ -729,27 +760,12 @@ where
     let interpolator = Interpolator::new(pair, options)?;
     let f = options.frames;
     let n = pair.vertex_count();
-    // collect() keeps the frames in index order, whatever thread computed each; every frame
-    // is kept, so every frame is measured.
-    let computed: Vec<(Frame<P>, Inversions)> = (0..f)
-        .into_par_iter()
-        .map(|k| {
-            let t = options.frame_time(k);
-            let mut vertices = interpolator.frame_extended(t);
-            let ratio = P::Dim::inversions(&interpolator, &vertices);
-            vertices.truncate(n);
-            let frame = Frame {
-                index: k,
-                t: Some(t),
-                iteration: None,
-                energy: None,
-                vertices,
-            };
-            (frame, ratio)
-        })
-        .collect();
-    let flips = Flips::of(computed.iter().map(|(_, r)| *r));
-    let frames: Vec<Frame<P>> = computed.into_iter().map(|(frame, _)| frame).collect();
+    let (frames, flips) = frames_in_parallel(f, n, |k| {
+        let t = options.frame_time(k);
+        let vertices = interpolator.frame_extended(t);
+        let state = P::Dim::inversions(&interpolator, &vertices);
+        (t, vertices, state)
+    });
     let last = frames
         .last()
         .map(|fr| fr.vertices.as_slice())
@@ -786,3 +802,17 @@ where
 
 #[cfg(test)]
 mod tests;
+
+/// A default interpolation of the built-in example `name` over `frames` frames: the small run
+/// other modules' tests draw and write.
+#[cfg(test)]
+pub(crate) fn example_run(name: &str, frames: usize) -> Trajectory {
+    let pair = crate::input::builtin::example(name).expect("built-in pair");
+    let options = InterpolateOptions {
+        frames,
+        ..Default::default()
+    };
+    interpolate(&pair, &options)
+        .expect("interpolates")
+        .trajectory
+}

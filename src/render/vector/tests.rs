@@ -11,14 +11,7 @@ use tiny_skia::Pixmap;
 
 /// An interpolation of a built-in example over `frames` frames.
 fn run(example: &str, frames: usize) -> Trajectory {
-    let pair = crate::input::builtin::example(example).expect("built-in pair");
-    let options = crate::method::interpolate::InterpolateOptions {
-        frames,
-        ..Default::default()
-    };
-    crate::method::interpolate::interpolate(&pair, &options)
-        .expect("interpolates")
-        .trajectory
+    crate::method::interpolate::example_run(example, frames)
 }
 
 fn options(width: u32, height: u32, wireframe: bool) -> RenderOptions {
