@@ -109,6 +109,28 @@ fn blend_writes_the_library_blend_and_keys_pass_the_keys() {
         let bytes = std::fs::read(dir.path().join(png)).expect(png);
         assert_eq!(&bytes[1..4], b"PNG", "{png}");
     }
+    // blend.svg: the blend's outline, one point per boundary vertex of the mesh.
+    let svg = std::fs::read_to_string(dir.path().join("b/blend.svg")).expect("blend.svg");
+    usvg::Tree::from_str(&svg, &usvg::Options::default()).expect("blend.svg parses");
+    let fill = svg
+        .lines()
+        .find(|l| l.contains("<path") && !l.contains("fill=\"none\""))
+        .expect("a filled path");
+    let d = fill
+        .split(" d=\"")
+        .nth(1)
+        .and_then(|r| r.split('"').next())
+        .expect("d");
+    let points = svgtypes::PathParser::from(d)
+        .filter(|s| {
+            matches!(
+                s,
+                Ok(svgtypes::PathSegment::MoveTo { .. } | svgtypes::PathSegment::LineTo { .. })
+            )
+        })
+        .count();
+    let outline = shapemorph::Boundary::of(shapes.shape(0), shapes.triangles());
+    assert_eq!(points, outline.len(), "one point per boundary vertex");
     // Keys at times 0, 0.25, 1 with 5 frames at u = 0, 0.25, …: frames 0, 1 and 4 are keys.
     let out = morph(
         &[

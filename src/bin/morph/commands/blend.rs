@@ -15,7 +15,7 @@ use crate::args::BlendArgs;
 use crate::print::Voice;
 
 /// The files `morph blend` may write (a commit replaces or removes them).
-const BLEND_FILES: [&str; 3] = ["blend.json", "blend.png", "blend-grid.png"];
+const BLEND_FILES: [&str; 4] = ["blend.json", "blend.png", "blend.svg", "blend-grid.png"];
 
 /// Runs `morph blend`.
 pub fn run(args: &BlendArgs, voice: Voice) -> anyhow::Result<Outcome> {
@@ -79,6 +79,12 @@ where
         let scene = Scene::<D>::with_camera(&trajectory, &flat, camera);
         let image = scene.frames_at(&[0], scene.size()).remove(0);
         write_png(&staging.join("blend.png"), &image)?;
+        // blend.svg: the blended outline as one SVG frame (the plane only; SVG is 2D).
+        if D::DIM == 2 {
+            let vector = shapemorph::render::vector::VectorScene::new(&scene)
+                .map_err(|reason| shapemorph::Error::option("format", reason))?;
+            write_atomic(&staging.join("blend.svg"), vector.frame_svg(0).as_bytes())?;
+        }
         voice.report(
             &serde_json::json!({ "weights": weights, "metric_shape": blend.metric_shape() }),
         )?;
