@@ -33,10 +33,11 @@ use crate::record::log::LogRow;
 use crate::record::terms::Terms;
 use crate::record::trajectory::Trajectory;
 use crate::render::distortion::colour;
-use crate::render::plane::{PIXEL_LIMIT, Style, Viewport};
+use crate::render::plane::{Style, Viewport, project};
 use crate::render::plot::{PROCRUSTES_COLOUR, TOTAL_COLOUR};
 use crate::render::scene::Scene;
 use crate::render::space::{MAX_MITER, SEAM_GROWTH, distortion, plane_points, shaded_faces};
+use crate::render::vector::{escape, hex};
 
 /// The page around the data: markup, style and script, with `{{TITLE}}` and `{{DATA}}` to
 /// fill in.
@@ -45,11 +46,6 @@ const TEMPLATE: &str = include_str!("viewer.html");
 /// The most energy-log rows a page embeds; longer logs are thinned to this many evenly
 /// spaced rows, first and last kept.
 pub const MAX_ENERGY_ROWS: usize = 1500;
-
-/// A colour as the page's CSS wants it, `#rrggbb`.
-fn css(rgb: [u8; 3]) -> String {
-    format!("#{:02x}{:02x}{:02x}", rgb[0], rgb[1], rgb[2])
-}
 
 /// `x` rounded to 1/100 (a pixel position), `None` when not finite.
 fn centi(x: f64) -> Option<f64> {
@@ -66,19 +62,13 @@ fn significant(x: f64) -> Option<f64> {
 
 /// The pixel positions of `points` (in the picture plane, y up) through `viewport`, flattened
 /// to `[x0, y0, x1, y1, …]` and rounded; a point that is not finite or maps beyond
-/// [`PIXEL_LIMIT`] is a pair of nulls, as the PNG renderer leaves it out.
+/// [`crate::render::plane::PIXEL_LIMIT`] ([`project`]) is a pair of nulls, as the PNG renderer leaves it out.
 fn pixels(points: &[DVec2], viewport: &Viewport) -> Vec<Option<f64>> {
-    points
-        .iter()
-        .flat_map(|&p| {
-            if !p.is_finite() {
-                return [None, None];
-            }
-            let (x, y) = viewport.to_pixel(p);
-            if x.abs() > PIXEL_LIMIT || y.abs() > PIXEL_LIMIT {
-                return [None, None];
-            }
-            [centi(f64::from(x)), centi(f64::from(y))]
+    project(points, viewport)
+        .into_iter()
+        .flat_map(|p| match p {
+            Some((x, y)) => [centi(f64::from(x)), centi(f64::from(y))],
+            None => [None, None],
         })
         .collect()
 }
@@ -99,11 +89,11 @@ impl PageStyle {
     fn of(style: &Style) -> PageStyle {
         let width = |w: f32| if w > 0.0 && w.is_finite() { w } else { 0.0 };
         PageStyle {
-            background: css(style.background),
-            fill: css(style.fill),
-            stroke: css(style.stroke),
+            background: hex(style.background),
+            fill: hex(style.fill),
+            stroke: hex(style.stroke),
             stroke_width: width(style.stroke_width),
-            outline: css(style.outline),
+            outline: hex(style.outline),
             outline_width: width(style.outline_width),
             wireframe: style.wireframe,
         }
@@ -340,7 +330,7 @@ impl Panel {
         };
         let mut series = vec![Series {
             name: "total",
-            colour: css(TOTAL_COLOUR),
+            colour: hex(TOTAL_COLOUR),
             width: 2.5,
             dashed: false,
             values: column(&|r| r.terms.total),
@@ -351,7 +341,7 @@ impl Panel {
             if rows.iter().any(|r| get(&r.terms).is_some()) {
                 series.push(Series {
                     name: term.label,
-                    colour: css(term.colour),
+                    colour: hex(term.colour),
                     width: 1.5,
                     dashed: false,
                     values: column(&|r| get(&r.terms).unwrap_or(f64::NAN)),
@@ -361,7 +351,7 @@ impl Panel {
         if rows.iter().any(|r| r.procrustes.is_finite()) {
             series.push(Series {
                 name: "procrustes",
-                colour: css(PROCRUSTES_COLOUR),
+                colour: hex(PROCRUSTES_COLOUR),
                 width: 1.5,
                 dashed: true,
                 values: column(&|r| r.procrustes),
@@ -393,14 +383,6 @@ struct Data<'a> {
     panels: &'a [Panel],
 }
 
-/// `text` safe inside HTML text and attributes.
-fn escape_html(text: &str) -> String {
-    text.replace('&', "&amp;")
-        .replace('<', "&lt;")
-        .replace('>', "&gt;")
-        .replace('"', "&quot;")
-}
-
 /// The whole page: `panels` side by side on one time slider (one panel for a run, one per
 /// method for a comparison), played at `fps` frames per second at speed 1, titled `title`.
 /// A panel with fewer frames than the longest shows at slider step s of S its frame
@@ -423,7 +405,7 @@ pub fn viewer(title: &str, panels: &[Panel], fps: f64) -> String {
     // The title goes only into the markup before the data, so neither can be mistaken for
     // the other's placeholder.
     let (head, tail) = TEMPLATE.split_once("{{DATA}}").unwrap_or((TEMPLATE, ""));
-    let mut page = head.replace("{{TITLE}}", &escape_html(title));
+    let mut page = head.replace("{{TITLE}}", &escape(title));
     page.push_str(&json);
     page.push_str(tail);
     page
@@ -492,7 +474,7 @@ mod tests {
             edges,
             trajectory.frames[0].vertices.len() + trajectory.triangles.len() - 1
         );
-        assert_eq!(panel["style"]["fill"], css(options.style.fill));
+        assert_eq!(panel["style"]["fill"], hex(options.style.fill));
     }
 
     #[test]

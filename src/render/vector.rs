@@ -299,6 +299,11 @@ pub struct VectorScene {
     fps: f64,
 }
 
+/// Why a run in space has no vector output (the reason of every refusal of `--format svg`
+/// in 3D, from the command line to [`VectorScene::new`]).
+pub const SVG_IS_2D: &str =
+    "svg is for 2D runs only for now (this run is 3D); 3D runs support png,gif,html";
+
 impl VectorScene {
     /// The vector form of `scene`, a plane run: in its input's coordinates when the
     /// trajectory has a [`Trajectory::view_box`], else in the pixels of the scene's view.
@@ -315,9 +320,7 @@ impl VectorScene {
         map: SvgMap,
     ) -> Result<VectorScene, String> {
         if D::DIM != 2 {
-            return Err(
-                "SVG output is 2D only for now; 3D runs support png, gif and html".to_string(),
-            );
+            return Err(SVG_IS_2D.to_string());
         }
         let trajectory = scene.trajectory();
         let plane = |v: &[D::Point]| -> Vec<DVec2> {

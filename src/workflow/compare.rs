@@ -498,12 +498,7 @@ pub fn write_compare_formats_into<D: CompareDim>(
 ) -> Result<Vec<PathBuf>> {
     render.validate()?;
     D::check_camera(camera)?;
-    if formats.svg && D::DIM != 2 {
-        return Err(Error::option(
-            "format",
-            "SVG output is 2D only for now; 3D runs support png, gif and html",
-        ));
-    }
+    formats.check_dimension(D::DIM)?;
     fs::create_dir_all(dir).map_err(|source| Error::Io {
         path: dir.to_owned(),
         source,

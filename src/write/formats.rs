@@ -2,6 +2,7 @@
 //! strips, the GIFs, the vector frames with their outline paths, and the HTML viewer.
 
 use crate::error::{Error, Result};
+use crate::render::vector::SVG_IS_2D;
 
 /// The kinds of output a run writes beside `trajectory.json` (and `energy.csv`), by name:
 ///
@@ -107,6 +108,15 @@ impl Formats {
     /// True when some picture is written (frames have to be drawn or traced).
     pub fn any(&self) -> bool {
         self.png || self.gif || self.svg || self.html
+    }
+
+    /// Refuses `svg` for a run of dimension `dim` other than 2 (an error naming `format`,
+    /// [`SVG_IS_2D`]): checked before any work, and again by every writer of vector files.
+    pub fn check_dimension(&self, dim: usize) -> Result<()> {
+        if self.svg && dim != 2 {
+            return Err(Error::option("format", SVG_IS_2D));
+        }
+        Ok(())
     }
 
     /// True when raster frames are drawn (PNG or GIF).

@@ -7,10 +7,8 @@ use crate::math::point::Point;
 use crate::mesh::shapes::Shapes;
 use crate::method::interpolate::{
     ErrorKind, Interp, InterpolateOptions, InterpolationRun, Interpolator, follow_centroid_paths,
-    frames_in_parallel,
+    frames_in_parallel, interpolation_trajectory,
 };
-use crate::method::simulate::Normalisation;
-use crate::record::trajectory::{Summary, Trajectory};
 
 /// The times of the keys: evenly spread over [0, 1], or given (K finite, strictly increasing
 /// values; per-segment durations may differ).
@@ -304,44 +302,18 @@ where
         );
         (t, vertices, state)
     });
-    let last_key = shapes.shape(shapes.len() - 1);
-    let last = frames
-        .last()
-        .map(|fr| fr.vertices.as_slice())
-        .unwrap_or(&[]);
-    let norm = Normalisation::of(last_key);
-    let procrustes = P::Dim::procrustes_distance(&norm.forward(last), &norm.forward(last_key));
     let pair = shapes
         .pair(0, shapes.len() - 1)
         .map_err(|defect| Error::Pair {
             name: shapes.name_or("<unnamed>").to_owned(),
             defect,
         })?;
-    let crossing_frames =
-        <P::Dim as crate::method::interpolate::InterpolateDim>::crossing_frames(&pair, &frames);
     let mut params = <P::Dim as crate::method::interpolate::InterpolateDim>::params(options);
     if let Some(map) = params.as_object_mut() {
         map.insert("keys".to_owned(), shapes.len().into());
         map.insert("key_times".to_owned(), key_times.into());
     }
-    let trajectory = Trajectory {
-        command: "interpolate".to_owned(),
-        params,
-        triangles: shapes.triangles().to_vec(),
-        target: last_key.to_vec(),
-        frames,
-        view_box: None,
-        summary: Summary {
-            converged: true,
-            iterations: options.frames,
-            procrustes,
-            min_area_ratio: flips.worst_ratio,
-            flips,
-            crossing_frames,
-            stop: "done".to_owned(),
-            reason: None,
-        },
-    };
+    let trajectory = interpolation_trajectory(&pair, params, frames, flips);
     Ok(InterpolationRun {
         trajectory,
         factorizations: keys.factorizations(),

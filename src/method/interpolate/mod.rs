@@ -748,6 +748,48 @@ pub(crate) fn frames_in_parallel<P: Point>(
     )
 }
 
+/// The trajectory of an interpolation from `pair`'s source to its target: `frames` with
+/// their flip record `flips`, recorded with `params`; the summary's Procrustes distance is of
+/// the last frame to the target in normalised units (conventions §4) — the frame at t = B of
+/// `t_range`, so beyond B = 1 it measures how far the run overshoots (0 only when B = 1).
+/// Shared by pair interpolation and keyframe sequences (whose pair runs from the first key to
+/// the last).
+pub(crate) fn interpolation_trajectory<P: Point>(
+    pair: &Pair<P>,
+    params: serde_json::Value,
+    frames: Vec<Frame<P>>,
+    flips: Flips,
+) -> Trajectory<P>
+where
+    P::Dim: InterpolateDim,
+{
+    let last = frames
+        .last()
+        .map(|fr| fr.vertices.as_slice())
+        .unwrap_or(&[]);
+    let norm = Normalisation::of(pair.target());
+    let procrustes = P::Dim::procrustes_distance(&norm.forward(last), &norm.forward(pair.target()));
+    let crossing_frames = P::Dim::crossing_frames(pair, &frames);
+    Trajectory {
+        command: "interpolate".to_owned(),
+        params,
+        triangles: pair.triangles().to_vec(),
+        target: pair.target().to_vec(),
+        view_box: None,
+        summary: Summary {
+            converged: true,
+            iterations: frames.len(),
+            procrustes,
+            min_area_ratio: flips.worst_ratio,
+            flips,
+            crossing_frames,
+            stop: "done".to_owned(),
+            reason: None,
+        },
+        frames,
+    }
+}
+
 /// Interpolates every frame (in parallel) and returns the trajectory; the dimension follows
 /// from the pair's point type.
 pub fn interpolate<P: Point>(
@@ -766,34 +808,7 @@ where
         let state = P::Dim::inversions(&interpolator, &vertices);
         (t, vertices, state)
     });
-    let last = frames
-        .last()
-        .map(|fr| fr.vertices.as_slice())
-        .unwrap_or(&[]);
-    // The Procrustes distance in normalised units (conventions §4), of the last frame: the
-    // one at t = B of `t_range`, so beyond B = 1 it measures how far the run overshoots the
-    // target (0 only when B = 1).
-    let norm = Normalisation::of(pair.target());
-    let procrustes = P::Dim::procrustes_distance(&norm.forward(last), &norm.forward(pair.target()));
-    let crossing_frames = P::Dim::crossing_frames(pair, &frames);
-    let trajectory = Trajectory {
-        command: "interpolate".to_owned(),
-        params: P::Dim::params(options),
-        triangles: pair.triangles().to_vec(),
-        target: pair.target().to_vec(),
-        frames,
-        view_box: None,
-        summary: Summary {
-            converged: true,
-            iterations: f,
-            procrustes,
-            min_area_ratio: flips.worst_ratio,
-            flips,
-            crossing_frames,
-            stop: "done".to_owned(),
-            reason: None,
-        },
-    };
+    let trajectory = interpolation_trajectory(pair, P::Dim::params(options), frames, flips);
     Ok(InterpolationRun {
         trajectory,
         factorizations: interpolator.factorizations(),

@@ -141,18 +141,11 @@ pub fn check_formats(
     formats: shapemorph::write::formats::Formats,
     input: &AnyInput,
 ) -> Result<(), Error> {
-    match input {
-        AnyInput::Space(_) if formats.svg => Err(svg_is_2d()),
-        _ => Ok(()),
-    }
-}
-
-/// The error of `--format svg` for a 3D run.
-pub fn svg_is_2d() -> Error {
-    Error::option(
-        "format",
-        "svg is for 2D runs only for now (this run is 3D); 3D runs support png,gif,html",
-    )
+    let dim = match input {
+        AnyInput::Space(_) => 3,
+        _ => 2,
+    };
+    formats.check_dimension(dim)
 }
 
 /// Writes a finished run into its claimed folder `out` (or prints its summary with

@@ -41,9 +41,7 @@ pub fn run(
         })
     };
     let space = shapemorph::input::trajectory_file::dimension(path)? == 3;
-    if space && formats.svg {
-        return Err(super::svg_is_2d().into());
-    }
+    formats.check_dimension(if space { 3 } else { 2 })?;
     let dir = OutDir::claim(out)?;
     let staging = dir.staging();
     let off = ObjFrames::Off;
