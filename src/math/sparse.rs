@@ -35,7 +35,9 @@ use faer::sparse::linalg::cholesky::{
 use faer::sparse::{SparseColMat, Triplet};
 use faer::{Accum, Conj, MatMut, MatRef, Par, Side};
 
-use crate::math::point::Point;
+mod flat;
+
+pub use flat::FlatFactor;
 
 /// A pivot L_jj² below `PIVOT_NOISE_FACTOR · n · ε · K_jj` counts as zero ("numerically singular").
 ///
@@ -311,8 +313,9 @@ impl SparseCholesky {
     pub fn flat(&self) -> FlatFactor {
         let n = self.n;
         let mut col_ptr = Vec::with_capacity(n + 1);
-        let mut rows: Vec<u32> = Vec::new();
-        let mut values: Vec<f32> = Vec::new();
+        // An upper bound: the supernodal layout also stores each block's upper triangle.
+        let mut rows: Vec<u32> = Vec::with_capacity(self.values.len());
+        let mut values: Vec<f32> = Vec::with_capacity(self.values.len());
         let mut inv_diagonal: Vec<f64> = Vec::with_capacity(n);
         col_ptr.push(0usize);
         match self.symbolic.raw() {
@@ -355,13 +358,7 @@ impl SparseCholesky {
         let fwd: Vec<usize> = perm
             .map(|p| p.arrays().0.to_vec())
             .unwrap_or_else(|| (0..n).collect());
-        FlatFactor {
-            col_ptr,
-            rows,
-            values,
-            inv_diagonal,
-            fwd,
-        }
+        FlatFactor::from_columns(&col_ptr, &rows, &values, &inv_diagonal, &fwd)
     }
 
     /// The smallest pivot L_jj² relative to the matching diagonal entry K_jj (`diag`, unpermuted).
@@ -490,69 +487,6 @@ fn supernodal_solve(l: SupernodalLltRef<'_, usize, f64>, x: &mut [f64], n: usize
                 par,
             );
             solve_upper_triangular_in_place_with_conj(top.transpose(), Conj::Yes, x_top, par);
-        }
-    }
-}
-
-/// A Cholesky factor L in plain compressed columns (the diagonal first in each column) with its
-/// permutation: one pass over L solves every coordinate of a point list at once, which for the
-/// few coordinates of a mesh's points costs a fraction of the supernodal solve's many small
-/// dense calls. Sequential and deterministic.
-#[derive(Clone, Debug)]
-pub struct FlatFactor {
-    col_ptr: Vec<usize>,
-    rows: Vec<u32>,
-    values: Vec<f32>,
-    /// 1/L_jj per column.
-    inv_diagonal: Vec<f64>,
-    /// Permuted position i holds unknown fwd[i].
-    fwd: Vec<usize>,
-}
-
-impl FlatFactor {
-    /// The number of unknowns n.
-    pub fn dim(&self) -> usize {
-        self.fwd.len()
-    }
-
-    /// The number of stored entries of L.
-    pub fn len(&self) -> usize {
-        self.values.len()
-    }
-
-    /// True for an empty factor.
-    pub fn is_empty(&self) -> bool {
-        self.values.is_empty()
-    }
-
-    /// Solves K x = v for every coordinate of the points `v` at once (overwritten by x).
-    ///
-    /// # Panics
-    /// If `v` has not one point per unknown.
-    pub fn solve_points<P: Point>(&self, v: &mut [P], scratch: &mut Vec<P>) {
-        let n = self.fwd.len();
-        assert_eq!(v.len(), n, "{} points for {n} unknowns", v.len());
-        scratch.clear();
-        scratch.extend(self.fwd.iter().map(|&i| v[i]));
-        let y = scratch.as_mut_slice();
-        for j in 0..n {
-            let (lo, hi) = (self.col_ptr[j], self.col_ptr[j + 1]);
-            let yj = y[j] * self.inv_diagonal[j];
-            y[j] = yj;
-            for (&i, &l) in self.rows[lo..hi].iter().zip(&self.values[lo..hi]) {
-                y[i as usize] -= yj * f64::from(l);
-            }
-        }
-        for j in (0..n).rev() {
-            let (lo, hi) = (self.col_ptr[j], self.col_ptr[j + 1]);
-            let mut s = y[j];
-            for (&i, &l) in self.rows[lo..hi].iter().zip(&self.values[lo..hi]) {
-                s -= y[i as usize] * f64::from(l);
-            }
-            y[j] = s * self.inv_diagonal[j];
-        }
-        for (k, &i) in self.fwd.iter().enumerate() {
-            v[i] = y[k];
         }
     }
 }

@@ -188,7 +188,7 @@ pub trait EnergyDim: Dim {
     type Fused: Clone + Debug + Send + Sync;
     /// The mesh an energy is built on besides its target: the (positively oriented) triangles
     /// in the plane; the faces and their tetrisation in space.
-    type Mesh<'a>: Copy;
+    type Mesh<'a>: Copy + Send + Sync;
 
     /// Builds the fused energy for a normalised target.
     fn build(target: &[Self::Point], mesh: Self::Mesh<'_>, weights: TermWeights) -> Self::Fused;
@@ -404,7 +404,7 @@ pub struct Evaluation<D: Dim = Plane> {
 #[derive(Clone, Debug)]
 pub struct Energy<D: EnergyDim = Plane> {
     fused: D::Fused,
-    /// K̄ factorised, once [`Energy::factor_stiffness`] has been called (shared by clones).
+    /// K̄ factorised, when built by [`Energy::with_stiffness`] (shared by clones).
     stiffness: Option<Arc<Stiffness>>,
 }
 
@@ -419,15 +419,27 @@ impl<D: EnergyDim> Energy<D> {
         }
     }
 
-    /// Factorises the energy's stiffness K̄ ([`stiffness`]) on the same target and mesh as
-    /// [`Energy::new`], for [`Objective::precondition`]; an error when K̄ is not definite.
-    pub fn factor_stiffness(
-        &mut self,
+    /// Builds the energy as [`Energy::new`] does and runs `first` on it (a run's first
+    /// evaluation) while another thread factorises its stiffness K̄ ([`stiffness`]) on the
+    /// same target and mesh, for [`Objective::precondition`]. Returns the energy with K̄
+    /// attached when it is definite, what `first` returned, and the factorisation's error
+    /// otherwise (the energy then has no K̄).
+    pub fn with_stiffness<R: Send>(
         target: &[D::Point],
         mesh: D::Mesh<'_>,
-    ) -> Result<(), SparseError> {
-        self.stiffness = D::stiffness(target, mesh, self.weights())?.map(Arc::new);
-        Ok(())
+        weights: TermWeights,
+        first: impl FnOnce(&mut Energy<D>) -> R + Send,
+    ) -> (Energy<D>, R, Result<(), SparseError>) {
+        let ((mut energy, r), stiffness) = rayon::join(
+            || {
+                let mut energy = Energy::new(target, mesh, weights);
+                let r = first(&mut energy);
+                (energy, r)
+            },
+            || D::stiffness(target, mesh, weights),
+        );
+        let result = stiffness.map(|k| energy.stiffness = k.map(Arc::new));
+        (energy, r, result)
     }
 
     /// From now on, every evaluation also measures each element's signed measure at X

@@ -311,17 +311,32 @@ impl<D: SimulateDim> Simulation<D> {
         };
         let norm = Normalisation::of(pair.target());
         let setup = D::setup(&pair, &norm, options);
-        let mut energy = energy_of(&setup, pair.triangles(), options.weights);
         let x = setup.x.clone();
-        // Every iterate's elements are measured against the start's, in the energy's pass.
-        energy.watch_inversions(&x);
         crate::record::frames::check_held(
             FrameSelector::<()>::held_at_most(options.frames),
             x.len(),
             options.frames,
         )?;
-        let mut grad = vec![D::Point::ZERO; x.len()];
-        let eval = energy.evaluate(&x, Some(&mut grad));
+        // The first evaluation runs beside the factorisation of K̄ (lbfgs only). Every iterate's
+        // elements are measured against the start's, in the energy's pass. A stiffness that
+        // cannot be factorised (weights so large that it overflows) leaves the stepper with
+        // the identity initial Hessian, scaled by its memory.
+        let first = |energy: &mut Energy<D>| {
+            energy.watch_inversions(&x);
+            let mut grad = vec![D::Point::ZERO; x.len()];
+            let eval = energy.evaluate(&x, Some(&mut grad));
+            (grad, eval)
+        };
+        let mesh = D::mesh(&setup, pair.triangles());
+        let (energy, (grad, eval)) = if options.stepper == StepperKind::Lbfgs {
+            let (energy, first, _) =
+                Energy::with_stiffness(&setup.target_extended, mesh, options.weights, first);
+            (energy, first)
+        } else {
+            let mut energy = energy_of(&setup, pair.triangles(), options.weights);
+            let first = first(&mut energy);
+            (energy, first)
+        };
         if !(eval.terms.total.is_finite() && eval.gradient_max.is_finite()) {
             let named = options.weights.named::<D>();
             return Err(non_finite_start(&named, |k| {
@@ -330,12 +345,6 @@ impl<D: SimulateDim> Simulation<D> {
                 let e = energy_of(&setup, pair.triangles(), alone).evaluate(&x, Some(&mut grad));
                 (e.terms.total, e.gradient_max)
             }));
-        }
-        if options.stepper == StepperKind::Lbfgs {
-            // A stiffness that cannot be factorised (weights so large that it overflows) leaves
-            // the stepper with the identity initial Hessian, scaled by its memory.
-            let _ =
-                energy.factor_stiffness(&setup.target_extended, D::mesh(&setup, pair.triangles()));
         }
         let n = setup.n;
         let procrustes = D::procrustes_distance(&x[..n], &setup.target);
