@@ -111,6 +111,36 @@ pub fn energy_csv(log: &[LogRow]) -> String {
     out
 }
 
+/// The iterations a key run's legs start at (`params.legs[..].first_iteration` of a
+/// `simulate --keys` run, docs/formats.md); `None` for any other run.
+fn leg_starts(params: &serde_json::Value) -> Option<Vec<usize>> {
+    params
+        .get("legs")?
+        .as_array()?
+        .iter()
+        .map(|l| l.get("first_iteration")?.as_u64().map(|i| i as usize))
+        .collect()
+}
+
+/// `energy.csv` of a key run ([`energy_csv`] with a last column `leg`, from 0, of each row:
+/// [`crate::method::simulate::keys::leg_of`] the legs' first iterations `starts`).
+pub fn energy_csv_legs(log: &[LogRow], starts: &[usize]) -> String {
+    let plain = energy_csv(log);
+    let mut out = String::with_capacity(plain.len() + 4 * log.len() + 4);
+    let mut lines = plain.lines();
+    if let Some(header) = lines.next() {
+        out.push_str(header);
+        out.push_str(",leg\n");
+    }
+    for (line, r) in lines.zip(log) {
+        out.push_str(&format!(
+            "{line},{}\n",
+            crate::method::simulate::keys::leg_of(starts, r.iteration)
+        ));
+    }
+    out
+}
+
 /// What [`write_run`] wrote.
 #[derive(Clone, Debug, Default)]
 pub struct Written {
@@ -302,7 +332,11 @@ fn write_run_budget<D: RenderDim>(
     written.files.push(path);
     if let Some(log) = log {
         let path = dir.join("energy.csv");
-        write_atomic(&path, energy_csv(log).as_bytes())?;
+        let csv = match leg_starts(&scene.trajectory().params) {
+            Some(starts) => energy_csv_legs(log, &starts),
+            None => energy_csv(log),
+        };
+        write_atomic(&path, csv.as_bytes())?;
         written.files.push(path);
         if formats.png {
             let path = dir.join("energy.png");

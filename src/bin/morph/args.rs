@@ -149,9 +149,9 @@ pub struct InputArgs {
     /// source_outline, target_outline).
     #[arg(long, value_name = "FILE", required_unless_present_any = ["example", "source", "keys"], conflicts_with_all = ["example", "source", "keys"])]
     pub input: Option<PathBuf>,
-    /// `interpolate` only: a keyframe sequence through several shapes with one connectivity —
-    /// a shapes file, a built-in key set (`bar-keys`, `bar-four`, `tube-keys`) or two or more
-    /// OBJ poses with the same faces (alias --shapes).
+    /// `interpolate` and `simulate`: a keyframe sequence through several shapes with one
+    /// connectivity — a shapes file, a built-in key set (`bar-keys`, `bar-four`, `tube-keys`)
+    /// or two or more OBJ poses with the same faces (alias --shapes).
     #[arg(long, alias = "shapes", value_name = "FILE|NAME", num_args = 1.., conflicts_with_all = ["example", "source"])]
     pub keys: Vec<String>,
     /// A built-in pair (see `morph examples`).
@@ -291,6 +291,16 @@ pub struct SimulateArgs {
     /// The interpolation the chased target follows.
     #[arg(long, value_enum, default_value = "polar")]
     pub chase_interp: Interp,
+    /// With --keys: the keys' times, one per key, strictly increasing (e.g. 0,0.3,1); key j
+    /// is frame round(u_j (F − 1)) with u_j its time scaled to 0..1 [default: evenly spread].
+    #[arg(
+        long,
+        value_name = "LIST",
+        value_delimiter = ',',
+        allow_negative_numbers = true,
+        requires = "keys"
+    )]
+    pub key_times: Option<Vec<f64>>,
     #[command(flatten)]
     pub output: OutputArgs,
     #[command(flatten)]

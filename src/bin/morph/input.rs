@@ -49,7 +49,7 @@ impl AnyInput {
         if !input.keys.is_empty() {
             return Err(Error::option(
                 "keys",
-                "is read by `morph interpolate` only (`morph blend` takes --shapes)",
+                "is read by `morph interpolate` and `morph simulate` only (`morph blend` takes --shapes)",
             ));
         }
         let mut obj = None;

@@ -35,6 +35,7 @@
 //! `None` (not measured for surfaces).
 
 pub mod chase;
+pub mod keys;
 pub mod options;
 mod plane;
 mod space;
