@@ -399,17 +399,27 @@ pub fn run_title<P>(trajectory: &Trajectory<P>) -> String {
 }
 
 /// The name of a run's input as its parameters record it: a built-in example's name or the
-/// last component of an input file's path.
+/// last component of an input file's path; for a key run (`"keys": [...]`), the key set's
+/// name or the poses' file names joined by commas.
 pub fn input_name<P>(trajectory: &Trajectory<P>) -> Option<String> {
-    trajectory
-        .params
-        .get("input")
-        .and_then(|i| i.as_object())
-        .and_then(|i| i.values().find_map(|v| v.as_str()))
-        .map(|name| {
-            Path::new(name)
-                .file_name()
-                .map_or(name.to_owned(), |n| n.to_string_lossy().into_owned())
+    let last = |name: &str| {
+        Path::new(name)
+            .file_name()
+            .map_or(name.to_owned(), |n| n.to_string_lossy().into_owned())
+    };
+    let input = trajectory.params.get("input").and_then(|i| i.as_object())?;
+    input
+        .values()
+        .find_map(|v| v.as_str())
+        .map(last)
+        .or_else(|| {
+            let names: Vec<String> = input
+                .get("keys")?
+                .as_array()?
+                .iter()
+                .filter_map(|v| v.as_str().map(last))
+                .collect();
+            (!names.is_empty()).then(|| names.join(", "))
         })
 }
 

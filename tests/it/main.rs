@@ -34,6 +34,7 @@ mod render3;
 mod runfile;
 mod simulate;
 mod simulate3;
+mod simulate_keys;
 mod svg_shapes;
 mod sweep;
 mod vector;

@@ -252,10 +252,160 @@ pub fn leg_of(starts: &[usize], iteration: usize) -> usize {
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::input::builtin::key_set;
+    use crate::mesh::shapes::AnyShapes;
+
+    /// max_i ‖a_i − b_i‖ over the RMS radius of `b` about its centroid: how far a frame is
+    /// from a key as placed (not up to a rigid motion), relative to the key's size.
+    fn placed_gap<P: Point>(a: &[P], b: &[P]) -> f64 {
+        let mean = b.iter().fold(P::ZERO, |s, p| s + *p) / b.len() as f64;
+        let radius =
+            (b.iter().map(|p| (*p - mean).length_squared()).sum::<f64>() / b.len() as f64).sqrt();
+        a.iter()
+            .zip(b)
+            .map(|(x, y)| (*x - *y).length_squared().sqrt())
+            .fold(0.0, f64::max)
+            / radius
+    }
+
+    /// Checks a converged key run against its keys: the frame count, one leg per key after
+    /// the first, key 0 as frame 0 bit for bit, and every leg's last frame on its key as
+    /// placed, at the frames `at`.
+    fn check_run<P: Point>(shapes: &Shapes<P>, run: &KeysRun<P::Dim>, frames: usize, at: &[usize])
+    where
+        P::Dim: crate::math::dim::Dim<Point = P>,
+    {
+        let t = &run.run.trajectory;
+        assert_eq!(t.frames.len(), frames);
+        assert_eq!(run.legs.len(), shapes.len() - 1);
+        assert_eq!(run.key_frames, at);
+        assert_eq!(t.params["key_frames"], serde_json::json!(at));
+        assert_eq!(t.frames[0].vertices, shapes.shape(0));
+        for (j, &f) in at.iter().enumerate() {
+            let gap = placed_gap(&t.frames[f].vertices, shapes.shape(j));
+            assert!(gap < 1e-9, "frame {f} is off key {j} by {gap:e}");
+        }
+        assert!(run.legs.iter().all(|l| l.converged));
+        assert!(t.summary.converged);
+        assert_eq!(
+            t.summary.iterations,
+            run.legs.iter().map(|l| l.iterations).sum::<usize>()
+        );
+        assert!(t.frames.iter().enumerate().all(|(i, f)| f.index == i));
+        // One log over the sequence: iterations strictly increasing, ending at the total.
+        let log = &run.run.log;
+        assert!(log.windows(2).all(|w| w[0].iteration < w[1].iteration));
+        assert_eq!(log.last().map(|r| r.iteration), Some(t.summary.iterations));
+    }
+
+    #[test]
+    fn plane_keys_are_passed_at_their_frames() {
+        let Some(AnyShapes::Plane(shapes)) = key_set("bar-keys") else {
+            panic!("bar-keys is a plane key set")
+        };
+        let options = SimulateOptions {
+            frames: 9,
+            ..SimulateOptions::default()
+        };
+        let run = simulate_keys(&shapes, &options, &KeyTimes::Even, |_| {}).expect("runs");
+        check_run(&shapes, &run, 9, &[0, 4, 8]);
+        let given = KeyTimes::Given(vec![0.0, 0.25, 1.0]);
+        let run = simulate_keys(&shapes, &options, &given, |_| {}).expect("runs");
+        check_run(&shapes, &run, 9, &[0, 2, 8]);
+        assert_eq!(
+            run.run.trajectory.params["key_times"],
+            serde_json::json!([0.0, 0.25, 1.0])
+        );
+        // Each leg is the pair simulation from the previous key to its key.
+        let pair = shapes.pair(1, 2).expect("pair");
+        let alone = simulate(
+            &pair,
+            &SimulateOptions {
+                frames: 7,
+                ..options.clone()
+            },
+            |_| {},
+        )
+        .expect("the second leg alone");
+        let leg = &run.legs[1];
+        assert_eq!(leg.iterations, alone.trajectory.summary.iterations);
+        assert_eq!(leg.first_iteration, run.legs[0].iterations);
+        for (a, b) in run.run.trajectory.frames[2..]
+            .iter()
+            .zip(&alone.trajectory.frames)
+        {
+            let gap = placed_gap(&a.vertices, &b.vertices);
+            assert!(
+                gap < 1e-9,
+                "frame {} differs from the pair run by {gap:e}",
+                a.index
+            );
+        }
+    }
+
+    #[test]
+    fn space_keys_are_passed_at_their_frames() {
+        let Some(AnyShapes::Space(shapes)) = key_set("tube-keys") else {
+            panic!("tube-keys is a space key set")
+        };
+        let options = SimulateOptions {
+            frames: 7,
+            ..SimulateOptions::default()
+        };
+        let run = simulate_keys(&shapes, &options, &KeyTimes::Even, |_| {}).expect("runs");
+        check_run(&shapes, &run, 7, &[0, 3, 6]);
+    }
+
+    #[test]
+    fn a_leg_short_of_its_key_leaves_the_sequence_unconverged() {
+        let Some(AnyShapes::Plane(shapes)) = key_set("bar-keys") else {
+            panic!("bar-keys is a plane key set")
+        };
+        let options = SimulateOptions {
+            frames: 9,
+            max_iters: 3,
+            ..SimulateOptions::default()
+        };
+        let mut seen = Vec::new();
+        let run = simulate_keys(&shapes, &options, &KeyTimes::Even, |it| {
+            seen.push(it.iteration)
+        })
+        .expect("runs");
+        assert_eq!(
+            run.legs.len(),
+            2,
+            "the next leg starts where the last one stopped"
+        );
+        assert!(run.legs.iter().all(|l| !l.converged && l.iterations == 3));
+        let s = &run.run.trajectory.summary;
+        assert!(!s.converged);
+        assert_eq!(s.stop, "iteration-limit");
+        assert_eq!(s.iterations, 6);
+        assert_eq!(
+            seen,
+            (0..=6).collect::<Vec<_>>(),
+            "iterations over the sequence"
+        );
+        assert_eq!(run.run.trajectory.frames.len(), 9);
+        let e = simulate_keys(
+            &shapes,
+            &SimulateOptions {
+                align: true,
+                ..options
+            },
+            &KeyTimes::Even,
+            |_| {},
+        )
+        .expect_err("align refused");
+        assert!(e.to_string().contains("align"), "{e}");
+    }
 
     #[test]
     fn key_frames_round_and_refuse_shared_frames() {
-        assert_eq!(key_frames(&[0.0, 0.5, 1.0], 5, false).ok(), Some(vec![0, 2, 4]));
+        assert_eq!(
+            key_frames(&[0.0, 0.5, 1.0], 5, false).ok(),
+            Some(vec![0, 2, 4])
+        );
         assert_eq!(
             key_frames(&[0.0, 0.25, 1.0], 9, true).ok(),
             Some(vec![0, 2, 8])

@@ -114,7 +114,11 @@ fn keys(args: &SimulateArgs, options: &SimulateOptions, voice: Voice) -> anyhow:
     let early = super::claim_early(args.output.out.as_deref(), args.output.no_write)?;
     let (shapes, name) = crate::input::load_shapes(&args.input.keys, "keys")?;
     if !args.output.no_write {
-        let dim = if matches!(shapes, AnyShapes::Space(_)) { 3 } else { 2 };
+        let dim = if matches!(shapes, AnyShapes::Space(_)) {
+            3
+        } else {
+            2
+        };
         args.output.formats().check_dimension(dim)?;
     }
     let out = super::claim_for(early, args.output.no_write, &name, "simulate")?;
