@@ -113,6 +113,10 @@ struct PageFrame {
     /// Interpolation time.
     #[serde(skip_serializing_if = "Option::is_none")]
     t: Option<f64>,
+    /// An extrapolated frame's corner tag (`t=1.30`, [`crate::render::label::time_tag`]),
+    /// shown beside the frame readout; left out for every other frame.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    tag: Option<String>,
     /// Simulator iteration.
     #[serde(skip_serializing_if = "Option::is_none")]
     iteration: Option<usize>,
@@ -184,6 +188,10 @@ fn page_frames<P>(
             let (order, colours) = faces.unzip();
             PageFrame {
                 t: f.t.and_then(significant),
+                tag: f
+                    .t
+                    .filter(|_| f.extrapolated())
+                    .map(crate::render::label::time_tag),
                 iteration: f.iteration,
                 points,
                 order,

@@ -534,8 +534,39 @@ impl VectorScene {
             let stroke = self.stroke(self.style.stroke, self.style.stroke_width);
             let _ = writeln!(out, r#"<path {stroke} d="{wire}"/>"#);
         }
+        if let Some(tag) = self.tag(frame) {
+            let _ = writeln!(out, "<text {}>{tag}</text>", self.tag_attributes());
+        }
         out.push_str("</svg>\n");
         out
+    }
+
+    /// The corner tag of frame `frame` when it is extrapolated (its time outside [0, 1],
+    /// docs/conventions.md §2): `t=1.30`, the text the PNG frames draw
+    /// ([`crate::render::label::time_tag`]); `None` for any other frame.
+    pub fn tag(&self, frame: usize) -> Option<String> {
+        let (_, t, _) = self.times.get(frame)?;
+        let t = (*t).filter(|t| !(0.0..=1.0).contains(t))?;
+        Some(crate::render::label::time_tag(t))
+    }
+
+    /// The attributes of the corner tag's `<text>`: where the PNG frames draw it
+    /// ([`crate::render::label::draw_corner_tag`]: inset by one font pixel from the top-left
+    /// corner, glyphs 7 font pixels tall, the font pixel [`crate::render::label::tag_scale`]
+    /// image pixels), in the wireframe's colour, a monospace font whose capitals are about as
+    /// tall (10 font pixels to the em).
+    fn tag_attributes(&self) -> String {
+        let [x, y, _, _] = self.map.view_box;
+        let font_pixel = f64::from(crate::render::label::tag_scale(self.map.size.1))
+            / self.map.pixels_per_unit();
+        let glyph = f64::from(crate::render::label::GLYPH_HEIGHT);
+        format!(
+            r#"x="{}" y="{}" font-family="monospace" font-size="{}" fill="{}""#,
+            self.map.number(x + 2.0 * font_pixel),
+            self.map.number(y + (2.0 + glyph) * font_pixel),
+            self.map.number(10.0 * font_pixel),
+            hex(self.style.stroke)
+        )
     }
 
     /// The animation's length in seconds for `count` frames: `count / fps`.
@@ -575,6 +606,35 @@ impl VectorScene {
         if !self.wire.is_empty() {
             let stroke = self.stroke(self.style.stroke, self.style.stroke_width);
             animate(&mut out, &stroke, &|i| self.wire_d(i));
+        }
+        // Each extrapolated frame's tag, visible during that frame only (and, before the
+        // animation runs, when it is the first frame).
+        let n = indices.len();
+        for (k, &i) in indices.iter().enumerate() {
+            let Some(tag) = self.tag(i) else {
+                continue;
+            };
+            let mut values = Vec::new();
+            let mut times = Vec::new();
+            if k > 0 {
+                values.push("hidden");
+                times.push(0.0);
+            }
+            values.push("visible");
+            times.push(k as f64 / n as f64);
+            if k + 1 < n {
+                values.push("hidden");
+                times.push((k + 1) as f64 / n as f64);
+            }
+            let times: Vec<String> = times.iter().map(|t| number(*t, 6)).collect();
+            let _ = writeln!(
+                out,
+                r#"<text {} visibility="{}">{tag}<animate attributeName="visibility" dur="{dur}s" repeatCount="indefinite" calcMode="discrete" values="{}" keyTimes="{}"/></text>"#,
+                self.tag_attributes(),
+                if k == 0 { "visible" } else { "hidden" },
+                values.join(";"),
+                times.join(";")
+            );
         }
         out
     }

@@ -258,3 +258,95 @@ fn svg_is_refused_for_3d_runs_before_any_work() {
     assert!(!dir.join("o").exists());
     remove_dir(&dir);
 }
+
+/// The JSON data embedded in a viewer page.
+fn page_data(path: &Path) -> Value {
+    let page = read(path);
+    let start = page.find("id=\"data\">").expect("the data script") + "id=\"data\">".len();
+    let end = start + page[start..].find("</script>").expect("its end");
+    serde_json::from_str(&page[start..end]).expect("JSON data")
+}
+
+#[test]
+fn extrapolated_frames_are_tagged_in_every_vector_output_and_compare_pages_are_titled() {
+    let dir = fresh_dir("vector-extrapolated-tags");
+    morph_status(
+        &dir,
+        &[
+            "interpolate",
+            "--example",
+            "bar-bend-90",
+            "--t-range",
+            "0:1.3",
+            "--frames",
+            "14",
+            "--size",
+            "120x90",
+            "--format",
+            "svg,html",
+            "--out",
+            "x",
+        ],
+        0,
+    );
+    let trajectory: Value =
+        serde_json::from_str(&read(&dir.join("x/trajectory.json"))).expect("trajectory.json");
+    let frames = trajectory["frames"].as_array().expect("frames");
+    let page = page_data(&dir.join("x/morph.html"));
+    let mut tagged = 0;
+    for (k, frame) in frames.iter().enumerate() {
+        let extrapolated = frame.get("extrapolated") == Some(&Value::Bool(true));
+        let want = format!("t={:.2}", frame["t"].as_f64().expect("t"));
+        let svg = read(&dir.join(format!("x/frames/frame_{k:05}.svg")));
+        let xml = usvg::roxmltree::Document::parse(&svg).expect("XML");
+        let texts: Vec<String> = xml
+            .descendants()
+            .filter(|n| n.has_tag_name("text"))
+            .map(|n| n.text().unwrap_or_default().to_owned())
+            .collect();
+        let tag = page["panels"][0]["frames"][k].get("tag");
+        if extrapolated {
+            tagged += 1;
+            assert_eq!(texts, [want.clone()], "frame {k}");
+            assert_eq!(tag, Some(&Value::String(want)), "frame {k} in the viewer");
+        } else {
+            assert!(texts.is_empty(), "frame {k}: {texts:?}");
+            assert_eq!(tag, None, "frame {k} in the viewer");
+        }
+    }
+    assert!(
+        tagged >= 3,
+        "0:1.3 over 14 frames extrapolates the last frames"
+    );
+    let animated = read(&dir.join("x/morph.svg"));
+    assert_eq!(animated.matches("<text").count(), tagged);
+    // compare.html is titled with the input, as morph.html is.
+    morph_status(
+        &dir,
+        &[
+            "compare",
+            "--example",
+            "bar-bend-90",
+            "--frames",
+            "4",
+            "--size",
+            "100x80",
+            "--format",
+            "html",
+            "--out",
+            "c",
+        ],
+        0,
+    );
+    let page = read(&dir.join("c/compare.html"));
+    assert!(
+        page.contains("<title>morph compare bar-bend-90</title>"),
+        "{}",
+        &page[..page.len().min(600)]
+    );
+    assert_eq!(
+        page_data(&dir.join("c/compare.html"))["title"],
+        "morph compare bar-bend-90"
+    );
+    remove_dir(&dir);
+}

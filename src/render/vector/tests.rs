@@ -448,3 +448,100 @@ fn point_segment(p: DVec2, a: DVec2, b: DVec2) -> f64 {
     };
     (a + ab * s - p).length()
 }
+
+#[test]
+fn extrapolated_frames_carry_their_time_tag_in_the_frames_and_morph_svg() {
+    use crate::method::interpolate::{InterpolateOptions, TimeRange, interpolate};
+    let pair = crate::input::builtin::example("bar-bend-90").expect("built-in");
+    let frames = 14;
+    let trajectory = interpolate(
+        &pair,
+        &InterpolateOptions {
+            frames,
+            t_range: TimeRange {
+                start: 0.0,
+                end: 1.3,
+            },
+            ..InterpolateOptions::default()
+        },
+    )
+    .expect("interpolates")
+    .trajectory;
+    // The marks as trajectory.json writes them, read back from its JSON.
+    let json: serde_json::Value =
+        serde_json::from_str(&trajectory.to_json()).expect("trajectory JSON");
+    let marked: Vec<bool> = json["frames"]
+        .as_array()
+        .expect("frames")
+        .iter()
+        .map(|f| f.get("extrapolated") == Some(&serde_json::Value::Bool(true)))
+        .collect();
+    assert!(marked.iter().filter(|m| **m).count() >= 3, "{marked:?}");
+    assert!(!marked[0]);
+    let scene = Scene::<Plane>::new(&trajectory, &options(128, 96, true));
+    let vector = VectorScene::new(&scene).expect("2D");
+    let texts = |svg: &str| -> Vec<(String, Option<Vec<f64>>)> {
+        let xml = usvg::roxmltree::Document::parse(svg).expect("XML");
+        xml.descendants()
+            .filter(|n| n.has_tag_name("text"))
+            .map(|n| {
+                let text: String = n.children().filter_map(|c| c.text()).collect();
+                let keys = n
+                    .children()
+                    .find(|c| c.has_tag_name("animate"))
+                    .and_then(|a| a.attribute("keyTimes"))
+                    .map(|t| {
+                        t.split(';')
+                            .map(|v| v.parse::<f64>().expect("a key time"))
+                            .collect()
+                    });
+                (text, keys)
+            })
+            .collect()
+    };
+    let tag = |k: usize| format!("t={:.2}", trajectory.frames[k].t.expect("a time"));
+    for (k, &m) in marked.iter().enumerate() {
+        let svg = vector.frame_svg(k);
+        usvg::Tree::from_str(&svg, &usvg::Options::default()).expect("a valid SVG");
+        let found = texts(&svg);
+        if m {
+            assert_eq!(found, vec![(tag(k), None)], "frame {k}");
+        } else {
+            assert!(found.is_empty(), "frame {k}: {found:?}");
+        }
+    }
+    // morph.svg: one tag per extrapolated frame, visible from k/F to (k + 1)/F of the loop.
+    let animated = vector.morph_svg();
+    usvg::Tree::from_str(&animated, &usvg::Options::default()).expect("a valid SVG");
+    let found = texts(&animated);
+    let expected: Vec<(String, Vec<f64>)> = marked
+        .iter()
+        .enumerate()
+        .filter(|(_, m)| **m)
+        .map(|(k, _)| {
+            let mut keys = vec![0.0, k as f64 / frames as f64];
+            if k + 1 < frames {
+                keys.push((k + 1) as f64 / frames as f64);
+            }
+            (tag(k), keys)
+        })
+        .collect();
+    assert_eq!(found.len(), expected.len());
+    for ((text, keys), (want, want_keys)) in found.iter().zip(&expected) {
+        assert_eq!(text, want);
+        let keys = keys.as_ref().expect("an animation of visibility");
+        assert_eq!(keys.len(), want_keys.len(), "{text}");
+        assert!(
+            keys.iter()
+                .zip(want_keys)
+                .all(|(a, b)| (a - b).abs() < 1e-6),
+            "{text}: {keys:?}"
+        );
+    }
+    // Without extrapolated frames nothing is added.
+    let plain = run("bar-bend-90", 9);
+    let plain_scene = Scene::<Plane>::new(&plain, &options(128, 96, true));
+    let plain_vector = VectorScene::new(&plain_scene).expect("2D");
+    assert!(!plain_vector.morph_svg().contains("<text"));
+    assert!((0..9).all(|k| !plain_vector.frame_svg(k).contains("<text")));
+}

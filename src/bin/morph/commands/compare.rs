@@ -37,12 +37,14 @@ pub fn run(args: &CompareArgs, voice: Voice) -> anyhow::Result<Outcome> {
     let dir = out.path().to_owned();
     let (name, summaries, ratio) = match input {
         AnyInput::Plane(input) => {
-            let c = compare(&input.pair, &options).map_err(|e| input.blame(e))?;
+            let mut c = compare(&input.pair, &options).map_err(|e| input.blame(e))?;
+            name_rows(&mut c.trajectories, &input.record);
             c.write_formats_into(out.staging(), &render, &(), formats)?;
             (input.name, c.summaries(), c.ratio())
         }
         AnyInput::Space(input) => {
-            let c = compare(&input.pair, &options).map_err(|e| input.blame(e))?;
+            let mut c = compare(&input.pair, &options).map_err(|e| input.blame(e))?;
+            name_rows(&mut c.trajectories, &input.record);
             c.write_formats_into(out.staging(), &render, &camera, formats)?;
             (input.name, c.summaries(), c.ratio())
         }
@@ -75,4 +77,14 @@ pub fn run(args: &CompareArgs, voice: Voice) -> anyhow::Result<Outcome> {
     }
     voice.say(format_args!("wrote {} ({name})", dir.display()));
     Ok(Outcome::Done)
+}
+
+/// Records the input in every row's params (`params.input`, as a run's `trajectory.json` has
+/// it), so `compare.html` is titled with the input's name like `morph.html`.
+fn name_rows<P>(rows: &mut [(String, shapemorph::Trajectory<P>)], record: &serde_json::Value) {
+    for (_, trajectory) in rows {
+        if let serde_json::Value::Object(map) = &mut trajectory.params {
+            map.insert("input".into(), record.clone());
+        }
+    }
 }
