@@ -16,7 +16,8 @@
 //! order (back to front) and each face's colour; the page grows each face by the same half
 //! pixel and draws them in that order. Simulations add their energy log (total, each term
 //! and the Procrustes distance), drawn by the page as curves beside the shape with a marker
-//! at the current frame's iteration.
+//! at the current frame's iteration. An extrapolated frame (time outside [0, 1]) carries its
+//! corner tag (`t=1.30`, as the PNG frames draw it), shown beside the frame readout.
 //!
 //! Everything is in memory (a `String`); the write layer writes it. Output is deterministic:
 //! data in fixed order, numbers rounded before printing.

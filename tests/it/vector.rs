@@ -307,7 +307,7 @@ fn extrapolated_frames_are_tagged_in_every_vector_output_and_compare_pages_are_t
         let tag = page["panels"][0]["frames"][k].get("tag");
         if extrapolated {
             tagged += 1;
-            assert_eq!(texts, [want.clone()], "frame {k}");
+            assert_eq!(texts, std::slice::from_ref(&want), "frame {k}");
             assert_eq!(tag, Some(&Value::String(want)), "frame {k} in the viewer");
         } else {
             assert!(texts.is_empty(), "frame {k}: {texts:?}");
