@@ -16,7 +16,8 @@
 //! order (back to front) and each face's colour; the page grows each face by the same half
 //! pixel and draws them in that order. Simulations add their energy log (total, each term
 //! and the Procrustes distance), drawn by the page as curves beside the shape with a marker
-//! at the current frame's iteration.
+//! at the current frame's iteration. An extrapolated frame (time outside [0, 1]) carries its
+//! corner tag (`t=1.30`, as the PNG frames draw it), shown beside the frame readout.
 //!
 //! Everything is in memory (a `String`); the write layer writes it. Output is deterministic:
 //! data in fixed order, numbers rounded before printing.
@@ -113,6 +114,10 @@ struct PageFrame {
     /// Interpolation time.
     #[serde(skip_serializing_if = "Option::is_none")]
     t: Option<f64>,
+    /// An extrapolated frame's corner tag (`t=1.30`, [`crate::render::label::time_tag`]),
+    /// shown beside the frame readout; left out for every other frame.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    tag: Option<String>,
     /// Simulator iteration.
     #[serde(skip_serializing_if = "Option::is_none")]
     iteration: Option<usize>,
@@ -184,6 +189,10 @@ fn page_frames<P>(
             let (order, colours) = faces.unzip();
             PageFrame {
                 t: f.t.and_then(significant),
+                tag: f
+                    .t
+                    .filter(|_| f.extrapolated())
+                    .map(crate::render::label::time_tag),
                 iteration: f.iteration,
                 points,
                 order,

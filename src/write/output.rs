@@ -111,6 +111,36 @@ pub fn energy_csv(log: &[LogRow]) -> String {
     out
 }
 
+/// The iterations a key run's legs start at (`params.legs[..].first_iteration` of a
+/// `simulate --keys` run, docs/formats.md); `None` for any other run.
+fn leg_starts(params: &serde_json::Value) -> Option<Vec<usize>> {
+    params
+        .get("legs")?
+        .as_array()?
+        .iter()
+        .map(|l| l.get("first_iteration")?.as_u64().map(|i| i as usize))
+        .collect()
+}
+
+/// `energy.csv` of a key run ([`energy_csv`] with a last column `leg`, from 0, of each row:
+/// [`crate::method::simulate::keys::leg_of`] the legs' first iterations `starts`).
+pub fn energy_csv_legs(log: &[LogRow], starts: &[usize]) -> String {
+    let plain = energy_csv(log);
+    let mut out = String::with_capacity(plain.len() + 4 * log.len() + 4);
+    let mut lines = plain.lines();
+    if let Some(header) = lines.next() {
+        out.push_str(header);
+        out.push_str(",leg\n");
+    }
+    for (line, r) in lines.zip(log) {
+        out.push_str(&format!(
+            "{line},{}\n",
+            crate::method::simulate::keys::leg_of(starts, r.iteration)
+        ));
+    }
+    out
+}
+
 /// What [`write_run`] wrote.
 #[derive(Clone, Debug, Default)]
 pub struct Written {
@@ -302,7 +332,11 @@ fn write_run_budget<D: RenderDim>(
     written.files.push(path);
     if let Some(log) = log {
         let path = dir.join("energy.csv");
-        write_atomic(&path, energy_csv(log).as_bytes())?;
+        let csv = match leg_starts(&scene.trajectory().params) {
+            Some(starts) => energy_csv_legs(log, &starts),
+            None => energy_csv(log),
+        };
+        write_atomic(&path, csv.as_bytes())?;
         written.files.push(path);
         if formats.png {
             let path = dir.join("energy.png");
@@ -365,17 +399,27 @@ pub fn run_title<P>(trajectory: &Trajectory<P>) -> String {
 }
 
 /// The name of a run's input as its parameters record it: a built-in example's name or the
-/// last component of an input file's path.
+/// last component of an input file's path; for a key run (`"keys": [...]`), the key set's
+/// name or the poses' file names joined by commas.
 pub fn input_name<P>(trajectory: &Trajectory<P>) -> Option<String> {
-    trajectory
-        .params
-        .get("input")
-        .and_then(|i| i.as_object())
-        .and_then(|i| i.values().find_map(|v| v.as_str()))
-        .map(|name| {
-            Path::new(name)
-                .file_name()
-                .map_or(name.to_owned(), |n| n.to_string_lossy().into_owned())
+    let last = |name: &str| {
+        Path::new(name)
+            .file_name()
+            .map_or(name.to_owned(), |n| n.to_string_lossy().into_owned())
+    };
+    let input = trajectory.params.get("input").and_then(|i| i.as_object())?;
+    input
+        .values()
+        .find_map(|v| v.as_str())
+        .map(last)
+        .or_else(|| {
+            let names: Vec<String> = input
+                .get("keys")?
+                .as_array()?
+                .iter()
+                .filter_map(|v| v.as_str().map(last))
+                .collect();
+            (!names.is_empty()).then(|| names.join(", "))
         })
 }
 
