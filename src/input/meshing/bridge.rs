@@ -91,16 +91,6 @@ impl Flat {
     }
 }
 
-/// A bridge from `u` (already connected) to `h` (on hole ring `hole`), with its interior
-/// points in both shapes (from `u` to `h`).
-struct Bridge {
-    u: usize,
-    h: usize,
-    hole: usize,
-    inner_p: Vec<DVec2>,
-    inner_q: Vec<DVec2>,
-}
-
 /// Whether the straight segment `u`–`h` is a valid bridge in shape `f`, given the bridges so
 /// far (as polylines in this shape).
 fn straight_ok(f: &Flat, polys: &[Vec<DVec2>], u: usize, h: usize) -> bool {
@@ -366,57 +356,122 @@ fn at_fraction(u: DVec2, inner: &[DVec2], h: DVec2, t: f64) -> DVec2 {
     h
 }
 
-/// Merges two polylines from `u` to `h` (interior corners `ip` in the source, `iq` in the
-/// target) into one list of corresponding points: each shape keeps its own corners, and the
-/// other's are placed at the same arc-length fractions.
-fn merge_routes(
-    (pu, ph, ip): (DVec2, DVec2, &[DVec2]),
-    (qu, qh, iq): (DVec2, DVec2, &[DVec2]),
-) -> (Vec<DVec2>, Vec<DVec2>) {
-    let (fp, fq) = (fractions(pu, ip, ph), fractions(qu, iq, qh));
-    let mut all: Vec<(f64, u8, usize)> = fp.iter().enumerate().map(|(k, &t)| (t, 0u8, k)).collect();
-    all.extend(fq.iter().enumerate().map(|(k, &t)| (t, 1u8, k)));
+/// Merges polylines from `u` to `h`, one per shape (`(u, h, interior corners)`), into one list
+/// of corresponding points per shape: each shape keeps its own corners, and every other shape
+/// gets a point at the same arc-length fraction of its own polyline.
+fn merge_routes_n(routes: &[(DVec2, DVec2, &[DVec2])]) -> Vec<Vec<DVec2>> {
+    let mut all: Vec<(f64, usize, usize)> = Vec::new();
+    for (who, &(u, h, inner)) in routes.iter().enumerate() {
+        all.extend(
+            fractions(u, inner, h)
+                .into_iter()
+                .enumerate()
+                .map(|(k, t)| (t, who, k)),
+        );
+    }
     all.sort_by(|a, b| a.0.total_cmp(&b.0).then(a.1.cmp(&b.1)));
-    let (mut op, mut oq) = (Vec::new(), Vec::new());
+    let mut out: Vec<Vec<DVec2>> = vec![Vec::new(); routes.len()];
     let mut last = -1.0;
     for (t, who, k) in all {
         if t <= last || t <= 0.0 || t >= 1.0 {
             continue;
         }
         last = t;
-        if who == 0 {
-            op.push(ip[k]);
-            oq.push(at_fraction(qu, iq, qh, t));
-        } else {
-            op.push(at_fraction(pu, ip, ph, t));
-            oq.push(iq[k]);
+        for (s, &(u, h, inner)) in routes.iter().enumerate() {
+            out[s].push(if s == who {
+                inner[k]
+            } else {
+                at_fraction(u, inner, h, t)
+            });
         }
     }
+    out
+}
+
+/// Merges two polylines from `u` to `h` (interior corners `ip` in the source, `iq` in the
+/// target) into one list of corresponding points: each shape keeps its own corners, and the
+/// other's are placed at the same arc-length fractions.
+#[cfg(test)]
+fn merge_routes(
+    (pu, ph, ip): (DVec2, DVec2, &[DVec2]),
+    (qu, qh, iq): (DVec2, DVec2, &[DVec2]),
+) -> (Vec<DVec2>, Vec<DVec2>) {
+    let mut m = merge_routes_n(&[(pu, ph, ip), (qu, qh, iq)]);
+    let oq = m.pop().unwrap_or_default();
+    let op = m.pop().unwrap_or_default();
     (op, oq)
 }
 
 /// Picks the bridges and lays the region pair out as one boundary cycle.
 pub(crate) fn build_cycle(source: &Region, target: &Region) -> Result<Cycle, MeshError> {
-    let (fp, fq) = (Flat::new(source), Flat::new(target));
-    let boundary = fp.pts.len();
-    let nh = source.holes.len();
-    let (dp, dq) = (fp.diameter(), fq.diameter());
+    let mut c = build_cycle_n(&[source, target])?;
+    let (q, p) = (c.pos.pop().unwrap_or_default(), c.pos.pop().unwrap_or_default());
+    let (extra_q, extra_p) = (
+        c.extra.pop().unwrap_or_default(),
+        c.extra.pop().unwrap_or_default(),
+    );
+    Ok(Cycle {
+        p,
+        q,
+        vertex: c.vertex,
+        boundary: c.boundary,
+        extra_p,
+        extra_q,
+        routed: c.routed,
+    })
+}
+
+/// N corresponding regions as one boundary cycle (the N-shape form of [`Cycle`]).
+pub(crate) struct CycleN {
+    /// Cycle positions, per shape.
+    pub(crate) pos: Vec<Vec<DVec2>>,
+    /// Output vertex of each cycle position (bridge copies share one).
+    pub(crate) vertex: Vec<usize>,
+    /// Number of ring points (output vertices `0..boundary`).
+    pub(crate) boundary: usize,
+    /// Interior points of routed bridges (output vertices `boundary..`), per shape.
+    pub(crate) extra: Vec<Vec<DVec2>>,
+    /// How many bridges had to be routed (not straight in every shape).
+    pub(crate) routed: usize,
+}
+
+/// A bridge from `u` to `h` (on hole ring `hole`) with its interior points in every shape.
+struct BridgeN {
+    u: usize,
+    h: usize,
+    hole: usize,
+    inner: Vec<Vec<DVec2>>,
+}
+
+/// Picks the bridges and lays N corresponding regions (validated, at least one) out as one
+/// boundary cycle. A bridge is straight in every shape where some candidate allows that;
+/// otherwise the candidate straight in the most shapes (earlier shapes first on ties) is kept
+/// straight there and routed in the others, the routes merged by arc-length fraction.
+pub(crate) fn build_cycle_n(regions: &[&Region]) -> Result<CycleN, MeshError> {
+    let Some(first) = regions.first() else {
+        return Err(MeshError::NoParts);
+    };
+    let flats: Vec<Flat> = regions.iter().map(|r| Flat::new(r)).collect();
+    let ns = flats.len();
+    let f0 = &flats[0];
+    let boundary = f0.pts.len();
+    let nh = first.holes.len();
+    let diam: Vec<f64> = flats.iter().map(Flat::diameter).collect();
     let mut used = vec![false; boundary];
-    let mut connected: Vec<usize> = (fp.start[0]..fp.start[1]).collect();
-    let mut bridges: Vec<Bridge> = Vec::with_capacity(nh);
-    let mut polys_p: Vec<Vec<DVec2>> = Vec::new();
-    let mut polys_q: Vec<Vec<DVec2>> = Vec::new();
+    let mut connected: Vec<usize> = (f0.start[0]..f0.start[1]).collect();
+    let mut bridges: Vec<BridgeN> = Vec::with_capacity(nh);
+    let mut polys: Vec<Vec<Vec<DVec2>>> = vec![Vec::new(); ns];
     let mut routed = 0usize;
     for hole in 1..=nh {
-        let hv: Vec<usize> = (fp.start[hole]..fp.start[hole + 1]).collect();
+        let hv: Vec<usize> = (f0.start[hole]..f0.start[hole + 1]).collect();
         // At most ~64 evenly spread hole points seed the candidates (each with its nearest
-        // partners in both shapes), so the search stays near-linear.
+        // partners in every shape), so the search stays near-linear.
         let stride = hv.len().div_ceil(64);
         let free: Vec<usize> = connected.iter().copied().filter(|&u| !used[u]).collect();
         let mut cand: Vec<(f64, usize, usize)> = Vec::new();
         let mut dist: Vec<(f64, usize)> = Vec::with_capacity(free.len());
         for &h in hv.iter().step_by(stride) {
-            for (f, d) in [(&fp, dp), (&fq, dq)] {
+            for (f, &d) in flats.iter().zip(&diam) {
                 dist.clear();
                 dist.extend(
                     free.iter()
@@ -427,140 +482,130 @@ pub(crate) fn build_cycle(source: &Region, target: &Region) -> Result<Cycle, Mes
                     dist.select_nth_unstable_by(k, |a, b| a.0.total_cmp(&b.0).then(a.1.cmp(&b.1)));
                 }
                 for &(_, u) in &dist[..k] {
-                    let s = (fp.pts[u] - fp.pts[h]).length() / dp
-                        + (fq.pts[u] - fq.pts[h]).length() / dq;
+                    let mut s = (flats[0].pts[u] - flats[0].pts[h]).length() / diam[0];
+                    for (g, &dg) in flats.iter().zip(&diam).skip(1) {
+                        s += (g.pts[u] - g.pts[h]).length() / dg;
+                    }
                     cand.push((s, u, h));
                 }
             }
         }
         cand.sort_by(|a, b| a.0.total_cmp(&b.0).then((a.1, a.2).cmp(&(b.1, b.2))));
         cand.dedup_by(|a, b| (a.1, a.2) == (b.1, b.2));
-        let mut chosen = None;
-        let (mut only_p, mut only_q) = (None, None);
+        // The first candidate straight in every shape; else the one straight in the most.
+        let mut best: Option<(Vec<bool>, usize, usize)> = None;
         for &(_, u, h) in &cand {
-            let okp = straight_ok(&fp, &polys_p, u, h);
-            let okq = straight_ok(&fq, &polys_q, u, h);
-            if okp && okq {
-                chosen = Some((u, h, Vec::new(), Vec::new()));
-                break;
-            }
-            if okp && only_p.is_none() {
-                only_p = Some((u, h));
-            }
-            if okq && only_q.is_none() {
-                only_q = Some((u, h));
+            let ok: Vec<bool> = (0..ns)
+                .map(|s| straight_ok(&flats[s], &polys[s], u, h))
+                .collect();
+            let key = |ok: &[bool]| (ok.iter().filter(|&&x| x).count(), ok.to_vec());
+            if best.as_ref().is_none_or(|b| key(&ok) > key(&b.0)) {
+                let all = ok.iter().all(|&x| x);
+                best = Some((ok, u, h));
+                if all {
+                    break;
+                }
             }
         }
-        let (u, h, inner_p, inner_q) = match chosen {
-            Some(c) => c,
-            None => {
-                routed += 1;
-                let (u, h, rp, rq) = match (only_p, only_q) {
-                    (Some((u, h)), _) => (u, h, Vec::new(), route(&fq, &polys_q, u, h)?),
-                    (None, Some((u, h))) => (u, h, route(&fp, &polys_p, u, h)?, Vec::new()),
-                    (None, None) => {
-                        let Some(&(_, u, h)) = cand.first() else {
-                            return Err(MeshError::Degenerate {
-                                what: "no bridge candidate".into(),
-                            });
-                        };
-                        (
-                            u,
-                            h,
-                            route(&fp, &polys_p, u, h)?,
-                            route(&fq, &polys_q, u, h)?,
-                        )
-                    }
-                };
-                let (ip, iq) =
-                    merge_routes((fp.pts[u], fp.pts[h], &rp), (fq.pts[u], fq.pts[h], &rq));
-                (u, h, ip, iq)
+        let Some((ok, u, h)) = best else {
+            return Err(MeshError::Degenerate {
+                what: "no bridge candidate".into(),
+            });
+        };
+        let inner: Vec<Vec<DVec2>> = if ok.iter().all(|&x| x) {
+            vec![Vec::new(); ns]
+        } else {
+            routed += 1;
+            let mut rs = Vec::with_capacity(ns);
+            for s in 0..ns {
+                rs.push(if ok[s] {
+                    Vec::new()
+                } else {
+                    route(&flats[s], &polys[s], u, h)?
+                });
             }
+            let routes: Vec<(DVec2, DVec2, &[DVec2])> = (0..ns)
+                .map(|s| (flats[s].pts[u], flats[s].pts[h], rs[s].as_slice()))
+                .collect();
+            merge_routes_n(&routes)
         };
         used[u] = true;
         used[h] = true;
-        let mut pp = vec![fp.pts[u]];
-        pp.extend_from_slice(&inner_p);
-        pp.push(fp.pts[h]);
-        let mut pq = vec![fq.pts[u]];
-        pq.extend_from_slice(&inner_q);
-        pq.push(fq.pts[h]);
-        polys_p.push(pp);
-        polys_q.push(pq);
+        for s in 0..ns {
+            let mut pp = vec![flats[s].pts[u]];
+            pp.extend_from_slice(&inner[s]);
+            pp.push(flats[s].pts[h]);
+            polys[s].push(pp);
+        }
         connected.extend(hv);
-        bridges.push(Bridge {
-            u,
-            h,
-            hole,
-            inner_p,
-            inner_q,
-        });
+        bridges.push(BridgeN { u, h, hole, inner });
     }
     // Lay out the cycle: walk the outer ring; at a bridge end, go along the bridge, round the
     // hole (recursively), and back.
-    let mut cyc = Cycle {
-        p: Vec::with_capacity(boundary + 2 * nh),
-        q: Vec::with_capacity(boundary + 2 * nh),
+    let mut cyc = CycleN {
+        pos: vec![Vec::with_capacity(boundary + 2 * nh); ns],
         vertex: Vec::with_capacity(boundary + 2 * nh),
         boundary,
-        extra_p: Vec::new(),
-        extra_q: Vec::new(),
+        extra: vec![Vec::new(); ns],
         routed,
     };
     let mut extra_id: Vec<usize> = Vec::with_capacity(nh);
     for b in &bridges {
-        extra_id.push(boundary + cyc.extra_p.len());
-        cyc.extra_p.extend_from_slice(&b.inner_p);
-        cyc.extra_q.extend_from_slice(&b.inner_q);
+        extra_id.push(boundary + cyc.extra[0].len());
+        for s in 0..ns {
+            cyc.extra[s].extend_from_slice(&b.inner[s]);
+        }
     }
     let mut bridge_at = vec![usize::MAX; boundary];
     for (k, b) in bridges.iter().enumerate() {
         bridge_at[b.u] = k;
     }
+    fn push(cyc: &mut CycleN, flats: &[Flat], v: usize) {
+        for (s, f) in flats.iter().enumerate() {
+            cyc.pos[s].push(f.pts[v]);
+        }
+        cyc.vertex.push(v);
+    }
     fn visit(
         ring_start: usize,
         ring_end: usize,
         first: usize,
-        ctx: (&Flat, &Flat, &[Bridge], &[usize], &[usize]),
-        cyc: &mut Cycle,
+        ctx: (&[Flat], &[BridgeN], &[usize], &[usize]),
+        cyc: &mut CycleN,
     ) {
-        let (fp, fq, bridges, bridge_at, extra_id) = ctx;
+        let (flats, bridges, bridge_at, extra_id) = ctx;
         let len = ring_end - ring_start;
         for k in 0..len {
             let v = ring_start + (first - ring_start + k) % len;
-            cyc.p.push(fp.pts[v]);
-            cyc.q.push(fq.pts[v]);
-            cyc.vertex.push(v);
+            push(cyc, flats, v);
             let bi = bridge_at[v];
             if bi == usize::MAX {
                 continue;
             }
             let b = &bridges[bi];
-            let m = b.inner_p.len();
+            let m = b.inner[0].len();
+            let along = |cyc: &mut CycleN, s_idx: usize| {
+                for (s, inner) in b.inner.iter().enumerate() {
+                    cyc.pos[s].push(inner[s_idx]);
+                }
+                cyc.vertex.push(extra_id[bi] + s_idx);
+            };
             for s in 0..m {
-                cyc.p.push(b.inner_p[s]);
-                cyc.q.push(b.inner_q[s]);
-                cyc.vertex.push(extra_id[bi] + s);
+                along(cyc, s);
             }
-            visit(fp.start[b.hole], fp.start[b.hole + 1], b.h, ctx, cyc);
-            cyc.p.push(fp.pts[b.h]);
-            cyc.q.push(fq.pts[b.h]);
-            cyc.vertex.push(b.h);
+            visit(flats[0].start[b.hole], flats[0].start[b.hole + 1], b.h, ctx, cyc);
+            push(cyc, flats, b.h);
             for s in (0..m).rev() {
-                cyc.p.push(b.inner_p[s]);
-                cyc.q.push(b.inner_q[s]);
-                cyc.vertex.push(extra_id[bi] + s);
+                along(cyc, s);
             }
-            cyc.p.push(fp.pts[v]);
-            cyc.q.push(fq.pts[v]);
-            cyc.vertex.push(v);
+            push(cyc, flats, v);
         }
     }
     visit(
-        fp.start[0],
-        fp.start[1],
+        f0.start[0],
+        f0.start[1],
         0,
-        (&fp, &fq, &bridges, &bridge_at, &extra_id),
+        (&flats, &bridges, &bridge_at, &extra_id),
         &mut cyc,
     );
     Ok(cyc)

@@ -156,6 +156,25 @@ pub enum MeshError {
         /// What is wrong with it.
         defect: Box<MeshError>,
     },
+    /// A defect of shape `shape` of N, found checking it against shape 0 (which the defect
+    /// calls the source; shape `shape` is the target).
+    #[error("shape {shape} (checked against shape 0 as source, itself as target): {defect}")]
+    InShapes {
+        /// The shape, 0-based in the given order.
+        shape: usize,
+        /// What is wrong with it.
+        defect: Box<MeshError>,
+    },
+    /// The shapes of an N-shape meshing have different numbers of parts.
+    #[error("shape {shape} has {parts} parts but shape 0 has {expected}")]
+    PartCountMismatch {
+        /// The shape, 0-based.
+        shape: usize,
+        /// Its part count.
+        parts: usize,
+        /// Shape 0's part count.
+        expected: usize,
+    },
     /// The quality stage refused the initial mesh (a bug: the overlay's output is valid).
     #[error("the quality stage refused the initial mesh: {0}")]
     Improve(#[from] crate::input::meshing::improve::ImproveError),

@@ -66,6 +66,20 @@ pub struct CompatibleMesh {
     pub boundary: usize,
 }
 
+/// One triangulation shared by N shapes, valid (every triangle positively oriented) in all.
+///
+/// Numbered as [`CompatibleMesh`]: boundary points first (ring after ring, in the given
+/// order), then Steiner vertices, which have a position in every shape.
+#[derive(Clone, Debug, PartialEq)]
+pub struct CompatibleShapes {
+    /// Positions per shape, each of the same length.
+    pub positions: Vec<Vec<DVec2>>,
+    /// Shared triangles, each counter-clockwise in every shape.
+    pub triangles: Vec<[usize; 3]>,
+    /// How many of the first vertices are boundary points (fixed; never moved or removed).
+    pub boundary: usize,
+}
+
 mod bridge;
 mod check;
 mod compatible;
@@ -73,6 +87,7 @@ mod error;
 mod geom;
 pub mod improve;
 mod overlay;
+mod overlay_n;
 mod polygon;
 pub mod quality;
 #[cfg(test)]
@@ -87,6 +102,7 @@ pub use error::{MeshError, RingId};
 pub use overlay::{
     OverlayOptions, OverlayStats, initial_mesh, initial_mesh_with, initial_mesh_with_stats,
 };
+pub use overlay_n::{OverlayStatsN, initial_meshes};
 pub use polygon::triangulate_polygon;
 
 /// Most boundary points (all rings of one region together) that [`initial_mesh`] accepts;

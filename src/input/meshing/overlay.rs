@@ -66,7 +66,7 @@ pub(crate) struct CycleTri {
     /// Counter-clockwise triangles.
     pub(crate) tris: Vec<[u32; 3]>,
     /// Directed edge `(u, v)` → the triangle that has it.
-    edge: HashMap<(u32, u32), u32, FastHash>,
+    pub(crate) edge: HashMap<(u32, u32), u32, FastHash>,
     /// Triangles around each vertex (CSR: `inc[start[v]..start[v + 1]]`).
     start: Vec<u32>,
     inc: Vec<u32>,
@@ -74,7 +74,7 @@ pub(crate) struct CycleTri {
 }
 
 impl CycleTri {
-    fn new(n: usize, tris: Vec<[u32; 3]>) -> Self {
+    pub(crate) fn new(n: usize, tris: Vec<[u32; 3]>) -> Self {
         let mut edge = HashMap::with_capacity_and_hasher(tris.len() * 3, FastHash);
         let mut count = vec![0u32; n + 1];
         for (t, tri) in tris.iter().enumerate() {
@@ -104,12 +104,12 @@ impl CycleTri {
         }
     }
 
-    fn is_boundary(&self, u: u32, v: u32) -> bool {
+    pub(crate) fn is_boundary(&self, u: u32, v: u32) -> bool {
         (u + 1) % self.n == v || (v + 1) % self.n == u
     }
 
     /// The interior edges (diagonals), each once as `(min, max)`, in sorted order.
-    fn diagonals(&self) -> Vec<(u32, u32)> {
+    pub(crate) fn diagonals(&self) -> Vec<(u32, u32)> {
         let mut d: Vec<(u32, u32)> = self
             .tris
             .iter()
@@ -122,7 +122,7 @@ impl CycleTri {
 
     /// How many diagonals of this triangulation the chord `(i, j)` crosses, counting at most
     /// to `cap` (returns `cap` when there are at least that many).
-    fn count(&self, i: u32, j: u32, cap: usize) -> usize {
+    pub(crate) fn count(&self, i: u32, j: u32, cap: usize) -> usize {
         let mut k = 0usize;
         self.walk(
             i,
@@ -141,7 +141,7 @@ impl CycleTri {
     /// the triangle it leaves) and `last(triangle)` with the triangle it ends in. Returns
     /// `false` without calling anything if `(i, j)` is an edge of the triangulation. Stops
     /// early (without `last`) when `cross` returns `false`.
-    fn walk(
+    pub(crate) fn walk(
         &self,
         i: u32,
         j: u32,
@@ -306,7 +306,7 @@ impl EdgeGrid {
 }
 
 /// Ear clipping plus Delaunay flips of the whole cycle in geometry `pts`.
-fn triangulate_cycle(pts: &[DVec2]) -> Result<CycleTri, MeshError> {
+pub(crate) fn triangulate_cycle(pts: &[DVec2]) -> Result<CycleTri, MeshError> {
     let poly: Vec<u32> = (0..pts.len() as u32).collect();
     let mut tris = ear_clip(pts, &poly)?;
     delaunay_flips(pts, &mut tris, |_, _, _, _| true);
@@ -315,7 +315,7 @@ fn triangulate_cycle(pts: &[DVec2]) -> Result<CycleTri, MeshError> {
 
 /// Triangulates the cycle in geometry `pts`, keeping every diagonal of `other` that is also a
 /// valid diagonal here (so the two triangulations share them and their overlay is smaller).
-fn triangulate_like(pts: &[DVec2], other: &CycleTri) -> Result<CycleTri, MeshError> {
+pub(crate) fn triangulate_like(pts: &[DVec2], other: &CycleTri) -> Result<CycleTri, MeshError> {
     let n = pts.len();
     let mut grid = EdgeGrid::new(pts);
     let keep: BTreeSet<(u32, u32)> = other
@@ -455,7 +455,7 @@ impl Default for OverlayOptions {
 }
 
 /// Rounds of alternating crossing reduction.
-const ROUNDS: usize = 4;
+pub(crate) const ROUNDS: usize = 4;
 
 /// Alternately flips each triangulation towards fewer crossings with the other.
 fn reduce_both(
