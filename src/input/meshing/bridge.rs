@@ -405,7 +405,10 @@ fn merge_routes(
 /// Picks the bridges and lays the region pair out as one boundary cycle.
 pub(crate) fn build_cycle(source: &Region, target: &Region) -> Result<Cycle, MeshError> {
     let mut c = build_cycle_n(&[source, target])?;
-    let (q, p) = (c.pos.pop().unwrap_or_default(), c.pos.pop().unwrap_or_default());
+    let (q, p) = (
+        c.pos.pop().unwrap_or_default(),
+        c.pos.pop().unwrap_or_default(),
+    );
     let (extra_q, extra_p) = (
         c.extra.pop().unwrap_or_default(),
         c.extra.pop().unwrap_or_default(),
@@ -593,7 +596,13 @@ pub(crate) fn build_cycle_n(regions: &[&Region]) -> Result<CycleN, MeshError> {
             for s in 0..m {
                 along(cyc, s);
             }
-            visit(flats[0].start[b.hole], flats[0].start[b.hole + 1], b.h, ctx, cyc);
+            visit(
+                flats[0].start[b.hole],
+                flats[0].start[b.hole + 1],
+                b.h,
+                ctx,
+                cyc,
+            );
             push(cyc, flats, b.h);
             for s in (0..m).rev() {
                 along(cyc, s);

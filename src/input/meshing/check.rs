@@ -6,12 +6,28 @@ use std::collections::BTreeMap;
 use thiserror::Error;
 
 use crate::input::meshing::geom::{clearly_positive, orient, ring_area2};
-use crate::input::meshing::{CompatibleMesh, Region};
+use crate::input::meshing::{CompatibleMesh, CompatibleShapes, Region};
 use crate::mesh::pair::Side;
 
 /// A broken invariant of a compatible mesh.
 #[derive(Clone, Debug, PartialEq, Error)]
 pub enum MeshDefect {
+    /// An N-shape mesh has a different number of position sets than regions (or none).
+    #[error("{positions} position sets for {regions} regions")]
+    ShapeCount {
+        /// Position sets in the mesh.
+        positions: usize,
+        /// Regions given.
+        regions: usize,
+    },
+    /// A defect of an N-shape mesh in shape `shape` (checked as the target against shape 0).
+    #[error("shape {shape} against shape 0: {defect}")]
+    InShape {
+        /// The shape.
+        shape: usize,
+        /// The defect, shape 0 as source and shape `shape` as target.
+        defect: Box<MeshDefect>,
+    },
     /// Source and target vertex lists differ in length, or `boundary` is wrong.
     #[error(
         "vertex lists: {source_len} source, {target_len} target, boundary {boundary}, rings have {ring_points}"
@@ -181,6 +197,31 @@ pub fn check_mesh(
         if (got - want).abs() > 1e-9 * scale {
             return Err(MeshDefect::Area { shape, got, want });
         }
+    }
+    Ok(())
+}
+
+/// Checks that `mesh` is a valid compatible mesh of the N `regions`: [`check_mesh`] of shape
+/// 0 against every shape `k` (and of shape 0 against itself), a defect wrapped in
+/// [`MeshDefect::InShape`] naming `k` (the defect's "target").
+pub fn check_shapes(mesh: &CompatibleShapes, regions: &[&Region]) -> Result<(), MeshDefect> {
+    if mesh.positions.len() != regions.len() || regions.is_empty() {
+        return Err(MeshDefect::ShapeCount {
+            positions: mesh.positions.len(),
+            regions: regions.len(),
+        });
+    }
+    for k in 0..regions.len() {
+        let pair = CompatibleMesh {
+            source: mesh.positions[0].clone(),
+            target: mesh.positions[k].clone(),
+            triangles: mesh.triangles.clone(),
+            boundary: mesh.boundary,
+        };
+        check_mesh(&pair, regions[0], regions[k]).map_err(|e| MeshDefect::InShape {
+            shape: k,
+            defect: Box::new(e),
+        })?;
     }
     Ok(())
 }

@@ -41,8 +41,10 @@
 
 use glam::DVec2;
 
-use crate::input::meshing::CompatibleMesh;
+use rayon::prelude::*;
+
 use crate::input::meshing::topology::{NONE, Topology, TopologyError, next, prev};
+use crate::input::meshing::{CompatibleMesh, CompatibleShapes};
 
 /// Default total vertex count wanted (boundary included): fine enough for an icon to bend.
 pub const DEFAULT_VERTICES: usize = 600;
@@ -260,6 +262,22 @@ impl From<TopologyError> for ImproveError {
 }
 
 const SHAPE_NAMES: [&str; 2] = ["source", "target"];
+/// Names of the shapes of an N-shape mesh in errors (N ≠ 2).
+const SHAPE_LABELS: [&str; 8] = [
+    "shape 0", "shape 1", "shape 2", "shape 3", "shape 4", "shape 5", "shape 6", "shape 7",
+];
+
+/// The name of shape `s` of `ns` in errors.
+fn shape_name(ns: usize, s: usize) -> &'static str {
+    if ns == 2 {
+        SHAPE_NAMES[s]
+    } else {
+        SHAPE_LABELS
+            .get(s)
+            .copied()
+            .unwrap_or("a shape after shape 7")
+    }
+}
 
 /// Improves `mesh` in place (see the module docs); on error the mesh is unchanged.
 ///
@@ -270,17 +288,47 @@ pub fn improve(
     mesh: &mut CompatibleMesh,
     options: &ImproveOptions,
 ) -> Result<ImproveReport, ImproveError> {
+    let n = mesh.source.len();
+    if mesh.target.len() != n {
+        return Err(ImproveError::LengthMismatch {
+            source_len: n,
+            target_len: mesh.target.len(),
+        });
+    }
+    let mut shapes = CompatibleShapes {
+        positions: vec![
+            std::mem::take(&mut mesh.source),
+            std::mem::take(&mut mesh.target),
+        ],
+        triangles: std::mem::take(&mut mesh.triangles),
+        boundary: mesh.boundary,
+    };
+    let result = improve_shapes(&mut shapes, options);
+    mesh.triangles = shapes.triangles;
+    mesh.target = shapes.positions.pop().unwrap_or_default();
+    mesh.source = shapes.positions.pop().unwrap_or_default();
+    result
+}
+
+/// [`improve`] for a mesh of any number of shapes: every operation is kept only if it keeps
+/// the mesh valid in *all* of them, and each shape is smoothed on its own (see the module
+/// docs). On error the mesh is unchanged.
+pub fn improve_shapes(
+    mesh: &mut CompatibleShapes,
+    options: &ImproveOptions,
+) -> Result<ImproveReport, ImproveError> {
     validate(mesh)?;
-    let topo = Topology::new(mesh.source.len(), &mesh.triangles)?;
+    let n = mesh.positions[0].len();
+    let topo = Topology::new(n, &mesh.triangles)?;
     let mut report = ImproveReport {
-        vertices_before: mesh.source.len(),
+        vertices_before: n,
         triangles_before: mesh.triangles.len(),
         ..ImproveReport::default()
     };
     let mut r = Remesher::new(mesh, topo, options);
     r.run();
     r.write_back(mesh);
-    report.vertices_after = mesh.source.len();
+    report.vertices_after = mesh.positions[0].len();
     report.triangles_after = mesh.triangles.len();
     report.splits = r.splits;
     report.collapses = r.collapses;
@@ -290,12 +338,18 @@ pub fn improve(
     Ok(report)
 }
 
-fn validate(mesh: &CompatibleMesh) -> Result<(), ImproveError> {
-    let n = mesh.source.len();
-    if mesh.target.len() != n {
+fn validate(mesh: &CompatibleShapes) -> Result<(), ImproveError> {
+    let ns = mesh.positions.len();
+    let Some(n) = mesh.positions.first().map(Vec::len) else {
+        return Err(ImproveError::LengthMismatch {
+            source_len: 0,
+            target_len: 0,
+        });
+    };
+    if let Some(other) = mesh.positions.iter().find(|p| p.len() != n) {
         return Err(ImproveError::LengthMismatch {
             source_len: n,
-            target_len: mesh.target.len(),
+            target_len: other.len(),
         });
     }
     if mesh.boundary > n {
@@ -311,11 +365,11 @@ fn validate(mesh: &CompatibleMesh) -> Result<(), ImproveError> {
             triangles: mesh.triangles.len(),
         });
     }
-    for (s, pts) in [&mesh.source, &mesh.target].into_iter().enumerate() {
+    for (s, pts) in mesh.positions.iter().enumerate() {
         if let Some(v) = pts.iter().position(|p| !p.is_finite()) {
             return Err(ImproveError::NonFinite {
                 vertex: v,
-                shape: SHAPE_NAMES[s],
+                shape: shape_name(ns, s),
             });
         }
     }
@@ -330,12 +384,12 @@ fn validate(mesh: &CompatibleMesh) -> Result<(), ImproveError> {
         if tri[0] == tri[1] || tri[1] == tri[2] || tri[0] == tri[2] {
             return Err(ImproveError::RepeatedVertex { triangle: t });
         }
-        for (s, pts) in [&mesh.source, &mesh.target].into_iter().enumerate() {
+        for (s, pts) in mesh.positions.iter().enumerate() {
             let a2 = (pts[tri[1]] - pts[tri[0]]).perp_dot(pts[tri[2]] - pts[tri[0]]);
             if a2.is_nan() || a2 <= 0.0 {
                 return Err(ImproveError::NotPositive {
                     triangle: t,
-                    shape: SHAPE_NAMES[s],
+                    shape: shape_name(ns, s),
                     area: 0.5 * a2,
                 });
             }
@@ -742,14 +796,14 @@ impl Smoother {
 
 struct Remesher {
     topo: Topology,
-    pos: [Vec<DVec2>; 2],
+    pos: Vec<Vec<DVec2>>,
     fixed: Vec<bool>,
     boundary: usize,
     /// Twice the smallest accepted triangle area, per shape.
-    floor: [f64; 2],
+    floor: Vec<f64>,
     /// √area of each shape.
-    scale: [f64; 2],
-    field: [SizeField; 2],
+    scale: Vec<f64>,
+    field: Vec<SizeField>,
     /// Relative target edge length (times `scale` in each shape).
     h: f64,
     /// Factor on every wanted size, calibrated against the real vertex count.
@@ -767,7 +821,7 @@ struct Remesher {
     /// Cached smallest quality over both shapes per triangle slot (NaN when stale).
     qual: Vec<f64>,
     /// Wanted edge length at each vertex, per shape (refreshed before each pass).
-    vsize: [Vec<f64>; 2],
+    vsize: Vec<Vec<f64>>,
     splits: usize,
     collapses: usize,
     flips: usize,
@@ -775,13 +829,14 @@ struct Remesher {
 }
 
 impl Remesher {
-    fn new(mesh: &CompatibleMesh, topo: Topology, options: &ImproveOptions) -> Remesher {
-        let n = mesh.source.len();
-        let pos = [mesh.source.clone(), mesh.target.clone()];
+    fn new(mesh: &CompatibleShapes, topo: Topology, options: &ImproveOptions) -> Remesher {
+        let ns = mesh.positions.len();
+        let n = mesh.positions[0].len();
+        let pos = mesh.positions.clone();
         let mut fixed: Vec<bool> = (0..n).map(|v| v < mesh.boundary).collect();
         // Boundary edges: their ends are fixed (a Steiner vertex there would be on the
         // outline), and they give the boundary spacing that seeds the size field.
-        let mut len_sum = [vec![0.0; n], vec![0.0; n]];
+        let mut len_sum = vec![vec![0.0; n]; ns];
         let mut len_cnt = vec![0u32; n];
         for (t, tri) in topo.tri.iter().enumerate() {
             for i in 0..3 {
@@ -791,7 +846,7 @@ impl Remesher {
                     fixed[b] = true;
                     len_cnt[a] += 1;
                     len_cnt[b] += 1;
-                    for s in 0..2 {
+                    for s in 0..ns {
                         let l = (pos[s][a] - pos[s][b]).length();
                         len_sum[s][a] += l;
                         len_sum[s][b] += l;
@@ -809,19 +864,21 @@ impl Remesher {
         } else {
             0.0
         };
-        let mut area = [0.0; 2];
+        let mut area = vec![0.0; ns];
         for tri in &mesh.triangles {
             for (s, a) in area.iter_mut().enumerate() {
                 let p = &pos[s];
                 *a += 0.5 * (p[tri[1]] - p[tri[0]]).perp_dot(p[tri[2]] - p[tri[0]]);
             }
         }
-        let seeds = [0, 1].map(|s| {
-            (0..n)
-                .filter(|&v| len_cnt[v] > 0)
-                .map(|v| (pos[s][v], len_sum[s][v] / len_cnt[v] as f64))
-                .collect::<Vec<(DVec2, f64)>>()
-        });
+        let seeds: Vec<Vec<(DVec2, f64)>> = (0..ns)
+            .map(|s| {
+                (0..n)
+                    .filter(|&v| len_cnt[v] > 0)
+                    .map(|v| (pos[s][v], len_sum[s][v] / len_cnt[v] as f64))
+                    .collect()
+            })
+            .collect();
         let boundary_used = (0..n).filter(|&v| fixed[v]).count();
         let wanted = options.vertices.min(MAX_VERTICES).max(boundary_used);
         // When even an unbounded interior size would give more vertices than wanted (a dense
@@ -829,16 +886,18 @@ impl Remesher {
         // MAX_AUTO_GRADING.
         let mut grading = grading;
         let field = loop {
-            let field = [0, 1].map(|s| {
-                let mut f = SizeField::new(&pos[s], &seeds[s], grading);
-                f.mark_inside(&pos[s], &mesh.triangles);
-                f
-            });
-            let floor_count = 0.5
-                * (field[0]
-                    .triangles(f64::INFINITY)
-                    .max(field[1].triangles(f64::INFINITY))
-                    + boundary_used as f64);
+            let field: Vec<SizeField> = (0..ns)
+                .map(|s| {
+                    let mut f = SizeField::new(&pos[s], &seeds[s], grading);
+                    f.mark_inside(&pos[s], &mesh.triangles);
+                    f
+                })
+                .collect();
+            let densest = field
+                .iter()
+                .map(|f| f.triangles(f64::INFINITY))
+                .fold(f64::NEG_INFINITY, f64::max);
+            let floor_count = 0.5 * (densest + boundary_used as f64);
             if floor_count <= wanted as f64 || grading >= MAX_AUTO_GRADING {
                 break field;
             }
@@ -849,8 +908,8 @@ impl Remesher {
             pos,
             fixed,
             boundary: mesh.boundary,
-            floor: [2.0 * floor_rel * area[0], 2.0 * floor_rel * area[1]],
-            scale: [area[0].max(0.0).sqrt(), area[1].max(0.0).sqrt()],
+            floor: area.iter().map(|a| 2.0 * floor_rel * a).collect(),
+            scale: area.iter().map(|a| a.max(0.0).sqrt()).collect(),
             field,
             h: 1.0,
             sigma: 1.0,
@@ -864,7 +923,7 @@ impl Remesher {
             stamp: 0,
             dirty: Vec::new(),
             qual: Vec::new(),
-            vsize: [Vec::new(), Vec::new()],
+            vsize: vec![Vec::new(); ns],
             splits: 0,
             collapses: 0,
             flips: 0,
@@ -982,7 +1041,7 @@ impl Remesher {
     #[inline]
     fn ratio(&self, a: u32, b: u32) -> f64 {
         let mut r: f64 = 0.0;
-        for s in 0..2 {
+        for s in 0..self.pos.len() {
             let (p, q) = (self.pos[s][a as usize], self.pos[s][b as usize]);
             let size = 0.5 * (self.vsize[s][a as usize] + self.vsize[s][b as usize]);
             r = r.max((p - q).length() / size);
@@ -992,7 +1051,7 @@ impl Remesher {
 
     /// Recomputes every vertex's wanted edge length (after moves or a change of `h`).
     fn refresh_sizes(&mut self) {
-        for s in 0..2 {
+        for s in 0..self.pos.len() {
             let sizes: Vec<f64> = self.pos[s].iter().map(|&p| self.size(s, p)).collect();
             self.vsize[s] = sizes;
         }
@@ -1001,7 +1060,7 @@ impl Remesher {
     /// Predicted vertex count for relative length `h`: triangles of the wanted size over the
     /// shape (the denser of the two shapes' totals), then V ≈ (T + B) / 2 (Euler).
     fn predict(&self, h: f64) -> f64 {
-        let t = (0..2)
+        let t = (0..self.pos.len())
             .map(|s| self.field[s].triangles(h * self.scale[s]))
             .fold(0.0, f64::max);
         let b = self.fixed.iter().filter(|&&f| f).count() as f64;
@@ -1046,7 +1105,7 @@ impl Remesher {
     #[inline]
     fn q3(&self, a: u32, b: u32, c: u32) -> f64 {
         let mut q = f64::INFINITY;
-        for s in 0..2 {
+        for s in 0..self.pos.len() {
             let p = &self.pos[s];
             q = q.min(tri_quality(
                 p[a as usize],
@@ -1097,7 +1156,7 @@ impl Remesher {
                     let need = self.tq(t).min(self.tq(u)) + FLIP_GAIN;
                     // Shape by shape, giving up as soon as the flip cannot gain.
                     let (mut qt, mut qu) = (f64::INFINITY, f64::INFINITY);
-                    for s in 0..2 {
+                    for s in 0..self.pos.len() {
                         let p = &self.pos[s];
                         let f = self.floor[s];
                         let (pa, pb) = (p[a as usize], p[b as usize]);
@@ -1156,8 +1215,10 @@ impl Remesher {
             let c = self.topo.tri[t as usize][i];
             let j = (self.topo.corner(u, b) + 2) % 3;
             let d = self.topo.tri[u as usize][j];
-            let mids = [0, 1].map(|s| 0.5 * (self.pos[s][a as usize] + self.pos[s][b as usize]));
-            let ok = (0..2).all(|s| {
+            let mids: Vec<DVec2> = (0..self.pos.len())
+                .map(|s| 0.5 * (self.pos[s][a as usize] + self.pos[s][b as usize]))
+                .collect();
+            let ok = (0..self.pos.len()).all(|s| {
                 let p = &self.pos[s];
                 let (pa, pb, pc, pd) = (p[a as usize], p[b as usize], p[c as usize], p[d as usize]);
                 let m = mids[s];
@@ -1299,7 +1360,7 @@ impl Remesher {
             old = old.min(self.tq(s));
         }
         let movable = !self.fixed[k as usize];
-        let mut chosen = [DVec2::ZERO; 2];
+        let mut chosen = vec![DVec2::ZERO; self.pos.len()];
         let mut worst_new = f64::INFINITY;
         for (s, slot) in chosen.iter_mut().enumerate() {
             let pk = self.pos[s][k as usize];
@@ -1405,10 +1466,8 @@ impl Remesher {
         }
         let sm = self.gather_rings();
         let nv = self.topo.vtri.len();
-        // The two shapes are smoothed independently (each in its fixed sequential order), so
+        // The shapes are smoothed independently (each in its fixed sequential order), so
         // they run in parallel without changing the result.
-        let [p0, p1] = &mut self.pos;
-        let [f0, f1] = self.floor;
         let run = |pos: &mut Vec<DVec2>, floor: f64| {
             let mut moved = vec![false; sm.verts.len()];
             // Vertices whose ring did not move since their last visit stay where they are.
@@ -1419,10 +1478,33 @@ impl Remesher {
             }
             (moved, moves)
         };
-        let ((m0, n0), (m1, n1)) = rayon::join(|| run(p0, f0), || run(p1, f1));
-        self.moves += n0 + n1;
-        let moved: Vec<bool> = m0.iter().zip(&m1).map(|(a, b)| *a || *b).collect();
+        let moved = self.per_shape(run);
         self.mark_moved(&sm, &moved);
+    }
+
+    /// Runs `run` on every shape's positions (with its area floor) in parallel, adds up the
+    /// moves, and returns which ring entries moved in any shape.
+    fn per_shape(
+        &mut self,
+        run: impl Fn(&mut Vec<DVec2>, f64) -> (Vec<bool>, usize) + Sync,
+    ) -> Vec<bool> {
+        let floor = &self.floor;
+        let results: Vec<(Vec<bool>, usize)> = self
+            .pos
+            .par_iter_mut()
+            .zip(floor.par_iter())
+            .map(|(p, &f)| run(p, f))
+            .collect();
+        let mut moved: Vec<bool> = Vec::new();
+        for (m, k) in results {
+            self.moves += k;
+            if moved.is_empty() {
+                moved = m;
+            } else {
+                moved.iter_mut().zip(&m).for_each(|(a, b)| *a = *a || *b);
+            }
+        }
+        moved
     }
 
     /// Global redistribution of each shape's interior vertices: the harmonic (Tutte 1963,
@@ -1440,8 +1522,6 @@ impl Remesher {
         for (k, &v) in sm.verts.iter().enumerate() {
             index[v as usize] = k as u32;
         }
-        let [p0, p1] = &mut self.pos;
-        let [f0, f1] = self.floor;
         let run = |pos: &mut Vec<DVec2>, floor: f64| {
             let mut moved = vec![false; n];
             let mut moves = 0;
@@ -1474,9 +1554,7 @@ impl Remesher {
             (moved, moves)
         };
         // Independent per shape, so in parallel without changing the result.
-        let ((m0, n0), (m1, n1)) = rayon::join(|| run(p0, f0), || run(p1, f1));
-        self.moves += n0 + n1;
-        let moved: Vec<bool> = m0.iter().zip(&m1).map(|(a, b)| *a || *b).collect();
+        let moved = self.per_shape(run);
         self.mark_moved(&sm, &moved);
     }
 
@@ -1518,30 +1596,29 @@ impl Remesher {
 
     /// Writes the live mesh back, renumbered: boundary first (unchanged), then Steiner
     /// vertices in order of first use by the triangles in slot order.
-    fn write_back(&self, mesh: &mut CompatibleMesh) {
+    fn write_back(&self, mesh: &mut CompatibleShapes) {
         let n = self.topo.vtri.len();
         let b = self.boundary;
         let mut map = vec![u32::MAX; n];
         for (v, m) in map.iter_mut().enumerate().take(b) {
             *m = v as u32;
         }
-        let mut source: Vec<DVec2> = self.pos[0][..b].to_vec();
-        let mut target: Vec<DVec2> = self.pos[1][..b].to_vec();
+        let mut positions: Vec<Vec<DVec2>> = self.pos.iter().map(|p| p[..b].to_vec()).collect();
         let mut triangles = Vec::new();
         for tri in self.topo.live_triangles() {
             let mut out = [0usize; 3];
             for (o, &v) in out.iter_mut().zip(&tri) {
                 if map[v as usize] == u32::MAX {
-                    map[v as usize] = source.len() as u32;
-                    source.push(self.pos[0][v as usize]);
-                    target.push(self.pos[1][v as usize]);
+                    map[v as usize] = positions[0].len() as u32;
+                    for (dst, p) in positions.iter_mut().zip(&self.pos) {
+                        dst.push(p[v as usize]);
+                    }
                 }
                 *o = map[v as usize] as usize;
             }
             triangles.push(out);
         }
-        mesh.source = source;
-        mesh.target = target;
+        mesh.positions = positions;
         mesh.triangles = triangles;
     }
 }

@@ -96,8 +96,10 @@ pub(crate) mod testkit;
 mod topology;
 mod validate;
 
-pub use check::{MeshDefect, check_mesh};
-pub use compatible::{MeshOptions, VERTICES_PER_BOUNDARY_POINT, compatible_mesh};
+pub use check::{MeshDefect, check_mesh, check_shapes};
+pub use compatible::{
+    MeshOptions, VERTICES_PER_BOUNDARY_POINT, compatible_mesh, compatible_meshes,
+};
 pub use error::{MeshError, RingId};
 pub use overlay::{
     OverlayOptions, OverlayStats, initial_mesh, initial_mesh_with, initial_mesh_with_stats,

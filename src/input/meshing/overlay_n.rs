@@ -119,7 +119,8 @@ fn triangulations(pts: &[Vec<DVec2>], opts: &OverlayOptions) -> Result<Vec<Cycle
         let mut any = false;
         for k in 0..ts.len() {
             let mut tris = ts[k].tris.clone();
-            let others: Vec<&CycleTri> = (0..ts.len()).filter(|&o| o != k).map(|o| &ts[o]).collect();
+            let others: Vec<&CycleTri> =
+                (0..ts.len()).filter(|&o| o != k).map(|o| &ts[o]).collect();
             if reduce_crossings_n(&pts[k], &mut tris, &others, opts.min_flip_quality) {
                 any = true;
                 ts[k] = CycleTri::new(n, tris);
@@ -225,11 +226,7 @@ pub(crate) struct CycleMeshN {
 
 /// Builds the overlay of `ts` (triangulation `k` in geometry `pts[k]`) in the common domain
 /// `d` (see the module docs).
-fn overlay_n(
-    pts: &[Vec<DVec2>],
-    ts: &[CycleTri],
-    d: &[[i64; 2]],
-) -> Result<CycleMeshN, MeshError> {
+fn overlay_n(pts: &[Vec<DVec2>], ts: &[CycleTri], d: &[[i64; 2]]) -> Result<CycleMeshN, MeshError> {
     let degenerate = |what: &str| MeshError::Degenerate {
         what: format!("N-shape overlay: {what}"),
     };
@@ -290,7 +287,11 @@ fn overlay_n(
             }
             hits.push(Hit { other: e, num, den });
         }
-        hits[from..].sort_by(|x, y| (x.num * y.den).cmp(&(y.num * x.den)).then(x.other.cmp(&y.other)));
+        hits[from..].sort_by(|x, y| {
+            (x.num * y.den)
+                .cmp(&(y.num * x.den))
+                .then(x.other.cmp(&y.other))
+        });
         if hits.len() > 2 * MAX_STEINER_VERTICES {
             return Err(MeshError::TooComplex {
                 limit: MAX_STEINER_VERTICES,
@@ -379,10 +380,7 @@ fn overlay_n(
                 while e < hi && hits[e].num * hits[s].den == hits[s].num * hits[e].den {
                     e += 1;
                 }
-                if hits[s..e]
-                    .iter()
-                    .any(|h| member[h.other as usize * ns + k])
-                {
+                if hits[s..e].iter().any(|h| member[h.other as usize * ns + k]) {
                     r += 1;
                 }
                 if r >= seq.len() {
@@ -693,63 +691,9 @@ fn assemble(
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::input::meshing::Ring;
     use crate::input::meshing::testkit::*;
     use glam::dvec2;
-    use crate::input::meshing::Ring;
-    use std::collections::BTreeMap;
-
-    /// An independent check of an N-shape mesh: boundary points at the ring points, every
-    /// triangle positive (signed area, with a margin) in every shape, each ring segment in
-    /// exactly one triangle and every other edge in two, the areas adding up to each region's.
-    pub(crate) fn check_n(m: &CompatibleShapes, regions: &[&Region]) {
-        assert_eq!(m.positions.len(), regions.len());
-        let nv = m.positions[0].len();
-        let mut segs = BTreeMap::new();
-        for (k, r) in regions.iter().enumerate() {
-            assert_eq!(m.positions[k].len(), nv);
-            let mut v = 0;
-            for ring in std::iter::once(&r.outer).chain(&r.holes) {
-                for (i, p) in ring.iter().enumerate() {
-                    assert_eq!(m.positions[k][v + i], *p, "shape {k} boundary {}", v + i);
-                    if k == 0 {
-                        segs.insert((v + i, v + (i + 1) % ring.len()), ());
-                    }
-                }
-                v += ring.len();
-            }
-            assert_eq!(v, m.boundary);
-        }
-        let mut uses: BTreeMap<(usize, usize), usize> = BTreeMap::new();
-        let mut area = vec![0.0; regions.len()];
-        for t in &m.triangles {
-            for (k, p) in m.positions.iter().enumerate() {
-                let (a, b, c) = (p[t[0]], p[t[1]], p[t[2]]);
-                let a2 = (b - a).perp_dot(c - a);
-                let longest = (b - a)
-                    .length_squared()
-                    .max((c - b).length_squared())
-                    .max((a - c).length_squared());
-                assert!(a2 > 1e-12 * longest, "triangle {t:?} in shape {k}: {a2}");
-                area[k] += 0.5 * a2;
-            }
-            for e in 0..3 {
-                *uses.entry((t[e], t[(e + 1) % 3])).or_default() += 1;
-            }
-        }
-        for (&(a, b), &f) in &uses {
-            let back = uses.get(&(b, a)).copied().unwrap_or(0);
-            if segs.contains_key(&(a, b)) {
-                assert_eq!((f, back), (1, 0), "ring segment {a}-{b}");
-            } else {
-                assert_eq!((f, back), (1, 1), "edge {a}-{b}");
-            }
-        }
-        assert!(segs.keys().all(|s| uses.contains_key(s)));
-        for (k, r) in regions.iter().enumerate() {
-            let want = r.area();
-            assert!((area[k] - want).abs() < 1e-9 * want.abs(), "area {k}");
-        }
-    }
 
     fn holed(outer: Ring, hole_at: DVec2, rng: &mut Rng, m: usize) -> Region {
         let mut h: Ring = random_star(rng, m, 0.6)
@@ -758,7 +702,10 @@ mod tests {
             .collect();
         h.reverse();
         Region {
-            outer: outer.into_iter().map(|p| p * 0.5 + p.normalize() * 0.5).collect(),
+            outer: outer
+                .into_iter()
+                .map(|p| p * 0.5 + p.normalize() * 0.5)
+                .collect(),
             holes: vec![h],
         }
     }
@@ -770,13 +717,21 @@ mod tests {
             0 => {
                 let c = comb(2 + rng.below(3));
                 let s: Ring = resample(&c, n);
-                s.into_iter().map(|p| p * 0.2 + dvec2(rng.unit() * 0.1, 0.0)).collect()
+                s.into_iter()
+                    .map(|p| p * 0.2 + dvec2(rng.unit() * 0.1, 0.0))
+                    .collect()
             }
             1 => spiral(n + n % 2, 0.8 + rng.unit())[..n].to_vec(),
             _ => {
                 // A "C": the ring of a star with a notch that reaches past the centre.
                 let r: Vec<f64> = (0..n)
-                    .map(|k| if k % 7 == 0 { 0.1 } else { 0.6 + 0.4 * rng.unit() })
+                    .map(|k| {
+                        if k % 7 == 0 {
+                            0.1
+                        } else {
+                            0.6 + 0.4 * rng.unit()
+                        }
+                    })
                     .collect();
                 let j: Vec<f64> = (0..n).map(|_| rng.unit() - 0.5).collect();
                 star(&r, &j)
@@ -854,7 +809,10 @@ mod tests {
 
     #[test]
     fn glyph_triples_with_holes() {
-        for names in [["glyph-O", "glyph-D", "glyph-e"], ["glyph-B", "glyph-8", "glyph-B"]] {
+        for names in [
+            ["glyph-O", "glyph-D", "glyph-e"],
+            ["glyph-B", "glyph-8", "glyph-B"],
+        ] {
             let a = fixture_region(names[0], 150, 60);
             let mut rest: Vec<Region> = names[1..]
                 .iter()

@@ -480,6 +480,59 @@ pub fn simple(ring: Vec<DVec2>) -> Region {
     }
 }
 
+/// An independent check of an N-shape mesh: boundary points at the ring points, every
+/// triangle positive (signed area, with a margin) in every shape, each ring segment in
+/// exactly one triangle and every other edge in two, the areas adding up to each region's.
+pub fn check_n(m: &crate::input::meshing::CompatibleShapes, regions: &[&Region]) {
+    assert_eq!(m.positions.len(), regions.len());
+    let nv = m.positions[0].len();
+    let mut segs = BTreeMap::new();
+    for (k, r) in regions.iter().enumerate() {
+        assert_eq!(m.positions[k].len(), nv);
+        let mut v = 0;
+        for ring in std::iter::once(&r.outer).chain(&r.holes) {
+            for (i, p) in ring.iter().enumerate() {
+                assert_eq!(m.positions[k][v + i], *p, "shape {k} boundary {}", v + i);
+                if k == 0 {
+                    segs.insert((v + i, v + (i + 1) % ring.len()), ());
+                }
+            }
+            v += ring.len();
+        }
+        assert_eq!(v, m.boundary);
+    }
+    let mut uses: BTreeMap<(usize, usize), usize> = BTreeMap::new();
+    let mut area = vec![0.0; regions.len()];
+    for t in &m.triangles {
+        for (k, p) in m.positions.iter().enumerate() {
+            let (a, b, c) = (p[t[0]], p[t[1]], p[t[2]]);
+            let a2 = (b - a).perp_dot(c - a);
+            let longest = (b - a)
+                .length_squared()
+                .max((c - b).length_squared())
+                .max((a - c).length_squared());
+            assert!(a2 > 1e-12 * longest, "triangle {t:?} in shape {k}: {a2}");
+            area[k] += 0.5 * a2;
+        }
+        for e in 0..3 {
+            *uses.entry((t[e], t[(e + 1) % 3])).or_default() += 1;
+        }
+    }
+    for (&(a, b), &f) in &uses {
+        let back = uses.get(&(b, a)).copied().unwrap_or(0);
+        if segs.contains_key(&(a, b)) {
+            assert_eq!((f, back), (1, 0), "ring segment {a}-{b}");
+        } else {
+            assert_eq!((f, back), (1, 1), "edge {a}-{b}");
+        }
+    }
+    assert!(segs.keys().all(|s| uses.contains_key(s)));
+    for (k, r) in regions.iter().enumerate() {
+        let want = r.area();
+        assert!((area[k] - want).abs() < 1e-9 * want.abs(), "area {k}");
+    }
+}
+
 #[cfg(test)]
 mod tests {
     // Unused where a bench includes this file by path (its tests are not collected there).
