@@ -318,3 +318,261 @@ pub fn load_with_obj(
     }
     load(source, options).map(|p| (AnyPair::Plane(p), None))
 }
+
+/// Arc-length fractions (from the first point, in `[0, 1)`) of a closed ring's points.
+fn arc_fractions(ring: &[glam::DVec2]) -> Vec<f64> {
+    let n = ring.len();
+    let mut acc = Vec::with_capacity(n);
+    let mut l = 0.0;
+    for i in 0..n {
+        acc.push(l);
+        l += (ring[(i + 1) % n] - ring[i]).length();
+    }
+    let total = l.max(f64::MIN_POSITIVE);
+    acc.into_iter().map(|x| x / total).collect()
+}
+
+/// The point at arc fraction `f` of the closed ring whose points sit at fractions `fr`
+/// (sorted), carried over to the corresponding ring `other` (same segment, same local
+/// fraction along it).
+fn carry(fr: &[f64], other: &[glam::DVec2], f: f64) -> glam::DVec2 {
+    let n = fr.len();
+    let s = fr.partition_point(|&x| x <= f).saturating_sub(1);
+    let end = if s + 1 < n { fr[s + 1] } else { 1.0 };
+    let t = if end > fr[s] {
+        ((f - fr[s]) / (end - fr[s])).clamp(0.0, 1.0)
+    } else {
+        0.0
+    };
+    other[s].lerp(other[(s + 1) % n], t)
+}
+
+/// Fractions closer than this (of the perimeter) are one sample when the pair samplings of
+/// the first shape are merged.
+const MERGE_FRACTION: f64 = 1e-6;
+
+/// One ring of N shapes from the N − 1 jointly sampled pairs (first shape, shape k): the
+/// first shape's samplings `a[k]` (all of its one ring) are merged by arc fraction, and every
+/// shape gets, at each merged sample, the point of its own sampled outline there (shape 0 on
+/// the first pair's sampling). Each shape keeps its own samples (so its corners).
+fn merge_ring(a: &[Vec<glam::DVec2>], b: &[Vec<glam::DVec2>]) -> Vec<Vec<glam::DVec2>> {
+    // Every sampling starts where the first one does.
+    let start = a[0][0];
+    let rot: Vec<usize> = a
+        .iter()
+        .map(|r| {
+            (0..r.len())
+                .min_by(|&i, &j| (r[i] - start).length().total_cmp(&(r[j] - start).length()))
+                .unwrap_or(0)
+        })
+        .collect();
+    let turn = |r: &[glam::DVec2], k: usize| {
+        let mut v = r[k..].to_vec();
+        v.extend_from_slice(&r[..k]);
+        v
+    };
+    let a: Vec<Vec<glam::DVec2>> = a.iter().zip(&rot).map(|(r, &k)| turn(r, k)).collect();
+    let b: Vec<Vec<glam::DVec2>> = b.iter().zip(&rot).map(|(r, &k)| turn(r, k)).collect();
+    let fr: Vec<Vec<f64>> = a.iter().map(|r| arc_fractions(r)).collect();
+    let mut all: Vec<(f64, usize, usize)> = fr
+        .iter()
+        .enumerate()
+        .flat_map(|(k, f)| f.iter().enumerate().map(move |(i, &x)| (x, k, i)))
+        .collect();
+    all.sort_by(|x, y| x.0.total_cmp(&y.0).then((x.1, x.2).cmp(&(y.1, y.2))));
+    let mut kept: Vec<(f64, usize, usize)> = Vec::with_capacity(all.len());
+    for s in all {
+        if kept.last().is_none_or(|l| s.0 - l.0 >= MERGE_FRACTION) && s.0 <= 1.0 - MERGE_FRACTION
+            || kept.is_empty()
+        {
+            kept.push(s);
+        }
+    }
+    // Each shape's points run monotonically along its own sampled outline and include all
+    // its own samples, so each ring is its sampled outline with extra points on its edges.
+    let mut out = vec![Vec::with_capacity(kept.len()); a.len() + 1];
+    for &(f, k, i) in &kept {
+        out[0].push(if k == 0 {
+            a[0][i]
+        } else {
+            carry(&fr[0], &a[0], f)
+        });
+        for j in 0..b.len() {
+            out[j + 1].push(if j == k {
+                b[k][i]
+            } else {
+                carry(&fr[j], &b[j], f)
+            });
+        }
+    }
+    out
+}
+
+/// The N shapes of matched regions (`shapes[k]`: the parts of shape k): one compatible mesh
+/// valid in all ([`crate::input::meshing::compatible_meshes`]), as a [`Shapes`]. A meshing
+/// defect of one shape is reported against its file in `paths`.
+pub fn shapes_from_regions(
+    name: Option<String>,
+    shapes: &[Vec<Region>],
+    options: &PrepareOptions,
+    paths: &[PathBuf],
+) -> Result<crate::mesh::shapes::Shapes<glam::DVec2>> {
+    use crate::input::meshing::{MeshError, compatible_meshes};
+    fn shape_of(e: &MeshError) -> usize {
+        match e {
+            MeshError::InShapes { shape, .. } => *shape,
+            MeshError::PartCountMismatch { shape, .. } => *shape,
+            MeshError::InPart { defect, .. } => shape_of(defect),
+            _ => 0,
+        }
+    }
+    let mesh = compatible_meshes(shapes, &options.mesh_options()).map_err(|e| {
+        let k = shape_of(&e).min(paths.len().saturating_sub(1));
+        bad(&paths[k], e)
+    })?;
+    let triangles: Vec<[i64; 3]> = mesh.triangles.iter().map(|t| t.map(|v| v as i64)).collect();
+    let named: Vec<(Option<String>, Vec<glam::DVec2>)> = mesh
+        .positions
+        .into_iter()
+        .zip(paths)
+        .map(|(p, path)| {
+            (
+                path.file_stem().map(|s| s.to_string_lossy().into_owned()),
+                p,
+            )
+        })
+        .collect();
+    crate::mesh::shapes::Shapes::from_raw(name, &triangles, named).map_err(|e| bad(&paths[0], e))
+}
+
+/// N ≥ 2 SVG files as [`Shapes`](crate::mesh::shapes::Shapes): each file k is sampled jointly
+/// with the first ([`region_pairs`], parts and holes matched to the first file's), the first
+/// file's samplings are merged so that every shape keeps its own samples, and the N shapes
+/// are meshed compatibly ([`shapes_from_regions`]). Errors name the file at fault, e.g. a
+/// different number of parts or holes than the first file.
+pub fn shapes_from_svgs(
+    paths: &[PathBuf],
+    options: &PrepareOptions,
+) -> Result<crate::mesh::shapes::Shapes<glam::DVec2>> {
+    options.validate()?;
+    if paths.len() < 2 {
+        return Err(Error::option(
+            "keys",
+            "give at least two SVG files".to_owned(),
+        ));
+    }
+    let texts: Vec<String> = paths.iter().map(|p| read(p)).collect::<Result<_>>()?;
+    let mut pairs = Vec::with_capacity(paths.len() - 1);
+    for k in 1..paths.len() {
+        let p = region_pairs(&texts[0], &texts[k], &options.sample_options()).map_err(|e| {
+            bad(
+                if e.side() == Some(Side::Source) {
+                    &paths[0]
+                } else {
+                    &paths[k]
+                },
+                e,
+            )
+        })?;
+        if let Some(first) = pairs.first() {
+            let first: &Vec<(Region, Region)> = first;
+            if p.len() != first.len() {
+                return Err(bad(
+                    &paths[k],
+                    format!(
+                        "{} parts, but {} has {}",
+                        p.len(),
+                        paths[1].display(),
+                        first.len()
+                    ),
+                ));
+            }
+            for (i, (x, y)) in p.iter().zip(first).enumerate() {
+                if x.0.holes.len() != y.0.holes.len() {
+                    return Err(bad(
+                        &paths[k],
+                        format!(
+                            "part {i} has {} holes, but in {} it has {}",
+                            x.1.holes.len(),
+                            paths[1].display(),
+                            y.1.holes.len()
+                        ),
+                    ));
+                }
+            }
+        }
+        pairs.push(p);
+    }
+    let ns = paths.len();
+    let mut shapes: Vec<Vec<Region>> = vec![Vec::new(); ns];
+    for part in 0..pairs[0].len() {
+        let rings = 1 + pairs[0][part].0.holes.len();
+        let mut merged: Vec<Vec<Vec<glam::DVec2>>> = vec![Vec::new(); ns];
+        for r in 0..rings {
+            let ring = |reg: &Region| {
+                if r == 0 {
+                    reg.outer.clone()
+                } else {
+                    reg.holes[r - 1].clone()
+                }
+            };
+            let a: Vec<_> = pairs.iter().map(|p| ring(&p[part].0)).collect();
+            let b: Vec<_> = pairs.iter().map(|p| ring(&p[part].1)).collect();
+            for (k, m) in merge_ring(&a, &b).into_iter().enumerate() {
+                merged[k].push(m);
+            }
+        }
+        for (k, mut rs) in merged.into_iter().enumerate() {
+            let outer = rs.remove(0);
+            shapes[k].push(Region { outer, holes: rs });
+        }
+    }
+    let stems: Vec<String> = paths
+        .iter()
+        .map(|p| {
+            p.file_stem()
+                .map_or("shape".into(), |s| s.to_string_lossy().into_owned())
+        })
+        .collect();
+    shapes_from_regions(Some(stems.join("-")), &shapes, options, paths)
+}
+
+/// Outline files as [`Shapes`](crate::mesh::shapes::Shapes): each file gives its two outlines
+/// (source, then target) as two consecutive shapes, all with one point count, corresponding
+/// point by point as given; meshed compatibly ([`shapes_from_regions`]).
+pub fn shapes_from_outlines(
+    paths: &[PathBuf],
+    options: &PrepareOptions,
+) -> Result<crate::mesh::shapes::Shapes<glam::DVec2>> {
+    options.validate()?;
+    let mut shapes = Vec::new();
+    let mut owners = Vec::new();
+    for p in paths {
+        let o = OutlinePair::from_json(&read(p)?).map_err(|e| bad(p, e))?;
+        for ring in [o.source, o.target] {
+            if let Some(first) = shapes.first() {
+                let first: &Vec<Region> = first;
+                if ring.len() != first[0].outer.len() {
+                    return Err(bad(
+                        p,
+                        format!(
+                            "its outlines have {} points, but {}'s have {}",
+                            ring.len(),
+                            paths[0].display(),
+                            first[0].outer.len()
+                        ),
+                    ));
+                }
+            }
+            shapes.push(vec![Region {
+                outer: ring,
+                holes: Vec::new(),
+            }]);
+            owners.push(p.clone());
+        }
+    }
+    let name = paths[0]
+        .file_stem()
+        .map(|s| s.to_string_lossy().into_owned());
+    shapes_from_regions(name, &shapes, options, &owners)
+}

@@ -178,8 +178,9 @@ impl<P: shapemorph::Point> Input<P> {
 }
 
 /// The shapes `values` name (for `interpolate --keys` and `blend --shapes`, whose flag is
-/// `field`): one shapes file or built-in key set, or two or more OBJ poses with the same faces;
-/// with the name for default output folders.
+/// `field`): one shapes file or built-in key set, two or more OBJ poses with the same faces,
+/// two or more SVG files or one or more outline files (meshed compatibly in all, see
+/// `shapes_from_svgs`); with the name for default output folders.
 pub fn load_shapes(
     values: &[String],
     field: &'static str,
@@ -190,6 +191,20 @@ pub fn load_shapes(
         std::path::Path::new(v)
             .extension()
             .is_some_and(|e| e.eq_ignore_ascii_case("obj"))
+    };
+    let has_ext = |v: &String, ext: &str| {
+        std::path::Path::new(v)
+            .extension()
+            .is_some_and(|e| e.eq_ignore_ascii_case(ext))
+    };
+    // An outline file (docs/formats.md) is JSON with `source_outline`; a shapes file is not.
+    let is_outline = |v: &String| {
+        has_ext(v, "json")
+            && shapemorph::input::read::read_input(
+                std::path::Path::new(v),
+                shapemorph::input::read::MAX_INPUT_BYTES,
+            )
+            .is_ok_and(|t| shapemorph::input::outline::is_outline_json(&t))
     };
     let stem = |v: &str| {
         std::path::Path::new(v)
@@ -208,6 +223,20 @@ pub fn load_shapes(
                     ),
                 )
             })?,
+        many if many.len() >= 2 && many.iter().all(|v| has_ext(v, "svg")) => {
+            let paths: Vec<PathBuf> = many.iter().map(PathBuf::from).collect();
+            let options = shapemorph::input::prepare::PrepareOptions::default();
+            AnyShapes::Plane(shapemorph::input::prepare::shapes_from_svgs(
+                &paths, &options,
+            )?)
+        }
+        many if !many.is_empty() && many.iter().all(|v| is_outline(v)) => {
+            let paths: Vec<PathBuf> = many.iter().map(PathBuf::from).collect();
+            let options = shapemorph::input::prepare::PrepareOptions::default();
+            AnyShapes::Plane(shapemorph::input::prepare::shapes_from_outlines(
+                &paths, &options,
+            )?)
+        }
         [one] if !is_obj(one) => shapes_file::load(std::path::Path::new(one))?,
         many if many.len() >= 2 && many.iter().all(is_obj) => {
             let paths: Vec<PathBuf> = many.iter().map(PathBuf::from).collect();
@@ -216,7 +245,9 @@ pub fn load_shapes(
         _ => {
             return Err(Error::option(
                 field,
-                "give one shapes file or built-in key set, or two or more OBJ poses".to_owned(),
+                "give one shapes file or built-in key set, two or more OBJ poses or SVG files, \
+                 or outline files"
+                    .to_owned(),
             ));
         }
     };
