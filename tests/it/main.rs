@@ -30,6 +30,7 @@ mod interpolate;
 mod interpolate3;
 mod layers;
 mod mesh_quality;
+mod nshapes;
 mod render3;
 mod runfile;
 mod simulate;

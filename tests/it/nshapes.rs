@@ -1,0 +1,193 @@
+//! Keys and blends of N shapes from SVG files (docs/conventions.md §7): the N-shape compatible
+//! mesh from real fixtures, checked against the pair path's sampling and the files' own
+//! numbers, and bad inputs refused naming the file.
+
+use std::path::{Path, PathBuf};
+
+use glam::DVec2;
+use serde_json::Value;
+
+use crate::common::{area, fresh_dir, morph, remove_dir};
+
+fn svg(name: &str) -> PathBuf {
+    Path::new(env!("CARGO_MANIFEST_DIR"))
+        .join("tests/fixtures/svg")
+        .join(name)
+}
+
+fn points(v: &Value) -> Vec<DVec2> {
+    v.as_array()
+        .expect("points")
+        .iter()
+        .map(|p| DVec2::new(p[0].as_f64().expect("x"), p[1].as_f64().expect("y")))
+        .collect()
+}
+
+fn triangles(v: &Value) -> Vec<[usize; 3]> {
+    v.as_array()
+        .expect("triangles")
+        .iter()
+        .map(|t| [0, 1, 2].map(|k| t[k].as_u64().expect("index") as usize))
+        .collect()
+}
+
+fn read_json(path: &Path) -> Value {
+    serde_json::from_str(&std::fs::read_to_string(path).expect("read")).expect("json")
+}
+
+/// The pair path's sampling of `a` (jointly with `b`), from `morph prepare`: the boundary
+/// points of its source, and its area.
+fn pair_source(dir: &Path, a: &str, b: &str) -> (Vec<DVec2>, f64) {
+    let out = dir.join(format!("pair-{a}-{b}"));
+    let o = morph(
+        dir,
+        &[
+            "prepare".as_ref(),
+            "--source".as_ref(),
+            svg(a).as_os_str(),
+            "--target".as_ref(),
+            svg(b).as_os_str(),
+            "--out".as_ref(),
+            out.as_os_str(),
+        ],
+    );
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let pair = read_json(&out.join("pair.json"));
+    let (s, t) = (points(&pair["source"]), triangles(&pair["triangles"]));
+    let a: f64 = t.iter().map(|&tri| area(&s, tri)).sum();
+    // The boundary points: ends of the edges that only one triangle has.
+    let mut uses = std::collections::BTreeMap::new();
+    for tri in &t {
+        for k in 0..3 {
+            let (u, v) = (tri[k], tri[(k + 1) % 3]);
+            *uses.entry((u.min(v), u.max(v))).or_insert(0) += 1;
+        }
+    }
+    let mut b: Vec<usize> = uses
+        .iter()
+        .filter(|e| *e.1 == 1)
+        .flat_map(|(e, _)| [e.0, e.1])
+        .collect();
+    b.sort_unstable();
+    b.dedup();
+    (b.into_iter().map(|v| s[v]).collect(), a)
+}
+
+#[test]
+fn three_svg_keys_run_and_pass_through_every_key() {
+    let dir = fresh_dir("nshapes-keys");
+    let names = ["heart-fill.svg", "star-fill.svg", "egg-fill.svg"];
+    let out = dir.join("keys");
+    let mut args: Vec<std::ffi::OsString> = vec!["interpolate".into(), "--keys".into()];
+    args.extend(names.iter().map(|n| svg(n).into_os_string()));
+    args.extend(["--frames", "9", "--format", "none", "--out"].map(Into::into));
+    args.push(out.clone().into_os_string());
+    let o = morph(&dir, &args);
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let tr = read_json(&out.join("trajectory.json"));
+    let tris = triangles(&tr["triangles"]);
+    let frames = tr["frames"].as_array().expect("frames");
+    let first = points(&frames[0]["vertices"]);
+    let last = points(&frames[frames.len() - 1]["vertices"]);
+    // Every frame is one mesh; the first frame is the first key: every boundary point the pair
+    // path samples for the heart (jointly with the star) is one of its vertices, and its area
+    // is the heart's (extra boundary points lie on the sampled outline's edges).
+    let (heart, heart_area) = pair_source(&dir, names[0], names[1]);
+    for p in &heart {
+        assert!(
+            first.iter().any(|q| (*q - *p).length() < 1e-7),
+            "heart point {p} missing"
+        );
+    }
+    let a0: f64 = tris.iter().map(|&t| area(&first, t)).sum();
+    assert!(
+        (a0 - heart_area).abs() < 1e-6 * heart_area,
+        "{a0} vs {heart_area}"
+    );
+    // The last frame is the last key: the egg's sampling against the heart, and the target.
+    let (egg, egg_area) = pair_source(&dir, names[2], names[0]);
+    let a2: f64 = tris.iter().map(|&t| area(&last, t)).sum();
+    assert!(
+        (a2 - egg_area).abs() < 2e-3 * egg_area,
+        "{a2} vs {egg_area}"
+    );
+    assert!(egg.len() > 10);
+    let target = points(&tr["target"]);
+    let far = last
+        .iter()
+        .zip(&target)
+        .map(|(a, b)| (*a - *b).length())
+        .fold(0.0, f64::max);
+    assert!(far < 1e-9, "{far}");
+    // Every key is valid: the first and last frames have no inverted triangle.
+    for f in [&first, &last] {
+        assert!(tris.iter().all(|&t| area(f, t) > 0.0));
+    }
+    remove_dir(&dir);
+}
+
+#[test]
+fn three_svg_blend_with_one_weight_returns_that_shape() {
+    let dir = fresh_dir("nshapes-blend");
+    let names = ["heart-fill.svg", "star-fill.svg", "egg-fill.svg"];
+    let out = dir.join("blend");
+    let mut args: Vec<std::ffi::OsString> = vec!["blend".into(), "--shapes".into()];
+    args.extend(names.iter().map(|n| svg(n).into_os_string()));
+    args.extend(["--weights", "0,1,0", "--out"].map(Into::into));
+    args.push(out.clone().into_os_string());
+    let o = morph(&dir, &args);
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let b = read_json(&out.join("blend.json"));
+    let (t, tris) = (points(&b["target"]), triangles(&b["triangles"]));
+    let (_, star_area) = pair_source(&dir, names[1], names[0]);
+    let got: f64 = tris.iter().map(|&tri| area(&t, tri)).sum();
+    assert!(
+        (got - star_area).abs() < 2e-3 * star_area,
+        "{got} vs {star_area}"
+    );
+    assert!(tris.iter().all(|&tri| area(&t, tri) > 0.0));
+    // A grid of three runs too.
+    let grid = dir.join("grid");
+    let mut args: Vec<std::ffi::OsString> = vec!["blend".into(), "--shapes".into()];
+    args.extend(names.iter().map(|n| svg(n).into_os_string()));
+    args.extend(["--grid", "--steps", "2", "--out"].map(Into::into));
+    args.push(grid.clone().into_os_string());
+    let o = morph(&dir, &args);
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    assert!(grid.join("blend-grid.png").exists());
+    remove_dir(&dir);
+}
+
+#[test]
+fn svg_keys_of_different_structure_are_refused_naming_the_file() {
+    let dir = fresh_dir("nshapes-bad");
+    let mut args: Vec<std::ffi::OsString> = vec!["interpolate".into(), "--keys".into()];
+    args.extend(
+        ["heart-fill.svg", "star-fill.svg", "glyph-O.svg"]
+            .iter()
+            .map(|n| svg(n).into_os_string()),
+    );
+    args.extend(["--out".into(), dir.join("o").into_os_string()]);
+    let o = morph(&dir, &args);
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert_eq!(o.status.code(), Some(2), "{err}");
+    assert!(err.contains("glyph-O.svg") && err.contains("hole"), "{err}");
+    assert!(!dir.join("o").join("trajectory.json").exists());
+    // A missing file is named too.
+    let o = morph(
+        &dir,
+        &[
+            "blend".as_ref(),
+            "--shapes".as_ref(),
+            svg("heart-fill.svg").as_os_str(),
+            svg("star-fill.svg").as_os_str(),
+            dir.join("none.svg").as_os_str(),
+            "--weights".as_ref(),
+            "0.2,0.3,0.5".as_ref(),
+        ],
+    );
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert_eq!(o.status.code(), Some(2), "{err}");
+    assert!(err.contains("none.svg"), "{err}");
+    remove_dir(&dir);
+}
