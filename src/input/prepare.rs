@@ -1,4 +1,5 @@
-//! Turning real shapes into pairs: outline pairs, SVG files and OBJ meshes become the pair
+//! Turning real shapes into pairs (and N SVG or outline files into `Shapes`, see
+//! [`shapes_from_svgs`]): outline pairs, SVG files and OBJ meshes become the pair
 //! format of conventions §5, which every method then runs on unchanged.
 //!
 //! * an outline pair (two closed polygons with corresponding points) gets a compatible mesh
@@ -409,7 +410,7 @@ fn merge_ring(a: &[Vec<glam::DVec2>], b: &[Vec<glam::DVec2>]) -> Vec<Vec<glam::D
 }
 
 /// The N shapes of matched regions (`shapes[k]`: the parts of shape k): one compatible mesh
-/// valid in all ([`crate::input::meshing::compatible_meshes`]), as a [`Shapes`]. A meshing
+/// valid in all ([`crate::input::meshing::compatible_meshes`]), as a [`Shapes`](crate::mesh::shapes::Shapes). A meshing
 /// defect of one shape is reported against its file in `paths`.
 pub fn shapes_from_regions(
     name: Option<String>,

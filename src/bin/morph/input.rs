@@ -230,7 +230,7 @@ pub fn load_shapes(
                 &paths, &options,
             )?)
         }
-        many if !many.is_empty() && many.iter().all(|v| is_outline(v)) => {
+        many if !many.is_empty() && many.iter().all(is_outline) => {
             let paths: Vec<PathBuf> = many.iter().map(PathBuf::from).collect();
             let options = shapemorph::input::prepare::PrepareOptions::default();
             AnyShapes::Plane(shapemorph::input::prepare::shapes_from_outlines(

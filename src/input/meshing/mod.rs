@@ -17,6 +17,10 @@
 //! floating point cannot deliver that (input points collinear to within about `1e-10`
 //! relative, beyond what the tolerances absorb), [`MeshError::Degenerate`] is returned, never
 //! an invalid mesh.
+//!
+//! For N shapes at once, [`initial_meshes`] overlays all N shapes' own triangulations in an
+//! exact common domain and [`compatible_meshes`] improves the result in all N together
+//! ([`improve::improve_shapes`]); [`check_shapes`] checks it (docs/meshing.md §3.4).
 
 use glam::DVec2;
 

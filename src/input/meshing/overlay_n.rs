@@ -328,13 +328,13 @@ fn overlay_n(pts: &[Vec<DVec2>], ts: &[CycleTri], d: &[[i64; 2]]) -> Result<Cycl
     let mut vid = vec![u32::MAX; total];
     let mut root_id = vec![u32::MAX; total];
     let mut nv = 0u32;
-    for s in 0..total {
+    for (s, v) in vid.iter_mut().enumerate() {
         let r = find(&mut parent, s as u32) as usize;
         if root_id[r] == u32::MAX {
             root_id[r] = n as u32 + nv;
             nv += 1;
         }
-        vid[s] = root_id[r];
+        *v = root_id[r];
     }
     let nv = nv as usize;
     // Positions of the crossings in every shape: φ_k through the T_k triangle that holds it.
