@@ -17,6 +17,10 @@
 //! floating point cannot deliver that (input points collinear to within about `1e-10`
 //! relative, beyond what the tolerances absorb), [`MeshError::Degenerate`] is returned, never
 //! an invalid mesh.
+//!
+//! For N shapes at once, [`initial_meshes`] overlays all N shapes' own triangulations in an
+//! exact common domain and [`compatible_meshes`] improves the result in all N together
+//! ([`improve::improve_shapes`]); [`check_shapes`] checks it (docs/meshing.md §3.4).
 
 use glam::DVec2;
 
@@ -66,6 +70,20 @@ pub struct CompatibleMesh {
     pub boundary: usize,
 }
 
+/// One triangulation shared by N shapes, valid (every triangle positively oriented) in all.
+///
+/// Numbered as [`CompatibleMesh`]: boundary points first (ring after ring, in the given
+/// order), then Steiner vertices, which have a position in every shape.
+#[derive(Clone, Debug, PartialEq)]
+pub struct CompatibleShapes {
+    /// Positions per shape, each of the same length.
+    pub positions: Vec<Vec<DVec2>>,
+    /// Shared triangles, each counter-clockwise in every shape.
+    pub triangles: Vec<[usize; 3]>,
+    /// How many of the first vertices are boundary points (fixed; never moved or removed).
+    pub boundary: usize,
+}
+
 mod bridge;
 mod check;
 mod compatible;
@@ -73,6 +91,7 @@ mod error;
 mod geom;
 pub mod improve;
 mod overlay;
+mod overlay_n;
 mod polygon;
 pub mod quality;
 #[cfg(test)]
@@ -81,12 +100,15 @@ pub(crate) mod testkit;
 mod topology;
 mod validate;
 
-pub use check::{MeshDefect, check_mesh};
-pub use compatible::{MeshOptions, VERTICES_PER_BOUNDARY_POINT, compatible_mesh};
+pub use check::{MeshDefect, check_mesh, check_shapes};
+pub use compatible::{
+    MeshOptions, VERTICES_PER_BOUNDARY_POINT, compatible_mesh, compatible_meshes,
+};
 pub use error::{MeshError, RingId};
 pub use overlay::{
     OverlayOptions, OverlayStats, initial_mesh, initial_mesh_with, initial_mesh_with_stats,
 };
+pub use overlay_n::{OverlayStatsN, initial_meshes};
 pub use polygon::triangulate_polygon;
 
 /// Most boundary points (all rings of one region together) that [`initial_mesh`] accepts;
