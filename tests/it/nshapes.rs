@@ -146,6 +146,24 @@ fn three_svg_blend_with_one_weight_returns_that_shape() {
         "{got} vs {star_area}"
     );
     assert!(tris.iter().all(|&tri| area(&t, tri) > 0.0));
+    // An even blend of three real shapes turns no triangle over (it did when the rotation
+    // walk mixed representatives across the shapes: a crumpled mesh).
+    let even = dir.join("even");
+    let mut args: Vec<std::ffi::OsString> = vec!["blend".into(), "--shapes".into()];
+    args.extend(names.iter().map(|n| svg(n).into_os_string()));
+    args.extend(["--weights", "0.34,0.33,0.33", "--out"].map(Into::into));
+    args.push(even.clone().into_os_string());
+    let o = morph(&dir, &args);
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let b = read_json(&even.join("blend.json"));
+    let t = points(&b["target"]);
+    let flipped = tris.iter().filter(|&&tri| area(&t, tri) <= 0.0).count();
+    assert_eq!(
+        flipped,
+        0,
+        "{flipped} of {} triangles turned over",
+        tris.len()
+    );
     // A grid of three runs too.
     let grid = dir.join("grid");
     let mut args: Vec<std::ffi::OsString> = vec!["blend".into(), "--shapes".into()];

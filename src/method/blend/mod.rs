@@ -79,6 +79,13 @@ pub trait BlendDim:
     /// A rotation every order of `rotations` gives alike: the chordal mean (the rotation of
     /// Σ R_i), principal.
     fn mean_rotation(rotations: &[Self::Rotation]) -> Self::Rotation;
+    /// The principal rotation taking `base` to `rotation` (θ − θ_b wrapped in the plane,
+    /// log(R Rᵦᵀ) in space).
+    fn relative(rotation: Self::Rotation, base: Self::Rotation) -> Self::Rotation;
+    /// A representative of `relative` applied after `base`, used only as a reference for
+    /// [`BlendDim::nearest`]: θ_b + φ in the plane (exact), ω_b + ρ in space (exact when the
+    /// axes agree, near enough to pick a representative otherwise).
+    fn after(relative: Self::Rotation, base: Self::Rotation) -> Self::Rotation;
     /// The interpolator's consistency walk over `rotations` (one per element): each
     /// component's lowest-indexed element keeps its value, the others are unwrapped from
     /// their neighbours (conventions §2).

@@ -63,6 +63,14 @@ impl BlendDim for Plane {
         s.atan2(c)
     }
 
+    fn relative(theta: f64, base: f64) -> f64 {
+        Self::nearest(theta - base, 0.0)
+    }
+
+    fn after(relative: f64, base: f64) -> f64 {
+        base + relative
+    }
+
     fn walk(interpolator: &Interpolator<Plane>, angles: &[f64]) -> Vec<f64> {
         consistent_angles(angles, interpolator.elements(), 0)
     }

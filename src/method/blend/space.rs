@@ -79,6 +79,14 @@ impl BlendDim for Space {
         rotation_log(rotation(sum))
     }
 
+    fn relative(omega: DVec3, base: DVec3) -> DVec3 {
+        rotation_log(rotation_exp(omega) * rotation_exp(base).transpose())
+    }
+
+    fn after(relative: DVec3, base: DVec3) -> DVec3 {
+        base + relative
+    }
+
     fn walk(interpolator: &Interpolator<Space>, vectors: &[DVec3]) -> Vec<DVec3> {
         consistent_rotation_vectors(vectors, &tet_neighbours(interpolator.elements()))
     }

@@ -315,3 +315,56 @@ fn a_half_blend_of_two_bends_is_the_middle_bend() {
     let d = distance(&quarter, shapes.shape(1));
     assert!(d < 0.5, "straight/180° half blend off the 90° bend by {d}");
 }
+
+#[test]
+fn a_half_blend_of_a_mesh_and_its_turned_copy_is_the_half_turn() {
+    // A ring-meshed disk has triangles facing every way, so measured against the regular
+    // element their rotations fill (−π, π]: the consistency walk must not mix representatives
+    // across the shapes (it did, and real SVG blends came out crumpled). Blending the disk
+    // with itself turned by 60° about its centre must give it turned by 30°, in closed form.
+    let pair = crate::input::builtin::example("disk-twist").expect("a pair");
+    let disk = pair.source().to_vec();
+    let centre = disk.iter().fold(DVec2::ZERO, |s, p| s + *p) / disk.len() as f64;
+    let turn = |p: &DVec2, degrees: f64| {
+        centre + DVec2::from_angle(degrees.to_radians()).rotate(*p - centre)
+    };
+    let turned: Vec<DVec2> = disk.iter().map(|p| turn(p, 60.0)).collect();
+    let shapes = Shapes::new(
+        None,
+        pair.triangles(),
+        vec![(None, disk.clone()), (None, turned)],
+    )
+    .expect("shapes");
+    for consistent_rotations in [true, false] {
+        let options = InterpolateOptions {
+            consistent_rotations,
+            ..InterpolateOptions::default()
+        };
+        let blend = Blend::<Plane>::new(&shapes, &options).expect("blend");
+        let half = blend.blend(&[0.5, 0.5]).expect("blend");
+        let expected: Vec<DVec2> = disk.iter().map(|p| turn(p, 30.0)).collect();
+        let d = distance(&half, &expected);
+        assert!(d < 1e-9, "consistency {consistent_rotations}: off by {d:e}");
+    }
+    // In space: a tube pose and its copy turned by 60° about a slanted axis. Rotation vectors
+    // measured against the regular element blend linearly, which is near but not exactly the
+    // half turn when the axes differ (conventions §7); what the walk must not do is change
+    // the blend where every relative turn is below π: with and without it, the same shape.
+    let tube = space_keys("tube-keys");
+    let axis = DVec3::new(1.0, 2.0, 0.5).normalize();
+    let rotation = glam::DQuat::from_axis_angle(axis, 60f64.to_radians());
+    let pose = tube.shape(1).to_vec();
+    let turned: Vec<DVec3> = pose.iter().map(|p| rotation * *p).collect();
+    let shapes =
+        Shapes::new(None, tube.triangles(), vec![(None, pose), (None, turned)]).expect("shapes");
+    let half = |consistent_rotations: bool| {
+        let options = InterpolateOptions {
+            consistent_rotations,
+            ..InterpolateOptions::default()
+        };
+        let blend = Blend::<Space>::new(&shapes, &options).expect("blend");
+        blend.blend(&[0.5, 0.5]).expect("blend")
+    };
+    let d = distance(&half(true), &half(false));
+    assert!(d < 1e-9, "3D: the walk moved the blend by {d:e}");
+}

@@ -133,24 +133,44 @@ impl<D: BlendDim> Blend<D> {
             principal.push(frames);
         }
         // Unwrap every shape's rotations near a reference no order changes (the chordal mean
-        // over the shapes, per element), then walk each shape's field from its first elements.
+        // over the shapes, per element). Each element's rotation is measured against a
+        // regular element, so neighbouring elements' rotations are unrelated: the consistency
+        // walk runs on each shape's rotations relative to the metric shape's (a smooth field:
+        // the local turn from one shape to the other), and then only picks the representative
+        // of each rotation nearest that walk, so a shape's own rotations never change class.
         let references: Vec<D::Rotation> = (0..elements.len())
             .map(|k| {
                 let rs: Vec<D::Rotation> = principal.iter().map(|f| f[k].0).collect();
                 D::mean_rotation(&rs)
             })
             .collect();
-        let frames: Vec<Vec<(D::Rotation, D::Map)>> = principal
-            .into_iter()
+        let mut rotations: Vec<Vec<D::Rotation>> = principal
+            .iter()
             .map(|f| {
-                let mut rotations: Vec<D::Rotation> = f
-                    .iter()
+                f.iter()
                     .zip(&references)
                     .map(|(c, r)| D::nearest(c.0, *r))
+                    .collect()
+            })
+            .collect();
+        if options.consistent_rotations {
+            let metric_rotations = rotations[metric_shape].clone();
+            for shape in &mut rotations {
+                let relative: Vec<D::Rotation> = shape
+                    .iter()
+                    .zip(&metric_rotations)
+                    .map(|(r, b)| D::relative(*r, *b))
                     .collect();
-                if options.consistent_rotations {
-                    rotations = D::walk(&base, &rotations);
+                let walked = D::walk(&base, &relative);
+                for ((r, w), b) in shape.iter_mut().zip(&walked).zip(&metric_rotations) {
+                    *r = D::nearest(*r, D::after(*w, *b));
                 }
+            }
+        }
+        let frames: Vec<Vec<(D::Rotation, D::Map)>> = rotations
+            .into_iter()
+            .zip(principal)
+            .map(|(rotations, f)| {
                 rotations
                     .into_iter()
                     .zip(f)
