@@ -209,3 +209,90 @@ fn svg_keys_of_different_structure_are_refused_naming_the_file() {
     assert!(err.contains("none.svg"), "{err}");
     remove_dir(&dir);
 }
+
+/// A ring of `n` points, counter-clockwise: `radius(angle)` from the centre (0.2, −0.1).
+fn ring(n: usize, radius: impl Fn(f64) -> f64) -> Vec<[f64; 2]> {
+    (0..n)
+        .map(|k| {
+            let a = std::f64::consts::TAU * k as f64 / n as f64;
+            let r = radius(a);
+            [0.2 + r * a.cos(), -0.1 + r * a.sin()]
+        })
+        .collect()
+}
+
+#[test]
+fn outline_files_as_keys_pass_through_each_of_their_outlines() {
+    // Two outline files give four keys (each file's source, then its target): the shipped
+    // blob-to-star and a file of a rounded square and a three-lobed shape, 24 points each.
+    let dir = fresh_dir("nshapes-outlines");
+    let blob = Path::new(env!("CARGO_MANIFEST_DIR")).join("examples/outlines/blob-to-star.json");
+    let square = ring(24, |a| {
+        1.0 / (a.cos().abs().powi(4) + a.sin().abs().powi(4)).powf(0.25)
+    });
+    let lobes = ring(24, |a| 1.0 + 0.3 * (3.0 * a).cos());
+    let other = dir.join("square-to-lobes.json");
+    let text = serde_json::json!({"source_outline": square, "target_outline": lobes});
+    std::fs::write(&other, text.to_string()).expect("write");
+    let outline = |key: &str| -> Vec<DVec2> {
+        let v = read_json(&blob);
+        points(&v[key])
+    };
+    let rings: Vec<Vec<DVec2>> = vec![
+        outline("source_outline"),
+        outline("target_outline"),
+        points(&serde_json::json!(square)),
+        points(&serde_json::json!(lobes)),
+    ];
+    let out = dir.join("keys");
+    let o = morph(
+        &dir,
+        &[
+            "interpolate".as_ref(),
+            "--keys".as_ref(),
+            blob.as_os_str(),
+            other.as_os_str(),
+            "--frames".as_ref(),
+            "13".as_ref(),
+            "--format".as_ref(),
+            "none".as_ref(),
+            "--out".as_ref(),
+            out.as_os_str(),
+        ],
+    );
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let t = read_json(&out.join("trajectory.json"));
+    let frames = t["frames"].as_array().expect("frames");
+    assert_eq!(frames.len(), 13);
+    // Even key times: the keys are frames 0, 4, 8 and 12, and each holds every point of its
+    // outline as a vertex.
+    for (k, ring) in rings.iter().enumerate() {
+        let vertices = points(&frames[4 * k]["vertices"]);
+        for p in ring {
+            let d = vertices
+                .iter()
+                .map(|v| v.distance(*p))
+                .fold(f64::INFINITY, f64::min);
+            assert!(d < 1e-9, "key {k}: point {p} is {d:e} from every vertex");
+        }
+    }
+    // A file whose outlines have another point count is refused, naming it.
+    let short = dir.join("short.json");
+    let text = serde_json::json!({"source_outline": ring(20, |_| 1.0), "target_outline": ring(20, |_| 1.2)});
+    std::fs::write(&short, text.to_string()).expect("write");
+    let o = morph(
+        &dir,
+        &[
+            "interpolate".as_ref(),
+            "--keys".as_ref(),
+            blob.as_os_str(),
+            short.as_os_str(),
+            "--out".as_ref(),
+            dir.join("refused").as_os_str(),
+        ],
+    );
+    assert_eq!(o.status.code(), Some(2));
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert!(err.contains("short.json"), "{err}");
+    remove_dir(&dir);
+}
