@@ -37,6 +37,10 @@ fn frames(c: &mut Criterion) {
     c.bench_function("blend frame 16k (4 shapes)", |b| {
         b.iter(|| blend.blend(&weights).expect("blend"))
     });
+    // The per-triangle blend alone: the frame's cost on top of the global solve.
+    c.bench_function("blend element maps 16k (4 shapes)", |b| {
+        b.iter(|| blend.element_maps(&weights).expect("blend"))
+    });
 }
 
 criterion_group! {

@@ -1,5 +1,7 @@
 //! Weighted blends of N shapes with one connectivity (docs/conventions.md §7).
 
+use rayon::prelude::*;
+
 use super::BlendDim;
 use crate::error::{Error, Result};
 use crate::math::dim::Dim;
@@ -30,6 +32,10 @@ pub struct Blend<D: BlendDim> {
     counts: Vec<usize>,
     real: usize,
 }
+
+/// Elements per parallel task of [`Blend::element_maps`]: fewer cost more to hand out than
+/// they take.
+const ELEMENTS_PER_TASK: usize = 1024;
 
 /// Per component, Σ_i w_i mean_c(shape i): where a blend puts each component's centroid.
 pub fn blend_centroids<P: Point>(centroids: &[Vec<P>], weights: &[f64]) -> Vec<P> {
@@ -259,15 +265,16 @@ impl<D: BlendDim> Blend<D> {
         Ok(v)
     }
 
-    /// The blended shape with its solved ghost vertices: per element the rotation Σ w_i r_i
-    /// and the log-stretch Σ w_i L_i, the frame M = R(r) exp(L) F, the target map M E_b⁻¹
-    /// from the metric shape, the global solve, and each component's centroid at
-    /// Σ w_i mean_c(shape i).
-    pub fn blend_extended(&self, weights: &[f64]) -> Result<Vec<D::Point>> {
+    /// Per element, the blended target map from the metric shape: the rotation Σ w_i r_i and
+    /// the log-stretch Σ w_i L_i, the frame M = R(r) exp(L) F, then M E_b⁻¹. Elements are
+    /// independent, so they are computed in parallel (each by the same operations on any
+    /// thread count).
+    pub fn element_maps(&self, weights: &[f64]) -> Result<Vec<D::Map>> {
         self.check_weights(weights)?;
-        let targets: Vec<D::Map> = self
+        Ok(self
             .to_metric
-            .iter()
+            .par_iter()
+            .with_min_len(ELEMENTS_PER_TASK)
             .enumerate()
             .map(|(k, to_metric)| {
                 let (mut r, mut l) = (D::NO_ROTATION, D::IDENTITY * 0.0);
@@ -277,7 +284,13 @@ impl<D: BlendDim> Blend<D> {
                 }
                 D::rotation_at(r, 1.0) * D::exp_symmetric(l) * *to_metric
             })
-            .collect();
+            .collect())
+    }
+
+    /// The blended shape with its solved ghost vertices: the [`element_maps`](Self::element_maps),
+    /// the global solve, and each component's centroid at Σ w_i mean_c(shape i).
+    pub fn blend_extended(&self, weights: &[f64]) -> Result<Vec<D::Point>> {
+        let targets = self.element_maps(weights)?;
         let mut v = self.base.solve_unplaced(&targets, None);
         let means: Vec<(D::Point, D::Point, usize)> = blend_centroids(&self.centroids, weights)
             .into_iter()
