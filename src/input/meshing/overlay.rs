@@ -381,6 +381,30 @@ fn reduce_crossings(
     other: &CycleTri,
     min_quality: f64,
 ) -> bool {
+    reduce_crossings_n(pts, tris, &[other], min_quality)
+}
+
+/// Crossings of the chord `(i, j)` with the diagonals of all `others`, counting to `cap`.
+pub(crate) fn crossings_with(others: &[&CycleTri], i: u32, j: u32, cap: usize) -> usize {
+    let mut k = 0usize;
+    for o in others {
+        if k >= cap {
+            break;
+        }
+        k += o.count(i, j, cap - k);
+    }
+    k.min(cap)
+}
+
+/// Flips diagonals of `tris` (a triangulation of the cycle in geometry `pts`) wherever the
+/// flipped diagonal crosses fewer diagonals of all `others` together and the flip is valid
+/// in `pts`. Each flip lowers the total, so this ends. Returns whether anything changed.
+pub(crate) fn reduce_crossings_n(
+    pts: &[DVec2],
+    tris: &mut [[u32; 3]],
+    others: &[&CycleTri],
+    min_quality: f64,
+) -> bool {
     let n = pts.len() as u32;
     let boundary = |u: u32, v: u32| (u + 1) % n == v || (v + 1) % n == u;
     let mut edge = edge_map(tris);
@@ -399,7 +423,7 @@ fn reduce_crossings(
         let (Some(&t1), Some(&t2)) = (edge.get(&(u, v)), edge.get(&(v, u))) else {
             continue;
         };
-        let now = other.count(u, v, usize::MAX);
+        let now = crossings_with(others, u, v, usize::MAX);
         if now == 0 {
             continue;
         }
@@ -419,7 +443,7 @@ fn reduce_crossings(
         if quality(pu, pb, pa).min(quality(pv, pa, pb)) < q_old.min(min_quality) {
             continue;
         }
-        if other.count(a.min(b), a.max(b), now) >= now {
+        if crossings_with(others, a.min(b), a.max(b), now) >= now {
             continue;
         }
         changed = true;

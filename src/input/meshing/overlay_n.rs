@@ -26,83 +26,12 @@ use crate::input::meshing::bridge::build_cycle_n;
 use crate::input::meshing::error::MeshError;
 use crate::input::meshing::geom::{clearly_positive, quality};
 use crate::input::meshing::overlay::{
-    CycleTri, FastHash, OverlayOptions, ROUNDS, triangulate_cycle, triangulate_like,
+    CycleTri, FastHash, OverlayOptions, ROUNDS, crossings_with, reduce_crossings_n,
+    triangulate_cycle, triangulate_like,
 };
-use crate::input::meshing::polygon::{delaunay_flips, edge_map, flip_edge, third};
+use crate::input::meshing::polygon::delaunay_flips;
 use crate::input::meshing::validate::validate_pair;
 use crate::input::meshing::{CompatibleShapes, MAX_STEINER_VERTICES, Region};
-
-/// Crossings of the chord `(i, j)` with the diagonals of all `others`, counting to `cap`.
-fn crossings_with(others: &[&CycleTri], i: u32, j: u32, cap: usize) -> usize {
-    let mut k = 0usize;
-    for o in others {
-        if k >= cap {
-            break;
-        }
-        k += o.count(i, j, cap - k);
-    }
-    k.min(cap)
-}
-
-/// Flips diagonals of `tris` (a triangulation of the cycle in geometry `pts`) wherever the
-/// flipped diagonal crosses fewer diagonals of all `others` together and the flip is valid
-/// in `pts`. Each flip lowers the total, so this ends. Returns whether anything changed.
-fn reduce_crossings_n(
-    pts: &[DVec2],
-    tris: &mut [[u32; 3]],
-    others: &[&CycleTri],
-    min_quality: f64,
-) -> bool {
-    let n = pts.len() as u32;
-    let boundary = |u: u32, v: u32| (u + 1) % n == v || (v + 1) % n == u;
-    let mut edge = edge_map(tris);
-    let mut stack: Vec<(u32, u32)> = Vec::with_capacity(tris.len() * 3);
-    for tri in tris.iter() {
-        for k in 0..3 {
-            let (u, v) = (tri[k], tri[(k + 1) % 3]);
-            if u < v && !boundary(u, v) {
-                stack.push((u, v));
-            }
-        }
-    }
-    stack.reverse();
-    let mut changed = false;
-    while let Some((u, v)) = stack.pop() {
-        let (Some(&t1), Some(&t2)) = (edge.get(&(u, v)), edge.get(&(v, u))) else {
-            continue;
-        };
-        let now = crossings_with(others, u, v, usize::MAX);
-        if now == 0 {
-            continue;
-        }
-        let a = third(&tris[t1 as usize], u, v);
-        let b = third(&tris[t2 as usize], u, v);
-        let (pu, pv, pa, pb) = (
-            pts[u as usize],
-            pts[v as usize],
-            pts[a as usize],
-            pts[b as usize],
-        );
-        if !clearly_positive(pu, pb, pa) || !clearly_positive(pv, pa, pb) {
-            continue;
-        }
-        let q_old = quality(pu, pv, pa).min(quality(pv, pu, pb));
-        if quality(pu, pb, pa).min(quality(pv, pa, pb)) < q_old.min(min_quality) {
-            continue;
-        }
-        if crossings_with(others, a.min(b), a.max(b), now) >= now {
-            continue;
-        }
-        changed = true;
-        flip_edge(tris, &mut edge, [t1, t2], [u, v, a, b]);
-        for (x, y) in [(u, b), (b, v), (v, a), (a, u)] {
-            if !boundary(x, y) {
-                stack.push((x.min(y), x.max(y)));
-            }
-        }
-    }
-    changed
-}
 
 /// Each shape's own triangulation of the cycle, flipped towards fewer crossings with all
 /// the others, then fattened where that costs no crossings.
