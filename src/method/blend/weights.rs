@@ -1,7 +1,5 @@
 //! Weighted blends of N shapes with one connectivity (docs/conventions.md §7).
 
-use rayon::prelude::*;
-
 use super::BlendDim;
 use crate::error::{Error, Result};
 use crate::math::dim::Dim;
@@ -32,10 +30,6 @@ pub struct Blend<D: BlendDim> {
     counts: Vec<usize>,
     real: usize,
 }
-
-/// Elements per parallel task of [`Blend::element_maps`]: fewer cost more to hand out than
-/// they take.
-const ELEMENTS_PER_TASK: usize = 1024;
 
 /// Per component, Σ_i w_i mean_c(shape i): where a blend puts each component's centroid.
 pub fn blend_centroids<P: Point>(centroids: &[Vec<P>], weights: &[f64]) -> Vec<P> {
@@ -266,15 +260,14 @@ impl<D: BlendDim> Blend<D> {
     }
 
     /// Per element, the blended target map from the metric shape: the rotation Σ w_i r_i and
-    /// the log-stretch Σ w_i L_i, the frame M = R(r) exp(L) F, then M E_b⁻¹. Elements are
-    /// independent, so they are computed in parallel (each by the same operations on any
-    /// thread count).
+    /// the log-stretch Σ w_i L_i, the frame M = R(r) exp(L) F, then M E_b⁻¹. On one thread:
+    /// computed in parallel the maps took 1.1 ms instead of 1.9 at 16,588 vertices, but the
+    /// solve that reads them then took 0.6 ms longer, so a frame gained nothing.
     pub fn element_maps(&self, weights: &[f64]) -> Result<Vec<D::Map>> {
         self.check_weights(weights)?;
         Ok(self
             .to_metric
-            .par_iter()
-            .with_min_len(ELEMENTS_PER_TASK)
+            .iter()
             .enumerate()
             .map(|(k, to_metric)| {
                 let (mut r, mut l) = (D::NO_ROTATION, D::IDENTITY * 0.0);
