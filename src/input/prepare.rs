@@ -431,9 +431,26 @@ pub fn shapes_from_regions(
         let k = shape_of(&e).min(paths.len().saturating_sub(1));
         bad(&paths[k], e)
     })?;
-    let triangles: Vec<[i64; 3]> = mesh.triangles.iter().map(|t| t.map(|v| v as i64)).collect();
-    let named: Vec<(Option<String>, Vec<glam::DVec2>)> = mesh
-        .positions
+    // `refine` splits every triangle by its edge midpoints, by the mesh's topology alone: each
+    // shape is refined beside the first, and every call numbers the new vertices alike.
+    let (positions, triangles) = match mesh.positions.split_first() {
+        Some((first, rest)) if options.refine > 0 => {
+            let mut positions = Vec::with_capacity(mesh.positions.len());
+            let mut triangles = Vec::new();
+            for other in rest {
+                let (a, b, t) = refine(first, other, &mesh.triangles, options.refine);
+                if positions.is_empty() {
+                    positions.push(a);
+                }
+                positions.push(b);
+                triangles = t;
+            }
+            (positions, triangles)
+        }
+        _ => (mesh.positions, mesh.triangles),
+    };
+    let triangles: Vec<[i64; 3]> = triangles.iter().map(|t| t.map(|v| v as i64)).collect();
+    let named: Vec<(Option<String>, Vec<glam::DVec2>)> = positions
         .into_iter()
         .zip(paths)
         .map(|(p, path)| {

@@ -296,3 +296,41 @@ fn outline_files_as_keys_pass_through_each_of_their_outlines() {
     assert!(err.contains("short.json"), "{err}");
     remove_dir(&dir);
 }
+
+#[test]
+fn svg_keys_take_the_sampling_flags() {
+    // --vertices and --refine reach the N-shape mesher as they reach a pair's: fewer vertices
+    // for a smaller budget, four times the triangles per refinement, every key still valid.
+    let dir = fresh_dir("nshapes-flags");
+    let run = |extra: &[&str], name: &str| -> Value {
+        let out = dir.join(name);
+        let mut args: Vec<std::ffi::OsString> = vec!["interpolate".into(), "--keys".into()];
+        args.extend(
+            ["heart-fill.svg", "star-fill.svg", "egg-fill.svg"].map(|n| svg(n).into_os_string()),
+        );
+        args.extend(["--frames", "3", "--format", "none"].map(Into::into));
+        args.extend(extra.iter().map(Into::into));
+        args.extend(["--out".into(), out.clone().into_os_string()]);
+        let o = morph(&dir, &args);
+        assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+        read_json(&out.join("trajectory.json"))
+    };
+    let counts = |t: &Value| {
+        (
+            points(&t["frames"][0]["vertices"]).len(),
+            triangles(&t["triangles"]).len(),
+        )
+    };
+    let plain = run(&[], "plain");
+    let small = run(&["--vertices", "300"], "small");
+    let refined = run(&["--refine", "1"], "refined");
+    let (n, t) = counts(&plain);
+    assert!(counts(&small).0 < n, "{:?} against {n}", counts(&small));
+    assert_eq!(counts(&refined).1, 4 * t);
+    let tris = triangles(&refined["triangles"]);
+    for k in [0, 2] {
+        let v = points(&refined["frames"][k]["vertices"]);
+        assert!(tris.iter().all(|&tri| area(&v, tri) > 0.0), "key frame {k}");
+    }
+    remove_dir(&dir);
+}

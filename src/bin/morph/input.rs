@@ -184,6 +184,7 @@ impl<P: shapemorph::Point> Input<P> {
 pub fn load_shapes(
     values: &[String],
     field: &'static str,
+    options: &shapemorph::input::prepare::PrepareOptions,
 ) -> Result<(shapemorph::mesh::shapes::AnyShapes, String), Error> {
     use shapemorph::input::shapes_file;
     use shapemorph::mesh::shapes::AnyShapes;
@@ -225,16 +226,14 @@ pub fn load_shapes(
             })?,
         many if many.len() >= 2 && many.iter().all(|v| has_ext(v, "svg")) => {
             let paths: Vec<PathBuf> = many.iter().map(PathBuf::from).collect();
-            let options = shapemorph::input::prepare::PrepareOptions::default();
             AnyShapes::Plane(shapemorph::input::prepare::shapes_from_svgs(
-                &paths, &options,
+                &paths, options,
             )?)
         }
         many if !many.is_empty() && many.iter().all(is_outline) => {
             let paths: Vec<PathBuf> = many.iter().map(PathBuf::from).collect();
-            let options = shapemorph::input::prepare::PrepareOptions::default();
             AnyShapes::Plane(shapemorph::input::prepare::shapes_from_outlines(
-                &paths, &options,
+                &paths, options,
             )?)
         }
         [one] if !is_obj(one) => shapes_file::load(std::path::Path::new(one))?,

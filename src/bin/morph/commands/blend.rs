@@ -23,7 +23,11 @@ pub fn run(args: &BlendArgs, voice: Voice) -> anyhow::Result<Outcome> {
     let render = args.render.options();
     render.validate()?;
     let early = claim_early(args.out.as_deref(), false)?;
-    let (shapes, name) = crate::input::load_shapes(&args.shapes, "shapes")?;
+    let (shapes, name) = crate::input::load_shapes(
+        &args.shapes,
+        "shapes",
+        &shapemorph::input::prepare::PrepareOptions::default(),
+    )?;
     let options = InterpolateOptions {
         area_weights: args.area_weights,
         consistent_rotations: !args.no_consistency,

@@ -90,7 +90,8 @@ fn keys(
         render.check_frames(options.frames)?;
     }
     let early = super::claim_early(args.output.out.as_deref(), args.output.no_write)?;
-    let (shapes, name) = crate::input::load_shapes(&args.input.keys, "keys")?;
+    let (shapes, name) =
+        crate::input::load_shapes(&args.input.keys, "keys", &args.input.prepare_options())?;
     let out = super::claim_for(early, args.output.no_write, &name, "interpolate")?;
     let times = match &args.key_times {
         Some(t) => KeyTimes::Given(t.clone()),

@@ -112,7 +112,8 @@ fn keys(args: &SimulateArgs, options: &SimulateOptions, voice: Voice) -> anyhow:
         }
     }
     let early = super::claim_early(args.output.out.as_deref(), args.output.no_write)?;
-    let (shapes, name) = crate::input::load_shapes(&args.input.keys, "keys")?;
+    let (shapes, name) =
+        crate::input::load_shapes(&args.input.keys, "keys", &args.input.prepare_options())?;
     if !args.output.no_write {
         let dim = if matches!(shapes, AnyShapes::Space(_)) {
             3
