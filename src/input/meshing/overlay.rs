@@ -778,26 +778,7 @@ fn fan_cell(a: &[DVec2], b: &[DVec2], cell: &[u32], out: &mut CycleMesh) -> Resu
     }
     let pa: Vec<DVec2> = cell.iter().map(|&id| pos(a, &out.steiner_a, id)).collect();
     let pb: Vec<DVec2> = cell.iter().map(|&id| pos(b, &out.steiner_b, id)).collect();
-    let mut best = (f64::NEG_INFINITY, 0usize);
-    for s in 0..k {
-        let mut worst = f64::INFINITY;
-        for t in 1..k - 1 {
-            let (u, v) = ((s + t) % k, (s + t + 1) % k);
-            let qa = quality(pa[s], pa[u], pa[v]);
-            let qb = quality(pb[s], pb[u], pb[v]);
-            let ok = clearly_positive(pa[s], pa[u], pa[v]) && clearly_positive(pb[s], pb[u], pb[v]);
-            worst = worst.min(if ok { qa.min(qb) } else { -1.0 });
-            if worst <= best.0 {
-                break;
-            }
-        }
-        if worst > best.0 {
-            best = (worst, s);
-        }
-        if k == 3 {
-            break;
-        }
-    }
+    let best = best_fan_apex(&[&pa, &pb]);
     if best.0 > 0.0 {
         let s = best.1;
         for t in 1..k - 1 {
@@ -947,6 +928,38 @@ pub fn initial_mesh_with(
         },
         stats,
     ))
+}
+
+/// The corner of a convex cell (its corners `cells[g]` in each shape g, all of one length k ≥ 3)
+/// whose fan is best in every shape: (the worst quality of its triangles over all shapes, −1
+/// when one is not clearly positive; the corner). A worst of at most 0 means no corner works.
+pub(crate) fn best_fan_apex(cells: &[&[DVec2]]) -> (f64, usize) {
+    let k = cells.first().map_or(0, |c| c.len());
+    let mut best = (f64::NEG_INFINITY, 0usize);
+    for s in 0..k {
+        let mut worst = f64::INFINITY;
+        for t in 1..k - 1 {
+            let (u, v) = ((s + t) % k, (s + t + 1) % k);
+            for g in cells {
+                let q = if clearly_positive(g[s], g[u], g[v]) {
+                    quality(g[s], g[u], g[v])
+                } else {
+                    -1.0
+                };
+                worst = worst.min(q);
+            }
+            if worst <= best.0 {
+                break;
+            }
+        }
+        if worst > best.0 {
+            best = (worst, s);
+        }
+        if k == 3 {
+            break;
+        }
+    }
+    best
 }
 
 #[cfg(test)]

@@ -24,9 +24,9 @@ use glam::DVec2;
 
 use crate::input::meshing::bridge::build_cycle_n;
 use crate::input::meshing::error::MeshError;
-use crate::input::meshing::geom::{clearly_positive, quality};
+use crate::input::meshing::geom::clearly_positive;
 use crate::input::meshing::overlay::{
-    CycleTri, FastHash, OverlayOptions, ROUNDS, crossings_with, reduce_crossings_n,
+    CycleTri, FastHash, OverlayOptions, ROUNDS, best_fan_apex, crossings_with, reduce_crossings_n,
     triangulate_cycle, triangulate_like,
 };
 use crate::input::meshing::polygon::delaunay_flips;
@@ -463,30 +463,8 @@ fn fan_cell_n(pts: &[Vec<DVec2>], cell: &[u32], out: &mut CycleMeshN) -> Result<
                 .collect()
         })
         .collect();
-    let mut best = (f64::NEG_INFINITY, 0usize);
-    for s in 0..k {
-        let mut worst = f64::INFINITY;
-        for t in 1..k - 1 {
-            let (u, v) = ((s + t) % k, (s + t + 1) % k);
-            for g in &geo {
-                let q = if clearly_positive(g[s], g[u], g[v]) {
-                    quality(g[s], g[u], g[v])
-                } else {
-                    -1.0
-                };
-                worst = worst.min(q);
-            }
-            if worst <= best.0 {
-                break;
-            }
-        }
-        if worst > best.0 {
-            best = (worst, s);
-        }
-        if k == 3 {
-            break;
-        }
-    }
+    let corners: Vec<&[DVec2]> = geo.iter().map(Vec::as_slice).collect();
+    let best = best_fan_apex(&corners);
     if best.0 > 0.0 {
         let s = best.1;
         for t in 1..k - 1 {

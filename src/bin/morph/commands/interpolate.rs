@@ -82,21 +82,12 @@ fn keys(
     options: &InterpolateOptions,
     voice: Voice,
 ) -> anyhow::Result<Outcome> {
-    let camera = args.render.camera()?;
-    let render = args.render.options();
-    render.validate()?;
-    shapemorph::record::frames::check_frames(options.frames)?;
-    if args.output.formats().raster() && !args.output.no_write {
-        render.check_frames(options.frames)?;
-    }
+    let (camera, render) = super::check_render(&args.render, &args.output, options.frames)?;
     let early = super::claim_early(args.output.out.as_deref(), args.output.no_write)?;
     let (shapes, name) =
         crate::input::load_shapes(&args.input.keys, "keys", &args.input.prepare_options())?;
     let out = super::claim_for(early, args.output.no_write, &name, "interpolate")?;
-    let times = match &args.key_times {
-        Some(t) => KeyTimes::Given(t.clone()),
-        None => KeyTimes::Even,
-    };
+    let times = super::key_times(&args.key_times);
     match shapes {
         AnyShapes::Plane(shapes) => keys_on::<Plane, _>(
             &shapes,

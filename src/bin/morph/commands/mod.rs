@@ -120,13 +120,7 @@ pub fn start_run(
     frames: usize,
     command: &str,
 ) -> anyhow::Result<(AnyInput, Option<OutDir>, Camera, RenderOptions)> {
-    let camera = render.camera()?;
-    let render = render.options();
-    render.validate()?;
-    shapemorph::record::frames::check_frames(frames)?;
-    if output.formats().raster() && !output.no_write {
-        render.check_frames(frames)?;
-    }
+    let (camera, render) = check_render(render, output, frames)?;
     let early = claim_early(output.out.as_deref(), output.no_write)?;
     let input = AnyInput::load(input)?;
     if !output.no_write {
@@ -134,6 +128,29 @@ pub fn start_run(
     }
     let out = claim_for(early, output.no_write, input.name(), command)?;
     Ok((input, out, camera, render))
+}
+
+/// The camera and render options, checked with the frame count (its own bound, then what
+/// drawing that many frames would cost): the first checks of every run, pair or keys.
+pub fn check_render(
+    render: &RenderArgs,
+    output: &OutputArgs,
+    frames: usize,
+) -> anyhow::Result<(Camera, RenderOptions)> {
+    let camera = render.camera()?;
+    let render = render.options();
+    render.validate()?;
+    shapemorph::record::frames::check_frames(frames)?;
+    if output.formats().raster() && !output.no_write {
+        render.check_frames(frames)?;
+    }
+    Ok((camera, render))
+}
+
+/// `--key-times` as the library takes it: the given times, or even ones.
+pub fn key_times(given: &Option<Vec<f64>>) -> shapemorph::method::blend::KeyTimes {
+    use shapemorph::method::blend::KeyTimes;
+    given.clone().map_or(KeyTimes::Even, KeyTimes::Given)
 }
 
 /// Refuses `--format svg` for a pair in space before any work: vector output is 2D only.

@@ -93,17 +93,8 @@ impl Run<'_> {
 /// `morph simulate --keys`: the simulator chasing the keys in turn, written as one run folder
 /// like a pair's (conventions §7, simulated keys).
 fn keys(args: &SimulateArgs, options: &SimulateOptions, voice: Voice) -> anyhow::Result<Outcome> {
-    let camera = args.render.camera()?;
-    let render = args.render.options();
-    render.validate()?;
-    shapemorph::record::frames::check_frames(options.frames)?;
-    if args.output.formats().raster() && !args.output.no_write {
-        render.check_frames(options.frames)?;
-    }
-    let times = match &args.key_times {
-        Some(t) => KeyTimes::Given(t.clone()),
-        None => KeyTimes::Even,
-    };
+    let (camera, render) = super::check_render(&args.render, &args.output, options.frames)?;
+    let times = super::key_times(&args.key_times);
     if let KeyTimes::Given(t) = &times {
         // The times alone (finite, increasing, one frame each) are checked before any input.
         if t.len() >= 2 {
