@@ -971,6 +971,31 @@ pub fn read_obj3(text: &str) -> Result<(Vec<DVec3>, Vec<Triangle>), ObjError> {
     Ok((file.positions(), triangles))
 }
 
+/// N poses' positions (one list per pose) and their one triangle list.
+pub type Poses<P> = (Vec<Vec<P>>, Vec<Triangle>);
+
+/// Reads N poses of one OBJ mesh (the same faces and `v` count in every text) with one
+/// triangulation for all: each polygon is split by the ear clipping of the pair path, valid in
+/// every pose at once, so poses whose quads bend differently still share their triangles.
+/// Positions are in `P`'s dimension (x, y in the plane). An error comes with the index of the
+/// text at fault (0 for a polygon no split suits in all poses).
+pub fn read_obj_poses<P: Point>(texts: &[&str]) -> Result<Poses<P>, (usize, ObjError)> {
+    let files = texts
+        .iter()
+        .enumerate()
+        .map(|(k, t)| ObjTemplate::parse(t).map_err(|e| (k, e)))
+        .collect::<Result<Vec<_>, _>>()?;
+    let Some(first) = files.first() else {
+        return Ok((Vec::new(), Vec::new()));
+    };
+    for (k, file) in files.iter().enumerate().skip(1) {
+        compare_faces(first, file).map_err(|e| (k, e))?;
+    }
+    let sides: Vec<(Side, &ObjTemplate)> = files.iter().map(|f| (Side::Source, f)).collect();
+    let (triangles, _) = triangulate::<P>(&sides).map_err(|e| (0, e))?;
+    Ok((files.iter().map(points_of::<P>).collect(), triangles))
+}
+
 /// Builds a plane pair (z ignored) from source and target OBJ texts with identical faces.
 pub fn obj_pair(
     source_text: &str,

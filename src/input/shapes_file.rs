@@ -11,10 +11,9 @@ use glam::{DVec2, DVec3};
 use serde::{Deserialize, Serialize};
 
 use crate::error::{Error, Result};
-use crate::input::obj::{ObjTemplate, read_obj, read_obj3};
+use crate::input::obj::{ObjError, ObjTemplate, read_obj_poses};
 use crate::input::read::{MAX_INPUT_BYTES, read_input};
 use crate::math::point::Point;
-use crate::mesh::pair::Triangle;
 use crate::mesh::shapes::{AnyShapes, Shapes};
 
 /// One shape of a shapes file.
@@ -120,34 +119,33 @@ pub fn load_obj_poses(paths: &[PathBuf], name: Option<String>) -> Result<AnyShap
     fn gather<P: Point>(
         paths: &[PathBuf],
         texts: &[String],
-        read: impl Fn(&str) -> std::result::Result<(Vec<P>, Vec<Triangle>), String>,
         name: Option<String>,
     ) -> Result<Shapes<P>> {
         let bad = |path: &Path, message: String| Error::BadFile {
             path: path.to_owned(),
             message,
         };
-        let mut triangles: Option<Vec<Triangle>> = None;
-        let mut poses = Vec::with_capacity(paths.len());
-        for (path, text) in paths.iter().zip(texts) {
-            let (points, faces) = read(text).map_err(|m| bad(path, m))?;
-            match &triangles {
-                None => triangles = Some(faces),
-                Some(first) if *first != faces => {
-                    return Err(bad(
-                        path,
-                        format!(
-                            "its faces differ from those of {} (the poses of a set must share their faces)",
-                            paths[0].display()
-                        ),
-                    ));
-                }
-                Some(_) => {}
-            }
-            let stem = path.file_stem().map(|s| s.to_string_lossy().into_owned());
-            poses.push((stem, points));
-        }
-        let triangles = triangles.unwrap_or_default();
+        let texts: Vec<&str> = texts.iter().map(String::as_str).collect();
+        let (positions, triangles) = read_obj_poses::<P>(&texts).map_err(|(k, e)| {
+            let message = match e {
+                ObjError::DifferentFaces { .. } | ObjError::FaceCountMismatch { .. } => format!(
+                    "its faces differ from those of {} (the poses of a set must share their faces): {e}",
+                    paths[0].display()
+                ),
+                e => e.to_string(),
+            };
+            bad(&paths[k], message)
+        })?;
+        let poses: Vec<(Option<String>, Vec<P>)> = paths
+            .iter()
+            .zip(positions)
+            .map(|(path, points)| {
+                (
+                    path.file_stem().map(|s| s.to_string_lossy().into_owned()),
+                    points,
+                )
+            })
+            .collect();
         Shapes::new(name, &triangles, poses).map_err(|e| {
             let shape = match &e {
                 crate::mesh::shapes::ShapesError::CountMismatch { shape, .. }
@@ -161,21 +159,9 @@ pub fn load_obj_poses(paths: &[PathBuf], name: Option<String>) -> Result<AnyShap
         })
     }
     if flat {
-        gather(
-            paths,
-            &texts,
-            |t| read_obj(t).map_err(|e| e.to_string()),
-            name,
-        )
-        .map(AnyShapes::Plane)
+        gather(paths, &texts, name).map(AnyShapes::Plane)
     } else {
-        gather(
-            paths,
-            &texts,
-            |t| read_obj3(t).map_err(|e| e.to_string()),
-            name,
-        )
-        .map(AnyShapes::Space)
+        gather(paths, &texts, name).map(AnyShapes::Space)
     }
 }
 

@@ -165,3 +165,80 @@ fn blend_writes_the_library_blend_and_keys_pass_the_keys() {
         assert!(d < 1e-9, "frame {frame} off key {key} by {d:e}");
     }
 }
+
+#[test]
+fn obj_poses_with_quads_bent_differently_share_one_triangulation() {
+    // Spot (Keenan Crane's control mesh, quads) and two copies twisted about z by ±40° per
+    // unit height: each pose alone would split some quads along the other diagonal, so the
+    // set is triangulated once for all poses. The keys run, and its end frames are the poses.
+    let dir = crate::common::fresh_dir("blend-obj-poses");
+    let fixture = std::path::Path::new(env!("CARGO_MANIFEST_DIR"))
+        .join("tests/fixtures/obj/spot_control_mesh_texture.obj");
+    let text = std::fs::read_to_string(&fixture).expect("fixture");
+    let twisted = |degrees: f64| -> (String, Vec<[f64; 3]>) {
+        let mut points = Vec::new();
+        let lines: Vec<String> = text
+            .lines()
+            .map(|l| {
+                let mut f = l.split_whitespace();
+                if f.next() != Some("v") {
+                    return l.to_owned();
+                }
+                let c: Vec<f64> = f.take(3).map(|x| x.parse().expect("a number")).collect();
+                let a = degrees.to_radians() * c[2];
+                let p = [
+                    c[0] * a.cos() - c[1] * a.sin(),
+                    c[0] * a.sin() + c[1] * a.cos(),
+                    c[2],
+                ];
+                points.push(p);
+                format!("v {} {} {}", p[0], p[1], p[2])
+            })
+            .collect();
+        (lines.join("\n"), points)
+    };
+    let names = ["a.obj", "b.obj", "c.obj"];
+    let mut poses = Vec::new();
+    for (name, degrees) in names.iter().zip([0.0, 40.0, -40.0]) {
+        let (obj, points) = twisted(degrees);
+        std::fs::write(dir.join(name), obj).expect("write");
+        poses.push(points);
+    }
+    let o = morph(
+        &[
+            "interpolate",
+            "--keys",
+            "a.obj",
+            "b.obj",
+            "c.obj",
+            "--frames",
+            "5",
+            "--format",
+            "none",
+            "--out",
+            "keys",
+        ],
+        &dir,
+    );
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let t: Trajectory<glam::DVec3> = serde_json::from_str(
+        &std::fs::read_to_string(dir.join("keys/trajectory.json")).expect("trajectory"),
+    )
+    .expect("json");
+    for (frame, pose) in [(0, &poses[0]), (4, &poses[2])] {
+        let v = &t.frames[frame].vertices;
+        assert_eq!(v.len(), pose.len());
+        let d = v
+            .iter()
+            .zip(pose.iter())
+            .map(|(p, q)| {
+                (p.x - q[0])
+                    .abs()
+                    .max((p.y - q[1]).abs())
+                    .max((p.z - q[2]).abs())
+            })
+            .fold(0.0, f64::max);
+        assert!(d < 1e-6, "frame {frame} is {d:e} off its pose");
+    }
+    crate::common::remove_dir(&dir);
+}
