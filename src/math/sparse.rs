@@ -32,12 +32,12 @@ use faer::sparse::linalg::cholesky::{
     CholeskySymbolicParams, SymbolicCholesky, SymbolicCholeskyRaw, SymmetricOrdering,
     factorize_symbolic_cholesky, simplicial::SimplicialLltRef, supernodal::SupernodalLltRef,
 };
-use faer::sparse::{SparseColMat, Triplet};
+use faer::sparse::{SparseColMat, SparseColMatRef, Triplet};
 use faer::{Accum, Conj, MatMut, MatRef, Par, Side};
 
 mod flat;
 
-pub use flat::FlatFactor;
+pub use flat::{FlatFactor, FlatLayout};
 
 /// A pivot L_jj² below `PIVOT_NOISE_FACTOR · n · ε · K_jj` counts as zero ("numerically singular").
 ///
@@ -75,6 +75,94 @@ pub enum SparseError {
     /// A triplet index is out of range, or other construction failure.
     #[error("invalid sparse matrix: {0}")]
     Invalid(String),
+}
+
+/// A lower-triangle pattern analysed for factorisation ([`SparseCholesky::analyse_lower`]):
+/// factorise any values on it with [`Analysis::factor`] or [`Analysis::factor_flat`].
+#[derive(Debug)]
+pub struct Analysis {
+    n: usize,
+    pattern: faer::sparse::SymbolicSparseColMat<usize>,
+    symbolic: SymbolicCholesky<usize>,
+}
+
+impl Analysis {
+    /// The number of stored entries of the pattern: the length the values must have.
+    pub fn len(&self) -> usize {
+        self.pattern.row_idx().len()
+    }
+
+    /// True for an empty pattern.
+    pub fn is_empty(&self) -> bool {
+        self.len() == 0
+    }
+
+    /// The diagonal of the matrix with this pattern and `values`, after checking that there is
+    /// one finite value per entry.
+    fn check_values(&self, values: &[f64]) -> Result<Vec<f64>, SparseError> {
+        if values.len() != self.len() {
+            return Err(SparseError::Invalid(format!(
+                "lower triangle: {} values for {} entries",
+                values.len(),
+                self.len()
+            )));
+        }
+        let (col_ptr, row_idx) = (self.pattern.col_ptr(), self.pattern.row_idx());
+        let mut diag = vec![0.0; self.n];
+        for (j, d) in diag.iter_mut().enumerate() {
+            let range = col_ptr[j]..col_ptr[j + 1];
+            for (&i, &v) in row_idx[range.clone()].iter().zip(&values[range]) {
+                if !v.is_finite() {
+                    return Err(SparseError::Invalid(format!(
+                        "entry ({i}, {j}) has the non-finite value {v}"
+                    )));
+                }
+                if i == j {
+                    *d = v;
+                }
+            }
+        }
+        Ok(diag)
+    }
+
+    /// Factorises the matrix with this pattern and `values` (one per entry, in the pattern's
+    /// order), as [`SparseCholesky::factor_lower`] does.
+    ///
+    /// Errors: [`SparseError::Invalid`] for a wrong number of values or a non-finite one;
+    /// [`SparseError::NotPositiveDefinite`] as for [`SparseCholesky::factor`].
+    pub fn factor(self, values: Vec<f64>) -> Result<SparseCholesky, SparseError> {
+        let diag = self.check_values(&values)?;
+        let matrix = SparseColMatRef::new(self.pattern.rb(), &values);
+        let l = SparseCholesky::factor_numeric(&self.symbolic, matrix)?;
+        let factor = SparseCholesky {
+            symbolic: self.symbolic,
+            values: l,
+            n: self.n,
+        };
+        factor.check_pivots(&diag)?;
+        Ok(factor)
+    }
+
+    /// [`factor`](Self::factor) straight into a [`FlatFactor`] (the same one as
+    /// [`SparseCholesky::flat`] of it): the flat layout, which needs only the analysis, is
+    /// built beside the numeric factorisation.
+    ///
+    /// Errors: as for [`factor`](Self::factor).
+    pub fn factor_flat(self, values: Vec<f64>) -> Result<FlatFactor, SparseError> {
+        let diag = self.check_values(&values)?;
+        let matrix = SparseColMatRef::new(self.pattern.rb(), &values);
+        let (l, (layout, diagonal)) = rayon::join(
+            || SparseCholesky::factor_numeric(&self.symbolic, matrix),
+            || flat_layout(&self.symbolic, self.n),
+        );
+        let factor = SparseCholesky {
+            symbolic: self.symbolic,
+            values: l?,
+            n: self.n,
+        };
+        factor.check_pivots(&diag)?;
+        Ok(factor.fill(layout, &diagonal))
+    }
 }
 
 impl SparseCholesky {
@@ -145,45 +233,64 @@ impl SparseCholesky {
         row_idx: Vec<usize>,
         values: Vec<f64>,
     ) -> Result<SparseCholesky, SparseError> {
+        Self::analyse_lower(n, col_ptr, row_idx)?.factor(values)
+    }
+
+    /// The symbolic half of [`factor_lower`](Self::factor_lower): the fill-reducing ordering
+    /// and the layout of L for the lower-triangle pattern `col_ptr`, `row_idx` (as there), which
+    /// needs no values, so a caller can compute it while it assembles them.
+    ///
+    /// Errors: [`SparseError::Invalid`] for a malformed structure.
+    pub fn analyse_lower(
+        n: usize,
+        col_ptr: Vec<usize>,
+        row_idx: Vec<usize>,
+    ) -> Result<Analysis, SparseError> {
         let invalid = |what: String| Err(SparseError::Invalid(what));
         if col_ptr.len() != n + 1
             || col_ptr.first() != Some(&0)
             || col_ptr.last() != Some(&row_idx.len())
-            || values.len() != row_idx.len()
         {
             return invalid(format!(
-                "lower triangle: {} column pointers, {} rows and {} values for a {n}×{n} matrix",
+                "lower triangle: {} column pointers and {} rows for a {n}×{n} matrix",
                 col_ptr.len(),
                 row_idx.len(),
-                values.len()
             ));
         }
-        let mut diag = vec![0.0; n];
         for j in 0..n {
             let (lo, hi) = (col_ptr[j], col_ptr[j + 1]);
             if lo > hi {
                 return invalid(format!("lower triangle: column {j} ends before it starts"));
             }
             let mut previous = None;
-            for (&i, &v) in row_idx[lo..hi].iter().zip(&values[lo..hi]) {
+            for &i in &row_idx[lo..hi] {
                 if i < j || i >= n || previous.is_some_and(|p| i <= p) {
                     return invalid(format!(
                         "lower triangle: row {i} in column {j} is out of order or range"
                     ));
                 }
-                if !v.is_finite() {
-                    return invalid(format!("entry ({i}, {j}) has the non-finite value {v}"));
-                }
-                if i == j {
-                    diag[j] = v;
-                }
                 previous = Some(i);
             }
         }
-        let symbolic =
-            faer::sparse::SymbolicSparseColMat::new_checked(n, n, col_ptr, None, row_idx);
-        let matrix = SparseColMat::new(symbolic, values);
-        Self::factor_matrix(n, &matrix, &diag)
+        let pattern = faer::sparse::SymbolicSparseColMat::new_checked(n, n, col_ptr, None, row_idx);
+        let symbolic = factorize_symbolic_cholesky(
+            pattern.rb(),
+            Side::Lower,
+            SymmetricOrdering::Amd,
+            CholeskySymbolicParams::default(),
+        )
+        .map_err(|e| SparseError::Invalid(format!("symbolic factorisation failed: {e:?}")))?;
+        if symbolic.len_val() > u32::MAX as usize {
+            return invalid(format!(
+                "the factor would hold {} entries, more than 2³²",
+                symbolic.len_val()
+            ));
+        }
+        Ok(Analysis {
+            n,
+            pattern,
+            symbolic,
+        })
     }
 
     /// The symbolic and numeric factorisations of `matrix` (its lower triangle is read) and
@@ -200,6 +307,22 @@ impl SparseCholesky {
             CholeskySymbolicParams::default(),
         )
         .map_err(|e| SparseError::Invalid(format!("symbolic factorisation failed: {e:?}")))?;
+        let values = Self::factor_numeric(&symbolic, matrix.as_ref())?;
+        let factor = SparseCholesky {
+            symbolic,
+            values,
+            n,
+        };
+        factor.check_pivots(diag)?;
+        Ok(factor)
+    }
+
+    /// The numeric factorisation of `matrix` (its lower triangle is read) on its `symbolic`
+    /// analysis: L's values.
+    fn factor_numeric(
+        symbolic: &SymbolicCholesky<usize>,
+        matrix: SparseColMatRef<'_, usize, f64>,
+    ) -> Result<Vec<f64>, SparseError> {
         let mut values = vec![0.0; symbolic.len_val()];
         let par = Par::Seq;
         let mut buffer = MemBuffer::try_new(
@@ -209,7 +332,7 @@ impl SparseCholesky {
         symbolic
             .factorize_numeric_llt(
                 &mut values,
-                matrix.as_ref(),
+                matrix,
                 Side::Lower,
                 LltRegularization::default(),
                 par,
@@ -218,15 +341,16 @@ impl SparseCholesky {
             )
             // faer's only numeric failure: a pivot ≤ 0 (or NaN).
             .map_err(|LltError::NonPositivePivot { .. }| SparseError::NotPositiveDefinite)?;
-        let factor = SparseCholesky {
-            symbolic,
-            values,
-            n,
-        };
-        if factor.min_pivot_ratio(diag) < PIVOT_NOISE_FACTOR * n as f64 * f64::EPSILON {
+        Ok(values)
+    }
+
+    /// Refuses a factor with a pivot below the rounding residue of a singular matrix
+    /// ([`PIVOT_NOISE_FACTOR`]), against the matrix's diagonal `diag`.
+    fn check_pivots(&self, diag: &[f64]) -> Result<(), SparseError> {
+        if self.min_pivot_ratio(diag) < PIVOT_NOISE_FACTOR * self.n as f64 * f64::EPSILON {
             return Err(SparseError::NotPositiveDefinite);
         }
-        Ok(factor)
+        Ok(())
     }
 
     /// n.
@@ -311,54 +435,18 @@ impl SparseCholesky {
     /// The factor copied into plain compressed columns ([`FlatFactor`]), for solves whose right
     /// sides are point lists.
     pub fn flat(&self) -> FlatFactor {
-        let n = self.n;
-        let mut col_ptr = Vec::with_capacity(n + 1);
-        // An upper bound: the supernodal layout also stores each block's upper triangle.
-        let mut rows: Vec<u32> = Vec::with_capacity(self.values.len());
-        let mut values: Vec<f32> = Vec::with_capacity(self.values.len());
-        let mut inv_diagonal: Vec<f64> = Vec::with_capacity(n);
-        col_ptr.push(0usize);
-        match self.symbolic.raw() {
-            SymbolicCholeskyRaw::Simplicial(symbolic) => {
-                let ptr = symbolic.col_ptr();
-                let idx = symbolic.row_idx();
-                for j in 0..n {
-                    inv_diagonal.push(1.0 / self.values[ptr[j]]);
-                    let range = ptr[j] + 1..ptr[j + 1];
-                    for (&i, &l) in idx[range.clone()].iter().zip(&self.values[range]) {
-                        rows.push(i as u32);
-                        values.push(l as f32);
-                    }
-                    col_ptr.push(rows.len());
-                }
-            }
-            SymbolicCholeskyRaw::Supernodal(symbolic) => {
-                let l = SupernodalLltRef::new(symbolic, &self.values);
-                for s in 0..l.symbolic().n_supernodes() {
-                    let node = l.supernode(s);
-                    let (start, pattern) = (node.start(), node.pattern());
-                    let val = node.val();
-                    let size = val.ncols();
-                    for c in 0..size {
-                        inv_diagonal.push(1.0 / val[(c, c)]);
-                        for r in c + 1..size {
-                            rows.push((start + r) as u32);
-                            values.push(val[(r, c)] as f32);
-                        }
-                        for (k, &i) in pattern.iter().enumerate() {
-                            rows.push(i as u32);
-                            values.push(val[(size + k, c)] as f32);
-                        }
-                        col_ptr.push(rows.len());
-                    }
-                }
-            }
-        }
-        let perm = self.symbolic.perm();
-        let fwd: Vec<usize> = perm
-            .map(|p| p.arrays().0.to_vec())
-            .unwrap_or_else(|| (0..n).collect());
-        FlatFactor::from_columns(&col_ptr, &rows, &values, &inv_diagonal, &fwd)
+        let (layout, diagonal) = flat_layout(&self.symbolic, self.n);
+        self.fill(layout, &diagonal)
+    }
+
+    /// The flat factor of `layout` (from [`flat_layout`] of this factor's analysis, with
+    /// column j's diagonal at `diagonal[j]` of the values), its values rounded to f32.
+    fn fill(&self, layout: FlatLayout, diagonal: &[u32]) -> FlatFactor {
+        let values = &self.values;
+        layout.fill(
+            |t| values[t as usize] as f32,
+            |j| 1.0 / values[diagonal[j] as usize],
+        )
     }
 
     /// The smallest pivot L_jj² relative to the matching diagonal entry K_jj (`diag`, unpermuted).
@@ -405,6 +493,67 @@ impl SparseCholesky {
     fn is_supernodal(&self) -> bool {
         matches!(self.symbolic.raw(), SymbolicCholeskyRaw::Supernodal(_))
     }
+}
+
+/// The [`FlatLayout`] of the factor that `symbolic` describes, from the analysis alone: each
+/// strictly lower entry tagged with the index of its value in the factor's values; and, per
+/// column, the index of its diagonal value.
+fn flat_layout(symbolic: &SymbolicCholesky<usize>, n: usize) -> (FlatLayout, Vec<u32>) {
+    let mut col_ptr = Vec::with_capacity(n + 1);
+    // An upper bound: the supernodal layout also stores each block's upper triangle.
+    let mut rows: Vec<u32> = Vec::with_capacity(symbolic.len_val());
+    let mut tags: Vec<u32> = Vec::with_capacity(symbolic.len_val());
+    let mut diagonal: Vec<u32> = Vec::with_capacity(n);
+    col_ptr.push(0usize);
+    // Every index fits in u32: the analysis refuses larger factors.
+    match symbolic.raw() {
+        SymbolicCholeskyRaw::Simplicial(symbolic) => {
+            let ptr = symbolic.col_ptr();
+            let idx = symbolic.row_idx();
+            for j in 0..n {
+                // Each column's diagonal comes first.
+                diagonal.push(ptr[j] as u32);
+                let below = ptr[j] + 1..ptr[j + 1];
+                for (k, &i) in below.clone().zip(&idx[below]) {
+                    rows.push(i as u32);
+                    tags.push(k as u32);
+                }
+                col_ptr.push(rows.len());
+            }
+        }
+        SymbolicCholeskyRaw::Supernodal(symbolic) => {
+            let (begin, end) = (symbolic.supernode_begin(), symbolic.supernode_end());
+            let val_ptr = symbolic.col_ptr_for_val();
+            for s in 0..symbolic.n_supernodes() {
+                // Supernode s: columns begin[s]..end[s], stored column-major with `height`
+                // rows (its own columns, then its pattern below them).
+                let (start, size) = (begin[s], end[s] - begin[s]);
+                let pattern = symbolic.supernode(s).pattern();
+                let height = size + pattern.len();
+                for c in 0..size {
+                    let base = val_ptr[s] + c * height;
+                    diagonal.push((base + c) as u32);
+                    for r in c + 1..size {
+                        rows.push((start + r) as u32);
+                        tags.push((base + r) as u32);
+                    }
+                    for (k, &i) in pattern.iter().enumerate() {
+                        rows.push(i as u32);
+                        tags.push((base + size + k) as u32);
+                    }
+                    col_ptr.push(rows.len());
+                }
+            }
+        }
+    }
+    let fwd: Vec<usize> = symbolic
+        .perm()
+        .map(|p| p.arrays().0.to_vec())
+        .unwrap_or_else(|| (0..n).collect());
+    (
+        FlatLayout::from_columns(&col_ptr, &rows, &tags, &fwd),
+        diagonal,
+    )
 }
 
 /// Solves L Lᵀ x = b for each length-`n` column of `x` (already permuted), in place.

@@ -21,13 +21,37 @@ pub fn boundary_edges(triangles: &[Triangle]) -> Vec<[usize; 2]> {
 }
 
 /// Every triangle's three edges as `[min, max]`, sorted, with repeats.
+///
+/// A counting sort by the smaller end, then a sort of each end's few partners: the order of
+/// a sort of the whole list, in time linear in the mesh.
 fn all_edges(triangles: &[Triangle]) -> Vec<[usize; 2]> {
-    let mut edges: Vec<[usize; 2]> = triangles
-        .iter()
-        .flat_map(|t| [[t[0], t[1]], [t[1], t[2]], [t[2], t[0]]])
-        .map(|[a, b]| [a.min(b), a.max(b)])
-        .collect();
-    edges.sort_unstable();
+    let n = triangles.iter().flatten().max().map_or(0, |&v| v + 1);
+    let ends = |t: &Triangle| {
+        [[t[0], t[1]], [t[1], t[2]], [t[2], t[0]]].map(|[a, b]| [a.min(b), a.max(b)])
+    };
+    let mut start = vec![0usize; n + 1];
+    for t in triangles {
+        for [a, _] in ends(t) {
+            start[a + 1] += 1;
+        }
+    }
+    for a in 0..n {
+        start[a + 1] += start[a];
+    }
+    let mut next = start.clone();
+    let mut partners = vec![0usize; start[n]];
+    for t in triangles {
+        for [a, b] in ends(t) {
+            partners[next[a]] = b;
+            next[a] += 1;
+        }
+    }
+    let mut edges = Vec::with_capacity(partners.len());
+    for a in 0..n {
+        let bucket = &mut partners[start[a]..start[a + 1]];
+        bucket.sort_unstable();
+        edges.extend(bucket.iter().map(|&b| [a, b]));
+    }
     edges
 }
 
@@ -127,6 +151,37 @@ mod tests {
             vec![[0, 1], [0, 2], [0, 3], [1, 2], [2, 3]]
         );
         assert_eq!(triangle_neighbours(&tris), vec![vec![1], vec![0]]);
+    }
+
+    #[test]
+    fn edge_lists_match_a_sort_of_every_edge() {
+        // Pseudo-random triangles over 40 vertices (some unused, some edges on many
+        // triangles): the linear-time lists equal a plain sort of all 3·m edges.
+        let mut state = 12345u64;
+        let mut next = |m: usize| {
+            state = state
+                .wrapping_mul(6364136223846793005)
+                .wrapping_add(1442695040888963407);
+            (state >> 33) as usize % m
+        };
+        let tris: Vec<Triangle> = (0..200).map(|_| [next(40), next(40), next(37)]).collect();
+        let mut all: Vec<[usize; 2]> = tris
+            .iter()
+            .flat_map(|t| [[t[0], t[1]], [t[1], t[2]], [t[2], t[0]]])
+            .map(|[a, b]| [a.min(b), a.max(b)])
+            .collect();
+        all.sort();
+        assert_eq!(all_edges(&tris), all);
+        let mut unique = all.clone();
+        unique.dedup();
+        assert_eq!(unique_edges(&tris), unique);
+        let single: Vec<[usize; 2]> = unique
+            .iter()
+            .copied()
+            .filter(|e| all.iter().filter(|f| *f == e).count() == 1)
+            .collect();
+        assert_eq!(boundary_edges(&tris), single);
+        assert!(all_edges(&[]).is_empty());
     }
 
     #[test]

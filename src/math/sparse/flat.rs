@@ -53,23 +53,35 @@ pub struct FlatFactor {
     top: Range<usize>,
 }
 
-impl FlatFactor {
-    /// Builds the factor from L in compressed columns: column j's strictly lower entries are
-    /// `rows[col_ptr[j]..col_ptr[j + 1]]` (each row > j) with `values`, its diagonal
-    /// 1/`inv_diagonal[j]`, and position j holds unknown `fwd[j]`.
+/// A [`FlatFactor`]'s structure without its values: the split, the renumbering and every
+/// entry's rows, each entry carrying a `u32` tag that [`fill`](Self::fill) turns into its value
+/// (the index of the value in the factorisation's own storage). Built from L's structure
+/// alone, so it can be computed while the numeric factorisation runs.
+#[derive(Clone, Debug)]
+pub struct FlatLayout {
+    col_ptr: Vec<usize>,
+    col_mid: Vec<usize>,
+    rows: Vec<u32>,
+    /// Each entry's tag, in the new order.
+    tags: Vec<u32>,
+    /// Position k holds the input's column order[k]
+    order: Vec<usize>,
+    fwd: Vec<usize>,
+    bins: [Range<usize>; 2],
+    top: Range<usize>,
+}
+
+impl FlatLayout {
+    /// The layout of L in compressed columns: column j's strictly lower entries are
+    /// `rows[col_ptr[j]..col_ptr[j + 1]]` (each row > j) with `tags`, and position j holds
+    /// unknown `fwd[j]`.
     ///
     /// # Panics
     /// If the lengths disagree or a row is not below its column (a caller's bug: the input is
     /// a factor's own structure).
-    pub fn from_columns(
-        col_ptr: &[usize],
-        rows: &[u32],
-        values: &[f32],
-        inv_diagonal: &[f64],
-        fwd: &[usize],
-    ) -> FlatFactor {
+    pub fn from_columns(col_ptr: &[usize], rows: &[u32], tags: &[u32], fwd: &[usize]) -> Self {
         let n = fwd.len();
-        assert!(col_ptr.len() == n + 1 && inv_diagonal.len() == n && rows.len() == values.len());
+        assert!(col_ptr.len() == n + 1 && rows.len() == tags.len());
         let parent: Vec<Option<usize>> = (0..n)
             .map(|j| {
                 let below = &rows[col_ptr[j]..col_ptr[j + 1]];
@@ -101,38 +113,89 @@ impl FlatFactor {
         let mut new_col_ptr = Vec::with_capacity(n + 1);
         let mut col_mid = Vec::with_capacity(n);
         let mut new_rows = Vec::with_capacity(rows.len());
-        let mut new_values = Vec::with_capacity(rows.len());
-        let mut outside: Vec<(u32, f32)> = Vec::new();
+        let mut new_tags = Vec::with_capacity(rows.len());
+        let mut outside: Vec<(u32, u32)> = Vec::new();
         new_col_ptr.push(0);
         for &j in &order {
             let own = group[j];
             outside.clear();
             let range = col_ptr[j]..col_ptr[j + 1];
-            for (&i, &l) in rows[range.clone()].iter().zip(&values[range]) {
+            for (&i, &tag) in rows[range.clone()].iter().zip(&tags[range]) {
                 let g = group[i as usize];
                 let local = new_of[i as usize] - start[g as usize] as u32;
                 if g == own {
                     new_rows.push(local);
-                    new_values.push(l);
+                    new_tags.push(tag);
                 } else {
-                    outside.push((local, l));
+                    outside.push((local, tag));
                 }
             }
             col_mid.push(new_rows.len());
             new_rows.extend(outside.iter().map(|&(i, _)| i));
-            new_values.extend(outside.iter().map(|&(_, l)| l));
+            new_tags.extend(outside.iter().map(|&(_, t)| t));
             new_col_ptr.push(new_rows.len());
         }
-        FlatFactor {
+        FlatLayout {
             col_ptr: new_col_ptr,
             col_mid,
             rows: new_rows,
-            values: new_values,
-            inv_diagonal: order.iter().map(|&j| inv_diagonal[j]).collect(),
+            tags: new_tags,
             fwd: order.iter().map(|&j| fwd[j]).collect(),
+            order,
             bins: [0..ends[0], ends[0]..ends[1]],
             top: ends[1]..ends[2],
         }
+    }
+
+    /// The factor with each entry's value `value(tag)` and input column j's 1/L_jj
+    /// `inv_diagonal(j)`; the entries are filled in two halves side by side.
+    pub fn fill(
+        self,
+        value: impl Fn(u32) -> f32 + Sync,
+        inv_diagonal: impl Fn(usize) -> f64,
+    ) -> FlatFactor {
+        let mut values = vec![0.0f32; self.tags.len()];
+        let half = self.tags.len() / 2;
+        let (low, high) = values.split_at_mut(half);
+        let (tags_low, tags_high) = self.tags.split_at(half);
+        let fill = |out: &mut [f32], tags: &[u32]| {
+            for (v, &t) in out.iter_mut().zip(tags) {
+                *v = value(t);
+            }
+        };
+        rayon::join(|| fill(low, tags_low), || fill(high, tags_high));
+        FlatFactor {
+            inv_diagonal: self.order.iter().map(|&j| inv_diagonal(j)).collect(),
+            col_ptr: self.col_ptr,
+            col_mid: self.col_mid,
+            rows: self.rows,
+            values,
+            fwd: self.fwd,
+            bins: self.bins,
+            top: self.top,
+        }
+    }
+}
+
+impl FlatFactor {
+    /// Builds the factor from L in compressed columns: column j's strictly lower entries are
+    /// `rows[col_ptr[j]..col_ptr[j + 1]]` (each row > j) with `values`, its diagonal
+    /// 1/`inv_diagonal[j]`, and position j holds unknown `fwd[j]`.
+    ///
+    /// # Panics
+    /// If the lengths disagree or a row is not below its column (a caller's bug: the input is
+    /// a factor's own structure).
+    pub fn from_columns(
+        col_ptr: &[usize],
+        rows: &[u32],
+        values: &[f32],
+        inv_diagonal: &[f64],
+        fwd: &[usize],
+    ) -> FlatFactor {
+        assert!(inv_diagonal.len() == fwd.len() && rows.len() == values.len());
+        let tags: Vec<u32> = (0..rows.len() as u32).collect();
+        FlatLayout::from_columns(col_ptr, rows, &tags, fwd)
+            .fill(|t| values[t as usize], |j| inv_diagonal[j])
     }
 
     /// Column k's entries in its own group and in the top, as (rows, values) each.
@@ -384,6 +447,71 @@ mod tests {
         // L is stored in f32: agreement to f32's precision times the conditioning.
         let error = relative_error(&x, &reference(&factor, &b));
         assert!(error < 1e-4, "{error:e}");
+    }
+
+    #[test]
+    fn factorising_straight_into_the_flat_factor_gives_the_same_factor() {
+        // The layout built beside the numeric factorisation, from the analysis alone, holds
+        // the same entries as the flat copy of the finished factor: the solves agree bit for
+        // bit, for a supernodal (large) and a simplicial (small) factor.
+        for (w, h) in [(300, 90), (6, 5)] {
+            let n = w * h;
+            let triplets = grid_laplacian(w, h, 0.01);
+            let lower: Vec<(usize, usize, f64)> = triplets
+                .iter()
+                .copied()
+                .filter(|&(i, j, _)| i >= j)
+                .collect();
+            let mut col_ptr = vec![0usize; n + 1];
+            for &(_, j, _) in &lower {
+                col_ptr[j + 1] += 1;
+            }
+            for j in 0..n {
+                col_ptr[j + 1] += col_ptr[j];
+            }
+            let mut sorted = lower.clone();
+            sorted.sort_by_key(|&(i, j, _)| (j, i));
+            let rows: Vec<usize> = sorted.iter().map(|&(i, _, _)| i).collect();
+            let values: Vec<f64> = sorted.iter().map(|&(_, _, v)| v).collect();
+            let analysis =
+                SparseCholesky::analyse_lower(n, col_ptr.clone(), rows.clone()).expect("valid");
+            let direct = analysis.factor_flat(values.clone()).expect("SPD");
+            let copied = SparseCholesky::factor_lower(n, col_ptr, rows, values)
+                .expect("SPD")
+                .flat();
+            assert_eq!(direct.len(), copied.len());
+            assert_eq!(direct.split_sizes(), copied.split_sizes());
+            let b: Vec<DVec2> = (0..n)
+                .map(|i| DVec2::new((i as f64 * 0.37).sin(), (i as f64 * 0.11).cos()))
+                .collect();
+            let (mut x, mut y) = (b.clone(), b);
+            direct.solve_points(&mut x, &mut Vec::new());
+            copied.solve_points(&mut y, &mut Vec::new());
+            let bits = |v: &[DVec2]| -> Vec<[u64; 2]> {
+                v.iter().map(|p| [p.x.to_bits(), p.y.to_bits()]).collect()
+            };
+            assert!(bits(&x) == bits(&y), "{w}×{h}");
+        }
+        // A singular matrix (a grid Laplacian alone) is refused as by `factor`.
+        let (w, h) = (5, 4);
+        let mut lower: Vec<(usize, usize, f64)> = grid_laplacian(w, h, 0.0)
+            .into_iter()
+            .filter(|&(i, j, _)| i >= j)
+            .collect();
+        lower.sort_by_key(|&(i, j, _)| (j, i));
+        let mut col_ptr = vec![0usize; w * h + 1];
+        for &(_, j, _) in &lower {
+            col_ptr[j + 1] += 1;
+        }
+        for j in 0..w * h {
+            col_ptr[j + 1] += col_ptr[j];
+        }
+        let rows = lower.iter().map(|&(i, _, _)| i).collect();
+        let analysis = SparseCholesky::analyse_lower(w * h, col_ptr, rows).expect("valid");
+        assert!(matches!(
+            analysis.factor_flat(lower.iter().map(|&(_, _, v)| v).collect()),
+            Err(crate::math::sparse::SparseError::NotPositiveDefinite)
+        ));
     }
 
     #[test]

@@ -25,7 +25,7 @@ use glam::{DMat2, DMat3, DVec2, DVec3};
 
 use crate::math::dim::Triangle;
 use crate::math::point::Point;
-use crate::math::sparse::{FlatFactor, SparseCholesky, SparseError};
+use crate::math::sparse::{Analysis, FlatFactor, SparseCholesky, SparseError};
 use crate::mesh::tetrise::Tetrisation;
 use crate::mesh::topology::unique_edges;
 
@@ -34,23 +34,89 @@ use super::weights::Weights;
 /// The ridge added to K̄'s diagonal, relative to its mean diagonal.
 pub const RIDGE: f64 = 1e-9;
 
-/// The entries of K̄ as the terms add them: the off-diagonal ones of its lower triangle as
-/// (row, column, value) with row > column (duplicates summed when factorising), and the
-/// diagonal.
+/// K̄'s lower-triangle pattern in compressed columns: each column holds its diagonal, then its
+/// rows below in increasing order. Known from the mesh alone, so the factorisation's symbolic
+/// analysis can run while the terms add their values.
 #[derive(Clone, Debug, Default)]
-pub struct StiffnessBuilder {
-    n: usize,
-    lower: Vec<(u32, u32, f64)>,
+pub struct StiffnessPattern {
+    col_ptr: Vec<usize>,
+    row_idx: Vec<usize>,
+}
+
+impl StiffnessPattern {
+    /// The pattern of `n` unknowns coupled by `pairs` (either order, repeats allowed): a
+    /// counting sort by column, then a sort of each column's few rows.
+    pub fn from_pairs(n: usize, pairs: impl Iterator<Item = [usize; 2]> + Clone) -> Self {
+        let lower = |[a, b]: [usize; 2]| (a.max(b), a.min(b));
+        let mut start = vec![0usize; n + 1];
+        for (_, col) in pairs.clone().map(lower).filter(|(r, c)| r != c) {
+            start[col + 1] += 1;
+        }
+        for j in 0..n {
+            start[j + 1] += start[j];
+        }
+        let mut next = start.clone();
+        let mut rows = vec![0usize; start[n]];
+        for (row, col) in pairs.map(lower).filter(|(r, c)| r != c) {
+            rows[next[col]] = row;
+            next[col] += 1;
+        }
+        let mut col_ptr = Vec::with_capacity(n + 1);
+        let mut row_idx = Vec::with_capacity(n + rows.len());
+        col_ptr.push(0);
+        for j in 0..n {
+            let column = &mut rows[start[j]..start[j + 1]];
+            column.sort_unstable();
+            row_idx.push(j);
+            let mut last = j;
+            for &i in column.iter() {
+                if i != last {
+                    row_idx.push(i);
+                    last = i;
+                }
+            }
+            col_ptr.push(row_idx.len());
+        }
+        StiffnessPattern { col_ptr, row_idx }
+    }
+
+    /// The number of unknowns.
+    pub fn dim(&self) -> usize {
+        self.col_ptr.len().saturating_sub(1)
+    }
+
+    /// The slot of entry (`row`, `col`), row ≥ col.
+    ///
+    /// # Panics
+    /// If the entry is not in the pattern (a caller's bug: the pattern is built from the same
+    /// elements as the values).
+    #[inline]
+    fn slot(&self, row: usize, col: usize) -> usize {
+        let lo = self.col_ptr[col];
+        let column = &self.row_idx[lo..self.col_ptr[col + 1]];
+        match column.binary_search(&row) {
+            Ok(k) => lo + k,
+            Err(_) => panic!("entry ({row}, {col}) is not in the stiffness pattern"),
+        }
+    }
+}
+
+/// The values of K̄ on its pattern as the terms add them: each entry summed in the order the
+/// terms add to it, the diagonal apart until [`factor`](Self::factor) adds the ridge.
+#[derive(Clone, Debug)]
+pub struct StiffnessBuilder<'p> {
+    pattern: &'p StiffnessPattern,
+    values: Vec<f64>,
     diagonal: Vec<f64>,
 }
 
-impl StiffnessBuilder {
-    /// An empty K̄ for `n` unknowns.
-    pub fn new(n: usize) -> StiffnessBuilder {
+impl<'p> StiffnessBuilder<'p> {
+    /// K̄ = 0 on `pattern`.
+    pub fn new(pattern: &'p StiffnessPattern) -> StiffnessBuilder<'p> {
         StiffnessBuilder {
-            n,
-            lower: Vec::new(),
-            diagonal: vec![0.0; n],
+            pattern,
+            values: vec![0.0; pattern.row_idx.len()],
+            diagonal: vec![0.0; pattern.dim()],
         }
     }
 
@@ -64,7 +130,8 @@ impl StiffnessBuilder {
     /// Adds `value` at (a, b) and (b, a), a ≠ b: one entry of the lower triangle.
     fn off_diagonal(&mut self, a: usize, b: usize, value: f64) {
         let (row, col) = if a > b { (a, b) } else { (b, a) };
-        self.lower.push((row as u32, col as u32, value));
+        let slot = self.pattern.slot(row, col);
+        self.values[slot] += value;
     }
 
     /// Adds c on every diagonal entry.
@@ -88,69 +155,59 @@ impl StiffnessBuilder {
         }
     }
 
-    /// Factorises K̄ (with the ridge); `None` when no term added anything (K̄ = 0: the shape
-    /// term alone, whose curvature is left to the stepper's memory).
-    pub fn factor(self) -> Result<Option<Stiffness>, SparseError> {
-        let mean = self.diagonal.iter().sum::<f64>() / self.n.max(1) as f64;
+    /// K̄'s mean diagonal entry before the ridge; NaN or ≤ 0 when no term added anything.
+    fn mean_diagonal(&self) -> f64 {
+        self.diagonal.iter().sum::<f64>() / self.diagonal.len().max(1) as f64
+    }
+
+    /// The values in the pattern's order with `ridge` added to the diagonal.
+    fn into_values(mut self, ridge: f64) -> Vec<f64> {
+        let col_ptr = &self.pattern.col_ptr;
+        for (j, d) in self.diagonal.iter().enumerate() {
+            // Each column's first entry is its diagonal.
+            self.values[col_ptr[j]] = d + ridge;
+        }
+        self.values
+    }
+
+    /// Factorises K̄ (with the ridge) on `analysis`, the symbolic analysis of the pattern;
+    /// `None` when no term added anything (K̄ = 0: the shape term alone, whose curvature is
+    /// left to the stepper's memory).
+    pub fn factor(self, analysis: Analysis) -> Result<Option<Stiffness>, SparseError> {
+        let mean = self.mean_diagonal();
         if mean.is_nan() || mean <= 0.0 {
             return Ok(None);
         }
         let ridge = RIDGE * mean;
-        let (col_ptr, row_idx, values) = self.compressed(ridge);
-        let factor = SparseCholesky::factor_lower(self.n, col_ptr, row_idx, values)?;
+        let flat = analysis.factor_flat(self.into_values(ridge))?;
         Ok(Some(Stiffness {
-            flat: factor.flat(),
+            flat,
             mean_diagonal: mean + ridge,
         }))
     }
 }
 
-impl StiffnessBuilder {
-    /// K̄'s lower triangle in compressed columns, `ridge` added to the diagonal: each column
-    /// holds its diagonal, then its rows in increasing order, duplicates summed in the order
-    /// the terms added them (a counting sort by column, then a sort of each short column).
-    fn compressed(&self, ridge: f64) -> (Vec<usize>, Vec<usize>, Vec<f64>) {
-        let n = self.n;
-        let mut start = vec![0usize; n + 1];
-        for &(_, col, _) in &self.lower {
-            start[col as usize + 1] += 1;
-        }
-        for j in 0..n {
-            start[j + 1] += start[j];
-        }
-        // Entries grouped by column, in the order added (stable).
-        let mut grouped = vec![(0u32, 0.0f64); self.lower.len()];
-        let mut next = start.clone();
-        for &(row, col, value) in &self.lower {
-            let slot = &mut next[col as usize];
-            grouped[*slot] = (row, value);
-            *slot += 1;
-        }
-        let mut col_ptr = Vec::with_capacity(n + 1);
-        let mut row_idx = Vec::with_capacity(n + self.lower.len() / 2);
-        let mut values = Vec::with_capacity(n + self.lower.len() / 2);
-        col_ptr.push(0);
-        for j in 0..n {
-            row_idx.push(j);
-            values.push(self.diagonal[j] + ridge);
-            let column = &mut grouped[start[j]..start[j + 1]];
-            // Stable: equal rows keep the order they were added in, so the sums are fixed.
-            column.sort_by_key(|&(row, _)| row);
-            for &(row, value) in column.iter() {
-                let row = row as usize;
-                if row_idx.last() == Some(&row) {
-                    if let Some(last) = values.last_mut() {
-                        *last += value;
-                    }
-                } else {
-                    row_idx.push(row);
-                    values.push(value);
-                }
-            }
-            col_ptr.push(row_idx.len());
-        }
-        (col_ptr, row_idx, values)
-    }
+/// K̄ on `pattern`: its symbolic analysis beside the terms' assembly (`assemble`), then the
+/// numeric factorisation.
+fn build(
+    pattern: &StiffnessPattern,
+    assemble: impl FnOnce(&mut StiffnessBuilder<'_>) + Send,
+) -> Result<Option<Stiffness>, SparseError> {
+    let (analysis, builder) = rayon::join(
+        || {
+            SparseCholesky::analyse_lower(
+                pattern.dim(),
+                pattern.col_ptr.clone(),
+                pattern.row_idx.clone(),
+            )
+        },
+        || {
+            let mut b = StiffnessBuilder::new(pattern);
+            assemble(&mut b);
+            b
+        },
+    );
+    builder.factor(analysis?)
 }
 
 /// Adds every edge's spring 2c/ℓₑ² with c = `weight` / |𝓔| (the edge term's curvature).
@@ -191,13 +248,21 @@ pub fn plane(
     weights: Weights,
 ) -> Result<Option<Stiffness>, SparseError> {
     let n = target.len();
-    let mut b = StiffnessBuilder::new(n);
-    springs(&mut b, target, &unique_edges(triangles), weights.edge);
-    simplices::<DVec2, 3>(&mut b, target, triangles, weights.area);
-    if n > 0 {
-        b.diagonal(2.0 * weights.centroid / n as f64);
-    }
-    b.factor()
+    let edges = unique_edges(triangles);
+    // Springs and triangles couple the same pairs: the mesh's edges.
+    let coupled = if weights.edge != 0.0 || weights.area != 0.0 {
+        &edges[..]
+    } else {
+        &[]
+    };
+    let pattern = StiffnessPattern::from_pairs(n, coupled.iter().copied());
+    build(&pattern, |b| {
+        springs(b, target, &edges, weights.edge);
+        simplices::<DVec2, 3>(b, target, triangles, weights.area);
+        if n > 0 {
+            b.diagonal(2.0 * weights.centroid / n as f64);
+        }
+    })
 }
 
 /// K̄ of the energy in space on the normalised extended target `target` (mesh vertices, then
@@ -208,15 +273,32 @@ pub fn space(
     tets: &Tetrisation,
     weights: Weights,
 ) -> Result<Option<Stiffness>, SparseError> {
-    let mut b = StiffnessBuilder::new(target.len());
-    springs(&mut b, target, &tets.edges(), weights.edge);
-    simplices::<DVec3, 3>(&mut b, target, faces, weights.area);
-    simplices::<DVec3, 4>(&mut b, target, tets.tets(), weights.volume);
-    let n = tets.vertex_count();
-    if n > 0 {
-        b.diagonal(2.0 * weights.centroid / n as f64);
-    }
-    b.factor()
+    let edges = tets.edges();
+    let active = |w: f64, pairs: &[[usize; 2]]| if w != 0.0 { pairs.len() } else { 0 };
+    let face_pairs: Vec<[usize; 2]> = faces
+        .iter()
+        .flat_map(|&[a, b, c]| [[a, b], [b, c], [c, a]])
+        .collect();
+    let tet_pairs: Vec<[usize; 2]> = tets
+        .tets()
+        .iter()
+        .flat_map(|&[a, b, c, d]| [[a, b], [a, c], [a, d], [b, c], [b, d], [c, d]])
+        .collect();
+    let coupled = edges[..active(weights.edge, &edges)]
+        .iter()
+        .chain(&face_pairs[..active(weights.area, &face_pairs)])
+        .chain(&tet_pairs[..active(weights.volume, &tet_pairs)])
+        .copied();
+    let pattern = StiffnessPattern::from_pairs(target.len(), coupled);
+    build(&pattern, |b| {
+        springs(b, target, &edges, weights.edge);
+        simplices::<DVec3, 3>(b, target, faces, weights.area);
+        simplices::<DVec3, 4>(b, target, tets.tets(), weights.volume);
+        let n = tets.vertex_count();
+        if n > 0 {
+            b.diagonal(2.0 * weights.centroid / n as f64);
+        }
+    })
 }
 
 /// ∇φ_a · ∇φ_b for the barycentric coordinates φ of simplex `v` on `target` (K = 3: a
@@ -324,6 +406,49 @@ mod tests {
     use glam::{DVec2, DVec3};
 
     #[test]
+    fn a_pattern_holds_each_pair_once_below_its_diagonal() {
+        // Pairs in either order, repeated, with a self-pair (skipped): columns list their
+        // diagonal, then their rows below in increasing order, each once.
+        let pairs = [[2, 0], [0, 2], [1, 3], [3, 0], [1, 1], [0, 1], [3, 1]];
+        let p = StiffnessPattern::from_pairs(4, pairs.iter().copied());
+        assert_eq!(p.col_ptr, vec![0, 4, 6, 7, 8]);
+        assert_eq!(p.row_idx, vec![0, 1, 2, 3, 1, 3, 2, 3]);
+        assert_eq!(p.dim(), 4);
+        assert_eq!(p.slot(3, 1), 5);
+        // The factor of the builder's matrix solves K r = v for K assembled densely here.
+        let q = [DVec2::ZERO, DVec2::X, DVec2::Y, DVec2::ONE];
+        let k = build(&p, |b| {
+            b.spring(2, 0, 1.5);
+            b.simplex::<DVec2, 3>([0, 1, 3], &q, 0.5);
+            b.diagonal(0.25);
+        })
+        .expect("definite")
+        .expect("a stiffness");
+        let g = barycentric_gram::<DVec2, 3>([0, 1, 3], &q).expect("a triangle");
+        let mut dense = [[0.0; 4]; 4];
+        for (a, b, c) in [(0, 0, 1.5), (2, 2, 1.5), (0, 2, -1.5), (2, 0, -1.5)] {
+            dense[a][b] += c;
+        }
+        for (a, &va) in [0, 1, 3].iter().enumerate() {
+            for (b, &vb) in [0, 1, 3].iter().enumerate() {
+                dense[va][vb] += 0.5 * g[a][b];
+            }
+        }
+        let ridge = RIDGE * k.mean_diagonal() / (1.0 + RIDGE);
+        for (i, row) in dense.iter_mut().enumerate() {
+            row[i] += 0.25 + ridge;
+        }
+        let v: Vec<DVec2> = (0..4).map(|i| DVec2::new(i as f64 - 1.0, 0.5)).collect();
+        let mut r = v.clone();
+        k.solve(&mut r, &mut Vec::new());
+        for i in 0..4 {
+            let kr: DVec2 = (0..4).map(|j| r[j] * dense[i][j]).sum();
+            assert!((kr - v[i]).length() < 1e-5, "{i}: {kr} vs {}", v[i]);
+        }
+        assert_eq!(k.len(), 4);
+    }
+
+    #[test]
     fn a_simplex_block_is_its_barycentric_gradients() {
         // The right triangle (0,0), (2,0), (0,1): ∇φ₁ = (1/2, 0), ∇φ₂ = (0, 1), ∇φ₀ = (−1/2, −1).
         let q = [DVec2::ZERO, DVec2::new(2.0, 0.0), DVec2::new(0.0, 1.0)];
@@ -362,12 +487,15 @@ mod tests {
     fn solving_inverts_the_matrix_per_coordinate() {
         // A chain of springs plus a diagonal: K̄ is tridiagonal; K r = v checked by multiplying.
         let n = 50;
-        let mut b = StiffnessBuilder::new(n);
-        for i in 0..n - 1 {
-            b.spring(i, i + 1, 1.0 + i as f64 * 0.1);
-        }
-        b.diagonal(0.01);
-        let k = b.factor().expect("definite").expect("not empty");
+        let pattern = StiffnessPattern::from_pairs(n, (0..n - 1).map(|i| [i + 1, i]));
+        let k = build(&pattern, |b| {
+            for i in 0..n - 1 {
+                b.spring(i, i + 1, 1.0 + i as f64 * 0.1);
+            }
+            b.diagonal(0.01);
+        })
+        .expect("definite")
+        .expect("not empty");
         let v: Vec<DVec2> = (0..n)
             .map(|i| DVec2::new((i as f64).sin(), (i as f64 * 0.3).cos()))
             .collect();
@@ -397,14 +525,18 @@ mod tests {
             DVec2::new(0.2, 1.0),
             DVec2::new(1.3, 1.2),
         ];
-        let mut b = StiffnessBuilder::new(4);
+        let pairs = [[0, 1], [1, 2], [2, 0], [1, 3], [3, 2], [0, 3]];
+        let pattern = StiffnessPattern::from_pairs(4, pairs.iter().copied());
+        let mut b = StiffnessBuilder::new(&pattern);
         b.simplex::<DVec2, 3>([0, 1, 2], &q, 0.7);
         b.simplex::<DVec2, 3>([1, 3, 2], &q, 1.3);
         b.spring(0, 3, 2.0);
         let mut sums = b.diagonal.clone();
-        for &(i, j, v) in &b.lower {
-            sums[i as usize] += v;
-            sums[j as usize] += v;
+        for j in 0..4 {
+            for k in pattern.col_ptr[j] + 1..pattern.col_ptr[j + 1] {
+                sums[pattern.row_idx[k]] += b.values[k];
+                sums[j] += b.values[k];
+            }
         }
         assert!(sums.iter().all(|s| s.abs() < 1e-12), "{sums:?}");
     }

@@ -544,6 +544,31 @@ impl<D: SimulateDim> Simulation<D> {
         self.energy.value(&self.norm.forward(vertices))
     }
 
+    /// Sets each frame's energy to that of its own vertices: the frames split in two halves
+    /// evaluated side by side (the second on a copy of the energy), each evaluation's sums
+    /// over fixed chunks, so the bits do not depend on who evaluates which frame.
+    fn frame_energies(&mut self, mut frames: Vec<&mut Frame<D::Point>>) {
+        /// Below this many frames a copy of the energy costs more than it saves.
+        const SPLIT_FRAMES: usize = 4;
+        if frames.len() < SPLIT_FRAMES {
+            for f in frames {
+                f.energy = Some(self.energy_at(&f.vertices));
+            }
+            return;
+        }
+        let mid = frames.len() / 2;
+        let (first, second) = frames.split_at_mut(mid);
+        let mut copy = self.energy.clone();
+        let norm = &self.norm;
+        let energy = &mut self.energy;
+        let run = |energy: &mut Energy<D>, frames: &mut [&mut Frame<D::Point>]| {
+            for f in frames.iter_mut() {
+                f.energy = Some(energy.value(&norm.forward(&f.vertices)));
+            }
+        };
+        rayon::join(|| run(energy, first), || run(&mut copy, second));
+    }
+
     /// sqrt(mean ‖Δx‖²) of the last step over every unknown, ghosts included (they move with
     /// the mesh): the displacement spacing's key.
     fn rms_displacement(&self) -> f64 {
@@ -908,11 +933,8 @@ fn simulate_one<D: SimulateDim>(
     let placed = place_frames::<D>(&mut frames, &fractions, pair.target(), options, stop)?;
     // A frame's energy is that of its own vertices: interpolated frames have none yet, and a
     // converged run's placement blends in its residual (rigid motions change no term).
-    for f in frames.iter_mut().skip(1) {
-        if f.energy.is_none() || (placed && stop == Stop::Converged) {
-            f.energy = Some(sim.energy_at(&f.vertices));
-        }
-    }
+    let renew = |f: &Frame<D::Point>| f.energy.is_none() || (placed && stop == Stop::Converged);
+    sim.frame_energies(frames.iter_mut().skip(1).filter(|f| renew(f)).collect());
     for f in &mut frames {
         f.vertices.truncate(n);
     }
