@@ -34,6 +34,12 @@ impl<P: Point> Normalisation<P> {
             .collect()
     }
 
+    /// [`forward`](Self::forward) into `out` (cleared first), reusing its allocation.
+    pub fn forward_into(&self, points: &[P], out: &mut Vec<P>) {
+        out.clear();
+        out.extend(points.iter().map(|p| (*p - self.center) / self.scale));
+    }
+
     /// Normalised to input units.
     pub fn inverse(&self, points: &[P]) -> Vec<P> {
         points

@@ -114,7 +114,7 @@ impl<D: Dim> Placement<D> {
 /// ([`Error::Numerical`]) when `fractions` and `frames` differ in length, a fraction is not
 /// finite, a frame is shorter than the target, or as [`Placement::fit`] does; the frames are
 /// then left as they were.
-pub fn place<D: Dim, V: AsMut<[D::Point]>>(
+pub fn place<D: Dim, V: AsMut<[D::Point]> + Send>(
     frames: &mut [V],
     fractions: &[f64],
     target: &[D::Point],
@@ -147,9 +147,11 @@ pub fn place<D: Dim, V: AsMut<[D::Point]>>(
         )));
     }
     let placement = Placement::<D>::fit(last.as_mut(), target, turns, snap)?;
-    for (frame, &s) in rest.iter_mut().zip(fractions) {
-        placement.apply(frame.as_mut(), s);
-    }
+    // Each frame on its own (in parallel: no frame reads another).
+    use rayon::prelude::*;
+    rest.par_iter_mut()
+        .zip(fractions)
+        .for_each(|(frame, &s)| placement.apply(frame.as_mut(), s));
     let s_last = fractions[fractions.len() - 1];
     placement.apply(last.as_mut(), s_last);
     if snap && s_last == 1.0 {

@@ -524,10 +524,13 @@ impl<D: SimulateDim> Simulation<D> {
     /// inverts no element when `a` and `b` are consecutive iterates — with the iteration of `a`
     /// and no energy yet (the run evaluates it once the frame is placed).
     fn between(a: &Frame<D::Point>, b: &Frame<D::Point>, lambda: f64) -> Frame<D::Point> {
+        // In parallel (each point on its own): a large mesh's frame is mostly fresh memory.
+        use rayon::prelude::*;
         let vertices: Vec<D::Point> = a
             .vertices
-            .iter()
+            .par_iter()
             .zip(&b.vertices)
+            .with_min_len(1 << 14)
             .map(|(&p, &q)| p + (q - p) * lambda)
             .collect();
         Frame {
@@ -544,29 +547,32 @@ impl<D: SimulateDim> Simulation<D> {
         self.energy.value(&self.norm.forward(vertices))
     }
 
-    /// Sets each frame's energy to that of its own vertices: the frames split in two halves
-    /// evaluated side by side (the second on a copy of the energy), each evaluation's sums
-    /// over fixed chunks, so the bits do not depend on who evaluates which frame.
-    fn frame_energies(&mut self, mut frames: Vec<&mut Frame<D::Point>>) {
+    /// The energy of each of `frames`' own vertices: the frames split in two halves evaluated
+    /// side by side (the second on a copy of the energy), each evaluation's sums over fixed
+    /// chunks, so the bits do not depend on who evaluates which frame.
+    fn frame_energies(&mut self, frames: &[&[D::Point]]) -> Vec<Terms> {
         /// Below this many frames a copy of the energy costs more than it saves.
         const SPLIT_FRAMES: usize = 4;
         if frames.len() < SPLIT_FRAMES {
-            for f in frames {
-                f.energy = Some(self.energy_at(&f.vertices));
-            }
-            return;
+            return frames.iter().map(|f| self.energy_at(f)).collect();
         }
-        let mid = frames.len() / 2;
-        let (first, second) = frames.split_at_mut(mid);
+        let (first, second) = frames.split_at(frames.len() / 2);
         let mut copy = self.energy.clone();
         let norm = &self.norm;
-        let energy = &mut self.energy;
-        let run = |energy: &mut Energy<D>, frames: &mut [&mut Frame<D::Point>]| {
-            for f in frames.iter_mut() {
-                f.energy = Some(energy.value(&norm.forward(&f.vertices)));
+        let run = |energy: &mut Energy<D>, frames: &[&[D::Point]]| {
+            // One buffer for the normalised vertices of every frame of the half.
+            let mut x = Vec::new();
+            let mut terms = Vec::with_capacity(frames.len());
+            for f in frames {
+                norm.forward_into(f, &mut x);
+                terms.push(energy.value(&x));
             }
+            terms
         };
-        rayon::join(|| run(energy, first), || run(&mut copy, second));
+        let energy = &mut self.energy;
+        let (mut terms, rest) = rayon::join(|| run(energy, first), || run(&mut copy, second));
+        terms.extend(rest);
+        terms
     }
 
     /// sqrt(mean ‖Δx‖²) of the last step over every unknown, ghosts included (they move with
@@ -840,7 +846,17 @@ pub(crate) fn run_loop<D: SimulateDim>(
             .map(|(k, f)| (k as f64 / last, f))
             .collect()
     };
-    placed.retain(|(_, f)| f.vertices.iter().all(|p| p.is_finite()));
+    // Frames with a non-finite point (a diverged run's last ones) are dropped; each frame is
+    // checked on its own, in parallel.
+    let finite: Vec<bool> = {
+        use rayon::prelude::*;
+        placed
+            .par_iter()
+            .map(|(_, f)| f.vertices.iter().all(|p| p.is_finite()))
+            .collect()
+    };
+    let mut finite = finite.into_iter();
+    placed.retain(|_| finite.next().unwrap_or(false));
     let (fractions, mut frames): (Vec<f64>, Vec<Frame<D::Point>>) = placed.into_iter().unzip();
     for (i, f) in frames.iter_mut().enumerate() {
         f.index = i;
@@ -934,7 +950,12 @@ fn simulate_one<D: SimulateDim>(
     // A frame's energy is that of its own vertices: interpolated frames have none yet, and a
     // converged run's placement blends in its residual (rigid motions change no term).
     let renew = |f: &Frame<D::Point>| f.energy.is_none() || (placed && stop == Stop::Converged);
-    sim.frame_energies(frames.iter_mut().skip(1).filter(|f| renew(f)).collect());
+    let stale: Vec<usize> = (1..frames.len()).filter(|&k| renew(&frames[k])).collect();
+    let states: Vec<&[D::Point]> = stale.iter().map(|&k| &frames[k].vertices[..]).collect();
+    let energies = sim.frame_energies(&states);
+    for (k, terms) in stale.into_iter().zip(energies) {
+        frames[k].energy = Some(terms);
+    }
     for f in &mut frames {
         f.vertices.truncate(n);
     }
