@@ -177,7 +177,8 @@ where
         f.index = i;
     }
     super::place_frames::<P::Dim>(&mut frames, &fractions, pair.target(), options, stop)?;
-    let crossing = <P::Dim as SimulateDim>::crossing_frames(pair.triangles(), &frames);
+    let outline = <P::Dim as SimulateDim>::outline(pair.triangles());
+    let crossing = <P::Dim as SimulateDim>::crossing_frames(&outline, &frames);
     let trajectory = Trajectory {
         command: "simulate".to_owned(),
         params: <P::Dim as SimulateDim>::params(options),

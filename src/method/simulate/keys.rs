@@ -196,7 +196,8 @@ where
             serde_json::to_value(&legs).unwrap_or_default(),
         );
     }
-    let crossing = <P::Dim as SimulateDim>::crossing_frames(&triangles, &frames);
+    let outline = <P::Dim as SimulateDim>::outline(&triangles);
+    let crossing = <P::Dim as SimulateDim>::crossing_frames(&outline, &frames);
     let trajectory = Trajectory {
         command: "simulate".to_owned(),
         params,

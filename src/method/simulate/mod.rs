@@ -90,8 +90,12 @@ pub trait SimulateDim: EnergyDim {
     /// The options as `trajectory.json` records them (`params`).
     fn params(options: &Options) -> serde_json::Value;
 
-    /// How many consecutive frame pairs have crossing edges (plane), or `None` (space).
-    fn crossing_frames(triangles: &[Triangle], frames: &[Frame<Self::Point>]) -> Option<usize>;
+    /// The edges whose crossings [`crossing_frames`](Self::crossing_frames) looks for: the
+    /// mesh's boundary (plane), or none (space).
+    fn outline(triangles: &[Triangle]) -> Vec<[usize; 2]>;
+
+    /// How many frames have two crossing `outline` edges (plane), or `None` (space).
+    fn crossing_frames(outline: &[[usize; 2]], frames: &[Frame<Self::Point>]) -> Option<usize>;
 }
 
 /// A run's setup, in normalised units unless said otherwise.
@@ -931,7 +935,12 @@ fn simulate_one<D: SimulateDim>(
     options: &Options,
     observe: impl FnMut(&Iterate<'_, D>),
 ) -> Result<Run<D>> {
-    let mut sim = Simulation::<D>::new(pair, options)?;
+    // The outline's edges are found beside the set-up (a core is free while K̄ is factorised).
+    let (sim, outline) = rayon::join(
+        || Simulation::<D>::new(pair, options),
+        || D::outline(pair.triangles()),
+    );
+    let mut sim = sim?;
     let n = sim.vertex_count();
     // Frames carry the ghosts out of the run loop (the frame API gives extended states).
     let (mut frames, fractions, log, stop, flips) = run_loop(
@@ -959,7 +968,7 @@ fn simulate_one<D: SimulateDim>(
     for f in &mut frames {
         f.vertices.truncate(n);
     }
-    let crossing = D::crossing_frames(pair.triangles(), &frames);
+    let crossing = D::crossing_frames(&outline, &frames);
     let trajectory = Trajectory {
         command: "simulate".to_owned(),
         params: D::params(options),

@@ -90,14 +90,17 @@ impl SimulateDim for Plane {
         .unwrap_or_default()
     }
 
-    fn crossing_frames(triangles: &[Triangle], frames: &[Frame<DVec2>]) -> Option<usize> {
+    fn outline(triangles: &[Triangle]) -> Vec<[usize; 2]> {
+        crate::mesh::topology::boundary_edges(triangles)
+    }
+
+    fn crossing_frames(outline: &[[usize; 2]], frames: &[Frame<DVec2>]) -> Option<usize> {
         // crossing::crossing_frames, with the frames tested in parallel (a count: any order).
         use rayon::prelude::*;
-        let edges = crate::mesh::topology::boundary_edges(triangles);
         Some(
             frames
                 .par_iter()
-                .filter(|f| crossing::outline_crosses(&f.vertices, &edges))
+                .filter(|f| crossing::outline_crosses(&f.vertices, outline))
                 .count(),
         )
     }

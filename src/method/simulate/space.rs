@@ -58,7 +58,11 @@ impl SimulateDim for Space {
         serde_json::to_value(options).unwrap_or_default()
     }
 
-    fn crossing_frames(_triangles: &[Triangle], _frames: &[Frame<DVec3>]) -> Option<usize> {
+    fn outline(_triangles: &[Triangle]) -> Vec<[usize; 2]> {
+        Vec::new()
+    }
+
+    fn crossing_frames(_outline: &[[usize; 2]], _frames: &[Frame<DVec3>]) -> Option<usize> {
         None
     }
 }
