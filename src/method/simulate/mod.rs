@@ -325,15 +325,17 @@ impl<D: SimulateDim> Simulation<D> {
         // The first evaluation runs beside the factorisation of K̄ (lbfgs only). Every iterate's
         // elements are measured against the start's, in the energy's pass. A stiffness that
         // cannot be factorised (weights so large that it overflows) leaves the stepper with
-        // the identity initial Hessian, scaled by its memory.
+        // the identity initial Hessian, scaled by its memory. The stepper (its buffers) is
+        // built there too.
         let first = |energy: &mut Energy<D>| {
             energy.watch_inversions(&x);
             let mut grad = vec![D::Point::ZERO; x.len()];
             let eval = energy.evaluate(&x, Some(&mut grad));
-            (grad, eval)
+            let stepper = Stepper::new(options.stepper, options.step, options.momentum, x.len());
+            (grad, eval, stepper)
         };
         let mesh = D::mesh(&setup, pair.triangles());
-        let (energy, (grad, eval)) = if options.stepper == StepperKind::Lbfgs {
+        let (energy, (grad, eval, stepper)) = if options.stepper == StepperKind::Lbfgs {
             let (energy, first, _) =
                 Energy::with_stiffness(&setup.target_extended, mesh, options.weights, first);
             (energy, first)
@@ -354,7 +356,7 @@ impl<D: SimulateDim> Simulation<D> {
         let n = setup.n;
         let procrustes = D::procrustes_distance(&x[..n], &setup.target);
         let mut sim = Simulation {
-            stepper: Stepper::new(options.stepper, options.step, options.momentum, x.len()),
+            stepper,
             energy,
             norm,
             extra: setup.extra,

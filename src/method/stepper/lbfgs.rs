@@ -72,16 +72,33 @@ impl<P: Point> Lbfgs<P> {
     /// A decrease below this multiple of |E| is below E's rounding (see [`Advance::Stuck`]).
     pub const RESOLUTION: f64 = 16.0 * f64::EPSILON;
 
-    /// A stepper for states of `n` points.
+    /// A stepper for states of `n` points, its memory allocated and written once here (for a
+    /// large mesh, megabytes whose first touch would otherwise fall in the first iterations;
+    /// the run builds the stepper while K̄ is factorised).
     pub fn new(n: usize) -> Lbfgs<P> {
+        // Written, not merely reserved: `vec![ZERO; n]` may leave the pages untouched.
+        let written = || {
+            let mut v = Vec::with_capacity(n);
+            v.resize(n, P::ZERO);
+            v
+        };
+        let mut scratch = Vec::with_capacity(n);
+        scratch.resize(n, P::ZERO);
+        scratch.clear();
         Lbfgs {
             pairs: VecDeque::with_capacity(Self::MEMORY),
-            spare: Vec::new(),
-            direction: vec![P::ZERO; n],
-            trial: vec![P::ZERO; n],
-            trial_grad: vec![P::ZERO; n],
+            spare: (0..Self::MEMORY)
+                .map(|_| Pair {
+                    s: written(),
+                    y: written(),
+                    rho: 0.0,
+                })
+                .collect(),
+            direction: written(),
+            trial: written(),
+            trial_grad: written(),
             coefficients: vec![0.0; Self::MEMORY],
-            scratch: Vec::with_capacity(n),
+            scratch,
             gamma: 0.0,
             step: 1.0,
         }
