@@ -149,19 +149,36 @@ impl Analysis {
     ///
     /// Errors: as for [`factor`](Self::factor).
     pub fn factor_flat(self, values: Vec<f64>) -> Result<FlatFactor, SparseError> {
-        let diag = self.check_values(&values)?;
-        let matrix = SparseColMatRef::new(self.pattern.rb(), &values);
-        let (l, (layout, diagonal)) = rayon::join(
-            || SparseCholesky::factor_numeric(&self.symbolic, matrix),
-            || flat_layout(&self.symbolic, self.n),
-        );
-        let factor = SparseCholesky {
-            symbolic: self.symbolic,
-            values: l?,
-            n: self.n,
+        self.factor_flat_beside(values, || ()).0
+    }
+
+    /// [`factor_flat`](Self::factor_flat), running `beside` on the other core during the
+    /// numeric factorisation (after the flat layout): a caller's work that does not need the
+    /// factor. `beside` runs whatever the outcome.
+    pub fn factor_flat_beside<R: Send>(
+        self,
+        values: Vec<f64>,
+        beside: impl FnOnce() -> R + Send,
+    ) -> (Result<FlatFactor, SparseError>, R) {
+        let diag = match self.check_values(&values) {
+            Ok(diag) => diag,
+            Err(e) => return (Err(e), beside()),
         };
-        factor.check_pivots(&diag)?;
-        Ok(factor.fill(layout, &diagonal))
+        let matrix = SparseColMatRef::new(self.pattern.rb(), &values);
+        let (l, ((layout, diagonal), r)) = rayon::join(
+            || SparseCholesky::factor_numeric(&self.symbolic, matrix),
+            || (flat_layout(&self.symbolic, self.n), beside()),
+        );
+        let flat = l.and_then(|l| {
+            let factor = SparseCholesky {
+                symbolic: self.symbolic,
+                values: l,
+                n: self.n,
+            };
+            factor.check_pivots(&diag)?;
+            Ok(factor.fill(layout, &diagonal))
+        });
+        (flat, r)
     }
 }
 

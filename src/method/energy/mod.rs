@@ -222,12 +222,14 @@ pub trait EnergyDim: Dim {
     fn weights(f: &Self::Fused) -> TermWeights;
     /// The Procrustes distance from the moments, by the dimension's closed form.
     fn procrustes_estimate(m: &Moments<Self>) -> f64;
-    /// K̄ of [`stiffness`] for the energy built by [`EnergyDim::build`] on the same arguments.
-    fn stiffness(
+    /// K̄ of [`stiffness`] for the energy built by [`EnergyDim::build`] on the same arguments,
+    /// running `beside` on the other core while it is factorised.
+    fn stiffness<R: Send>(
         target: &[Self::Point],
         mesh: Self::Mesh<'_>,
         weights: TermWeights,
-    ) -> Result<Option<Stiffness>, SparseError>;
+        beside: impl FnOnce() -> R + Send,
+    ) -> (Result<Option<Stiffness>, SparseError>, R);
     /// See [`Objective::flip_free_step`].
     fn flip_free_step(f: &Self::Fused, x: &[Self::Point], dir: &[Self::Point], cap: f64) -> f64;
 }
@@ -280,12 +282,13 @@ impl EnergyDim for Plane {
         let d2 = (m.spread + m.target_spread - 2.0 * dot.hypot(cross)) / m.n as f64;
         d2.max(0.0).sqrt()
     }
-    fn stiffness(
+    fn stiffness<R: Send>(
         target: &[DVec2],
         triangles: &[Triangle],
         weights: TermWeights,
-    ) -> Result<Option<Stiffness>, SparseError> {
-        stiffness::plane(target, triangles, weights)
+        beside: impl FnOnce() -> R + Send,
+    ) -> (Result<Option<Stiffness>, SparseError>, R) {
+        stiffness::plane_beside(target, triangles, weights, beside)
     }
     fn flip_free_step(f: &Self::Fused, x: &[DVec2], dir: &[DVec2], cap: f64) -> f64 {
         f.flip_free_step(x, dir, cap)
@@ -344,12 +347,13 @@ impl EnergyDim for Space {
         let d2 = (m.spread + m.target_spread - 2.0 * (sigma.x + sigma.y + sigma.z)) / m.n as f64;
         d2.max(0.0).sqrt()
     }
-    fn stiffness(
+    fn stiffness<R: Send>(
         target: &[DVec3],
         (faces, tets): (&[Triangle], &Tetrisation),
         weights: TermWeights,
-    ) -> Result<Option<Stiffness>, SparseError> {
-        stiffness::space(target, faces, tets, weights)
+        beside: impl FnOnce() -> R + Send,
+    ) -> (Result<Option<Stiffness>, SparseError>, R) {
+        stiffness::space_beside(target, faces, tets, weights, beside)
     }
     fn flip_free_step(f: &Self::Fused, x: &[DVec3], dir: &[DVec3], cap: f64) -> f64 {
         f.flip_free_step(x, dir, cap)
@@ -430,14 +434,13 @@ impl<D: EnergyDim> Energy<D> {
         weights: TermWeights,
         first: impl FnOnce(&mut Energy<D>) -> R + Send,
     ) -> (Energy<D>, R, Result<(), SparseError>) {
-        let ((mut energy, r), stiffness) = rayon::join(
-            || {
-                let mut energy = Energy::new(target, mesh, weights);
-                let r = first(&mut energy);
-                (energy, r)
-            },
-            || D::stiffness(target, mesh, weights),
-        );
+        // The energy's set-up needs no factor: it runs during the numeric factorisation, the
+        // longest sequential piece, after the pattern's analysis and the assembly.
+        let (stiffness, (mut energy, r)) = D::stiffness(target, mesh, weights, || {
+            let mut energy = Energy::new(target, mesh, weights);
+            let r = first(&mut energy);
+            (energy, r)
+        });
         let result = stiffness.map(|k| energy.stiffness = k.map(Arc::new));
         (energy, r, result)
     }

@@ -170,29 +170,37 @@ impl<'p> StiffnessBuilder<'p> {
         self.values
     }
 
-    /// Factorises K̄ (with the ridge) on `analysis`, the symbolic analysis of the pattern;
-    /// `None` when no term added anything (K̄ = 0: the shape term alone, whose curvature is
-    /// left to the stepper's memory).
-    pub fn factor(self, analysis: Analysis) -> Result<Option<Stiffness>, SparseError> {
+    /// Factorises K̄ (with the ridge) on `analysis`, the symbolic analysis of the pattern,
+    /// running `beside` during the numeric factorisation; `None` when no term added anything
+    /// (K̄ = 0: the shape term alone, whose curvature is left to the stepper's memory).
+    pub fn factor<R: Send>(
+        self,
+        analysis: Analysis,
+        beside: impl FnOnce() -> R + Send,
+    ) -> (Result<Option<Stiffness>, SparseError>, R) {
         let mean = self.mean_diagonal();
         if mean.is_nan() || mean <= 0.0 {
-            return Ok(None);
+            return (Ok(None), beside());
         }
         let ridge = RIDGE * mean;
-        let flat = analysis.factor_flat(self.into_values(ridge))?;
-        Ok(Some(Stiffness {
-            flat,
-            mean_diagonal: mean + ridge,
-        }))
+        let (flat, r) = analysis.factor_flat_beside(self.into_values(ridge), beside);
+        let stiffness = flat.map(|flat| {
+            Some(Stiffness {
+                flat,
+                mean_diagonal: mean + ridge,
+            })
+        });
+        (stiffness, r)
     }
 }
 
 /// K̄ on `pattern`: its symbolic analysis beside the terms' assembly (`assemble`), then the
-/// numeric factorisation.
-fn build(
+/// numeric factorisation with `beside` (the caller's other work) running beside it.
+fn build<R: Send>(
     pattern: &StiffnessPattern,
     assemble: impl FnOnce(&mut StiffnessBuilder<'_>) + Send,
-) -> Result<Option<Stiffness>, SparseError> {
+    beside: impl FnOnce() -> R + Send,
+) -> (Result<Option<Stiffness>, SparseError>, R) {
     let (analysis, builder) = rayon::join(
         || {
             SparseCholesky::analyse_lower(
@@ -207,7 +215,10 @@ fn build(
             b
         },
     );
-    builder.factor(analysis?)
+    match analysis {
+        Ok(analysis) => builder.factor(analysis, beside),
+        Err(e) => (Err(e), beside()),
+    }
 }
 
 /// Adds every edge's spring 2c/ℓₑ² with c = `weight` / |𝓔| (the edge term's curvature).
@@ -247,6 +258,16 @@ pub fn plane(
     triangles: &[Triangle],
     weights: Weights,
 ) -> Result<Option<Stiffness>, SparseError> {
+    plane_beside(target, triangles, weights, || ()).0
+}
+
+/// [`plane`], running `beside` on the other core while K̄ is factorised.
+pub fn plane_beside<R: Send>(
+    target: &[DVec2],
+    triangles: &[Triangle],
+    weights: Weights,
+    beside: impl FnOnce() -> R + Send,
+) -> (Result<Option<Stiffness>, SparseError>, R) {
     let n = target.len();
     let edges = unique_edges(triangles);
     // Springs and triangles couple the same pairs: the mesh's edges.
@@ -256,13 +277,17 @@ pub fn plane(
         &[]
     };
     let pattern = StiffnessPattern::from_pairs(n, coupled.iter().copied());
-    build(&pattern, |b| {
-        springs(b, target, &edges, weights.edge);
-        simplices::<DVec2, 3>(b, target, triangles, weights.area);
-        if n > 0 {
-            b.diagonal(2.0 * weights.centroid / n as f64);
-        }
-    })
+    build(
+        &pattern,
+        |b| {
+            springs(b, target, &edges, weights.edge);
+            simplices::<DVec2, 3>(b, target, triangles, weights.area);
+            if n > 0 {
+                b.diagonal(2.0 * weights.centroid / n as f64);
+            }
+        },
+        beside,
+    )
 }
 
 /// K̄ of the energy in space on the normalised extended target `target` (mesh vertices, then
@@ -273,6 +298,17 @@ pub fn space(
     tets: &Tetrisation,
     weights: Weights,
 ) -> Result<Option<Stiffness>, SparseError> {
+    space_beside(target, faces, tets, weights, || ()).0
+}
+
+/// [`space`], running `beside` on the other core while K̄ is factorised.
+pub fn space_beside<R: Send>(
+    target: &[DVec3],
+    faces: &[Triangle],
+    tets: &Tetrisation,
+    weights: Weights,
+    beside: impl FnOnce() -> R + Send,
+) -> (Result<Option<Stiffness>, SparseError>, R) {
     let edges = tets.edges();
     let active = |w: f64, pairs: &[[usize; 2]]| if w != 0.0 { pairs.len() } else { 0 };
     let face_pairs: Vec<[usize; 2]> = faces
@@ -290,15 +326,19 @@ pub fn space(
         .chain(&tet_pairs[..active(weights.volume, &tet_pairs)])
         .copied();
     let pattern = StiffnessPattern::from_pairs(target.len(), coupled);
-    build(&pattern, |b| {
-        springs(b, target, &edges, weights.edge);
-        simplices::<DVec3, 3>(b, target, faces, weights.area);
-        simplices::<DVec3, 4>(b, target, tets.tets(), weights.volume);
-        let n = tets.vertex_count();
-        if n > 0 {
-            b.diagonal(2.0 * weights.centroid / n as f64);
-        }
-    })
+    build(
+        &pattern,
+        |b| {
+            springs(b, target, &edges, weights.edge);
+            simplices::<DVec3, 3>(b, target, faces, weights.area);
+            simplices::<DVec3, 4>(b, target, tets.tets(), weights.volume);
+            let n = tets.vertex_count();
+            if n > 0 {
+                b.diagonal(2.0 * weights.centroid / n as f64);
+            }
+        },
+        beside,
+    )
 }
 
 /// ∇φ_a · ∇φ_b for the barycentric coordinates φ of simplex `v` on `target` (K = 3: a
@@ -417,11 +457,16 @@ mod tests {
         assert_eq!(p.slot(3, 1), 5);
         // The factor of the builder's matrix solves K r = v for K assembled densely here.
         let q = [DVec2::ZERO, DVec2::X, DVec2::Y, DVec2::ONE];
-        let k = build(&p, |b| {
-            b.spring(2, 0, 1.5);
-            b.simplex::<DVec2, 3>([0, 1, 3], &q, 0.5);
-            b.diagonal(0.25);
-        })
+        let k = build(
+            &p,
+            |b| {
+                b.spring(2, 0, 1.5);
+                b.simplex::<DVec2, 3>([0, 1, 3], &q, 0.5);
+                b.diagonal(0.25);
+            },
+            || (),
+        )
+        .0
         .expect("definite")
         .expect("a stiffness");
         let g = barycentric_gram::<DVec2, 3>([0, 1, 3], &q).expect("a triangle");
@@ -488,12 +533,17 @@ mod tests {
         // A chain of springs plus a diagonal: K̄ is tridiagonal; K r = v checked by multiplying.
         let n = 50;
         let pattern = StiffnessPattern::from_pairs(n, (0..n - 1).map(|i| [i + 1, i]));
-        let k = build(&pattern, |b| {
-            for i in 0..n - 1 {
-                b.spring(i, i + 1, 1.0 + i as f64 * 0.1);
-            }
-            b.diagonal(0.01);
-        })
+        let k = build(
+            &pattern,
+            |b| {
+                for i in 0..n - 1 {
+                    b.spring(i, i + 1, 1.0 + i as f64 * 0.1);
+                }
+                b.diagonal(0.01);
+            },
+            || (),
+        )
+        .0
         .expect("definite")
         .expect("not empty");
         let v: Vec<DVec2> = (0..n)
