@@ -10,7 +10,8 @@
 //! Frames are computed in parallel with rayon, so everything here runs sequentially (faer's
 //! `Par::Seq`, for the factorisation as well as the solves): a solve never spawns work, is safe to
 //! call from many threads at once on a shared `&SparseCholesky`, and gives bit-identical results
-//! for identical input. faer's high-level `Llt` type uses the global parallelism setting, which
+//! for identical input. (The one exception, [`Analysis::factor_flat_beside`], runs the layout
+//! of its [`FlatFactor`] and the caller's work beside faer's sequential numeric factorisation.) faer's high-level `Llt` type uses the global parallelism setting, which
 //! is why this module drives faer's lower-level `sparse::linalg::cholesky` API directly.
 //!
 //! Singular matrices (for instance a mesh component in which no vertex is pinned: the Laplacian
@@ -290,19 +291,7 @@ impl SparseCholesky {
             }
         }
         let pattern = faer::sparse::SymbolicSparseColMat::new_checked(n, n, col_ptr, None, row_idx);
-        let symbolic = factorize_symbolic_cholesky(
-            pattern.rb(),
-            Side::Lower,
-            SymmetricOrdering::Amd,
-            CholeskySymbolicParams::default(),
-        )
-        .map_err(|e| SparseError::Invalid(format!("symbolic factorisation failed: {e:?}")))?;
-        if symbolic.len_val() > u32::MAX as usize {
-            return invalid(format!(
-                "the factor would hold {} entries, more than 2³²",
-                symbolic.len_val()
-            ));
-        }
+        let symbolic = analyse(pattern.rb())?;
         Ok(Analysis {
             n,
             pattern,
@@ -317,13 +306,7 @@ impl SparseCholesky {
         matrix: &SparseColMat<usize, f64>,
         diag: &[f64],
     ) -> Result<SparseCholesky, SparseError> {
-        let symbolic = factorize_symbolic_cholesky(
-            matrix.symbolic(),
-            Side::Lower,
-            SymmetricOrdering::Amd,
-            CholeskySymbolicParams::default(),
-        )
-        .map_err(|e| SparseError::Invalid(format!("symbolic factorisation failed: {e:?}")))?;
+        let symbolic = analyse(matrix.symbolic())?;
         let values = Self::factor_numeric(&symbolic, matrix.as_ref())?;
         let factor = SparseCholesky {
             symbolic,
@@ -510,6 +493,27 @@ impl SparseCholesky {
     fn is_supernodal(&self) -> bool {
         matches!(self.symbolic.raw(), SymbolicCholeskyRaw::Supernodal(_))
     }
+}
+
+/// The AMD ordering and symbolic factorisation of the lower triangle with `pattern`; refuses a
+/// factor of more than 2³² entries (the flat factor indexes them in `u32`).
+fn analyse(
+    pattern: faer::sparse::SymbolicSparseColMatRef<'_, usize>,
+) -> Result<SymbolicCholesky<usize>, SparseError> {
+    let symbolic = factorize_symbolic_cholesky(
+        pattern,
+        Side::Lower,
+        SymmetricOrdering::Amd,
+        CholeskySymbolicParams::default(),
+    )
+    .map_err(|e| SparseError::Invalid(format!("symbolic factorisation failed: {e:?}")))?;
+    if symbolic.len_val() > u32::MAX as usize {
+        return Err(SparseError::Invalid(format!(
+            "the factor would hold {} entries, more than 2³²",
+            symbolic.len_val()
+        )));
+    }
+    Ok(symbolic)
 }
 
 /// The [`FlatLayout`] of the factor that `symbolic` describes, from the analysis alone: each
