@@ -269,18 +269,22 @@ pub fn plane_beside<R: Send>(
     beside: impl FnOnce() -> R + Send,
 ) -> (Result<Option<Stiffness>, SparseError>, R) {
     let n = target.len();
-    let edges = unique_edges(triangles);
-    // Springs and triangles couple the same pairs: the mesh's edges.
+    // Springs and triangles couple the same pairs: the mesh's edges, read off the triangles
+    // (the pattern removes repeats), so that the edge list the springs need is made beside
+    // the pattern's analysis rather than before it.
     let coupled = if weights.edge != 0.0 || weights.area != 0.0 {
-        &edges[..]
+        triangles
     } else {
         &[]
     };
-    let pattern = StiffnessPattern::from_pairs(n, coupled.iter().copied());
+    let sides = coupled
+        .iter()
+        .flat_map(|&[a, b, c]| [[a, b], [b, c], [c, a]]);
+    let pattern = StiffnessPattern::from_pairs(n, sides);
     build(
         &pattern,
         |b| {
-            springs(b, target, &edges, weights.edge);
+            springs(b, target, &unique_edges(triangles), weights.edge);
             simplices::<DVec2, 3>(b, target, triangles, weights.area);
             if n > 0 {
                 b.diagonal(2.0 * weights.centroid / n as f64);
