@@ -3,11 +3,13 @@
 //!
 //! A column of L has entries only in rows that are its ancestors in the elimination tree
 //! (parent(j) = the first row below the diagonal of column j), so two subtrees that share no
-//! node never read each other's unknowns. [`FlatFactor::from_columns`] walks the tree down
+//! node never read each other's unknowns. [`FlatLayout::from_columns`] walks the tree down
 //! from its roots, moving the heaviest subtree's root into a *top* set until the remaining
 //! subtrees split into two bins of near-equal work (entries of L), and renumbers the unknowns
 //! bin 0, bin 1, top — each group in its old order, which keeps every node after its
-//! descendants, so the renumbered L is the factor of the same matrix in the new order.
+//! descendants, so the renumbered L is the factor of the same matrix in the new order. The
+//! layout needs only L's structure, so it is built while the numbers are computed, and
+//! [`FlatLayout::fill`] then puts them in.
 //!
 //! So the bins share nothing but the top, and need no locks:
 //! * forward, L y = b, by columns (each solved unknown is subtracted from the rows below it):
@@ -64,7 +66,7 @@ pub struct FlatLayout {
     rows: Vec<u32>,
     /// Each entry's tag, in the new order.
     tags: Vec<u32>,
-    /// Position k holds the input's column order[k]
+    /// Position k holds the input's column `order[k]`.
     order: Vec<usize>,
     fwd: Vec<usize>,
     bins: [Range<usize>; 2],
