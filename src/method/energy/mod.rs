@@ -424,8 +424,8 @@ impl<D: EnergyDim> Energy<D> {
     }
 
     /// Builds the energy as [`Energy::new`] does and runs `first` on it (a run's first
-    /// evaluation) while another thread factorises its stiffness K̄ ([`stiffness`]) on the
-    /// same target and mesh, for [`Objective::precondition`]. Returns the energy with K̄
+    /// evaluation), both on one core during the numeric factorisation of its stiffness K̄
+    /// ([`stiffness`]) on the same target and mesh, for [`Objective::precondition`]. Returns the energy with K̄
     /// attached when it is definite, what `first` returned, and the factorisation's error
     /// otherwise (the energy then has no K̄).
     pub fn with_stiffness<R: Send>(
