@@ -22,8 +22,9 @@ use crate::input::meshing::{CompatibleMesh, MeshOptions, Region, compatible_mesh
 use crate::input::obj::{ObjError, ObjTemplate, obj_pair, parse_pair, plane_pair, space_pair};
 use crate::input::outline::{OutlinePair, is_outline_json};
 use crate::input::pair_file::{self, dimension_of};
+use crate::input::read::file_stem;
 use crate::input::sample::{SampleOptions, region_pairs};
-use crate::input::triangulate::refine;
+use crate::input::triangulate::{refine, refine_shapes};
 use crate::mesh::pair::{Pair, PairError, Side};
 
 /// How outlines become a pair.
@@ -195,7 +196,7 @@ pub fn pair_from_svgs(source: &Path, target: &Path, options: &PrepareOptions) ->
 /// The pair of two OBJ meshes with the same faces, in the plane (z ignored).
 pub fn pair_from_objs(source: &Path, target: &Path) -> Result<Pair> {
     let (s, t) = (read(source)?, read(target)?);
-    let name = source.file_stem().map(|a| a.to_string_lossy().into_owned());
+    let name = file_stem(source);
     obj_pair(&s, &t, name).map_err(|e| blame_obj(source, target, e))
 }
 
@@ -297,7 +298,7 @@ pub fn load_with_obj(
     {
         let (s, t) = (read(a)?, read(b)?);
         let (s, t) = parse_pair(&s, &t).map_err(|e| blame_obj(a, b, e))?;
-        let name = a.file_stem().map(|a| a.to_string_lossy().into_owned());
+        let name = file_stem(a);
         // A plane pair when every vertex of both files has one z, else a pair in space.
         let pair = if s.is_flat() && t.is_flat() {
             plane_pair(&s, &t, name).map(AnyPair::Plane)
@@ -431,34 +432,18 @@ pub fn shapes_from_regions(
         let k = shape_of(&e).min(paths.len().saturating_sub(1));
         bad(&paths[k], e)
     })?;
-    // `refine` splits every triangle by its edge midpoints, by the mesh's topology alone: each
-    // shape is refined beside the first, and every call numbers the new vertices alike.
-    let (positions, triangles) = match mesh.positions.split_first() {
-        Some((first, rest)) if options.refine > 0 => {
-            let mut positions = Vec::with_capacity(mesh.positions.len());
-            let mut triangles = Vec::new();
-            for other in rest {
-                let (a, b, t) = refine(first, other, &mesh.triangles, options.refine);
-                if positions.is_empty() {
-                    positions.push(a);
-                }
-                positions.push(b);
-                triangles = t;
-            }
-            (positions, triangles)
-        }
-        _ => (mesh.positions, mesh.triangles),
+    // `refine` splits every triangle by its edge midpoints in every shape at once.
+    let (positions, triangles) = if options.refine > 0 {
+        let shapes: Vec<&[glam::DVec2]> = mesh.positions.iter().map(Vec::as_slice).collect();
+        refine_shapes(&shapes, &mesh.triangles, options.refine)
+    } else {
+        (mesh.positions, mesh.triangles)
     };
     let triangles: Vec<[i64; 3]> = triangles.iter().map(|t| t.map(|v| v as i64)).collect();
     let named: Vec<(Option<String>, Vec<glam::DVec2>)> = positions
         .into_iter()
         .zip(paths)
-        .map(|(p, path)| {
-            (
-                path.file_stem().map(|s| s.to_string_lossy().into_owned()),
-                p,
-            )
-        })
+        .map(|(p, path)| (file_stem(path), p))
         .collect();
     crate::mesh::shapes::Shapes::from_raw(name, &triangles, named).map_err(|e| bad(&paths[0], e))
 }
@@ -547,10 +532,7 @@ pub fn shapes_from_svgs(
     }
     let stems: Vec<String> = paths
         .iter()
-        .map(|p| {
-            p.file_stem()
-                .map_or("shape".into(), |s| s.to_string_lossy().into_owned())
-        })
+        .map(|p| file_stem(p).unwrap_or_else(|| "shape".into()))
         .collect();
     shapes_from_regions(Some(stems.join("-")), &shapes, options, paths)
 }
@@ -589,8 +571,6 @@ pub fn shapes_from_outlines(
             owners.push(p.clone());
         }
     }
-    let name = paths[0]
-        .file_stem()
-        .map(|s| s.to_string_lossy().into_owned());
+    let name = file_stem(&paths[0]);
     shapes_from_regions(name, &shapes, options, &owners)
 }

@@ -120,6 +120,11 @@ fn open_regular(path: &Path) -> Result<File, ReadError> {
     }))
 }
 
+/// A file's name without its extension, as the name of a shape or run (lossy UTF-8).
+pub fn file_stem(path: &Path) -> Option<String> {
+    path.file_stem().map(|s| s.to_string_lossy().into_owned())
+}
+
 /// The bytes of the regular file at `path`, at most `limit` of them (see the module docs).
 pub fn read_bytes(path: &Path, limit: u64) -> Result<Vec<u8>, ReadError> {
     let file = open_regular(path)?;

@@ -139,12 +139,7 @@ pub fn load_obj_poses(paths: &[PathBuf], name: Option<String>) -> Result<AnyShap
         let poses: Vec<(Option<String>, Vec<P>)> = paths
             .iter()
             .zip(positions)
-            .map(|(path, points)| {
-                (
-                    path.file_stem().map(|s| s.to_string_lossy().into_owned()),
-                    points,
-                )
-            })
+            .map(|(path, points)| (crate::input::read::file_stem(path), points))
             .collect();
         Shapes::new(name, &triangles, poses).map_err(|e| {
             let shape = match &e {

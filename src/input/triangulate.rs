@@ -157,26 +157,44 @@ pub fn compatible_triangulation(
     Ok(triangles)
 }
 
-/// Splits every triangle into four through its edge midpoints, `times` times, in both shapes.
-///
-/// Existing vertices keep their indices; each step appends one vertex per unique edge in the
-/// sorted order of [`unique_edges`]. Triangles keep their orientation.
+/// Splits every triangle into four through its edge midpoints, `times` times, in both shapes
+/// ([`refine_shapes`] of the two).
 pub fn refine(
     source: &[DVec2],
     target: &[DVec2],
     triangles: &[Triangle],
     times: u32,
 ) -> (Vec<DVec2>, Vec<DVec2>, Vec<Triangle>) {
-    let mut p = source.to_vec();
-    let mut q = target.to_vec();
+    let (mut shapes, tris) = refine_shapes(&[source, target], triangles, times);
+    let q = shapes.pop().unwrap_or_default();
+    let p = shapes.pop().unwrap_or_default();
+    (p, q, tris)
+}
+
+/// Splits every triangle into four through its edge midpoints, `times` times, in every one of
+/// `shapes` (position lists of one length).
+///
+/// Existing vertices keep their indices; each step appends one vertex per unique edge in the
+/// sorted order of [`unique_edges`]. Triangles keep their orientation.
+pub fn refine_shapes(
+    shapes: &[&[DVec2]],
+    triangles: &[Triangle],
+    times: u32,
+) -> (Vec<Vec<DVec2>>, Vec<Triangle>) {
+    let mut points: Vec<Vec<DVec2>> = shapes.iter().map(|p| p.to_vec()).collect();
     let mut tris = triangles.to_vec();
     for _ in 0..times {
         let edges = unique_edges(&tris);
+        let first = points.first().map_or(0, Vec::len);
         let mut mid = HashMap::with_capacity(edges.len());
-        for &[u, v] in &edges {
-            mid.insert([u, v], p.len());
-            p.push(0.5 * (p[u] + p[v]));
-            q.push(0.5 * (q[u] + q[v]));
+        for (k, &[u, v]) in edges.iter().enumerate() {
+            mid.insert([u, v], first + k);
+        }
+        for p in &mut points {
+            p.reserve(edges.len());
+            for &[u, v] in &edges {
+                p.push(0.5 * (p[u] + p[v]));
+            }
         }
         let m = |u: usize, v: usize| mid[&[u.min(v), u.max(v)]];
         tris = tris
@@ -187,7 +205,7 @@ pub fn refine(
             })
             .collect();
     }
-    (p, q, tris)
+    (points, tris)
 }
 
 /// The smallest interior angle (radians) over all `triangles`; +∞ when there are none.

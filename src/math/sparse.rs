@@ -132,16 +132,7 @@ impl Analysis {
     /// Errors: [`SparseError::Invalid`] for a wrong number of values or a non-finite one;
     /// [`SparseError::NotPositiveDefinite`] as for [`SparseCholesky::factor`].
     pub fn factor(self, values: Vec<f64>) -> Result<SparseCholesky, SparseError> {
-        let diag = self.check_values(&values)?;
-        let matrix = SparseColMatRef::new(self.pattern.rb(), &values);
-        let l = SparseCholesky::factor_numeric(&self.symbolic, matrix)?;
-        let factor = SparseCholesky {
-            symbolic: self.symbolic,
-            values: l,
-            n: self.n,
-        };
-        factor.check_pivots(&diag)?;
-        Ok(factor)
+        self.factor_with(values, |_| ()).0
     }
 
     /// [`factor`](Self::factor) straight into a [`FlatFactor`] (the same one as
@@ -161,25 +152,39 @@ impl Analysis {
         values: Vec<f64>,
         beside: impl FnOnce() -> R + Send,
     ) -> (Result<FlatFactor, SparseError>, R) {
+        let n = self.n;
+        let (factor, ((layout, diagonal), r)) =
+            self.factor_with(values, |symbolic| (flat_layout(symbolic, n), beside()));
+        (factor.map(|f| f.fill(layout, &diagonal)), r)
+    }
+
+    /// The numeric factorisation with `beside` run on the other core meanwhile (it gets the
+    /// analysis; it runs whatever the outcome), and the singularity check.
+    fn factor_with<R: Send>(
+        self,
+        values: Vec<f64>,
+        beside: impl FnOnce(&SymbolicCholesky<usize>) -> R + Send,
+    ) -> (Result<SparseCholesky, SparseError>, R) {
         let diag = match self.check_values(&values) {
             Ok(diag) => diag,
-            Err(e) => return (Err(e), beside()),
+            Err(e) => return (Err(e), beside(&self.symbolic)),
         };
         let matrix = SparseColMatRef::new(self.pattern.rb(), &values);
-        let (l, ((layout, diagonal), r)) = rayon::join(
-            || SparseCholesky::factor_numeric(&self.symbolic, matrix),
-            || (flat_layout(&self.symbolic, self.n), beside()),
+        let symbolic = &self.symbolic;
+        let (l, r) = rayon::join(
+            || SparseCholesky::factor_numeric(symbolic, matrix),
+            || beside(symbolic),
         );
-        let flat = l.and_then(|l| {
+        let factor = l.and_then(|l| {
             let factor = SparseCholesky {
                 symbolic: self.symbolic,
                 values: l,
                 n: self.n,
             };
             factor.check_pivots(&diag)?;
-            Ok(factor.fill(layout, &diagonal))
+            Ok(factor)
         });
-        (flat, r)
+        (factor, r)
     }
 }
 

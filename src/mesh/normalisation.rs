@@ -28,10 +28,9 @@ impl<P: Point> Normalisation<P> {
 
     /// Input units to normalised.
     pub fn forward(&self, points: &[P]) -> Vec<P> {
-        points
-            .iter()
-            .map(|p| (*p - self.center) / self.scale)
-            .collect()
+        let mut out = Vec::with_capacity(points.len());
+        self.forward_into(points, &mut out);
+        out
     }
 
     /// [`forward`](Self::forward) into `out` (cleared first), reusing its allocation.

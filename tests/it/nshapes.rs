@@ -126,18 +126,24 @@ fn three_svg_keys_run_and_pass_through_every_key() {
     remove_dir(&dir);
 }
 
+/// `morph blend --shapes` of the fixture SVGs `names` with `weights` into `dir/out`: its
+/// blend.json, after checking that the run succeeded.
+fn blend_svgs(dir: &Path, names: &[&str], weights: &str, out: &str) -> Value {
+    let out = dir.join(out);
+    let mut args: Vec<std::ffi::OsString> = vec!["blend".into(), "--shapes".into()];
+    args.extend(names.iter().map(|n| svg(n).into_os_string()));
+    args.extend(["--weights", weights, "--out"].map(Into::into));
+    args.push(out.clone().into_os_string());
+    let o = morph(dir, &args);
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    read_json(&out.join("blend.json"))
+}
+
 #[test]
 fn three_svg_blend_with_one_weight_returns_that_shape() {
     let dir = fresh_dir("nshapes-blend");
     let names = ["heart-fill.svg", "star-fill.svg", "egg-fill.svg"];
-    let out = dir.join("blend");
-    let mut args: Vec<std::ffi::OsString> = vec!["blend".into(), "--shapes".into()];
-    args.extend(names.iter().map(|n| svg(n).into_os_string()));
-    args.extend(["--weights", "0,1,0", "--out"].map(Into::into));
-    args.push(out.clone().into_os_string());
-    let o = morph(&dir, &args);
-    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
-    let b = read_json(&out.join("blend.json"));
+    let b = blend_svgs(&dir, &names, "0,1,0", "blend");
     let (t, tris) = (points(&b["target"]), triangles(&b["triangles"]));
     let (_, star_area) = pair_source(&dir, names[1], names[0]);
     let got: f64 = tris.iter().map(|&tri| area(&t, tri)).sum();
@@ -148,14 +154,7 @@ fn three_svg_blend_with_one_weight_returns_that_shape() {
     assert!(tris.iter().all(|&tri| area(&t, tri) > 0.0));
     // An even blend of three real shapes turns no triangle over (it did when the rotation
     // walk mixed representatives across the shapes: a crumpled mesh).
-    let even = dir.join("even");
-    let mut args: Vec<std::ffi::OsString> = vec!["blend".into(), "--shapes".into()];
-    args.extend(names.iter().map(|n| svg(n).into_os_string()));
-    args.extend(["--weights", "0.34,0.33,0.33", "--out"].map(Into::into));
-    args.push(even.clone().into_os_string());
-    let o = morph(&dir, &args);
-    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
-    let b = read_json(&even.join("blend.json"));
+    let b = blend_svgs(&dir, &names, "0.34,0.33,0.33", "even");
     let t = points(&b["target"]);
     let flipped = tris.iter().filter(|&&tri| area(&t, tri) <= 0.0).count();
     assert_eq!(

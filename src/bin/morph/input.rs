@@ -64,10 +64,7 @@ impl AnyInput {
             (pair, None, record, Some(a.clone()))
         } else if let Some(path) = &input.input {
             let pair = prepare::load_any(&Source::File(path.clone()), &input.prepare_options())?;
-            let stem = path
-                .file_stem()
-                .map(|s| s.to_string_lossy().into_owned())
-                .unwrap_or_else(|| "pair".into());
+            let stem = shapemorph::input::read::file_stem(path).unwrap_or_else(|| "pair".into());
             (
                 pair,
                 Some(stem),
@@ -208,9 +205,8 @@ pub fn load_shapes(
             .is_ok_and(|t| shapemorph::input::outline::is_outline_json(&t))
     };
     let stem = |v: &str| {
-        std::path::Path::new(v)
-            .file_stem()
-            .map_or("shapes".to_owned(), |s| s.to_string_lossy().into_owned())
+        shapemorph::input::read::file_stem(std::path::Path::new(v))
+            .unwrap_or_else(|| "shapes".to_owned())
     };
     let shapes = match values {
         [one] if !std::path::Path::new(one).exists() && !is_obj(one) => builtin::key_set(one)

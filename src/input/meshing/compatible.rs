@@ -39,6 +39,30 @@ fn boundary_len(region: &Region) -> usize {
     region.outer.len() + region.holes.iter().map(Vec::len).sum::<usize>()
 }
 
+/// The error of part `part` of `parts`: named when there are several.
+fn in_part(parts: usize, part: usize) -> impl Fn(MeshError) -> MeshError {
+    move |e| {
+        if parts == 1 {
+            e
+        } else {
+            MeshError::InPart {
+                part,
+                defect: Box::new(e),
+            }
+        }
+    }
+}
+
+/// The quality stage's options for a part holding `share` of the shapes' area, with
+/// `boundary` ring points: its share of the wanted vertices, at least a few per ring point.
+fn part_improve(options: &MeshOptions, share: f64, boundary: usize) -> ImproveOptions {
+    let wanted = (options.improve.vertices as f64 * share).round() as usize;
+    ImproveOptions {
+        vertices: wanted.max(VERTICES_PER_BOUNDARY_POINT.saturating_mul(boundary)),
+        ..options.improve.clone()
+    }
+}
+
 /// One compatible mesh of corresponding parts, valid in both shapes, improved to the wanted
 /// density (see the module docs). Errors name the part when there are several.
 pub fn compatible_mesh(
@@ -57,23 +81,10 @@ pub fn compatible_mesh(
     let (total_s, total_t) = (total(0), total(1));
     let mut meshes = Vec::with_capacity(parts.len());
     for (k, (source, target)) in parts.iter().enumerate() {
-        let blame = |e: MeshError| {
-            if parts.len() == 1 {
-                e
-            } else {
-                MeshError::InPart {
-                    part: k,
-                    defect: Box::new(e),
-                }
-            }
-        };
-        let (mut mesh, _) = initial_mesh_with(source, target, &options.overlay).map_err(blame)?;
+        let blame = in_part(parts.len(), k);
+        let (mut mesh, _) = initial_mesh_with(source, target, &options.overlay).map_err(&blame)?;
         let share = 0.5 * (source.area().abs() / total_s + target.area().abs() / total_t);
-        let wanted = (options.improve.vertices as f64 * share).round() as usize;
-        let improve_options = ImproveOptions {
-            vertices: wanted.max(VERTICES_PER_BOUNDARY_POINT.saturating_mul(boundary_len(source))),
-            ..options.improve.clone()
-        };
+        let improve_options = part_improve(options, share, boundary_len(source));
         improve(&mut mesh, &improve_options).map_err(|e| blame(MeshError::Improve(e)))?;
         meshes.push(mesh);
     }
@@ -125,37 +136,24 @@ pub fn compatible_meshes(
     let parts = first.len();
     let mut meshes = Vec::with_capacity(parts);
     for p in 0..parts {
-        let blame = |e: MeshError| {
-            if parts == 1 {
-                e
-            } else {
-                MeshError::InPart {
-                    part: p,
-                    defect: Box::new(e),
-                }
-            }
-        };
+        let blame = in_part(parts, p);
         let regions: Vec<&Region> = shapes.iter().map(|s| &s[p]).collect();
-        let (mut mesh, _) = initial_meshes(&regions, &options.overlay).map_err(blame)?;
+        let (mut mesh, _) = initial_meshes(&regions, &options.overlay).map_err(&blame)?;
         let share = regions
             .iter()
             .zip(&totals)
             .map(|(r, t)| r.area().abs() / t)
             .sum::<f64>()
             / regions.len() as f64;
-        let wanted = (options.improve.vertices as f64 * share).round() as usize;
-        let improve_options = ImproveOptions {
-            vertices: wanted
-                .max(VERTICES_PER_BOUNDARY_POINT.saturating_mul(boundary_len(regions[0]))),
-            ..options.improve.clone()
-        };
+        let improve_options = part_improve(options, share, boundary_len(regions[0]));
         improve_shapes(&mut mesh, &improve_options).map_err(|e| blame(MeshError::Improve(e)))?;
         meshes.push(mesh);
     }
     Ok(join_n(meshes))
 }
 
-/// [`join`] for N-shape meshes.
+/// Joins N-shape meshes of disjoint parts: all boundaries first (part order), then all
+/// Steiner vertices (part order).
 fn join_n(meshes: Vec<CompatibleShapes>) -> CompatibleShapes {
     let ns = meshes.first().map_or(0, |m| m.positions.len());
     let boundary: usize = meshes.iter().map(|m| m.boundary).sum();
@@ -191,40 +189,25 @@ fn join_n(meshes: Vec<CompatibleShapes>) -> CompatibleShapes {
 }
 
 /// Joins meshes of disjoint parts: all boundaries first (part order), then all Steiner
-/// vertices (part order).
+/// vertices (part order); [`join_n`] with the source and target as its two shapes.
 fn join(meshes: Vec<CompatibleMesh>) -> CompatibleMesh {
-    let boundary: usize = meshes.iter().map(|m| m.boundary).sum();
-    let mut out = CompatibleMesh {
-        source: Vec::new(),
-        target: Vec::new(),
-        triangles: Vec::new(),
-        boundary,
-    };
-    let (mut next_boundary, mut next_steiner) = (0, boundary);
-    let mut offsets = Vec::with_capacity(meshes.len());
-    for m in &meshes {
-        offsets.push((next_boundary, next_steiner));
-        next_boundary += m.boundary;
-        next_steiner += m.source.len() - m.boundary;
+    let shapes = meshes
+        .into_iter()
+        .map(|m| CompatibleShapes {
+            positions: vec![m.source, m.target],
+            triangles: m.triangles,
+            boundary: m.boundary,
+        })
+        .collect();
+    let mut joined = join_n(shapes);
+    let target = joined.positions.pop().unwrap_or_default();
+    let source = joined.positions.pop().unwrap_or_default();
+    CompatibleMesh {
+        source,
+        target,
+        triangles: joined.triangles,
+        boundary: joined.boundary,
     }
-    out.source.resize(next_steiner, glam::DVec2::ZERO);
-    out.target.resize(next_steiner, glam::DVec2::ZERO);
-    for (m, &(b0, s0)) in meshes.iter().zip(&offsets) {
-        let index = |v: usize| {
-            if v < m.boundary {
-                b0 + v
-            } else {
-                s0 + v - m.boundary
-            }
-        };
-        for v in 0..m.source.len() {
-            out.source[index(v)] = m.source[v];
-            out.target[index(v)] = m.target[v];
-        }
-        out.triangles
-            .extend(m.triangles.iter().map(|t| t.map(index)));
-    }
-    out
 }
 
 #[cfg(test)]

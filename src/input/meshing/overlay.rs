@@ -759,8 +759,7 @@ fn ta_walk_b(
 }
 
 /// Triangulates one convex cell (ids in counter-clockwise order) so that every triangle is
-/// positive in both geometries: the fan from the apex with the best worst triangle, or, if
-/// no apex works, a fan around a new Steiner point at the vertex mean.
+/// positive in both geometries (see [`fan_cell_in`]).
 fn fan_cell(a: &[DVec2], b: &[DVec2], cell: &[u32], out: &mut CycleMesh) -> Result<(), MeshError> {
     let n = a.len();
     let pos = |g: &[DVec2], s: &[DVec2], id: u32| -> DVec2 {
@@ -770,40 +769,61 @@ fn fan_cell(a: &[DVec2], b: &[DVec2], cell: &[u32], out: &mut CycleMesh) -> Resu
             s[id as usize - n]
         }
     };
-    let k = cell.len();
-    if k < 3 {
+    if cell.len() < 3 {
         return Err(MeshError::Degenerate {
             what: "cell with fewer than 3 corners".into(),
         });
     }
     let pa: Vec<DVec2> = cell.iter().map(|&id| pos(a, &out.steiner_a, id)).collect();
     let pb: Vec<DVec2> = cell.iter().map(|&id| pos(b, &out.steiner_b, id)).collect();
-    let best = best_fan_apex(&[&pa, &pb]);
+    let centre = (n + out.steiner_a.len()) as u32;
+    if let Some(c) = fan_cell_in(&[&pa, &pb], cell, centre, &mut out.tris)? {
+        out.steiner_a.push(c[0]);
+        out.steiner_b.push(c[1]);
+    }
+    Ok(())
+}
+
+/// Triangulates one convex cell (ids `cell` counter-clockwise, at least 3; its corners
+/// `corners[g]` in each shape g) into `tris` so that every triangle is clearly positive in
+/// every shape: the fan from the apex with the best worst triangle, or, if no apex works, a
+/// fan around a new Steiner point with id `centre` at the vertex mean of each shape, whose
+/// positions it returns (for the caller to record).
+pub(crate) fn fan_cell_in(
+    corners: &[&[DVec2]],
+    cell: &[u32],
+    centre: u32,
+    tris: &mut Vec<[u32; 3]>,
+) -> Result<Option<Vec<DVec2>>, MeshError> {
+    let k = cell.len();
+    let best = best_fan_apex(corners);
     if best.0 > 0.0 {
         let s = best.1;
         for t in 1..k - 1 {
-            out.tris
-                .push([cell[s], cell[(s + t) % k], cell[(s + t + 1) % k]]);
+            tris.push([cell[s], cell[(s + t) % k], cell[(s + t + 1) % k]]);
         }
-        return Ok(());
+        return Ok(None);
     }
-    let ca = pa.iter().copied().sum::<DVec2>() / k as f64;
-    let cb = pb.iter().copied().sum::<DVec2>() / k as f64;
+    let centres: Vec<DVec2> = corners
+        .iter()
+        .map(|g| g.iter().copied().sum::<DVec2>() / k as f64)
+        .collect();
     for t in 0..k {
         let u = (t + 1) % k;
-        if !clearly_positive(ca, pa[t], pa[u]) || !clearly_positive(cb, pb[t], pb[u]) {
+        if corners
+            .iter()
+            .zip(&centres)
+            .any(|(g, &c)| !clearly_positive(c, g[t], g[u]))
+        {
             return Err(MeshError::Degenerate {
                 what: format!("a {k}-corner overlay cell is flat in one shape"),
             });
         }
     }
-    let c = (n + out.steiner_a.len()) as u32;
-    out.steiner_a.push(ca);
-    out.steiner_b.push(cb);
     for t in 0..k {
-        out.tris.push([c, cell[t], cell[(t + 1) % k]]);
+        tris.push([centre, cell[t], cell[(t + 1) % k]]);
     }
-    Ok(())
+    Ok(Some(centres))
 }
 
 /// Which of the two triangulation orders the overlay used, and its size (for diagnostics).
@@ -886,7 +906,6 @@ pub fn initial_mesh_with(
     let cycle: Cycle = build_cycle(source, target)?;
     let (cm, mut stats) = compatible_cycle(&cycle.p, &cycle.q, opts)?;
     stats.routed_bridges = cycle.routed;
-    let n = cycle.p.len();
     let boundary = cycle.boundary;
     let extra = cycle.extra_p.len();
     let mut src: Vec<DVec2> = Vec::with_capacity(boundary + extra + cm.steiner_a.len());
@@ -897,14 +916,7 @@ pub fn initial_mesh_with(
     tgt.extend(&cycle.extra_q);
     src.extend(&cm.steiner_a);
     tgt.extend(&cm.steiner_b);
-    let base = boundary + extra;
-    let map = |id: u32| -> usize {
-        if (id as usize) < n {
-            cycle.vertex[id as usize]
-        } else {
-            base + id as usize - n
-        }
-    };
+    let map = |id: u32| output_vertex(&cycle.vertex, boundary + extra, id);
     let triangles: Vec<[usize; 3]> = cm
         .tris
         .iter()
@@ -930,10 +942,22 @@ pub fn initial_mesh_with(
     ))
 }
 
+/// The output vertex of overlay id `id`: a cycle position's (`vertex`, one per position;
+/// bridge copies share one), or for a Steiner point (ids from `vertex.len()` on) its slot
+/// after the `base` ring and bridge points.
+pub(crate) fn output_vertex(vertex: &[usize], base: usize, id: u32) -> usize {
+    let n = vertex.len();
+    if (id as usize) < n {
+        vertex[id as usize]
+    } else {
+        base + id as usize - n
+    }
+}
+
 /// The corner of a convex cell (its corners `cells[g]` in each shape g, all of one length k ≥ 3)
 /// whose fan is best in every shape: (the worst quality of its triangles over all shapes, −1
 /// when one is not clearly positive; the corner). A worst of at most 0 means no corner works.
-pub(crate) fn best_fan_apex(cells: &[&[DVec2]]) -> (f64, usize) {
+fn best_fan_apex(cells: &[&[DVec2]]) -> (f64, usize) {
     let k = cells.first().map_or(0, |c| c.len());
     let mut best = (f64::NEG_INFINITY, 0usize);
     for s in 0..k {

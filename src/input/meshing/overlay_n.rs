@@ -26,8 +26,8 @@ use crate::input::meshing::bridge::build_cycle_n;
 use crate::input::meshing::error::MeshError;
 use crate::input::meshing::geom::clearly_positive;
 use crate::input::meshing::overlay::{
-    CycleTri, FastHash, OverlayOptions, ROUNDS, best_fan_apex, crossings_with, reduce_crossings_n,
-    triangulate_cycle, triangulate_like,
+    CycleTri, FastHash, OverlayOptions, ROUNDS, crossings_with, fan_cell_in, output_vertex,
+    reduce_crossings_n, triangulate_cycle, triangulate_like,
 };
 use crate::input::meshing::polygon::delaunay_flips;
 use crate::input::meshing::validate::validate_pair;
@@ -440,12 +440,10 @@ fn overlay_n(pts: &[Vec<DVec2>], ts: &[CycleTri], d: &[[i64; 2]]) -> Result<Cycl
 }
 
 /// Triangulates one convex cell (ids counter-clockwise) so that every triangle is clearly
-/// positive in every shape: the fan from the apex with the best worst triangle, or, if no
-/// apex works, a fan around a new Steiner point at the vertex mean.
+/// positive in every shape (see [`fan_cell_in`]).
 fn fan_cell_n(pts: &[Vec<DVec2>], cell: &[u32], out: &mut CycleMeshN) -> Result<(), MeshError> {
     let n = pts[0].len();
-    let k = cell.len();
-    if k < 3 {
+    if cell.len() < 3 {
         return Err(MeshError::Degenerate {
             what: "N-shape overlay: a cell with fewer than 3 corners".into(),
         });
@@ -464,34 +462,11 @@ fn fan_cell_n(pts: &[Vec<DVec2>], cell: &[u32], out: &mut CycleMeshN) -> Result<
         })
         .collect();
     let corners: Vec<&[DVec2]> = geo.iter().map(Vec::as_slice).collect();
-    let best = best_fan_apex(&corners);
-    if best.0 > 0.0 {
-        let s = best.1;
-        for t in 1..k - 1 {
-            out.tris
-                .push([cell[s], cell[(s + t) % k], cell[(s + t + 1) % k]]);
+    let centre = (n + out.steiner[0].len()) as u32;
+    if let Some(c) = fan_cell_in(&corners, cell, centre, &mut out.tris)? {
+        for (st, p) in out.steiner.iter_mut().zip(c) {
+            st.push(p);
         }
-        return Ok(());
-    }
-    let centres: Vec<DVec2> = geo
-        .iter()
-        .map(|g| g.iter().copied().sum::<DVec2>() / k as f64)
-        .collect();
-    for (g, &c) in geo.iter().zip(&centres) {
-        for t in 0..k {
-            if !clearly_positive(c, g[t], g[(t + 1) % k]) {
-                return Err(MeshError::Degenerate {
-                    what: format!("a {k}-corner overlay cell is flat in one shape"),
-                });
-            }
-        }
-    }
-    let c = (n + out.steiner[0].len()) as u32;
-    for (st, centre) in out.steiner.iter_mut().zip(centres) {
-        st.push(centre);
-    }
-    for t in 0..k {
-        out.tris.push([c, cell[t], cell[(t + 1) % k]]);
     }
     Ok(())
 }
@@ -563,14 +538,7 @@ fn assemble(
             v
         })
         .collect();
-    let base = boundary + extra;
-    let map = |id: u32| -> usize {
-        if (id as usize) < n {
-            cycle.vertex[id as usize]
-        } else {
-            base + id as usize - n
-        }
-    };
+    let map = |id: u32| output_vertex(&cycle.vertex, boundary + extra, id);
     let triangles: Vec<[usize; 3]> = cm.tris.iter().map(|t| t.map(map)).collect();
     for t in &triangles {
         for p in &positions {

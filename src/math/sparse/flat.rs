@@ -451,6 +451,29 @@ mod tests {
         assert!(error < 1e-4, "{error:e}");
     }
 
+    /// The lower triangle of the triplets (duplicate-free) in compressed columns, sorted.
+    fn lower_columns(
+        n: usize,
+        triplets: &[(usize, usize, f64)],
+    ) -> (Vec<usize>, Vec<usize>, Vec<f64>) {
+        let mut lower: Vec<(usize, usize, f64)> = triplets
+            .iter()
+            .copied()
+            .filter(|&(i, j, _)| i >= j)
+            .collect();
+        lower.sort_by_key(|&(i, j, _)| (j, i));
+        let mut col_ptr = vec![0usize; n + 1];
+        for &(_, j, _) in &lower {
+            col_ptr[j + 1] += 1;
+        }
+        for j in 0..n {
+            col_ptr[j + 1] += col_ptr[j];
+        }
+        let rows = lower.iter().map(|&(i, _, _)| i).collect();
+        let values = lower.iter().map(|&(_, _, v)| v).collect();
+        (col_ptr, rows, values)
+    }
+
     #[test]
     fn factorising_straight_into_the_flat_factor_gives_the_same_factor() {
         // The layout built beside the numeric factorisation, from the analysis alone, holds
@@ -458,23 +481,7 @@ mod tests {
         // bit, for a supernodal (large) and a simplicial (small) factor.
         for (w, h) in [(300, 90), (6, 5)] {
             let n = w * h;
-            let triplets = grid_laplacian(w, h, 0.01);
-            let lower: Vec<(usize, usize, f64)> = triplets
-                .iter()
-                .copied()
-                .filter(|&(i, j, _)| i >= j)
-                .collect();
-            let mut col_ptr = vec![0usize; n + 1];
-            for &(_, j, _) in &lower {
-                col_ptr[j + 1] += 1;
-            }
-            for j in 0..n {
-                col_ptr[j + 1] += col_ptr[j];
-            }
-            let mut sorted = lower.clone();
-            sorted.sort_by_key(|&(i, j, _)| (j, i));
-            let rows: Vec<usize> = sorted.iter().map(|&(i, _, _)| i).collect();
-            let values: Vec<f64> = sorted.iter().map(|&(_, _, v)| v).collect();
+            let (col_ptr, rows, values) = lower_columns(n, &grid_laplacian(w, h, 0.01));
             let analysis =
                 SparseCholesky::analyse_lower(n, col_ptr.clone(), rows.clone()).expect("valid");
             let direct = analysis.factor_flat(values.clone()).expect("SPD");
@@ -496,22 +503,10 @@ mod tests {
         }
         // A singular matrix (a grid Laplacian alone) is refused as by `factor`.
         let (w, h) = (5, 4);
-        let mut lower: Vec<(usize, usize, f64)> = grid_laplacian(w, h, 0.0)
-            .into_iter()
-            .filter(|&(i, j, _)| i >= j)
-            .collect();
-        lower.sort_by_key(|&(i, j, _)| (j, i));
-        let mut col_ptr = vec![0usize; w * h + 1];
-        for &(_, j, _) in &lower {
-            col_ptr[j + 1] += 1;
-        }
-        for j in 0..w * h {
-            col_ptr[j + 1] += col_ptr[j];
-        }
-        let rows = lower.iter().map(|&(i, _, _)| i).collect();
+        let (col_ptr, rows, values) = lower_columns(w * h, &grid_laplacian(w, h, 0.0));
         let analysis = SparseCholesky::analyse_lower(w * h, col_ptr, rows).expect("valid");
         assert!(matches!(
-            analysis.factor_flat(lower.iter().map(|&(_, _, v)| v).collect()),
+            analysis.factor_flat(values),
             Err(crate::math::sparse::SparseError::NotPositiveDefinite)
         ));
     }
