@@ -61,6 +61,7 @@ pub use error::{Error, Result};
 pub use math::dim::{Dim, Plane, RigidMotion, Space, Tet, Triangle};
 pub use math::point::Point;
 pub use mesh::boundary::{Boundary, BoundaryPart};
+pub use mesh::colour::Colour;
 pub use mesh::pair::{AnyPair, Pair, Pair3, PairError};
 pub use mesh::tetrise::TetMode;
 pub use method::energy::{Energy, TERMS, TermInfo, Weights};

@@ -3,6 +3,7 @@
 
 pub(crate) mod align;
 pub mod boundary;
+pub mod colour;
 pub(crate) mod crossing;
 pub(crate) mod normalisation;
 pub mod pair;
