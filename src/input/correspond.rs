@@ -20,8 +20,7 @@
 //! [`placed_shift`] compares the points as placed, each whole shape normalised by its own
 //! centroid and RMS radius (translation and uniform scale allowed, rotation not), and keeps the
 //! shift with the least sum of squared distances. [`assign`] matches parts and holes of two
-//! shapes by normalised position and size: exhaustively for up to [`EXHAUSTIVE_ASSIGN`] items,
-//! greedily (cheapest pair first) beyond.
+//! shapes by normalised position and size, optimally (the Hungarian method, [`assign_partial`]).
 
 use glam::DVec2;
 
@@ -45,9 +44,6 @@ pub enum MatchMode {
     )]
     Rotation,
 }
-
-/// Most items [`assign`] matches by trying every permutation (8! = 40320 orders).
-pub const EXHAUSTIVE_ASSIGN: usize = 8;
 
 /// A shape's normalisation: `(p − centre) / scale`.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -87,50 +83,104 @@ pub fn placed_shift(source: &[DVec2], target: &[DVec2], a: &Placement, b: &Place
 }
 
 /// A one-to-one assignment of `source` items to `target` items (same count) minimising the sum
-/// of `cost[i][j]`: `result[i]` is the target item of source item i. Exhaustive for at most
-/// [`EXHAUSTIVE_ASSIGN`] items (ties to the lexicographically first order), greedy beyond
-/// (cheapest remaining pair first, ties by index).
+/// of `cost[i][j]`: `result[i]` is the target item of source item i ([`assign_partial`] on a
+/// square matrix).
 pub fn assign(cost: &[Vec<f64>]) -> Vec<usize> {
-    let n = cost.len();
-    if n <= EXHAUSTIVE_ASSIGN {
-        let mut order: Vec<usize> = (0..n).collect();
-        let mut best = (f64::INFINITY, order.clone());
-        permute(&mut order, 0, cost, &mut best);
-        return best.1;
+    assign_partial(cost, cost.len())
+        .into_iter()
+        .enumerate()
+        .map(|(i, j)| j.unwrap_or(i))
+        .collect()
+}
+
+/// The least-cost assignment of a rectangular `rows × columns` cost matrix: `result[i]` is the
+/// column of row i, or `None` for the `rows − columns` rows left without one when there are
+/// more rows than columns (every column is then used once). With at least as many columns as
+/// rows every row gets a distinct column. Missing entries and NaN cost infinity.
+///
+/// The Hungarian method (Kuhn 1955, Munkres 1957) with potentials, O(r²c) for r ≤ c: exact,
+/// deterministic (the first minimum found in index order wins ties).
+pub fn assign_partial(cost: &[Vec<f64>], columns: usize) -> Vec<Option<usize>> {
+    let rows = cost.len();
+    let at = |i: usize, j: usize| {
+        let c = cost[i].get(j).copied().unwrap_or(f64::INFINITY);
+        if c.is_nan() {
+            f64::INFINITY
+        } else {
+            c.min(1e300)
+        }
+    };
+    if rows == 0 || columns == 0 {
+        return vec![None; rows];
     }
-    let mut pairs: Vec<(f64, usize, usize)> = (0..n)
-        .flat_map(|i| (0..n).map(move |j| (i, j)))
-        .map(|(i, j)| (cost[i].get(j).copied().unwrap_or(f64::INFINITY), i, j))
-        .collect();
-    pairs.sort_by(|x, y| x.0.total_cmp(&y.0).then((x.1, x.2).cmp(&(y.1, y.2))));
-    let mut result = vec![usize::MAX; n];
-    let mut used = vec![false; n];
-    for (_, i, j) in pairs {
-        if result[i] == usize::MAX && !used[j] {
-            result[i] = j;
-            used[j] = true;
+    // Work on n ≤ m: rows over columns, or the transpose.
+    let transposed = rows > columns;
+    let (n, m) = if transposed {
+        (columns, rows)
+    } else {
+        (rows, columns)
+    };
+    let a = |i: usize, j: usize| if transposed { at(j, i) } else { at(i, j) };
+    // 1-based potentials u (rows), v (columns); way[j] the previous column on the path;
+    // p[j] the row of column j (0: none).
+    let (mut u, mut v) = (vec![0.0f64; n + 1], vec![0.0f64; m + 1]);
+    let (mut p, mut way) = (vec![0usize; m + 1], vec![0usize; m + 1]);
+    for i in 1..=n {
+        p[0] = i;
+        let mut j0 = 0usize;
+        let mut minv = vec![f64::INFINITY; m + 1];
+        let mut used = vec![false; m + 1];
+        loop {
+            used[j0] = true;
+            let i0 = p[j0];
+            let (mut delta, mut j1) = (f64::INFINITY, 0usize);
+            for j in 1..=m {
+                if !used[j] {
+                    let cur = a(i0 - 1, j - 1) - u[i0] - v[j];
+                    if cur < minv[j] {
+                        minv[j] = cur;
+                        way[j] = j0;
+                    }
+                    if minv[j] < delta {
+                        delta = minv[j];
+                        j1 = j;
+                    }
+                }
+            }
+            if j1 == 0 {
+                break; // only infinite costs remain (cannot happen with the clamp)
+            }
+            for j in 0..=m {
+                if used[j] {
+                    u[p[j]] += delta;
+                    v[j] -= delta;
+                } else {
+                    minv[j] -= delta;
+                }
+            }
+            j0 = j1;
+            if p[j0] == 0 {
+                break;
+            }
+        }
+        while j0 != 0 {
+            let j1 = way[j0];
+            p[j0] = p[j1];
+            j0 = j1;
+        }
+    }
+    let mut result = vec![None; rows];
+    for j in 1..=m {
+        if p[j] != 0 {
+            let (row, col) = if transposed {
+                (j - 1, p[j] - 1)
+            } else {
+                (p[j] - 1, j - 1)
+            };
+            result[row] = Some(col);
         }
     }
     result
-}
-
-/// Tries every order of `order[k..]` (Heap-free lexicographic recursion), keeping the cheapest.
-fn permute(order: &mut [usize], k: usize, cost: &[Vec<f64>], best: &mut (f64, Vec<usize>)) {
-    let n = order.len();
-    if k == n {
-        let c: f64 = (0..n)
-            .map(|i| cost[i].get(order[i]).copied().unwrap_or(f64::INFINITY))
-            .sum();
-        if c < best.0 {
-            *best = (c, order.to_vec());
-        }
-        return;
-    }
-    for i in k..n {
-        order[k..=i].rotate_right(1);
-        permute(order, k + 1, cost, best);
-        order[k..=i].rotate_left(1);
-    }
 }
 
 /// A re-indexing of the target: `target'[i] = target[(shift ± i) mod n]` (− when reversed).
@@ -349,28 +399,55 @@ mod tests {
         assert_eq!(placed_shift(&source, &source[..3], &unit, &unit), 0);
     }
 
+    /// The least total over every injective map of the smaller side, by brute force.
+    fn brute(c: &[Vec<f64>], rows: usize, cols: usize) -> f64 {
+        let (n, m) = (rows.min(cols), rows.max(cols));
+        let at = |i: usize, j: usize| if rows <= cols { c[i][j] } else { c[j][i] };
+        let mut best = f64::INFINITY;
+        for code in 0..m.pow(n as u32) {
+            let p: Vec<usize> = (0..n).map(|d| code / m.pow(d as u32) % m).collect();
+            let mut seen = vec![false; m];
+            if p.iter().all(|&j| !std::mem::replace(&mut seen[j], true)) {
+                best = best.min(p.iter().enumerate().map(|(i, &j)| at(i, j)).sum());
+            }
+        }
+        best
+    }
+
     #[test]
-    fn assignment_is_optimal_for_small_counts_and_greedy_beyond() {
+    fn assignment_is_optimal_against_brute_force() {
         // The greedy choice (0→0 at cost 1) forces 1→1 at cost 100; optimal is 0→1, 1→0.
         let cost = vec![vec![1.0, 2.0], vec![3.0, 100.0]];
         assert_eq!(assign(&cost), vec![1, 0]);
-        // Exhaustive on a random-looking 6×6 against a brute force written out here.
-        let c: Vec<Vec<f64>> = (0..6)
-            .map(|i| (0..6).map(|j| ((i * 7 + j * 13) % 11) as f64).collect())
-            .collect();
-        let got = assign(&c);
-        let total = |p: &[usize]| p.iter().enumerate().map(|(i, &j)| c[i][j]).sum::<f64>();
-        let mut best = f64::INFINITY;
-        for code in 0..6usize.pow(6) {
-            let p: Vec<usize> = (0..6).map(|d| code / 6usize.pow(d) % 6).collect();
-            let mut seen = [false; 6];
-            if p.iter().all(|&j| !std::mem::replace(&mut seen[j], true)) {
-                best = best.min(total(&p));
+        for (rows, cols) in [(6, 6), (3, 6), (6, 3), (1, 5), (5, 1), (4, 4)] {
+            for seed in 0..5usize {
+                let c: Vec<Vec<f64>> = (0..rows)
+                    .map(|i| {
+                        (0..cols)
+                            .map(|j| ((i * 7 + j * 13 + seed * 5) % 11) as f64 + 0.1 * seed as f64)
+                            .collect()
+                    })
+                    .collect();
+                let got = assign_partial(&c, cols);
+                let used: Vec<usize> = got.iter().flatten().copied().collect();
+                assert_eq!(used.len(), rows.min(cols));
+                let mut sorted = used.clone();
+                sorted.sort_unstable();
+                sorted.dedup();
+                assert_eq!(sorted.len(), used.len(), "a column used twice");
+                let total: f64 = got
+                    .iter()
+                    .enumerate()
+                    .filter_map(|(i, j)| j.map(|j| c[i][j]))
+                    .sum();
+                assert!(
+                    (total - brute(&c, rows, cols)).abs() < 1e-9,
+                    "{rows}x{cols} {seed}"
+                );
             }
         }
-        assert_eq!(total(&got), best);
-        // Beyond the exhaustive limit: a permutation, identity on a diagonal-cheap matrix.
-        let n = EXHAUSTIVE_ASSIGN + 3;
+        // Large: identity on a diagonal-cheap matrix.
+        let n = 40;
         let d: Vec<Vec<f64>> = (0..n)
             .map(|i| {
                 (0..n)
@@ -380,5 +457,6 @@ mod tests {
             .collect();
         assert_eq!(assign(&d), (0..n).collect::<Vec<_>>());
         assert!(assign(&[]).is_empty());
+        assert_eq!(assign_partial(&[vec![], vec![]], 0), vec![None, None]);
     }
 }

@@ -3,10 +3,13 @@
 
 pub mod builtin;
 pub mod correspond;
+pub mod cut;
+pub mod fit;
 pub mod meshing;
 pub mod obj;
 pub mod outline;
 pub mod pair_file;
+pub mod partner;
 pub mod prepare;
 pub mod read;
 pub mod sample;

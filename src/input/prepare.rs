@@ -17,6 +17,7 @@ use std::path::{Path, PathBuf};
 
 use crate::error::{Error, Result};
 use crate::input::correspond::MatchMode;
+use crate::input::fit::Fit;
 use crate::input::meshing::improve::ImproveOptions;
 use crate::input::meshing::{CompatibleMesh, MeshOptions, Region, compatible_mesh};
 use crate::input::obj::{ObjError, ObjTemplate, obj_pair, parse_pair, plane_pair, space_pair};
@@ -45,6 +46,8 @@ pub struct PrepareOptions {
     pub refine: u32,
     /// The id of the SVG path to use (default: the first closed path).
     pub path_id: Option<String>,
+    /// How two SVG files are brought to one size ([`Fit`]; default: their viewBoxes).
+    pub fit: Fit,
 }
 
 impl PrepareOptions {
@@ -94,6 +97,7 @@ impl PrepareOptions {
             start: self.start,
             points: self.points,
             path_id: self.path_id.clone(),
+            fit: self.fit,
             ..SampleOptions::default()
         }
     }
@@ -109,6 +113,7 @@ impl Default for PrepareOptions {
             vertices: Self::DEFAULT_VERTICES,
             refine: Self::DEFAULT_REFINE,
             path_id: None,
+            fit: Fit::default(),
         }
     }
 }
@@ -190,7 +195,7 @@ pub fn pair_from_svgs(source: &Path, target: &Path, options: &PrepareOptions) ->
         .file_stem()
         .zip(target.file_stem())
         .map(|(a, b)| format!("{}-to-{}", a.to_string_lossy(), b.to_string_lossy()));
-    pair_from_regions(name, &parts, options, source)
+    pair_from_regions(name, &parts.regions, options, source)
 }
 
 /// The pair of two OBJ meshes with the same faces, in the plane (z ignored).
@@ -259,11 +264,12 @@ pub fn load(source: &Source, options: &PrepareOptions) -> Result<Pair> {
     }
 }
 
-/// The canvas the pair's shapes are drawn on when `source` is two SVG files: the union of
-/// both files' canvases ([`crate::input::svg::canvas`]), `[x, y, width, height]` with y down,
-/// for [`crate::record::trajectory::Trajectory::view_box`]; `None` for any other input.
-/// Errors name the file that does not parse.
-pub fn view_box(source: &Source) -> Result<Option<[f64; 4]>> {
+/// The canvas the pair's shapes are drawn on when `source` is two SVG files, `[x, y, width,
+/// height]` with y down, for [`crate::record::trajectory::Trajectory::view_box`]; `None` for any
+/// other input. With `fit` [`Fit::ViewBox`] or [`Fit::Bbox`] the target is drawn in the source's
+/// frame, so this is the source's canvas ([`crate::input::svg::canvas`]); with [`Fit::None`] it
+/// is the union of both files' canvases. Errors name the file that does not parse.
+pub fn view_box(source: &Source, fit: Fit) -> Result<Option<[f64; 4]>> {
     let Source::Files(a, b) = source else {
         return Ok(None);
     };
@@ -271,7 +277,11 @@ pub fn view_box(source: &Source) -> Result<Option<[f64; 4]>> {
         return Ok(None);
     }
     let canvas = |path: &Path| crate::input::svg::canvas(&read(path)?).map_err(|e| bad(path, e));
-    let (p, q) = (canvas(a)?, canvas(b)?);
+    let p = canvas(a)?;
+    if fit != Fit::None {
+        return Ok(Some(p));
+    }
+    let q = canvas(b)?;
     let (x0, y0) = (p[0].min(q[0]), p[1].min(q[1]));
     let x1 = (p[0] + p[2]).max(q[0] + q[2]);
     let y1 = (p[1] + p[3]).max(q[1] + q[3]);
@@ -467,16 +477,18 @@ pub fn shapes_from_svgs(
     let texts: Vec<String> = paths.iter().map(|p| read(p)).collect::<Result<_>>()?;
     let mut pairs = Vec::with_capacity(paths.len() - 1);
     for k in 1..paths.len() {
-        let p = region_pairs(&texts[0], &texts[k], &options.sample_options()).map_err(|e| {
-            bad(
-                if e.side() == Some(Side::Source) {
-                    &paths[0]
-                } else {
-                    &paths[k]
-                },
-                e,
-            )
-        })?;
+        let p = region_pairs(&texts[0], &texts[k], &options.sample_options())
+            .map_err(|e| {
+                bad(
+                    if e.side() == Some(Side::Source) {
+                        &paths[0]
+                    } else {
+                        &paths[k]
+                    },
+                    e,
+                )
+            })?
+            .regions;
         if let Some(first) = pairs.first() {
             let first: &Vec<(Region, Region)> = first;
             if p.len() != first.len() {

@@ -35,9 +35,15 @@ use std::collections::BinaryHeap;
 
 use glam::DVec2;
 
-use crate::input::correspond::{MatchMode, Placement, assign, best_correspondence, placed_shift};
+use crate::input::correspond::{
+    MatchMode, Placement, assign_partial, best_correspondence, placed_shift,
+};
+use crate::input::cut::{Want, cut};
+use crate::input::fit::{Fit, Similarity};
 use crate::input::meshing::Region;
-use crate::input::svg::{Contour, Shape, SvgError, read_shape, touching_segments};
+use crate::input::partner::{PartCosts, Unit, match_parts};
+use crate::input::svg::{Contour, Part, Shape, SvgError, read_shape, touching_segments};
+use crate::math::geometry::{Bounds, point_in_polygon, polygon_centroid};
 use crate::mesh::pair::Side;
 
 /// Default sampling tolerance, as a fraction of the bounding-box diagonal of the whole shape.
@@ -77,6 +83,8 @@ pub struct SampleOptions {
     pub points: Option<usize>,
     /// Read only the element with this id, in both files.
     pub path_id: Option<String>,
+    /// How the target is brought to the source's size ([`Fit`]).
+    pub fit: Fit,
 }
 
 impl Default for SampleOptions {
@@ -88,6 +96,7 @@ impl Default for SampleOptions {
             start: DEFAULT_START,
             points: DEFAULT_POINTS,
             path_id: None,
+            fit: Fit::ViewBox,
         }
     }
 }
@@ -218,98 +227,312 @@ impl SampleOptions {
     }
 }
 
-/// Reads two SVG texts and returns their matched regions: pair k is source part k with the
-/// target part matched to it, ring r ↔ ring r (outer, then holes in matched order), point i ↔
-/// point i, equal counts, outer rings counter-clockwise and holes clockwise in both.
+/// Matched regions, each with the parts of the two files it comes from.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Matched {
+    /// The region pairs: ring r ↔ ring r (outer, then holes), point i ↔ point i, equal counts,
+    /// outer rings counter-clockwise and holes clockwise in both.
+    pub regions: Vec<(Region, Region)>,
+    /// For each region pair, where it comes from.
+    pub origins: Vec<Origin>,
+}
+
+/// Where one matched region pair comes from: a part of each file, or a point.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub struct Origin {
+    /// The source file's part (document order); `None` when the region grows out of a point
+    /// in the source.
+    pub source: Option<usize>,
+    /// The target file's part; `None` when the region shrinks into a point in the target.
+    pub target: Option<usize>,
+    /// Whether the region is one of several pieces cut from one part.
+    pub piece: bool,
+}
+
+/// Reads two SVG texts and returns their matched regions (see the module docs): every part
+/// and hole of either file is in exactly one region pair, whole, as a piece of a cut part, or
+/// as a point it grows out of.
 pub fn region_pairs(
     source_svg: &str,
     target_svg: &str,
     options: &SampleOptions,
-) -> Result<Vec<(Region, Region)>, ShapeError> {
+) -> Result<Matched, ShapeError> {
     options.validate()?;
     let read = |text: &str, side: Side| {
         read_shape(text, options.path_id.as_deref(), options.corner_angle)
             .map_err(|error| ShapeError::Read { side, error })
     };
     let a = read(source_svg, Side::Source)?;
-    let b = read(target_svg, Side::Target)?;
+    let mut b = read(target_svg, Side::Target)?;
+    let fit = match options.fit {
+        Fit::None => Similarity::IDENTITY,
+        Fit::Bbox => Similarity::fitting(&bounds(&b), &bounds(&a)),
+        Fit::ViewBox => {
+            let canvas = |text: &str, side| {
+                crate::input::svg::canvas(text)
+                    .map(|[x, y, w, h]| Bounds {
+                        min: DVec2::new(x, -(y + h)),
+                        max: DVec2::new(x + w, -y),
+                    })
+                    .map_err(|error| ShapeError::Read { side, error })
+            };
+            Similarity::fitting(
+                &canvas(target_svg, Side::Target)?,
+                &canvas(source_svg, Side::Source)?,
+            )
+        }
+    };
+    if fit != Similarity::IDENTITY {
+        for part in b.parts.iter_mut() {
+            for ring in std::iter::once(&mut part.outer).chain(part.holes.iter_mut()) {
+                for p in ring.points.iter_mut() {
+                    *p = fit.apply(*p);
+                }
+            }
+        }
+    }
     shape_pairs(&a, &b, options)
 }
 
-/// [`region_pairs`] on shapes already read.
+/// The bounding box of a whole shape.
+fn bounds(shape: &Shape) -> Bounds {
+    shape
+        .contours()
+        .fold(Bounds::EMPTY, |b, c| b.union(Bounds::of(&c.points)))
+}
+
+/// Parts of a scaled copy this small (against the part) stand for a point: far below a pixel
+/// at any drawing size, yet far above the pair's degenerate-triangle threshold.
+pub const POINT_SCALE: f64 = 1e-3;
+
+/// One region pair before sampling: the two parts, and whether their rings correspond
+/// point for point as they are (a part and its scaled copy).
+struct UnitParts {
+    a: Part,
+    b: Part,
+    fixed: bool,
+    origin: Origin,
+    /// The touching-check cluster of each side (see [`repair`]).
+    cluster: [usize; 2],
+}
+
+/// [`region_pairs`] on shapes already read (and already fitted).
 pub fn shape_pairs(
     source: &Shape,
     target: &Shape,
     options: &SampleOptions,
-) -> Result<Vec<(Region, Region)>, ShapeError> {
+) -> Result<Matched, ShapeError> {
     options.validate()?;
     let (pa, pb) = (placement(source), placement(target));
-    let (na, nb) = (source.parts.len(), target.parts.len());
-    if na != nb {
-        return Err(ShapeError::PartCount {
-            source_count: na,
-            target_count: nb,
-        });
-    }
-    let part_of = assign(&cost_matrix(
-        &source.parts.iter().map(|p| &p.outer).collect::<Vec<_>>(),
-        &target.parts.iter().map(|p| &p.outer).collect::<Vec<_>>(),
-        &pa,
-        &pb,
-    ));
-    // Ring pairs, part by part: outer ring then matched holes.
-    let mut pairs: Vec<(&Contour, &Contour)> = Vec::new();
-    let mut groups: Vec<usize> = Vec::new(); // rings per part
-    for (i, part) in source.parts.iter().enumerate() {
-        let j = part_of[i];
-        let other = &target.parts[j];
-        if part.holes.len() != other.holes.len() {
-            return Err(ShapeError::HoleCount {
-                part: i,
-                target_part: j,
-                source_count: part.holes.len(),
-                target_count: other.holes.len(),
-            });
+    let costs = part_costs(source, target, &pa, &pb);
+    let mut units: Vec<UnitParts> = Vec::new();
+    let mut next_cluster = 1;
+    let mut cluster = || {
+        next_cluster += 1;
+        next_cluster - 1
+    };
+    let mut points: Vec<(Side, usize)> = Vec::new();
+    for unit in match_parts(&costs) {
+        match unit {
+            Unit::Pair {
+                source: i,
+                target: j,
+            } => units.push(UnitParts {
+                a: source.parts[i].clone(),
+                b: target.parts[j].clone(),
+                fixed: false,
+                origin: Origin {
+                    source: Some(i),
+                    target: Some(j),
+                    piece: false,
+                },
+                cluster: [0, 0],
+            }),
+            Unit::Split {
+                side,
+                part,
+                partners,
+            } => {
+                let (whole, others, pw, po) = match side {
+                    Side::Source => (&source.parts[part], target, &pa, &pb),
+                    Side::Target => (&target.parts[part], source, &pb, &pa),
+                };
+                let wants: Vec<Want> = partners
+                    .iter()
+                    .map(|&k| {
+                        let (c, area) = part_feature(&others.parts[k]);
+                        Want {
+                            centre: pw.centre + (po.apply(c)) * pw.scale,
+                            area: area / (po.scale * po.scale),
+                        }
+                    })
+                    .collect();
+                let pieces = cut(whole, &wants);
+                for (k, &other) in partners.iter().enumerate() {
+                    let piece = match &pieces {
+                        Some(pieces) => pieces[k].clone(),
+                        None if k == 0 => whole.clone(),
+                        None => {
+                            points.push((other_side(side), other));
+                            continue;
+                        }
+                    };
+                    let cut_cluster = if pieces.is_some() { cluster() } else { 0 };
+                    let other_part = others.parts[other].clone();
+                    let (a, b, sa, sb, cl) = match side {
+                        Side::Source => (piece, other_part, part, other, [cut_cluster, 0]),
+                        Side::Target => (other_part, piece, other, part, [0, cut_cluster]),
+                    };
+                    units.push(UnitParts {
+                        a,
+                        b,
+                        fixed: false,
+                        origin: Origin {
+                            source: Some(sa),
+                            target: Some(sb),
+                            piece: pieces.is_some(),
+                        },
+                        cluster: cl,
+                    });
+                }
+            }
+            Unit::Point { side, part } => points.push((side, part)),
         }
-        pairs.push((&part.outer, &other.outer));
-        let hole_of = assign(&cost_matrix(
-            &part.holes.iter().collect::<Vec<_>>(),
-            &other.holes.iter().collect::<Vec<_>>(),
-            &pa,
-            &pb,
-        ));
-        for (h, hole) in part.holes.iter().enumerate() {
-            pairs.push((hole, &other.holes[hole_of[h]]));
-        }
-        groups.push(1 + part.holes.len());
     }
-    if let Some(n) = options.points
-        && n.saturating_mul(pairs.len()) > MAX_POINTS
-    {
-        return Err(ShapeError::TooManyPoints {
-            what: format!("`points` {n} on each of {} rings", pairs.len()),
-            limit: MAX_POINTS,
+    for (side, part) in points {
+        let (p, from, onto) = match side {
+            Side::Source => (&source.parts[part], &pa, &pb),
+            Side::Target => (&target.parts[part], &pb, &pa),
+        };
+        let rings: Vec<&[DVec2]> = std::iter::once(p.outer.points.as_slice())
+            .chain(p.holes.iter().map(|h| h.points.as_slice()))
+            .collect();
+        let (z, _) = interior_point(&rings);
+        let at = onto.centre + from.apply(z) * onto.scale;
+        let tiny = scaled_part(p, z, POINT_SCALE * onto.scale / from.scale, at);
+        let own = cluster();
+        let (a, b, origin, cl) = match side {
+            Side::Source => (
+                p.clone(),
+                tiny,
+                Origin {
+                    source: Some(part),
+                    target: None,
+                    piece: false,
+                },
+                [0, own],
+            ),
+            Side::Target => (
+                tiny,
+                p.clone(),
+                Origin {
+                    source: None,
+                    target: Some(part),
+                    piece: false,
+                },
+                [own, 0],
+            ),
+        };
+        units.push(UnitParts {
+            a,
+            b,
+            fixed: true,
+            origin,
+            cluster: cl,
         });
     }
     let (tol_a, tol_b) = (
         options.tolerance * source.diagonal(),
         options.tolerance * target.diagonal(),
     );
-    let mut rings: Vec<RingPair> = Vec::with_capacity(pairs.len());
-    for (r, &(ca, cb)) in pairs.iter().enumerate() {
-        let start = if r == 0 { options.start } else { None };
-        let mut rp = RingPair::new(ca, cb, &pa, &pb, options.match_mode, start, tol_a, tol_b)?;
-        rp.floor = (crate::input::svg::DENSE_TOLERANCE / options.tolerance).min(1.0);
-        if let Some(n) = options.points
-            && rp.us.len() > n
-        {
-            return Err(ShapeError::TooFewPoints {
-                points: n,
-                ring: r,
-                needed: rp.us.len(),
-            });
+    let floor = (crate::input::svg::DENSE_TOLERANCE / options.tolerance).min(1.0);
+    // Ring pairs, unit by unit: outer ring then holes.
+    let mut rings: Vec<RingPair> = Vec::new();
+    let mut clusters: Vec<[usize; 2]> = Vec::new();
+    let mut groups: Vec<usize> = Vec::new(); // rings per unit
+    for unit in &units {
+        let start = if rings.is_empty() && !unit.fixed {
+            options.start
+        } else {
+            None
+        };
+        let ring_pair = |ca: &Contour, cb: &Contour, fixed: bool, start| {
+            let mut rp = if fixed {
+                RingPair::fixed(ca, cb, tol_a, tol_b)
+            } else {
+                RingPair::new(ca, cb, &pa, &pb, options.match_mode, start, tol_a, tol_b)?
+            };
+            rp.floor = floor;
+            Ok::<RingPair, ShapeError>(rp)
+        };
+        let outer = ring_pair(&unit.a.outer, &unit.b.outer, unit.fixed, start)?;
+        let mut pairs = Vec::new();
+        if unit.fixed {
+            for (h, g) in unit.a.holes.iter().zip(&unit.b.holes) {
+                pairs.push(ring_pair(h, g, true, None)?);
+            }
+        } else {
+            let hole_of = assign_partial(
+                &cost_matrix(
+                    &unit.a.holes.iter().collect::<Vec<_>>(),
+                    &unit.b.holes.iter().collect::<Vec<_>>(),
+                    &pa,
+                    &pb,
+                ),
+                unit.b.holes.len(),
+            );
+            let mut placed_a: Vec<Vec<DVec2>> = Vec::new();
+            let mut placed_b: Vec<Vec<DVec2>> = Vec::new();
+            let mut matched_b = vec![false; unit.b.holes.len()];
+            for (h, hole) in unit.a.holes.iter().enumerate() {
+                match hole_of[h] {
+                    Some(g) => {
+                        matched_b[g] = true;
+                        pairs.push(ring_pair(hole, &unit.b.holes[g], false, None)?);
+                    }
+                    None => {
+                        let tiny =
+                            closing_hole(hole, &outer, Side::Source, &unit.b, &placed_b, &pa, &pb);
+                        placed_b.push(tiny.points.clone());
+                        pairs.push(ring_pair(hole, &tiny, true, None)?);
+                    }
+                }
+            }
+            for (g, hole) in unit.b.holes.iter().enumerate() {
+                if !matched_b[g] {
+                    let tiny =
+                        closing_hole(hole, &outer, Side::Target, &unit.a, &placed_a, &pb, &pa);
+                    placed_a.push(tiny.points.clone());
+                    pairs.push(ring_pair(&tiny, hole, true, None)?);
+                }
+            }
         }
-        rings.push(rp);
+        groups.push(1 + pairs.len());
+        rings.push(outer);
+        rings.extend(pairs);
+        clusters.extend(std::iter::repeat_n(
+            unit.cluster,
+            *groups.last().unwrap_or(&0),
+        ));
+    }
+    if let Some(n) = options.points
+        && n.saturating_mul(rings.len()) > MAX_POINTS
+    {
+        return Err(ShapeError::TooManyPoints {
+            what: format!("`points` {n} on each of {} rings", rings.len()),
+            limit: MAX_POINTS,
+        });
+    }
+    if let Some(n) = options.points {
+        for (r, rp) in rings.iter().enumerate() {
+            if rp.us.len() > n {
+                return Err(ShapeError::TooFewPoints {
+                    points: n,
+                    ring: r,
+                    needed: rp.us.len(),
+                });
+            }
+        }
     }
     let mut total: usize = rings.iter().map(|r| r.us.len()).sum();
     for rp in rings.iter_mut() {
@@ -317,8 +540,8 @@ pub fn shape_pairs(
         rp.refine(options.points, MAX_POINTS.saturating_sub(total - before))?;
         total += rp.us.len() - before;
     }
-    repair(&mut rings, options.points)?;
-    let mut out = Vec::with_capacity(groups.len());
+    repair(&mut rings, &clusters, options.points)?;
+    let mut regions = Vec::with_capacity(groups.len());
     let mut k = 0;
     for g in groups {
         let slice = &rings[k..k + g];
@@ -328,16 +551,277 @@ pub fn shape_pairs(
             let outer = v.remove(0);
             Region { outer, holes: v }
         };
-        out.push((region(sa), region(sb)));
+        regions.push((region(sa), region(sb)));
     }
-    Ok(out)
+    Ok(Matched {
+        regions,
+        origins: units.iter().map(|u| u.origin).collect(),
+    })
 }
 
-/// Splits touching chords until no sampled ring touches itself or another ring of its shape.
-fn repair(rings: &mut [RingPair], points: Option<usize>) -> Result<(), ShapeError> {
+/// The other side.
+fn other_side(side: Side) -> Side {
+    match side {
+        Side::Source => Side::Target,
+        Side::Target => Side::Source,
+    }
+}
+
+/// A part's area centroid and area (outer ring less holes).
+fn part_feature(part: &Part) -> (DVec2, f64) {
+    let (mut sum, mut area) = (DVec2::ZERO, 0.0);
+    for ring in std::iter::once(&part.outer).chain(&part.holes) {
+        let (c, a) = polygon_centroid(&ring.points);
+        sum += c * a;
+        area += a;
+    }
+    if area > 0.0 {
+        (sum / area, area)
+    } else {
+        (polygon_centroid(&part.outer.points).0, area.abs())
+    }
+}
+
+/// The costs of [`match_parts`] in each shape's normalised frame (see [`crate::input::partner`]).
+fn part_costs(a: &Shape, b: &Shape, pa: &Placement, pb: &Placement) -> PartCosts {
+    let pair = cost_matrix(
+        &a.parts.iter().map(|p| &p.outer).collect::<Vec<_>>(),
+        &b.parts.iter().map(|p| &p.outer).collect::<Vec<_>>(),
+        pa,
+        pb,
+    );
+    // Squared distance, in the other shape's normalised units, from a part's centroid (mapped
+    // into that shape) to each of its parts: zero inside.
+    let share = |from: &Shape, pf: &Placement, onto: &Shape, po: &Placement| -> Vec<Vec<f64>> {
+        from.parts
+            .iter()
+            .map(|p| {
+                let c = po.centre + pf.apply(part_feature(p).0) * po.scale;
+                onto.parts
+                    .iter()
+                    .map(|q| {
+                        if point_in_polygon(c, &q.outer.points) {
+                            return 0.0;
+                        }
+                        let d = ring_distance(c, &q.outer.points) / po.scale;
+                        d * d
+                    })
+                    .collect()
+            })
+            .collect()
+    };
+    let grow = |s: &Shape, p: &Placement| -> Vec<f64> {
+        s.parts
+            .iter()
+            .map(|q| part_feature(q).1 / (p.scale * p.scale))
+            .collect()
+    };
+    PartCosts {
+        pair,
+        share_source: share(a, pa, b, pb),
+        share_target: share(b, pb, a, pa),
+        grow_source: grow(a, pa),
+        grow_target: grow(b, pb),
+    }
+}
+
+/// Distance from `q` to a closed polyline.
+fn ring_distance(q: DVec2, ring: &[DVec2]) -> f64 {
+    let n = ring.len();
+    (0..n)
+        .map(|i| crate::math::geometry::point_segment_distance(q, ring[i], ring[(i + 1) % n]))
+        .fold(f64::INFINITY, f64::min)
+}
+
+/// Most ring segments [`interior_point`] measures clearance against (longer rings are thinned).
+const CLEARANCE_SEGMENTS: usize = 4000;
+
+/// A point well inside a region (outer ring first, then holes and other obstacles), with its
+/// clearance: the distance to the nearest ring ([`interior_points`]' best).
+fn interior_point(rings: &[&[DVec2]]) -> (DVec2, f64) {
+    let candidates = interior_points(rings);
+    candidates
+        .iter()
+        .copied()
+        .fold(None, |best: Option<(DVec2, f64)>, c| match best {
+            Some(b) if b.1 >= c.1 => Some(b),
+            _ => Some(c),
+        })
+        .unwrap_or_else(|| {
+            // No grid point inside (a hair-thin part): a point just inside the first edge.
+            let outer = rings.first().copied().unwrap_or(&[]);
+            match outer {
+                [p, q, ..] => (0.5 * (*p + *q) + (*q - *p).perp() * 1e-6, 0.0),
+                _ => (outer.first().copied().unwrap_or(DVec2::ZERO), 0.0),
+            }
+        })
+}
+
+/// Points inside a region (outer ring first, then holes and other obstacles) with their
+/// clearances: a 24 × 24 grid over the outer ring's box, refined three times around the point of
+/// largest clearance (an approximate pole of inaccessibility), in a fixed order.
+fn interior_points(rings: &[&[DVec2]]) -> Vec<(DVec2, f64)> {
+    let total: usize = rings.iter().map(|r| r.len()).sum();
+    let step = total.div_ceil(CLEARANCE_SEGMENTS).max(1);
+    let thinned: Vec<Vec<DVec2>> = rings
+        .iter()
+        .map(|r| r.iter().step_by(step).copied().collect())
+        .collect();
+    let inside = |q: DVec2| {
+        rings.first().is_some_and(|o| point_in_polygon(q, o))
+            && rings[1..].iter().all(|h| !point_in_polygon(q, h))
+    };
+    let clearance = |q: DVec2| {
+        thinned
+            .iter()
+            .filter(|r| r.len() >= 2)
+            .map(|r| ring_distance(q, r))
+            .fold(f64::INFINITY, f64::min)
+    };
+    let b = Bounds::of(rings.first().copied().unwrap_or(&[]));
+    let mut found: Vec<(DVec2, f64)> = Vec::new();
+    if b.is_empty() {
+        return found;
+    }
+    let consider = |q: DVec2, found: &mut Vec<(DVec2, f64)>| {
+        if inside(q) {
+            found.push((q, clearance(q)));
+        }
+    };
+    let n = 24;
+    let size = b.size();
+    for i in 0..n {
+        for j in 0..n {
+            let f = DVec2::new((i as f64 + 0.5) / n as f64, (j as f64 + 0.5) / n as f64);
+            consider(b.min + f * size, &mut found);
+        }
+    }
+    let mut cell = size / n as f64;
+    for _ in 0..3 {
+        let Some(&(centre, _)) =
+            found
+                .iter()
+                .fold(None, |best: Option<&(DVec2, f64)>, c| match best {
+                    Some(b) if b.1 >= c.1 => Some(b),
+                    _ => Some(c),
+                })
+        else {
+            break;
+        };
+        for i in -2..=2 {
+            for j in -2..=2 {
+                consider(
+                    centre + DVec2::new(i as f64, j as f64) * cell * 0.5,
+                    &mut found,
+                );
+            }
+        }
+        cell *= 0.5;
+    }
+    found
+}
+
+/// `part` scaled by `factor` about `centre`, then moved so `centre` lands on `at`; nodes and
+/// corners kept.
+fn scaled_part(part: &Part, centre: DVec2, factor: f64, at: DVec2) -> Part {
+    let scale = |c: &Contour| Contour {
+        points: c
+            .points
+            .iter()
+            .map(|&p| at + (p - centre) * factor)
+            .collect(),
+        nodes: c.nodes.clone(),
+        corners: c.corners.clone(),
+    };
+    Part {
+        outer: scale(&part.outer),
+        holes: part.holes.iter().map(scale).collect(),
+    }
+}
+
+/// The point a hole of one side with no partner closes into on the other side, as a tiny copy
+/// of the hole: its centre mapped through the outer rings' correspondence (mean value
+/// coordinates, Floater 2003, over the provisional samples), or, when that lands outside the
+/// other region or too near its rings (or earlier tiny holes `placed`), the other region's most
+/// interior point. `hole_side` is the side the hole is on; `ph`, `po` the placements of that
+/// side and the other.
+fn closing_hole(
+    hole: &Contour,
+    outer: &RingPair,
+    hole_side: Side,
+    other: &Part,
+    placed: &[Vec<DVec2>],
+    ph: &Placement,
+    po: &Placement,
+) -> Contour {
+    let (centre, _) = polygon_centroid(&hole.points);
+    let mapped = outer.map_inside(centre, hole_side);
+    let mut obstacles: Vec<&[DVec2]> = std::iter::once(other.outer.points.as_slice())
+        .chain(other.holes.iter().map(|h| h.points.as_slice()))
+        .collect();
+    obstacles.extend(placed.iter().map(|p| p.as_slice()));
+    let inside = |q: DVec2| {
+        point_in_polygon(q, obstacles[0]) && obstacles[1..].iter().all(|h| !point_in_polygon(q, h))
+    };
+    let clearance = |q: DVec2| {
+        obstacles
+            .iter()
+            .map(|r| ring_distance(q, r))
+            .fold(f64::INFINITY, f64::min)
+    };
+    let candidates = interior_points(&obstacles);
+    let room = candidates.iter().map(|c| c.1).fold(0.0, f64::max);
+    let (at, free) = match mapped {
+        Some(q) if inside(q) && clearance(q) >= 0.25 * room => (q, clearance(q)),
+        // Outside the other region (in one of its holes, say): the roomy point nearest to it.
+        _ => {
+            let near = mapped.unwrap_or_else(|| polygon_centroid(obstacles[0]).0);
+            candidates
+                .iter()
+                .filter(|c| c.1 >= 0.5 * room)
+                .fold(None, |best: Option<(f64, DVec2, f64)>, &(p, c)| {
+                    let d = (p - near).length_squared();
+                    match best {
+                        Some(b) if b.0 <= d => Some(b),
+                        _ => Some((d, p, c)),
+                    }
+                })
+                .map_or_else(|| interior_point(&obstacles), |(_, p, c)| (p, c))
+        }
+    };
+    let radius = hole
+        .points
+        .iter()
+        .map(|p| (*p - centre).length())
+        .fold(0.0, f64::max);
+    let mut factor = POINT_SCALE * po.scale / ph.scale;
+    if radius * factor > 0.5 * free && radius > 0.0 {
+        factor = 0.5 * free / radius;
+    }
+    Contour {
+        points: hole
+            .points
+            .iter()
+            .map(|&p| at + (p - centre) * factor)
+            .collect(),
+        nodes: hole.nodes.clone(),
+        corners: hole.corners.clone(),
+    }
+}
+
+/// Splits touching chords until no sampled ring touches itself or another ring of its shape in
+/// the same cluster. `clusters[r]` holds ring pair r's cluster on each side: the whole parts of
+/// a file are cluster 0 and must keep apart; each piece of a cut part, and each part's scaled
+/// copy standing for a point, is a cluster of its own, since pieces share their chords and a
+/// point may lie on another part.
+fn repair(
+    rings: &mut [RingPair],
+    clusters: &[[usize; 2]],
+    points: Option<usize>,
+) -> Result<(), ShapeError> {
     for _ in 0..REPAIR_ROUNDS {
         let mut marks: Vec<(usize, usize)> = Vec::new();
-        for side in [Side::Source, Side::Target] {
+        for (s, side) in [Side::Source, Side::Target].into_iter().enumerate() {
             let sampled: Vec<Vec<DVec2>> = rings
                 .iter()
                 .map(|rp| {
@@ -345,15 +829,22 @@ fn repair(rings: &mut [RingPair], points: Option<usize>) -> Result<(), ShapeErro
                     if side == Side::Source { a } else { b }
                 })
                 .collect();
-            let refs: Vec<&[DVec2]> = sampled.iter().map(|v| v.as_slice()).collect();
-            let hits = touching_segments(&refs, 10_000);
-            if !hits.is_empty() {
-                if let Some(n) = points {
-                    return Err(ShapeError::NotSimple { side, points: n });
-                }
-                for (p, q) in hits {
-                    marks.push(p);
-                    marks.push(q);
+            let mut ids: Vec<usize> = clusters.iter().map(|c| c[s]).collect();
+            ids.sort_unstable();
+            ids.dedup();
+            for id in ids {
+                let members: Vec<usize> =
+                    (0..rings.len()).filter(|&r| clusters[r][s] == id).collect();
+                let refs: Vec<&[DVec2]> = members.iter().map(|&r| sampled[r].as_slice()).collect();
+                let hits = touching_segments(&refs, 10_000);
+                if !hits.is_empty() {
+                    if let Some(n) = points {
+                        return Err(ShapeError::NotSimple { side, points: n });
+                    }
+                    for ((p, i), (q, j)) in hits {
+                        marks.push((members[p], i));
+                        marks.push((members[q], j));
+                    }
                 }
             }
         }
@@ -383,7 +874,7 @@ fn repair(rings: &mut [RingPair], points: Option<usize>) -> Result<(), ShapeErro
 /// Normalised position and size cost of matching contours `a[i]` to `b[j]`.
 fn cost_matrix(a: &[&Contour], b: &[&Contour], pa: &Placement, pb: &Placement) -> Vec<Vec<f64>> {
     let feature = |c: &Contour, p: &Placement| {
-        let (centre, area) = area_centroid(&c.points);
+        let (centre, area) = polygon_centroid(&c.points);
         (p.apply(centre), area.abs().sqrt() / p.scale)
     };
     let fb: Vec<_> = b.iter().map(|c| feature(c, pb)).collect();
@@ -395,25 +886,6 @@ fn cost_matrix(a: &[&Contour], b: &[&Contour], pa: &Placement, pb: &Placement) -
                 .collect()
         })
         .collect()
-}
-
-/// The area centroid and signed area of a polygon (its first point when the area is zero).
-fn area_centroid(points: &[DVec2]) -> (DVec2, f64) {
-    let n = points.len();
-    let Some(&o) = points.first() else {
-        return (DVec2::ZERO, 0.0);
-    };
-    let (mut sum, mut twice) = (DVec2::ZERO, 0.0);
-    for i in 0..n {
-        let (p, q) = (points[i] - o, points[(i + 1) % n] - o);
-        let c = p.perp_dot(q);
-        twice += c;
-        sum += (p + q) * c;
-    }
-    if twice == 0.0 {
-        return (o, 0.0);
-    }
-    (o + sum / (3.0 * twice), 0.5 * twice)
 }
 
 /// A shape's normalisation: the length-weighted centroid and RMS radius of all its boundaries.
@@ -453,14 +925,14 @@ pub fn placement(shape: &Shape) -> Placement {
 }
 
 /// A closed polyline parametrised by arc length.
-struct ArcLength<'a> {
-    points: &'a [DVec2],
+struct ArcLength {
+    points: Vec<DVec2>,
     /// `cum[i]`: arc length from point 0 to point i (`cum[n]` = the perimeter).
     cum: Vec<f64>,
 }
 
-impl<'a> ArcLength<'a> {
-    fn new(points: &'a [DVec2]) -> Self {
+impl ArcLength {
+    fn new(points: &[DVec2]) -> Self {
         let n = points.len();
         let mut cum = Vec::with_capacity(n + 1);
         cum.push(0.0);
@@ -468,7 +940,10 @@ impl<'a> ArcLength<'a> {
             let l = (points[(i + 1) % n] - points[i]).length();
             cum.push(cum[i] + l);
         }
-        ArcLength { points, cum }
+        ArcLength {
+            points: points.to_vec(),
+            cum,
+        }
     }
 
     fn total(&self) -> f64 {
@@ -592,9 +1067,9 @@ impl Warp {
 }
 
 /// One matched pair of rings being sampled.
-struct RingPair<'a> {
-    a: ArcLength<'a>,
-    b: ArcLength<'a>,
+struct RingPair {
+    a: ArcLength,
+    b: ArcLength,
     warp: Warp,
     tol_a: f64,
     tol_b: f64,
@@ -633,12 +1108,12 @@ impl Ord for Item {
     }
 }
 
-impl<'a> RingPair<'a> {
+impl RingPair {
     /// The correspondence and the compulsory samples (corners, start) of two rings.
     #[allow(clippy::too_many_arguments)]
     fn new(
-        ca: &'a Contour,
-        cb: &'a Contour,
+        ca: &Contour,
+        cb: &Contour,
         pa: &Placement,
         pb: &Placement,
         mode: MatchMode,
@@ -723,6 +1198,65 @@ impl<'a> RingPair<'a> {
         };
         rp.normalise();
         Ok(rp)
+    }
+
+    /// Two rings that correspond point for point as they are (a ring and its scaled copy): the
+    /// identity correspondence, every corner a sample.
+    fn fixed(ca: &Contour, cb: &Contour, tol_a: f64, tol_b: f64) -> Self {
+        let (a, b) = (ArcLength::new(&ca.points), ArcLength::new(&cb.points));
+        let mut us: Vec<f64> = ca.corners.iter().map(|&i| a.fraction(i)).collect();
+        if us.is_empty() {
+            us.push(0.0);
+        }
+        let mut rp = RingPair {
+            a,
+            b,
+            warp: Warp {
+                knots: vec![(0.0, 0.0), (1.0, 1.0)],
+            },
+            tol_a,
+            tol_b,
+            floor: 0.0,
+            us,
+        };
+        rp.normalise();
+        rp
+    }
+
+    /// The image in the other ring's region of a point `p` inside the region of the ring on
+    /// `side`: mean value coordinates (Floater 2003) of `p` over [`PROVISIONAL_SAMPLES`] points of
+    /// that ring, applied to their partners on the other. `None` when they are not finite.
+    fn map_inside(&self, p: DVec2, side: Side) -> Option<DVec2> {
+        let m = PROVISIONAL_SAMPLES;
+        let pairs: Vec<(DVec2, DVec2)> = (0..m)
+            .map(|i| {
+                let u = i as f64 / m as f64;
+                (self.a.at(u), self.b.at(self.warp.eval(u)))
+            })
+            .collect();
+        let (from, onto): (Vec<DVec2>, Vec<DVec2>) = match side {
+            Side::Source => pairs.into_iter().unzip(),
+            Side::Target => pairs.into_iter().map(|(x, y)| (y, x)).unzip(),
+        };
+        let d: Vec<DVec2> = from.iter().map(|&q| q - p).collect();
+        let r: Vec<f64> = d.iter().map(|v| v.length()).collect();
+        if let Some(k) = r.iter().position(|&x| x == 0.0) {
+            return Some(onto[k]);
+        }
+        // tan(α/2) of the signed angle at p from vertex i to i + 1.
+        let half_tan = |i: usize| {
+            let j = (i + 1) % m;
+            let (cross, dot) = (d[i].perp_dot(d[j]), d[i].dot(d[j]));
+            cross / (r[i] * r[j] + dot)
+        };
+        let (mut sum, mut weight) = (DVec2::ZERO, 0.0);
+        for i in 0..m {
+            let w = (half_tan((i + m - 1) % m) + half_tan(i)) / r[i];
+            sum += onto[i] * w;
+            weight += w;
+        }
+        let q = sum / weight;
+        q.is_finite().then_some(q)
     }
 
     /// Sorts the fractions into [0, 1) and drops near-duplicates.
@@ -859,7 +1393,9 @@ mod tests {
     const MOON: &str = include_str!("../../tests/fixtures/svg/moon-fill.svg");
 
     fn pairs(a: &str, b: &str, o: &SampleOptions) -> Vec<(Region, Region)> {
-        region_pairs(a, b, o).unwrap_or_else(|e| panic!("{e}"))
+        region_pairs(a, b, o)
+            .unwrap_or_else(|e| panic!("{e}"))
+            .regions
     }
 
     fn rings(r: &Region) -> Vec<&Vec<DVec2>> {
@@ -1236,7 +1772,7 @@ mod tests {
                     ..SampleOptions::default()
                 };
                 for b in [svg(CIRCLE), HEART.to_string()] {
-                    match region_pairs(&a, &b, &o) {
+                    match region_pairs(&a, &b, &o).map(|m| m.regions) {
                         Ok(p) => {
                             proptest::prop_assert_eq!(p.len(), 1);
                             let (s, t) = &p[0];
@@ -1278,7 +1814,9 @@ mod tests {
                     b" -.0123456789eEMmLlCcQqAaZzHhVvSsTt<>/\"=",
                 );
                 let text = String::from_utf8_lossy(&bytes);
-                if let Ok(p) = region_pairs(&text, seeds[which], &SampleOptions::default()) {
+                if let Ok(p) = region_pairs(&text, seeds[which], &SampleOptions::default())
+                    .map(|m| m.regions)
+                {
                     for (s, t) in &p {
                         check_valid(std::slice::from_ref(s));
                         check_valid(std::slice::from_ref(t));

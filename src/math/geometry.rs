@@ -52,6 +52,25 @@ pub fn polygon_area(points: &[DVec2]) -> f64 {
     0.5 * twice
 }
 
+/// The area centroid and signed area of a polygon (its first point when the area is zero).
+pub fn polygon_centroid(points: &[DVec2]) -> (DVec2, f64) {
+    let n = points.len();
+    let Some(&o) = points.first() else {
+        return (DVec2::ZERO, 0.0);
+    };
+    let (mut sum, mut twice) = (DVec2::ZERO, 0.0);
+    for i in 0..n {
+        let (p, q) = (points[i] - o, points[(i + 1) % n] - o);
+        let c = p.perp_dot(q);
+        twice += c;
+        sum += (p + q) * c;
+    }
+    if twice == 0.0 {
+        return (o, 0.0);
+    }
+    (o + sum / (3.0 * twice), 0.5 * twice)
+}
+
 /// Distance from point `p` to the segment from `a` to `b`.
 pub fn point_segment_distance(p: DVec2, a: DVec2, b: DVec2) -> f64 {
     let ab = b - a;

@@ -12,6 +12,7 @@ use clap::{ArgMatches, Args, CommandFactory, FromArgMatches, Parser, Subcommand}
 
 use shapemorph::Error;
 use shapemorph::input::correspond::MatchMode;
+use shapemorph::input::fit::Fit;
 use shapemorph::input::prepare::PrepareOptions;
 use shapemorph::mesh::tetrise::TetMode;
 use shapemorph::method::energy::Weights;
@@ -193,6 +194,11 @@ pub struct InputArgs {
     /// element).
     #[arg(long, value_name = "ID")]
     pub path_id: Option<String>,
+    /// How two SVG files are brought to one size: `viewbox` maps each file's viewBox onto the
+    /// other's (as two icons show at one size), `bbox` the shapes' bounding boxes, `none` keeps
+    /// the coordinates as drawn.
+    #[arg(long, value_name = "FIT", value_enum, default_value_t = Fit::ViewBox)]
+    pub fit: Fit,
 }
 
 impl InputArgs {
@@ -205,6 +211,7 @@ impl InputArgs {
             vertices: self.vertices,
             refine: self.refine,
             path_id: self.path_id.clone(),
+            fit: self.fit,
         }
     }
 }

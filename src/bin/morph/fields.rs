@@ -141,6 +141,7 @@ mod tests {
             ("width", "--size"),
             ("strip_frames", "--strip-frames"),
             ("match_mode", "--match"),
+            ("fit", "--fit"),
             ("constraint", "--pin"),
             ("fov_degrees", "--fov"),
             ("--step", "--step"),

@@ -59,8 +59,8 @@ impl AnyInput {
             let pair;
             let files = Source::Files(a.clone(), b.clone());
             (pair, obj) = prepare::load_with_obj(&files, &input.prepare_options())?;
-            view_box = prepare::view_box(&files)?;
-            let record = serde_json::json!({ "source": a, "target": b, "points": input.points, "vertices": input.vertices, "refine": input.refine });
+            view_box = prepare::view_box(&files, input.fit)?;
+            let record = serde_json::json!({ "source": a, "target": b, "points": input.points, "vertices": input.vertices, "refine": input.refine, "fit": input.fit.name() });
             (pair, None, record, Some(a.clone()))
         } else if let Some(path) = &input.input {
             let pair = prepare::load_any(&Source::File(path.clone()), &input.prepare_options())?;

@@ -338,7 +338,7 @@ fn a_run_from_svg_files_draws_in_the_input_coordinates() {
     let mut trajectory = crate::method::interpolate::interpolate(&pair, &options)
         .expect("interpolates")
         .trajectory;
-    trajectory.view_box = view_box(&source).expect("canvases");
+    trajectory.view_box = view_box(&source, crate::input::fit::Fit::None).expect("canvases");
     assert_eq!(trajectory.view_box, Some([0.0, 0.0, 16.0, 16.0]));
     let render = options_for_svg();
     let scene = Scene::<Plane>::new(&trajectory, &render);
