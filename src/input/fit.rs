@@ -6,7 +6,9 @@
 //! files), the painted shape's bounding box, or nothing (coordinates as drawn). The target is
 //! mapped onto the source by one uniform scale and a translation that puts its box's centre on
 //! the source box's centre, the box fitting inside the source's (SVG's `xMidYMid meet`), so
-//! the source keeps its coordinates and the frames are drawn in them.
+//! the source keeps its coordinates and the frames are drawn in them. Boxes of one height (the
+//! glyphs of one font, each as wide as its advance) or one width are scaled by that dimension,
+//! so they keep their sizes.
 
 use glam::DVec2;
 
@@ -81,6 +83,15 @@ impl Similarity {
         let (a, b) = (from.size(), onto.size());
         let ratio = |x: f64, y: f64| (x > 0.0 && y > 0.0).then(|| y / x);
         let scale = match (ratio(a.x, b.x), ratio(a.y, b.y)) {
+            // Boxes of one height or one width (glyphs of one font: one height, their own
+            // advances) are scaled by that dimension, so they keep their relative sizes.
+            (Some(sx), Some(sy)) if a.y == b.y || a.x == b.x => {
+                if a.y == b.y {
+                    sy
+                } else {
+                    sx
+                }
+            }
             (Some(sx), Some(sy)) => sx.min(sy),
             (Some(s), None) | (None, Some(s)) => s,
             (None, None) => return Similarity::IDENTITY,
@@ -131,6 +142,9 @@ mod tests {
             Similarity::fitting(&Bounds::EMPTY, &b),
             Similarity::IDENTITY
         );
+        // One height, another width (two glyphs of one font): no scale, centres matched.
+        let s = Similarity::fitting(&bounds(0.0, 0.0, 6.0, 10.0), &bounds(0.0, 0.0, 5.0, 10.0));
+        assert_eq!((s.scale, s.shift), (1.0, DVec2::new(-0.5, 0.0)));
         // A flat box (a horizontal segment) is scaled by its width.
         let s = Similarity::fitting(&bounds(0.0, 0.0, 2.0, 0.0), &bounds(0.0, 0.0, 4.0, 4.0));
         assert_eq!(s.scale, 2.0);

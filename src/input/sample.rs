@@ -112,30 +112,6 @@ pub enum ShapeError {
         /// What is wrong with it.
         error: SvgError,
     },
-    /// The shapes have different numbers of parts.
-    #[error(
-        "the source has {source_count} separate part(s) but the target has {target_count}; both shapes need the same number of parts"
-    )]
-    PartCount {
-        /// Parts of the source.
-        source_count: usize,
-        /// Parts of the target.
-        target_count: usize,
-    },
-    /// Matched parts have different numbers of holes.
-    #[error(
-        "source part {part} has {source_count} hole(s) but the target part matched to it ({target_part}) has {target_count}; matched parts need the same number of holes"
-    )]
-    HoleCount {
-        /// The source part (0-based, document order).
-        part: usize,
-        /// The target part matched to it.
-        target_part: usize,
-        /// Holes of the source part.
-        source_count: usize,
-        /// Holes of the target part.
-        target_count: usize,
-    },
     /// `start` names a path node that does not exist.
     #[error("`start`: the {side}'s first outline has {count} path nodes (0..{count}), not {index}")]
     StartOutOfRange {
@@ -353,18 +329,16 @@ pub fn shape_pairs(
                 part,
                 partners,
             } => {
-                let (whole, others, pw, po) = match side {
-                    Side::Source => (&source.parts[part], target, &pa, &pb),
-                    Side::Target => (&target.parts[part], source, &pb, &pa),
+                let (whole, others) = match side {
+                    Side::Source => (&source.parts[part], target),
+                    Side::Target => (&target.parts[part], source),
                 };
+                // The files are in one frame (`fit`), so a piece is wanted where its partner is.
                 let wants: Vec<Want> = partners
                     .iter()
                     .map(|&k| {
-                        let (c, area) = part_feature(&others.parts[k]);
-                        Want {
-                            centre: pw.centre + (po.apply(c)) * pw.scale,
-                            area: area / (po.scale * po.scale),
-                        }
+                        let (centre, area) = part_feature(&others.parts[k]);
+                        Want { centre, area }
                     })
                     .collect();
                 let pieces = cut(whole, &wants);
@@ -400,16 +374,16 @@ pub fn shape_pairs(
         }
     }
     for (side, part) in points {
-        let (p, from, onto) = match side {
-            Side::Source => (&source.parts[part], &pa, &pb),
-            Side::Target => (&target.parts[part], &pb, &pa),
+        let p = match side {
+            Side::Source => &source.parts[part],
+            Side::Target => &target.parts[part],
         };
         let rings: Vec<&[DVec2]> = std::iter::once(p.outer.points.as_slice())
             .chain(p.holes.iter().map(|h| h.points.as_slice()))
             .collect();
+        // Its own place: the files are in one frame (`fit`).
         let (z, _) = interior_point(&rings);
-        let at = onto.centre + from.apply(z) * onto.scale;
-        let tiny = scaled_part(p, z, POINT_SCALE * onto.scale / from.scale, at);
+        let tiny = scaled_part(p, z, POINT_SCALE, z);
         let own = cluster();
         let (a, b, origin, cl) = match side {
             Side::Source => (
@@ -491,8 +465,7 @@ pub fn shape_pairs(
                         pairs.push(ring_pair(hole, &unit.b.holes[g], false, None)?);
                     }
                     None => {
-                        let tiny =
-                            closing_hole(hole, &outer, Side::Source, &unit.b, &placed_b, &pa, &pb);
+                        let tiny = closing_hole(hole, &outer, Side::Source, &unit.b, &placed_b);
                         placed_b.push(tiny.points.clone());
                         pairs.push(ring_pair(hole, &tiny, true, None)?);
                     }
@@ -500,8 +473,7 @@ pub fn shape_pairs(
             }
             for (g, hole) in unit.b.holes.iter().enumerate() {
                 if !matched_b[g] {
-                    let tiny =
-                        closing_hole(hole, &outer, Side::Target, &unit.a, &placed_a, &pb, &pa);
+                    let tiny = closing_hole(hole, &outer, Side::Target, &unit.a, &placed_a);
                     placed_a.push(tiny.points.clone());
                     pairs.push(ring_pair(&tiny, hole, true, None)?);
                 }
@@ -743,16 +715,13 @@ fn scaled_part(part: &Part, centre: DVec2, factor: f64, at: DVec2) -> Part {
 /// of the hole: its centre mapped through the outer rings' correspondence (mean value
 /// coordinates, Floater 2003, over the provisional samples), or, when that lands outside the
 /// other region or too near its rings (or earlier tiny holes `placed`), the other region's most
-/// interior point. `hole_side` is the side the hole is on; `ph`, `po` the placements of that
-/// side and the other.
+/// interior point. `hole_side` is the side the hole is on.
 fn closing_hole(
     hole: &Contour,
     outer: &RingPair,
     hole_side: Side,
     other: &Part,
     placed: &[Vec<DVec2>],
-    ph: &Placement,
-    po: &Placement,
 ) -> Contour {
     let (centre, _) = polygon_centroid(&hole.points);
     let mapped = outer.map_inside(centre, hole_side);
@@ -794,7 +763,7 @@ fn closing_hole(
         .iter()
         .map(|p| (*p - centre).length())
         .fold(0.0, f64::max);
-    let mut factor = POINT_SCALE * po.scale / ph.scale;
+    let mut factor = POINT_SCALE;
     if radius * factor > 0.5 * free && radius > 0.0 {
         factor = 0.5 * free / radius;
     }
@@ -1637,12 +1606,17 @@ mod tests {
         let b = svg(
             r#"<path d="M 120 20 L 180 20 L 180 80 L 120 80 Z"/><circle cx="45" cy="45" r="35"/><circle cx="45" cy="45" r="12" fill="white"/>"#,
         );
-        // The white circle is still a filled element: the union has no hole.
-        let e = region_pairs(&a, &b, &SampleOptions::default()).expect_err("holes differ");
-        assert_eq!(
-            e.to_string(),
-            "source part 0 has 1 hole(s) but the target part matched to it (1) has 0; matched parts need the same number of holes"
-        );
+        // The white circle is still a filled element: the union has no hole, so the left
+        // part's hole closes into a point inside the disc.
+        let p = pairs(&a, &b, &SampleOptions::default());
+        let (s0, t0) = &p[0];
+        assert_eq!((s0.holes.len(), t0.holes.len()), (1, 1));
+        let disc = polygon_area(&t0.outer);
+        assert!(polygon_area(&t0.holes[0]).abs() < 1e-5 * disc);
+        assert!(point_in_polygon(
+            polygon_centroid(&t0.holes[0]).0,
+            &t0.outer
+        ));
         let b = svg(
             r#"<path d="M 120 20 L 180 20 L 180 80 L 120 80 Z"/><path fill-rule="evenodd" d="M 45 10 A 35 35 0 1 1 45 80 A 35 35 0 1 1 45 10 Z M 40 40 L 55 40 L 55 55 Z"/>"#,
         );
@@ -1662,16 +1636,12 @@ mod tests {
             }
             check_valid(std::slice::from_ref(s));
         }
-        // Part counts differ.
-        let e = region_pairs(&a, &svg(SQUARE), &SampleOptions::default()).expect_err("parts");
-        assert_eq!(
-            e,
-            ShapeError::PartCount {
-                source_count: 2,
-                target_count: 1
-            }
-        );
-        assert!(e.to_string().contains("source has 2") && e.to_string().contains("target has 1"));
+        // Part counts differ: both parts of the source share the one square, cut in two.
+        let m = region_pairs(&a, &svg(SQUARE), &SampleOptions::default()).expect("parts");
+        assert_eq!(m.regions.len(), 2);
+        assert!(m.origins.iter().all(|o| o.piece && o.target == Some(0)));
+        let pieces: f64 = m.regions.iter().map(|(_, t)| polygon_area(&t.outer)).sum();
+        assert!((pieces - 100.0 * 100.0).abs() < 1e-6, "{pieces}");
         // With --points, exactly N on every ring.
         let o = SampleOptions {
             points: Some(30),
@@ -1725,7 +1695,11 @@ mod tests {
     fn tolerance_holds_on_glyphs_with_holes() {
         let b = include_str!("../../tests/fixtures/svg/glyph-B.svg");
         let e8 = include_str!("../../tests/fixtures/svg/glyph-8.svg");
-        let o = SampleOptions::default();
+        // As drawn, so the samples can be checked against the shapes read.
+        let o = SampleOptions {
+            fit: Fit::None,
+            ..SampleOptions::default()
+        };
         let p = pairs(b, e8, &o);
         let (s, t): (Vec<Region>, Vec<Region>) = p.into_iter().unzip();
         let (sa, sb) = (

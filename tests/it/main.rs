@@ -38,4 +38,5 @@ mod simulate3;
 mod simulate_keys;
 mod svg_shapes;
 mod sweep;
+mod topology;
 mod vector;

@@ -226,7 +226,9 @@ fn dense_samplings_of_real_pairs_mesh_well() {
             points: Some(n),
             ..SampleOptions::default()
         };
-        let parts = region_pairs(&svg(a), &svg(b), &options).expect("sampled");
+        let parts = region_pairs(&svg(a), &svg(b), &options)
+            .expect("sampled")
+            .regions;
         for (s, t) in &parts {
             let one = [(s.clone(), t.clone())];
             let mesh = compatible_mesh(&one, &MeshOptions::default()).expect("meshed");

@@ -9,7 +9,7 @@ use std::path::Path;
 use glam::DVec2;
 use shapemorph::input::correspond::MatchMode;
 use shapemorph::input::meshing::Region;
-use shapemorph::input::sample::{SampleOptions, ShapeError, region_pairs};
+use shapemorph::input::sample::{SampleOptions, region_pairs};
 use shapemorph::input::svg::read_shape;
 use tiny_skia::{FillRule, Paint, PathBuilder, Pixmap, Transform};
 
@@ -123,7 +123,9 @@ fn iou(a: &[bool], b: &[bool]) -> f64 {
 
 /// The IoU of each end frame against its file's filled shape, at `px` pixels.
 fn end_frame_iou(source: &str, target: &str, options: &SampleOptions, px: u32) -> (f64, f64) {
-    let pairs = region_pairs(source, target, options).expect("region pairs");
+    let pairs = region_pairs(source, target, options)
+        .expect("region pairs")
+        .regions;
     let (a, b): (Vec<Region>, Vec<Region>) = pairs.into_iter().unzip();
     let id = options.path_id.as_deref();
     let (ga, gb) = (grid(&a, px), grid(&b, px));
@@ -208,7 +210,7 @@ fn measure_all_fixtures() {
         if std::env::var_os("MEASURE_PAIRS").is_some() {
             continue;
         }
-        match region_pairs(&text, &text, &SampleOptions::default()) {
+        match region_pairs(&text, &text, &SampleOptions::default()).map(|m| m.regions) {
             Ok(pairs) => {
                 let dt = t0.elapsed();
                 let (a, _): (Vec<Region>, Vec<Region>) = pairs.into_iter().unzip();
@@ -261,7 +263,7 @@ fn measure_all_fixtures() {
         let t0 = std::time::Instant::now();
         for (i, (na, a)) in simple.iter().enumerate() {
             for (nb, b) in simple.iter().skip(i + 1) {
-                let Ok(p) = region_pairs(a, b, &o) else {
+                let Ok(p) = region_pairs(a, b, &o).map(|m| m.regions) else {
                     println!("{na} → {nb}: failed");
                     continue;
                 };
@@ -312,7 +314,9 @@ fn measure_all_fixtures() {
 fn a_file_of_two_paths_is_read_whole() {
     // The Bootstrap house: roof-and-chimney path and body path, two parts.
     let house = fixture("house-fill.svg");
-    let pairs = region_pairs(&house, &house, &SampleOptions::default()).expect("house");
+    let pairs = region_pairs(&house, &house, &SampleOptions::default())
+        .expect("house")
+        .regions;
     assert_eq!(pairs.len(), 2);
     let (a, _): (Vec<Region>, Vec<Region>) = pairs.into_iter().unzip();
     // The body (reaching SVG y = 15) is there, and the roof (reaching SVG y ≈ 1.2).
@@ -333,7 +337,8 @@ fn a_file_of_two_paths_is_read_whole() {
             ..o
         },
     )
-    .expect("roof");
+    .expect("roof")
+    .regions;
     assert_eq!(roof.len(), 1);
     let (r, _): (Vec<Region>, Vec<Region>) = roof.into_iter().unzip();
     assert!(iou(&reference(&house, None, &g), &painted(&r, &g)) < 0.6);
@@ -345,8 +350,4 @@ fn all_icon_fixtures_read() {
         let s = read_shape(&fixture(f), None, 30.0).unwrap_or_else(|e| panic!("{f}: {e}"));
         assert!(!s.parts.is_empty(), "{f}");
     }
-    let _ = ShapeError::PartCount {
-        source_count: 1,
-        target_count: 2,
-    };
 }
