@@ -477,18 +477,36 @@ pub fn shapes_from_svgs(
     let texts: Vec<String> = paths.iter().map(|p| read(p)).collect::<Result<_>>()?;
     let mut pairs = Vec::with_capacity(paths.len() - 1);
     for k in 1..paths.len() {
-        let p = region_pairs(&texts[0], &texts[k], &options.sample_options())
-            .map_err(|e| {
-                bad(
-                    if e.side() == Some(Side::Source) {
-                        &paths[0]
-                    } else {
-                        &paths[k]
-                    },
-                    e,
-                )
-            })?
-            .regions;
+        let m = region_pairs(&texts[0], &texts[k], &options.sample_options()).map_err(|e| {
+            bad(
+                if e.side() == Some(Side::Source) {
+                    &paths[0]
+                } else {
+                    &paths[k]
+                },
+                e,
+            )
+        })?;
+        if !m.one_to_one {
+            let count = |text: &str| {
+                crate::input::svg::read_shape(text, options.path_id.as_deref(), 30.0)
+                    .map(|s| {
+                        let holes: usize = s.parts.iter().map(|p| p.holes.len()).sum();
+                        format!("{} part(s) with {holes} hole(s)", s.parts.len())
+                    })
+                    .unwrap_or_default()
+            };
+            return Err(bad(
+                &paths[k],
+                format!(
+                    "has {}, {} has {}: keys and blends need files whose parts and holes match one to one (two files of different topology morph with `morph interpolate --source A --target B`)",
+                    count(&texts[k]),
+                    paths[0].display(),
+                    count(&texts[0]),
+                ),
+            ));
+        }
+        let p = m.regions;
         if let Some(first) = pairs.first() {
             let first: &Vec<(Region, Region)> = first;
             if p.len() != first.len() {

@@ -211,6 +211,9 @@ pub struct Matched {
     pub regions: Vec<(Region, Region)>,
     /// For each region pair, where it comes from.
     pub origins: Vec<Origin>,
+    /// True when every part and every hole met exactly one partner (no cut, no point): the
+    /// two files have one topology.
+    pub one_to_one: bool,
 }
 
 /// Where one matched region pair comes from: a part of each file, or a point.
@@ -308,7 +311,9 @@ pub fn shape_pairs(
         next_cluster - 1
     };
     let mut points: Vec<(Side, usize)> = Vec::new();
+    let mut one_to_one = true;
     for unit in match_parts(&costs) {
+        one_to_one &= matches!(unit, Unit::Pair { .. });
         match unit {
             Unit::Pair {
                 source: i,
@@ -458,6 +463,7 @@ pub fn shape_pairs(
             let mut placed_a: Vec<Vec<DVec2>> = Vec::new();
             let mut placed_b: Vec<Vec<DVec2>> = Vec::new();
             let mut matched_b = vec![false; unit.b.holes.len()];
+            one_to_one &= unit.a.holes.len() == unit.b.holes.len();
             for (h, hole) in unit.a.holes.iter().enumerate() {
                 match hole_of[h] {
                     Some(g) => {
@@ -528,6 +534,7 @@ pub fn shape_pairs(
     Ok(Matched {
         regions,
         origins: units.iter().map(|u| u.origin).collect(),
+        one_to_one,
     })
 }
 

@@ -20,7 +20,7 @@
 //!
 //! For N shapes at once, [`initial_meshes`] overlays all N shapes' own triangulations in an
 //! exact common domain and [`compatible_meshes`] improves the result in all N together
-//! ([`improve::improve_shapes`]); [`check_shapes`] checks it (docs/meshing.md §3.4).
+//! ([`improve::improve_shapes`]); [`check_shapes`] checks it (docs/meshing.md §4.4).
 
 use glam::DVec2;
 
