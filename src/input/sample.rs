@@ -613,7 +613,7 @@ fn ring_distance(q: DVec2, ring: &[DVec2]) -> f64 {
 }
 
 /// Most ring segments [`interior_point`] measures clearance against (longer rings are thinned).
-const CLEARANCE_SEGMENTS: usize = 4000;
+const CLEARANCE_SEGMENTS: usize = 600;
 
 /// A point well inside a region (outer ring first, then holes and other obstacles), with its
 /// clearance: the distance to the nearest ring ([`interior_points`]' best).
@@ -637,7 +637,7 @@ fn interior_point(rings: &[&[DVec2]]) -> (DVec2, f64) {
 }
 
 /// Points inside a region (outer ring first, then holes and other obstacles) with their
-/// clearances: a 24 × 24 grid over the outer ring's box, refined three times around the point of
+/// clearances: a 16 × 16 grid over the outer ring's box, refined three times around the point of
 /// largest clearance (an approximate pole of inaccessibility), in a fixed order.
 fn interior_points(rings: &[&[DVec2]]) -> Vec<(DVec2, f64)> {
     let total: usize = rings.iter().map(|r| r.len()).sum();
@@ -667,7 +667,7 @@ fn interior_points(rings: &[&[DVec2]]) -> Vec<(DVec2, f64)> {
             found.push((q, clearance(q)));
         }
     };
-    let n = 24;
+    let n = 16;
     let size = b.size();
     for i in 0..n {
         for j in 0..n {
@@ -749,6 +749,8 @@ fn closing_hole(
     let room = candidates.iter().map(|c| c.1).fold(0.0, f64::max);
     let (at, free) = match mapped {
         Some(q) if inside(q) && clearance(q) >= 0.25 * room => (q, clearance(q)),
+        // The candidates' clearances are measured against thinned rings: measure the chosen
+        // point's against the full ones.
         // Outside the other region (in one of its holes, say): the roomy point nearest to it.
         _ => {
             let near = mapped.unwrap_or_else(|| polygon_centroid(obstacles[0]).0);
@@ -762,7 +764,7 @@ fn closing_hole(
                         _ => Some((d, p, c)),
                     }
                 })
-                .map_or_else(|| interior_point(&obstacles), |(_, p, c)| (p, c))
+                .map_or_else(|| interior_point(&obstacles), |(_, p, _)| (p, clearance(p)))
         }
     };
     let radius = hole
