@@ -1099,9 +1099,9 @@ mod tests {
         let right = "M 110 10 L 190 10 L 150 90 Z";
         let a = svg(&format!(r#"<path d="{left}"/><path d="{right}"/>"#));
         let b = svg(
-            r#"<path d="M 120 20 L 180 20 L 180 80 L 120 80 Z"/><circle cx="45" cy="45" r="35"/><circle cx="45" cy="45" r="12" fill="white"/>"#,
+            r#"<path d="M 120 20 L 180 20 L 180 80 L 120 80 Z"/><circle cx="45" cy="45" r="35"/><circle cx="45" cy="45" r="12"/>"#,
         );
-        // The white circle is still a filled element: the union has no hole.
+        // The inner circle is filled in the same colour: the union has no hole.
         let e = region_pairs(&a, &b, &SampleOptions::default()).expect_err("holes differ");
         assert_eq!(
             e.to_string(),
@@ -1251,8 +1251,7 @@ mod tests {
                             // Self-crossing random polygons (curved ones may) and too few points.
                             let named = matches!(
                                 &e,
-                                ShapeError::Read { error: SvgError::Crossing { .. }, .. }
-                                    | ShapeError::TooFewPoints { .. }
+                                ShapeError::TooFewPoints { .. }
                                     | ShapeError::NotSimple { .. }
                             );
                             proptest::prop_assert!(named, "{}", e);

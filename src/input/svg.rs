@@ -39,6 +39,10 @@ use glam::DVec2;
 use usvg::tiny_skia_path::{PathSegment, Point, Transform};
 
 use crate::math::geometry::{point_in_polygon, polygon_area, segments_meet};
+use crate::mesh::colour::Colour;
+
+mod boolean;
+mod paint;
 
 /// Old default point count of an outline resampled by arc length ([`resample`]).
 pub const DEFAULT_POINTS: usize = 48;
@@ -86,11 +90,12 @@ pub enum SvgError {
         /// The first value out of range.
         value: f64,
     },
-    /// No element of the document fills any area.
-    #[error(
-        "nothing filled found (a shape must be a filled path or basic shape with some area; elements with fill=\"none\" or hidden are skipped)"
-    )]
-    NoFilledShape,
+    /// The document paints nothing: no element has a visible fill or stroke with some area.
+    #[error("nothing is painted: {why}")]
+    NothingPainted {
+        /// What the elements are instead (hidden, unpainted, transparent, without area).
+        why: String,
+    },
     /// No path has the requested id.
     #[error("no path with id '{id}'; path ids found: {}", list_ids(.found))]
     UnknownId {
@@ -99,11 +104,13 @@ pub enum SvgError {
         /// The non-empty ids of all paths, in document order.
         found: Vec<String>,
     },
-    /// The element requested by id is not filled (`fill="none"` or not rendered).
-    #[error("path {path} is not filled (fill=\"none\" or not rendered)")]
-    NotFilled {
+    /// The element requested by id paints nothing.
+    #[error("path {path} is not painted: it is {why}")]
+    NotPainted {
         /// The path, as `'id'`.
         path: String,
+        /// Why (hidden, no fill or stroke, or fully transparent).
+        why: String,
     },
     /// The element requested by id encloses no area, or has non-finite coordinates.
     #[error("path {path} is degenerate (no subpath with 3 distinct points and some area)")]
@@ -117,17 +124,6 @@ pub enum SvgError {
         /// The path, as `'id'` or `#k (no id)`.
         path: String,
     },
-    /// Two rings cross or touch (the same element twice when one of its subpaths crosses
-    /// itself or another of its subpaths).
-    #[error("{} (near ({:.4}, {:.4}) in SVG coordinates); overlapping or touching outlines cannot be combined without boolean operations", crossing_text(.first, .second), .at[0], .at[1])]
-    Crossing {
-        /// The first element, as `'id'` or `#k (no id)`.
-        first: String,
-        /// The second element.
-        second: String,
-        /// Roughly where (x, y in the SVG's own y-down coordinates).
-        at: [f64; 2],
-    },
     /// The file flattens to too many points or rings.
     #[error("the file is too complex: {what} (the limit is {limit})")]
     TooComplex {
@@ -136,15 +132,6 @@ pub enum SvgError {
         /// The limit.
         limit: usize,
     },
-}
-
-/// The message of [`SvgError::Crossing`].
-fn crossing_text(first: &str, second: &str) -> String {
-    if first == second {
-        format!("path {first} crosses or touches itself")
-    } else {
-        format!("paths {first} and {second} cross or touch")
-    }
 }
 
 /// Formats the found ids for [`SvgError::UnknownId`].
@@ -180,6 +167,9 @@ pub struct Part {
     pub outer: Contour,
     /// The holes, each clockwise, in document order.
     pub holes: Vec<Contour>,
+    /// The colour the part is painted with (its element's fill or stroke colour, opacities
+    /// multiplied in); `None` for a pattern fill, whose colour is not one.
+    pub colour: Option<Colour>,
 }
 
 /// A filled plane shape: its parts in document order.
@@ -207,28 +197,14 @@ impl Shape {
     }
 }
 
-/// One filled subpath in final coordinates, before nesting.
+/// One ring of a layer in final coordinates, before nesting.
 struct RawRing {
-    /// Index of its element in document order.
-    element: usize,
+    /// Index of its layer in painter's order.
+    layer: usize,
     /// Dense points, closing point not repeated.
     points: Vec<DVec2>,
     /// Path nodes (indices into `points`, ascending).
     nodes: Vec<usize>,
-}
-
-/// One path element of the document, flattened.
-struct FlatPath {
-    /// The path's id (empty when it has none).
-    id: String,
-    /// `'id'` or `#k (no id)`.
-    label: String,
-    /// Whether it is filled and rendered.
-    filled: bool,
-    /// Its fill rule is even-odd (else nonzero).
-    evenodd: bool,
-    /// The subpaths: dense points (closing point not repeated) and node indices.
-    subpaths: Vec<(Vec<DVec2>, Vec<usize>)>,
 }
 
 /// The usvg options every SVG is parsed with: `<image>` hrefs are never resolved (neither a
@@ -370,98 +346,167 @@ pub fn canvas(text: &str) -> Result<[f64; 4], SvgError> {
     Ok([0.0, 0.0, f64::from(size.width()), f64::from(size.height())])
 }
 
-/// Reads the filled shape of an SVG document (see the module docs), in y-up coordinates.
+/// Reads the painted shape of an SVG document (see the module docs), in y-up coordinates.
 ///
-/// With `path_id = None` every filled element is read; with `Some(id)` only the path with that
-/// id (with all of its subpaths). `corner_angle` is in degrees.
+/// With `path_id = None` everything the document paints is read; with `Some(id)` only the
+/// element with that id (its fill and its stroke, all of its subpaths). `corner_angle` is in
+/// degrees.
 pub fn read_shape(text: &str, path_id: Option<&str>, corner_angle: f64) -> Result<Shape, SvgError> {
     let tree = parse_tree(text)?;
-    let mut paths = Vec::new();
-    let mut dense = 0usize;
-    collect_paths(tree.root(), &mut paths, &mut dense)?;
+    let paint::Scene {
+        elements,
+        mut layers,
+        clips,
+    } = paint::collect(&tree)?;
 
-    let chosen: Vec<usize> = match path_id {
+    match path_id {
         Some(id) => {
-            let Some(k) = paths.iter().position(|p| p.id == id) else {
+            let Some(k) = elements.iter().position(|e| e.id == id) else {
                 return Err(SvgError::UnknownId {
                     id: id.to_string(),
-                    found: paths
+                    found: elements
                         .iter()
-                        .filter(|p| !p.id.is_empty())
-                        .map(|p| p.id.clone())
+                        .filter(|e| !e.id.is_empty())
+                        .map(|e| e.id.clone())
                         .collect(),
                 });
             };
-            if !paths[k].filled {
-                return Err(SvgError::NotFilled {
-                    path: paths[k].label.clone(),
+            if let Some(why) = elements[k].unpainted {
+                return Err(SvgError::NotPainted {
+                    path: elements[k].label.clone(),
+                    why: why.describe().to_string(),
                 });
             }
-            vec![k]
+            layers.retain(|l| l.element == k);
         }
-        // An element drawn again exactly (same subpaths and rule) adds nothing to the union.
-        None => (0..paths.len())
-            .filter(|&k| {
-                paths[k].filled
-                    && !paths[..k].iter().any(|q| {
-                        q.filled && q.evenodd == paths[k].evenodd && q.subpaths == paths[k].subpaths
-                    })
-            })
-            .collect(),
-    };
-
-    let mut rings = Vec::new();
-    for &k in &chosen {
-        let p = &paths[k];
-        for (points, nodes) in &p.subpaths {
-            if points.iter().any(|q| !q.is_finite()) {
-                return Err(SvgError::NonFinite {
-                    path: p.label.clone(),
+        // A layer painted again exactly (same rings, rule, colour and clips) adds nothing.
+        None => {
+            let mut kept: Vec<paint::Layer> = Vec::with_capacity(layers.len());
+            for l in layers {
+                let again = kept.iter().any(|q| {
+                    q.evenodd == l.evenodd
+                        && q.colour == l.colour
+                        && q.clips == l.clips
+                        && q.subpaths == l.subpaths
                 });
+                if !again {
+                    kept.push(l);
+                }
             }
-            if points.len() < 3 {
-                continue;
-            }
-            let b = crate::math::geometry::Bounds::of(points);
-            let d = b.size().length();
-            if polygon_area(points).abs() <= 1e-12 * d * d {
-                continue;
-            }
-            rings.push(RawRing {
-                element: k,
-                points: points.clone(),
-                nodes: nodes.clone(),
-            });
+            layers = kept;
         }
     }
-    if rings.len() > MAX_RINGS {
+
+    // The rings that fill something: 3 points or more, some area.
+    let mut ring_count = 0usize;
+    for l in &mut layers {
+        if l.subpaths.iter().flat_map(|s| &s.0).any(|q| !q.is_finite()) {
+            return Err(SvgError::NonFinite {
+                path: elements[l.element].label.clone(),
+            });
+        }
+        l.subpaths.retain(|(points, _)| has_area(points));
+        ring_count += l.subpaths.len();
+    }
+    let used: std::collections::BTreeSet<usize> = layers
+        .iter()
+        .flat_map(|l| l.clips.iter().copied())
+        .collect();
+    for &c in &used {
+        for (subpaths, _) in &clips[c].paths {
+            if subpaths.iter().flat_map(|s| &s.0).any(|q| !q.is_finite()) {
+                return Err(SvgError::NonFinite {
+                    path: "of a clip path".into(),
+                });
+            }
+            ring_count += subpaths.len();
+        }
+    }
+    if ring_count > MAX_RINGS {
         return Err(SvgError::TooComplex {
-            what: format!("{} filled subpaths", rings.len()),
+            what: format!("{ring_count} filled subpaths"),
             limit: MAX_RINGS,
         });
     }
-    if rings.is_empty() {
+    let layered: std::collections::BTreeSet<usize> = layers
+        .iter()
+        .filter(|l| !l.subpaths.is_empty())
+        .map(|l| l.element)
+        .collect();
+    layers.retain(|l| !l.subpaths.is_empty());
+    if layers.is_empty() {
         return Err(match path_id {
-            Some(_) => SvgError::Degenerate {
-                path: paths[chosen[0]].label.clone(),
+            Some(id) => SvgError::Degenerate {
+                path: format!("'{id}'"),
             },
-            None => SvgError::NoFilledShape,
+            None => SvgError::NothingPainted {
+                why: paint::summary(&elements, &layered),
+            },
         });
     }
-    let polys: Vec<&[DVec2]> = rings.iter().map(|r| r.points.as_slice()).collect();
-    if let Some((a, b, at)) = first_crossing(&polys) {
-        return Err(SvgError::Crossing {
-            first: paths[rings[a].element].label.clone(),
-            second: paths[rings[b].element].label.clone(),
-            at: [at.x, -at.y],
+
+    // Rings that neither cross nor touch, without clips: nesting by containment, as exact as
+    // the flattening. Else boolean operations.
+    if layers.iter().all(|l| l.clips.is_empty()) {
+        let rings: Vec<RawRing> = layers
+            .iter()
+            .enumerate()
+            .flat_map(|(k, l)| {
+                l.subpaths.iter().map(move |(points, nodes)| RawRing {
+                    layer: k,
+                    points: points.clone(),
+                    nodes: nodes.clone(),
+                })
+            })
+            .collect();
+        let polys: Vec<&[DVec2]> = rings.iter().map(|r| r.points.as_slice()).collect();
+        if first_crossing(&polys).is_none() {
+            return Ok(assemble(rings, &layers, corner_angle));
+        }
+    }
+    let parts = boolean::paint(&layers, &clips, corner_angle);
+    let points: usize = parts
+        .iter()
+        .flat_map(|p| std::iter::once(&p.outer).chain(&p.holes))
+        .map(|c| c.points.len())
+        .sum();
+    if points > MAX_DENSE_POINTS {
+        return Err(SvgError::TooComplex {
+            what: format!("{points} points in the painted outlines"),
+            limit: MAX_DENSE_POINTS,
         });
     }
-    let rules: Vec<bool> = paths.iter().map(|p| p.evenodd).collect();
-    Ok(assemble(rings, &rules, corner_angle))
+    if parts.is_empty() {
+        return Err(SvgError::NothingPainted {
+            why: "everything painted is clipped away or thinner than the flattening tolerance"
+                .into(),
+        });
+    }
+    Ok(Shape { parts })
 }
 
-/// Nests the (non-crossing) rings, decides which faces are filled and builds the parts.
-fn assemble(rings: Vec<RawRing>, evenodd: &[bool], corner_angle: f64) -> Shape {
+/// Whether a closed ring can fill anything: 3 points or more, not all on one line (up to
+/// 10⁻¹² of its box's diagonal squared). A ring crossing itself may have a signed area of
+/// zero (the inside of a stroked square's outline, whose loops wind both ways) and still
+/// fill, so the test is on the triangles fanned from its first point, not on its area.
+fn has_area(points: &[DVec2]) -> bool {
+    if points.len() < 3 {
+        return false;
+    }
+    let d = crate::math::geometry::Bounds::of(points).size().length();
+    let p0 = points[0];
+    let fan: f64 = points
+        .windows(2)
+        .map(|w| (w[0] - p0).perp_dot(w[1] - p0).abs())
+        .sum();
+    0.5 * fan > 1e-12 * d * d
+}
+
+/// Nests the (non-crossing) rings of `layers` and builds the parts: each face of the nesting
+/// takes the colour of the last layer that fills it by its own rule (painter's order), a ring
+/// is a boundary where the colours on its two sides differ, and a boundary is the outer ring
+/// of a part of the colour inside it and a hole of the part of the colour outside it.
+fn assemble(rings: Vec<RawRing>, layers: &[paint::Layer], corner_angle: f64) -> Shape {
     let n = rings.len();
     let bounds = rings
         .iter()
@@ -484,38 +529,41 @@ fn assemble(rings: Vec<RawRing>, evenodd: &[bool], corner_angle: f64) -> Shape {
             }
         }
     }
-    // The face inside ring i (outside its children) is filled when some element fills it.
-    let filled: Vec<bool> = (0..n)
+    // The face inside ring i (outside its children) is painted by the last layer filling it.
+    let face: Vec<Option<Option<Colour>>> = (0..n)
         .map(|i| {
             let mut winding: std::collections::BTreeMap<usize, i64> = Default::default();
             let mut r = Some(i);
             while let Some(k) = r {
-                *winding.entry(rings[k].element).or_default() +=
-                    if areas[k] > 0.0 { 1 } else { -1 };
+                *winding.entry(rings[k].layer).or_default() += if areas[k] > 0.0 { 1 } else { -1 };
                 r = parent[k];
             }
-            winding.iter().any(|(&e, &w)| {
-                if evenodd.get(e).copied().unwrap_or(false) {
-                    w % 2 != 0
-                } else {
-                    w != 0
-                }
-            })
+            winding
+                .iter()
+                .rev()
+                .find(|&(&l, &w)| {
+                    if layers.get(l).is_some_and(|l| l.evenodd) {
+                        w % 2 != 0
+                    } else {
+                        w != 0
+                    }
+                })
+                .map(|(&l, _)| layers.get(l).and_then(|l| l.colour))
         })
         .collect();
-    let outside = |i: usize| parent[i].is_some_and(|p| filled[p]);
-    let kept: Vec<bool> = (0..n).map(|i| filled[i] != outside(i)).collect();
+    let outside = |i: usize| parent[i].and_then(|p| face[p]);
+    let kept: Vec<bool> = (0..n).map(|i| face[i] != outside(i)).collect();
     // Holes belong to their nearest kept ancestor (an outer ring, see the module docs).
     let mut part_of: Vec<Option<usize>> = vec![None; n];
-    let mut parts: Vec<(usize, Vec<usize>)> = Vec::new();
+    let mut parts: Vec<(usize, Option<Colour>, Vec<usize>)> = Vec::new();
     for i in 0..n {
-        if kept[i] && filled[i] {
+        if let (true, Some(colour)) = (kept[i], face[i]) {
             part_of[i] = Some(parts.len());
-            parts.push((i, Vec::new()));
+            parts.push((i, colour, Vec::new()));
         }
     }
     for i in 0..n {
-        if kept[i] && !filled[i] {
+        if kept[i] && outside(i).is_some() {
             let mut r = parent[i];
             while let Some(k) = r {
                 if kept[k] {
@@ -524,25 +572,21 @@ fn assemble(rings: Vec<RawRing>, evenodd: &[bool], corner_angle: f64) -> Shape {
                 r = parent[k];
             }
             if let Some(part) = r.and_then(|k| part_of[k]) {
-                parts[part].1.push(i);
+                parts[part].2.push(i);
             }
         }
     }
-    let mut rings: Vec<Option<RawRing>> = rings.into_iter().map(Some).collect();
-    let mut take = |i: usize, ccw: bool| {
-        let r = rings[i].take().unwrap_or(RawRing {
-            element: 0,
-            points: Vec::new(),
-            nodes: Vec::new(),
-        });
-        contour(r.points, r.nodes, ccw, corner_angle, scale)
+    let take = |i: usize, ccw: bool| {
+        let r = &rings[i];
+        contour(r.points.clone(), r.nodes.clone(), ccw, corner_angle, scale)
     };
     Shape {
         parts: parts
             .into_iter()
-            .map(|(outer, holes)| Part {
+            .map(|(outer, colour, holes)| Part {
                 outer: take(outer, true),
                 holes: holes.into_iter().map(|h| take(h, false)).collect(),
+                colour,
             })
             .collect(),
     }
@@ -668,49 +712,6 @@ fn first_crossing(rings: &[&[DVec2]]) -> Option<(usize, usize, DVec2)> {
     let pairs = touching_segments(rings, usize::MAX);
     let ((r, k), (s, _)) = *pairs.first()?;
     Some((r, s, rings[r][k]))
-}
-
-/// Appends every path under `group` (document order, depth first) to `out`.
-fn collect_paths(
-    group: &usvg::Group,
-    out: &mut Vec<FlatPath>,
-    dense: &mut usize,
-) -> Result<(), SvgError> {
-    for node in group.children() {
-        match node {
-            usvg::Node::Group(g) => collect_paths(g, out, dense)?,
-            usvg::Node::Path(p) => {
-                let index = out.len() + 1;
-                let id = p.id().to_string();
-                let label = if id.is_empty() {
-                    format!("#{index} (no id)")
-                } else {
-                    format!("'{id}'")
-                };
-                let filled = p.is_visible() && p.fill().is_some();
-                let evenodd = p
-                    .fill()
-                    .is_some_and(|f| f.rule() == usvg::FillRule::EvenOdd);
-                let subpaths = flatten_path(p.data(), p.abs_transform());
-                *dense += subpaths.iter().map(|s| s.0.len()).sum::<usize>();
-                if *dense > MAX_DENSE_POINTS {
-                    return Err(SvgError::TooComplex {
-                        what: format!("more than {MAX_DENSE_POINTS} flattened points"),
-                        limit: MAX_DENSE_POINTS,
-                    });
-                }
-                out.push(FlatPath {
-                    id,
-                    label,
-                    filled,
-                    evenodd,
-                    subpaths,
-                });
-            }
-            _ => {}
-        }
-    }
-    Ok(())
 }
 
 /// Maps a usvg point through the transform (in f64) and flips y.
@@ -856,7 +857,17 @@ fn remove_spikes(mut pts: Vec<DVec2>, mut nodes: Vec<usize>, eps: f64) -> (Vec<D
                 || near
                 || (u.dot(v) < 0.0 && u.perp_dot(v).abs() <= SPIKE_SINE * u.length() * v.length())
         };
-        let keep: Vec<bool> = (0..n).map(|i| !bad(i)).collect();
+        // Of two neighbours both bad, only the first goes in this pass: the second is judged
+        // again against its new neighbour (a spike followed by near points would otherwise
+        // take the points that end it along with it).
+        let mut keep: Vec<bool> = vec![true; n];
+        for i in 0..n {
+            let before = if i == 0 { n - 1 } else { i - 1 };
+            let first_gone = i == n - 1 && !keep[0];
+            if bad(i) && keep[before] && !first_gone {
+                keep[i] = false;
+            }
+        }
         if keep.iter().all(|&k| k) {
             return (pts, nodes);
         }
@@ -1294,10 +1305,11 @@ mod tests {
     }
 
     /// Invariants of every shape read: outer rings CCW, holes CW and inside their outer ring,
-    /// finite points, node 0 at point 0, corners among the nodes, no ring touching another.
+    /// finite points, node 0 at point 0, corners among the nodes, no ring touching another
+    /// of its colour.
     fn check_invariants(s: &Shape) {
         assert!(!s.parts.is_empty());
-        let mut all: Vec<&[DVec2]> = Vec::new();
+        let mut all: Vec<(Option<Colour>, &[DVec2])> = Vec::new();
         for p in &s.parts {
             assert!(polygon_area(&p.outer.points) > 0.0);
             for h in &p.holes {
@@ -1308,10 +1320,18 @@ mod tests {
                 assert!(c.points.len() >= 3 && c.points.iter().all(|q| q.is_finite()));
                 assert_eq!(c.nodes.first(), Some(&0));
                 assert!(c.corners.iter().all(|k| c.nodes.contains(k)));
-                all.push(&c.points);
+                all.push((p.colour, &c.points));
             }
         }
-        assert!(touching_segments(&all, 1).is_empty());
+        // Rings of one colour never touch (parts of different colours may share edges).
+        for (colour, _) in &all {
+            let same: Vec<&[DVec2]> = all
+                .iter()
+                .filter(|(c, _)| c == colour)
+                .map(|x| x.1)
+                .collect();
+            assert!(touching_segments(&same, 1).is_empty());
+        }
     }
 
     #[test]
@@ -1359,11 +1379,15 @@ mod tests {
         assert_eq!(layout(&s), vec![1, 0]);
         let s = shape(&format!(r#"<path d="{OUTER_CW}"/><path d="{INNER_CW}"/>"#)).expect("union");
         assert_eq!(layout(&s), vec![0]);
-        // A second element filling the first's hole exactly touches it all along: refused.
-        let e = shape(&format!(
+        // A second element filling the first's hole exactly touches it all along: the union
+        // is the whole square, without a hole.
+        let s = shape(&format!(
             r#"<path fill-rule="evenodd" d="{OUTER_CW} {INNER_CW}"/><path d="{INNER_CW}"/>"#
-        ));
-        assert!(matches!(e, Err(SvgError::Crossing { .. })));
+        ))
+        .expect("hole filled");
+        check_invariants(&s);
+        assert_eq!(layout(&s), vec![0]);
+        assert!((polygon_area(&s.parts[0].outer.points) - 8100.0).abs() < 1e-6);
         // Filling it with a smaller square leaves a ring-shaped hole: two parts, one hole.
         let s = shape(&format!(
             r#"<path fill-rule="evenodd" d="{OUTER_CW} {INNER_CW}"/><path d="M 35 35 L 55 35 L 55 55 L 35 55 Z"/>"#
@@ -1374,14 +1398,16 @@ mod tests {
     }
 
     #[test]
-    fn every_filled_element_is_read_and_unfilled_ones_skipped() {
+    fn every_painted_element_is_read_and_unpainted_ones_skipped() {
         let body = r#"<path id="a" d="M 0 0 L 10 0 L 10 10 L 0 10 Z"/>
             <g transform="translate(50 0)"><rect id="b" width="10" height="10"/></g>
             <circle id="c" cx="150" cy="50" r="10" fill="none" stroke="black"/>
-            <path id="d" d="M 100 100 L 110 100 L 110 110 Z" style="display:none"/>"#;
-        let s = shape(body).expect("two parts");
+            <path id="d" d="M 100 100 L 110 100 L 110 110 Z" style="display:none"/>
+            <path id="e" d="M 100 150 L 110 150 L 110 160 Z" fill="none"/>"#;
+        let s = shape(body).expect("three parts");
         check_invariants(&s);
-        assert_eq!(layout(&s), vec![0, 0]);
+        // The stroked circle is a ring: an outer ring and a hole.
+        assert_eq!(layout(&s), vec![0, 0, 1]);
         // Document order; y flipped.
         assert_eq!(s.parts[0].outer.points[0], DVec2::new(0.0, 0.0));
         assert!(
@@ -1391,19 +1417,61 @@ mod tests {
                 .iter()
                 .all(|p| p.x >= 50.0 && p.y <= 0.0)
         );
-        // Unfilled or hidden only: nothing.
+        // The ring of the stroke: radii 10.5 and 9.5 (stroke width 1).
+        let ring = &s.parts[2];
+        let area = polygon_area(&ring.outer.points) + polygon_area(&ring.holes[0].points);
+        let exact = std::f64::consts::PI * (10.5f64.powi(2) - 9.5f64.powi(2));
+        assert!((area - exact).abs() < 1e-3 * exact, "{area} {exact}");
+        // Unpainted or hidden only: nothing.
+        let e = shape(r#"<path d="M 0 0 L 9 0 L 9 9 Z" fill="none"/><path d="M 0 0 L 9 0 L 9 9 Z" visibility="hidden"/>"#)
+            .expect_err("nothing");
         assert_eq!(
-            shape(r#"<path d="M 0 0 L 9 0 L 9 9 Z" fill="none" stroke="red"/>"#),
-            Err(SvgError::NoFilledShape)
+            e.to_string(),
+            "nothing is painted: of 2 elements, 1 hidden (visibility), 1 without fill or stroke"
         );
         let text = svg(body);
         assert_eq!(
-            read_shape(&text, Some("c"), 30.0),
-            Err(SvgError::NotFilled { path: "'c'".into() })
+            read_shape(&text, Some("e"), 30.0),
+            Err(SvgError::NotPainted {
+                path: "'e'".into(),
+                why: "without fill or stroke".into()
+            })
         );
         // An element drawn twice exactly counts once.
         let twice = format!(r#"<path d="{OUTER_CW}"/><path d="{OUTER_CW}"/>"#);
         assert_eq!(layout(&shape(&twice).expect("twice")), vec![0]);
+    }
+
+    #[test]
+    fn what_is_not_painted_is_not_read() {
+        let icon = r#"<path id="icon" d="M 20 20 L 80 20 L 50 80 Z"/>"#;
+        let alone = shape(icon).expect("icon");
+        let hidden = [
+            r#"<rect width="200" height="200" fill="transparent"/>"#,
+            r#"<rect width="200" height="200" opacity="0"/>"#,
+            r#"<rect width="200" height="200" fill-opacity="0"/>"#,
+            r#"<rect width="200" height="200" fill="none" stroke="red" stroke-opacity="0"/>"#,
+            r#"<rect width="200" height="200" fill="none" stroke="red" stroke-width="0"/>"#,
+            r#"<rect width="200" height="200" display="none"/>"#,
+            r#"<rect width="200" height="200" visibility="hidden"/>"#,
+            r#"<g opacity="0"><rect width="200" height="200"/></g>"#,
+            r#"<defs><rect id="unused" width="200" height="200"/></defs>"#,
+            r#"<clipPath id="k"><rect width="200" height="200"/></clipPath>"#,
+            r#"<mask id="m"><rect width="200" height="200" fill="white"/></mask>"#,
+            r#"<path d="M 0 0 L 200 0"/>"#,
+            r#"<path d="M 0 0 L 200 0 L 100 0 Z"/>"#,
+        ];
+        for h in hidden {
+            for body in [format!("{h}{icon}"), format!("{icon}{h}")] {
+                let s = shape(&body).unwrap_or_else(|e| panic!("{h}: {e}"));
+                assert_eq!(s, alone, "{h}");
+            }
+            assert!(
+                matches!(shape(h), Err(SvgError::NothingPainted { .. })),
+                "{h}: {:?}",
+                shape(h)
+            );
+        }
     }
 
     #[test]
@@ -1418,31 +1486,38 @@ mod tests {
     }
 
     #[test]
-    fn crossing_and_touching_elements_are_refused_by_name() {
-        let e = shape(r#"<path id="a" d="M 0 0 L 6 0 L 6 6 L 0 6 Z"/><rect x="3" y="3" width="6" height="6"/>"#)
-            .expect_err("overlap");
-        assert!(
-            matches!(&e, SvgError::Crossing { first, second, .. } if first == "'a'" && second == "#2 (no id)"),
-            "{e}"
-        );
-        assert!(
-            e.to_string()
-                .starts_with("paths 'a' and #2 (no id) cross or touch"),
-            "{e}"
-        );
-        // Touching at one corner only.
-        let e = shape(r#"<path id="a" d="M 0 0 L 5 0 L 5 5 L 0 5 Z"/><path id="b" d="M 5 5 L 9 5 L 9 9 L 5 9 Z"/>"#)
-            .expect_err("touch");
-        assert!(
-            matches!(&e, SvgError::Crossing { first, second, .. } if first == "'a'" && second == "'b'"),
-            "{e}"
-        );
-        // A figure eight crosses itself.
-        let e = shape(r#"<path id="e" d="M 0 0 L 10 10 L 10 0 L 0 20 Z"/>"#).expect_err("bow tie");
-        assert_eq!(
-            e.to_string().split(" (").next(),
-            Some("path 'e' crosses or touches itself")
-        );
+    fn crossing_and_touching_elements_are_united() {
+        // Two overlapping squares: one outline of 8 points, 6 corners of the squares and the
+        // 2 crossing points, all nodes and all corners; area 36 + 36 − 9.
+        let s = shape(r#"<path id="a" d="M 0 0 L 6 0 L 6 6 L 0 6 Z"/><rect x="3" y="3" width="6" height="6"/>"#)
+            .expect("overlap");
+        check_invariants(&s);
+        assert_eq!(layout(&s), vec![0]);
+        let c = &s.parts[0].outer;
+        // The crossing points are new, found on the boolean grid (within 10⁻⁷ here).
+        assert!((polygon_area(&c.points) - 63.0).abs() < 1e-6);
+        assert_eq!(c.points.len(), 8);
+        assert_eq!(c.nodes, (0..8).collect::<Vec<_>>());
+        assert_eq!(c.corners, (0..8).collect::<Vec<_>>());
+        // It starts at the first element's first point.
+        assert_eq!(c.points[0], DVec2::new(0.0, 0.0));
+        for p in [(3.0, -6.0), (6.0, -3.0)] {
+            let near = |q: &DVec2| (*q - DVec2::new(p.0, p.1)).length() < 1e-6;
+            assert!(c.points.iter().any(near), "{p:?} {:?}", c.points);
+        }
+        // Side by side along an edge: one rectangle.
+        let s = shape(r#"<rect width="5" height="5"/><rect x="5" width="5" height="5"/>"#)
+            .expect("side by side");
+        check_invariants(&s);
+        assert_eq!(layout(&s), vec![0]);
+        assert!((polygon_area(&s.parts[0].outer.points) - 50.0).abs() < 1e-6);
+        // A figure eight (nonzero) fills both of its loops: area 2 × 25, less the slivers at
+        // the point where they touch, which each loop is moved off by 10⁻⁷ of the diagonal.
+        let s = shape(r#"<path id="e" d="M 0 0 L 10 10 L 10 0 L 0 10 Z"/>"#).expect("bow tie");
+        let area: f64 = s.parts.iter().map(|p| polygon_area(&p.outer.points)).sum();
+        assert!((area - 50.0).abs() < 1e-4, "{area}");
+        assert_eq!(s.parts.len(), 2);
+        check_invariants(&s);
     }
 
     #[test]
@@ -1492,7 +1567,7 @@ mod tests {
             read_shape("not svg at all", None, 30.0),
             Err(SvgError::Malformed(_))
         ));
-        assert_eq!(shape(""), Err(SvgError::NoFilledShape));
+        assert!(matches!(shape(""), Err(SvgError::NothingPainted { .. })));
         let two =
             svg(r#"<path id="a" d="M 0 0 L 1 0 L 1 1 Z"/><path id="b" d="M 5 0 L 9 0 L 9 9 Z"/>"#);
         let e = read_shape(&two, Some("zzz"), 30.0).expect_err("unknown id");
@@ -1513,7 +1588,10 @@ mod tests {
             read_shape(&flat, Some("f"), 30.0),
             Err(SvgError::Degenerate { path: "'f'".into() })
         );
-        assert_eq!(read_shape(&flat, None, 30.0), Err(SvgError::NoFilledShape));
+        assert_eq!(
+            read_shape(&flat, None, 30.0).map_err(|e| e.to_string()),
+            Err("nothing is painted: of 1 element, 1 without area".to_string())
+        );
     }
 
     /// A valid SVG with curves, an arc, a hole, two elements and transforms, for fuzzing.
