@@ -8,7 +8,8 @@
 //! of a line grows monotonically with the offset). A chord is used only where its line meets the
 //! part in exactly one interval, both of whose ends lie on the outer ring: such a chord splits
 //! the part into exactly two parts, each one outer ring (an arc of the old one closed by the
-//! chord) with the old holes on its side, and no hole meets it. Of the [`DIRECTIONS`]
+//! chord) with the old holes on its side, and no hole meets it. Every piece keeps the part's
+//! colour. Of the [`DIRECTIONS`]
 //! directions and every split of the ordered partners, the cut whose two pieces' centroids lie
 //! nearest their groups' area-weighted centres is kept; the halves are cut again until every
 //! piece has one partner. Both ends of every chord are corners of the pieces on either side, so
@@ -258,10 +259,12 @@ impl Chord {
             Part {
                 outer: first,
                 holes: Vec::new(),
+                colour: part.colour,
             },
             Part {
                 outer: second,
                 holes: Vec::new(),
+                colour: part.colour,
             },
         );
         for hole in &part.holes {
@@ -394,6 +397,7 @@ mod tests {
         let square = Part {
             outer: ring(&[(0.0, 0.0), (4.0, 0.0), (4.0, 2.0), (0.0, 2.0)]),
             holes: vec![],
+            colour: None,
         };
         // A left partner three times the right one: the cut is vertical at x = 3.
         let pieces = cut(&square, &[want(1.0, 1.0, 3.0), want(3.5, 1.0, 1.0)]).expect("cut");
@@ -412,6 +416,7 @@ mod tests {
         let disk = Part {
             outer: circle(DVec2::ZERO, 1.0, 256, true),
             holes: vec![],
+            colour: None,
         };
         let wants = [
             want(-0.5, 0.5, 1.0),
@@ -434,6 +439,7 @@ mod tests {
         let part = Part {
             outer: ring(&[(0.0, 0.0), (10.0, 0.0), (10.0, 4.0), (0.0, 4.0)]),
             holes: vec![circle(DVec2::new(2.0, 2.0), 1.0, 64, false)],
+            colour: None,
         };
         let pieces = cut(&part, &[want(2.0, 2.0, 1.0), want(8.0, 2.0, 1.0)]).expect("cut");
         check_tiling(&part, &pieces);
@@ -447,6 +453,7 @@ mod tests {
         let part = Part {
             outer: circle(DVec2::ZERO, 1.0, 128, true),
             holes: vec![circle(DVec2::ZERO, 0.999, 128, false)],
+            colour: None,
         };
         assert!(cut(&part, &[want(-0.5, 0.0, 1.0), want(0.5, 0.0, 1.0)]).is_none());
     }

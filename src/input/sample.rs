@@ -214,6 +214,9 @@ pub struct Matched {
     /// True when every part and every hole met exactly one partner (no cut, no point): the
     /// two files have one topology.
     pub one_to_one: bool,
+    /// For each region pair, the fill colour of its part in the source and in the target
+    /// (`None` for a point, which takes its part's colour, or where the file gives none).
+    pub colours: Vec<[Option<crate::mesh::colour::Colour>; 2]>,
 }
 
 /// Where one matched region pair comes from: a part of each file, or a point.
@@ -531,10 +534,23 @@ pub fn shape_pairs(
         };
         regions.push((region(sa), region(sb)));
     }
+    let colours = units
+        .iter()
+        .map(|u| {
+            let colour = |part: Option<usize>, shape: &Shape| {
+                part.and_then(|k| shape.parts.get(k)).and_then(|p| p.colour)
+            };
+            [
+                colour(u.origin.source, source),
+                colour(u.origin.target, target),
+            ]
+        })
+        .collect();
     Ok(Matched {
         regions,
         origins: units.iter().map(|u| u.origin).collect(),
         one_to_one,
+        colours,
     })
 }
 
@@ -715,6 +731,7 @@ fn scaled_part(part: &Part, centre: DVec2, factor: f64, at: DVec2) -> Part {
     Part {
         outer: scale(&part.outer),
         holes: part.holes.iter().map(scale).collect(),
+        colour: part.colour,
     }
 }
 
@@ -1613,9 +1630,9 @@ mod tests {
         let right = "M 110 10 L 190 10 L 150 90 Z";
         let a = svg(&format!(r#"<path d="{left}"/><path d="{right}"/>"#));
         let b = svg(
-            r#"<path d="M 120 20 L 180 20 L 180 80 L 120 80 Z"/><circle cx="45" cy="45" r="35"/><circle cx="45" cy="45" r="12" fill="white"/>"#,
+            r#"<path d="M 120 20 L 180 20 L 180 80 L 120 80 Z"/><circle cx="45" cy="45" r="35"/><circle cx="45" cy="45" r="12"/>"#,
         );
-        // The white circle is still a filled element: the union has no hole, so the left
+        // The inner circle is filled in the same colour: the union has no hole, so the left
         // part's hole closes into a point inside the disc.
         let p = pairs(&a, &b, &SampleOptions::default());
         let (s0, t0) = &p[0];
@@ -1770,8 +1787,7 @@ mod tests {
                             // Self-crossing random polygons (curved ones may) and too few points.
                             let named = matches!(
                                 &e,
-                                ShapeError::Read { error: SvgError::Crossing { .. }, .. }
-                                    | ShapeError::TooFewPoints { .. }
+                                ShapeError::TooFewPoints { .. }
                                     | ShapeError::NotSimple { .. }
                             );
                             proptest::prop_assert!(named, "{}", e);
