@@ -499,7 +499,7 @@ pub fn shapes_from_svgs(
             return Err(bad(
                 &paths[k],
                 format!(
-                    "has {}, {} has {}: keys and blends need files whose parts and holes match one to one (two files of different topology morph with `morph interpolate --source A --target B`)",
+                    "has {}, {} has {}: keys and blends need files whose parts and holes match one to one (two files of different topology morph as a `source` and `target` pair)",
                     count(&texts[k]),
                     paths[0].display(),
                     count(&texts[0]),
