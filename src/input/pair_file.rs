@@ -1,4 +1,5 @@
-//! The pair file (conventions §5): JSON text ↔ a validated [`Pair`] of the plane or of space.
+//! The pair file (conventions §5): JSON text ↔ a validated [`Pair`] of the plane or of space,
+//! with its optional per-triangle fill colours (`"colours"`, [`crate::record::colours`]).
 //!
 //! The model and its checks live in [`crate::mesh::pair`] and read no files; this module is the
 //! file format on top of them: the serde form (`PairFile`, unknown keys refused, an object
@@ -13,6 +14,7 @@ use serde::{Deserialize, Serialize};
 use crate::error::{Error, Result};
 use crate::input::read::{MAX_INPUT_BYTES, read_input};
 use crate::math::point::Point;
+use crate::mesh::colour::Colour;
 use crate::mesh::pair::{Pair, PairError};
 
 /// The on-disk pair format of conventions §5 (before validation); unknown keys are refused.
@@ -24,6 +26,13 @@ struct PairFile<P> {
     source: Vec<P>,
     target: Vec<P>,
     triangles: Vec<[i64; 3]>,
+    /// Per triangle, its fill colour in the source and in the target (optional).
+    #[serde(
+        default,
+        skip_serializing_if = "Option::is_none",
+        with = "crate::record::colours::per_triangle"
+    )]
+    colours: Option<Vec<[Colour; 2]>>,
 }
 
 /// The number of coordinates of the first source point of a pair file's JSON text (2 or 3),
@@ -63,7 +72,7 @@ pub fn parse<P: Point>(text: &str) -> Result<Pair<P>, PairError> {
     json_object(text)?;
     let file: PairFile<P> =
         serde_json::from_str(text).map_err(|e| PairError::Json(e.to_string()))?;
-    Pair::from_raw(file.name, file.source, file.target, &file.triangles)
+    Pair::from_raw(file.name, file.source, file.target, &file.triangles)?.with_colours(file.colours)
 }
 
 /// Reads and validates a pair file; errors name the file.
@@ -86,6 +95,7 @@ pub fn to_json<P: Point>(pair: &Pair<P>) -> String {
             .iter()
             .map(|t| t.map(|i| i as i64))
             .collect(),
+        colours: pair.colours().map(<[_]>::to_vec),
     };
     // Serialising plain numbers and strings cannot fail.
     serde_json::to_string(&file).unwrap_or_default()

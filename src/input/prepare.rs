@@ -24,8 +24,10 @@ use crate::input::outline::{OutlinePair, is_outline_json};
 use crate::input::pair_file::{self, dimension_of};
 use crate::input::read::file_stem;
 use crate::input::sample::{SampleOptions, region_pairs};
-use crate::input::triangulate::{refine, refine_shapes};
-use crate::mesh::pair::{Pair, PairError, Side};
+use crate::input::triangulate::{refine, refine_per_triangle, refine_shapes};
+use crate::mesh::colour::Colour;
+use crate::mesh::pair::{Pair, PairError, Side, Triangle};
+use crate::mesh::topology::vertex_components;
 
 /// How outlines become a pair.
 #[derive(Clone, Debug, PartialEq)]
@@ -139,11 +141,22 @@ impl PrepareOptions {
     }
 }
 
+/// The colour a part without one takes in a pair where other parts have colours: the
+/// renderers' default fill (`crate::render::plane::DEFAULT_FILL`), so such a part looks as
+/// it does in a pair without colours.
+pub const UNCOLOURED_PART: Colour = Colour::rgb(166, 200, 238);
+
 /// The pair of matched regions: one compatible mesh of all parts, then `refine`
 /// subdivisions. Errors are reported against `path`.
+///
+/// `colours[k]` is the fill colour of region pair `k` in the source and in the target (a
+/// missing entry counts as no colour); every triangle of that part's mesh gets them
+/// ([`Pair::colours`]). Where only one side has a colour it serves both; a part with none
+/// takes [`UNCOLOURED_PART`]; a pair where no part has a colour has no colours.
 pub fn pair_from_regions(
     name: Option<String>,
     parts: &[(Region, Region)],
+    colours: &[[Option<Colour>; 2]],
     options: &PrepareOptions,
     path: &Path,
 ) -> Result<Pair> {
@@ -153,11 +166,65 @@ pub fn pair_from_regions(
         triangles,
         ..
     } = compatible_mesh(parts, &options.mesh_options()).map_err(|e| bad(path, e))?;
+    let per_triangle = triangle_colours(parts, colours, source.len(), &triangles);
     let (source, target, triangles) = refine(&source, &target, &triangles, options.refine);
-    Pair::new(name, source, target, triangles).map_err(|defect| Error::Input {
+    let per_triangle = per_triangle.map(|c| refine_per_triangle(&c, options.refine));
+    let input = |defect| Error::Input {
         path: path.to_owned(),
         defect,
-    })
+    };
+    Pair::new(name, source, target, triangles)
+        .and_then(|pair| pair.with_colours(per_triangle))
+        .map_err(input)
+}
+
+/// The end colours of every triangle of the compatible mesh of `parts` (`vertices` vertices),
+/// or `None` when no part has a colour (see [`pair_from_regions`]).
+///
+/// The mesh numbers the boundary points first, part after part (each part's outer ring, then
+/// its holes), and no triangle joins two parts, so the lowest vertex of a triangle's connected
+/// component is a boundary point of its own part.
+fn triangle_colours(
+    parts: &[(Region, Region)],
+    colours: &[[Option<Colour>; 2]],
+    vertices: usize,
+    triangles: &[Triangle],
+) -> Option<Vec<[Colour; 2]>> {
+    let ends: Vec<[Option<Colour>; 2]> = (0..parts.len())
+        .map(|k| colours.get(k).copied().unwrap_or([None, None]))
+        .collect();
+    if ends.iter().all(|[s, t]| s.is_none() && t.is_none()) {
+        return None;
+    }
+    let ends: Vec<[Colour; 2]> = ends
+        .iter()
+        .map(|&[s, t]| match (s, t) {
+            (Some(s), Some(t)) => [s, t],
+            (Some(c), None) | (None, Some(c)) => [c, c],
+            (None, None) => [UNCOLOURED_PART; 2],
+        })
+        .collect();
+    // The first boundary point of each part: part k owns vertices first[k]..first[k + 1].
+    let first: Vec<usize> = parts
+        .iter()
+        .scan(0usize, |next, (region, _)| {
+            let start = *next;
+            *next += region.outer.len() + region.holes.iter().map(Vec::len).sum::<usize>();
+            Some(start)
+        })
+        .collect();
+    let component = vertex_components(vertices, triangles);
+    let mut lowest = vec![usize::MAX; vertices];
+    for (v, &c) in component.iter().enumerate() {
+        lowest[c] = lowest[c].min(v);
+    }
+    let part_of = |v: usize| first.partition_point(|&f| f <= v).saturating_sub(1);
+    Some(
+        triangles
+            .iter()
+            .map(|t| ends[part_of(lowest[component[t[0]]])])
+            .collect(),
+    )
 }
 
 /// The pair of an outline pair (see the module docs). Errors are reported against `path`.
@@ -171,7 +238,7 @@ pub fn pair_from_outlines(
         holes: Vec::new(),
     };
     let parts = [(region(&outlines.source), region(&outlines.target))];
-    pair_from_regions(outlines.name.clone(), &parts, options, path)
+    pair_from_regions(outlines.name.clone(), &parts, &[], options, path)
 }
 
 /// The pair of two SVG files (see the module docs).
@@ -190,7 +257,7 @@ pub fn pair_from_svgs(source: &Path, target: &Path, options: &PrepareOptions) ->
         .file_stem()
         .zip(target.file_stem())
         .map(|(a, b)| format!("{}-to-{}", a.to_string_lossy(), b.to_string_lossy()));
-    pair_from_regions(name, &parts, options, source)
+    pair_from_regions(name, &parts, &[], options, source)
 }
 
 /// The pair of two OBJ meshes with the same faces, in the plane (z ignored).

@@ -171,6 +171,17 @@ pub fn refine(
     (p, q, tris)
 }
 
+/// What each triangle carries (e.g. its fill colours) after [`refine_shapes`] of the same
+/// `times`: triangle k splits into the four triangles `4k..4k + 4` at every step, so each
+/// value is repeated `4^times` times in place.
+pub fn refine_per_triangle<T: Copy>(values: &[T], times: u32) -> Vec<T> {
+    let copies = 4usize.saturating_pow(times);
+    values
+        .iter()
+        .flat_map(|&v| std::iter::repeat_n(v, copies))
+        .collect()
+}
+
 /// Splits every triangle into four through its edge midpoints, `times` times, in every one of
 /// `shapes` (position lists of one length).
 ///
@@ -506,6 +517,40 @@ mod tests {
             .collect();
         let t = compatible_triangulation(&p, &q).expect("compatible");
         check_refine(&p, &q, &t);
+    }
+
+    /// Each refined triangle's value is that of the coarse triangle its centroid lies in
+    /// (found by a point-in-triangle test, in both shapes), over two refinement steps.
+    #[test]
+    fn refine_keeps_what_each_triangle_carries() {
+        let p = u_shape();
+        let q: Vec<DVec2> = p
+            .iter()
+            .map(|v| DVec2::new(v.x - 0.2 * v.y, 0.8 * v.y + 0.1 * v.x))
+            .collect();
+        let t = compatible_triangulation(&p, &q).expect("compatible");
+        let values: Vec<usize> = (0..t.len()).map(|k| 1000 + 7 * k).collect();
+        for times in 0..=2 {
+            let (p1, q1, t1) = refine(&p, &q, &t, times);
+            let carried = refine_per_triangle(&values, times);
+            assert_eq!(carried.len(), t1.len());
+            for (shape, fine) in [(&p, &p1), (&q, &q1)] {
+                for (x, &value) in t1.iter().zip(&carried) {
+                    let c = (fine[x[0]] + fine[x[1]] + fine[x[2]]) / 3.0;
+                    let inside = |tri: &Triangle| {
+                        let [a, b, d] = tri.map(|i| shape[i]);
+                        let s = [
+                            cross(b - a, c - a),
+                            cross(d - b, c - b),
+                            cross(a - d, c - d),
+                        ];
+                        s.iter().all(|&v| v > 0.0)
+                    };
+                    let owner = t.iter().position(inside).expect("inside some triangle");
+                    assert_eq!(value, values[owner]);
+                }
+            }
+        }
     }
 
     fn check_refine(p: &[DVec2], q: &[DVec2], t: &[Triangle]) {

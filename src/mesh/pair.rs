@@ -16,6 +16,7 @@ use glam::{DVec2, DVec3};
 
 use crate::math::geometry::rms_radius;
 use crate::math::point::Point;
+use crate::mesh::colour::Colour;
 
 pub use crate::math::dim::Triangle;
 
@@ -177,6 +178,16 @@ pub enum PairError {
         /// The vertex index.
         vertex: usize,
     },
+    /// The per-triangle colours are not one per triangle.
+    #[error(
+        "{colours} colour entries for {triangles} triangles; give one [source, target] pair per triangle"
+    )]
+    ColourCount {
+        /// Colour entries given.
+        colours: usize,
+        /// Triangles of the pair.
+        triangles: usize,
+    },
 }
 
 /// A validated pair in the plane or in space, as an input turned out to hold.
@@ -189,13 +200,17 @@ pub enum AnyPair {
 }
 
 /// A validated morph input: source P, target Q and their shared triangles T, in the plane
-/// (`P = DVec2`, the default) or in space (`P = DVec3`, see [`Pair3`]).
+/// (`P = DVec2`, the default) or in space (`P = DVec3`, see [`Pair3`]); optionally the fill
+/// colour of every triangle in the source and in the target ([`Pair::with_colours`]), which
+/// the renderers blend along the morph.
 #[derive(Clone, Debug, PartialEq)]
 pub struct Pair<P = DVec2> {
     name: Option<String>,
     source: Vec<P>,
     target: Vec<P>,
     triangles: Vec<Triangle>,
+    /// Per triangle, its colour in the source and in the target (one entry per triangle).
+    colours: Option<Vec<[Colour; 2]>>,
 }
 
 /// Two poses of a triangle mesh in space: the input of the 3D methods.
@@ -217,6 +232,7 @@ impl<P: Point> Pair<P> {
             source,
             target,
             triangles,
+            colours: None,
         })
     }
 
@@ -237,7 +253,31 @@ impl<P: Point> Pair<P> {
             source,
             target,
             triangles,
+            colours: None,
         })
+    }
+
+    /// The same pair with a fill colour per triangle, `[source colour, target colour]` in
+    /// triangle order (a shape read from SVG gives every triangle of a part that part's
+    /// colour); `None` takes them away. Errors when there is not exactly one entry per
+    /// triangle.
+    pub fn with_colours(mut self, colours: Option<Vec<[Colour; 2]>>) -> Result<Pair<P>, PairError> {
+        if let Some(c) = &colours
+            && c.len() != self.triangles.len()
+        {
+            return Err(PairError::ColourCount {
+                colours: c.len(),
+                triangles: self.triangles.len(),
+            });
+        }
+        self.colours = colours;
+        Ok(self)
+    }
+
+    /// The fill colours of the triangles, `[source, target]` per triangle, if the pair has
+    /// them.
+    pub fn colours(&self) -> Option<&[[Colour; 2]]> {
+        self.colours.as_deref()
     }
 
     /// The pair's name, if it has one.
@@ -270,14 +310,16 @@ impl<P: Point> Pair<P> {
         self.source.len()
     }
 
-    /// The same pair with another source (e.g. after alignment); the source is re-validated.
+    /// The same pair with another source (e.g. after alignment); the source is re-validated,
+    /// the colours kept.
     pub fn with_source(&self, source: Vec<P>) -> Result<Pair<P>, PairError> {
         Pair::new(
             self.name.clone(),
             source,
             self.target.clone(),
             self.triangles.clone(),
-        )
+        )?
+        .with_colours(self.colours.clone())
     }
 }
 
