@@ -15,7 +15,8 @@ use crate::math::point::Point;
 use crate::record::trajectory::Trajectory;
 
 /// Reads a `trajectory.json` back, checking what rendering relies on: every frame has a vertex
-/// per target vertex, every triangle's indices are in range, every coordinate is finite.
+/// per target vertex, every triangle's indices are in range, every coordinate is finite, and
+/// colours, when given, are one pair per triangle.
 ///
 /// `P` says the dimension expected; [`dimension`] tells which one a file holds.
 pub fn load<P: Point>(path: &Path) -> Result<Trajectory<P>> {
@@ -50,6 +51,15 @@ pub fn load<P: Point>(path: &Path) -> Result<Trajectory<P>> {
     {
         return Err(bad(format!(
             "triangle {k} has an index out of range 0..{n}"
+        )));
+    }
+    if let Some(colours) = &t.colours
+        && colours.len() != t.triangles.len()
+    {
+        return Err(bad(format!(
+            "{} colour entries for {} triangles; give one [source, target] pair per triangle",
+            colours.len(),
+            t.triangles.len()
         )));
     }
     Ok(t)

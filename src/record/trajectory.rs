@@ -16,6 +16,7 @@ use glam::{DVec2, DVec3};
 use serde::{Deserialize, Serialize};
 
 use crate::math::point::Point;
+use crate::mesh::colour::Colour;
 use crate::mesh::pair::Triangle;
 use crate::record::terms::Terms;
 
@@ -314,6 +315,16 @@ pub struct Trajectory<P = DVec2> {
     pub params: serde_json::Value,
     /// The shared triangles, as in the input.
     pub triangles: Vec<Triangle>,
+    /// The fill colour of every triangle in the source and in the target, when the pair had
+    /// them ([`crate::mesh::pair::Pair::colours`]): one `[source, target]` pair per triangle,
+    /// blended along the frames by every picture ([`crate::record::colours`]). Left out of
+    /// `trajectory.json` when `None`.
+    #[serde(
+        default,
+        skip_serializing_if = "Option::is_none",
+        with = "crate::record::colours::per_triangle"
+    )]
+    pub colours: Option<Vec<[Colour; 2]>>,
     /// The target shape Q in input units (for overlays and re-rendering).
     pub target: Vec<P>,
     /// The frames, first to last.
@@ -337,6 +348,19 @@ impl<P: Point> Trajectory<P> {
     /// The frames' vertex lists, in order.
     pub fn frame_vertices(&self) -> Vec<&[P]> {
         self.frames.iter().map(|f| f.vertices.as_slice()).collect()
+    }
+
+    /// The fraction of the way from source to target that frame `k` shows, for blending its
+    /// colours: an interpolation frame's time `t` clamped to [0, 1] (an extrapolated frame
+    /// keeps the end colour), otherwise (a simulation, whose frames are spaced evenly along
+    /// its progress) `k / (frames − 1)`; 0 for a single frame.
+    pub fn colour_time(&self, k: usize) -> f64 {
+        match self.frames.get(k).and_then(|f| f.t) {
+            Some(t) if t.is_nan() => 0.0,
+            Some(t) => t.clamp(0.0, 1.0),
+            None if self.frames.len() > 1 => k as f64 / (self.frames.len() - 1) as f64,
+            None => 0.0,
+        }
     }
 
     /// The trajectory as compact JSON, as `trajectory.json` holds it (one line: pretty

@@ -82,6 +82,7 @@ pub fn frames_trajectory<P: Copy>(
         command: "blend".to_owned(),
         params: serde_json::Value::Null,
         triangles: triangles.to_vec(),
+        colours: None,
         target,
         frames: frames
             .into_iter()

@@ -769,6 +769,7 @@ mod tests {
             command: "test".to_string(),
             params: serde_json::Value::Null,
             triangles: vec![[0, 1, 2], [0, 2, 3]],
+            colours: None,
             target: corners.iter().map(|&p| f(1.0, p)).collect(),
             frames,
             view_box: None,

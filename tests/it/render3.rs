@@ -92,6 +92,7 @@ fn twist_run(n: usize) -> Trajectory3 {
         command: "test".into(),
         params: serde_json::json!({"twist": 90}),
         triangles,
+        colours: None,
         target: at(1.0),
         frames,
         view_box: None,

@@ -774,6 +774,7 @@ where
         command: "interpolate".to_owned(),
         params,
         triangles: pair.triangles().to_vec(),
+        colours: pair.colours().map(<[_]>::to_vec),
         target: pair.target().to_vec(),
         view_box: None,
         summary: Summary {

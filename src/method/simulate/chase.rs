@@ -183,6 +183,7 @@ where
         command: "simulate".to_owned(),
         params: <P::Dim as SimulateDim>::params(options),
         triangles: pair.triangles().to_vec(),
+        colours: pair.colours().map(<[_]>::to_vec),
         target: pair.target().to_vec(),
         frames,
         view_box: None,

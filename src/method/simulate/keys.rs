@@ -202,6 +202,7 @@ where
         command: "simulate".to_owned(),
         params,
         triangles,
+        colours: None,
         target: shapes.shape(key_count - 1).to_vec(),
         frames,
         view_box: None,

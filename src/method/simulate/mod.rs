@@ -975,6 +975,7 @@ fn simulate_one<D: SimulateDim>(
         command: "simulate".to_owned(),
         params: D::params(options),
         triangles: pair.triangles().to_vec(),
+        colours: pair.colours().map(<[_]>::to_vec),
         target: pair.target().to_vec(),
         frames,
         view_box: None,
