@@ -32,6 +32,10 @@ use tiny_skia::Pixmap;
 /// The most colours a GIF palette holds.
 pub const MAX_COLORS: usize = 256;
 
+/// The most colours a cut palette keeps exactly ([`PaletteBuilder::keep`]), the heaviest
+/// first; the rest of the table goes to the median cut of the other colours.
+pub const MAX_KEPT: usize = 128;
+
 /// A cheap multiplicative hasher for the packed-RGB `u32` keys (lookups only: nothing here
 /// depends on a map's iteration order).
 #[derive(Default)]
@@ -120,8 +124,10 @@ impl Palette {
         builder.finish()
     }
 
-    /// Builds the palette from `(packed colour, pixel count)` pairs sorted by colour.
-    fn from_counts(mut counts: Vec<(u32, u64)>) -> Palette {
+    /// Builds the palette from `(packed colour, pixel count)` pairs sorted by colour; when
+    /// they must be cut, the colours of `keep` that occur (at most [`MAX_KEPT`], the most
+    /// frequent first) are entries themselves.
+    fn from_counts(mut counts: Vec<(u32, u64)>, keep: &[u32]) -> Palette {
         if counts.len() <= MAX_COLORS {
             let colors = counts.iter().map(|&(k, _)| unpack(k)).collect();
             let lookup = counts
@@ -136,7 +142,30 @@ impl Palette {
             };
         }
         let keys: Vec<u32> = counts.iter().map(|&(k, _)| k).collect();
-        let colors = median_cut(&mut counts, MAX_COLORS);
+        let mut kept: Vec<(u32, u64)> = keep
+            .iter()
+            .filter_map(|k| {
+                let i = counts.binary_search_by_key(k, |&(c, _)| c).ok()?;
+                Some(counts[i])
+            })
+            .collect();
+        kept.sort_unstable();
+        kept.dedup();
+        kept.sort_unstable_by(|a, b| b.1.cmp(&a.1).then(a.0.cmp(&b.0)));
+        kept.truncate(MAX_KEPT);
+        kept.sort_unstable();
+        let colors = if kept.is_empty() {
+            median_cut(&mut counts, MAX_COLORS)
+        } else {
+            let mut rest: Vec<(u32, u64)> = counts
+                .iter()
+                .copied()
+                .filter(|c| kept.binary_search(c).is_err())
+                .collect();
+            let mut colors: Vec<[u8; 3]> = kept.iter().map(|&(k, _)| unpack(k)).collect();
+            colors.extend(median_cut(&mut rest, MAX_COLORS - kept.len()));
+            colors
+        };
         let mut palette = Palette {
             colors,
             lookup: KeyMap::default(),
@@ -302,6 +331,8 @@ fn median_cut(counts: &mut [(u32, u64)], n: usize) -> Vec<[u8; 3]> {
 #[derive(Clone, Debug, Default)]
 pub struct PaletteBuilder {
     counts: KeyMap<u64>,
+    /// Colours to keep exactly should the palette be cut, packed.
+    keep: Vec<u32>,
 }
 
 impl PaletteBuilder {
@@ -319,12 +350,21 @@ impl PaletteBuilder {
         self.counts = merge_counts(std::mem::take(&mut self.counts), merged);
     }
 
-    /// The palette of every pixel counted ([`Palette::from_frames`] of all frames fed).
+    /// Asks that `colours` be palette entries themselves, should the frames hold more than
+    /// 256 colours and the palette be cut (at most [`MAX_KEPT`] of those that occur, the most
+    /// frequent first): e.g. the fill colours of a run's parts, so large flat areas keep their
+    /// exact colour. A palette that needs no cut holds every colour anyway.
+    pub fn keep(&mut self, colours: &[[u8; 3]]) {
+        self.keep.extend(colours.iter().map(|&c| pack(c)));
+    }
+
+    /// The palette of every pixel counted ([`Palette::from_frames`] of all frames fed, with
+    /// the colours to keep).
     pub fn finish(self) -> Palette {
         // Sorted by colour: everything below is independent of the map's order.
         let mut counts: Vec<(u32, u64)> = self.counts.into_iter().collect();
         counts.sort_unstable();
-        Palette::from_counts(counts)
+        Palette::from_counts(counts, &self.keep)
     }
 }
 
@@ -627,9 +667,23 @@ pub fn encode_gif(
     delay_centiseconds: u16,
     looping: bool,
 ) -> Result<Vec<u8>, String> {
+    encode_gif_keeping(frames, delay_centiseconds, looping, &[])
+}
+
+/// [`encode_gif`] with a palette that keeps `keep` exactly should it need a cut
+/// ([`PaletteBuilder::keep`]).
+pub fn encode_gif_keeping(
+    frames: &[Pixmap],
+    delay_centiseconds: u16,
+    looping: bool,
+    keep: &[[u8; 3]],
+) -> Result<Vec<u8>, String> {
     let first = frames.first().ok_or("a GIF needs at least one frame")?;
     let size = (first.width(), first.height());
-    let palette = Palette::from_frames(frames);
+    let mut builder = PaletteBuilder::new();
+    builder.keep(keep);
+    builder.add(frames);
+    let palette = builder.finish();
     let mut writer = GifWriter::new(Vec::new(), palette, size, delay_centiseconds, looping)?;
     writer.write_frames(frames)?;
     writer.finish()
@@ -877,7 +931,7 @@ pub(crate) mod tests {
     #[test]
     fn nearest_ties_go_to_the_lowest_index() {
         let counts: Vec<(u32, u64)> = (0..300u32).map(|i| (i * 3, 1)).collect();
-        let palette = Palette::from_counts(counts);
+        let palette = Palette::from_counts(counts, &[]);
         // recompute the nearest entry independently, with the tie rule
         for probe in [[0u8, 0, 0], [0, 1, 200], [7, 7, 7], [255, 255, 255]] {
             let d = |c: &[u8; 3]| -> u32 {

@@ -6,7 +6,9 @@
 //! outline of the target, so it reads as a ghost that never hides the mesh), the mesh fill,
 //! then the wireframe. The fill is a single path of same-wound triangles filled with the
 //! non-zero rule, so the anti-aliased result is the union of the triangles: no seams along
-//! shared edges and no holes where the mesh folds over itself.
+//! shared edges and no holes where the mesh folds over itself. A run with colours
+//! ([`crate::record::colours`]) fills one such path per colour group, in the group's colour
+//! at the frame's time fraction and with its opacity, groups in order ([`Fill::Groups`]).
 
 use glam::DVec2;
 use rayon::prelude::*;
@@ -16,9 +18,11 @@ use tiny_skia::{
 
 use crate::math::dim::Plane;
 use crate::math::geometry::Bounds;
+use crate::mesh::colour::Colour;
 use crate::mesh::pair::Pair;
 use crate::mesh::pair::Triangle;
 use crate::mesh::topology::{boundary_edges, unique_edges};
+use crate::record::colours::ColourGroups;
 use crate::render::distortion::{Measure, distortion, render_distortion_frame, shared_max};
 use crate::render::scene::{RenderDim, RenderOptions, STRIP_GAP, Scene};
 
@@ -282,7 +286,10 @@ pub(crate) fn stroke_segments(
 }
 
 /// One path holding every drawable triangle, all wound the same way in screen space.
-fn fill_path(points: &[Option<(f32, f32)>], triangles: &[Triangle]) -> Option<Path> {
+fn fill_path<'a>(
+    points: &[Option<(f32, f32)>],
+    triangles: impl ExactSizeIterator<Item = &'a Triangle>,
+) -> Option<Path> {
     let mut pb = PathBuilder::with_capacity(4 * triangles.len(), 3 * triangles.len());
     for t in triangles {
         let (Some(a), Some(mut b), Some(mut c)) = (
@@ -330,26 +337,71 @@ pub(crate) fn background_and_overlay(
     pixmap
 }
 
+/// A tiny-skia colour of a part's fill, with its opacity.
+pub(crate) fn paint_colour(c: Colour) -> Color {
+    Color::from_rgba8(c.r, c.g, c.b, c.a)
+}
+
+/// The colour `c` (with its opacity) shows when filled over opaque `background`: one
+/// pixel filled by tiny-skia, so it is exactly what a frame's interior pixels hold.
+pub(crate) fn over_background(c: Colour, background: [u8; 3]) -> [u8; 3] {
+    let mut pixmap = Pixmap::new(1, 1).expect("a 1×1 pixmap is always valid");
+    pixmap.fill(opaque(background));
+    if let Some(rect) = tiny_skia::Rect::from_xywh(-1.0, -1.0, 3.0, 3.0) {
+        fill_in(&mut pixmap, &PathBuilder::from_rect(rect), paint_colour(c));
+    }
+    let p = pixmap.pixels()[0].demultiply();
+    [p.red(), p.green(), p.blue()]
+}
+
+/// Fills `path` (non-zero) in `colour`, anti-aliased.
+fn fill_in(pixmap: &mut Pixmap, path: &Path, colour: Color) {
+    let mut paint = Paint::default();
+    paint.set_color(colour);
+    pixmap.fill_path(path, &paint, FillRule::Winding, Transform::identity(), None);
+}
+
+/// How the mesh is filled: the style's one colour, or each colour group in its own colour.
+#[derive(Clone, Copy, Debug)]
+pub enum Fill<'a> {
+    /// Every triangle in [`Style::fill`], as one path.
+    Plain,
+    /// Group k's triangles as one path in `colours[k]` (with its opacity), groups in order
+    /// (later ones drawn over earlier ones).
+    Groups {
+        /// The triangles of each group.
+        groups: &'a ColourGroups,
+        /// Each group's colour in this frame.
+        colours: &'a [Colour],
+    },
+}
+
 fn render_with_edges(
     vertices: &[DVec2],
     triangles: &[Triangle],
     edges: &[[usize; 2]],
+    fill: Fill,
     overlay: Option<&Overlay>,
     viewport: &Viewport,
     style: &Style,
 ) -> Pixmap {
     let mut pixmap = background_and_overlay(overlay, viewport, style);
     let points = project(vertices, viewport);
-    if let Some(path) = fill_path(&points, triangles) {
-        let mut paint = Paint::default();
-        paint.set_color(opaque(style.fill));
-        pixmap.fill_path(
-            &path,
-            &paint,
-            FillRule::Winding,
-            Transform::identity(),
-            None,
-        );
+    match fill {
+        Fill::Plain => {
+            if let Some(path) = fill_path(&points, triangles.iter()) {
+                fill_in(&mut pixmap, &path, opaque(style.fill));
+            }
+        }
+        Fill::Groups { groups, colours } => {
+            for (group, &colour) in groups.groups().iter().zip(colours) {
+                let own = group.triangles.iter().filter_map(|&k| triangles.get(k));
+                let own: Vec<&Triangle> = own.collect();
+                if let Some(path) = fill_path(&points, own.into_iter()) {
+                    fill_in(&mut pixmap, &path, paint_colour(colour));
+                }
+            }
+        }
     }
     if style.wireframe {
         stroke_segments(
@@ -373,12 +425,25 @@ pub fn render_frame(
     viewport: &Viewport,
     style: &Style,
 ) -> Pixmap {
+    render_filled_frame(vertices, triangles, Fill::Plain, overlay, viewport, style)
+}
+
+/// [`render_frame`] with the mesh filled as `fill` says: in the style's colour or each colour
+/// group in its own colour ([`Fill::Groups`]).
+pub fn render_filled_frame(
+    vertices: &[DVec2],
+    triangles: &[Triangle],
+    fill: Fill,
+    overlay: Option<&Overlay>,
+    viewport: &Viewport,
+    style: &Style,
+) -> Pixmap {
     let edges = if style.wireframe {
         unique_edges(triangles)
     } else {
         Vec::new()
     };
-    render_with_edges(vertices, triangles, &edges, overlay, viewport, style)
+    render_with_edges(vertices, triangles, &edges, fill, overlay, viewport, style)
 }
 
 /// Renders every frame (same triangles, overlay and viewport) in parallel; the result is in
@@ -397,7 +462,17 @@ pub fn render_frames(
     };
     frames
         .par_iter()
-        .map(|vertices| render_with_edges(vertices, triangles, &edges, overlay, viewport, style))
+        .map(|vertices| {
+            render_with_edges(
+                vertices,
+                triangles,
+                &edges,
+                Fill::Plain,
+                overlay,
+                viewport,
+                style,
+            )
+        })
         .collect()
 }
 
@@ -470,15 +545,25 @@ pub fn encode_png(pixmap: &Pixmap) -> Result<Vec<u8>, String> {
 }
 
 /// A picture of both triangulated shapes side by side (source left, target right), each
-/// framed on its own: the picture `morph prepare` writes.
+/// framed on its own: the picture `morph prepare` writes. A pair with colours shows each
+/// shape in its own colours.
 pub fn pair_picture(pair: &Pair, render: &RenderOptions) -> Result<Pixmap, String> {
     let style = Style { ..render.style };
-    let cells: Vec<Pixmap> = [pair.source(), pair.target()]
+    let groups = pair.colours().map(ColourGroups::of);
+    let cells: Vec<Pixmap> = [(pair.source(), 0.0), (pair.target(), 1.0)]
         .iter()
-        .map(|shape| {
+        .map(|&(shape, t)| {
             let viewport =
                 Viewport::fit(Bounds::of(shape), render.width, render.height, style.margin);
-            render_frame(shape, pair.triangles(), None, &viewport, &style)
+            let colours = groups.as_ref().map(|g| g.at(t)).unwrap_or_default();
+            let fill = match &groups {
+                Some(groups) => Fill::Groups {
+                    groups,
+                    colours: &colours,
+                },
+                None => Fill::Plain,
+            };
+            render_filled_frame(shape, pair.triangles(), fill, None, &viewport, &style)
         })
         .collect();
     strip(&cells, STRIP_GAP, style.background)
@@ -558,13 +643,43 @@ impl RenderDim for Plane {
                 })
                 .collect();
         }
-        render_frames(
-            &frames,
-            &trajectory.triangles,
-            scene.overlay().as_ref(),
-            viewport,
-            style,
-        )
+        let Some(groups) = scene.colour_groups() else {
+            return render_frames(
+                &frames,
+                &trajectory.triangles,
+                scene.overlay().as_ref(),
+                viewport,
+                style,
+            );
+        };
+        // Each frame's groups in their colours at its time fraction.
+        let edges = if style.wireframe {
+            unique_edges(&trajectory.triangles)
+        } else {
+            Vec::new()
+        };
+        let overlay = scene.overlay();
+        indices
+            .par_iter()
+            .zip(&frames)
+            .map(|(&i, v)| {
+                let colours = groups.at(trajectory.colour_time(i));
+                let fill = Fill::Groups {
+                    groups,
+                    colours: &colours,
+                };
+                let triangles = &trajectory.triangles;
+                render_with_edges(
+                    v,
+                    triangles,
+                    &edges,
+                    fill,
+                    overlay.as_ref(),
+                    viewport,
+                    style,
+                )
+            })
+            .collect()
     }
 }
 

@@ -18,6 +18,7 @@ use tiny_skia::Pixmap;
 use crate::error::{Error, Result};
 use crate::math::dim::{Dim, Plane};
 use crate::mesh::pair::Triangle;
+use crate::record::colours::ColourGroups;
 use crate::record::trajectory::Trajectory;
 use crate::render::distortion::{Measure, colour_bar, with_colour_bar};
 use crate::render::plane::{Overlay, Style, Viewport, strip};
@@ -234,6 +235,8 @@ pub struct Scene<'a, D: RenderDim = Plane> {
     options: RenderOptions,
     /// With `colour_by`: the measure and the largest distortion over all frames (one scale).
     distortion: Option<(Measure, f64)>,
+    /// The triangles by their end colours, for a plane run with colours and no `colour_by`.
+    colour_groups: Option<ColourGroups>,
 }
 
 impl<'a, D: RenderDim> Scene<'a, D> {
@@ -265,6 +268,10 @@ impl<'a, D: RenderDim> Scene<'a, D> {
             let max = D::shared_max(&frames, &trajectory.target, &trajectory.triangles, measure);
             (measure, max)
         });
+        let colour_groups = match (&trajectory.colours, distortion, D::DIM) {
+            (Some(colours), None, 2) => Some(ColourGroups::of(colours)),
+            _ => None,
+        };
         Scene {
             trajectory,
             camera,
@@ -274,6 +281,7 @@ impl<'a, D: RenderDim> Scene<'a, D> {
             ghost: None,
             options: *options,
             distortion,
+            colour_groups,
         }
         .with_view(view)
     }
@@ -350,6 +358,36 @@ impl<'a, D: RenderDim> Scene<'a, D> {
     /// With `colour_by`: the measure and the largest distortion over all frames (one scale).
     pub fn distortion_scale(&self) -> Option<(Measure, f64)> {
         self.distortion
+    }
+
+    /// The triangles grouped by their end colours, when the frames are filled in the run's
+    /// colours: a plane run whose trajectory has colours, drawn without `colour_by` (which
+    /// overrides them; the space renderer ignores colours).
+    pub fn colour_groups(&self) -> Option<&ColourGroups> {
+        self.colour_groups.as_ref()
+    }
+
+    /// The colours the frames' fills show where nothing else is drawn over the background:
+    /// every colour group's colour at every frame's time fraction, composited over the
+    /// background as the renderer composites it (an opaque colour is itself), in frame
+    /// order, each once. Empty without [`Scene::colour_groups`]. A GIF's palette keeps these
+    /// exactly ([`crate::render::animation::PaletteBuilder::keep`]).
+    pub fn fill_colours(&self) -> Vec<[u8; 3]> {
+        let Some(groups) = &self.colour_groups else {
+            return Vec::new();
+        };
+        let background = self.options.style.background;
+        let mut seen = std::collections::HashSet::new();
+        let mut out = Vec::new();
+        for k in 0..self.frame_count() {
+            for c in groups.at(self.trajectory.colour_time(k)) {
+                let rgb = crate::render::plane::over_background(c, background);
+                if seen.insert(rgb) {
+                    out.push(rgb);
+                }
+            }
+        }
+        out
     }
 
     /// The frames with the given indices at `size` (width, height), in the scene's fixed view,

@@ -33,7 +33,7 @@ use crate::math::point::Point;
 use crate::method::energy::{TERMS, TermInfo};
 use crate::method::simulate::LogRow;
 use crate::record::trajectory::Trajectory;
-use crate::render::animation::{GifWriter, PaletteBuilder, encode_gif};
+use crate::render::animation::{GifWriter, PaletteBuilder, encode_gif_keeping};
 use crate::render::plane::encode_png;
 use crate::render::plot::{DEFAULT_SIZE, energy_plot};
 use crate::render::scene::{RenderDim, Scene};
@@ -148,9 +148,10 @@ pub struct Written {
     pub files: Vec<PathBuf>,
 }
 
-/// Encodes one GIF of `frames` into `path`.
-fn write_gif(path: &Path, frames: &[Pixmap], delay: u16) -> Result<()> {
-    let bytes = encode_gif(frames, delay, true).map_err(|message| Error::Encode {
+/// Encodes one GIF of `frames` into `path`, its palette keeping `keep` exactly
+/// ([`PaletteBuilder::keep`]).
+fn write_gif(path: &Path, frames: &[Pixmap], delay: u16, keep: &[[u8; 3]]) -> Result<()> {
+    let bytes = encode_gif_keeping(frames, delay, true, keep).map_err(|message| Error::Encode {
         path: path.to_owned(),
         message,
     })?;
@@ -373,6 +374,7 @@ fn write_run_budget<D: RenderDim>(
                 &path,
                 std::slice::from_ref(&strip_image),
                 scene.options().delay_centiseconds(),
+                &scene.fill_colours(),
             )?;
             written.files.push(path);
         }
@@ -525,6 +527,8 @@ fn write_frames_and_gif<D: RenderDim>(
             .map(|_| ())
     };
     let delay = scene.options().delay_centiseconds();
+    // The parts' fill colours stay exact in the GIF's palette.
+    let keep = scene.fill_colours();
     let encode = |message: String| Error::Encode {
         path: gif_path.clone(),
         message,
@@ -534,7 +538,7 @@ fn write_frames_and_gif<D: RenderDim>(
         let pixmaps = scene.frames_range(0..count);
         write_pngs(0, &pixmaps)?;
         if formats.gif {
-            let bytes = encode_gif(&pixmaps, delay, true).map_err(encode)?;
+            let bytes = encode_gif_keeping(&pixmaps, delay, true, &keep).map_err(encode)?;
             write_atomic(&gif_path, &bytes)?;
         }
     } else if !formats.gif {
@@ -552,6 +556,7 @@ fn write_frames_and_gif<D: RenderDim>(
             .map(|s| s..(s + chunk).min(count))
             .collect();
         let mut palette = PaletteBuilder::new();
+        palette.keep(&keep);
         let mut size = (0, 0);
         for range in &ranges {
             let pixmaps = scene.frames_range(range.clone());
