@@ -24,8 +24,10 @@ use glam::DVec2;
 
 use crate::math::point::Point;
 use crate::mesh::boundary::Boundary;
+use crate::mesh::colour::Colour;
 use crate::mesh::pair::Triangle;
 use crate::mesh::topology::unique_edges;
+use crate::record::colours::ColourGroups;
 use crate::record::trajectory::Trajectory;
 use crate::render::plane::{Style, Viewport};
 use crate::render::scene::{RenderDim, Scene};
@@ -285,8 +287,12 @@ pub struct VectorScene {
     frames: Vec<Vec<DVec2>>,
     /// Each frame's index and its time or iteration.
     times: Vec<(usize, Option<f64>, Option<usize>)>,
-    /// The outline, oriented and grouped on the first frame.
+    /// The outline, oriented and grouped on the first frame; with colours, the outline of
+    /// each colour group in turn.
     boundary: Boundary,
+    /// With colours: the triangles by their end colours, the group each part of `boundary`
+    /// outlines, and each frame's time fraction.
+    colours: Option<PartColours>,
     /// The wireframe as polylines (empty without a wireframe).
     wire: Vec<Vec<usize>>,
     /// The `d` of the placed target's outline (without one: `None`).
@@ -297,6 +303,17 @@ pub struct VectorScene {
     style: Style,
     /// Frames per second of the animation.
     fps: f64,
+}
+
+/// The colours of a run's vector parts (module docs).
+#[derive(Clone, Debug)]
+struct PartColours {
+    /// The triangles by their end colours.
+    groups: ColourGroups,
+    /// The group of each part of the outline.
+    part_group: Vec<usize>,
+    /// Each frame's time fraction ([`Trajectory::colour_time`]).
+    times: Vec<f64>,
 }
 
 /// Why a run in space has no vector output (the reason of every refusal of `--format svg`
@@ -345,10 +362,34 @@ impl VectorScene {
             .map(|f| (f.index, f.t, f.iteration))
             .collect();
         let triangles = &trajectory.triangles;
-        let boundary = frames
-            .first()
-            .map(|first| Boundary::of(first, triangles))
-            .unwrap_or_default();
+        let colours = scene.colour_groups().map(|groups| PartColours {
+            groups: groups.clone(),
+            part_group: Vec::new(),
+            times: (0..frames.len())
+                .map(|k| trajectory.colour_time(k))
+                .collect(),
+        });
+        let (boundary, colours) = match (colours, frames.first()) {
+            (Some(mut colours), Some(first)) => {
+                // Each colour group's own outline, groups in drawing order.
+                let mut parts = Vec::new();
+                for (k, group) in colours.groups.groups().iter().enumerate() {
+                    let own: Vec<Triangle> =
+                        group.triangles.iter().map(|&i| triangles[i]).collect();
+                    for part in Boundary::of(first, &own).parts {
+                        parts.push(part);
+                        colours.part_group.push(k);
+                    }
+                }
+                (Boundary { parts }, Some(colours))
+            }
+            (_, first) => (
+                first
+                    .map(|first| Boundary::of(first, triangles))
+                    .unwrap_or_default(),
+                None,
+            ),
+        };
         let style = scene.options().style;
         let wire = if style.wireframe && drawn(style.stroke_width) {
             edge_chains(triangles)
@@ -370,6 +411,7 @@ impl VectorScene {
             frames,
             times,
             boundary,
+            colours,
             wire,
             ghost,
             map,
@@ -391,6 +433,15 @@ impl VectorScene {
     /// The outline the frames are drawn with.
     pub fn boundary(&self) -> &Boundary {
         &self.boundary
+    }
+
+    /// The fill colour of part `part` at frame `frame` (its colour group's blend at the
+    /// frame's time fraction); `None` for a run without colours, which fills every part in
+    /// the style's colour, or an index out of range.
+    pub fn part_colour(&self, frame: usize, part: usize) -> Option<Colour> {
+        let c = self.colours.as_ref()?;
+        let group = c.groups.groups().get(*c.part_group.get(part)?)?;
+        Some(group.at(*c.times.get(frame)?))
     }
 
     /// The `d` of part `part` at frame `frame`: one `M x y L x y … Z` per loop, outer loop
@@ -516,8 +567,20 @@ impl VectorScene {
         format!(r#"fill="{}" fill-rule="nonzero""#, hex(self.style.fill))
     }
 
+    /// The attributes of a part filled in `colour`: its `fill`, its `fill-opacity` when it
+    /// is not opaque, the non-zero rule.
+    fn fill_in(&self, colour: Colour) -> String {
+        let mut out = format!(r#"fill="{}""#, colour.hex());
+        if colour.a < 255 {
+            let _ = write!(out, r#" fill-opacity="{}""#, opacity(colour));
+        }
+        out.push_str(r#" fill-rule="nonzero""#);
+        out
+    }
+
     /// `frames/frame_NNNNN.svg` of frame `frame`: background, target outline, the filled
-    /// outline (all parts in one path), the wireframe.
+    /// outline (all parts in one path, or with colours one path per colour group in its
+    /// colour), the wireframe.
     pub fn frame_svg(&self, frame: usize) -> String {
         let mut out = String::new();
         self.open(&mut out);
@@ -525,9 +588,29 @@ impl VectorScene {
             let stroke = self.stroke(self.style.outline, self.style.outline_width);
             let _ = writeln!(out, r#"<path {stroke} d="{ghost}"/>"#);
         }
-        let d = self.frame_d(frame);
-        if !d.is_empty() {
-            let _ = writeln!(out, r#"<path {} d="{d}"/>"#, self.fill());
+        if let Some(colours) = &self.colours {
+            for (k, group) in colours.groups.groups().iter().enumerate() {
+                let d: Vec<String> = (0..self.boundary.parts.len())
+                    .filter(|&p| colours.part_group[p] == k)
+                    .map(|p| self.part_d(frame, p))
+                    .filter(|d| !d.is_empty())
+                    .collect();
+                if d.is_empty() {
+                    continue;
+                }
+                let colour = group.at(colours.times.get(frame).copied().unwrap_or(0.0));
+                let _ = writeln!(
+                    out,
+                    r#"<path {} d="{}"/>"#,
+                    self.fill_in(colour),
+                    d.join(" ")
+                );
+            }
+        } else {
+            let d = self.frame_d(frame);
+            if !d.is_empty() {
+                let _ = writeln!(out, r#"<path {} d="{d}"/>"#, self.fill());
+            }
         }
         let wire = self.wire_d(frame);
         if !wire.is_empty() {
@@ -586,7 +669,10 @@ impl VectorScene {
         }
         let first = indices.first().copied().unwrap_or(0);
         let dur = number(duration, 6);
-        let animate = |out: &mut String, attributes: &str, d: &dyn Fn(usize) -> String| {
+        let animate = |out: &mut String,
+                       attributes: &str,
+                       d: &dyn Fn(usize) -> String,
+                       extra: &str| {
             let _ = write!(
                 out,
                 r#"<path {attributes} d="{}"><animate attributeName="d" dur="{dur}s" repeatCount="indefinite" calcMode="discrete" values=""#,
@@ -598,14 +684,45 @@ impl VectorScene {
                 }
                 out.push_str(&d(i));
             }
-            out.push_str("\"/></path>\n");
+            out.push_str("\"/>");
+            out.push_str(extra);
+            out.push_str("</path>\n");
+        };
+        // The `<animate>` of attribute `name` through `values` of the frames, when they change.
+        let changing = |name: &str, values: Vec<String>| {
+            if values.windows(2).all(|w| w[0] == w[1]) {
+                return String::new();
+            }
+            format!(
+                r#"<animate attributeName="{name}" dur="{dur}s" repeatCount="indefinite" calcMode="discrete" values="{}"/>"#,
+                values.join(";")
+            )
         };
         for part in 0..self.boundary.parts.len() {
-            animate(&mut out, &self.fill(), &|i| self.part_d(i, part));
+            if self.colours.is_some() {
+                let colours: Vec<Colour> = indices
+                    .iter()
+                    .filter_map(|&i| self.part_colour(i, part))
+                    .collect();
+                let start = colours.first().copied().unwrap_or(Colour::rgb(0, 0, 0));
+                let mut extra = changing("fill", colours.iter().map(Colour::hex).collect());
+                extra.push_str(&changing(
+                    "fill-opacity",
+                    colours.iter().map(|&c| opacity(c)).collect(),
+                ));
+                animate(
+                    &mut out,
+                    &self.fill_in(start),
+                    &|i| self.part_d(i, part),
+                    &extra,
+                );
+            } else {
+                animate(&mut out, &self.fill(), &|i| self.part_d(i, part), "");
+            }
         }
         if !self.wire.is_empty() {
             let stroke = self.stroke(self.style.stroke, self.style.stroke_width);
-            animate(&mut out, &stroke, &|i| self.wire_d(i));
+            animate(&mut out, &stroke, &|i| self.wire_d(i), "");
         }
         // Each extrapolated frame's tag, visible during that frame only (and, before the
         // animation runs, when it is the first frame).
@@ -680,7 +797,11 @@ impl VectorScene {
                 if part > 0 {
                     out.push(',');
                 }
-                let _ = write!(out, "{{\"d\":\"{}\",\"loops\":[", self.part_d(k, part));
+                let _ = write!(out, "{{\"d\":\"{}\",", self.part_d(k, part));
+                if let Some(c) = self.part_colour(k, part) {
+                    let _ = write!(out, "\"fill\":\"{}\",\"opacity\":{},", c.hex(), opacity(c));
+                }
+                out.push_str("\"loops\":[");
                 for (r, ring) in self.part_loops(k, part).iter().enumerate() {
                     if r > 0 {
                         out.push(',');
@@ -701,6 +822,12 @@ impl VectorScene {
         out.push_str("\n]}\n");
         out
     }
+}
+
+/// A colour's opacity as SVG and `paths.json` write it: three decimals, trailing zeros
+/// trimmed (`1` when opaque).
+fn opacity(c: Colour) -> String {
+    number(c.opacity(), 3)
 }
 
 /// True for a line width that draws something.
