@@ -30,6 +30,7 @@ use crate::mesh::boundary::Boundary;
 use crate::mesh::pair::Triangle;
 use crate::mesh::topology::unique_edges;
 use crate::method::energy::TERMS;
+use crate::record::colours::css;
 use crate::record::log::LogRow;
 use crate::record::terms::Terms;
 use crate::record::trajectory::Trajectory;
@@ -129,6 +130,10 @@ struct PageFrame {
     /// Space: each drawn face's colour as 0xRRGGBB, in `order`.
     #[serde(skip_serializing_if = "Option::is_none")]
     colours: Option<Vec<u32>>,
+    /// Plane with colours: each colour group's fill at this frame, as CSS `#rrggbb` (or
+    /// `#rrggbbaa` when not opaque), in the order of the panel's `fills`.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    fill: Option<Vec<String>>,
 }
 
 /// The energy log as curves: one series per quantity over the rows' iterations.
@@ -161,6 +166,10 @@ pub struct Panel {
     /// Plane: the outline loops (vertex indices) filled with the non-zero rule.
     #[serde(skip_serializing_if = "Option::is_none")]
     loops: Option<Vec<Vec<usize>>>,
+    /// Plane with colours (instead of `loops`): each colour group's outline loops, drawn in
+    /// order, each filled with the non-zero rule in the frame's `fill` of its group.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    fills: Option<Vec<Vec<Vec<usize>>>>,
     /// Plane: the wireframe's edges; space: empty (each face is stroked).
     edges: Vec<[usize; 2]>,
     /// Space: the faces.
@@ -188,6 +197,7 @@ fn page_frames<P>(
             let (points, faces) = per_frame(&f.vertices);
             let (order, colours) = faces.unzip();
             PageFrame {
+                fill: None,
                 t: f.t.and_then(significant),
                 tag: f
                     .t
@@ -223,22 +233,48 @@ pub fn plane_panel(scene: &Scene<'_, Plane>) -> Panel {
         .frames
         .first()
         .map_or(trajectory.target.as_slice(), |f| f.vertices.as_slice());
-    let loops = Boundary::of(source, triangles)
-        .loops()
-        .map(<[usize]>::to_vec)
-        .collect();
+    let loops_of = |triangles: &[Triangle]| -> Vec<Vec<usize>> {
+        Boundary::of(source, triangles)
+            .loops()
+            .map(<[usize]>::to_vec)
+            .collect()
+    };
+    let mut frames = page_frames(trajectory, |v: &[DVec2]| (pixels(v, &viewport), None));
+    let (loops, fills) = match scene.colour_groups() {
+        None => (Some(loops_of(triangles)), None),
+        Some(groups) => {
+            let fills = groups
+                .groups()
+                .iter()
+                .map(|g| {
+                    loops_of(
+                        &g.triangles
+                            .iter()
+                            .map(|&k| triangles[k])
+                            .collect::<Vec<_>>(),
+                    )
+                })
+                .collect();
+            for (k, frame) in frames.iter_mut().enumerate() {
+                let at = groups.at(trajectory.colour_time(k));
+                frame.fill = Some(at.iter().map(css).collect());
+            }
+            (None, Some(fills))
+        }
+    };
     Panel {
         label: String::new(),
         kind: "plane",
         width: viewport.width(),
         height: viewport.height(),
         style: PageStyle::of(&scene.options().style),
-        loops: Some(loops),
+        loops,
+        fills,
         edges: unique_edges(triangles),
         triangles: None,
         growth: None,
         target: target_outline(scene, &viewport),
-        frames: page_frames(trajectory, |v: &[DVec2]| (pixels(v, &viewport), None)),
+        frames,
         energy: None,
     }
 }
@@ -281,6 +317,7 @@ pub fn space_panel(scene: &Scene<'_, Space>) -> Panel {
         height: viewport.height(),
         style: PageStyle::of(&style),
         loops: None,
+        fills: None,
         edges: Vec::new(),
         triangles: Some(triangles.clone()),
         growth: Some([SEAM_GROWTH, MAX_MITER]),
