@@ -167,7 +167,13 @@ mod tests {
 
     #[test]
     fn blend_ends_are_exact_and_the_middle_is_the_oklab_midpoint() {
-        let (red, blue) = (Colour::rgb(255, 0, 0), Colour { a: 0, ..Colour::rgb(0, 0, 255) });
+        let (red, blue) = (
+            Colour::rgb(255, 0, 0),
+            Colour {
+                a: 0,
+                ..Colour::rgb(0, 0, 255)
+            },
+        );
         assert_eq!(red.blend(&blue, 0.0), red);
         assert_eq!(red.blend(&blue, 1.0), blue);
         assert_eq!(red.blend(&blue, -3.0), red);
@@ -186,6 +192,13 @@ mod tests {
     #[test]
     fn hex_and_opacity() {
         assert_eq!(Colour::rgb(255, 16, 0).hex(), "#ff1000");
-        assert_eq!(Colour { a: 51, ..Colour::rgb(0, 0, 0) }.opacity(), 0.2);
+        assert_eq!(
+            Colour {
+                a: 51,
+                ..Colour::rgb(0, 0, 0)
+            }
+            .opacity(),
+            0.2
+        );
     }
 }
