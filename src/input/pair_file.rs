@@ -146,6 +146,53 @@ mod tests {
     }
 
     #[test]
+    fn colours_round_trip_and_a_file_without_them_is_written_unchanged() {
+        // A pair file as written before colours existed: read, written back byte for byte.
+        let old = r#"{"name":"sq","source":[[0.0,0.0],[1.0,0.0],[1.0,1.0],[0.0,1.0]],"target":[[0.0,0.0],[2.0,0.0],[2.0,1.0],[0.0,1.0]],"triangles":[[0,1,2],[0,2,3]]}"#;
+        let p = parse::<DVec2>(old).expect("valid");
+        assert_eq!(p.colours(), None);
+        assert_eq!(to_json(&p), old);
+        // With colours: one [source, target] pair per triangle, alpha only when not opaque.
+        let text = old.replace(
+            "]]}",
+            r##"]],"colours":[["#ff0000","#0000FF80"],["#00ff00","#00ff00"]]}"##,
+        );
+        let p = parse::<DVec2>(&text).expect("valid");
+        let (red, green) = (Colour::rgb(255, 0, 0), Colour::rgb(0, 255, 0));
+        let blue = Colour {
+            a: 0x80,
+            ..Colour::rgb(0, 0, 255)
+        };
+        assert_eq!(p.colours(), Some(&[[red, blue], [green, green]][..]));
+        let written = to_json(&p);
+        assert!(
+            written.ends_with(r##""colours":[["#ff0000","#0000ff80"],["#00ff00","#00ff00"]]}"##),
+            "{written}"
+        );
+        assert_eq!(parse(&written).expect("round trip"), p);
+        // One entry per triangle, and hex text only.
+        let short = old.replace("]]}", r##"]],"colours":[["#ff0000","#0000ff"]]}"##);
+        assert_eq!(
+            defect(&short),
+            PairError::ColourCount {
+                colours: 1,
+                triangles: 2
+            }
+        );
+        let named = text.replace(r##""#00ff00","#00ff00""##, r##""#00ff00","green""##);
+        let message = defect(&named).to_string();
+        assert!(
+            message.contains("colour 'green' of triangle 1 is not #rrggbb or #rrggbbaa"),
+            "{message}"
+        );
+        // Alignment keeps them.
+        let moved = p
+            .with_source(p.source().iter().map(|v| *v + DVec2::X).collect())
+            .expect("valid");
+        assert_eq!(moved.colours(), p.colours());
+    }
+
+    #[test]
     fn a_mesh_in_space_is_the_same_format_with_three_coordinates() {
         let text = r#"{"source": [[0,0,0],[1,0,0],[0,1,0],[0,0,1]],
             "target": [[0,0,0],[2,0,0],[0,2,0],[0,0,2]],

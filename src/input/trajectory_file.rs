@@ -85,3 +85,36 @@ pub fn dimension(path: &Path) -> Result<usize> {
         None => Err(bad("the trajectory's target has no vertices".into())),
     }
 }
+
+#[cfg(test)]
+mod tests {
+    use glam::DVec2;
+
+    use super::*;
+
+    #[test]
+    fn colours_are_read_back_and_must_be_one_per_triangle() {
+        let dir = tempfile::tempdir().expect("a folder");
+        let run = crate::method::interpolate::example_run("bar-bend-90", 3);
+        let red = crate::mesh::colour::Colour::rgb(255, 0, 0);
+        let mut coloured = run.clone();
+        coloured.colours = Some(vec![[red, red]; run.triangles.len()]);
+        let path = dir.path().join("trajectory.json");
+        std::fs::write(&path, coloured.to_json()).expect("write");
+        assert_eq!(load::<DVec2>(&path).expect("reads"), coloured);
+        coloured.colours = Some(vec![[red, red]; run.triangles.len() - 1]);
+        std::fs::write(&path, coloured.to_json()).expect("write");
+        let message = load::<DVec2>(&path).expect_err("refused").to_string();
+        assert!(
+            message.contains("trajectory.json")
+                && message.contains(&format!(
+                    "{} colour entries for {} triangles",
+                    run.triangles.len() - 1,
+                    run.triangles.len()
+                )),
+            "{message}"
+        );
+        // Without colours the file has no `colours` key.
+        assert!(!run.to_json().contains("colours"));
+    }
+}

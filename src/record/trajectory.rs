@@ -531,6 +531,48 @@ mod tests {
     }
 
     #[test]
+    fn colour_time_is_the_clamped_time_or_the_frame_progress() {
+        let frame = |index: usize, t: Option<f64>| Frame {
+            index,
+            t,
+            iteration: t.is_none().then_some(10 * index),
+            energy: None,
+            vertices: vec![DVec2::ZERO],
+        };
+        let run = |frames: Vec<Frame>| Trajectory {
+            command: "test".into(),
+            params: serde_json::Value::Null,
+            triangles: vec![[0, 0, 0]],
+            colours: None,
+            target: vec![DVec2::ZERO],
+            frames,
+            view_box: None,
+            summary: Summary {
+                converged: true,
+                iterations: 0,
+                procrustes: 0.0,
+                min_area_ratio: 1.0,
+                flips: Flips::NONE,
+                crossing_frames: None,
+                stop: "done".into(),
+                reason: None,
+            },
+        };
+        let times = [-0.5, 0.0, 0.3, 1.0, 1.25, f64::NAN];
+        let interpolated = run(times
+            .iter()
+            .enumerate()
+            .map(|(i, &t)| frame(i, Some(t)))
+            .collect());
+        let got: Vec<f64> = (0..6).map(|k| interpolated.colour_time(k)).collect();
+        assert_eq!(got, [0.0, 0.0, 0.3, 1.0, 1.0, 0.0]);
+        let simulated = run((0..5).map(|i| frame(i, None)).collect());
+        let got: Vec<f64> = (0..5).map(|k| simulated.colour_time(k)).collect();
+        assert_eq!(got, [0.0, 0.25, 0.5, 0.75, 1.0]);
+        assert_eq!(run(vec![frame(0, None)]).colour_time(0), 0.0);
+    }
+
+    #[test]
     fn area_ratio_sees_flips() {
         let src = [DVec2::ZERO, DVec2::X, DVec2::Y];
         let half = [DVec2::ZERO, DVec2::X * 0.5, DVec2::Y];

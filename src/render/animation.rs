@@ -928,6 +928,87 @@ pub(crate) mod tests {
         }
     }
 
+    /// A frame of a 256 × 64 gradient (more colours than a palette holds) and, below it, 40
+    /// flat blocks of colours close to each other and to the gradient's.
+    fn gradient_and_blocks() -> (Pixmap, Vec<[u8; 3]>) {
+        let (w, h) = (256u32, 96u32);
+        let blocks: Vec<[u8; 3]> = (0..40u8)
+            .map(|i| [3 * i + 1, 100 + i, 200 - 2 * i])
+            .collect();
+        let mut p = Pixmap::new(w, h).expect("size");
+        let data = p.data_mut();
+        for y in 0..h {
+            for x in 0..w {
+                let i = 4 * (y * w + x) as usize;
+                let rgb = if y < 64 {
+                    [x as u8, (4 * y) as u8, (x / 2 + y) as u8]
+                } else {
+                    blocks[(x / 6).min(39) as usize]
+                };
+                data[i..i + 3].copy_from_slice(&rgb);
+                data[i + 3] = 255;
+            }
+        }
+        (p, blocks)
+    }
+
+    #[test]
+    fn a_cut_palette_keeps_the_colours_asked_for() {
+        let (frame, blocks) = gradient_and_blocks();
+        let frames = vec![frame];
+        let plain = Palette::from_frames(&frames);
+        assert!(!plain.is_exact());
+        // The median cut alone loses some of the blocks' colours ...
+        let lost = blocks
+            .iter()
+            .filter(|b| !plain.colors().contains(b))
+            .count();
+        assert!(lost > 0, "the test needs a cut that merges blocks");
+        // ... which kept colours are entries themselves, and decode exactly from the GIF.
+        let mut builder = PaletteBuilder::new();
+        // A colour that does not occur takes no entry.
+        builder.keep(&[[1, 2, 3]]);
+        builder.keep(&blocks);
+        builder.add(&frames);
+        let kept = builder.finish();
+        assert!(kept.colors().len() <= MAX_COLORS);
+        for b in &blocks {
+            assert!(kept.colors().contains(b), "{b:?}");
+        }
+        assert!(!kept.colors().contains(&[1, 2, 3]));
+        let bytes = encode_gif_keeping(&frames, 10, false, &blocks).expect("encode");
+        let (_, _, _, decoded) = decode(&bytes);
+        for (s, d) in rgb(&frames[0])
+            .iter()
+            .zip(decoded[0].chunks_exact(4))
+            .skip(256 * 64)
+        {
+            assert_eq!(&d[..3], s);
+        }
+        // Without a cut the palette is every colour whatever is kept.
+        let few = vec![solidish(20, 10, 9)];
+        let mut builder = PaletteBuilder::new();
+        builder.keep(&blocks);
+        builder.add(&few);
+        assert_eq!(
+            builder.finish().colors(),
+            Palette::from_frames(&few).colors()
+        );
+        // At most MAX_KEPT are kept, the most frequent first: the gradient's first 200 columns
+        // of row 0 (one pixel each) lose to the blocks' colours (hundreds of pixels each).
+        let row: Vec<[u8; 3]> = (0..200u32).map(|x| [x as u8, 0, (x / 2) as u8]).collect();
+        let mut builder = PaletteBuilder::new();
+        builder.keep(&row);
+        builder.keep(&blocks);
+        builder.add(&frames);
+        let heavy = builder.finish();
+        for b in &blocks {
+            assert!(heavy.colors().contains(b), "{b:?}");
+        }
+        let from_row = row.iter().filter(|c| heavy.colors().contains(c)).count();
+        assert!(from_row >= MAX_KEPT - blocks.len(), "{from_row}");
+    }
+
     #[test]
     fn nearest_ties_go_to_the_lowest_index() {
         let counts: Vec<(u32, u64)> = (0..300u32).map(|i| (i * 3, 1)).collect();

@@ -5,9 +5,9 @@
 //! folders (`hostile`), real input files (`inputs`, `svg_shapes`), the methods against
 //! independent computations (`simulate`, `simulate3`, `interpolate`, `interpolate3`), the
 //! mesher's quality on real outlines (`mesh_quality`), 3D pictures (`render3`), run files
-//! (`runfile`), sweeps (`sweep`), the vector outputs (`vector`) and the HTML viewer in a real
-//! browser (`browser`). `common` holds the shared helpers and the independent
-//! reference computations.
+//! (`runfile`), sweeps (`sweep`), the vector outputs (`vector`), per-part colours through every
+//! output (`colours`) and the HTML viewer in a real browser (`browser`). `common` holds the
+//! shared helpers and the independent reference computations.
 
 mod common;
 
@@ -23,6 +23,7 @@ mod blend;
 mod browser;
 mod cli;
 mod cli3d;
+mod colours;
 mod ease;
 mod hostile;
 mod inputs;
