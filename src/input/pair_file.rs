@@ -1,4 +1,5 @@
-//! The pair file (conventions §5): JSON text ↔ a validated [`Pair`] of the plane or of space.
+//! The pair file (conventions §5): JSON text ↔ a validated [`Pair`] of the plane or of space,
+//! with its optional per-triangle fill colours (`"colours"`, [`crate::record::colours`]).
 //!
 //! The model and its checks live in [`crate::mesh::pair`] and read no files; this module is the
 //! file format on top of them: the serde form (`PairFile`, unknown keys refused, an object
@@ -13,6 +14,7 @@ use serde::{Deserialize, Serialize};
 use crate::error::{Error, Result};
 use crate::input::read::{MAX_INPUT_BYTES, read_input};
 use crate::math::point::Point;
+use crate::mesh::colour::Colour;
 use crate::mesh::pair::{Pair, PairError};
 
 /// The on-disk pair format of conventions §5 (before validation); unknown keys are refused.
@@ -24,6 +26,13 @@ struct PairFile<P> {
     source: Vec<P>,
     target: Vec<P>,
     triangles: Vec<[i64; 3]>,
+    /// Per triangle, its fill colour in the source and in the target (optional).
+    #[serde(
+        default,
+        skip_serializing_if = "Option::is_none",
+        with = "crate::record::colours::per_triangle"
+    )]
+    colours: Option<Vec<[Colour; 2]>>,
 }
 
 /// The number of coordinates of the first source point of a pair file's JSON text (2 or 3),
@@ -63,7 +72,7 @@ pub fn parse<P: Point>(text: &str) -> Result<Pair<P>, PairError> {
     json_object(text)?;
     let file: PairFile<P> =
         serde_json::from_str(text).map_err(|e| PairError::Json(e.to_string()))?;
-    Pair::from_raw(file.name, file.source, file.target, &file.triangles)
+    Pair::from_raw(file.name, file.source, file.target, &file.triangles)?.with_colours(file.colours)
 }
 
 /// Reads and validates a pair file; errors name the file.
@@ -86,6 +95,7 @@ pub fn to_json<P: Point>(pair: &Pair<P>) -> String {
             .iter()
             .map(|t| t.map(|i| i as i64))
             .collect(),
+        colours: pair.colours().map(<[_]>::to_vec),
     };
     // Serialising plain numbers and strings cannot fail.
     serde_json::to_string(&file).unwrap_or_default()
@@ -133,6 +143,53 @@ mod tests {
         assert_eq!(p.vertex_count(), 4);
         assert_eq!(p.target()[1], DVec2::new(2.0, 0.0));
         assert_eq!(parse(&to_json(&p)).expect("round trip"), p);
+    }
+
+    #[test]
+    fn colours_round_trip_and_a_file_without_them_is_written_unchanged() {
+        // A pair file as written before colours existed: read, written back byte for byte.
+        let old = r#"{"name":"sq","source":[[0.0,0.0],[1.0,0.0],[1.0,1.0],[0.0,1.0]],"target":[[0.0,0.0],[2.0,0.0],[2.0,1.0],[0.0,1.0]],"triangles":[[0,1,2],[0,2,3]]}"#;
+        let p = parse::<DVec2>(old).expect("valid");
+        assert_eq!(p.colours(), None);
+        assert_eq!(to_json(&p), old);
+        // With colours: one [source, target] pair per triangle, alpha only when not opaque.
+        let text = old.replace(
+            "]]}",
+            r##"]],"colours":[["#ff0000","#0000FF80"],["#00ff00","#00ff00"]]}"##,
+        );
+        let p = parse::<DVec2>(&text).expect("valid");
+        let (red, green) = (Colour::rgb(255, 0, 0), Colour::rgb(0, 255, 0));
+        let blue = Colour {
+            a: 0x80,
+            ..Colour::rgb(0, 0, 255)
+        };
+        assert_eq!(p.colours(), Some(&[[red, blue], [green, green]][..]));
+        let written = to_json(&p);
+        assert!(
+            written.ends_with(r##""colours":[["#ff0000","#0000ff80"],["#00ff00","#00ff00"]]}"##),
+            "{written}"
+        );
+        assert_eq!(parse(&written).expect("round trip"), p);
+        // One entry per triangle, and hex text only.
+        let short = old.replace("]]}", r##"]],"colours":[["#ff0000","#0000ff"]]}"##);
+        assert_eq!(
+            defect(&short),
+            PairError::ColourCount {
+                colours: 1,
+                triangles: 2
+            }
+        );
+        let named = text.replace(r##""#00ff00","#00ff00""##, r##""#00ff00","green""##);
+        let message = defect(&named).to_string();
+        assert!(
+            message.contains("colour 'green' of triangle 1 is not #rrggbb or #rrggbbaa"),
+            "{message}"
+        );
+        // Alignment keeps them.
+        let moved = p
+            .with_source(p.source().iter().map(|v| *v + DVec2::X).collect())
+            .expect("valid");
+        assert_eq!(moved.colours(), p.colours());
     }
 
     #[test]

@@ -15,7 +15,8 @@ use crate::math::point::Point;
 use crate::record::trajectory::Trajectory;
 
 /// Reads a `trajectory.json` back, checking what rendering relies on: every frame has a vertex
-/// per target vertex, every triangle's indices are in range, every coordinate is finite.
+/// per target vertex, every triangle's indices are in range, every coordinate is finite, and
+/// colours, when given, are one pair per triangle.
 ///
 /// `P` says the dimension expected; [`dimension`] tells which one a file holds.
 pub fn load<P: Point>(path: &Path) -> Result<Trajectory<P>> {
@@ -52,6 +53,15 @@ pub fn load<P: Point>(path: &Path) -> Result<Trajectory<P>> {
             "triangle {k} has an index out of range 0..{n}"
         )));
     }
+    if let Some(colours) = &t.colours
+        && colours.len() != t.triangles.len()
+    {
+        return Err(bad(format!(
+            "{} colour entries for {} triangles; give one [source, target] pair per triangle",
+            colours.len(),
+            t.triangles.len()
+        )));
+    }
     Ok(t)
 }
 
@@ -73,5 +83,38 @@ pub fn dimension(path: &Path) -> Result<usize> {
         Some(d @ (2 | 3)) => Ok(d),
         Some(d) => Err(bad(format!("vertices have {d} coordinates, not 2 or 3"))),
         None => Err(bad("the trajectory's target has no vertices".into())),
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use glam::DVec2;
+
+    use super::*;
+
+    #[test]
+    fn colours_are_read_back_and_must_be_one_per_triangle() {
+        let dir = tempfile::tempdir().expect("a folder");
+        let run = crate::method::interpolate::example_run("bar-bend-90", 3);
+        let red = crate::mesh::colour::Colour::rgb(255, 0, 0);
+        let mut coloured = run.clone();
+        coloured.colours = Some(vec![[red, red]; run.triangles.len()]);
+        let path = dir.path().join("trajectory.json");
+        std::fs::write(&path, coloured.to_json()).expect("write");
+        assert_eq!(load::<DVec2>(&path).expect("reads"), coloured);
+        coloured.colours = Some(vec![[red, red]; run.triangles.len() - 1]);
+        std::fs::write(&path, coloured.to_json()).expect("write");
+        let message = load::<DVec2>(&path).expect_err("refused").to_string();
+        assert!(
+            message.contains("trajectory.json")
+                && message.contains(&format!(
+                    "{} colour entries for {} triangles",
+                    run.triangles.len() - 1,
+                    run.triangles.len()
+                )),
+            "{message}"
+        );
+        // Without colours the file has no `colours` key.
+        assert!(!run.to_json().contains("colours"));
     }
 }
