@@ -313,6 +313,16 @@ pub fn shape_pairs(
         next_cluster += 1;
         next_cluster - 1
     };
+    // Whole parts of one colour must keep apart; parts of different colours may abut (what is
+    // visible of an element ends where a later one covers it), so each colour is a cluster.
+    let mut seen: Vec<Option<crate::mesh::colour::Colour>> = Vec::new();
+    let mut by_colour = |part: &Part| {
+        let k = seen.iter().position(|c| *c == part.colour).unwrap_or_else(|| {
+            seen.push(part.colour);
+            seen.len() - 1
+        });
+        usize::MAX - k
+    };
     let mut points: Vec<(Side, usize)> = Vec::new();
     let mut one_to_one = true;
     for unit in match_parts(&costs) {
@@ -330,7 +340,7 @@ pub fn shape_pairs(
                     target: Some(j),
                     piece: false,
                 },
-                cluster: [0, 0],
+                cluster: [by_colour(&source.parts[i]), by_colour(&target.parts[j])],
             }),
             Unit::Split {
                 side,
@@ -359,11 +369,16 @@ pub fn shape_pairs(
                             continue;
                         }
                     };
-                    let cut_cluster = if pieces.is_some() { cluster() } else { 0 };
+                    let cut_cluster = if pieces.is_some() {
+                        cluster()
+                    } else {
+                        by_colour(whole)
+                    };
                     let other_part = others.parts[other].clone();
+                    let whole_other = by_colour(&other_part);
                     let (a, b, sa, sb, cl) = match side {
-                        Side::Source => (piece, other_part, part, other, [cut_cluster, 0]),
-                        Side::Target => (other_part, piece, other, part, [0, cut_cluster]),
+                        Side::Source => (piece, other_part, part, other, [cut_cluster, whole_other]),
+                        Side::Target => (other_part, piece, other, part, [whole_other, cut_cluster]),
                     };
                     units.push(UnitParts {
                         a,
@@ -402,7 +417,7 @@ pub fn shape_pairs(
                     target: None,
                     piece: false,
                 },
-                [0, own],
+                [by_colour(p), own],
             ),
             Side::Target => (
                 tiny,
@@ -412,7 +427,7 @@ pub fn shape_pairs(
                     target: Some(part),
                     piece: false,
                 },
-                [own, 0],
+                [own, by_colour(p)],
             ),
         };
         units.push(UnitParts {
@@ -806,9 +821,9 @@ fn closing_hole(
 
 /// Splits touching chords until no sampled ring touches itself or another ring of its shape in
 /// the same cluster. `clusters[r]` holds ring pair r's cluster on each side: the whole parts of
-/// a file are cluster 0 and must keep apart; each piece of a cut part, and each part's scaled
-/// copy standing for a point, is a cluster of its own, since pieces share their chords and a
-/// point may lie on another part.
+/// one colour are one cluster and must keep apart (parts of different colours may abut); each
+/// piece of a cut part, and each part's scaled copy standing for a point, is a cluster of its
+/// own, since pieces share their chords and a point may lie on another part.
 fn repair(
     rings: &mut [RingPair],
     clusters: &[[usize; 2]],

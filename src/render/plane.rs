@@ -22,7 +22,7 @@ use crate::mesh::colour::Colour;
 use crate::mesh::pair::Pair;
 use crate::mesh::pair::Triangle;
 use crate::mesh::topology::{boundary_edges, unique_edges};
-use crate::record::colours::ColourGroups;
+use crate::record::colours::{ColourGroup, ColourGroups};
 use crate::render::distortion::{Measure, distortion, render_distortion_frame, shared_max};
 use crate::render::scene::{RenderDim, RenderOptions, STRIP_GAP, Scene};
 
@@ -394,11 +394,19 @@ fn render_with_edges(
             }
         }
         Fill::Groups { groups, colours } => {
-            for (group, &colour) in groups.groups().iter().zip(colours) {
-                let own = group.triangles.iter().filter_map(|&k| triangles.get(k));
-                let own: Vec<&Triangle> = own.collect();
-                if let Some(path) = fill_path(&points, own.into_iter()) {
-                    fill_in(&mut pixmap, &path, paint_colour(colour));
+            // Consecutive groups of one colour in this frame are filled as one path, so the
+            // pieces of a cut part meet without a seam once their colours agree (at the end
+            // frame, say); the drawing order stays that of the groups.
+            let mut run: Vec<&Triangle> = Vec::new();
+            let list: Vec<(&ColourGroup, Colour)> =
+                groups.groups().iter().zip(colours.iter().copied()).collect();
+            for (i, (group, colour)) in list.iter().enumerate() {
+                run.extend(group.triangles.iter().filter_map(|&k| triangles.get(k)));
+                if list.get(i + 1).is_some_and(|next| next.1 == *colour) {
+                    continue;
+                }
+                if let Some(path) = fill_path(&points, run.drain(..)) {
+                    fill_in(&mut pixmap, &path, paint_colour(*colour));
                 }
             }
         }
