@@ -36,6 +36,7 @@ mod runfile;
 mod simulate;
 mod simulate3;
 mod simulate_keys;
+mod svg_paint;
 mod svg_shapes;
 mod sweep;
 mod vector;
