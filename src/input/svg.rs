@@ -1,26 +1,30 @@
-//! Filled shapes read from whole SVG files: parts with holes, as dense polylines that record
-//! their path nodes and corners.
+//! Painted shapes read from whole SVG files: parts with holes and colours, as dense polylines
+//! that record their path nodes and corners.
 //!
 //! A morph needs the shape a browser would paint. This module reads it:
 //!
 //! * the text is parsed with `usvg`, which resolves styles, `<use>`, and converts rectangles,
-//!   circles, ellipses and elliptical arcs (`A`) to cubic Béziers; every *filled*, rendered
-//!   element is read (`fill="none"`, `display="none"`, `visibility="hidden"` are skipped, and
-//!   usvg without its `text` feature drops text), with all of its subpaths;
+//!   circles, ellipses and elliptical arcs (`A`) to cubic Béziers; every visible fill and
+//!   stroke of every rendered element is a *layer*, in painter's order (submodule `paint`: strokes
+//!   become the outlines tiny-skia's stroker fills for them; unpainted, transparent and hidden
+//!   elements give no layer; usvg without its `text` feature drops text);
 //! * each element's absolute transform is applied, then its Béziers are flattened into a dense
 //!   polyline (tolerance [`DENSE_TOLERANCE`] × the diagonal of the element's control-point box,
 //!   at most 1024 segments a curve), and y is flipped (SVG's y points down, ours up);
 //! * every subpath is closed as a browser fills it: an open subpath gets its implicit closing
 //!   segment; subpaths with fewer than 3 distinct points or no area fill nothing and are dropped;
-//! * the rings of all elements are checked not to cross or touch one another (a union would need
-//!   boolean operations: [`SvgError::Crossing`] names both elements), then nested by containment;
-//!   each face of the nesting is filled when some element fills it by its own fill rule
-//!   (`nonzero` or `evenodd`). A ring with filled on one side only is a boundary: an outer ring
-//!   when its inside is filled, else a hole. Rings with the same fill on both sides (a shape
-//!   drawn over another) are dropped, so the result is the union of the elements.
+//! * when no rings cross or touch and nothing is clipped, the rings are nested by containment;
+//!   each face of the nesting takes the colour of the last layer that fills it by its own fill
+//!   rule (`nonzero` or `evenodd`), and a ring is a boundary where the colours on its two sides
+//!   differ: the outer ring of a part of the colour inside, a hole of the part outside. Rings
+//!   with the same colour on both sides (a shape drawn over another) are dropped, so a colour's
+//!   parts are the union of its elements;
+//! * otherwise the painted region is found by boolean operations (submodule `boolean`): every layer
+//!   resolved by its rule and cut to its clip paths, each minus what is painted after it, the
+//!   pieces of one colour united.
 //!
 //! The result is a [`Shape`]: parts, each an outer ring (counter-clockwise) with its holes
-//! (clockwise), in document order. Every [`Contour`] keeps its path nodes (segment end points,
+//! (clockwise) and its colour, in document order. Every [`Contour`] keeps its path nodes (segment end points,
 //! numbered in drawing order from the subpath's start, for `--start`) and its corners: nodes
 //! where the polyline turns by more than the corner angle (default [`DEFAULT_CORNER_ANGLE`]°;
 //! the smooth joins of real fonts and icons turn by well under 5°, their corners by 45° or more),
@@ -154,7 +158,8 @@ pub struct Contour {
     /// The flattened points (y up); the first is the subpath's starting point.
     pub points: Vec<DVec2>,
     /// Indices into `points` of the path nodes (segment end points), in drawing order from the
-    /// subpath's start: node 0 is always point 0.
+    /// subpath's start: node 0 is always point 0. On an outline made by a union, the path nodes
+    /// it kept and the points where outlines crossed, from its node first in the document.
     pub nodes: Vec<usize>,
     /// Indices into `points` of the nodes that are corners, ascending.
     pub corners: Vec<usize>,

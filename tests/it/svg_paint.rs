@@ -470,6 +470,13 @@ fn a_clip_path_cuts_what_it_clips() {
     assert!((got - exact).abs() < 1e-4 * exact, "{got} vs {exact}");
     // The cut edge is straight: its two ends are corners.
     assert_eq!(s.parts[0].outer.corners.len(), 2);
+    // The same in the clipped element's bounding-box units, and through a nested clip path
+    // that changes nothing (its square holds the whole disc).
+    let s = shape(
+        r#"<clipPath id="o"><rect width="90" height="90"/></clipPath><clipPath id="c" clipPathUnits="objectBoundingBox" clip-path="url(#o)"><rect width="0.5" height="1"/></clipPath><circle cx="50" cy="50" r="30" clip-path="url(#c)"/>"#,
+    );
+    let got = total_area(&s);
+    assert!((got - exact).abs() < 1e-4 * exact, "{got} vs {exact}");
     // Clipped away entirely: nothing is painted.
     let e = read_shape(
         &svg(r#"<clipPath id="c"><rect width="10" height="10"/></clipPath><circle cx="50" cy="50" r="30" clip-path="url(#c)"/>"#),

@@ -298,7 +298,8 @@ fn ring(
     let perimeter: f64 = (0..n)
         .map(|i| (points[(i + 1) % n] - points[i]).length())
         .sum();
-    if !(2.0 * area > min_width * perimeter) {
+    // NaN (a ring of non-finite points) is a sliver too.
+    if (2.0 * area).partial_cmp(&(min_width * perimeter)) != Some(std::cmp::Ordering::Greater) {
         return None;
     }
     Some(Ring {

@@ -327,9 +327,11 @@ fn stroke_outline(data: &Path, stroke: &usvg::Stroke) -> Result<Option<Path>, Sv
             let period = f64::from(stroke.dasharray().map_or(0.0, |d| d.iter().sum::<f32>()));
             let dashes = (control_length(data) / period.max(f64::MIN_POSITIVE)).ceil();
             let per_period = stroke.dasharray().map_or(1, |d| d.len().div_ceil(2)) as f64;
-            if !(dashes * per_period <= MAX_RINGS as f64) {
+            let count = dashes * per_period;
+            // NaN (no period) counts as too many.
+            if count.is_nan() || count > MAX_RINGS as f64 {
                 return Err(SvgError::TooComplex {
-                    what: format!("a dashed stroke of about {:.0} dashes", dashes * per_period),
+                    what: format!("a dashed stroke of about {count:.0} dashes"),
                     limit: MAX_RINGS,
                 });
             }
