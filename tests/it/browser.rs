@@ -667,6 +667,77 @@ fn space_viewer_draws_projected_faces_like_the_pngs() {
     remove_dir(&dir);
 }
 
+#[test]
+fn coloured_parts_are_drawn_like_the_pngs() {
+    let Some(binary) = chromium() else { return };
+    let dir = fresh_dir("browser-colours");
+    // The bent bar in two colour groups by the source's x: red → blue and green → half
+    // transparent yellow.
+    let pair = shapemorph::input::builtin::example("bar-bend-90").expect("built in");
+    let colour = |r, g, b, a| shapemorph::Colour { r, g, b, a };
+    let colours = pair
+        .triangles()
+        .iter()
+        .map(|t| {
+            if pair.source()[t[0]].x < 0.0 {
+                [colour(230, 30, 40, 255), colour(20, 60, 220, 255)]
+            } else {
+                [colour(20, 170, 60, 255), colour(250, 210, 20, 128)]
+            }
+        })
+        .collect();
+    let pair = pair.with_colours(Some(colours)).expect("one per triangle");
+    std::fs::write(dir.join("pair.json"), pair.to_json()).expect("write");
+    for (input, out) in [("pair.json", "run"), ("plain.json", "plain")] {
+        if input == "plain.json" {
+            let plain = pair.clone().with_colours(None).expect("no colours");
+            std::fs::write(dir.join(input), plain.to_json()).expect("write");
+        }
+        run(
+            &dir,
+            &[
+                "interpolate",
+                "--input",
+                input,
+                "--frames",
+                "5",
+                "--size",
+                "400x300",
+                "--format",
+                "png,html",
+                "--out",
+                out,
+                "--quiet",
+            ],
+        );
+    }
+    let address = url(&dir.join("run/morph.html"));
+    let mut browser = Browser::start(&binary);
+    browser.open(&format!("{address}#frame=1"));
+    for frame in [1, 3] {
+        browser.eval(&format!(
+            "(() => {{ const s = document.getElementById('time'); s.value = '{frame}'; \
+             s.dispatchEvent(new Event('input', {{ bubbles: true }})); }})()"
+        ));
+        browser.settle();
+        assert_eq!(browser.step(), frame);
+        let shot = browser.canvas_shot(0);
+        let name = format!("frames/frame_{frame:05}.png");
+        let png = Pixmap::load_png(dir.join("run").join(&name)).expect("PNG");
+        let share = agreement(&shot, &png);
+        assert!(
+            share >= SHARE,
+            "frame {frame}: {share:.4} of pixels within {LEVELS}"
+        );
+        // The same frame without colours differs: the page draws the colours.
+        let plain = Pixmap::load_png(dir.join("plain").join(&name)).expect("PNG");
+        assert!(agreement(&shot, &plain) < 0.9);
+    }
+    browser.assert_clean(&address);
+    drop(browser);
+    remove_dir(&dir);
+}
+
 /// The embedded data of a page the binary wrote.
 fn page_data(path: &Path) -> Value {
     let page = std::fs::read_to_string(path).expect("a page");
