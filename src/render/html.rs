@@ -10,7 +10,9 @@
 //! is its vertex positions; the page fills the outline loops of the mesh
 //! ([`Boundary::of`] on the first frame) with the non-zero rule, strokes the triangles'
 //! unique edges as the wireframe and the placed target's outline under it, in the
-//! [`crate::render::plane::Style`]'s colours and widths. In space the faces are projected,
+//! [`crate::render::plane::Style`]'s colours and widths; a run with colours
+//! ([`crate::record::colours`]) has each colour group's loops instead, filled in order in the
+//! group's colour at each frame. In space the faces are projected,
 //! shaded and depth-sorted here, with the PNG renderer's own code
 //! ([`crate::render::space`]): a frame is its vertices' pixel positions, the faces' drawing
 //! order (back to front) and each face's colour; the page grows each face by the same half

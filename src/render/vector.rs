@@ -11,6 +11,11 @@
 //! same commands and only the numbers change: the animation swaps whole strings, one per
 //! frame (`calcMode="discrete"`), and a script can tween them itself.
 //!
+//! A run with colours ([`crate::record::colours`]) outlines each colour group on its own
+//! (the parts are the groups' parts, group after group) and fills it in the group's colour at
+//! the frame's time fraction: one path per group in a frame, and in `morph.svg` a `fill` (and
+//! `fill-opacity`) `<animate>` beside each part's `d` when its colour changes.
+//!
 //! Coordinates ([`SvgMap`]) are those of the PNG frames (the scene's [`Viewport`], `viewBox`
 //! `0 0 W H`, so an SVG frame rasterises onto its PNG), or, when the run came from SVG files
 //! ([`Trajectory::view_box`]), the input's own coordinates `(x, −y)` in its canvas, so the
