@@ -317,10 +317,13 @@ pub fn shape_pairs(
     // visible of an element ends where a later one covers it), so each colour is a cluster.
     let mut seen: Vec<Option<crate::mesh::colour::Colour>> = Vec::new();
     let mut by_colour = |part: &Part| {
-        let k = seen.iter().position(|c| *c == part.colour).unwrap_or_else(|| {
-            seen.push(part.colour);
-            seen.len() - 1
-        });
+        let k = seen
+            .iter()
+            .position(|c| *c == part.colour)
+            .unwrap_or_else(|| {
+                seen.push(part.colour);
+                seen.len() - 1
+            });
         usize::MAX - k
     };
     let mut points: Vec<(Side, usize)> = Vec::new();
@@ -377,8 +380,12 @@ pub fn shape_pairs(
                     let other_part = others.parts[other].clone();
                     let whole_other = by_colour(&other_part);
                     let (a, b, sa, sb, cl) = match side {
-                        Side::Source => (piece, other_part, part, other, [cut_cluster, whole_other]),
-                        Side::Target => (other_part, piece, other, part, [whole_other, cut_cluster]),
+                        Side::Source => {
+                            (piece, other_part, part, other, [cut_cluster, whole_other])
+                        }
+                        Side::Target => {
+                            (other_part, piece, other, part, [whole_other, cut_cluster])
+                        }
                     };
                     units.push(UnitParts {
                         a,

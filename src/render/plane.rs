@@ -398,8 +398,11 @@ fn render_with_edges(
             // pieces of a cut part meet without a seam once their colours agree (at the end
             // frame, say); the drawing order stays that of the groups.
             let mut run: Vec<&Triangle> = Vec::new();
-            let list: Vec<(&ColourGroup, Colour)> =
-                groups.groups().iter().zip(colours.iter().copied()).collect();
+            let list: Vec<(&ColourGroup, Colour)> = groups
+                .groups()
+                .iter()
+                .zip(colours.iter().copied())
+                .collect();
             for (i, (group, colour)) in list.iter().enumerate() {
                 run.extend(group.triangles.iter().filter_map(|&k| triangles.get(k)));
                 if list.get(i + 1).is_some_and(|next| next.1 == *colour) {
