@@ -60,7 +60,7 @@ fn split(part: Part, items: &[usize], wants: &[Want], out: &mut [Option<Part>]) 
         return Some(());
     }
     let area = region_area(&part);
-    if !(area > 0.0) {
+    if area.is_nan() || area <= 0.0 {
         return None;
     }
     let mut best: Option<(f64, Chord, Vec<usize>, Vec<usize>, DVec2, f64)> = None;
@@ -76,7 +76,7 @@ fn split(part: Part, items: &[usize], wants: &[Want], out: &mut [Option<Part>]) 
                 .then(i.cmp(&j))
         });
         let total: f64 = order.iter().map(|&i| wants[i].area.max(0.0)).sum();
-        if !(total > 0.0) {
+        if total.is_nan() || total <= 0.0 {
             return None;
         }
         for s in 1..order.len() {
@@ -159,7 +159,7 @@ fn offset_for(part: &Part, d: DVec2, want: f64) -> Option<f64> {
         .fold((f64::INFINITY, f64::NEG_INFINITY), |(lo, hi), p| {
             (lo.min(p.dot(d)), hi.max(p.dot(d)))
         });
-    if !(lo < hi) {
+    if lo.is_nan() || hi.is_nan() || lo >= hi {
         return None;
     }
     let area_below = |o: f64| {
