@@ -359,13 +359,13 @@ fn bad_inputs_exit_2_name_the_file_and_write_nothing() {
                 "--source".into(),
                 write(
                     "unfilled.svg",
-                    r#"<svg xmlns="http://www.w3.org/2000/svg" viewBox="0 0 10 10"><path fill="none" stroke="black" d="M1 1 L9 1 L9 9 Z"/></svg>"#,
+                    r#"<svg xmlns="http://www.w3.org/2000/svg" viewBox="0 0 10 10"><path fill="none" stroke="none" d="M1 1 L9 1 L9 9 Z"/><path fill="black" opacity="0" d="M1 1 L9 1 L9 9 Z"/></svg>"#,
                 ),
                 "--target".into(),
                 good_svg.clone(),
             ],
             "unfilled.svg",
-            vec!["nothing filled"],
+            vec!["nothing is painted"],
         ),
         (
             vec![

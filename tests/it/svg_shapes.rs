@@ -186,7 +186,12 @@ fn end_frames_cover_the_filled_shapes() {
     ];
     for (a, b) in pairs {
         let (ta, tb) = (fixture(a), fixture(b));
-        let (ia, ib) = end_frame_iou(&ta, &tb, &SampleOptions::default(), 1000);
+        // As drawn: the IoU is against each file's own coordinates.
+        let as_drawn = SampleOptions {
+            fit: shapemorph::input::fit::Fit::None,
+            ..SampleOptions::default()
+        };
+        let (ia, ib) = end_frame_iou(&ta, &tb, &as_drawn, 1000);
         assert!(ia >= 0.99 && ib >= 0.99, "{a} → {b}: IoU {ia:.4}, {ib:.4}");
     }
 }

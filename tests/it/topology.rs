@@ -165,7 +165,7 @@ fn changes_once_each(v: &[usize]) -> bool {
 
 #[test]
 fn real_pairs_with_topology_changes_morph_with_exact_ends_and_no_turned_triangle() {
-    for &(a, b, no_flips) in PAIRS {
+    for &(a, b, no_flips, band) in PAIRS {
         let (sa, sb) = (text(a), text(b));
         // The documented `--fit viewbox`, computed here: the target's canvas onto the
         // source's, scaled by the common height when the heights agree (glyphs of one font),
@@ -217,7 +217,7 @@ fn real_pairs_with_topology_changes_morph_with_exact_ends_and_no_turned_triangle
             );
             let total: f64 = areas.iter().sum();
             assert!(
-                total >= 0.5 * e0.min(e1) && total <= 1.5 * e0.max(e1),
+                total >= 0.5 * e0.min(e1) && total <= band * e0.max(e1),
                 "{a} → {b}: frame {k} area {total} outside the band of {e0} and {e1}"
             );
             let m = painted_frame(&f.vertices, triangles, t);
