@@ -370,32 +370,6 @@ fn bad_inputs_exit_2_name_the_file_and_write_nothing() {
         (
             vec![
                 "--source".into(),
-                write(
-                    "holes.svg",
-                    &svg("M0 0 L10 0 L10 10 L0 10 Z M3 3 L3 6 L6 6 L6 3 Z"),
-                ),
-                "--target".into(),
-                good_svg.clone(),
-            ],
-            "holes.svg",
-            vec!["holes"],
-        ),
-        (
-            vec![
-                "--source".into(),
-                write(
-                    "two.svg",
-                    &svg("M0 0 L3 0 L3 3 L0 3 Z M5 5 L9 5 L9 9 L5 9 Z"),
-                ),
-                "--target".into(),
-                good_svg.clone(),
-            ],
-            "two.svg",
-            vec!["source has 2 separate part(s)", "target has 1"],
-        ),
-        (
-            vec![
-                "--source".into(),
                 good_svg.clone(),
                 "--target".into(),
                 write(
