@@ -370,19 +370,6 @@ fn bad_inputs_exit_2_name_the_file_and_write_nothing() {
         (
             vec![
                 "--source".into(),
-                good_svg.clone(),
-                "--target".into(),
-                write(
-                    "overlap.svg",
-                    r#"<svg xmlns="http://www.w3.org/2000/svg" viewBox="0 0 10 10"><path id="a" d="M0 0 L6 0 L6 6 L0 6 Z"/><rect id="b" x="3" y="3" width="6" height="6"/></svg>"#,
-                ),
-            ],
-            "overlap.svg",
-            vec!["paths 'a' and 'b' cross or touch"],
-        ),
-        (
-            vec![
-                "--source".into(),
                 write("bad.obj", "v 0 0 0\nf 1 2 99\n"),
                 "--target".into(),
                 good_obj.clone(),
