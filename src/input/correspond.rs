@@ -170,12 +170,12 @@ pub fn assign_partial(cost: &[Vec<f64>], columns: usize) -> Vec<Option<usize>> {
         }
     }
     let mut result = vec![None; rows];
-    for j in 1..=m {
-        if p[j] != 0 {
+    for (j, &pj) in p.iter().enumerate().skip(1) {
+        if pj != 0 {
             let (row, col) = if transposed {
-                (j - 1, p[j] - 1)
+                (j - 1, pj - 1)
             } else {
-                (p[j] - 1, j - 1)
+                (pj - 1, j - 1)
             };
             result[row] = Some(col);
         }

@@ -63,7 +63,7 @@ fn split(part: Part, items: &[usize], wants: &[Want], out: &mut [Option<Part>]) 
     if area.is_nan() || area <= 0.0 {
         return None;
     }
-    let mut best: Option<(f64, Chord, Vec<usize>, Vec<usize>, DVec2, f64)> = None;
+    let mut best: Option<Candidate> = None;
     for k in 0..DIRECTIONS {
         let angle = std::f64::consts::PI * k as f64 / DIRECTIONS as f64;
         let d = DVec2::new(angle.cos(), angle.sin());
@@ -105,12 +105,26 @@ fn split(part: Part, items: &[usize], wants: &[Want], out: &mut [Option<Part>]) 
             let gap = (wants[high[0]].centre.dot(d) - wants[low[low.len() - 1]].centre.dot(d))
                 / area.sqrt();
             let score = mismatch - gap;
-            if best.as_ref().is_none_or(|b| score < b.0) {
-                best = Some((score, chord, low.to_vec(), high.to_vec(), d, offset));
+            if best.as_ref().is_none_or(|b| score < b.score) {
+                best = Some(Candidate {
+                    score,
+                    chord,
+                    low: low.to_vec(),
+                    high: high.to_vec(),
+                    d,
+                    offset,
+                });
             }
         }
     }
-    let (_, chord, low, high, d, offset) = best?;
+    let Candidate {
+        chord,
+        low,
+        high,
+        d,
+        offset,
+        ..
+    } = best?;
     let (a, b) = chord.pieces(&part);
     let (a, b) = if piece_centroid(&a).dot(d) < offset {
         (a, b)
@@ -179,6 +193,17 @@ fn offset_for(part: &Part, d: DVec2, want: f64) -> Option<f64> {
         }
     }
     Some(0.5 * (lo + hi))
+}
+
+/// The best cut found so far: a chord along d·p = offset, splitting the items into those below
+/// (`low`) and above (`high`) it.
+struct Candidate {
+    score: f64,
+    chord: Chord,
+    low: Vec<usize>,
+    high: Vec<usize>,
+    d: DVec2,
+    offset: f64,
 }
 
 /// A chord across the outer ring: from the point on segment `from` (at `from_t` along it) to the
