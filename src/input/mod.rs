@@ -5,6 +5,7 @@ pub mod builtin;
 pub mod correspond;
 pub mod cut;
 pub mod fit;
+pub mod hub;
 pub mod meshing;
 pub mod obj;
 pub mod outline;

@@ -398,95 +398,6 @@ pub fn load_with_obj(
     load(source, options).map(|p| (AnyPair::Plane(p), None))
 }
 
-/// Arc-length fractions (from the first point, in `[0, 1)`) of a closed ring's points.
-fn arc_fractions(ring: &[glam::DVec2]) -> Vec<f64> {
-    let n = ring.len();
-    let mut acc = Vec::with_capacity(n);
-    let mut l = 0.0;
-    for i in 0..n {
-        acc.push(l);
-        l += (ring[(i + 1) % n] - ring[i]).length();
-    }
-    let total = l.max(f64::MIN_POSITIVE);
-    acc.into_iter().map(|x| x / total).collect()
-}
-
-/// The point at arc fraction `f` of the closed ring whose points sit at fractions `fr`
-/// (sorted), carried over to the corresponding ring `other` (same segment, same local
-/// fraction along it).
-fn carry(fr: &[f64], other: &[glam::DVec2], f: f64) -> glam::DVec2 {
-    let n = fr.len();
-    let s = fr.partition_point(|&x| x <= f).saturating_sub(1);
-    let end = if s + 1 < n { fr[s + 1] } else { 1.0 };
-    let t = if end > fr[s] {
-        ((f - fr[s]) / (end - fr[s])).clamp(0.0, 1.0)
-    } else {
-        0.0
-    };
-    other[s].lerp(other[(s + 1) % n], t)
-}
-
-/// Fractions closer than this (of the perimeter) are one sample when the pair samplings of
-/// the first shape are merged.
-const MERGE_FRACTION: f64 = 1e-6;
-
-/// One ring of N shapes from the N − 1 jointly sampled pairs (first shape, shape k): the
-/// first shape's samplings `a[k]` (all of its one ring) are merged by arc fraction, and every
-/// shape gets, at each merged sample, the point of its own sampled outline there (shape 0 on
-/// the first pair's sampling). Each shape keeps its own samples (so its corners).
-fn merge_ring(a: &[Vec<glam::DVec2>], b: &[Vec<glam::DVec2>]) -> Vec<Vec<glam::DVec2>> {
-    // Every sampling starts where the first one does.
-    let start = a[0][0];
-    let rot: Vec<usize> = a
-        .iter()
-        .map(|r| {
-            (0..r.len())
-                .min_by(|&i, &j| (r[i] - start).length().total_cmp(&(r[j] - start).length()))
-                .unwrap_or(0)
-        })
-        .collect();
-    let turn = |r: &[glam::DVec2], k: usize| {
-        let mut v = r[k..].to_vec();
-        v.extend_from_slice(&r[..k]);
-        v
-    };
-    let a: Vec<Vec<glam::DVec2>> = a.iter().zip(&rot).map(|(r, &k)| turn(r, k)).collect();
-    let b: Vec<Vec<glam::DVec2>> = b.iter().zip(&rot).map(|(r, &k)| turn(r, k)).collect();
-    let fr: Vec<Vec<f64>> = a.iter().map(|r| arc_fractions(r)).collect();
-    let mut all: Vec<(f64, usize, usize)> = fr
-        .iter()
-        .enumerate()
-        .flat_map(|(k, f)| f.iter().enumerate().map(move |(i, &x)| (x, k, i)))
-        .collect();
-    all.sort_by(|x, y| x.0.total_cmp(&y.0).then((x.1, x.2).cmp(&(y.1, y.2))));
-    let mut kept: Vec<(f64, usize, usize)> = Vec::with_capacity(all.len());
-    for s in all {
-        if kept.last().is_none_or(|l| s.0 - l.0 >= MERGE_FRACTION) && s.0 <= 1.0 - MERGE_FRACTION
-            || kept.is_empty()
-        {
-            kept.push(s);
-        }
-    }
-    // Each shape's points run monotonically along its own sampled outline and include all
-    // its own samples, so each ring is its sampled outline with extra points on its edges.
-    let mut out = vec![Vec::with_capacity(kept.len()); a.len() + 1];
-    for &(f, k, i) in &kept {
-        out[0].push(if k == 0 {
-            a[0][i]
-        } else {
-            carry(&fr[0], &a[0], f)
-        });
-        for j in 0..b.len() {
-            out[j + 1].push(if j == k {
-                b[k][i]
-            } else {
-                carry(&fr[j], &b[j], f)
-            });
-        }
-    }
-    out
-}
-
 /// The N shapes of matched regions (`shapes[k]`: the parts of shape k): one compatible mesh
 /// valid in all ([`crate::input::meshing::compatible_meshes`]), as a [`Shapes`](crate::mesh::shapes::Shapes). A meshing
 /// defect of one shape is reported against its file in `paths`.
@@ -525,11 +436,11 @@ pub fn shapes_from_regions(
     crate::mesh::shapes::Shapes::from_raw(name, &triangles, named).map_err(|e| bad(&paths[0], e))
 }
 
-/// N ≥ 2 SVG files as [`Shapes`](crate::mesh::shapes::Shapes): each file k is sampled jointly
-/// with the first ([`region_pairs`], parts and holes matched to the first file's), the first
-/// file's samplings are merged so that every shape keeps its own samples, and the N shapes
-/// are meshed compatibly ([`shapes_from_regions`]). Errors name the file at fault, e.g. a
-/// different number of parts or holes than the first file.
+/// N ≥ 2 SVG files as [`Shapes`](crate::mesh::shapes::Shapes): every file is matched through
+/// the first ([`crate::input::hub`]: parts and holes met, cut or grown out of points as for a
+/// pair) and sampled jointly with it, the first file's samplings are merged so that every shape
+/// keeps its own samples, and the N shapes are meshed compatibly ([`shapes_from_regions`]).
+/// Errors name the file at fault.
 pub fn shapes_from_svgs(
     paths: &[PathBuf],
     options: &PrepareOptions,
@@ -542,91 +453,35 @@ pub fn shapes_from_svgs(
         ));
     }
     let texts: Vec<String> = paths.iter().map(|p| read(p)).collect::<Result<_>>()?;
-    let mut pairs = Vec::with_capacity(paths.len() - 1);
-    for k in 1..paths.len() {
-        let m = region_pairs(&texts[0], &texts[k], &options.sample_options()).map_err(|e| {
-            bad(
-                if e.side() == Some(Side::Source) {
-                    &paths[0]
-                } else {
-                    &paths[k]
-                },
-                e,
+    let sample = options.sample_options();
+    let mut read_shapes = Vec::with_capacity(texts.len());
+    for (k, text) in texts.iter().enumerate() {
+        let mut shape =
+            crate::input::svg::read_shape(text, sample.path_id.as_deref(), sample.corner_angle)
+                .map_err(|e| bad(&paths[k], e))?;
+        if k > 0 {
+            crate::input::sample::fit_onto(
+                &mut shape,
+                &read_shapes[0],
+                [&texts[0], text],
+                sample.fit,
             )
-        })?;
-        if !m.one_to_one {
-            let count = |text: &str| {
-                crate::input::svg::read_shape(text, options.path_id.as_deref(), 30.0)
-                    .map(|s| {
-                        let holes: usize = s.parts.iter().map(|p| p.holes.len()).sum();
-                        format!("{} part(s) with {holes} hole(s)", s.parts.len())
-                    })
-                    .unwrap_or_default()
-            };
-            return Err(bad(
-                &paths[k],
-                format!(
-                    "has {}, {} has {}: keys and blends need files whose parts and holes match one to one (two files of different topology morph as a `source` and `target` pair)",
-                    count(&texts[k]),
-                    paths[0].display(),
-                    count(&texts[0]),
-                ),
-            ));
+            .map_err(|e| {
+                bad(
+                    if e.side() == Some(Side::Source) {
+                        &paths[0]
+                    } else {
+                        &paths[k]
+                    },
+                    e,
+                )
+            })?;
         }
-        let p = m.regions;
-        if let Some(first) = pairs.first() {
-            let first: &Vec<(Region, Region)> = first;
-            if p.len() != first.len() {
-                return Err(bad(
-                    &paths[k],
-                    format!(
-                        "{} parts, but {} has {}",
-                        p.len(),
-                        paths[1].display(),
-                        first.len()
-                    ),
-                ));
-            }
-            for (i, (x, y)) in p.iter().zip(first).enumerate() {
-                if x.0.holes.len() != y.0.holes.len() {
-                    return Err(bad(
-                        &paths[k],
-                        format!(
-                            "part {i} has {} holes, but in {} it has {}",
-                            x.1.holes.len(),
-                            paths[1].display(),
-                            y.1.holes.len()
-                        ),
-                    ));
-                }
-            }
-        }
-        pairs.push(p);
+        read_shapes.push(shape);
     }
-    let ns = paths.len();
-    let mut shapes: Vec<Vec<Region>> = vec![Vec::new(); ns];
-    for part in 0..pairs[0].len() {
-        let rings = 1 + pairs[0][part].0.holes.len();
-        let mut merged: Vec<Vec<Vec<glam::DVec2>>> = vec![Vec::new(); ns];
-        for r in 0..rings {
-            let ring = |reg: &Region| {
-                if r == 0 {
-                    reg.outer.clone()
-                } else {
-                    reg.holes[r - 1].clone()
-                }
-            };
-            let a: Vec<_> = pairs.iter().map(|p| ring(&p[part].0)).collect();
-            let b: Vec<_> = pairs.iter().map(|p| ring(&p[part].1)).collect();
-            for (k, m) in merge_ring(&a, &b).into_iter().enumerate() {
-                merged[k].push(m);
-            }
-        }
-        for (k, mut rs) in merged.into_iter().enumerate() {
-            let outer = rs.remove(0);
-            shapes[k].push(Region { outer, holes: rs });
-        }
-    }
+    let shapes = crate::input::hub::region_sets(&read_shapes, &sample)
+        .map_err(|e| bad(&paths[e.file.min(paths.len() - 1)], e.error))?
+        .shapes;
     let stems: Vec<String> = paths
         .iter()
         .map(|p| file_stem(p).unwrap_or_else(|| "shape".into()))

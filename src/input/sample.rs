@@ -246,9 +246,21 @@ pub fn region_pairs(
     };
     let a = read(source_svg, Side::Source)?;
     let mut b = read(target_svg, Side::Target)?;
-    let fit = match options.fit {
+    fit_onto(&mut b, &a, [source_svg, target_svg], options.fit)?;
+    shape_pairs(&a, &b, options)
+}
+
+/// Brings `shape` (read from `texts[1]`) to the size of `onto` (read from `texts[0]`) as `fit`
+/// asks ([`Fit`]); the files' canvases are read from their texts.
+pub(crate) fn fit_onto(
+    shape: &mut Shape,
+    onto: &Shape,
+    texts: [&str; 2],
+    fit: Fit,
+) -> Result<(), ShapeError> {
+    let similarity = match fit {
         Fit::None => Similarity::IDENTITY,
-        Fit::Bbox => Similarity::fitting(&bounds(&b), &bounds(&a)),
+        Fit::Bbox => Similarity::fitting(&bounds(shape), &bounds(onto)),
         Fit::ViewBox => {
             let canvas = |text: &str, side| {
                 crate::input::svg::canvas(text)
@@ -259,21 +271,21 @@ pub fn region_pairs(
                     .map_err(|error| ShapeError::Read { side, error })
             };
             Similarity::fitting(
-                &canvas(target_svg, Side::Target)?,
-                &canvas(source_svg, Side::Source)?,
+                &canvas(texts[1], Side::Target)?,
+                &canvas(texts[0], Side::Source)?,
             )
         }
     };
-    if fit != Similarity::IDENTITY {
-        for part in b.parts.iter_mut() {
+    if similarity != Similarity::IDENTITY {
+        for part in shape.parts.iter_mut() {
             for ring in std::iter::once(&mut part.outer).chain(part.holes.iter_mut()) {
                 for p in ring.points.iter_mut() {
-                    *p = fit.apply(*p);
+                    *p = similarity.apply(*p);
                 }
             }
         }
     }
-    shape_pairs(&a, &b, options)
+    Ok(())
 }
 
 /// The bounding box of a whole shape.
@@ -408,12 +420,7 @@ pub fn shape_pairs(
             Side::Source => &source.parts[part],
             Side::Target => &target.parts[part],
         };
-        let rings: Vec<&[DVec2]> = std::iter::once(p.outer.points.as_slice())
-            .chain(p.holes.iter().map(|h| h.points.as_slice()))
-            .collect();
-        // Its own place: the files are in one frame (`fit`).
-        let (z, _) = interior_point(&rings);
-        let tiny = scaled_part(p, z, POINT_SCALE, z);
+        let tiny = point_copy(p);
         let own = cluster();
         let (a, b, origin, cl) = match side {
             Side::Source => (
@@ -445,37 +452,12 @@ pub fn shape_pairs(
             cluster: cl,
         });
     }
-    let (tol_a, tol_b) = (
-        options.tolerance * source.diagonal(),
-        options.tolerance * target.diagonal(),
-    );
-    let floor = (crate::input::svg::DENSE_TOLERANCE / options.tolerance).min(1.0);
-    // Ring pairs, unit by unit: outer ring then holes.
-    let mut rings: Vec<RingPair> = Vec::new();
-    let mut clusters: Vec<[usize; 2]> = Vec::new();
-    let mut groups: Vec<usize> = Vec::new(); // rings per unit
-    for unit in &units {
-        let start = if rings.is_empty() && !unit.fixed {
-            options.start
-        } else {
-            None
-        };
-        let ring_pair = |ca: &Contour, cb: &Contour, fixed: bool, start| {
-            let mut rp = if fixed {
-                RingPair::fixed(ca, cb, tol_a, tol_b)
-            } else {
-                RingPair::new(ca, cb, &pa, &pb, options.match_mode, start, tol_a, tol_b)?
-            };
-            rp.floor = floor;
-            Ok::<RingPair, ShapeError>(rp)
-        };
-        let outer = ring_pair(&unit.a.outer, &unit.b.outer, unit.fixed, start)?;
-        let mut pairs = Vec::new();
-        if unit.fixed {
-            for (h, g) in unit.a.holes.iter().zip(&unit.b.holes) {
-                pairs.push(ring_pair(h, g, true, None)?);
+    let rings: Vec<UnitRings> = units
+        .iter()
+        .map(|unit| {
+            if unit.fixed {
+                return UnitRings::fixed(&unit.a, &unit.b, unit.cluster);
             }
-        } else {
             let hole_of = assign_partial(
                 &cost_matrix(
                     &unit.a.holes.iter().collect::<Vec<_>>(),
@@ -485,30 +467,189 @@ pub fn shape_pairs(
                 ),
                 unit.b.holes.len(),
             );
-            let mut placed_a: Vec<Vec<DVec2>> = Vec::new();
-            let mut placed_b: Vec<Vec<DVec2>> = Vec::new();
-            let mut matched_b = vec![false; unit.b.holes.len()];
             one_to_one &= unit.a.holes.len() == unit.b.holes.len();
+            let mut holes: Vec<[HoleEnd; 2]> = Vec::new();
+            let mut matched_b = vec![false; unit.b.holes.len()];
             for (h, hole) in unit.a.holes.iter().enumerate() {
-                match hole_of[h] {
+                let other = match hole_of[h] {
                     Some(g) => {
                         matched_b[g] = true;
-                        pairs.push(ring_pair(hole, &unit.b.holes[g], false, None)?);
+                        HoleEnd::ring(&unit.b.holes[g])
                     }
-                    None => {
-                        let tiny = closing_hole(hole, &outer, Side::Source, &unit.b, &placed_b);
-                        placed_b.push(tiny.points.clone());
-                        pairs.push(ring_pair(hole, &tiny, true, None)?);
-                    }
-                }
+                    None => HoleEnd::Close,
+                };
+                holes.push([HoleEnd::ring(hole), other]);
             }
             for (g, hole) in unit.b.holes.iter().enumerate() {
                 if !matched_b[g] {
-                    let tiny = closing_hole(hole, &outer, Side::Target, &unit.a, &placed_a);
-                    placed_a.push(tiny.points.clone());
-                    pairs.push(ring_pair(&tiny, hole, true, None)?);
+                    holes.push([HoleEnd::Close, HoleEnd::ring(hole)]);
                 }
             }
+            UnitRings {
+                outer: [unit.a.outer.clone(), unit.b.outer.clone()],
+                fixed: false,
+                holes,
+                cluster: unit.cluster,
+            }
+        })
+        .collect();
+    let regions = sample_units(&rings, [source, target], [&pa, &pb], options)?.regions;
+    let colours = units
+        .iter()
+        .map(|u| {
+            let colour = |part: Option<usize>, shape: &Shape| {
+                part.and_then(|k| shape.parts.get(k)).and_then(|p| p.colour)
+            };
+            [
+                colour(u.origin.source, source),
+                colour(u.origin.target, target),
+            ]
+        })
+        .collect();
+    Ok(Matched {
+        regions,
+        origins: units.iter().map(|u| u.origin).collect(),
+        one_to_one,
+        colours,
+    })
+}
+
+/// One end of a hole ring pair: a ring of that side's part, or a hole that side does not have,
+/// which closes into a point there ([`closing_hole`]).
+#[derive(Clone, Debug)]
+pub(crate) enum HoleEnd {
+    /// A hole ring; `copy` when it is a scaled copy standing for a point (it corresponds to its
+    /// partner point for point).
+    Ring {
+        /// The ring.
+        contour: Contour,
+        /// Whether it is a scaled copy.
+        copy: bool,
+    },
+    /// No hole here: it is placed where the partner hole maps to.
+    Close,
+}
+
+impl HoleEnd {
+    /// A hole of the file as drawn.
+    pub(crate) fn ring(contour: &Contour) -> HoleEnd {
+        HoleEnd::Ring {
+            contour: contour.clone(),
+            copy: false,
+        }
+    }
+}
+
+/// One region pair ready for sampling: its outer rings, whether they correspond point for point
+/// as they are (a part and its scaled copy), its hole ring pairs in order, and the
+/// touching-check cluster of each side ([`repair`]).
+#[derive(Clone, Debug)]
+pub(crate) struct UnitRings {
+    pub(crate) outer: [Contour; 2],
+    pub(crate) fixed: bool,
+    pub(crate) holes: Vec<[HoleEnd; 2]>,
+    pub(crate) cluster: [usize; 2],
+}
+
+impl UnitRings {
+    /// A part and its scaled copy (or two copies of one part): rings paired as they are.
+    pub(crate) fn fixed(a: &Part, b: &Part, cluster: [usize; 2]) -> UnitRings {
+        let copy = |c: &Contour| HoleEnd::Ring {
+            contour: c.clone(),
+            copy: true,
+        };
+        UnitRings {
+            outer: [a.outer.clone(), b.outer.clone()],
+            fixed: true,
+            holes: a
+                .holes
+                .iter()
+                .zip(&b.holes)
+                .map(|(h, g)| [copy(h), copy(g)])
+                .collect(),
+            cluster,
+        }
+    }
+}
+
+/// Samples region pairs jointly (see the module docs): per unit its outer ring pair, then its
+/// hole pairs, a missing hole placed as it comes; then refinement to tolerance (or `points`) and
+/// the touching repair. `shapes` and `placements` are the two whole shapes (for tolerances and
+/// correspondences).
+pub(crate) fn sample_units(
+    units: &[UnitRings],
+    shapes: [&Shape; 2],
+    placements: [&Placement; 2],
+    options: &SampleOptions,
+) -> Result<Sampled, ShapeError> {
+    let (tol_a, tol_b) = (
+        options.tolerance * shapes[0].diagonal(),
+        options.tolerance * shapes[1].diagonal(),
+    );
+    let (pa, pb) = (placements[0], placements[1]);
+    let floor = (crate::input::svg::DENSE_TOLERANCE / options.tolerance).min(1.0);
+    // Ring pairs, unit by unit: outer ring then holes.
+    let mut rings: Vec<RingPair> = Vec::new();
+    let mut clusters: Vec<[usize; 2]> = Vec::new();
+    let mut groups: Vec<usize> = Vec::new(); // rings per unit
+    for unit in units {
+        let start = if rings.is_empty() && !unit.fixed {
+            options.start
+        } else {
+            None
+        };
+        let ring_pair = |ca: &Contour, cb: &Contour, fixed: bool, start| {
+            let mut rp = if fixed {
+                RingPair::fixed(ca, cb, tol_a, tol_b)
+            } else {
+                RingPair::new(ca, cb, pa, pb, options.match_mode, start, tol_a, tol_b)?
+            };
+            rp.floor = floor;
+            Ok::<RingPair, ShapeError>(rp)
+        };
+        let outer = ring_pair(&unit.outer[0], &unit.outer[1], unit.fixed, start)?;
+        // Each side's part as obstacles for the holes closing into it: its outer ring and every
+        // hole ring it has.
+        let side_part = |s: usize| Part {
+            outer: unit.outer[s].clone(),
+            holes: unit
+                .holes
+                .iter()
+                .filter_map(|h| match &h[s] {
+                    HoleEnd::Ring { contour, .. } => Some(contour.clone()),
+                    HoleEnd::Close => None,
+                })
+                .collect(),
+            colour: None,
+        };
+        let sides = [side_part(0), side_part(1)];
+        let mut placed: [Vec<Vec<DVec2>>; 2] = [Vec::new(), Vec::new()];
+        let mut pairs = Vec::new();
+        for hole in &unit.holes {
+            let rp = match hole {
+                [
+                    HoleEnd::Ring {
+                        contour: h,
+                        copy: ch,
+                    },
+                    HoleEnd::Ring {
+                        contour: g,
+                        copy: cg,
+                    },
+                ] => ring_pair(h, g, unit.fixed || *ch || *cg, None)?,
+                [HoleEnd::Ring { contour: h, copy }, HoleEnd::Close] => {
+                    let tiny = closing_hole(h, *copy, &outer, Side::Source, &sides[1], &placed[1]);
+                    placed[1].push(tiny.points.clone());
+                    ring_pair(h, &tiny, true, None)?
+                }
+                [HoleEnd::Close, HoleEnd::Ring { contour: g, copy }] => {
+                    let tiny = closing_hole(g, *copy, &outer, Side::Target, &sides[0], &placed[0]);
+                    placed[0].push(tiny.points.clone());
+                    ring_pair(&tiny, g, true, None)?
+                }
+                [HoleEnd::Close, HoleEnd::Close] => continue,
+            };
+            pairs.push(rp);
         }
         groups.push(1 + pairs.len());
         rings.push(outer);
@@ -545,35 +686,31 @@ pub fn shape_pairs(
     }
     repair(&mut rings, &clusters, options.points)?;
     let mut regions = Vec::with_capacity(groups.len());
-    let mut k = 0;
+    let mut grouped = Vec::with_capacity(groups.len());
+    let mut rings = rings.into_iter();
     for g in groups {
-        let slice = &rings[k..k + g];
-        k += g;
+        let slice: Vec<RingPair> = rings.by_ref().take(g).collect();
         let (sa, sb): (Vec<_>, Vec<_>) = slice.iter().map(|rp| rp.sampled()).unzip();
         let region = |mut v: Vec<Vec<DVec2>>| {
             let outer = v.remove(0);
             Region { outer, holes: v }
         };
         regions.push((region(sa), region(sb)));
+        grouped.push(slice);
     }
-    let colours = units
-        .iter()
-        .map(|u| {
-            let colour = |part: Option<usize>, shape: &Shape| {
-                part.and_then(|k| shape.parts.get(k)).and_then(|p| p.colour)
-            };
-            [
-                colour(u.origin.source, source),
-                colour(u.origin.target, target),
-            ]
-        })
-        .collect();
-    Ok(Matched {
+    Ok(Sampled {
         regions,
-        origins: units.iter().map(|u| u.origin).collect(),
-        one_to_one,
-        colours,
+        rings: grouped,
     })
+}
+
+/// Jointly sampled region pairs, with their ring pairs' correspondences.
+pub(crate) struct Sampled {
+    /// The region pairs.
+    pub(crate) regions: Vec<(Region, Region)>,
+    /// `rings[r][i]`: ring pair i (outer, then holes) of region r, whose samples are the
+    /// region pair's points.
+    pub(crate) rings: Vec<Vec<RingPair>>,
 }
 
 /// The other side.
@@ -585,7 +722,7 @@ fn other_side(side: Side) -> Side {
 }
 
 /// A part's area centroid and area (outer ring less holes).
-fn part_feature(part: &Part) -> (DVec2, f64) {
+pub(crate) fn part_feature(part: &Part) -> (DVec2, f64) {
     let (mut sum, mut area) = (DVec2::ZERO, 0.0);
     for ring in std::iter::once(&part.outer).chain(&part.holes) {
         let (c, a) = polygon_centroid(&ring.points);
@@ -600,7 +737,7 @@ fn part_feature(part: &Part) -> (DVec2, f64) {
 }
 
 /// The costs of [`match_parts`] in each shape's normalised frame (see [`crate::input::partner`]).
-fn part_costs(a: &Shape, b: &Shape, pa: &Placement, pb: &Placement) -> PartCosts {
+pub(crate) fn part_costs(a: &Shape, b: &Shape, pa: &Placement, pb: &Placement) -> PartCosts {
     let pair = cost_matrix(
         &a.parts.iter().map(|p| &p.outer).collect::<Vec<_>>(),
         &b.parts.iter().map(|p| &p.outer).collect::<Vec<_>>(),
@@ -738,6 +875,16 @@ fn interior_points(rings: &[&[DVec2]]) -> Vec<(DVec2, f64)> {
     found
 }
 
+/// The point a part grows out of, as its copy scaled by [`POINT_SCALE`] about its most interior
+/// point: its own place, since the files are in one frame (`fit`).
+pub(crate) fn point_copy(part: &Part) -> Part {
+    let rings: Vec<&[DVec2]> = std::iter::once(part.outer.points.as_slice())
+        .chain(part.holes.iter().map(|h| h.points.as_slice()))
+        .collect();
+    let (z, _) = interior_point(&rings);
+    scaled_part(part, z, POINT_SCALE, z)
+}
+
 /// `part` scaled by `factor` about `centre`, then moved so `centre` lands on `at`; nodes and
 /// corners kept.
 fn scaled_part(part: &Part, centre: DVec2, factor: f64, at: DVec2) -> Part {
@@ -757,13 +904,48 @@ fn scaled_part(part: &Part, centre: DVec2, factor: f64, at: DVec2) -> Part {
     }
 }
 
+/// [`closing_hole`] for a hole of `shapes[1]`'s part whose outer ring is `outers[1]`, closing into
+/// the part of `shapes[0]` with outer ring `outers[0]` (`other`, with its holes, and the copies
+/// `placed` there before): the outer rings' correspondence is made as sampling makes it.
+#[allow(clippy::too_many_arguments)]
+pub(crate) fn place_hole(
+    hole: &Contour,
+    outers: [&Contour; 2],
+    other: &Part,
+    placed: &[Vec<DVec2>],
+    shapes: [&Shape; 2],
+    placements: [&Placement; 2],
+    options: &SampleOptions,
+) -> Result<Contour, ShapeError> {
+    let outer = RingPair::new(
+        outers[0],
+        outers[1],
+        placements[0],
+        placements[1],
+        options.match_mode,
+        None,
+        options.tolerance * shapes[0].diagonal(),
+        options.tolerance * shapes[1].diagonal(),
+    )?;
+    Ok(closing_hole(
+        hole,
+        false,
+        &outer,
+        Side::Target,
+        other,
+        placed,
+    ))
+}
+
 /// The point a hole of one side with no partner closes into on the other side, as a tiny copy
 /// of the hole: its centre mapped through the outer rings' correspondence (mean value
 /// coordinates, Floater 2003, over the provisional samples), or, when that lands outside the
 /// other region or too near its rings (or earlier tiny holes `placed`), the other region's most
-/// interior point. `hole_side` is the side the hole is on.
+/// interior point. `hole_side` is the side the hole is on; a hole that is already a scaled copy
+/// (`copy`) is moved, not scaled again.
 fn closing_hole(
     hole: &Contour,
+    copy: bool,
     outer: &RingPair,
     hole_side: Side,
     other: &Part,
@@ -811,7 +993,7 @@ fn closing_hole(
         .iter()
         .map(|p| (*p - centre).length())
         .fold(0.0, f64::max);
-    let mut factor = POINT_SCALE;
+    let mut factor = if copy { 1.0 } else { POINT_SCALE };
     if radius * factor > 0.5 * free && radius > 0.0 {
         factor = 0.5 * free / radius;
     }
@@ -889,7 +1071,12 @@ fn repair(
 }
 
 /// Normalised position and size cost of matching contours `a[i]` to `b[j]`.
-fn cost_matrix(a: &[&Contour], b: &[&Contour], pa: &Placement, pb: &Placement) -> Vec<Vec<f64>> {
+pub(crate) fn cost_matrix(
+    a: &[&Contour],
+    b: &[&Contour],
+    pa: &Placement,
+    pb: &Placement,
+) -> Vec<Vec<f64>> {
     let feature = |c: &Contour, p: &Placement| {
         let (centre, area) = polygon_centroid(&c.points);
         (p.apply(centre), area.abs().sqrt() / p.scale)
@@ -1084,7 +1271,7 @@ impl Warp {
 }
 
 /// One matched pair of rings being sampled.
-struct RingPair {
+pub(crate) struct RingPair {
     a: ArcLength,
     b: ArcLength,
     warp: Warp,
@@ -1383,6 +1570,17 @@ impl RingPair {
     }
 
     /// The sampled rings of both shapes.
+    /// The samples' source fractions, ascending in `[0, 1)`.
+    pub(crate) fn params(&self) -> &[f64] {
+        &self.us
+    }
+
+    /// The point at source fraction `u` on each ring: on the source's dense ring, and its
+    /// image under the correspondence on the target's.
+    pub(crate) fn at(&self, u: f64) -> (DVec2, DVec2) {
+        (self.a.at(u), self.b.at(self.warp.eval(u)))
+    }
+
     fn sampled(&self) -> (Vec<DVec2>, Vec<DVec2>) {
         self.us
             .iter()

@@ -91,7 +91,8 @@ fn three_svg_keys_run_and_pass_through_every_key() {
     let last = points(&frames[frames.len() - 1]["vertices"]);
     // Every frame is one mesh; the first frame is the first key: every boundary point the pair
     // path samples for the heart (jointly with the star) is one of its vertices, and its area
-    // is the heart's (extra boundary points lie on the sampled outline's edges).
+    // is the heart's within the sampling tolerance (the extra boundary points, the heart's
+    // samples against the egg, lie on its outline too).
     let (heart, heart_area) = pair_source(&dir, names[0], names[1]);
     for p in &heart {
         assert!(
@@ -101,7 +102,7 @@ fn three_svg_keys_run_and_pass_through_every_key() {
     }
     let a0: f64 = tris.iter().map(|&t| area(&first, t)).sum();
     assert!(
-        (a0 - heart_area).abs() < 1e-6 * heart_area,
+        (a0 - heart_area).abs() < 2e-3 * heart_area,
         "{a0} vs {heart_area}"
     );
     // The last frame is the last key: the egg's sampling against the heart, and the target.
@@ -176,19 +177,31 @@ fn three_svg_blend_with_one_weight_returns_that_shape() {
 }
 
 #[test]
-fn svg_keys_of_different_structure_are_refused_naming_the_file() {
+fn svg_keys_that_cannot_be_read_are_refused_naming_the_file() {
     let dir = fresh_dir("nshapes-bad");
+    // Files of different parts and holes are keys like any others (tests/it/topology.rs); a
+    // file that paints nothing is not.
+    let empty = dir.join("empty.svg");
+    std::fs::write(
+        &empty,
+        r#"<svg xmlns="http://www.w3.org/2000/svg" viewBox="0 0 24 24"><rect width="9" height="9" fill="none"/></svg>"#,
+    )
+    .expect("write");
     let mut args: Vec<std::ffi::OsString> = vec!["interpolate".into(), "--keys".into()];
     args.extend(
-        ["heart-fill.svg", "star-fill.svg", "glyph-O.svg"]
+        ["heart-fill.svg", "star-fill.svg"]
             .iter()
             .map(|n| svg(n).into_os_string()),
     );
+    args.push(empty.clone().into_os_string());
     args.extend(["--out".into(), dir.join("o").into_os_string()]);
     let o = morph(&dir, &args);
     let err = String::from_utf8_lossy(&o.stderr);
     assert_eq!(o.status.code(), Some(2), "{err}");
-    assert!(err.contains("glyph-O.svg") && err.contains("hole"), "{err}");
+    assert!(
+        err.contains("empty.svg") && err.lines().count() <= 2,
+        "{err}"
+    );
     assert!(!dir.join("o").join("trajectory.json").exists());
     // A missing file is named too.
     let o = morph(

@@ -349,3 +349,99 @@ fn fit_maps_the_target_box_onto_the_source_box() {
         "{lo} {hi}"
     );
 }
+
+/// Key sets whose files differ in parts and holes: parts 2 → 1 → 1, holes 1 → 0 → 2, parts
+/// 9 → 1 → 1, and four glyphs (parts 2 → 1 → 3 → 1, holes 0 → 0 → 2 → 2).
+const KEY_SETS: &[&[&str]] = &[
+    &[
+        "heroicons-solid-pause.svg",
+        "heroicons-solid-play.svg",
+        "heart-fill.svg",
+    ],
+    &[
+        "glyph-noto-sans-O.svg",
+        "glyph-noto-sans-C.svg",
+        "glyph-B.svg",
+    ],
+    &[
+        "phosphor-dots-nine-fill.svg",
+        "phosphor-circle-fill.svg",
+        "heart-fill.svg",
+    ],
+    &[
+        "glyph-noto-sans-lower-i.svg",
+        "glyph-noto-sans-L.svg",
+        "glyph-noto-sans-percent.svg",
+        "glyph-noto-sans-8.svg",
+    ],
+];
+
+/// `--fit viewbox` of file `b`'s canvas onto file `a`'s, computed here as in the pair test.
+fn fit_transform(sa: &str, sb: &str) -> Transform {
+    let ((ws, hs), (wt, ht)) = (canvas_of(sa), canvas_of(sb));
+    let k = if hs == ht {
+        1.0
+    } else {
+        (ws / wt).min(hs / ht)
+    };
+    Transform::from_translate(((ws - k * wt) / 2.0) as f32, ((hs - k * ht) / 2.0) as f32)
+        .pre_scale(k as f32, k as f32)
+}
+
+#[test]
+fn keys_and_blends_of_files_of_different_topology_share_one_mesh_with_exact_keys() {
+    use shapemorph::input::prepare::shapes_from_svgs;
+    use shapemorph::method::blend::{Blend, KeyTimes, interpolate_keys};
+    for set in KEY_SETS {
+        let paths: Vec<PathBuf> = set.iter().map(|n| fixture(n)).collect();
+        let shapes = shapes_from_svgs(&paths, &PrepareOptions::default())
+            .unwrap_or_else(|e| panic!("{set:?}: {e}"));
+        let triangles: Vec<[usize; 3]> = shapes.triangles().to_vec();
+        let texts: Vec<String> = set.iter().map(|n| text(n)).collect();
+        let (w, h) = canvas_of(&texts[0]);
+        let t = canvas_transform(w, h);
+        let painted = |k: usize| {
+            painted_by_resvg(&texts[k], t.pre_concat(fit_transform(&texts[0], &texts[k])))
+        };
+        // Every key of the one mesh is its file, as resvg paints it, and turns no triangle over.
+        for (k, name) in set.iter().enumerate() {
+            let v = shapes.shape(k);
+            let i = iou(&painted_frame(v, &triangles, t), &painted(k));
+            assert!(i >= 0.99, "{set:?}: key {name} IoU {i:.4}");
+            let turned = triangles
+                .iter()
+                .filter(|t| (v[t[1]] - v[t[0]]).perp_dot(v[t[2]] - v[t[0]]) <= 0.0)
+                .count();
+            assert_eq!(
+                turned, 0,
+                "{set:?}: {turned} triangles turned over in key {name}"
+            );
+        }
+        // A keyframe run passes through every key: frame j (K − 1) of (K − 1) · 4 + 1 frames is
+        // key j.
+        let keys = set.len();
+        let options = InterpolateOptions {
+            frames: (keys - 1) * 4 + 1,
+            ..InterpolateOptions::default()
+        };
+        let run = interpolate_keys(&shapes, &options, &KeyTimes::Even)
+            .unwrap_or_else(|e| panic!("{set:?}: {e}"));
+        for j in 0..keys {
+            let frame = &run.trajectory.frames[j * 4].vertices;
+            let i = iou(&painted_frame(frame, &triangles, t), &painted(j));
+            assert!(i >= 0.99, "{set:?}: keyframe {j} IoU {i:.4}");
+        }
+        // A blend with all weight on one key is that key.
+        let blend = Blend::new(&shapes, &InterpolateOptions::default())
+            .unwrap_or_else(|e| panic!("{set:?}: {e}"));
+        for j in 0..keys {
+            let mut weights = vec![0.0; keys];
+            weights[j] = 1.0;
+            let v = blend
+                .blend(&weights)
+                .unwrap_or_else(|e| panic!("{set:?}: {e}"));
+            let i = iou(&painted_frame(&v, &triangles, t), &painted(j));
+            assert!(i >= 0.99, "{set:?}: blend onto key {j} IoU {i:.4}");
+        }
+    }
+}
