@@ -23,8 +23,11 @@ fn bench(c: &mut Criterion) {
             "glyph-noto-sans-L.svg",
             "glyph-noto-sans-C.svg",
         ),
-        // One part with one hole each.
+        // One part with one hole each: similar shapes, whose overlay has few crossings.
         ("matched O-D", "glyph-O.svg", "glyph-D.svg"),
+        // One part with one hole each, dissimilar: the hole moves from the middle to the top,
+        // and the overlay of the two triangulations has as many crossings as O-C's.
+        ("matched O-e", "glyph-noto-sans-O.svg", "glyph-e.svg"),
         // 2 → 1 parts: the L is cut in two for the i's stem and dot.
         (
             "parts i-L",

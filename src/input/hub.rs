@@ -24,8 +24,8 @@ use crate::input::cut::{Want, cut};
 use crate::input::meshing::Region;
 use crate::input::partner::{Unit, match_parts};
 use crate::input::sample::{
-    HoleEnd, SampleOptions, Sampled, ShapeError, UnitRings, cost_matrix, part_costs, part_feature,
-    place_hole, placement, point_copy, sample_units,
+    HoleEnd, RingPair, SampleOptions, Sampled, ShapeError, UnitRings, cost_matrix, map_inside,
+    part_costs, part_feature, place_hole, placement, point_copy, sample_units,
 };
 use crate::input::svg::{Contour, Part, Shape};
 use crate::mesh::pair::Side;
@@ -88,6 +88,9 @@ pub struct RegionSets {
     /// `shapes[k]`: file k's regions, region by region and ring by ring in one order for every
     /// file, point i of a ring corresponding to point i of that ring in every file.
     pub shapes: Vec<Vec<Region>>,
+    /// `colours[r][k]`: the fill colour of region r's part in file k (`None` where it is a
+    /// point there, or the file gives none).
+    pub colours: Vec<Vec<Option<crate::mesh::colour::Colour>>>,
     /// True when every part and hole met exactly one partner in every file.
     pub one_to_one: bool,
 }
@@ -108,7 +111,14 @@ pub fn region_sets(shapes: &[Shape], options: &SampleOptions) -> Result<RegionSe
         .collect();
     let mut one_to_one = true;
     for k in 1..n {
-        match_file(&mut regions, shapes, &placements, k, &mut one_to_one);
+        match_file(
+            &mut regions,
+            shapes,
+            &placements,
+            options,
+            k,
+            &mut one_to_one,
+        );
     }
     let holes = hole_slots(&regions, shapes, &placements, options, &mut one_to_one)?;
     let mut pairs = Vec::with_capacity(n - 1);
@@ -139,20 +149,31 @@ pub fn region_sets(shapes: &[Shape], options: &SampleOptions) -> Result<RegionSe
         })?;
         pairs.push(sampled);
     }
+    let colours = regions
+        .iter()
+        .map(|r| {
+            r.versions
+                .iter()
+                .map(|v| match v {
+                    Version::Whole(p) | Version::Piece(p) => p.colour,
+                    Version::Point(_) => None,
+                })
+                .collect()
+        })
+        .collect();
     Ok(RegionSets {
         shapes: merge(&pairs, n),
+        colours,
         one_to_one,
     })
 }
 
-/// Samples of the first file's rings closer than this (arc-length fraction) are one sample.
-const MERGE_FRACTION: f64 = 1e-9;
+/// Samples of different pairs whose points lie closer than this (as a fraction of the ring's
+/// perimeter) in any one file are one sample: far below the sampling tolerance, far above the
+/// solvers' degenerate-triangle threshold.
+const CLUSTER: f64 = 1e-4;
 
-/// The N shapes from the N − 1 pairs sampled with the first: each ring's samples are the union
-/// of every pair's, by where they lie on the first file's ring (one parametrisation for all
-/// pairs, the first file's dense ring), and each file's point at a sample is that point's image
-/// under its own pair's correspondence, on its dense ring. Each file keeps its own samples (so
-/// its corners), and gains points on its own outline.
+/// The N shapes from the N − 1 pairs sampled with the first, ring by ring ([`merge_ring`]).
 fn merge(pairs: &[Sampled], n: usize) -> Vec<Vec<Region>> {
     let mut shapes: Vec<Vec<Region>> = vec![Vec::new(); n];
     let Some(first) = pairs.first() else {
@@ -162,27 +183,9 @@ fn merge(pairs: &[Sampled], n: usize) -> Vec<Vec<Region>> {
         let count = first.rings[r].len();
         let mut merged: Vec<Vec<Vec<DVec2>>> = vec![Vec::with_capacity(count); n];
         for i in 0..count {
-            let mut all: Vec<f64> = pairs
-                .iter()
-                .flat_map(|p| p.rings[r][i].params().iter().copied())
-                .collect();
-            all.sort_by(f64::total_cmp);
-            let mut us: Vec<f64> = Vec::with_capacity(all.len());
-            for u in all {
-                if us.last().is_none_or(|&l| u - l >= MERGE_FRACTION) {
-                    us.push(u);
-                }
-            }
-            if us.len() > 1
-                && us
-                    .first()
-                    .is_some_and(|&f| f + 1.0 - us[us.len() - 1] < MERGE_FRACTION)
-            {
-                us.pop();
-            }
-            merged[0].push(us.iter().map(|&u| first.rings[r][i].at(u).0).collect());
-            for (k, p) in pairs.iter().enumerate() {
-                merged[k + 1].push(us.iter().map(|&u| p.rings[r][i].at(u).1).collect());
+            let rings: Vec<&RingPair> = pairs.iter().map(|p| &p.rings[r][i]).collect();
+            for (k, ring) in merge_ring(&rings).into_iter().enumerate() {
+                merged[k].push(ring);
             }
         }
         for (k, mut rings) in merged.into_iter().enumerate() {
@@ -194,6 +197,92 @@ fn merge(pairs: &[Sampled], n: usize) -> Vec<Vec<Region>> {
         }
     }
     shapes
+}
+
+/// One ring of every file from its N − 1 ring pairs with the first file (`rings[j]`: with file
+/// j + 1). The samples are the union of every pair's, by where they lie on the first file's
+/// ring (one arc-length parameter for all pairs); samples of different pairs that would lie
+/// within [`CLUSTER`] of each other in any file are one sample, at which each file keeps its own
+/// sample where it has one (so its corners), the first file the one most pairs share. Every
+/// other point of a file is the image, under its own pair's correspondence, of the first file's
+/// point: on its own outline.
+fn merge_ring(rings: &[&RingPair]) -> Vec<Vec<DVec2>> {
+    let pairs = rings.len();
+    let point = |f: usize, u: f64| -> DVec2 {
+        if f == 0 {
+            rings[0].at(u).0
+        } else {
+            rings[f - 1].at(u).1
+        }
+    };
+    // Each file's perimeter, from its own sampled ring.
+    let perimeter = |f: usize| -> f64 {
+        let j = f.saturating_sub(1);
+        let us = rings[j].params();
+        (0..us.len())
+            .map(|s| (point(f, us[(s + 1) % us.len()]) - point(f, us[s])).length())
+            .sum()
+    };
+    let eps: Vec<f64> = (0..=pairs).map(|f| CLUSTER * perimeter(f)).collect();
+    let close = |u: f64, v: f64| (0..=pairs).any(|f| (point(f, u) - point(f, v)).length() < eps[f]);
+    let mut all: Vec<(f64, usize)> = rings
+        .iter()
+        .enumerate()
+        .flat_map(|(j, rp)| rp.params().iter().map(move |&u| (u, j)))
+        .collect();
+    all.sort_by(|x, y| x.0.total_cmp(&y.0).then(x.1.cmp(&y.1)));
+    // Clusters of samples: the first sample's fraction, and each pair's own sample in it.
+    let mut clusters: Vec<(f64, Vec<Option<f64>>)> = Vec::new();
+    for (u, j) in all {
+        if let Some((first, own)) = clusters.last_mut()
+            && own[j].is_none_or(|x| x == u)
+            && (own.iter().flatten().any(|&x| x == u) || close(*first, u))
+        {
+            own[j] = Some(u);
+            continue;
+        }
+        let mut own = vec![None; pairs];
+        own[j] = Some(u);
+        clusters.push((u, own));
+    }
+    // The ring is closed: the last cluster may join the first.
+    if clusters.len() > 1 {
+        let last = clusters.len() - 1;
+        let joins = {
+            let (a, b) = (&clusters[0], &clusters[last]);
+            a.1.iter()
+                .zip(&b.1)
+                .all(|(x, y)| x.is_none() || y.is_none())
+                && close(a.0, b.0)
+        };
+        if joins && let Some((_, own)) = clusters.pop() {
+            for (j, u) in own.into_iter().enumerate() {
+                if let Some(u) = u {
+                    clusters[0].1[j] = Some(u);
+                }
+            }
+        }
+    }
+    let mut out: Vec<Vec<DVec2>> = vec![Vec::with_capacity(clusters.len()); pairs + 1];
+    for (first, own) in &clusters {
+        // The first file's sample: the fraction most pairs share (a corner of the first file
+        // is every pair's sample), the earliest pair's among equals.
+        let count = |u: f64| own.iter().flatten().filter(|&&x| x == u).count();
+        let shared = own
+            .iter()
+            .flatten()
+            .copied()
+            .fold(None, |best: Option<f64>, u| match best {
+                Some(b) if count(b) >= count(u) => Some(b),
+                _ => Some(u),
+            })
+            .unwrap_or(*first);
+        out[0].push(point(0, shared));
+        for j in 0..pairs {
+            out[j + 1].push(point(j + 1, own[j].unwrap_or(shared)));
+        }
+    }
+    out
 }
 
 /// The touching-check clusters of one pair's two sides ([`crate::input::sample`]'s repair):
@@ -236,6 +325,7 @@ fn match_file(
     regions: &mut Vec<HubRegion>,
     shapes: &[Shape],
     placements: &[Placement],
+    options: &SampleOptions,
     k: usize,
     one_to_one: &mut bool,
 ) {
@@ -249,6 +339,7 @@ fn match_file(
             .collect(),
     };
     let target = &shapes[k];
+    let size = target.diagonal();
     let costs = part_costs(&hub, target, &placements[0], &placements[k]);
     // Each region's version in file k, as the units give it.
     let mut now: Vec<Option<Version>> = vec![None; regions.len()];
@@ -265,7 +356,7 @@ fn match_file(
                 part,
             } => {
                 let r = real[part];
-                now[r] = Some(Version::Point(point_copy(regions[r].first().part())));
+                now[r] = Some(Version::Point(point_copy(regions[r].first().part(), size)));
             }
             Unit::Point {
                 side: Side::Target,
@@ -288,7 +379,7 @@ fn match_file(
                         Some(pieces) => Version::Piece(pieces[m].clone()),
                         None if m == 0 => Version::Whole(whole.clone()),
                         // No cut serves it: the region shrinks into a point instead.
-                        None => Version::Point(point_copy(regions[r].first().part())),
+                        None => Version::Point(point_copy(regions[r].first().part(), size)),
                     });
                 }
             }
@@ -313,22 +404,50 @@ fn match_file(
         };
         let old = &regions[r];
         let piece_wants: Vec<Want> = pieces.iter().map(want).collect();
-        // Each earlier file's version, cut by the first file's pieces.
-        let earlier: Vec<Vec<Version>> = old.versions[1..]
-            .iter()
-            .map(|v| match v {
-                Version::Point(_) => pieces
-                    .iter()
-                    .map(|p| Version::Point(point_copy(p)))
-                    .collect(),
-                Version::Whole(p) | Version::Piece(p) => match cut(p, &piece_wants) {
-                    Some(ps) => ps.into_iter().map(Version::Piece).collect(),
-                    None => std::iter::once(v.clone())
-                        .chain(pieces[1..].iter().map(|p| Version::Point(point_copy(p))))
+        let (v0, a0) = (old.first().part(), part_feature(old.first().part()).1);
+        // Each earlier file's version, cut for the first file's pieces as they lie in it: each
+        // piece's centroid mapped through the outer rings' correspondence, its area in
+        // proportion.
+        let earlier: Vec<Vec<Version>> =
+            old.versions[1..]
+                .iter()
+                .enumerate()
+                .map(|(i, v)| match v {
+                    Version::Point(_) => pieces
+                        .iter()
+                        .map(|p| Version::Point(point_copy(p, shapes[i + 1].diagonal())))
                         .collect(),
-                },
-            })
-            .collect();
+                    Version::Whole(p) | Version::Piece(p) => {
+                        let j = i + 1;
+                        let centres: Vec<DVec2> = piece_wants.iter().map(|w| w.centre).collect();
+                        let mapped = map_inside(
+                            &centres,
+                            [&v0.outer, &p.outer],
+                            [&shapes[0], &shapes[j]],
+                            [&placements[0], &placements[j]],
+                            options,
+                        )
+                        .unwrap_or_else(|_| vec![None; centres.len()]);
+                        let ratio = part_feature(p).1 / a0.max(f64::MIN_POSITIVE);
+                        let wants: Vec<Want> = piece_wants
+                            .iter()
+                            .zip(mapped)
+                            .map(|(w, m)| Want {
+                                centre: m.unwrap_or(w.centre),
+                                area: w.area * ratio,
+                            })
+                            .collect();
+                        match cut(p, &wants) {
+                            Some(ps) => ps.into_iter().map(Version::Piece).collect(),
+                            None => std::iter::once(v.clone())
+                                .chain(pieces[1..].iter().map(|p| {
+                                    Version::Point(point_copy(p, shapes[i + 1].diagonal()))
+                                }))
+                                .collect(),
+                        }
+                    }
+                })
+                .collect();
         let made: Vec<HubRegion> = pieces
             .iter()
             .enumerate()
@@ -353,7 +472,7 @@ fn match_file(
             let first = region.first();
             let v = v.unwrap_or_else(|| match first {
                 Version::Point(_) => first.clone(),
-                _ => Version::Point(point_copy(first.part())),
+                _ => Version::Point(point_copy(first.part(), size)),
             });
             region.versions.push(v);
         }
@@ -361,7 +480,8 @@ fn match_file(
     grown.sort_unstable();
     for j in grown {
         let part = &target.parts[j];
-        let mut versions = vec![Version::Point(point_copy(part)); k];
+        // The same point in every other file (the files are in one frame).
+        let mut versions = vec![Version::Point(point_copy(part, shapes[0].diagonal())); k];
         versions.push(Version::Whole(part.clone()));
         regions.push(HubRegion { versions });
     }

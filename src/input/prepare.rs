@@ -185,34 +185,55 @@ pub fn pair_from_regions(
 
 /// The end colours of every triangle of the compatible mesh of `parts` (`vertices` vertices),
 /// or `None` when no part has a colour (see [`pair_from_regions`]).
-///
-/// The mesh numbers the boundary points first, part after part (each part's outer ring, then
-/// its holes), and no triangle joins two parts, so the lowest vertex of a triangle's connected
-/// component is a boundary point of its own part.
 fn triangle_colours(
     parts: &[(Region, Region)],
     colours: &[[Option<Colour>; 2]],
     vertices: usize,
     triangles: &[Triangle],
 ) -> Option<Vec<[Colour; 2]>> {
-    let ends: Vec<[Option<Colour>; 2]> = (0..parts.len())
-        .map(|k| colours.get(k).copied().unwrap_or([None, None]))
-        .collect();
-    if ends.iter().all(|[s, t]| s.is_none() && t.is_none()) {
+    let first: Vec<&Region> = parts.iter().map(|(a, _)| a).collect();
+    let colours: Vec<Vec<Option<Colour>>> = colours.iter().map(|c| c.to_vec()).collect();
+    let keys = region_triangle_colours(&first, &colours, 2, vertices, triangles)?;
+    Some(keys.iter().map(|k| [k[0], k[1]]).collect())
+}
+
+/// The colours of every triangle of the compatible mesh of N shapes' regions (`regions`: the
+/// first shape's, `vertices` vertices) in each of the `shapes` shapes: `colours[r][k]` is region
+/// r's colour in shape k (a missing entry counts as no colour). A region with no colour in a
+/// shape takes its colour in the nearest shape before (else after) that has one, a region with
+/// none anywhere [`UNCOLOURED_PART`]; `None` when no region has a colour.
+///
+/// The mesh numbers the boundary points first, region after region (each region's outer ring,
+/// then its holes), and no triangle joins two regions, so the lowest vertex of a triangle's
+/// connected component is a boundary point of its own region.
+fn region_triangle_colours(
+    regions: &[&Region],
+    colours: &[Vec<Option<Colour>>],
+    shapes: usize,
+    vertices: usize,
+    triangles: &[Triangle],
+) -> Option<Vec<Vec<Colour>>> {
+    let given = |r: usize, k: usize| colours.get(r).and_then(|c| c.get(k)).copied().flatten();
+    if (0..regions.len()).all(|r| (0..shapes).all(|k| given(r, k).is_none())) {
         return None;
     }
-    let ends: Vec<[Colour; 2]> = ends
-        .iter()
-        .map(|&[s, t]| match (s, t) {
-            (Some(s), Some(t)) => [s, t],
-            (Some(c), None) | (None, Some(c)) => [c, c],
-            (None, None) => [UNCOLOURED_PART; 2],
+    let keys: Vec<Vec<Colour>> = (0..regions.len())
+        .map(|r| {
+            (0..shapes)
+                .map(|k| {
+                    (0..=k)
+                        .rev()
+                        .find_map(|j| given(r, j))
+                        .or_else(|| (k..shapes).find_map(|j| given(r, j)))
+                        .unwrap_or(UNCOLOURED_PART)
+                })
+                .collect()
         })
         .collect();
-    // The first boundary point of each part: part k owns vertices first[k]..first[k + 1].
-    let first: Vec<usize> = parts
+    // The first boundary point of each region: region r owns vertices first[r]..first[r + 1].
+    let first: Vec<usize> = regions
         .iter()
-        .scan(0usize, |next, (region, _)| {
+        .scan(0usize, |next, region| {
             let start = *next;
             *next += region.outer.len() + region.holes.iter().map(Vec::len).sum::<usize>();
             Some(start)
@@ -223,11 +244,11 @@ fn triangle_colours(
     for (v, &c) in component.iter().enumerate() {
         lowest[c] = lowest[c].min(v);
     }
-    let part_of = |v: usize| first.partition_point(|&f| f <= v).saturating_sub(1);
+    let region_of = |v: usize| first.partition_point(|&f| f <= v).saturating_sub(1);
     Some(
         triangles
             .iter()
-            .map(|t| ends[part_of(lowest[component[t[0]]])])
+            .map(|t| keys[region_of(lowest[component[t[0]]])].clone())
             .collect(),
     )
 }
@@ -404,6 +425,7 @@ pub fn load_with_obj(
 pub fn shapes_from_regions(
     name: Option<String>,
     shapes: &[Vec<Region>],
+    colours: &[Vec<Option<Colour>>],
     options: &PrepareOptions,
     paths: &[PathBuf],
 ) -> Result<crate::mesh::shapes::Shapes<glam::DVec2>> {
@@ -420,6 +442,17 @@ pub fn shapes_from_regions(
         let k = shape_of(&e).min(paths.len().saturating_sub(1));
         bad(&paths[k], e)
     })?;
+    let first: Vec<&Region> = shapes
+        .first()
+        .map(|s| s.iter().collect())
+        .unwrap_or_default();
+    let per_triangle = region_triangle_colours(
+        &first,
+        colours,
+        shapes.len(),
+        mesh.positions.first().map_or(0, Vec::len),
+        &mesh.triangles,
+    );
     // `refine` splits every triangle by its edge midpoints in every shape at once.
     let (positions, triangles) = if options.refine > 0 {
         let shapes: Vec<&[glam::DVec2]> = mesh.positions.iter().map(Vec::as_slice).collect();
@@ -427,13 +460,27 @@ pub fn shapes_from_regions(
     } else {
         (mesh.positions, mesh.triangles)
     };
+    let per_triangle = per_triangle.map(|c| refine_per_triangle(&c, options.refine));
     let triangles: Vec<[i64; 3]> = triangles.iter().map(|t| t.map(|v| v as i64)).collect();
     let named: Vec<(Option<String>, Vec<glam::DVec2>)> = positions
         .into_iter()
         .zip(paths)
         .map(|(p, path)| (file_stem(path), p))
         .collect();
-    crate::mesh::shapes::Shapes::from_raw(name, &triangles, named).map_err(|e| bad(&paths[0], e))
+    crate::mesh::shapes::Shapes::from_raw(name, &triangles, named).map_err(|e| {
+        use crate::mesh::shapes::ShapesError;
+        let k = match &e {
+            ShapesError::Shape { shape, .. } | ShapesError::CountMismatch { shape, .. } => *shape,
+            _ => 0,
+        };
+        // The mesh is ours, not the file's: say what may avoid the defect.
+        bad(
+            &paths[k.min(paths.len().saturating_sub(1))],
+            format!("{e} (in the mesh made for these files; another `vertices` or `tolerance` may avoid it)"),
+        )
+    })?
+    .with_colours(per_triangle)
+    .map_err(|e| bad(&paths[0], e))
 }
 
 /// N ≥ 2 SVG files as [`Shapes`](crate::mesh::shapes::Shapes): every file is matched through
@@ -479,14 +526,14 @@ pub fn shapes_from_svgs(
         }
         read_shapes.push(shape);
     }
-    let shapes = crate::input::hub::region_sets(&read_shapes, &sample)
-        .map_err(|e| bad(&paths[e.file.min(paths.len() - 1)], e.error))?
-        .shapes;
+    let sets = crate::input::hub::region_sets(&read_shapes, &sample)
+        .map_err(|e| bad(&paths[e.file.min(paths.len() - 1)], e.error))?;
+    let (shapes, colours) = (sets.shapes, sets.colours);
     let stems: Vec<String> = paths
         .iter()
         .map(|p| file_stem(p).unwrap_or_else(|| "shape".into()))
         .collect();
-    shapes_from_regions(Some(stems.join("-")), &shapes, options, paths)
+    shapes_from_regions(Some(stems.join("-")), &shapes, &colours, options, paths)
 }
 
 /// Outline files as [`Shapes`](crate::mesh::shapes::Shapes): each file gives its two outlines
@@ -524,5 +571,5 @@ pub fn shapes_from_outlines(
         }
     }
     let name = file_stem(&paths[0]);
-    shapes_from_regions(name, &shapes, options, &owners)
+    shapes_from_regions(name, &shapes, &[], options, &owners)
 }

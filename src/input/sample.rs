@@ -64,6 +64,8 @@ pub const MAX_POINTS: usize = 5000;
 pub const PROVISIONAL_SAMPLES: usize = 256;
 /// Corners of the two rings this close (fraction of the perimeter) are made to correspond.
 pub const CORNER_SNAP: f64 = 0.02;
+/// Compulsory samples (corners, start) closer than this (fraction of the perimeter) are one.
+const COMPULSORY_GAP: f64 = 1e-6;
 /// Rounds of splitting to remove touching chords before giving up.
 const REPAIR_ROUNDS: usize = 40;
 
@@ -154,6 +156,16 @@ pub enum ShapeError {
         /// The point count asked for.
         points: usize,
     },
+    /// Refining the samples did not keep a sampled outline from crossing itself or another.
+    #[error(
+        "the sampled {side} outline still crosses itself or another outline after {rounds} rounds of refinement; a smaller `tolerance` may help"
+    )]
+    Tangled {
+        /// The file.
+        side: Side,
+        /// The rounds tried.
+        rounds: usize,
+    },
     /// An option is out of range.
     #[error("`{flag}`: {message}")]
     Option {
@@ -170,7 +182,8 @@ impl ShapeError {
         match self {
             ShapeError::Read { side, .. }
             | ShapeError::StartOutOfRange { side, .. }
-            | ShapeError::NotSimple { side, .. } => Some(*side),
+            | ShapeError::NotSimple { side, .. }
+            | ShapeError::Tangled { side, .. } => Some(*side),
             _ => None,
         }
     }
@@ -252,7 +265,7 @@ pub fn region_pairs(
 
 /// Brings `shape` (read from `texts[1]`) to the size of `onto` (read from `texts[0]`) as `fit`
 /// asks ([`Fit`]); the files' canvases are read from their texts.
-pub(crate) fn fit_onto(
+pub fn fit_onto(
     shape: &mut Shape,
     onto: &Shape,
     texts: [&str; 2],
@@ -295,9 +308,22 @@ fn bounds(shape: &Shape) -> Bounds {
         .fold(Bounds::EMPTY, |b, c| b.union(Bounds::of(&c.points)))
 }
 
-/// Parts of a scaled copy this small (against the part) stand for a point: far below a pixel
-/// at any drawing size, yet far above the pair's degenerate-triangle threshold.
+/// A scaled copy this small stands for a point: a part's copy is this fraction of the part's
+/// size, or of the whole shape's diagonal for a part smaller than the shape
+/// (`point_factor`), far below a pixel at common drawing sizes, yet its triangles far above
+/// the pair's degenerate-triangle threshold (a copy a thousandth of a small dot would have
+/// triangles below it); a closing hole's copy is this fraction of the hole's size.
 pub const POINT_SCALE: f64 = 1e-3;
+
+/// The factor that scales a ring of bounding-box diagonal `diagonal` to the point it stands
+/// for in a shape of diagonal `size`: [`POINT_SCALE`] of the larger of the two, never more than
+/// the ring itself.
+pub(crate) fn point_factor(diagonal: f64, size: f64) -> f64 {
+    if diagonal.is_nan() || diagonal <= 0.0 {
+        return POINT_SCALE;
+    }
+    (POINT_SCALE * size.max(diagonal) / diagonal).min(1.0)
+}
 
 /// One region pair before sampling: the two parts, and whether their rings correspond
 /// point for point as they are (a part and its scaled copy).
@@ -420,7 +446,11 @@ pub fn shape_pairs(
             Side::Source => &source.parts[part],
             Side::Target => &target.parts[part],
         };
-        let tiny = point_copy(p);
+        let size = match side {
+            Side::Source => target.diagonal(),
+            Side::Target => source.diagonal(),
+        };
+        let tiny = point_copy(p, size);
         let own = cluster();
         let (a, b, origin, cl) = match side {
             Side::Source => (
@@ -875,14 +905,16 @@ fn interior_points(rings: &[&[DVec2]]) -> Vec<(DVec2, f64)> {
     found
 }
 
-/// The point a part grows out of, as its copy scaled by [`POINT_SCALE`] about its most interior
-/// point: its own place, since the files are in one frame (`fit`).
-pub(crate) fn point_copy(part: &Part) -> Part {
+/// The point a part grows out of in a shape of diagonal `size`, as its copy scaled by
+/// [`point_factor`] about its most interior point: its own place, since the files are in one
+/// frame (`fit`).
+pub(crate) fn point_copy(part: &Part, size: f64) -> Part {
     let rings: Vec<&[DVec2]> = std::iter::once(part.outer.points.as_slice())
         .chain(part.holes.iter().map(|h| h.points.as_slice()))
         .collect();
     let (z, _) = interior_point(&rings);
-    scaled_part(part, z, POINT_SCALE, z)
+    let diagonal = Bounds::of(&part.outer.points).size().length();
+    scaled_part(part, z, point_factor(diagonal, size), z)
 }
 
 /// `part` scaled by `factor` about `centre`, then moved so `centre` lands on `at`; nodes and
@@ -904,6 +936,42 @@ fn scaled_part(part: &Part, centre: DVec2, factor: f64, at: DVec2) -> Part {
     }
 }
 
+/// The correspondence of two outer rings (of `shapes[0]` and `shapes[1]`) as sampling makes it.
+fn outer_pair(
+    outers: [&Contour; 2],
+    shapes: [&Shape; 2],
+    placements: [&Placement; 2],
+    options: &SampleOptions,
+) -> Result<RingPair, ShapeError> {
+    RingPair::new(
+        outers[0],
+        outers[1],
+        placements[0],
+        placements[1],
+        options.match_mode,
+        None,
+        options.tolerance * shapes[0].diagonal(),
+        options.tolerance * shapes[1].diagonal(),
+    )
+}
+
+/// The images of `points` (inside the ring `outers[0]` of `shapes[0]`) inside the ring
+/// `outers[1]` of `shapes[1]`, through the rings' correspondence as sampling makes it (mean
+/// value coordinates, as [`closing_hole`] maps a hole's centre); `None` where not finite.
+pub(crate) fn map_inside(
+    points: &[DVec2],
+    outers: [&Contour; 2],
+    shapes: [&Shape; 2],
+    placements: [&Placement; 2],
+    options: &SampleOptions,
+) -> Result<Vec<Option<DVec2>>, ShapeError> {
+    let outer = outer_pair(outers, shapes, placements, options)?;
+    Ok(points
+        .iter()
+        .map(|&p| outer.map_inside(p, Side::Source))
+        .collect())
+}
+
 /// [`closing_hole`] for a hole of `shapes[1]`'s part whose outer ring is `outers[1]`, closing into
 /// the part of `shapes[0]` with outer ring `outers[0]` (`other`, with its holes, and the copies
 /// `placed` there before): the outer rings' correspondence is made as sampling makes it.
@@ -917,16 +985,7 @@ pub(crate) fn place_hole(
     placements: [&Placement; 2],
     options: &SampleOptions,
 ) -> Result<Contour, ShapeError> {
-    let outer = RingPair::new(
-        outers[0],
-        outers[1],
-        placements[0],
-        placements[1],
-        options.match_mode,
-        None,
-        options.tolerance * shapes[0].diagonal(),
-        options.tolerance * shapes[1].diagonal(),
-    )?;
+    let outer = outer_pair(outers, shapes, placements, options)?;
     Ok(closing_hole(
         hole,
         false,
@@ -993,6 +1052,8 @@ fn closing_hole(
         .iter()
         .map(|p| (*p - centre).length())
         .fold(0.0, f64::max);
+    // A hole closes to a thousandth of its own size: scaled up to the shape's as a part's
+    // point is, the hole's triangles turn over in real pairs (O → C).
     let mut factor = if copy { 1.0 } else { POINT_SCALE };
     if radius * factor > 0.5 * free && radius > 0.0 {
         factor = 0.5 * free / radius;
@@ -1018,6 +1079,7 @@ fn repair(
     clusters: &[[usize; 2]],
     points: Option<usize>,
 ) -> Result<(), ShapeError> {
+    let mut last = Side::Source;
     for _ in 0..REPAIR_ROUNDS {
         let mut marks: Vec<(usize, usize)> = Vec::new();
         for (s, side) in [Side::Source, Side::Target].into_iter().enumerate() {
@@ -1040,6 +1102,7 @@ fn repair(
                     if let Some(n) = points {
                         return Err(ShapeError::NotSimple { side, points: n });
                     }
+                    last = side;
                     for ((p, i), (q, j)) in hits {
                         marks.push((members[p], i));
                         marks.push((members[q], j));
@@ -1064,9 +1127,9 @@ fn repair(
             rings[r].split(k);
         }
     }
-    Err(ShapeError::NotSimple {
-        side: Side::Source,
-        points: rings.first().map_or(0, |r| r.us.len()),
+    Err(ShapeError::Tangled {
+        side: last,
+        rounds: REPAIR_ROUNDS,
     })
 }
 
@@ -1400,7 +1463,9 @@ impl RingPair {
             floor: 0.0,
             us,
         };
-        rp.normalise();
+        // Corners of the two rings that nearly meet are one sample: a few 1e-9 apart make a
+        // sliver no solver can use.
+        rp.normalise_within(COMPULSORY_GAP);
         Ok(rp)
     }
 
@@ -1463,8 +1528,14 @@ impl RingPair {
         q.is_finite().then_some(q)
     }
 
-    /// Sorts the fractions into [0, 1) and drops near-duplicates.
+    /// Sorts the fractions into [0, 1) and drops near-duplicates (closer than 1e-12).
     fn normalise(&mut self) {
+        self.normalise_within(1e-12);
+    }
+
+    /// [`RingPair::normalise`], dropping samples closer than `gap` (of the perimeter) to the one
+    /// before.
+    fn normalise_within(&mut self, gap: f64) {
         for u in self.us.iter_mut() {
             *u = u.rem_euclid(1.0);
             if *u >= 1.0 {
@@ -1472,9 +1543,9 @@ impl RingPair {
             }
         }
         self.us.sort_by(f64::total_cmp);
-        self.us.dedup_by(|x, y| (*x - *y).abs() < 1e-12);
+        self.us.dedup_by(|x, y| (*x - *y).abs() < gap);
         let first = self.us.first().copied().unwrap_or(0.0);
-        if self.us.len() > 1 && self.us.last().is_some_and(|&u| first + 1.0 - u < 1e-12) {
+        if self.us.len() > 1 && self.us.last().is_some_and(|&u| first + 1.0 - u < gap) {
             self.us.pop();
         }
     }
@@ -2009,6 +2080,7 @@ mod tests {
                                 &e,
                                 ShapeError::TooFewPoints { .. }
                                     | ShapeError::NotSimple { .. }
+                                    | ShapeError::Tangled { .. }
                             );
                             proptest::prop_assert!(named, "{}", e);
                         }

@@ -62,6 +62,34 @@ pub fn load<P: Point>(path: &Path) -> Result<Trajectory<P>> {
             t.triangles.len()
         )));
     }
+    if let Some(keys) = &t.key_colours {
+        if keys.colours.len() != t.triangles.len() {
+            return Err(bad(format!(
+                "key_colours: {} colour entries for {} triangles; give one list per triangle",
+                keys.colours.len(),
+                t.triangles.len()
+            )));
+        }
+        if let Some(k) = keys
+            .colours
+            .iter()
+            .position(|c| c.len() != keys.times.len())
+        {
+            return Err(bad(format!(
+                "key_colours: triangle {k} has {} colours for {} key times",
+                keys.colours[k].len(),
+                keys.times.len()
+            )));
+        }
+        if keys.times.is_empty()
+            || keys.times.iter().any(|x| !x.is_finite())
+            || keys.times.windows(2).any(|w| w[0] >= w[1])
+        {
+            return Err(bad(
+                "key_colours: the times must be finite and strictly increasing".to_owned(),
+            ));
+        }
+    }
     Ok(t)
 }
 

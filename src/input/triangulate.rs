@@ -174,11 +174,11 @@ pub fn refine(
 /// What each triangle carries (e.g. its fill colours) after [`refine_shapes`] of the same
 /// `times`: triangle k splits into the four triangles `4k..4k + 4` at every step, so each
 /// value is repeated `4^times` times in place.
-pub fn refine_per_triangle<T: Copy>(values: &[T], times: u32) -> Vec<T> {
+pub fn refine_per_triangle<T: Clone>(values: &[T], times: u32) -> Vec<T> {
     let copies = 4usize.saturating_pow(times);
     values
         .iter()
-        .flat_map(|&v| std::iter::repeat_n(v, copies))
+        .flat_map(|v| std::iter::repeat_n(v.clone(), copies))
         .collect()
 }
 

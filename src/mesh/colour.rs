@@ -67,6 +67,36 @@ impl Colour {
     }
 }
 
+impl Colour {
+    /// The weighted mix of `colours` (`weights`, summing to 1, as a blend's): their weighted
+    /// mean in OKLab (the pair's [`Colour::blend`] for two colours and weights 1 − t, t), alpha
+    /// weighted alike; out-of-gamut results are clipped per channel. A weight of 1 gives that
+    /// colour exactly.
+    pub fn mix(colours: &[Colour], weights: &[f64]) -> Colour {
+        if let Some(k) = weights.iter().position(|&w| w == 1.0)
+            && weights.iter().enumerate().all(|(j, &w)| j == k || w == 0.0)
+            && let Some(c) = colours.get(k)
+        {
+            return *c;
+        }
+        let (mut l, mut a, mut b, mut alpha) = (0.0, 0.0, 0.0, 0.0);
+        for (c, &w) in colours.iter().zip(weights) {
+            let lab = Oklab::from(*c);
+            l += w * lab.l;
+            a += w * lab.a;
+            b += w * lab.b;
+            alpha += w * f64::from(c.a);
+        }
+        let [r, g, bl] = Oklab { l, a, b }.to_srgb();
+        Colour {
+            r,
+            g,
+            b: bl,
+            a: byte(alpha / 255.0),
+        }
+    }
+}
+
 /// A colour in OKLab: perceived lightness `l` (0 black, 1 white) and the two opponent axes
 /// `a` (green–red) and `b` (blue–yellow).
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -187,6 +217,34 @@ mod tests {
         // A grey blend stays grey (a = b = 0 along the way).
         let grey = Colour::rgb(0, 0, 0).blend(&Colour::rgb(255, 255, 255), 0.5);
         assert!(grey.r == grey.g && grey.g == grey.b, "{grey:?}");
+    }
+
+    #[test]
+    fn a_mix_of_two_is_the_blend_and_a_single_weight_is_the_colour() {
+        let (red, blue, green) = (
+            Colour::rgb(200, 30, 40),
+            Colour::rgb(10, 60, 220),
+            Colour::rgb(20, 200, 30),
+        );
+        for t in [0.1, 0.25, 0.5, 0.9] {
+            let m = Colour::mix(&[red, blue], &[1.0 - t, t]);
+            let b = red.blend(&blue, t);
+            for (x, y) in [(m.r, b.r), (m.g, b.g), (m.b, b.b), (m.a, b.a)] {
+                assert!(x.abs_diff(y) <= 1, "{t}: {m:?} vs {b:?}");
+            }
+        }
+        assert_eq!(Colour::mix(&[red, blue, green], &[0.0, 1.0, 0.0]), blue);
+        // Three equal weights: the OKLab centroid, computed here from the published matrices'
+        // round trip of each colour.
+        let third = 1.0 / 3.0;
+        let m = Colour::mix(&[red, blue, green], &[third, third, third]);
+        let labs = [red, blue, green].map(Oklab::from);
+        let mean = Oklab {
+            l: labs.iter().map(|x| x.l).sum::<f64>() / 3.0,
+            a: labs.iter().map(|x| x.a).sum::<f64>() / 3.0,
+            b: labs.iter().map(|x| x.b).sum::<f64>() / 3.0,
+        };
+        assert_eq!([m.r, m.g, m.b], mean.to_srgb());
     }
 
     #[test]

@@ -6,6 +6,7 @@
 //! shape is checked as a [`Pair`] with itself, so a defect is named in the shape that has it).
 
 use crate::math::point::Point;
+use crate::mesh::colour::Colour;
 use crate::mesh::pair::{Pair, PairError, Triangle};
 
 /// What can be wrong with a set of shapes, naming the shape at fault.
@@ -52,6 +53,8 @@ pub struct Shapes<P> {
     triangles: Vec<Triangle>,
     shapes: Vec<Vec<P>>,
     names: Vec<Option<String>>,
+    /// `colours[k][j]`: triangle k's fill colour in shape j, when the shapes have colours.
+    colours: Option<Vec<Vec<Colour>>>,
 }
 
 /// `name` or "unnamed".
@@ -103,6 +106,7 @@ impl<P: Point> Shapes<P> {
             triangles: checked.unwrap_or_default(),
             shapes,
             names,
+            colours: None,
         })
     }
 
@@ -171,7 +175,37 @@ impl<P: Point> Shapes<P> {
             self.shapes[i].clone(),
             self.shapes[j].clone(),
             self.triangles.clone(),
+        )?
+        .with_colours(
+            self.colours
+                .as_ref()
+                .map(|c| c.iter().map(|keys| [keys[i], keys[j]]).collect()),
         )
+    }
+
+    /// The same shapes with a fill colour per triangle and shape (`colours[k][j]`: triangle
+    /// k's in shape j), or none; refused unless there is one list per triangle, each with one
+    /// colour per shape.
+    pub fn with_colours(
+        mut self,
+        colours: Option<Vec<Vec<Colour>>>,
+    ) -> Result<Shapes<P>, PairError> {
+        if let Some(c) = &colours
+            && (c.len() != self.triangles.len() || c.iter().any(|k| k.len() != self.shapes.len()))
+        {
+            return Err(PairError::ColourCount {
+                colours: c.len(),
+                triangles: self.triangles.len(),
+            });
+        }
+        self.colours = colours;
+        Ok(self)
+    }
+
+    /// The fill colour of every triangle in every shape (`[k][j]`: triangle k in shape j), when
+    /// the shapes have colours.
+    pub fn colours(&self) -> Option<&[Vec<Colour>]> {
+        self.colours.as_deref()
     }
 
     /// The same set with the shapes in another order: `order[k]` is the old index of the new
@@ -182,6 +216,11 @@ impl<P: Point> Shapes<P> {
             triangles: self.triangles.clone(),
             shapes: order.iter().map(|&k| self.shapes[k].clone()).collect(),
             names: order.iter().map(|&k| self.names[k].clone()).collect(),
+            colours: self.colours.as_ref().map(|c| {
+                c.iter()
+                    .map(|keys| order.iter().map(|&k| keys[k]).collect())
+                    .collect()
+            }),
         }
     }
 }

@@ -81,46 +81,70 @@ pub mod per_triangle {
     }
 }
 
-/// The triangles of one pair of end colours.
+/// The triangles of one list of key colours.
 #[derive(Clone, Debug, PartialEq)]
 pub struct ColourGroup {
-    /// The colour in the source and in the target.
-    pub ends: [Colour; 2],
+    /// The colour at each key time ([`ColourGroups::times`]): the source's and the target's
+    /// for a pair.
+    pub keys: Vec<Colour>,
     /// The triangles, in increasing order.
     pub triangles: Vec<usize>,
 }
 
-impl ColourGroup {
-    /// The group's colour at time fraction `t` (clamped to [0, 1]): the OKLab blend of its
-    /// ends.
-    pub fn at(&self, t: f64) -> Colour {
-        self.ends[0].blend(&self.ends[1], t)
+/// The colour of `keys` (at `times`, increasing) at time `t`: the OKLab blend of the two keys
+/// around it, the first or last key outside.
+fn at_keys(keys: &[Colour], times: &[f64], t: f64) -> Colour {
+    let n = keys.len().min(times.len());
+    if n == 0 {
+        return Colour::rgb(0, 0, 0);
     }
+    let s = times[..n].partition_point(|&x| x <= t);
+    if s == 0 {
+        return keys[0];
+    }
+    if s >= n {
+        return keys[n - 1];
+    }
+    let (t0, t1) = (times[s - 1], times[s]);
+    let f = if t1 > t0 { (t - t0) / (t1 - t0) } else { 1.0 };
+    keys[s - 1].blend(&keys[s], f)
 }
 
-/// The triangles grouped by their end colours, groups in order of their first triangle (the
-/// order the parts were given in, so later parts are drawn over earlier ones).
+/// The triangles grouped by their key colours, groups in order of their first triangle (the
+/// order the parts were given in, so later parts are drawn over earlier ones), with the key
+/// times the colours belong to.
 #[derive(Clone, Debug, Default, PartialEq)]
 pub struct ColourGroups {
     groups: Vec<ColourGroup>,
+    times: Vec<f64>,
 }
 
 impl ColourGroups {
-    /// The groups of per-triangle colours `colours`.
+    /// The groups of per-triangle `[source, target]` colours `colours` (key times 0 and 1).
     pub fn of(colours: &[[Colour; 2]]) -> ColourGroups {
-        let mut index: HashMap<[Colour; 2], usize> = HashMap::new();
+        let keys: Vec<Vec<Colour>> = colours.iter().map(|c| c.to_vec()).collect();
+        ColourGroups::of_keys(&keys, &[0.0, 1.0])
+    }
+
+    /// The groups of per-triangle key colours `colours` (`colours[k][j]`: triangle k's colour
+    /// at key time `times[j]`).
+    pub fn of_keys(colours: &[Vec<Colour>], times: &[f64]) -> ColourGroups {
+        let mut index: HashMap<&[Colour], usize> = HashMap::new();
         let mut groups: Vec<ColourGroup> = Vec::new();
-        for (k, ends) in colours.iter().enumerate() {
-            let g = *index.entry(*ends).or_insert_with(|| {
+        for (k, keys) in colours.iter().enumerate() {
+            let g = *index.entry(keys.as_slice()).or_insert_with(|| {
                 groups.push(ColourGroup {
-                    ends: *ends,
+                    keys: keys.clone(),
                     triangles: Vec::new(),
                 });
                 groups.len() - 1
             });
             groups[g].triangles.push(k);
         }
-        ColourGroups { groups }
+        ColourGroups {
+            groups,
+            times: times.to_vec(),
+        }
     }
 
     /// The groups, in drawing order.
@@ -128,14 +152,71 @@ impl ColourGroups {
         &self.groups
     }
 
-    /// Every group's colour at time fraction `t`, in drawing order.
+    /// The key times the groups' colours belong to.
+    pub fn times(&self) -> &[f64] {
+        &self.times
+    }
+
+    /// Group `g`'s colour at time `t`: the OKLab blend ([`Colour::blend`]) of its two keys
+    /// around `t`, clamped to the first and last key.
+    pub fn group_at(&self, g: &ColourGroup, t: f64) -> Colour {
+        at_keys(&g.keys, &self.times, t)
+    }
+
+    /// Every group's colour at time `t`, in drawing order.
     pub fn at(&self, t: f64) -> Vec<Colour> {
-        self.groups.iter().map(|g| g.at(t)).collect()
+        self.groups.iter().map(|g| self.group_at(g, t)).collect()
     }
 
     /// True when any colour of any group is not opaque.
     pub fn translucent(&self) -> bool {
-        self.groups.iter().any(|g| g.ends.iter().any(|c| c.a < 255))
+        self.groups.iter().any(|g| g.keys.iter().any(|c| c.a < 255))
+    }
+}
+
+/// Every triangle's colour at the key times of a keyframe run (or blend): the keys' own
+/// colours, blended between keys like a pair's ([`ColourGroups::of_keys`]).
+#[derive(Clone, Debug, PartialEq, serde::Serialize, serde::Deserialize)]
+pub struct KeyColours {
+    /// The key times, increasing, in the frames' time (`t`).
+    pub times: Vec<f64>,
+    /// `colours[k][j]`: triangle k's colour at key time j.
+    #[serde(with = "per_triangle_keys")]
+    pub colours: Vec<Vec<Colour>>,
+}
+
+/// Serde form of optional per-triangle key colours: `[["#rrggbb", …], …]`, one list of key
+/// colours per triangle (module docs).
+pub mod per_triangle_keys {
+    use super::*;
+
+    /// Writes each triangle's key colours as CSS hex strings.
+    pub fn serialize<S: Serializer>(v: &[Vec<Colour>], s: S) -> Result<S::Ok, S::Error> {
+        s.collect_seq(
+            v.iter()
+                .map(|keys| keys.iter().map(css).collect::<Vec<_>>()),
+        )
+    }
+
+    /// Reads them back; a colour that is not `#rrggbb` or `#rrggbbaa` is an error naming it
+    /// and its triangle.
+    pub fn deserialize<'de, D: Deserializer<'de>>(d: D) -> Result<Vec<Vec<Colour>>, D::Error> {
+        let texts = Vec::<Vec<String>>::deserialize(d)?;
+        texts
+            .iter()
+            .enumerate()
+            .map(|(k, keys)| {
+                keys.iter()
+                    .map(|text| {
+                        parse_css(text).ok_or_else(|| {
+                            D::Error::custom(format!(
+                                "colour '{text}' of triangle {k} is not #rrggbb or #rrggbbaa"
+                            ))
+                        })
+                    })
+                    .collect::<Result<Vec<_>, _>>()
+            })
+            .collect()
     }
 }
 
@@ -190,21 +271,43 @@ mod tests {
         let g = groups.groups();
         assert_eq!(g.len(), 3);
         assert_eq!(
-            (g[0].ends, g[0].triangles.clone()),
-            ([blue, red], vec![0, 2])
+            (g[0].keys.clone(), g[0].triangles.clone()),
+            (vec![blue, red], vec![0, 2])
         );
         assert_eq!(
-            (g[1].ends, g[1].triangles.clone()),
-            ([red, red], vec![1, 4])
+            (g[1].keys.clone(), g[1].triangles.clone()),
+            (vec![red, red], vec![1, 4])
         );
         assert_eq!(
-            (g[2].ends, g[2].triangles.clone()),
-            ([green, blue], vec![3])
+            (g[2].keys.clone(), g[2].triangles.clone()),
+            (vec![green, blue], vec![3])
         );
         assert_eq!(groups.at(0.0), vec![blue, red, green]);
         assert_eq!(groups.at(1.0), vec![red, red, blue]);
         assert!(!groups.translucent());
         let faint = Colour { a: 10, ..red };
         assert!(ColourGroups::of(&[[red, faint]]).translucent());
+    }
+
+    #[test]
+    fn key_colours_blend_between_the_two_keys_around_the_time() {
+        let (red, blue, green) = (
+            Colour::rgb(255, 0, 0),
+            Colour::rgb(0, 0, 255),
+            Colour::rgb(0, 255, 0),
+        );
+        let groups = ColourGroups::of_keys(&[vec![red, blue, green]], &[0.0, 0.4, 1.0]);
+        // On the keys and outside them: the keys themselves.
+        assert_eq!(groups.at(0.0), vec![red]);
+        assert_eq!(groups.at(0.4), vec![blue]);
+        assert_eq!(groups.at(1.0), vec![green]);
+        assert_eq!(groups.at(-1.0), vec![red]);
+        assert_eq!(groups.at(2.0), vec![green]);
+        // Between keys: the pair blend of the two around, at the fraction of that interval.
+        assert_eq!(groups.at(0.1), vec![red.blend(&blue, 0.25)]);
+        assert_eq!(groups.at(0.7), vec![blue.blend(&green, 0.5)]);
+        // Two keys at 0 and 1 are the pair's blend.
+        let pair = ColourGroups::of(&[[red, green]]);
+        assert_eq!(pair.at(0.3), vec![red.blend(&green, 0.3)]);
     }
 }

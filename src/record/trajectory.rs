@@ -325,6 +325,10 @@ pub struct Trajectory<P = DVec2> {
         with = "crate::record::colours::per_triangle"
     )]
     pub colours: Option<Vec<[Colour; 2]>>,
+    /// The fill colour of every triangle at every key, for a keyframe run of coloured files
+    /// (instead of `colours`); left out of `trajectory.json` when `None`.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub key_colours: Option<crate::record::colours::KeyColours>,
     /// The target shape Q in input units (for overlays and re-rendering).
     pub target: Vec<P>,
     /// The frames, first to last.
@@ -351,13 +355,20 @@ impl<P: Point> Trajectory<P> {
     }
 
     /// The fraction of the way from source to target that frame `k` shows, for blending its
-    /// colours: an interpolation frame's time `t` clamped to [0, 1] (an extrapolated frame
-    /// keeps the end colour), otherwise (a simulation, whose frames are spaced evenly along
-    /// its progress) `k / (frames − 1)`; 0 for a single frame.
+    /// colours: an interpolation frame's time `t` clamped to [0, 1] (to the first and last key
+    /// time with [`Trajectory::key_colours`]; an extrapolated frame keeps the end colour),
+    /// otherwise (a simulation, whose frames are spaced evenly along its progress)
+    /// `k / (frames − 1)`; 0 for a single frame.
     pub fn colour_time(&self, k: usize) -> f64 {
+        let (lo, hi) = match &self.key_colours {
+            Some(keys) if keys.times.len() >= 2 => {
+                (keys.times[0], keys.times[keys.times.len() - 1])
+            }
+            _ => (0.0, 1.0),
+        };
         match self.frames.get(k).and_then(|f| f.t) {
-            Some(t) if t.is_nan() => 0.0,
-            Some(t) => t.clamp(0.0, 1.0),
+            Some(t) if t.is_nan() => lo,
+            Some(t) => t.clamp(lo.min(hi), hi.max(lo)),
             None if self.frames.len() > 1 => k as f64 / (self.frames.len() - 1) as f64,
             None => 0.0,
         }
@@ -544,6 +555,7 @@ mod tests {
             params: serde_json::Value::Null,
             triangles: vec![[0, 0, 0]],
             colours: None,
+            key_colours: None,
             target: vec![DVec2::ZERO],
             frames,
             view_box: None,

@@ -268,8 +268,14 @@ impl<'a, D: RenderDim> Scene<'a, D> {
             let max = D::shared_max(&frames, &trajectory.target, &trajectory.triangles, measure);
             (measure, max)
         });
-        let colour_groups = match (&trajectory.colours, distortion, D::DIM) {
-            (Some(colours), None, 2) => Some(ColourGroups::of(colours)),
+        let colour_groups = match (
+            &trajectory.colours,
+            &trajectory.key_colours,
+            distortion,
+            D::DIM,
+        ) {
+            (_, Some(keys), None, 2) => Some(ColourGroups::of_keys(&keys.colours, &keys.times)),
+            (Some(colours), None, None, 2) => Some(ColourGroups::of(colours)),
             _ => None,
         };
         Scene {

@@ -446,7 +446,7 @@ impl VectorScene {
     pub fn part_colour(&self, frame: usize, part: usize) -> Option<Colour> {
         let c = self.colours.as_ref()?;
         let group = c.groups.groups().get(*c.part_group.get(part)?)?;
-        Some(group.at(*c.times.get(frame)?))
+        Some(c.groups.group_at(group, *c.times.get(frame)?))
     }
 
     /// The `d` of part `part` at frame `frame`: one `M x y L x y … Z` per loop, outer loop
@@ -603,7 +603,9 @@ impl VectorScene {
                 if d.is_empty() {
                     continue;
                 }
-                let colour = group.at(colours.times.get(frame).copied().unwrap_or(0.0));
+                let colour = colours
+                    .groups
+                    .group_at(group, colours.times.get(frame).copied().unwrap_or(0.0));
                 let _ = writeln!(
                     out,
                     r#"<path {} d="{}"/>"#,

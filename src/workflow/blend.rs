@@ -71,18 +71,55 @@ pub fn grid_cells(shapes: usize, steps: usize) -> Result<Vec<Cell>> {
     Ok(cells)
 }
 
+/// The colours of blends of `shapes` with each of `weights` (`[k][f]`: triangle k's in blend
+/// f), each the OKLab mix of the shapes' colours ([`Colour::mix`](crate::mesh::colour::Colour::mix));
+/// `None` when the shapes have no colours.
+pub fn blend_colours<P: crate::math::point::Point>(
+    shapes: &Shapes<P>,
+    weights: &[Vec<f64>],
+) -> Option<Vec<Vec<crate::mesh::colour::Colour>>> {
+    shapes.colours().map(|colours| {
+        colours
+            .iter()
+            .map(|keys| {
+                weights
+                    .iter()
+                    .map(|w| crate::mesh::colour::Colour::mix(keys, w))
+                    .collect()
+            })
+            .collect()
+    })
+}
+
 /// A trajectory holding `frames` as its frames (the blend results), for drawing them in one
-/// view.
+/// view; with `colours` (`colours[k][f]`: triangle k's colour in frame f), each frame is
+/// filled in its own colours.
 pub fn frames_trajectory<P: Copy>(
     triangles: &[crate::math::dim::Triangle],
     frames: Vec<Vec<P>>,
+    colours: Option<Vec<Vec<crate::mesh::colour::Colour>>>,
 ) -> Trajectory<P> {
     let target = frames.last().cloned().unwrap_or_default();
+    // One key per frame, at the frame's colour time (k / (frames − 1)).
+    let n = frames.len();
+    let key_colours = colours.map(|colours| crate::record::colours::KeyColours {
+        times: (0..n)
+            .map(|k| {
+                if n > 1 {
+                    k as f64 / (n - 1) as f64
+                } else {
+                    0.0
+                }
+            })
+            .collect(),
+        colours,
+    });
     Trajectory {
         command: "blend".to_owned(),
         params: serde_json::Value::Null,
         triangles: triangles.to_vec(),
         colours: None,
+        key_colours,
         target,
         frames: frames
             .into_iter()
@@ -132,7 +169,8 @@ pub fn blend_grid<D: BlendDim + RenderDim>(
         .iter()
         .map(|c| blend.blend(&c.weights))
         .collect::<Result<Vec<_>>>()?;
-    let trajectory = frames_trajectory(shapes.triangles(), frames);
+    let weights: Vec<Vec<f64>> = cells.iter().map(|c| c.weights.clone()).collect();
+    let trajectory = frames_trajectory(shapes.triangles(), frames, blend_colours(shapes, &weights));
     let render = RenderOptions {
         target_outline: false,
         ..*options

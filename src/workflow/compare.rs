@@ -770,6 +770,7 @@ mod tests {
             params: serde_json::Value::Null,
             triangles: vec![[0, 1, 2], [0, 2, 3]],
             colours: None,
+            key_colours: None,
             target: corners.iter().map(|&p| f(1.0, p)).collect(),
             frames,
             view_box: None,

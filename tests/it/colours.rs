@@ -791,3 +791,97 @@ fn a_coloured_pair_file_runs_from_the_command_line_and_bad_colours_exit_2() {
     );
     remove_dir(&dir);
 }
+
+/// The fill colours usvg (a second SVG reader) finds in a file: every path's plain fill.
+fn usvg_fills(path: &Path) -> Vec<[u8; 3]> {
+    fn walk(group: &usvg::Group, out: &mut Vec<[u8; 3]>) {
+        for node in group.children() {
+            match node {
+                usvg::Node::Group(g) => walk(g, out),
+                usvg::Node::Path(p) => {
+                    if let Some(usvg::Paint::Color(c)) = p.fill().map(|f| f.paint()) {
+                        out.push([c.red, c.green, c.blue]);
+                    }
+                }
+                _ => {}
+            }
+        }
+    }
+    let tree =
+        usvg::Tree::from_str(&read(path), &usvg::Options::default()).expect("usvg parses it");
+    let mut out = Vec::new();
+    walk(tree.root(), &mut out);
+    out
+}
+
+#[test]
+fn keys_and_blends_of_coloured_files_carry_every_keys_colours() {
+    use shapemorph::input::prepare::shapes_from_svgs;
+    use shapemorph::method::blend::{Blend, KeyTimes, interpolate_keys};
+    use shapemorph::record::colours::ColourGroups;
+    use shapemorph::workflow::blend::blend_colours;
+    let dir = Path::new(env!("CARGO_MANIFEST_DIR")).join("tests/fixtures/svg");
+    // A red apple with a green leaf and a brown stem, a heart in the default currentColor
+    // (black), a rainbow of six bands.
+    let files = ["twemoji-1f34e.svg", "heart-fill.svg", "twemoji-1f308.svg"].map(|n| dir.join(n));
+    let shapes = shapes_from_svgs(&files, &PrepareOptions::default()).expect("keys");
+    let colours = shapes.colours().expect("coloured files give colours");
+    let run = interpolate_keys(
+        &shapes,
+        &InterpolateOptions {
+            frames: 9,
+            ..InterpolateOptions::default()
+        },
+        &KeyTimes::Even,
+    )
+    .expect("runs");
+    let keys = run.trajectory.key_colours.as_ref().expect("key colours");
+    assert_eq!(keys.times, vec![0.0, 0.5, 1.0]);
+    assert!(run.trajectory.colours.is_none());
+    let groups = ColourGroups::of_keys(&keys.colours, &keys.times);
+    let tris = shapes.triangles();
+    for (j, file) in files.iter().enumerate() {
+        // Every colour the file paints is a colour of the frame at its key time, and every
+        // other colour there belongs to parts that are points in that key (a vanishing area).
+        let painted = usvg_fills(file);
+        let at = groups.at(keys.times[j]);
+        let v = shapes.shape(j);
+        let total: f64 = tris.iter().map(|&t| common::area(v, t)).sum();
+        for c in &painted {
+            assert!(
+                at.iter().any(|a| [a.r, a.g, a.b] == *c),
+                "key {j}: {c:?} missing from {at:?}"
+            );
+        }
+        for (g, a) in groups.groups().iter().zip(&at) {
+            if !painted.contains(&[a.r, a.g, a.b]) {
+                let area: f64 = g.triangles.iter().map(|&k| common::area(v, tris[k])).sum();
+                assert!(
+                    area < 1e-4 * total,
+                    "key {j}: {a:?} covers {area} of {total}"
+                );
+            }
+        }
+    }
+    // Between keys each group is the OKLab blend (written out here) of its two keys around.
+    for g in groups.groups() {
+        let got = groups.group_at(g, 0.25);
+        let (want, _) = blend(g.keys[0], g.keys[1], 0.5);
+        assert!(near([got.r, got.g, got.b], want, 1), "{got:?} vs {want:?}");
+        let got = groups.group_at(g, 0.75);
+        let (want, _) = blend(g.keys[1], g.keys[2], 0.5);
+        assert!(near([got.r, got.g, got.b], want, 1), "{got:?} vs {want:?}");
+    }
+    // A blend with all weight on one shape has its colours; an even blend the OKLab mean.
+    let blend_run = Blend::new(&shapes, &InterpolateOptions::default()).expect("blend");
+    assert_eq!(blend_run.shape_count(), 3);
+    let third = 1.0 / 3.0;
+    let mixed =
+        blend_colours(&shapes, &[vec![0.0, 1.0, 0.0], vec![third, third, third]]).expect("colours");
+    for (k, keys) in colours.iter().enumerate() {
+        assert_eq!(mixed[k][0], keys[1]);
+        let mean = (lab(keys[0]) + lab(keys[1]) + lab(keys[2])) / 3.0;
+        let got = mixed[k][1];
+        assert!(near([got.r, got.g, got.b], srgb(mean), 1), "{got:?}");
+    }
+}

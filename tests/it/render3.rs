@@ -93,6 +93,7 @@ fn twist_run(n: usize) -> Trajectory3 {
         params: serde_json::json!({"twist": 90}),
         triangles,
         colours: None,
+        key_colours: None,
         target: at(1.0),
         frames,
         view_box: None,

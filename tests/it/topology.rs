@@ -295,8 +295,9 @@ fn cut_pieces_tile_the_part_and_lie_near_their_partners() {
 
 #[test]
 fn a_part_with_no_partner_grows_out_of_a_point_at_its_place() {
-    // A disc and a far small square → the disc alone: the square's partner is a copy of it a
-    // thousand times smaller at its own centre (the files share one canvas, so one place).
+    // A disc and a far small square → the disc alone: the square's partner is a copy of it at
+    // its own centre (the files share one canvas, so one place), a thousandth of the disc's
+    // diagonal across, as the square is smaller than the shape it lives in.
     let svg = |body: &str| {
         format!(r#"<svg xmlns="http://www.w3.org/2000/svg" viewBox="0 0 100 100">{body}</svg>"#)
     };
@@ -312,7 +313,10 @@ fn a_part_with_no_partner_grows_out_of_a_point_at_its_place() {
     let (s, t) = &m.regions[k];
     let area = |r: &[DVec2]| shapemorph::math::geometry::polygon_area(r);
     assert!((area(&s.outer) - 36.0).abs() < 1e-6);
-    assert!((area(&t.outer) / area(&s.outer) - 1e-6).abs() < 1e-9);
+    // The square's diagonal 6√2 against the disc's box, 40√2: the copy is 1e-3 × 40 / 6 of it.
+    let factor: f64 = 1e-3 * 40.0 / 6.0;
+    let ratio = area(&t.outer) / area(&s.outer);
+    assert!((ratio / (factor * factor) - 1.0).abs() < 1e-9, "{ratio}");
     let c = shapemorph::math::geometry::polygon_centroid(&t.outer).0;
     assert!((c - DVec2::new(88.0, -13.0)).length() < 0.5, "{c}");
 }

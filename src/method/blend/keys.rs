@@ -311,9 +311,17 @@ where
     let mut params = <P::Dim as crate::method::interpolate::InterpolateDim>::params(options);
     if let Some(map) = params.as_object_mut() {
         map.insert("keys".to_owned(), shapes.len().into());
-        map.insert("key_times".to_owned(), key_times.into());
+        map.insert("key_times".to_owned(), key_times.clone().into());
     }
-    let trajectory = interpolation_trajectory(&pair, params, frames, flips);
+    let mut trajectory = interpolation_trajectory(&pair, params, frames, flips);
+    // The keys' own colours, blended from key to key at the key times.
+    if let Some(colours) = shapes.colours() {
+        trajectory.colours = None;
+        trajectory.key_colours = Some(crate::record::colours::KeyColours {
+            times: key_times,
+            colours: colours.to_vec(),
+        });
+    }
     Ok(InterpolationRun {
         trajectory,
         factorizations: keys.factorizations(),

@@ -775,6 +775,7 @@ where
         params,
         triangles: pair.triangles().to_vec(),
         colours: pair.colours().map(<[_]>::to_vec),
+        key_colours: None,
         target: pair.target().to_vec(),
         view_box: None,
         summary: Summary {

@@ -184,6 +184,7 @@ where
         params: <P::Dim as SimulateDim>::params(options),
         triangles: pair.triangles().to_vec(),
         colours: pair.colours().map(<[_]>::to_vec),
+        key_colours: None,
         target: pair.target().to_vec(),
         frames,
         view_box: None,

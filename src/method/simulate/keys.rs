@@ -203,6 +203,7 @@ where
         params,
         triangles,
         colours: None,
+        key_colours: None,
         target: shapes.shape(key_count - 1).to_vec(),
         frames,
         view_box: None,

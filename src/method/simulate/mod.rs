@@ -976,6 +976,7 @@ fn simulate_one<D: SimulateDim>(
         params: D::params(options),
         triangles: pair.triangles().to_vec(),
         colours: pair.colours().map(<[_]>::to_vec),
+        key_colours: None,
         target: pair.target().to_vec(),
         frames,
         view_box: None,

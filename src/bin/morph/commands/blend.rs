@@ -7,7 +7,7 @@ use shapemorph::mesh::shapes::{AnyShapes, Shapes};
 use shapemorph::method::blend::{Blend, BlendDim};
 use shapemorph::method::interpolate::InterpolateOptions;
 use shapemorph::render::scene::{RenderDim, RenderOptions, Scene};
-use shapemorph::workflow::blend::{blend_grid, frames_trajectory};
+use shapemorph::workflow::blend::{blend_colours, blend_grid, frames_trajectory};
 use shapemorph::write::output::{write_atomic, write_png};
 
 use super::{Outcome, claim_early, claim_or_default};
@@ -75,7 +75,8 @@ where
             defect,
         })?;
         write_atomic(&staging.join("blend.json"), pair.to_json().as_bytes())?;
-        let trajectory = frames_trajectory(shapes.triangles(), vec![result]);
+        let colours = blend_colours(shapes, std::slice::from_ref(weights));
+        let trajectory = frames_trajectory(shapes.triangles(), vec![result], colours);
         let flat = RenderOptions {
             target_outline: false,
             ..*render
