@@ -1599,6 +1599,26 @@ mod tests {
         );
     }
 
+    #[test]
+    fn strokes_and_unions_keep_the_limits() {
+        // Half a million dashes are refused before dashing.
+        let e = shape(r#"<path d="M 0 0 H 100000" stroke="black" stroke-dasharray="0.1"/>"#)
+            .expect_err("dashes");
+        assert!(
+            matches!(&e, SvgError::TooComplex { limit, .. } if *limit == MAX_RINGS),
+            "{e}"
+        );
+        // 600 stroked circles give 1,200 rings (outer and inner outline each).
+        let circles: String = (0..600)
+            .map(|k| format!(r#"<circle cx="{}" cy="{}" r="0.3" fill="none" stroke="black" stroke-width="0.1"/>"#, k % 30, k / 30))
+            .collect();
+        let e = shape(&circles).expect_err("rings");
+        assert!(
+            matches!(&e, SvgError::TooComplex { limit, .. } if *limit == MAX_RINGS),
+            "{e}"
+        );
+    }
+
     /// A valid SVG with curves, an arc, a hole, two elements and transforms, for fuzzing.
     const SEED: &str = r#"<svg xmlns="http://www.w3.org/2000/svg" viewBox="0 0 100 100"><g transform="rotate(10 50 50)"><path id="s" fill-rule="evenodd" transform="scale(0.9)" d="M 10 50 C 10 10 90 10 90 50 Q 90 90 50 90 A 40 40 0 0 1 10 50 Z M 40 40 L 60 40 L 50 60 Z"/></g><rect x="80" y="80" width="15" height="10" rx="3"/></svg>"#;
 
