@@ -128,6 +128,13 @@ const PAIR2: &str = r#"{"name": "sq",
     "target": [[0,0],[2,0],[2,1],[0,1],[1,0.5]],
     "triangles": [[0,1,4],[1,2,4],[2,3,4],[3,0,4]]}"#;
 
+/// [`PAIR2`] with per-triangle colours.
+const PAIR2_COLOURS: &str = r##"{"name": "sq",
+    "source": [[0,0],[1,0],[1,1],[0,1],[0.5,0.5]],
+    "target": [[0,0],[2,0],[2,1],[0,1],[1,0.5]],
+    "triangles": [[0,1,4],[1,2,4],[2,3,4],[3,0,4]],
+    "colours": [["#ff0000","#0000ff"],["#00ff0080","#00ff00"],["#123456","#abcdef"],["#000000","#ffffffff"]]}"##;
+
 const PAIR3: &str = r#"{"source": [[0,0,0],[1,0,0],[0,1,0],[0,0,1]],
     "target": [[0,0,0],[2,0,0],[0,2,0],[0,0,2]],
     "triangles": [[0,2,1],[0,1,3],[0,3,2],[1,2,3]]}"#;
@@ -192,11 +199,13 @@ proptest! {
     #![proptest_config(ProptestConfig::with_cases(2000))]
 
     #[test]
-    fn pair_files_never_panic(bytes in input(vec![PAIR2.into(), PAIR3.into()])) {
+    fn pair_files_never_panic(bytes in input(vec![PAIR2.into(), PAIR3.into(), PAIR2_COLOURS.into()])) {
         let t = text(&bytes);
         let _ = dimension_of(&t);
-        if let Err(e) = Pair::<DVec2>::from_json(&t) {
-            prop_assert!(!e.to_string().is_empty());
+        match Pair::<DVec2>::from_json(&t) {
+            Err(e) => prop_assert!(!e.to_string().is_empty()),
+            // A valid pair, colours and all, round-trips.
+            Ok(p) => prop_assert_eq!(Pair::<DVec2>::from_json(&p.to_json()).ok(), Some(p)),
         }
         if let Ok(p) = Pair3::from_json(&t) {
             // A valid pair round-trips.
