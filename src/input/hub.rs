@@ -24,8 +24,8 @@ use crate::input::cut::{Want, cut};
 use crate::input::meshing::Region;
 use crate::input::partner::{Unit, match_parts};
 use crate::input::sample::{
-    HoleEnd, RingPair, SampleOptions, Sampled, ShapeError, UnitRings, cost_matrix, map_inside,
-    part_costs, part_feature, place_hole, placement, point_copy, sample_units,
+    Clusters, HoleEnd, RingPair, SampleOptions, Sampled, ShapeError, UnitRings, cost_matrix,
+    map_inside, part_costs, part_feature, place_hole, placement, point_copy, sample_units,
 };
 use crate::input::svg::{Contour, Part, Shape};
 use crate::mesh::pair::Side;
@@ -133,7 +133,7 @@ pub fn region_sets(shapes: &[Shape], options: &SampleOptions) -> Result<RegionSe
                     outer: [v0.part().outer.clone(), vk.part().outer.clone()],
                     fixed: v0.is_point() || vk.is_point(),
                     holes: slots.iter().map(|s| [s[0].clone(), s[k].clone()]).collect(),
-                    cluster: [clusters.of(v0, 0), clusters.of(vk, 1)],
+                    cluster: [cluster_of(&mut clusters, v0), cluster_of(&mut clusters, vk)],
                 }
             })
             .collect();
@@ -285,30 +285,11 @@ fn merge_ring(rings: &[&RingPair]) -> Vec<Vec<DVec2>> {
     out
 }
 
-/// The touching-check clusters of one pair's two sides ([`crate::input::sample`]'s repair):
-/// whole parts of one colour share a cluster per side, every piece and point is its own.
-#[derive(Default)]
-struct Clusters {
-    colours: [Vec<Option<crate::mesh::colour::Colour>>; 2],
-    next: usize,
-}
-
-impl Clusters {
-    fn of(&mut self, v: &Version, side: usize) -> usize {
-        match v {
-            Version::Whole(p) => {
-                let seen = &mut self.colours[side];
-                let k = seen.iter().position(|c| *c == p.colour).unwrap_or_else(|| {
-                    seen.push(p.colour);
-                    seen.len() - 1
-                });
-                usize::MAX - k
-            }
-            Version::Piece(_) | Version::Point(_) => {
-                self.next += 1;
-                self.next
-            }
-        }
+/// The cluster of a region's version in one pair ([`Clusters`]).
+fn cluster_of(clusters: &mut Clusters, v: &Version) -> usize {
+    match v {
+        Version::Whole(p) => clusters.whole(p),
+        Version::Piece(_) | Version::Point(_) => clusters.own(),
     }
 }
 

@@ -346,24 +346,7 @@ pub fn shape_pairs(
     let (pa, pb) = (placement(source), placement(target));
     let costs = part_costs(source, target, &pa, &pb);
     let mut units: Vec<UnitParts> = Vec::new();
-    let mut next_cluster = 1;
-    let mut cluster = || {
-        next_cluster += 1;
-        next_cluster - 1
-    };
-    // Whole parts of one colour must keep apart; parts of different colours may abut (what is
-    // visible of an element ends where a later one covers it), so each colour is a cluster.
-    let mut seen: Vec<Option<crate::mesh::colour::Colour>> = Vec::new();
-    let mut by_colour = |part: &Part| {
-        let k = seen
-            .iter()
-            .position(|c| *c == part.colour)
-            .unwrap_or_else(|| {
-                seen.push(part.colour);
-                seen.len() - 1
-            });
-        usize::MAX - k
-    };
+    let mut clusters = Clusters::default();
     let mut points: Vec<(Side, usize)> = Vec::new();
     let mut one_to_one = true;
     for unit in match_parts(&costs) {
@@ -381,7 +364,10 @@ pub fn shape_pairs(
                     target: Some(j),
                     piece: false,
                 },
-                cluster: [by_colour(&source.parts[i]), by_colour(&target.parts[j])],
+                cluster: [
+                    clusters.whole(&source.parts[i]),
+                    clusters.whole(&target.parts[j]),
+                ],
             }),
             Unit::Split {
                 side,
@@ -411,12 +397,12 @@ pub fn shape_pairs(
                         }
                     };
                     let cut_cluster = if pieces.is_some() {
-                        cluster()
+                        clusters.own()
                     } else {
-                        by_colour(whole)
+                        clusters.whole(whole)
                     };
                     let other_part = others.parts[other].clone();
-                    let whole_other = by_colour(&other_part);
+                    let whole_other = clusters.whole(&other_part);
                     let (a, b, sa, sb, cl) = match side {
                         Side::Source => {
                             (piece, other_part, part, other, [cut_cluster, whole_other])
@@ -451,7 +437,7 @@ pub fn shape_pairs(
             Side::Target => source.diagonal(),
         };
         let tiny = point_copy(p, size);
-        let own = cluster();
+        let own = clusters.own();
         let (a, b, origin, cl) = match side {
             Side::Source => (
                 p.clone(),
@@ -461,7 +447,7 @@ pub fn shape_pairs(
                     target: None,
                     piece: false,
                 },
-                [by_colour(p), own],
+                [clusters.whole(p), own],
             ),
             Side::Target => (
                 tiny,
@@ -471,7 +457,7 @@ pub fn shape_pairs(
                     target: Some(part),
                     piece: false,
                 },
-                [own, by_colour(p)],
+                [own, clusters.whole(p)],
             ),
         };
         units.push(UnitParts {
@@ -542,6 +528,37 @@ pub fn shape_pairs(
         one_to_one,
         colours,
     })
+}
+
+/// The touching-check clusters of the region pairs' sides ([`repair`]): whole parts of one
+/// colour are one cluster and must keep apart, while parts of different colours may abut (what
+/// is visible of an element ends where a later one covers it); every piece of a cut part and
+/// every point is a cluster of its own.
+#[derive(Default)]
+pub(crate) struct Clusters {
+    colours: Vec<Option<crate::mesh::colour::Colour>>,
+    next: usize,
+}
+
+impl Clusters {
+    /// The cluster of a whole part: its colour's.
+    pub(crate) fn whole(&mut self, part: &Part) -> usize {
+        let k = self
+            .colours
+            .iter()
+            .position(|c| *c == part.colour)
+            .unwrap_or_else(|| {
+                self.colours.push(part.colour);
+                self.colours.len() - 1
+            });
+        usize::MAX - k
+    }
+
+    /// A cluster of its own (a piece or a point).
+    pub(crate) fn own(&mut self) -> usize {
+        self.next += 1;
+        self.next
+    }
 }
 
 /// One end of a hole ring pair: a ring of that side's part, or a hole that side does not have,

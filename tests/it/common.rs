@@ -262,3 +262,21 @@ pub fn gif_screens(bytes: &[u8]) -> ((u16, u16), Vec<Vec<u8>>) {
     assert_eq!(decoder.repeat(), gif::Repeat::Infinite, "the GIF loops");
     ((w, h), shown)
 }
+
+/// The closed rings (y up) as one tiny-skia path in SVG's orientation (y down): each ring a
+/// subpath; `None` when there is nothing to draw.
+pub fn rings_path<'a>(rings: impl IntoIterator<Item = &'a [DVec2]>) -> Option<tiny_skia::Path> {
+    let mut pb = tiny_skia::PathBuilder::new();
+    for ring in rings {
+        for (i, p) in ring.iter().enumerate() {
+            let (x, y) = (p.x as f32, -p.y as f32);
+            if i == 0 {
+                pb.move_to(x, y);
+            } else {
+                pb.line_to(x, y);
+            }
+        }
+        pb.close();
+    }
+    pb.finish()
+}

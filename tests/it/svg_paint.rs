@@ -16,7 +16,7 @@ use std::path::Path;
 use shapemorph::input::svg::{Part, Shape, SvgError, read_shape};
 use shapemorph::math::geometry::polygon_area;
 use shapemorph::mesh::colour::Colour;
-use tiny_skia::{FillRule, Paint, PathBuilder, Pixmap, Transform};
+use tiny_skia::{FillRule, Paint, Pixmap, Transform};
 
 fn fixture(name: &str) -> String {
     let p = Path::new(env!("CARGO_MANIFEST_DIR"))
@@ -71,19 +71,12 @@ fn our_render(shape: &Shape, w: u32, h: u32, k: f32) -> Pixmap {
         let mut paint = Paint::default();
         paint.set_color_rgba8(c.r, c.g, c.b, c.a);
         paint.anti_alias = false;
-        let mut pb = PathBuilder::new();
-        for ring in std::iter::once(&part.outer).chain(&part.holes) {
-            for (i, p) in ring.points.iter().enumerate() {
-                let (x, y) = (p.x as f32, -p.y as f32);
-                if i == 0 {
-                    pb.move_to(x, y);
-                } else {
-                    pb.line_to(x, y);
-                }
-            }
-            pb.close();
-        }
-        let path = pb.finish().expect("a path");
+        let path = crate::common::rings_path(
+            std::iter::once(&part.outer)
+                .chain(&part.holes)
+                .map(|r| r.points.as_slice()),
+        )
+        .expect("a path");
         pix.fill_path(
             &path,
             &paint,

@@ -11,7 +11,7 @@ use shapemorph::input::correspond::MatchMode;
 use shapemorph::input::meshing::Region;
 use shapemorph::input::sample::{SampleOptions, region_pairs};
 use shapemorph::input::svg::read_shape;
-use tiny_skia::{FillRule, Paint, PathBuilder, Pixmap, Transform};
+use tiny_skia::{FillRule, Paint, Pixmap, Transform};
 
 fn fixture(name: &str) -> String {
     let p = Path::new(env!("CARGO_MANIFEST_DIR"))
@@ -97,19 +97,9 @@ fn painted(regions: &[Region], g: &Grid) -> Vec<bool> {
     paint.set_color_rgba8(0, 0, 0, 255);
     paint.anti_alias = false;
     for r in regions {
-        let mut pb = PathBuilder::new();
-        for ring in std::iter::once(&r.outer).chain(&r.holes) {
-            for (i, p) in ring.iter().enumerate() {
-                let (x, y) = (p.x as f32, -p.y as f32);
-                if i == 0 {
-                    pb.move_to(x, y);
-                } else {
-                    pb.line_to(x, y);
-                }
-            }
-            pb.close();
-        }
-        let path = pb.finish().expect("a path");
+        let path =
+            crate::common::rings_path(std::iter::once(&r.outer).chain(&r.holes).map(Vec::as_slice))
+                .expect("a path");
         pix.fill_path(&path, &paint, FillRule::EvenOdd, g.transform, None);
     }
     mask(&pix)
