@@ -299,6 +299,21 @@ impl Flips {
 }
 
 impl Summary {
+    /// The summary of frames that are not a run (a blend's): done, at the target, nothing
+    /// inverted or crossed.
+    pub fn done() -> Summary {
+        Summary {
+            converged: true,
+            iterations: 0,
+            procrustes: 0.0,
+            min_area_ratio: 1.0,
+            flips: Flips::NONE,
+            crossing_frames: None,
+            stop: "done".to_owned(),
+            reason: None,
+        }
+    }
+
     /// True when an element inverted in some state or a kept frame's outline crosses itself.
     pub fn flipped(&self) -> bool {
         self.flips.any() || self.crossing_frames.unwrap_or(0) > 0
@@ -559,16 +574,7 @@ mod tests {
             target: vec![DVec2::ZERO],
             frames,
             view_box: None,
-            summary: Summary {
-                converged: true,
-                iterations: 0,
-                procrustes: 0.0,
-                min_area_ratio: 1.0,
-                flips: Flips::NONE,
-                crossing_frames: None,
-                stop: "done".into(),
-                reason: None,
-            },
+            summary: Summary::done(),
         };
         let times = [-0.5, 0.0, 0.3, 1.0, 1.25, f64::NAN];
         let interpolated = run(times

@@ -7,7 +7,7 @@ use tiny_skia::Pixmap;
 use crate::error::{Error, Result};
 use crate::mesh::shapes::Shapes;
 use crate::method::blend::{Blend, BlendDim};
-use crate::record::trajectory::{Flips, Frame, Summary, Trajectory};
+use crate::record::trajectory::{Frame, Summary, Trajectory};
 use crate::render::label::{draw_text, text_height, text_width};
 use crate::render::scene::{RenderDim, RenderOptions, Scene};
 
@@ -133,16 +133,7 @@ pub fn frames_trajectory<P: Copy>(
             })
             .collect(),
         view_box: None,
-        summary: Summary {
-            converged: true,
-            iterations: 0,
-            procrustes: 0.0,
-            min_area_ratio: 1.0,
-            flips: Flips::NONE,
-            crossing_frames: None,
-            stop: "done".to_owned(),
-            reason: None,
-        },
+        summary: Summary::done(),
     }
 }
 
