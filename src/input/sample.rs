@@ -43,7 +43,7 @@ use crate::input::fit::{Fit, Similarity};
 use crate::input::meshing::Region;
 use crate::input::partner::{PartCosts, Unit, match_parts};
 use crate::input::svg::{Contour, Part, Shape, SvgError, read_shape, touching_segments};
-use crate::math::geometry::{Bounds, point_in_polygon, polygon_centroid};
+use crate::math::geometry::{Bounds, point_in_polygon, polygon_area, polygon_centroid};
 use crate::mesh::pair::Side;
 
 /// Default sampling tolerance, as a fraction of the bounding-box diagonal of the whole shape.
@@ -68,6 +68,9 @@ pub const CORNER_SNAP: f64 = 0.02;
 const COMPULSORY_GAP: f64 = 1e-6;
 /// Rounds of splitting to remove touching chords before giving up.
 const REPAIR_ROUNDS: usize = 40;
+/// Fewest samples of a ring sampled by the tolerance: a part within the tolerance of a
+/// segment (a dot or hairline beside a large part) is still a triangle, not two points.
+const MIN_RING_SAMPLES: usize = 3;
 
 /// How two SVG shapes are read, matched and sampled.
 #[derive(Clone, Debug, PartialEq)]
@@ -1107,6 +1110,22 @@ fn repair(
                     if side == Side::Source { a } else { b }
                 })
                 .collect();
+            // A ring sampled so coarsely that it turns the other way (or encloses nothing)
+            // is split everywhere.
+            for (r, ring) in sampled.iter().enumerate() {
+                let dense = if side == Side::Source {
+                    &rings[r].a
+                } else {
+                    &rings[r].b
+                };
+                if polygon_area(ring) * polygon_area(&dense.points) <= 0.0 {
+                    if let Some(n) = points {
+                        return Err(ShapeError::NotSimple { side, points: n });
+                    }
+                    last = side;
+                    marks.extend((0..ring.len()).map(|i| (r, i)));
+                }
+            }
             let mut ids: Vec<usize> = clusters.iter().map(|c| c[s]).collect();
             ids.sort_unstable();
             ids.dedup();
@@ -1612,7 +1631,9 @@ impl RingPair {
             let len = self.us.len();
             match count {
                 Some(c) if len >= c => break,
-                None if heap.peek().is_none_or(|t| t.err <= 1.0) => break,
+                None if len >= MIN_RING_SAMPLES && heap.peek().is_none_or(|t| t.err <= 1.0) => {
+                    break;
+                }
                 _ => {}
             }
             if count.is_none() && len >= budget {
@@ -2023,6 +2044,23 @@ mod tests {
         assert!(n_fine > 2 * n, "{n_fine} vs {n}");
         let e = region_pairs(&svg("<g/>"), &two, &SampleOptions::default()).expect_err("empty");
         assert_eq!(e.side(), Some(Side::Source));
+    }
+
+    #[test]
+    fn a_part_within_the_tolerance_of_a_segment_is_still_a_ring() {
+        // The house icon with one '.' lost: a spike 6,646 units long makes the tolerance (1e-3
+        // of the diagonal) 6.6, and the 1 x 3 chimney, within it of its own two far corners,
+        // sampled to two points, which enclose nothing.
+        let house = include_str!("../../tests/fixtures/svg/house-fill.svg");
+        let spiked = house.replacen("l6.646 6.647", "l6646 6.647", 1);
+        assert_ne!(spiked, house);
+        let p = pairs(&spiked, house, &SampleOptions::default());
+        assert!(p.len() >= 2);
+        for (s, t) in &p {
+            assert!(s.outer.len() >= 3 && t.outer.len() >= 3);
+            check_valid(std::slice::from_ref(s));
+            check_valid(std::slice::from_ref(t));
+        }
     }
 
     #[test]
