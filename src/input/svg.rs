@@ -785,7 +785,7 @@ fn flatten_path(data: &usvg::tiny_skia_path::Path, t: Transform) -> Vec<(Vec<DVe
                 ns.sort_unstable();
                 ns.dedup();
             }
-            let (pts, ns) = remove_spikes(pts, ns, tol);
+            let (pts, ns) = remove_spikes(pts, ns, tol, 0.0);
             if pts.len() >= 2 {
                 out.push((pts, ns));
             }
@@ -842,13 +842,20 @@ fn flatten_path(data: &usvg::tiny_skia_path::Path, t: Transform) -> Vec<(Vec<DVe
     subpaths
 }
 
-/// Drops zero-width spikes: points where a closed polyline turns back along itself (turn of
-/// 180° up to a sine of [`SPIKE_SINE`], as `L a L b L a` draws), and points within `eps` (the
-/// flattening tolerance) of the point before them (or, for the last point, of the first: a file
-/// rounded to 3 decimals may end 0.001 away from its start), until none is left. A browser
-/// fills nothing of a spike, and the outline would touch itself there; a near-repeated point
-/// would make a spurious corner. A removed node moves to the point before it.
-fn remove_spikes(mut pts: Vec<DVec2>, mut nodes: Vec<usize>, eps: f64) -> (Vec<DVec2>, Vec<usize>) {
+/// Drops spikes: points where a closed polyline turns back along itself (turn of 180° up to
+/// a sine of [`SPIKE_SINE`], as `L a L b L a` draws, or a fold whose triangle with its two
+/// neighbours is at most `width` wide: twice its area over its longer leg), and points within
+/// `eps` (the flattening tolerance) of the point before them (or, for the last point, of the
+/// first: a file rounded to 3 decimals may end 0.001 away from its start), until none is left.
+/// A browser fills nothing of a spike, and the outline would touch itself there (a fold a
+/// hair wide makes triangles no solver can use); a near-repeated point would make a spurious
+/// corner. A removed node moves to the point before it.
+pub(super) fn remove_spikes(
+    mut pts: Vec<DVec2>,
+    mut nodes: Vec<usize>,
+    eps: f64,
+    width: f64,
+) -> (Vec<DVec2>, Vec<usize>) {
     loop {
         let n = pts.len();
         if n < 3 {
@@ -860,7 +867,10 @@ fn remove_spikes(mut pts: Vec<DVec2>, mut nodes: Vec<usize>, eps: f64) -> (Vec<D
             let near = (i > 0 && u.length() <= eps) || (i == n - 1 && v.length() <= eps);
             u == DVec2::ZERO
                 || near
-                || (u.dot(v) < 0.0 && u.perp_dot(v).abs() <= SPIKE_SINE * u.length() * v.length())
+                || (u.dot(v) < 0.0
+                    && u.perp_dot(v).abs()
+                        <= (SPIKE_SINE * u.length() * v.length())
+                            .max(width * u.length().max(v.length())))
         };
         // Of two neighbours both bad, only the first goes in this pass: the second is judged
         // again against its new neighbour (a spike followed by near points would otherwise

@@ -489,3 +489,61 @@ fn reading_is_deterministic() {
         assert_eq!(a, b, "{name}");
     }
 }
+
+/// The narrowest fold of a closed polyline: at each point that turns back (the next segment
+/// heads against the one before), the width of the triangle it makes with its neighbours
+/// (twice its area over its longer leg).
+fn narrowest_fold(ring: &[glam::DVec2]) -> f64 {
+    let n = ring.len();
+    (0..n)
+        .filter_map(|i| {
+            let (a, b, c) = (ring[(i + n - 1) % n], ring[i], ring[(i + 1) % n]);
+            let (u, v) = (b - a, c - b);
+            (u.dot(v) < 0.0).then(|| u.perp_dot(v).abs() / u.length().max(v.length()))
+        })
+        .fold(f64::INFINITY, f64::min)
+}
+
+#[test]
+fn outlines_united_on_the_grid_keep_no_hair_wide_fold() {
+    // Uniting this emoji's layers on the integer grid folded some outlines back on
+    // themselves 1e-4 of an edge off it; the triangles at such a fold were too thin to
+    // factorise the interpolation's normal matrix.
+    let text = fixture("twemoji-1f469-1f3fc-200d-1f3eb-teacher.svg");
+    let s = read_shape(&text, None, 30.0).expect("reads");
+    let hair = shapemorph::input::svg::DENSE_TOLERANCE * s.diagonal();
+    for (k, p) in s.parts.iter().enumerate() {
+        for ring in std::iter::once(&p.outer).chain(&p.holes) {
+            let w = narrowest_fold(&ring.points);
+            assert!(w > hair, "part {k}: a fold {w:.2e} wide (hair {hair:.2e})");
+        }
+    }
+    // Unfolding changed nothing a renderer paints.
+    let (painted, _) = compare(&text, 1000.0);
+    assert!(painted >= 0.99, "painted IoU {painted:.4}");
+    // And the file morphs.
+    let dir = crate::common::fresh_dir("teacher-tower");
+    let fixtures = Path::new(env!("CARGO_MANIFEST_DIR")).join("tests/fixtures/svg");
+    let out = crate::common::morph(
+        &dir,
+        &[
+            "interpolate".as_ref(),
+            "--source".as_ref(),
+            fixtures
+                .join("twemoji-1f469-1f3fc-200d-1f3eb-teacher.svg")
+                .as_os_str(),
+            "--target".as_ref(),
+            fixtures.join("twemoji-1f5fc-tower.svg").as_os_str(),
+            "--frames".as_ref(),
+            "4".as_ref(),
+            "--out".as_ref(),
+            dir.join("run").as_os_str(),
+        ],
+    );
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    crate::common::remove_dir(&dir);
+}

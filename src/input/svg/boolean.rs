@@ -21,7 +21,7 @@ use i_overlay::core::overlay_rule::OverlayRule;
 use i_overlay::i_float::int::point::IntPoint;
 
 use super::paint::{ClipRegion, Layer, Subpaths};
-use super::{CORNER_SCALE, Contour, DENSE_TOLERANCE, Part, contour};
+use super::{CORNER_SCALE, Contour, DENSE_TOLERANCE, Part, contour, remove_spikes};
 use crate::math::geometry::{Bounds, polygon_area};
 use crate::mesh::colour::Colour;
 
@@ -293,7 +293,13 @@ fn ring(
             p + d * nudge
         })
         .collect();
-    let points = moved;
+    // Rounding onto the grid and back can fold an outline back on itself over a hair's width
+    // (an edge retraced 1e-4 of its length off itself); such a fold fills nothing visible.
+    let (points, nodes) = remove_spikes(moved, nodes, 0.0, min_width);
+    let n = points.len();
+    if n < 3 {
+        return None;
+    }
     let area = polygon_area(&points).abs();
     let perimeter: f64 = (0..n)
         .map(|i| (points[(i + 1) % n] - points[i]).length())
