@@ -2120,14 +2120,17 @@ mod tests {
                 for b in [svg(CIRCLE), HEART.to_string()] {
                     match region_pairs(&a, &b, &o).map(|m| m.regions) {
                         Ok(p) => {
-                            proptest::prop_assert_eq!(p.len(), 1);
-                            let (s, t) = &p[0];
-                            proptest::prop_assert_eq!(s.outer.len(), t.outer.len());
-                            if let Some(n) = points {
-                                proptest::prop_assert_eq!(s.outer.len(), n);
+                            // A curved outline crossing itself may pinch off a loop the fill
+                            // rule leaves filled: a second part, matched to a point.
+                            proptest::prop_assert!(!p.is_empty());
+                            for (s, t) in &p {
+                                proptest::prop_assert_eq!(s.outer.len(), t.outer.len());
+                                if let Some(n) = points {
+                                    proptest::prop_assert_eq!(s.outer.len(), n);
+                                }
+                                check_valid(std::slice::from_ref(s));
+                                check_valid(std::slice::from_ref(t));
                             }
-                            check_valid(std::slice::from_ref(s));
-                            check_valid(std::slice::from_ref(t));
                         }
                         Err(e) => {
                             // Self-crossing random polygons (curved ones may) and too few points.
