@@ -1520,6 +1520,13 @@ mod tests {
             let near = |q: &DVec2| (*q - DVec2::new(p.0, p.1)).length() < 1e-6;
             assert!(c.points.iter().any(near), "{p:?} {:?}", c.points);
         }
+        // A triangle whose tip touches a square's edge from outside: the point it touches on
+        // the straight edge is kept, so both rings are moved off it and do not touch.
+        let s = shape(r#"<rect width="10" height="10"/><path d="M 5 10 L 8 15 L 2 15 Z"/>"#)
+            .expect("tip on an edge");
+        check_invariants(&s);
+        let area: f64 = s.parts.iter().map(|p| polygon_area(&p.outer.points)).sum();
+        assert!((area - 115.0).abs() < 1e-4, "{area}");
         // Side by side along an edge: one rectangle.
         let s = shape(r#"<rect width="5" height="5"/><rect x="5" width="5" height="5"/>"#)
             .expect("side by side");

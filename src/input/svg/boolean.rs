@@ -16,8 +16,9 @@ use std::collections::{HashMap, HashSet};
 
 use glam::DVec2;
 use i_overlay::core::fill_rule::FillRule;
-use i_overlay::core::overlay::Overlay;
+use i_overlay::core::overlay::{IntOverlayOptions, Overlay};
 use i_overlay::core::overlay_rule::OverlayRule;
+use i_overlay::core::solver::Solver;
 use i_overlay::i_float::int::point::IntPoint;
 
 use super::paint::{ClipRegion, Layer, Subpaths};
@@ -123,6 +124,13 @@ impl Origins {
     }
 }
 
+/// The overlay's options: output points on a straight run are kept, since a point where an
+/// outline touches another one's edge (or its own) is one of them; dropped, the touch would
+/// not be seen as a pinch ([`parts`]) and the rings would touch.
+fn options() -> IntOverlayOptions<u64> {
+    IntOverlayOptions::keep_output_points()
+}
+
 /// `subject` resolved by its fill rule.
 fn resolve(subject: &[Vec<IntPoint<i32>>], evenodd: bool) -> Region {
     let rule = if evenodd {
@@ -130,12 +138,14 @@ fn resolve(subject: &[Vec<IntPoint<i32>>], evenodd: bool) -> Region {
     } else {
         FillRule::NonZero
     };
-    Overlay::from_subj(subject).overlay(OverlayRule::Subject, rule)
+    Overlay::from_subj_custom(subject, options(), Solver::default())
+        .overlay(OverlayRule::Subject, rule)
 }
 
 /// `rule` applied to two resolved regions.
 fn combine(a: &Region, b: &Region, rule: OverlayRule) -> Region {
-    Overlay::from_subj_and_clip(a, b).overlay(rule, FillRule::NonZero)
+    Overlay::from_subj_and_clip_custom(a, b, options(), Solver::default())
+        .overlay(rule, FillRule::NonZero)
 }
 
 /// The union of resolved regions.
@@ -145,7 +155,8 @@ fn union(regions: Vec<Region>) -> Region {
         return regions.pop().unwrap_or_default();
     }
     let all: Region = regions.into_iter().flatten().collect();
-    Overlay::from_subj(&all).overlay(OverlayRule::Subject, FillRule::NonZero)
+    Overlay::from_subj_custom(&all, options(), Solver::default())
+        .overlay(OverlayRule::Subject, FillRule::NonZero)
 }
 
 /// The visible parts of `layers` (each with its rings in `subpaths`), one colour each, in
