@@ -71,6 +71,9 @@ const REPAIR_ROUNDS: usize = 40;
 /// Fewest samples of a ring sampled by the tolerance: a part within the tolerance of a
 /// segment (a dot or hairline beside a large part) is still a triangle, not two points.
 const MIN_RING_SAMPLES: usize = 3;
+/// Least share of its ring's area a sampled ring must enclose (a triangle inscribed in a
+/// circle has 0.41 of it).
+const MIN_AREA_KEPT: f64 = 0.125;
 
 /// How two SVG shapes are read, matched and sampled.
 #[derive(Clone, Debug, PartialEq)]
@@ -1110,15 +1113,19 @@ fn repair(
                     if side == Side::Source { a } else { b }
                 })
                 .collect();
-            // A ring sampled so coarsely that it turns the other way (or encloses nothing)
-            // is split everywhere.
+            // A ring sampled so coarsely that it turns the other way, or encloses less than
+            // [`MIN_AREA_KEPT`] of its part (three samples on one edge of a sliver), is split
+            // everywhere.
             for (r, ring) in sampled.iter().enumerate() {
                 let dense = if side == Side::Source {
                     &rings[r].a
                 } else {
                     &rings[r].b
                 };
-                if polygon_area(ring) * polygon_area(&dense.points) <= 0.0 {
+                let whole = polygon_area(&dense.points);
+                let kept = polygon_area(ring) * whole.signum();
+                let enough = kept.partial_cmp(&(MIN_AREA_KEPT * whole.abs()));
+                if enough != Some(std::cmp::Ordering::Greater) {
                     if let Some(n) = points {
                         return Err(ShapeError::NotSimple { side, points: n });
                     }

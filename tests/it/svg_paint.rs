@@ -508,7 +508,7 @@ fn narrowest_fold(ring: &[glam::DVec2]) -> f64 {
 fn outlines_united_on_the_grid_keep_no_hair_wide_fold() {
     // Uniting this emoji's layers on the integer grid folded some outlines back on
     // themselves 1e-4 of an edge off it; the triangles at such a fold were too thin to
-    // factorise the interpolation's normal matrix.
+    // factorise the interpolation's normal matrix (the file morphs: svg_shapes.rs).
     let text = fixture("twemoji-1f469-1f3fc-200d-1f3eb-teacher.svg");
     let s = read_shape(&text, None, 30.0).expect("reads");
     let hair = shapemorph::input::svg::DENSE_TOLERANCE * s.diagonal();
@@ -521,29 +521,4 @@ fn outlines_united_on_the_grid_keep_no_hair_wide_fold() {
     // Unfolding changed nothing a renderer paints.
     let (painted, _) = compare(&text, 1000.0);
     assert!(painted >= 0.99, "painted IoU {painted:.4}");
-    // And the file morphs.
-    let dir = crate::common::fresh_dir("teacher-tower");
-    let fixtures = Path::new(env!("CARGO_MANIFEST_DIR")).join("tests/fixtures/svg");
-    let out = crate::common::morph(
-        &dir,
-        &[
-            "interpolate".as_ref(),
-            "--source".as_ref(),
-            fixtures
-                .join("twemoji-1f469-1f3fc-200d-1f3eb-teacher.svg")
-                .as_os_str(),
-            "--target".as_ref(),
-            fixtures.join("twemoji-1f5fc-tower.svg").as_os_str(),
-            "--frames".as_ref(),
-            "4".as_ref(),
-            "--out".as_ref(),
-            dir.join("run").as_os_str(),
-        ],
-    );
-    assert!(
-        out.status.success(),
-        "{}",
-        String::from_utf8_lossy(&out.stderr)
-    );
-    crate::common::remove_dir(&dir);
 }

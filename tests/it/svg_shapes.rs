@@ -11,6 +11,7 @@ use shapemorph::input::correspond::MatchMode;
 use shapemorph::input::meshing::Region;
 use shapemorph::input::sample::{SampleOptions, region_pairs};
 use shapemorph::input::svg::read_shape;
+use shapemorph::math::geometry::polygon_area;
 use tiny_skia::{FillRule, Paint, Pixmap, Transform};
 
 fn fixture(name: &str) -> String {
@@ -344,5 +345,63 @@ fn all_icon_fixtures_read() {
     for f in ICONS {
         let s = read_shape(&fixture(f), None, 30.0).unwrap_or_else(|e| panic!("{f}: {e}"));
         assert!(!s.parts.is_empty(), "{f}");
+    }
+}
+
+#[test]
+fn slivers_and_dots_of_real_emoji_are_sampled_as_rings_that_cover_them() {
+    // A swan's 31st part met a sliver of the piñata whose three samples fell on one of its
+    // straight edges (a ring enclosing nothing); the teacher's folded outlines made triangles
+    // too thin to solve. Every sampled ring turns the right way and the end frames cover what
+    // resvg paints; both pairs morph.
+    for (a, b) in [
+        ("twemoji-1f9a2-swan.svg", "twemoji-1fa85-pinata.svg"),
+        (
+            "twemoji-1f469-1f3fc-200d-1f3eb-teacher.svg",
+            "twemoji-1f5fc-tower.svg",
+        ),
+    ] {
+        let (ta, tb) = (fixture(a), fixture(b));
+        let as_drawn = SampleOptions {
+            fit: shapemorph::input::fit::Fit::None,
+            ..SampleOptions::default()
+        };
+        let pairs = region_pairs(&ta, &tb, &as_drawn)
+            .expect("region pairs")
+            .regions;
+        for (k, (s, t)) in pairs.iter().enumerate() {
+            for r in [s, t] {
+                assert!(polygon_area(&r.outer) > 0.0, "{a} → {b}: region {k}");
+                assert!(
+                    r.holes.iter().all(|h| polygon_area(h) < 0.0),
+                    "{a} → {b}: {k}"
+                );
+            }
+        }
+        let (ia, ib) = end_frame_iou(&ta, &tb, &as_drawn, 1000);
+        assert!(ia >= 0.99 && ib >= 0.99, "{a} → {b}: IoU {ia:.4}, {ib:.4}");
+        let dir = crate::common::fresh_dir(&format!("emoji-{a}"));
+        let path = |n: &str| {
+            Path::new(env!("CARGO_MANIFEST_DIR"))
+                .join("tests/fixtures/svg")
+                .join(n)
+        };
+        let out = crate::common::morph(
+            &dir,
+            &[
+                "interpolate".as_ref(),
+                "--source".as_ref(),
+                path(a).as_os_str(),
+                "--target".as_ref(),
+                path(b).as_os_str(),
+                "--frames".as_ref(),
+                "4".as_ref(),
+                "--out".as_ref(),
+                dir.join("run").as_os_str(),
+            ],
+        );
+        let stderr = String::from_utf8_lossy(&out.stderr);
+        assert!(out.status.success(), "{a} → {b}: {stderr}");
+        crate::common::remove_dir(&dir);
     }
 }
