@@ -451,12 +451,15 @@ pub fn comb(teeth: usize) -> Vec<DVec2> {
     ring
 }
 
-/// A star-shaped polygon around the origin: `radii[k]` at angle `2πk/n + jitter[k]`.
+/// A counter-clockwise polygon star-shaped about the origin: `radii[k]` at angle
+/// `2π(k + s·jitter[k])/n`, jitter in [-1, 1]. The spread s is 0.45, and 0.24 for a triangle,
+/// so that no two consecutive angles are half a turn apart (the origin stays inside).
 pub fn star(radii: &[f64], jitter: &[f64]) -> Vec<DVec2> {
     let n = radii.len();
+    let spread = if n == 3 { 0.24 } else { 0.45 };
     (0..n)
         .map(|k| {
-            let a = std::f64::consts::TAU * (k as f64 + 0.45 * jitter[k]) / n as f64;
+            let a = std::f64::consts::TAU * (k as f64 + spread * jitter[k]) / n as f64;
             radii[k] * dvec2(a.cos(), a.sin())
         })
         .collect()
