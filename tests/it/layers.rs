@@ -246,12 +246,6 @@ fn violations_in(
     let Some(from) = layer_of(relative) else {
         return Vec::new();
     };
-    let shim_lines: Vec<usize> = text
-        .lines()
-        .enumerate()
-        .filter(|(_, l)| l.contains("SHIM(issue12)"))
-        .map(|(i, _)| i + 1)
-        .collect();
     let code: Vec<char> = without_test_items(&code_only(text)).chars().collect();
     let line_at = |offset: usize| code[..offset].iter().filter(|&&c| c == '\n').count() + 1;
     let rank = |layer: &str| order.iter().position(|l| l == layer);
@@ -279,7 +273,7 @@ fn violations_in(
                 continue;
             };
             let line = line_at(at);
-            if a < b && !shim_lines.contains(&line) {
+            if a < b {
                 found.push(Violation {
                     file: format!("src/{relative}"),
                     line,
@@ -401,7 +395,7 @@ fn no_module_imports_from_a_higher_layer() {
 }
 
 /// The checker catches a planted back-edge in code, in a grouped `use` and inline, and not in
-/// comments, strings, test modules or lines marked as shims.
+/// comments, strings or test modules.
 #[test]
 fn the_checker_catches_a_planted_violation() {
     let order: Vec<String> = ["math", "mesh", "error", "record", "input", "render"]
@@ -423,8 +417,6 @@ fn f() -> crate::Result<()> {
     crate::record::frames::select(&[]);
     Ok(())
 }
-
-pub use crate::input::pair_file::dimension_of; // SHIM(issue12)
 
 #[cfg(test)]
 mod tests {
