@@ -1103,6 +1103,11 @@ fn repair(
     points: Option<usize>,
 ) -> Result<(), ShapeError> {
     let mut last = Side::Source;
+    // Each dense ring's area, per side: fixed while only the samples change.
+    let whole: Vec<[f64; 2]> = rings
+        .iter()
+        .map(|rp| [polygon_area(&rp.a.points), polygon_area(&rp.b.points)])
+        .collect();
     for _ in 0..REPAIR_ROUNDS {
         let mut marks: Vec<(usize, usize)> = Vec::new();
         for (s, side) in [Side::Source, Side::Target].into_iter().enumerate() {
@@ -1117,12 +1122,7 @@ fn repair(
             // [`MIN_AREA_KEPT`] of its part (three samples on one edge of a sliver), is split
             // everywhere.
             for (r, ring) in sampled.iter().enumerate() {
-                let dense = if side == Side::Source {
-                    &rings[r].a
-                } else {
-                    &rings[r].b
-                };
-                let whole = polygon_area(&dense.points);
+                let whole = whole[r][s];
                 let kept = polygon_area(ring) * whole.signum();
                 let enough = kept.partial_cmp(&(MIN_AREA_KEPT * whole.abs()));
                 if enough != Some(std::cmp::Ordering::Greater) {
